@@ -1,0 +1,1 @@
+//! General hybrid-system integrator in the spirit of the HyEQ toolbox: being written.

@@ -1,0 +1,19 @@
+//! Bio-inspired spiking temperature regulator (Rosito, Petri, Steur, Heemels): the circuit,
+//! hybrid models A and B, the exact event engine, the averaged model and the paper's study.
+//!
+//! Layers, each depending only on those above it:
+//! - [`params`]: Table I and the validation rules;
+//! - [`circuit`]: the paper's physics, one module per part;
+//! - [`hybrid`] (general hybrid integrator), [`models`] (models A and B on it) and [`exact`]
+//!   (the closed-form engine for the regulator with held inputs);
+//! - [`averaged`] (paper section IV) and [`scenarios`] (paper section V).
+
+pub mod averaged;
+pub mod circuit;
+pub mod exact;
+pub mod hybrid;
+pub mod models;
+pub mod params;
+pub mod scenarios;
+
+pub use params::{ParamError, PlantParams, RegulatorParams, SpikeModel, Thermistor};

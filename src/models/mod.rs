@@ -1,0 +1,1 @@
+//! Hybrid models A and B of the paper (section III) on the general integrator: being written.
