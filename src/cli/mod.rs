@@ -1,6 +1,7 @@
 //! Command line of `thermoreg`. Each subcommand lives in its own module.
 
 pub mod cosim;
+pub mod plot;
 
 use clap::{Parser, Subcommand};
 
