@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Runs every test of the project on a fresh machine: the Rust workspace tests, then the FMUs
+# built by fmu-build, then the Python suite (fmpy, hypothesis, pythonfmu, Ecos) in a virtual
+# environment that this script creates. Exits non-zero on any failure.
+#
+#   bash tests/run_all.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$(pwd)
+export CARGO_TERM_COLOR=${CARGO_TERM_COLOR:-never}
+
+echo "== cargo fmt --check"
+cargo fmt --all -- --check
+
+echo "== cargo clippy"
+cargo clippy --workspace --all-targets --release -q -- -D warnings
+
+echo "== cargo test (release: the numerical tests simulate hundreds of seconds)"
+cargo test --workspace --release
+
+echo "== fmu-build"
+cargo run --release -q -p fmu-build
+
+echo "== python test environment (.venv)"
+python="${PYTHON:-python3}"
+if [ ! -x .venv/bin/python ]; then
+    "$python" -m venv .venv
+fi
+.venv/bin/python -m pip install -q --disable-pip-version-check -r tests/python/requirements.txt
+
+echo "== pytest"
+target_dir=$(cargo metadata --format-version 1 --no-deps | .venv/bin/python -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')
+export THERMOREG_FMU_DIR="${THERMOREG_FMU_DIR:-$target_dir/fmu}"
+export THERMOREG_BIN="${THERMOREG_BIN:-$target_dir/release/thermoreg}"
+.venv/bin/python -m pytest tests/python -q -p no:cacheprovider
