@@ -8,11 +8,39 @@
 //! - [`ExactEngine::advance`] moves time forward by `h` with `t_core`, `t_amb` held and handles
 //!   every event inside; on error the engine is left exactly as it was.
 //! - The engine is `Clone + Serialize + Deserialize`, so an FMU can save, restore and
-//!   serialize it whole.
+//!   serialize it whole. A restored engine continues bit-identically (with an exact float
+//!   format: serde_json needs its `float_roundtrip` feature for that).
+//!
+//! Design (step-size invariance). Each neuron is held as a phase anchored where it began
+//! (`t_anchor`, `V_anchor`, see [`neuron`]); its next event instant is computed once, from the
+//! anchor, when the phase begins, and the voltage at any time is evaluated from the anchor.
+//! With the inputs held, anchors only move at events, so event instants are sums of the
+//! same per-input durations whatever the step boundaries: spike times and counters are
+//! bit-identical for any step size. Only the buffers and the filter are carried across step
+//! boundaries (their flow is contracting, so rounding does not accumulate). A change of input
+//! re-anchors the neurons that sense it at the current time. Every event with instant
+//! `<= time + h` is handled in the `advance` that reaches it, so an event exactly on a step
+//! boundary is handled once.
+//!
+//! Simultaneous events are taken in ascending neuron index (DESIGN.md 3.9: model B's buffer
+//! jumps do not commute); in model A a neuron's output switch toggles before its buffer
+//! switch, and the order within one instant does not change the state there.
+//!
+//! Jumps: model B counts one per spike; model A counts every switch toggle, so a spike is four
+//! jumps (S_out on, S_b on at V_on; S_out off, S_b off at V_off).
 
 use serde::{Deserialize, Serialize};
 
+use crate::circuit::{buffer, WARM};
 use crate::params::{ParamError, RegulatorParams, SpikeModel};
+
+pub mod closed_form;
+mod derived;
+pub mod neuron;
+
+pub use derived::HeldInputs;
+use derived::{buffer_of, neuron_present, phase_from_state, Derived};
+pub use neuron::{NeuronMode, NeuronPhase};
 
 /// Continuous and discrete state of the regulator (paper eq. x without T, plus the switches).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -77,37 +105,82 @@ pub enum EngineError {
     NonFiniteInput { name: &'static str, value: f64 },
     #[error("step size {0} is negative or not finite")]
     BadStep(f64),
+    /// A neuron's inter-event time is below the resolution of the time axis, so the event
+    /// loop could not advance (Zeno-like parameters or an enormous time).
+    #[error(
+        "neuron {neuron} would fire every {interval} s, below the time resolution at this time"
+    )]
+    EventRateTooHigh { neuron: usize, interval: f64 },
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ExactEngine {
     params: RegulatorParams,
     model: SpikeModel,
+    /// The state at `time`; the neuron voltages are re-evaluated from `phases` after each
+    /// `advance`.
     state: RegulatorState,
     time: f64,
     stats: SpikeStats,
     /// Jumps of the hybrid model taken so far (model A: switch toggles; model B: spikes).
     jumps: u64,
+    /// Each neuron's phase, the authoritative neuron state while the inputs are held.
+    phases: [NeuronPhase; 4],
+    /// The inputs the phases were anchored for; `None` after a (re)start from a plain state:
+    /// the next `advance` anchors the phases at `time` from `state`.
+    phase_inputs: Option<HeldInputs>,
+    /// Derived quantities for `phase_inputs`, rebuilt when absent (after a restore).
+    #[serde(skip)]
+    derived: Option<Derived>,
 }
 
 impl ExactEngine {
     pub fn new(params: RegulatorParams, model: SpikeModel) -> Result<Self, ParamError> {
         params.validate()?;
+        let state = RegulatorState::initial(&params);
         Ok(Self {
-            state: RegulatorState::initial(&params),
+            phases: std::array::from_fn(|i| phase_from_state(&params, model, &state, i, 0.0)),
+            state,
             params,
             model,
             time: 0.0,
             stats: SpikeStats::default(),
             jumps: 0,
+            phase_inputs: None,
+            derived: None,
         })
     }
 
     /// Starts at time `t0` from `state` (used by the FMU's initialization and by tests).
     pub fn with_state(mut self, t0: f64, state: RegulatorState) -> Self {
+        self.set_state(t0, state);
+        self
+    }
+
+    /// Restarts at time `t0` from `state`, keeping the counters. The phases are anchored at
+    /// `t0` by the next `advance`. In model B the switches are ignored (always off); in model
+    /// A a neuron with `s_out` on is discharging, and a buffer switch that contradicts its
+    /// neuron's output (paper: jump set D_i,b) toggles at once, counted as a jump.
+    pub fn set_state(&mut self, t0: f64, state: RegulatorState) {
         self.time = t0;
         self.state = state;
-        self
+        self.phase_inputs = None;
+        self.derived = None;
+    }
+
+    /// Sets the feedforward gain K (tunable in the FMU); the neurons are unaffected.
+    pub fn set_k(&mut self, k: f64) -> Result<(), EngineError> {
+        if !k.is_finite() {
+            return Err(EngineError::NonFiniteInput {
+                name: "K",
+                value: k,
+            });
+        }
+        self.params.k = k;
+        if let Some(d) = self.derived.as_mut() {
+            d.weight[1] = if self.params.feedforward { k } else { 0.0 };
+        }
+        Ok(())
     }
 
     pub fn params(&self) -> &RegulatorParams {
@@ -128,19 +201,345 @@ impl ExactEngine {
     pub fn jumps(&self) -> u64 {
         self.jumps
     }
+    /// Each neuron's current phase (mode and anchor).
+    pub fn phases(&self) -> &[NeuronPhase; 4] {
+        &self.phases
+    }
 
     pub fn outputs(&self) -> RegulatorOutputs {
         let p = &self.params;
-        let u_fb = crate::circuit::buffer::control(p, self.state.v_fb);
-        let u_ff = if p.feedforward { crate::circuit::buffer::control(p, self.state.v_ff) } else { 0.0 };
+        let u_fb = buffer::control(p, self.state.v_fb);
+        let u_ff = if p.feedforward {
+            buffer::control(p, self.state.v_ff)
+        } else {
+            0.0
+        };
         let u = u_fb + if p.feedforward { p.k * u_ff } else { 0.0 };
-        RegulatorOutputs { u_fb, u_ff, u, v_out: crate::circuit::amplifier::v_out(p, self.state.v_lp) }
+        RegulatorOutputs {
+            u_fb,
+            u_ff,
+            u,
+            v_out: crate::circuit::amplifier::v_out(p, self.state.v_lp),
+        }
     }
 
     /// Advances by `h >= 0` seconds with the inputs held; every event inside is located in
     /// closed form. Returns the number of jumps taken in this call.
     pub fn advance(&mut self, t_core: f64, t_amb: f64, h: f64) -> Result<u64, EngineError> {
-        let _ = (t_core, t_amb, h);
-        unimplemented!("exact engine: being written")
+        if !(h.is_finite() && h >= 0.0) {
+            return Err(EngineError::BadStep(h));
+        }
+        let t_end = self.time + h;
+        if !t_end.is_finite() {
+            return Err(EngineError::BadStep(h));
+        }
+        self.advance_to(t_core, t_amb, t_end)
     }
+
+    /// Advances to the absolute time `t_end >= time()` with the inputs held. A master that
+    /// knows its communication points (`t_n = t_0 + n dt`) should prefer this to
+    /// [`advance`](Self::advance): time then does not drift by the rounding of `time + h`.
+    pub fn advance_to(&mut self, t_core: f64, t_amb: f64, t_end: f64) -> Result<u64, EngineError> {
+        check_input("T_core", t_core)?;
+        check_input("T_amb", t_amb)?;
+        if !(t_end.is_finite() && t_end >= self.time) {
+            return Err(EngineError::BadStep(t_end - self.time));
+        }
+        let jumps_before = self.jumps;
+        self.prepare(HeldInputs { t_core, t_amb }, t_end)?;
+        match self.model {
+            SpikeModel::B => self.run_b(t_end),
+            SpikeModel::A => self.run_a(t_end),
+        }
+        Ok(self.jumps - jumps_before)
+    }
+
+    /// The instant of the next event if the inputs were held at `(t_core, t_amb)` from now on
+    /// (infinite if none); the engine is not changed.
+    pub fn next_event_time(&self, t_core: f64, t_amb: f64) -> Result<f64, EngineError> {
+        check_input("T_core", t_core)?;
+        check_input("T_amb", t_amb)?;
+        let mut probe = self.clone();
+        probe.prepare(HeldInputs { t_core, t_amb }, self.time)?;
+        Ok(probe.derived.as_ref().map_or(f64::INFINITY, |d| {
+            d.t_event.iter().copied().fold(f64::INFINITY, f64::min)
+        }))
+    }
+
+    /// Brings `phases` and `derived` in line with `inputs`, checking that the event loop can
+    /// reach `t_end`. On error nothing observable has changed (at most `derived` was rebuilt
+    /// for the old inputs, which gives the same bits).
+    fn prepare(&mut self, inputs: HeldInputs, t_end: f64) -> Result<(), EngineError> {
+        let p = self.params;
+        match self.phase_inputs {
+            Some(old) => {
+                if self.derived.as_ref().map_or(true, |d| d.inputs != old) {
+                    self.derived = Some(Derived::new(&p, old, &self.phases, &self.state));
+                }
+                let Some(d) = self.derived.as_ref() else {
+                    unreachable!("derived was just built")
+                };
+                // Re-anchor only the neurons whose sensed input changed (bitwise).
+                let changed: [bool; 4] = std::array::from_fn(|i| {
+                    neuron_present(&p, i) && old.sensed(i).to_bits() != inputs.sensed(i).to_bits()
+                });
+                if changed.iter().any(|&c| c) {
+                    let mut phases = self.phases;
+                    for i in 0..4 {
+                        if changed[i] {
+                            let v = neuron::voltage(&phases[i], &d.rates[i], self.time);
+                            phases[i] = NeuronPhase {
+                                t_anchor: self.time,
+                                v_anchor: v,
+                                ..phases[i]
+                            };
+                        }
+                    }
+                    let cand = Derived::new(&p, inputs, &phases, &self.state);
+                    self.check_event_rate(&cand, t_end)?;
+                    self.phases = phases;
+                    self.derived = Some(cand);
+                    self.phase_inputs = Some(inputs);
+                } else {
+                    self.check_event_rate(d, t_end)?;
+                }
+            }
+            None => {
+                let mut state = self.state;
+                let mut fixups = 0;
+                match self.model {
+                    SpikeModel::B => {
+                        state.s_out = [false; 4];
+                        state.s_b = [false; 4];
+                    }
+                    SpikeModel::A => {
+                        for i in (0..4).filter(|&i| neuron_present(&p, i)) {
+                            let v_out = if state.s_out[i] { state.v[i] } else { 0.0 };
+                            if toggle_buffer_switch(&mut state.s_b[i], v_out, p.v_switch) {
+                                fixups += 1;
+                            }
+                        }
+                    }
+                }
+                let phases =
+                    std::array::from_fn(|i| phase_from_state(&p, self.model, &state, i, self.time));
+                let cand = Derived::new(&p, inputs, &phases, &state);
+                self.check_event_rate(&cand, t_end)?;
+                self.state = state;
+                self.jumps += fixups;
+                self.phases = phases;
+                self.derived = Some(cand);
+                self.phase_inputs = Some(inputs);
+            }
+        }
+        Ok(())
+    }
+
+    /// Refuses an advance whose events could not move time forward: `t + interval == t`
+    /// somewhere on `[time, t_end]` would make the event loop spin in place.
+    fn check_event_rate(&self, d: &Derived, t_end: f64) -> Result<(), EngineError> {
+        let m = self.time.abs().max(t_end.abs());
+        for i in (0..4).filter(|&i| neuron_present(&self.params, i)) {
+            let interval = d.min_cycle(self.model, i);
+            if !(m + interval > m) {
+                return Err(EngineError::EventRateTooHigh {
+                    neuron: i + 1,
+                    interval,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Model B's event loop: flow in closed form to the next spike, apply the jump map
+    /// G_i (V_i = V_off, buffer jump V_b), repeat; then flow to `t_end`.
+    fn run_b(&mut self, t_end: f64) {
+        let Some(d) = self.derived.as_mut() else {
+            return;
+        };
+        let p = &self.params;
+        let v_off = p.v_off;
+        let mut v = [self.state.v_fb, self.state.v_ff];
+        let mut v_lp = self.state.v_lp;
+        let mut t_flow = self.time;
+        loop {
+            let (k, tk) = earliest(&d.t_event);
+            if !(tk <= t_end) {
+                break;
+            }
+            if tk > t_flow {
+                closed_form::flow(
+                    &mut v,
+                    &mut v_lp,
+                    &d.coef,
+                    &d.weight,
+                    &d.present,
+                    &d.lp,
+                    d.half_va,
+                    tk - t_flow,
+                );
+                t_flow = tk;
+            }
+            record_spike(&mut self.stats, k, tk);
+            self.jumps += 1;
+            self.phases[k] = NeuronPhase {
+                mode: NeuronMode::Charging,
+                t_anchor: tk,
+                v_anchor: v_off,
+            };
+            d.t_event[k] = tk + d.rates[k].charge_from_off;
+            let j = buffer_of(k);
+            v[j] = buffer::jump_b(p, v[j], d.jump_ratio[k], WARM[k]);
+        }
+        if t_end > t_flow {
+            closed_form::flow(
+                &mut v,
+                &mut v_lp,
+                &d.coef,
+                &d.weight,
+                &d.present,
+                &d.lp,
+                d.half_va,
+                t_end - t_flow,
+            );
+        }
+        self.state.v_fb = v[0];
+        self.state.v_ff = v[1];
+        self.state.v_lp = v_lp;
+        self.finish(t_end);
+    }
+
+    /// Model A's event loop: S_out on when V_i reaches V_on (and S_b on with it, V_out = V_on
+    /// being above the switch threshold), S_out off when the discharge reaches V_off (and
+    /// S_b off with it, V_out = 0). The buffers switch between their affine flows.
+    fn run_a(&mut self, t_end: f64) {
+        let Some(d) = self.derived.as_mut() else {
+            return;
+        };
+        let p = &self.params;
+        let mut v = [self.state.v_fb, self.state.v_ff];
+        let mut v_lp = self.state.v_lp;
+        let mut t_flow = self.time;
+        loop {
+            let (k, tk) = earliest(&d.t_event);
+            if !(tk <= t_end) {
+                break;
+            }
+            if tk > t_flow {
+                closed_form::flow(
+                    &mut v,
+                    &mut v_lp,
+                    &d.coef,
+                    &d.weight,
+                    &d.present,
+                    &d.lp,
+                    d.half_va,
+                    tk - t_flow,
+                );
+                t_flow = tk;
+            }
+            let ph = self.phases[k];
+            let (mode, v_event, s_out, v_out) = match ph.mode {
+                NeuronMode::Charging => {
+                    // The spike instant: V_i reaches V_on (or starts above it).
+                    record_spike(&mut self.stats, k, tk);
+                    let v_event = ph.v_anchor.max(p.v_on);
+                    (NeuronMode::Discharging, v_event, true, v_event)
+                }
+                NeuronMode::Discharging => {
+                    (NeuronMode::Charging, ph.v_anchor.min(p.v_off), false, 0.0)
+                }
+                NeuronMode::Absent => {
+                    d.t_event[k] = f64::INFINITY;
+                    continue;
+                }
+            };
+            self.state.s_out[k] = s_out;
+            self.jumps += 1;
+            if toggle_buffer_switch(&mut self.state.s_b[k], v_out, p.v_switch) {
+                self.jumps += 1;
+                d.update_coef(&self.state, buffer_of(k));
+            }
+            self.phases[k] = NeuronPhase {
+                mode,
+                t_anchor: tk,
+                v_anchor: v_event,
+            };
+            d.t_event[k] = neuron::phase_end(&self.phases[k], &d.rates[k], p.v_on, p.v_off);
+        }
+        if t_end > t_flow {
+            closed_form::flow(
+                &mut v,
+                &mut v_lp,
+                &d.coef,
+                &d.weight,
+                &d.present,
+                &d.lp,
+                d.half_va,
+                t_end - t_flow,
+            );
+        }
+        self.state.v_fb = v[0];
+        self.state.v_ff = v[1];
+        self.state.v_lp = v_lp;
+        self.finish(t_end);
+    }
+
+    /// Sets the time and evaluates the neuron voltages there from their phases.
+    fn finish(&mut self, t_end: f64) {
+        self.time = t_end;
+        if let Some(d) = self.derived.as_ref() {
+            for i in 0..4 {
+                if self.phases[i].mode != NeuronMode::Absent {
+                    self.state.v[i] = neuron::voltage(&self.phases[i], &d.rates[i], t_end);
+                }
+            }
+        }
+    }
+}
+
+fn check_input(name: &'static str, value: f64) -> Result<(), EngineError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(EngineError::NonFiniteInput { name, value })
+    }
+}
+
+/// The neuron with the earliest event; ties go to the lowest index (the documented order).
+#[inline]
+fn earliest(t_event: &[f64; 4]) -> (usize, f64) {
+    let mut k = 0;
+    let mut tk = t_event[0];
+    for (i, &t) in t_event.iter().enumerate().skip(1) {
+        if t < tk {
+            k = i;
+            tk = t;
+        }
+    }
+    (k, tk)
+}
+
+/// Model A's buffer input switch (paper: jump set D_i,b): on once V_i,out >= threshold, off
+/// once V_i,out <= threshold. Returns whether it toggled.
+#[inline]
+fn toggle_buffer_switch(s_b: &mut bool, v_out: f64, v_switch: f64) -> bool {
+    let toggle = if *s_b {
+        v_out <= v_switch
+    } else {
+        v_out >= v_switch
+    };
+    if toggle {
+        *s_b = !*s_b;
+    }
+    toggle
+}
+
+#[inline]
+fn record_spike(stats: &mut SpikeStats, k: usize, t: f64) {
+    if let Some(prev) = stats.last_spike[k] {
+        stats.last_interval[k] = Some(t - prev);
+    }
+    stats.last_spike[k] = Some(t);
+    stats.count[k] += 1;
 }

@@ -1,0 +1,137 @@
+//! Quantities the engine derives from the parameters and the held inputs. They are never
+//! serialized: each is a deterministic function of what is (parameters, inputs, phases,
+//! switches), so recomputing them after a restore gives the same bits and the run continues
+//! bit-identically.
+
+use super::closed_form::{Affine, LowPass};
+use super::neuron::{phase_end, NeuronMode, NeuronPhase, NeuronRates};
+use super::RegulatorState;
+use crate::circuit::{self, buffer, lowpass};
+use crate::params::{RegulatorParams, SpikeModel};
+
+/// The inputs held over an `advance`, T and T_amb (degC).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct HeldInputs {
+    pub t_core: f64,
+    pub t_amb: f64,
+}
+
+impl HeldInputs {
+    /// The input neuron `i` senses (neurons 1, 2: T; 3, 4: T_amb).
+    pub fn sensed(&self, i: usize) -> f64 {
+        if circuit::SENSES_AMBIENT[i] {
+            self.t_amb
+        } else {
+            self.t_core
+        }
+    }
+}
+
+/// Index into a buffer's coefficient table: bit 0 = warm switch, bit 1 = cold switch.
+pub fn switch_index(s_warm: bool, s_cold: bool) -> usize {
+    usize::from(s_warm) | (usize::from(s_cold) << 1)
+}
+
+/// The buffer neuron `i` feeds: 0 (feedback) for neurons 1, 2, 1 (feedforward) for 3, 4.
+pub fn buffer_of(i: usize) -> usize {
+    i / 2
+}
+
+/// Whether neuron `i` is part of the circuit.
+pub fn neuron_present(p: &RegulatorParams, i: usize) -> bool {
+    p.feedforward || !circuit::SENSES_AMBIENT[i]
+}
+
+#[derive(Debug, Clone)]
+pub struct Derived {
+    /// The inputs `rates` were computed for.
+    pub inputs: HeldInputs,
+    pub rates: [NeuronRates; 4],
+    /// Next event instant of each neuron (infinite: none), kept current by the event loop.
+    pub t_event: [f64; 4],
+    /// Model B's jump ratio of neuron i on its own buffer.
+    pub jump_ratio: [f64; 4],
+    /// Affine coefficients of buffer j for each switch combination ([`switch_index`]).
+    pub table: [[Affine; 4]; 2],
+    /// Current coefficients of each buffer (from the switches S_b).
+    pub coef: [Affine; 2],
+    /// Weights of the buffers in `u = u_fb + K u_ff`.
+    pub weight: [f64; 2],
+    /// Whether each buffer exists (the feedforward one only with feedforward).
+    pub present: [bool; 2],
+    pub lp: LowPass,
+    pub half_va: f64,
+}
+
+impl Derived {
+    pub fn new(
+        p: &RegulatorParams,
+        inputs: HeldInputs,
+        phases: &[NeuronPhase; 4],
+        state: &RegulatorState,
+    ) -> Self {
+        let i_fet = circuit::charge_currents(p, inputs.t_core, inputs.t_amb);
+        let rates = std::array::from_fn(|i| NeuronRates::new(p, i, i_fet[i]));
+        let t_event = std::array::from_fn(|i| phase_end(&phases[i], &rates[i], p.v_on, p.v_off));
+        let jump_ratio = std::array::from_fn(|i| buffer::jump_ratio(p, i, buffer_of(i)));
+        let table = std::array::from_fn(|j| {
+            std::array::from_fn(|k| {
+                let (lambda, v_eq) = buffer::affine(p, j, k & 1 != 0, k & 2 != 0);
+                Affine { lambda, v_eq }
+            })
+        });
+        let (lambda, b) = lowpass::coefficients(p);
+        let mut d = Self {
+            inputs,
+            rates,
+            t_event,
+            jump_ratio,
+            table,
+            coef: [table[0][0], table[1][0]],
+            weight: [1.0, if p.feedforward { p.k } else { 0.0 }],
+            present: [true, p.feedforward],
+            lp: LowPass { lambda, b },
+            half_va: 0.5 * p.v_a,
+        };
+        for j in 0..2 {
+            d.update_coef(state, j);
+        }
+        d
+    }
+
+    /// Re-reads buffer j's coefficients from the switches S_b of its warm and cold neuron.
+    pub fn update_coef(&mut self, state: &RegulatorState, j: usize) {
+        self.coef[j] = self.table[j][switch_index(state.s_b[2 * j], state.s_b[2 * j + 1])];
+    }
+
+    /// Shortest time between two events of neuron `i` under these inputs.
+    pub fn min_cycle(&self, model: SpikeModel, i: usize) -> f64 {
+        let r = &self.rates[i];
+        match model {
+            SpikeModel::B => r.charge_from_off,
+            SpikeModel::A => r.charge_from_off.min(r.discharge_from_on),
+        }
+    }
+}
+
+/// The phase a neuron starts in when the engine is (re)started from a plain state.
+pub fn phase_from_state(
+    p: &RegulatorParams,
+    model: SpikeModel,
+    state: &RegulatorState,
+    i: usize,
+    t: f64,
+) -> NeuronPhase {
+    let mode = if !neuron_present(p, i) {
+        NeuronMode::Absent
+    } else if model == SpikeModel::A && state.s_out[i] {
+        NeuronMode::Discharging
+    } else {
+        NeuronMode::Charging
+    };
+    NeuronPhase {
+        mode,
+        t_anchor: t,
+        v_anchor: state.v[i],
+    }
+}

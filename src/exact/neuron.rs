@@ -1,0 +1,130 @@
+//! One neuron's phase in closed form (eq. neuron with the charge current held).
+//!
+//! A phase is anchored at the instant it began (or at the last change of inputs): the anchor
+//! time and voltage determine the voltage at any later time and the instant of the phase's
+//! end, without reference to the step boundaries at which the engine happens to look. This is
+//! what makes spike times independent of the communication step size.
+
+use serde::{Deserialize, Serialize};
+
+/// What a neuron is doing between events.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum NeuronMode {
+    /// Not part of the circuit (neurons 3, 4 without feedforward): no events, V frozen.
+    Absent,
+    /// Output switch off: `V(t) = V_anchor + (I_FET / C_i)(t - t_anchor)`, linear; the phase
+    /// ends when V reaches V_on.
+    Charging,
+    /// Model A only, output switch on: `V(t) = V_inf + (V_anchor - V_inf) e^{-(t - t_anchor)/(R5 C_i)}`
+    /// with `V_inf = I_FET R5`; the phase ends when V reaches V_off (never if `V_inf >= V_off`).
+    Discharging,
+}
+
+/// A neuron's phase: its mode and the anchor from which the closed form is evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NeuronPhase {
+    pub mode: NeuronMode,
+    /// Time (s) at which the phase began or was last re-anchored.
+    pub t_anchor: f64,
+    /// Capacitor voltage (V) at `t_anchor`.
+    pub v_anchor: f64,
+}
+
+/// The held-input closed-form constants of one neuron.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NeuronRates {
+    /// Charging slope `I_FET / C_i` (V/s).
+    pub slope: f64,
+    /// `(V_on - V_off) / slope`: the charge time after a reset, the same expression as
+    /// [`charge_end`] evaluates for `V_anchor = V_off`, so both give identical bits.
+    pub charge_from_off: f64,
+    /// Discharge target `V_inf = I_FET R5` (V).
+    pub v_inf: f64,
+    /// Discharge time constant `R5 C_i` (s).
+    pub tau: f64,
+    /// Discharge time from V_on to V_off (s), infinite if the discharge never ends.
+    pub discharge_from_on: f64,
+}
+
+impl NeuronRates {
+    pub fn new(p: &crate::params::RegulatorParams, i: usize, i_fet: f64) -> Self {
+        let slope = crate::circuit::neuron::charge_slope(p, i, i_fet);
+        let (v_inf, tau) = crate::circuit::neuron::discharge_target(p, i, i_fet);
+        let mut rates = Self {
+            slope,
+            charge_from_off: f64::INFINITY,
+            v_inf,
+            tau,
+            discharge_from_on: f64::INFINITY,
+        };
+        rates.charge_from_off = charge_duration(&rates, p.v_off, p.v_on);
+        rates.discharge_from_on = discharge_duration(&rates, p.v_on, p.v_off);
+        rates
+    }
+}
+
+/// Time to charge from `v` to `v_on` (0 if already there; infinite without a charge current).
+fn charge_duration(r: &NeuronRates, v: f64, v_on: f64) -> f64 {
+    if v >= v_on {
+        0.0
+    } else if r.slope > 0.0 && r.slope.is_finite() {
+        (v_on - v) / r.slope
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Time to discharge from `v` to `v_off` along eq. neuron with S_out = 1:
+/// `R5 C_i ln((v - V_inf) / (V_off - V_inf))` (cf. [`crate::circuit::neuron::discharge_time_a`]);
+/// 0 if already at or below V_off, infinite if `V_inf >= V_off` (the MOSFET current holds the
+/// capacitor above V_off).
+fn discharge_duration(r: &NeuronRates, v: f64, v_off: f64) -> f64 {
+    if v <= v_off {
+        0.0
+    } else if r.v_inf >= v_off {
+        f64::INFINITY
+    } else {
+        r.tau * ((v - r.v_inf) / (v_off - r.v_inf)).ln()
+    }
+}
+
+/// Instant the phase ends (the neuron's next event), infinite if never.
+#[inline]
+pub fn phase_end(ph: &NeuronPhase, r: &NeuronRates, v_on: f64, v_off: f64) -> f64 {
+    match ph.mode {
+        NeuronMode::Absent => f64::INFINITY,
+        NeuronMode::Charging => {
+            // Fast path, bit-identical to the general expression for V_anchor = V_off.
+            let d = if ph.v_anchor == v_off {
+                r.charge_from_off
+            } else {
+                charge_duration(r, ph.v_anchor, v_on)
+            };
+            ph.t_anchor + d
+        }
+        NeuronMode::Discharging => {
+            let d = if ph.v_anchor == v_on {
+                r.discharge_from_on
+            } else {
+                discharge_duration(r, ph.v_anchor, v_off)
+            };
+            ph.t_anchor + d
+        }
+    }
+}
+
+/// Capacitor voltage at time `t >= t_anchor` (eq. neuron in closed form).
+pub fn voltage(ph: &NeuronPhase, r: &NeuronRates, t: f64) -> f64 {
+    let dt = t - ph.t_anchor;
+    match ph.mode {
+        NeuronMode::Absent => ph.v_anchor,
+        NeuronMode::Charging => {
+            if r.slope.is_finite() {
+                ph.v_anchor + r.slope * dt
+            } else {
+                ph.v_anchor
+            }
+        }
+        NeuronMode::Discharging => r.v_inf + (ph.v_anchor - r.v_inf) * (-dt / r.tau).exp(),
+    }
+}
