@@ -1,1 +1,216 @@
-//! placeholder
+//! Import of FMI 2.0 Co-Simulation FMUs made by any tool, through their published interface
+//! only: the zip archive, `modelDescription.xml` and the C symbols of
+//! `binaries/linux64/<modelIdentifier>.so`.
+//!
+//! ```no_run
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let fmu = fmi2_import::Fmu::open("target/fmu/ThermalPlant.fmu".as_ref())?;
+//! let t = fmu.model_description().variable("T").ok_or("no T")?.value_reference;
+//! let mut plant = fmu.instantiate("plant", false)?;
+//! plant.setup_experiment(None, 0.0, Some(1.0))?;
+//! plant.enter_initialization_mode()?;
+//! plant.exit_initialization_mode()?;
+//! plant.do_step(0.0, 0.001, true)?;
+//! let mut value = [0.0];
+//! plant.get_real(&[t], &mut value)?;
+//! # Ok(()) }
+//! ```
+//!
+//! Layers: `archive` (safe unzip) and `model_description` (XML) are safe Rust; `ffi` holds
+//! every unsafe line (library loading, callbacks, calls). The logger callback of FMI is a C
+//! variadic function, which stable Rust cannot define; it lives in `csrc/logger.c`, compiled
+//! by the `cc` crate, formats the message and passes it to Rust (see that file).
+
+pub mod archive;
+mod error;
+mod ffi;
+pub mod model_description;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+pub use archive::Limits;
+pub use error::{FmuError, FmuFailure, ImportError};
+pub use ffi::{FmuState, Instance, StepOutcome};
+pub use model_description::{
+    Causality, Initial, ModelDescription, ScalarVariable, Value, Variability, VariableType,
+};
+
+/// How many log messages each instance keeps for error reports.
+pub const LOG_LINES_KEPT: usize = 16;
+
+/// An opened FMU: extracted, its model description read and its binary loaded. Instances
+/// keep the binary loaded; the extraction directory is removed when the `Fmu` is dropped, so
+/// it must outlive its instances (the master keeps both together).
+pub struct Fmu {
+    label: String,
+    root: PathBuf,
+    model_description: ModelDescription,
+    binary: Arc<ffi::Binary>,
+    _extracted: Option<tempfile::TempDir>,
+}
+
+impl std::fmt::Debug for Fmu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Fmu")
+            .field("label", &self.label)
+            .field("root", &self.root)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Fmu {
+    /// Opens an `.fmu` archive with the default [`Limits`].
+    pub fn open(path: &Path) -> Result<Fmu, ImportError> {
+        Self::open_with_limits(path, Limits::default())
+    }
+
+    /// Extracts `path` into a private temporary directory and loads it.
+    pub fn open_with_limits(path: &Path, limits: Limits) -> Result<Fmu, ImportError> {
+        let label = file_label(path);
+        let dir = tempfile::Builder::new()
+            .prefix("fmi2-import-")
+            .tempdir()
+            .map_err(|source| ImportError::Io {
+                path: std::env::temp_dir(),
+                source,
+            })?;
+        archive::extract(path, dir.path(), &label, limits)?;
+        let root = dir.path().to_path_buf();
+        Self::load(label, root, Some(dir))
+    }
+
+    /// Loads an FMU that is already extracted into `dir`.
+    pub fn from_directory(dir: &Path) -> Result<Fmu, ImportError> {
+        let root = dir.canonicalize().map_err(|source| ImportError::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+        Self::load(file_label(dir), root, None)
+    }
+
+    fn load(
+        label: String,
+        root: PathBuf,
+        extracted: Option<tempfile::TempDir>,
+    ) -> Result<Fmu, ImportError> {
+        let xml_path = root.join("modelDescription.xml");
+        let file = format!("{label}: modelDescription.xml");
+        let bytes = std::fs::read(&xml_path).map_err(|e| ImportError::ModelDescription {
+            file: file.clone(),
+            line: None,
+            problem: format!("cannot be read ({e})"),
+        })?;
+        let xml = String::from_utf8(bytes).map_err(|e| ImportError::ModelDescription {
+            file: file.clone(),
+            line: None,
+            problem: format!("is not UTF-8 (byte {})", e.utf8_error().valid_up_to()),
+        })?;
+        let model_description = ModelDescription::parse(&xml, &file)?;
+        let binary_name = format!(
+            "binaries/linux64/{}.so",
+            model_description.co_simulation.model_identifier
+        );
+        let binary = ffi::Binary::load(&root.join(&binary_name), &label, &binary_name)?;
+        Ok(Fmu {
+            label,
+            root,
+            model_description,
+            binary: Arc::new(binary),
+            _extracted: extracted,
+        })
+    }
+
+    /// The FMU's file name, used in every message about it.
+    pub fn label(&self) -> &str {
+        &self.label
+    }
+
+    pub fn model_description(&self) -> &ModelDescription {
+        &self.model_description
+    }
+
+    /// The directory the FMU was extracted to.
+    pub fn directory(&self) -> &Path {
+        &self.root
+    }
+
+    /// The `file://` URI of the FMU's `resources` directory, percent-encoded (RFC 3986), as
+    /// `fmi2Instantiate` expects it; the same form fmpy passes.
+    pub fn resource_uri(&self) -> String {
+        file_uri(&self.root.join("resources"))
+    }
+
+    /// Whether the master may roll this FMU back: the model description declares
+    /// canGetAndSetFMUstate and the binary exports the three functions.
+    pub fn can_get_and_set_state(&self) -> bool {
+        self.model_description
+            .co_simulation
+            .can_get_and_set_fmu_state
+            && self.binary.has_fmu_state_functions()
+    }
+
+    /// Instantiates a Co-Simulation instance named `name` (not visible).
+    pub fn instantiate(&self, name: &str, logging_on: bool) -> Result<Instance, FmuError> {
+        Instance::instantiate(
+            Arc::clone(&self.binary),
+            &self.label,
+            name,
+            &self.model_description.guid,
+            &self.resource_uri(),
+            false,
+            logging_on,
+            LOG_LINES_KEPT,
+        )
+    }
+}
+
+fn file_label(path: &Path) -> String {
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| path.display().to_string())
+}
+
+/// `file:///...` for an absolute path; every byte outside RFC 3986's unreserved set and `/`
+/// is percent-encoded.
+pub fn file_uri(path: &Path) -> String {
+    use std::os::unix::ffi::OsStrExt;
+    let mut uri = String::from("file://");
+    for &byte in path.as_os_str().as_bytes() {
+        if byte.is_ascii_alphanumeric() || matches!(byte, b'/' | b'-' | b'.' | b'_' | b'~') {
+            uri.push(byte as char);
+        } else {
+            uri.push_str(&format!("%{byte:02X}"));
+        }
+    }
+    uri
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn file_uri_percent_encodes_spaces_and_non_ascii() {
+        assert_eq!(
+            file_uri(Path::new("/tmp/a b/ü/resources")),
+            "file:///tmp/a%20b/%C3%BC/resources"
+        );
+    }
+
+    #[test]
+    fn entry_names_that_escape_are_refused() {
+        use archive::checked_entry_path as check;
+        assert!(check("../evil.so").unwrap_err().contains("'..'"));
+        assert!(check("a/../../evil").unwrap_err().contains("'..'"));
+        assert!(check("/etc/passwd").unwrap_err().contains("absolute"));
+        assert!(check("C:/x").unwrap_err().contains("drive letter"));
+        assert!(check("binaries\\win64\\x.dll")
+            .unwrap_err()
+            .contains("backslash"));
+        assert_eq!(
+            check("./binaries/linux64/x.so").unwrap(),
+            PathBuf::from("binaries/linux64/x.so")
+        );
+    }
+}

@@ -1,0 +1,850 @@
+//! Every `unsafe` line of the import side: loading the FMU's shared library, resolving its
+//! functions, the callbacks handed to it, and the calls into it. Everything outside this
+//! module is safe Rust.
+//!
+//! Status codes are received as `c_int`, not as the `fmi2Status` enum of the `fmi2` crate: a
+//! foreign FMU that returns a value outside the six the standard defines would otherwise
+//! produce an invalid Rust enum, which is undefined behaviour. They are converted with
+//! `fmi2Status::from_raw`.
+
+use std::collections::VecDeque;
+use std::ffi::{CStr, CString};
+use std::os::raw::{c_char, c_int, c_void};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::Path;
+use std::ptr;
+use std::sync::{Arc, Mutex};
+
+use fmi2::{
+    fmi2Boolean, fmi2CallbackFunctions, fmi2Component, fmi2ComponentEnvironment, fmi2FMUstate,
+    fmi2Integer, fmi2Real, fmi2Status, fmi2StatusKind, fmi2String, fmi2Type, fmi2ValueReference,
+};
+use libloading::Library;
+
+use crate::error::{FmuError, FmuFailure, ImportError};
+
+type Status = c_int;
+type Vr = *const fmi2ValueReference;
+
+type InstantiateFn = unsafe extern "C" fn(
+    fmi2String,
+    fmi2Type,
+    fmi2String,
+    fmi2String,
+    *const fmi2CallbackFunctions,
+    fmi2Boolean,
+    fmi2Boolean,
+) -> fmi2Component;
+type FreeInstanceFn = unsafe extern "C" fn(fmi2Component);
+type SetupExperimentFn = unsafe extern "C" fn(
+    fmi2Component,
+    fmi2Boolean,
+    fmi2Real,
+    fmi2Real,
+    fmi2Boolean,
+    fmi2Real,
+) -> Status;
+type ComponentFn = unsafe extern "C" fn(fmi2Component) -> Status;
+type GetRealFn = unsafe extern "C" fn(fmi2Component, Vr, usize, *mut fmi2Real) -> Status;
+type GetIntegerFn = unsafe extern "C" fn(fmi2Component, Vr, usize, *mut fmi2Integer) -> Status;
+type GetBooleanFn = unsafe extern "C" fn(fmi2Component, Vr, usize, *mut fmi2Boolean) -> Status;
+type GetStringFn = unsafe extern "C" fn(fmi2Component, Vr, usize, *mut fmi2String) -> Status;
+type SetRealFn = unsafe extern "C" fn(fmi2Component, Vr, usize, *const fmi2Real) -> Status;
+type SetIntegerFn = unsafe extern "C" fn(fmi2Component, Vr, usize, *const fmi2Integer) -> Status;
+type SetBooleanFn = unsafe extern "C" fn(fmi2Component, Vr, usize, *const fmi2Boolean) -> Status;
+type SetStringFn = unsafe extern "C" fn(fmi2Component, Vr, usize, *const fmi2String) -> Status;
+type DoStepFn = unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> Status;
+type GetStateFn = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> Status;
+type SetStateFn = unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> Status;
+type SerializedSizeFn = unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> Status;
+type SerializeFn = unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut c_char, usize) -> Status;
+type GetRealStatusFn = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Real) -> Status;
+
+extern "C" {
+    /// csrc/logger.c: the variadic logger, which formats and calls `log_sink`.
+    fn fmi2_import_logger(
+        environment: fmi2ComponentEnvironment,
+        instance_name: fmi2String,
+        status: fmi2Status,
+        category: fmi2String,
+        message: fmi2String,
+        ...
+    );
+    fn calloc(count: usize, size: usize) -> *mut c_void;
+    fn free(pointer: *mut c_void);
+}
+
+/// The functions of one loaded binary. Required ones are plain pointers; those only some
+/// FMUs implement (`canGetAndSetFMUstate`, `canSerializeFMUstate`) are options.
+struct Functions {
+    instantiate: InstantiateFn,
+    free_instance: FreeInstanceFn,
+    setup_experiment: SetupExperimentFn,
+    enter_initialization_mode: ComponentFn,
+    exit_initialization_mode: ComponentFn,
+    terminate: ComponentFn,
+    get_real: GetRealFn,
+    get_integer: GetIntegerFn,
+    get_boolean: GetBooleanFn,
+    get_string: GetStringFn,
+    set_real: SetRealFn,
+    set_integer: SetIntegerFn,
+    set_boolean: SetBooleanFn,
+    set_string: SetStringFn,
+    do_step: DoStepFn,
+    get_fmu_state: Option<GetStateFn>,
+    set_fmu_state: Option<SetStateFn>,
+    free_fmu_state: Option<GetStateFn>,
+    serialized_fmu_state_size: Option<SerializedSizeFn>,
+    serialize_fmu_state: Option<SerializeFn>,
+    get_real_status: Option<GetRealStatusFn>,
+}
+
+/// A loaded FMU binary. The library stays loaded as long as any instance of it lives.
+pub(crate) struct Binary {
+    functions: Functions,
+    // Declared last so the function pointers above never outlive it.
+    _library: Library,
+}
+
+impl Binary {
+    /// Loads `path` and resolves the functions; `fmu` and `binary` name them in errors.
+    pub(crate) fn load(path: &Path, fmu: &str, binary: &str) -> Result<Binary, ImportError> {
+        if !path.is_file() {
+            return Err(ImportError::MissingBinary {
+                fmu: fmu.into(),
+                binary: binary.into(),
+            });
+        }
+        // SAFETY: loading a library runs its initialisers; that is the contract of importing
+        // an FMU. The library is loaded with RTLD_LOCAL (libloading's default), so the fmi2*
+        // symbols of several FMUs do not clash.
+        let library = unsafe { Library::new(path) }.map_err(|e| ImportError::Load {
+            fmu: fmu.into(),
+            binary: binary.into(),
+            reason: e.to_string(),
+        })?;
+        let mut missing = Vec::new();
+        // SAFETY (both macros): the symbol names are those of the FMI 2.0 standard and the
+        // pointer types match fmi2FunctionTypes.h (statuses as c_int, see the module doc).
+        macro_rules! required {
+            ($name:literal) => {
+                match unsafe { library.get::<*const c_void>(concat!($name, "\0").as_bytes()) } {
+                    Ok(symbol) if !symbol.is_null() => {
+                        Some(unsafe { std::mem::transmute_copy(&*symbol) })
+                    }
+                    _ => {
+                        missing.push($name.to_string());
+                        None
+                    }
+                }
+            };
+        }
+        macro_rules! optional {
+            ($name:literal) => {
+                match unsafe { library.get::<*const c_void>(concat!($name, "\0").as_bytes()) } {
+                    Ok(symbol) if !symbol.is_null() => {
+                        Some(unsafe { std::mem::transmute_copy(&*symbol) })
+                    }
+                    _ => None,
+                }
+            };
+        }
+        let instantiate = required!("fmi2Instantiate");
+        let free_instance = required!("fmi2FreeInstance");
+        let setup_experiment = required!("fmi2SetupExperiment");
+        let enter_initialization_mode = required!("fmi2EnterInitializationMode");
+        let exit_initialization_mode = required!("fmi2ExitInitializationMode");
+        let terminate = required!("fmi2Terminate");
+        let get_real = required!("fmi2GetReal");
+        let get_integer = required!("fmi2GetInteger");
+        let get_boolean = required!("fmi2GetBoolean");
+        let get_string = required!("fmi2GetString");
+        let set_real = required!("fmi2SetReal");
+        let set_integer = required!("fmi2SetInteger");
+        let set_boolean = required!("fmi2SetBoolean");
+        let set_string = required!("fmi2SetString");
+        let do_step = required!("fmi2DoStep");
+        let functions = match (
+            instantiate,
+            free_instance,
+            setup_experiment,
+            enter_initialization_mode,
+            exit_initialization_mode,
+            terminate,
+            get_real,
+            get_integer,
+            get_boolean,
+            get_string,
+            set_real,
+            set_integer,
+            set_boolean,
+            set_string,
+            do_step,
+        ) {
+            (
+                Some(instantiate),
+                Some(free_instance),
+                Some(setup_experiment),
+                Some(enter_initialization_mode),
+                Some(exit_initialization_mode),
+                Some(terminate),
+                Some(get_real),
+                Some(get_integer),
+                Some(get_boolean),
+                Some(get_string),
+                Some(set_real),
+                Some(set_integer),
+                Some(set_boolean),
+                Some(set_string),
+                Some(do_step),
+            ) => Functions {
+                instantiate,
+                free_instance,
+                setup_experiment,
+                enter_initialization_mode,
+                exit_initialization_mode,
+                terminate,
+                get_real,
+                get_integer,
+                get_boolean,
+                get_string,
+                set_real,
+                set_integer,
+                set_boolean,
+                set_string,
+                do_step,
+                get_fmu_state: optional!("fmi2GetFMUstate"),
+                set_fmu_state: optional!("fmi2SetFMUstate"),
+                free_fmu_state: optional!("fmi2FreeFMUstate"),
+                serialized_fmu_state_size: optional!("fmi2SerializedFMUstateSize"),
+                serialize_fmu_state: optional!("fmi2SerializeFMUstate"),
+                get_real_status: optional!("fmi2GetRealStatus"),
+            },
+            _ => {
+                return Err(ImportError::MissingSymbol {
+                    fmu: fmu.into(),
+                    binary: binary.into(),
+                    symbols: missing,
+                })
+            }
+        };
+        Ok(Binary {
+            functions,
+            _library: library,
+        })
+    }
+
+    pub(crate) fn has_fmu_state_functions(&self) -> bool {
+        let f = &self.functions;
+        f.get_fmu_state.is_some() && f.set_fmu_state.is_some() && f.free_fmu_state.is_some()
+    }
+}
+
+/// The component environment given to `fmi2Instantiate`: the logger's sink (first, as
+/// csrc/logger.c expects) and the instance's log.
+#[repr(C)]
+struct LogEnvironment {
+    sink: unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char),
+    instance: String,
+    capacity: usize,
+    last: Mutex<VecDeque<String>>,
+}
+
+/// Receives each formatted message from csrc/logger.c: forwards it to the `log` crate with
+/// the instance name and keeps it for error reports. Never unwinds into C.
+unsafe extern "C" fn log_sink(
+    environment: *mut c_void,
+    instance_name: *const c_char,
+    status: c_int,
+    category: *const c_char,
+    message: *const c_char,
+) {
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: `environment` is the `LogEnvironment` this module passed to fmi2Instantiate
+        // (csrc/logger.c drops messages without one); it lives as long as the instance.
+        let env = unsafe { &*(environment as *const LogEnvironment) };
+        let text = |p: *const c_char| {
+            if p.is_null() {
+                String::new()
+            } else {
+                // SAFETY: the FMU passes NUL-terminated strings, as the standard requires.
+                unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+            }
+        };
+        let (name, category, message) = (text(instance_name), text(category), text(message));
+        let name = if name.is_empty() {
+            env.instance.clone()
+        } else {
+            name
+        };
+        let status = fmi2Status::from_raw(status);
+        let level = match status {
+            Some(fmi2Status::fmi2OK) | Some(fmi2Status::fmi2Pending) => log::Level::Info,
+            Some(fmi2Status::fmi2Warning) | Some(fmi2Status::fmi2Discard) => log::Level::Warn,
+            _ => log::Level::Error,
+        };
+        let status_name = status.map(fmi2Status::name).unwrap_or("invalid status");
+        log::log!(target: "fmu", level, "[{name}] {status_name} {category}: {message}");
+        if let Ok(mut last) = env.last.lock() {
+            if last.len() == env.capacity {
+                last.pop_front();
+            }
+            last.push_back(format!("[{status_name}] {category}: {message}"));
+        }
+    }));
+}
+
+unsafe extern "C" fn allocate_memory(count: usize, size: usize) -> *mut c_void {
+    // SAFETY: calloc with any arguments is sound; FMI requires zeroed memory, as calloc gives.
+    unsafe { calloc(count, size) }
+}
+
+unsafe extern "C" fn free_memory(pointer: *mut c_void) {
+    // SAFETY: the FMU frees only what allocate_memory returned (or NULL).
+    unsafe { free(pointer) }
+}
+
+/// What `fmi2DoStep` reported.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepOutcome {
+    /// fmi2OK or fmi2Warning: the FMU reached the end of the step.
+    Completed,
+    /// fmi2Discard: the FMU could not complete the step; the master may retry a shorter one.
+    Discarded,
+}
+
+/// Handle to a state saved by [`Instance::get_fmu_state`]; valid for that instance only.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FmuState(usize);
+
+/// One instance of an FMU (one `fmi2Component`). Every method maps the returned status to a
+/// `Result`: fmi2OK is `Ok`, fmi2Warning is `Ok` and logged, fmi2Discard is an error except
+/// from `do_step`, and fmi2Error/fmi2Fatal are errors carrying the FMU's last log lines.
+/// Dropping the instance frees its saved states and the instance itself.
+pub struct Instance {
+    binary: Arc<Binary>,
+    component: fmi2Component,
+    fmu: String,
+    name: String,
+    environment: Box<LogEnvironment>,
+    // fmi2Instantiate may keep these pointers for the life of the instance.
+    _callbacks: Box<fmi2CallbackFunctions>,
+    _c_strings: [CString; 3],
+    states: Vec<fmi2FMUstate>,
+    /// After fmi2Fatal no function may be called any more, not even fmi2FreeInstance.
+    fatal: bool,
+}
+
+impl Instance {
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn instantiate(
+        binary: Arc<Binary>,
+        fmu: &str,
+        instance_name: &str,
+        guid: &str,
+        resource_uri: &str,
+        visible: bool,
+        logging_on: bool,
+        log_capacity: usize,
+    ) -> Result<Instance, FmuError> {
+        let refused = |detail: String| {
+            FmuError::new(FmuFailure {
+                fmu: fmu.into(),
+                instance: instance_name.into(),
+                function: "fmi2Instantiate",
+                status: None,
+                raw_status: None,
+                detail: Some(detail),
+                last_log: Vec::new(),
+            })
+        };
+        let c_string = |s: &str, what: &str| {
+            CString::new(s).map_err(|_| refused(format!("the {what} contains a NUL byte")))
+        };
+        let c_strings = [
+            c_string(instance_name, "instance name")?,
+            c_string(guid, "GUID")?,
+            c_string(resource_uri, "resource location")?,
+        ];
+        let mut environment = Box::new(LogEnvironment {
+            sink: log_sink,
+            instance: instance_name.into(),
+            capacity: log_capacity.max(1),
+            last: Mutex::new(VecDeque::with_capacity(log_capacity.max(1))),
+        });
+        let callbacks = Box::new(fmi2CallbackFunctions {
+            logger: Some(fmi2_import_logger),
+            allocateMemory: Some(allocate_memory),
+            freeMemory: Some(free_memory),
+            stepFinished: None,
+            componentEnvironment: (&mut *environment as *mut LogEnvironment).cast(),
+        });
+        // SAFETY: all strings are NUL-terminated and, like the callbacks and the environment,
+        // owned by the returned Instance, so they outlive the component.
+        let component = unsafe {
+            (binary.functions.instantiate)(
+                c_strings[0].as_ptr(),
+                fmi2Type::fmi2CoSimulation,
+                c_strings[1].as_ptr(),
+                c_strings[2].as_ptr(),
+                &*callbacks,
+                visible as fmi2Boolean,
+                logging_on as fmi2Boolean,
+            )
+        };
+        if component.is_null() {
+            let mut error = refused("it returned NULL".into());
+            error.last_log = snapshot(&environment);
+            return Err(error);
+        }
+        Ok(Instance {
+            binary,
+            component,
+            fmu: fmu.into(),
+            name: instance_name.into(),
+            environment,
+            _callbacks: callbacks,
+            _c_strings: c_strings,
+            states: Vec::new(),
+            fatal: false,
+        })
+    }
+
+    /// The instance name given at instantiation.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The FMU's last log messages (oldest first).
+    pub fn last_log(&self) -> Vec<String> {
+        snapshot(&self.environment)
+    }
+
+    fn error(
+        &self,
+        function: &'static str,
+        raw: Option<c_int>,
+        detail: Option<String>,
+    ) -> FmuError {
+        let status = raw.and_then(fmi2Status::from_raw);
+        FmuError::new(FmuFailure {
+            fmu: self.fmu.clone(),
+            instance: self.name.clone(),
+            function,
+            status,
+            raw_status: if status.is_none() { raw } else { None },
+            detail,
+            last_log: self.last_log(),
+        })
+    }
+
+    fn usable(&self, function: &'static str) -> Result<(), FmuError> {
+        if self.fatal {
+            return Err(self.error(
+                function,
+                None,
+                Some("the FMU returned fmi2Fatal before; it may not be called again".into()),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Maps a status; `discard_ok` lets fmi2Discard through (fmi2DoStep only).
+    fn check(
+        &mut self,
+        function: &'static str,
+        raw: c_int,
+        discard_ok: bool,
+    ) -> Result<fmi2Status, FmuError> {
+        match fmi2Status::from_raw(raw) {
+            Some(fmi2Status::fmi2OK) => Ok(fmi2Status::fmi2OK),
+            Some(fmi2Status::fmi2Warning) => {
+                log::warn!(target: "fmu", "[{}] {function} returned fmi2Warning", self.name);
+                Ok(fmi2Status::fmi2Warning)
+            }
+            Some(fmi2Status::fmi2Discard) if discard_ok => Ok(fmi2Status::fmi2Discard),
+            status => {
+                if status == Some(fmi2Status::fmi2Fatal) {
+                    self.fatal = true;
+                }
+                Err(self.error(function, Some(raw), None))
+            }
+        }
+    }
+
+    fn check_lengths(
+        &self,
+        function: &'static str,
+        vrs: usize,
+        values: usize,
+    ) -> Result<(), FmuError> {
+        if vrs != values {
+            return Err(self.error(
+                function,
+                None,
+                Some(format!(
+                    "{vrs} value references but {values} values (not called)"
+                )),
+            ));
+        }
+        Ok(())
+    }
+
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start_time: f64,
+        stop_time: Option<f64>,
+    ) -> Result<(), FmuError> {
+        self.usable("fmi2SetupExperiment")?;
+        // SAFETY: a live component and plain values.
+        let raw = unsafe {
+            (self.binary.functions.setup_experiment)(
+                self.component,
+                tolerance.is_some() as fmi2Boolean,
+                tolerance.unwrap_or(0.0),
+                start_time,
+                stop_time.is_some() as fmi2Boolean,
+                stop_time.unwrap_or(0.0),
+            )
+        };
+        self.check("fmi2SetupExperiment", raw, false).map(drop)
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Result<(), FmuError> {
+        self.usable("fmi2EnterInitializationMode")?;
+        // SAFETY: a live component.
+        let raw = unsafe { (self.binary.functions.enter_initialization_mode)(self.component) };
+        self.check("fmi2EnterInitializationMode", raw, false)
+            .map(drop)
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Result<(), FmuError> {
+        self.usable("fmi2ExitInitializationMode")?;
+        // SAFETY: a live component.
+        let raw = unsafe { (self.binary.functions.exit_initialization_mode)(self.component) };
+        self.check("fmi2ExitInitializationMode", raw, false)
+            .map(drop)
+    }
+
+    pub fn terminate(&mut self) -> Result<(), FmuError> {
+        self.usable("fmi2Terminate")?;
+        // SAFETY: a live component.
+        let raw = unsafe { (self.binary.functions.terminate)(self.component) };
+        self.check("fmi2Terminate", raw, false).map(drop)
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmuError> {
+        self.usable("fmi2GetReal")?;
+        self.check_lengths("fmi2GetReal", vrs.len(), values.len())?;
+        // SAFETY: both slices have vrs.len() elements.
+        let raw = unsafe {
+            (self.binary.functions.get_real)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_mut_ptr(),
+            )
+        };
+        self.check("fmi2GetReal", raw, false).map(drop)
+    }
+
+    pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), FmuError> {
+        self.usable("fmi2GetInteger")?;
+        self.check_lengths("fmi2GetInteger", vrs.len(), values.len())?;
+        // SAFETY: both slices have vrs.len() elements.
+        let raw = unsafe {
+            (self.binary.functions.get_integer)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_mut_ptr(),
+            )
+        };
+        self.check("fmi2GetInteger", raw, false).map(drop)
+    }
+
+    /// Booleans as FMI passes them: 0 is false, anything else true.
+    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), FmuError> {
+        self.usable("fmi2GetBoolean")?;
+        self.check_lengths("fmi2GetBoolean", vrs.len(), values.len())?;
+        // SAFETY: both slices have vrs.len() elements.
+        let raw = unsafe {
+            (self.binary.functions.get_boolean)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_mut_ptr(),
+            )
+        };
+        self.check("fmi2GetBoolean", raw, false).map(drop)
+    }
+
+    pub fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>, FmuError> {
+        self.usable("fmi2GetString")?;
+        let mut pointers: Vec<fmi2String> = vec![ptr::null(); vrs.len()];
+        // SAFETY: both buffers have vrs.len() elements.
+        let raw = unsafe {
+            (self.binary.functions.get_string)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                pointers.as_mut_ptr(),
+            )
+        };
+        self.check("fmi2GetString", raw, false)?;
+        Ok(pointers
+            .into_iter()
+            .map(|p| {
+                if p.is_null() {
+                    String::new()
+                } else {
+                    // SAFETY: the FMU returns NUL-terminated strings valid until its next call.
+                    unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+                }
+            })
+            .collect())
+    }
+
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmuError> {
+        self.usable("fmi2SetReal")?;
+        self.check_lengths("fmi2SetReal", vrs.len(), values.len())?;
+        // SAFETY: both slices have vrs.len() elements.
+        let raw = unsafe {
+            (self.binary.functions.set_real)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_ptr(),
+            )
+        };
+        self.check("fmi2SetReal", raw, false).map(drop)
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmuError> {
+        self.usable("fmi2SetInteger")?;
+        self.check_lengths("fmi2SetInteger", vrs.len(), values.len())?;
+        // SAFETY: both slices have vrs.len() elements.
+        let raw = unsafe {
+            (self.binary.functions.set_integer)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_ptr(),
+            )
+        };
+        self.check("fmi2SetInteger", raw, false).map(drop)
+    }
+
+    /// Booleans as FMI passes them: 0 is false, 1 true.
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmuError> {
+        self.usable("fmi2SetBoolean")?;
+        self.check_lengths("fmi2SetBoolean", vrs.len(), values.len())?;
+        // SAFETY: both slices have vrs.len() elements.
+        let raw = unsafe {
+            (self.binary.functions.set_boolean)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_ptr(),
+            )
+        };
+        self.check("fmi2SetBoolean", raw, false).map(drop)
+    }
+
+    pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), FmuError> {
+        self.usable("fmi2SetString")?;
+        self.check_lengths("fmi2SetString", vrs.len(), values.len())?;
+        let owned = values
+            .iter()
+            .map(|v| CString::new(*v))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|_| {
+                self.error(
+                    "fmi2SetString",
+                    None,
+                    Some("a value contains a NUL byte (not called)".into()),
+                )
+            })?;
+        let pointers: Vec<fmi2String> = owned.iter().map(|s| s.as_ptr()).collect();
+        // SAFETY: both buffers have vrs.len() elements; the strings live across the call.
+        let raw = unsafe {
+            (self.binary.functions.set_string)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                pointers.as_ptr(),
+            )
+        };
+        self.check("fmi2SetString", raw, false).map(drop)
+    }
+
+    /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint)`.
+    pub fn do_step(
+        &mut self,
+        t: f64,
+        h: f64,
+        no_set_state_prior: bool,
+    ) -> Result<StepOutcome, FmuError> {
+        self.usable("fmi2DoStep")?;
+        // SAFETY: a live component and plain values.
+        let raw = unsafe {
+            (self.binary.functions.do_step)(self.component, t, h, no_set_state_prior as fmi2Boolean)
+        };
+        match self.check("fmi2DoStep", raw, true)? {
+            fmi2Status::fmi2Discard => Ok(StepOutcome::Discarded),
+            _ => Ok(StepOutcome::Completed),
+        }
+    }
+
+    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)` after a discarded step, if the FMU has it.
+    pub fn last_successful_time(&mut self) -> Option<f64> {
+        let function = self.binary.functions.get_real_status?;
+        if self.fatal {
+            return None;
+        }
+        let mut time = f64::NAN;
+        // SAFETY: a live component and a valid out pointer.
+        let raw = unsafe {
+            function(
+                self.component,
+                fmi2StatusKind::fmi2LastSuccessfulTime,
+                &mut time,
+            )
+        };
+        (raw == fmi2Status::fmi2OK as c_int && time.is_finite()).then_some(time)
+    }
+
+    /// Whether the binary exports fmi2GetFMUstate, fmi2SetFMUstate and fmi2FreeFMUstate (the
+    /// model description's canGetAndSetFMUstate must say so too before a master relies on it).
+    pub fn has_fmu_state_functions(&self) -> bool {
+        self.binary.has_fmu_state_functions()
+    }
+
+    fn state_function<T>(&self, function: &'static str, f: Option<T>) -> Result<T, FmuError> {
+        f.ok_or_else(|| self.error(function, None, Some("the binary does not export it".into())))
+    }
+
+    fn state_pointer(
+        &self,
+        function: &'static str,
+        state: FmuState,
+    ) -> Result<fmi2FMUstate, FmuError> {
+        match self.states.get(state.0) {
+            Some(&p) if !p.is_null() => Ok(p),
+            _ => Err(self.error(
+                function,
+                None,
+                Some("no such saved state of this instance".into()),
+            )),
+        }
+    }
+
+    /// Saves the current state in a new slot.
+    pub fn get_fmu_state(&mut self) -> Result<FmuState, FmuError> {
+        self.usable("fmi2GetFMUstate")?;
+        let function =
+            self.state_function("fmi2GetFMUstate", self.binary.functions.get_fmu_state)?;
+        let mut state: fmi2FMUstate = ptr::null_mut();
+        // SAFETY: a live component; a NULL state asks the FMU to allocate a new one.
+        let raw = unsafe { function(self.component, &mut state) };
+        self.check("fmi2GetFMUstate", raw, false)?;
+        let slot = self
+            .states
+            .iter()
+            .position(|p| p.is_null())
+            .unwrap_or(self.states.len());
+        if slot == self.states.len() {
+            self.states.push(state);
+        } else {
+            self.states[slot] = state;
+        }
+        Ok(FmuState(slot))
+    }
+
+    /// Overwrites a saved state with the current one; the FMU may reuse its memory, so a
+    /// master that saves every step allocates nothing after the first save.
+    pub fn update_fmu_state(&mut self, state: FmuState) -> Result<(), FmuError> {
+        self.usable("fmi2GetFMUstate")?;
+        let function =
+            self.state_function("fmi2GetFMUstate", self.binary.functions.get_fmu_state)?;
+        let mut pointer = self.state_pointer("fmi2GetFMUstate", state)?;
+        // SAFETY: a live component and a state it returned before.
+        let raw = unsafe { function(self.component, &mut pointer) };
+        self.states[state.0] = pointer;
+        self.check("fmi2GetFMUstate", raw, false).map(drop)
+    }
+
+    /// Restores a saved state.
+    pub fn set_fmu_state(&mut self, state: FmuState) -> Result<(), FmuError> {
+        self.usable("fmi2SetFMUstate")?;
+        let function =
+            self.state_function("fmi2SetFMUstate", self.binary.functions.set_fmu_state)?;
+        let pointer = self.state_pointer("fmi2SetFMUstate", state)?;
+        // SAFETY: a live component and a state it returned before.
+        let raw = unsafe { function(self.component, pointer) };
+        self.check("fmi2SetFMUstate", raw, false).map(drop)
+    }
+
+    /// Frees a saved state; its handle is invalid afterwards.
+    pub fn free_fmu_state(&mut self, state: FmuState) -> Result<(), FmuError> {
+        self.usable("fmi2FreeFMUstate")?;
+        let function =
+            self.state_function("fmi2FreeFMUstate", self.binary.functions.free_fmu_state)?;
+        let mut pointer = self.state_pointer("fmi2FreeFMUstate", state)?;
+        // SAFETY: a live component and a state it returned before, freed once.
+        let raw = unsafe { function(self.component, &mut pointer) };
+        self.states[state.0] = ptr::null_mut();
+        self.check("fmi2FreeFMUstate", raw, false).map(drop)
+    }
+
+    /// Serializes a saved state (canSerializeFMUstate).
+    pub fn serialize_fmu_state(&mut self, state: FmuState) -> Result<Vec<u8>, FmuError> {
+        self.usable("fmi2SerializeFMUstate")?;
+        let size_fn = self.state_function(
+            "fmi2SerializedFMUstateSize",
+            self.binary.functions.serialized_fmu_state_size,
+        )?;
+        let serialize = self.state_function(
+            "fmi2SerializeFMUstate",
+            self.binary.functions.serialize_fmu_state,
+        )?;
+        let pointer = self.state_pointer("fmi2SerializeFMUstate", state)?;
+        let mut size = 0usize;
+        // SAFETY: a live component, a state of it and a valid out pointer.
+        let raw = unsafe { size_fn(self.component, pointer, &mut size) };
+        self.check("fmi2SerializedFMUstateSize", raw, false)?;
+        let mut bytes = vec![0u8; size];
+        // SAFETY: the buffer holds `size` bytes, the size the FMU asked for.
+        let raw = unsafe { serialize(self.component, pointer, bytes.as_mut_ptr().cast(), size) };
+        self.check("fmi2SerializeFMUstate", raw, false)?;
+        Ok(bytes)
+    }
+}
+
+fn snapshot(environment: &LogEnvironment) -> Vec<String> {
+    environment
+        .last
+        .lock()
+        .map(|l| l.iter().cloned().collect())
+        .unwrap_or_default()
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        if self.fatal {
+            // The standard allows no call after fmi2Fatal: leak rather than crash.
+            return;
+        }
+        if let Some(free_state) = self.binary.functions.free_fmu_state {
+            for pointer in self.states.iter_mut().filter(|p| !p.is_null()) {
+                // SAFETY: a live component and a state it returned; each freed once.
+                unsafe { free_state(self.component, pointer) };
+            }
+        }
+        // SAFETY: the component is live and freed exactly once; the callbacks and the log
+        // environment it may use are dropped only after this call.
+        unsafe { (self.binary.functions.free_instance)(self.component) };
+    }
+}

@@ -1,0 +1,628 @@
+//! `modelDescription.xml` of FMI 2.0, read with quick-xml and serde.
+//!
+//! Strict where the standard requires something of a Co-Simulation FMU (the attributes
+//! `fmiVersion="2.0"`, `modelName`, `guid`; a `CoSimulation` element with a
+//! `modelIdentifier`; each `ScalarVariable` with a unique `name`, a `valueReference` and
+//! exactly one type element; valid `causality`/`variability`/`initial` values), lenient about
+//! everything else: vendor annotations, unknown elements and attributes, and the
+//! `ModelStructure` (which some exporters, pythonfmu among them, write imperfectly) are
+//! ignored, so this master is never stricter than the standard.
+//!
+//! Reading happens in three passes. A quick-xml event pass checks that the document is well
+//! formed and records the line of every `ScalarVariable`; serde then maps the document onto
+//! permissive structs (every attribute an optional string); the last pass checks and converts
+//! them, so every problem is reported with the line of the element it concerns.
+
+use std::collections::HashMap;
+
+use quick_xml::events::Event;
+use serde::Deserialize;
+
+use crate::error::ImportError;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+    Independent,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+/// The type element of a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum VariableType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+    Enumeration,
+}
+
+impl VariableType {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Real => "Real",
+            Self::Integer => "Integer",
+            Self::Boolean => "Boolean",
+            Self::String => "String",
+            Self::Enumeration => "Enumeration",
+        }
+    }
+}
+
+/// A start value, typed like its variable (Enumeration values are Integers).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(String),
+}
+
+impl Value {
+    /// Parses `text` as a value of type `ty` (FMI/XSD lexical forms: `true`/`false`/`1`/`0`
+    /// for booleans).
+    pub fn parse(ty: VariableType, text: &str) -> Result<Value, String> {
+        let text_trim = text.trim();
+        match ty {
+            VariableType::Real => text_trim
+                .parse::<f64>()
+                .map(Value::Real)
+                .map_err(|_| format!("'{text}' is not a Real")),
+            VariableType::Integer | VariableType::Enumeration => text_trim
+                .parse::<i32>()
+                .map(Value::Integer)
+                .map_err(|_| format!("'{text}' is not an Integer")),
+            VariableType::Boolean => match text_trim {
+                "true" | "1" => Ok(Value::Boolean(true)),
+                "false" | "0" => Ok(Value::Boolean(false)),
+                _ => Err(format!("'{text}' is not a Boolean (true, false, 1 or 0)")),
+            },
+            VariableType::String => Ok(Value::String(text.to_string())),
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct ScalarVariable {
+    pub name: String,
+    pub value_reference: u32,
+    pub description: Option<String>,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Option<Initial>,
+    pub ty: VariableType,
+    pub start: Option<Value>,
+    /// The unit of a Real, its own or that of its declared type.
+    pub unit: Option<String>,
+    /// Line of the `ScalarVariable` element in modelDescription.xml.
+    pub line: usize,
+}
+
+#[derive(Debug, Clone)]
+pub struct CoSimulation {
+    pub model_identifier: String,
+    pub can_get_and_set_fmu_state: bool,
+    pub can_serialize_fmu_state: bool,
+    pub can_handle_variable_communication_step_size: bool,
+    pub can_interpolate_inputs: bool,
+    pub needs_execution_tool: bool,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct DefaultExperiment {
+    pub start_time: Option<f64>,
+    pub stop_time: Option<f64>,
+    pub tolerance: Option<f64>,
+    pub step_size: Option<f64>,
+}
+
+#[derive(Debug, Clone)]
+pub struct ModelDescription {
+    pub fmi_version: String,
+    pub model_name: String,
+    pub guid: String,
+    pub description: Option<String>,
+    pub generation_tool: Option<String>,
+    pub co_simulation: CoSimulation,
+    pub default_experiment: Option<DefaultExperiment>,
+    pub variables: Vec<ScalarVariable>,
+    by_name: HashMap<String, usize>,
+}
+
+impl ModelDescription {
+    /// The variable called `name`, if there is one.
+    pub fn variable(&self, name: &str) -> Option<&ScalarVariable> {
+        self.by_name.get(name).map(|&i| &self.variables[i])
+    }
+
+    /// Parses the text of a modelDescription.xml; `file` names it in errors (e.g.
+    /// `ThermalPlant.fmu: modelDescription.xml`).
+    pub fn parse(xml: &str, file: &str) -> Result<ModelDescription, ImportError> {
+        let err = |line: Option<usize>, problem: String| ImportError::ModelDescription {
+            file: file.to_string(),
+            line,
+            problem,
+        };
+        let index = scan(xml).map_err(|(line, problem)| err(Some(line), problem))?;
+        let raw: RawModelDescription = quick_xml::de::from_str(xml).map_err(|e| {
+            err(
+                None,
+                format!("does not have the structure of an FMI 2.0 model description ({e})"),
+            )
+        })?;
+        let root_line = Some(index.root_line);
+        if index.root_name != "fmiModelDescription" {
+            return Err(err(
+                root_line,
+                format!(
+                    "the root element is <{}>, not <fmiModelDescription>",
+                    index.root_name
+                ),
+            ));
+        }
+        let required =
+            |value: Option<String>, attribute: &str, element: &str, line: Option<usize>| {
+                value.filter(|v| !v.trim().is_empty()).ok_or_else(|| {
+                    err(
+                        line,
+                        format!("<{element}> lacks the required attribute {attribute}"),
+                    )
+                })
+            };
+        let fmi_version = required(
+            raw.fmi_version,
+            "fmiVersion",
+            "fmiModelDescription",
+            root_line,
+        )?;
+        if fmi_version.trim() != "2.0" {
+            return Err(err(
+                root_line,
+                format!("fmiVersion is \"{fmi_version}\"; this master imports FMI 2.0 FMUs only"),
+            ));
+        }
+        let model_name = required(
+            raw.model_name,
+            "modelName",
+            "fmiModelDescription",
+            root_line,
+        )?;
+        let guid = required(raw.guid, "guid", "fmiModelDescription", root_line)?;
+
+        let cs_line = index.co_simulation_line;
+        let cs = raw.co_simulation.ok_or_else(|| {
+            err(
+                root_line,
+                "has no <CoSimulation> element: this is not a Co-Simulation FMU (Model Exchange only?)".into(),
+            )
+        })?;
+        let model_identifier = required(
+            cs.model_identifier,
+            "modelIdentifier",
+            "CoSimulation",
+            cs_line,
+        )?;
+        // The identifier becomes a file name (binaries/linux64/<id>.so) and C symbol prefix:
+        // only a C identifier is allowed, which also keeps it from naming another directory.
+        let is_c_identifier = model_identifier
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+            && model_identifier
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_');
+        if !is_c_identifier {
+            return Err(err(
+                cs_line,
+                format!("modelIdentifier \"{model_identifier}\" is not a C identifier"),
+            ));
+        }
+        let flag = |value: Option<String>, attribute: &str| -> Result<bool, ImportError> {
+            match value.as_deref().map(str::trim) {
+                None | Some("false") | Some("0") => Ok(false),
+                Some("true") | Some("1") => Ok(true),
+                Some(other) => Err(err(
+                    cs_line,
+                    format!("<CoSimulation> attribute {attribute}=\"{other}\" is not a boolean"),
+                )),
+            }
+        };
+        let co_simulation = CoSimulation {
+            model_identifier,
+            can_get_and_set_fmu_state: flag(cs.can_get_and_set_fmu_state, "canGetAndSetFMUstate")?,
+            can_serialize_fmu_state: flag(cs.can_serialize_fmu_state, "canSerializeFMUstate")?,
+            can_handle_variable_communication_step_size: flag(
+                cs.can_handle_variable_communication_step_size,
+                "canHandleVariableCommunicationStepSize",
+            )?,
+            can_interpolate_inputs: flag(cs.can_interpolate_inputs, "canInterpolateInputs")?,
+            needs_execution_tool: flag(cs.needs_execution_tool, "needsExecutionTool")?,
+        };
+
+        let real_number = |value: Option<String>,
+                           attribute: &str,
+                           line: Option<usize>|
+         -> Result<Option<f64>, ImportError> {
+            value
+                .map(|v| {
+                    v.trim()
+                        .parse::<f64>()
+                        .map_err(|_| err(line, format!("{attribute}=\"{v}\" is not a number")))
+                })
+                .transpose()
+        };
+        let default_experiment = match raw.default_experiment {
+            None => None,
+            Some(de) => {
+                let line = index.default_experiment_line;
+                Some(DefaultExperiment {
+                    start_time: real_number(de.start_time, "DefaultExperiment startTime", line)?,
+                    stop_time: real_number(de.stop_time, "DefaultExperiment stopTime", line)?,
+                    tolerance: real_number(de.tolerance, "DefaultExperiment tolerance", line)?,
+                    step_size: real_number(de.step_size, "DefaultExperiment stepSize", line)?,
+                })
+            }
+        };
+
+        let type_units: HashMap<String, String> = raw
+            .type_definitions
+            .map(|t| t.simple_types)
+            .unwrap_or_default()
+            .into_iter()
+            .filter_map(|t| Some((t.name?, t.real.first()?.unit.clone()?)))
+            .collect();
+
+        let raw_variables = raw.model_variables.map(|m| m.variables).unwrap_or_default();
+        if raw_variables.len() != index.variable_lines.len() {
+            return Err(err(
+                None,
+                format!(
+                    "has {} <ScalarVariable> elements, {} of them inside <ModelVariables>",
+                    index.variable_lines.len(),
+                    raw_variables.len()
+                ),
+            ));
+        }
+        let mut variables = Vec::with_capacity(raw_variables.len());
+        let mut by_name = HashMap::with_capacity(raw_variables.len());
+        for (raw_var, &line) in raw_variables.into_iter().zip(&index.variable_lines) {
+            let variable =
+                convert_variable(raw_var, line, &type_units).map_err(|p| err(Some(line), p))?;
+            if let Some(&first) = by_name.get(&variable.name) {
+                let first: &ScalarVariable = &variables[first];
+                return Err(err(
+                    Some(line),
+                    format!(
+                        "variable \"{}\" is declared twice (first on line {})",
+                        variable.name, first.line
+                    ),
+                ));
+            }
+            by_name.insert(variable.name.clone(), variables.len());
+            variables.push(variable);
+        }
+        Ok(ModelDescription {
+            fmi_version,
+            model_name,
+            guid,
+            description: raw.description,
+            generation_tool: raw.generation_tool,
+            co_simulation,
+            default_experiment,
+            variables,
+            by_name,
+        })
+    }
+}
+
+fn convert_variable(
+    raw: RawScalarVariable,
+    line: usize,
+    type_units: &HashMap<String, String>,
+) -> Result<ScalarVariable, String> {
+    let name = raw
+        .name
+        .filter(|n| !n.is_empty())
+        .ok_or("<ScalarVariable> lacks the required attribute name")?;
+    let value_reference = raw.value_reference.ok_or_else(|| {
+        format!("variable \"{name}\" lacks the required attribute valueReference")
+    })?;
+    let value_reference: u32 = value_reference.trim().parse().map_err(|_| {
+        format!(
+            "variable \"{name}\": valueReference=\"{value_reference}\" is not an unsigned integer"
+        )
+    })?;
+    let causality = match raw.causality.as_deref() {
+        None | Some("local") => Causality::Local,
+        Some("parameter") => Causality::Parameter,
+        Some("calculatedParameter") => Causality::CalculatedParameter,
+        Some("input") => Causality::Input,
+        Some("output") => Causality::Output,
+        Some("independent") => Causality::Independent,
+        Some(other) => {
+            return Err(format!(
+                "variable \"{name}\": causality=\"{other}\" is not an FMI 2.0 causality"
+            ))
+        }
+    };
+    let variability = match raw.variability.as_deref() {
+        None | Some("continuous") => Variability::Continuous,
+        Some("constant") => Variability::Constant,
+        Some("fixed") => Variability::Fixed,
+        Some("tunable") => Variability::Tunable,
+        Some("discrete") => Variability::Discrete,
+        Some(other) => {
+            return Err(format!(
+                "variable \"{name}\": variability=\"{other}\" is not an FMI 2.0 variability"
+            ))
+        }
+    };
+    let initial = match raw.initial.as_deref() {
+        None => None,
+        Some("exact") => Some(Initial::Exact),
+        Some("approx") => Some(Initial::Approx),
+        Some("calculated") => Some(Initial::Calculated),
+        Some(other) => {
+            return Err(format!(
+                "variable \"{name}\": initial=\"{other}\" is not an FMI 2.0 initial"
+            ))
+        }
+    };
+    let mut types: Vec<(VariableType, RawType)> = Vec::with_capacity(1);
+    types.extend(raw.real.into_iter().map(|t| (VariableType::Real, t)));
+    types.extend(raw.integer.into_iter().map(|t| (VariableType::Integer, t)));
+    types.extend(raw.boolean.into_iter().map(|t| (VariableType::Boolean, t)));
+    types.extend(raw.string.into_iter().map(|t| (VariableType::String, t)));
+    types.extend(
+        raw.enumeration
+            .into_iter()
+            .map(|t| (VariableType::Enumeration, t)),
+    );
+    if types.len() != 1 {
+        return Err(format!(
+            "variable \"{name}\" has {} type elements (Real, Integer, Boolean, String or Enumeration); FMI 2.0 requires exactly one",
+            types.len()
+        ));
+    }
+    let (ty, raw_type) = types.remove(0);
+    let start = raw_type
+        .start
+        .as_deref()
+        .map(|s| Value::parse(ty, s))
+        .transpose()
+        .map_err(|e| format!("variable \"{name}\": start value {e}"))?;
+    let unit = if ty == VariableType::Real {
+        raw_type.unit.or_else(|| {
+            raw_type
+                .declared_type
+                .as_ref()
+                .and_then(|t| type_units.get(t).cloned())
+        })
+    } else {
+        None
+    };
+    Ok(ScalarVariable {
+        name,
+        value_reference,
+        description: raw.description,
+        causality,
+        variability,
+        initial,
+        ty,
+        start,
+        unit,
+        line,
+    })
+}
+
+/// What the event pass learns: lines of the elements the checks report on.
+struct Index {
+    root_name: String,
+    root_line: usize,
+    co_simulation_line: Option<usize>,
+    default_experiment_line: Option<usize>,
+    variable_lines: Vec<usize>,
+}
+
+/// 1-based line of byte offset `pos` in `text`.
+pub fn line_of(text: &str, pos: usize) -> usize {
+    let end = pos.min(text.len());
+    text.as_bytes()[..end]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// The well-formedness pass: every syntax error is returned with its line.
+fn scan(xml: &str) -> Result<Index, (usize, String)> {
+    let mut reader = quick_xml::Reader::from_str(xml);
+    reader.config_mut().check_end_names = true;
+    let mut index = Index {
+        root_name: String::new(),
+        root_line: 1,
+        co_simulation_line: None,
+        default_experiment_line: None,
+        variable_lines: Vec::new(),
+    };
+    let mut open: Vec<(String, usize)> = Vec::new();
+    loop {
+        let start = reader.buffer_position() as usize;
+        let event = reader.read_event().map_err(|e| {
+            let pos = reader.error_position() as usize;
+            (line_of(xml, pos), format!("malformed XML: {e}"))
+        })?;
+        let (element, is_empty) = match &event {
+            Event::Start(e) => (e, false),
+            Event::Empty(e) => (e, true),
+            Event::End(_) => {
+                open.pop();
+                continue;
+            }
+            Event::Eof => break,
+            _ => continue,
+        };
+        let line = line_of(xml, start);
+        for attribute in element.attributes() {
+            attribute.map_err(|e| (line, format!("malformed XML attribute: {e}")))?;
+        }
+        let name = String::from_utf8_lossy(element.name().as_ref()).into_owned();
+        if open.is_empty() {
+            if !index.root_name.is_empty() {
+                return Err((
+                    line,
+                    format!("a second root element <{name}> follows the first"),
+                ));
+            }
+            index.root_name = name.clone();
+            index.root_line = line;
+        }
+        match name.as_str() {
+            "ScalarVariable" => index.variable_lines.push(line),
+            "CoSimulation" if open.len() == 1 => index.co_simulation_line = Some(line),
+            "DefaultExperiment" if open.len() == 1 => index.default_experiment_line = Some(line),
+            _ => {}
+        }
+        if !is_empty {
+            open.push((name, line));
+        }
+    }
+    if let Some((name, line)) = open.last() {
+        return Err((
+            line_of(xml, xml.len()),
+            format!("malformed XML: the document ends inside <{name}> opened on line {line}"),
+        ));
+    }
+    if index.root_name.is_empty() {
+        return Err((1, "the document has no root element".into()));
+    }
+    Ok(index)
+}
+
+// The permissive serde mirror of the document: every attribute optional and a string, so the
+// checks above can report a missing or bad value with its line instead of serde's message.
+
+#[derive(Deserialize)]
+struct RawModelDescription {
+    #[serde(rename = "@fmiVersion")]
+    fmi_version: Option<String>,
+    #[serde(rename = "@modelName")]
+    model_name: Option<String>,
+    #[serde(rename = "@guid")]
+    guid: Option<String>,
+    #[serde(rename = "@description")]
+    description: Option<String>,
+    #[serde(rename = "@generationTool")]
+    generation_tool: Option<String>,
+    #[serde(rename = "CoSimulation")]
+    co_simulation: Option<RawCoSimulation>,
+    #[serde(rename = "TypeDefinitions")]
+    type_definitions: Option<RawTypeDefinitions>,
+    #[serde(rename = "DefaultExperiment")]
+    default_experiment: Option<RawDefaultExperiment>,
+    #[serde(rename = "ModelVariables")]
+    model_variables: Option<RawModelVariables>,
+}
+
+#[derive(Deserialize)]
+struct RawCoSimulation {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: Option<String>,
+    #[serde(rename = "@canGetAndSetFMUstate")]
+    can_get_and_set_fmu_state: Option<String>,
+    #[serde(rename = "@canSerializeFMUstate")]
+    can_serialize_fmu_state: Option<String>,
+    #[serde(rename = "@canHandleVariableCommunicationStepSize")]
+    can_handle_variable_communication_step_size: Option<String>,
+    #[serde(rename = "@canInterpolateInputs")]
+    can_interpolate_inputs: Option<String>,
+    #[serde(rename = "@needsExecutionTool")]
+    needs_execution_tool: Option<String>,
+}
+
+#[derive(Deserialize)]
+struct RawTypeDefinitions {
+    #[serde(rename = "SimpleType", default)]
+    simple_types: Vec<RawSimpleType>,
+}
+
+#[derive(Deserialize)]
+struct RawSimpleType {
+    #[serde(rename = "@name")]
+    name: Option<String>,
+    #[serde(rename = "Real", default)]
+    real: Vec<RawType>,
+}
+
+#[derive(Deserialize)]
+struct RawDefaultExperiment {
+    #[serde(rename = "@startTime")]
+    start_time: Option<String>,
+    #[serde(rename = "@stopTime")]
+    stop_time: Option<String>,
+    #[serde(rename = "@tolerance")]
+    tolerance: Option<String>,
+    #[serde(rename = "@stepSize")]
+    step_size: Option<String>,
+}
+
+#[derive(Deserialize)]
+struct RawModelVariables {
+    #[serde(rename = "ScalarVariable", default)]
+    variables: Vec<RawScalarVariable>,
+}
+
+#[derive(Deserialize)]
+struct RawScalarVariable {
+    #[serde(rename = "@name")]
+    name: Option<String>,
+    #[serde(rename = "@valueReference")]
+    value_reference: Option<String>,
+    #[serde(rename = "@description")]
+    description: Option<String>,
+    #[serde(rename = "@causality")]
+    causality: Option<String>,
+    #[serde(rename = "@variability")]
+    variability: Option<String>,
+    #[serde(rename = "@initial")]
+    initial: Option<String>,
+    #[serde(rename = "Real", default)]
+    real: Vec<RawType>,
+    #[serde(rename = "Integer", default)]
+    integer: Vec<RawType>,
+    #[serde(rename = "Boolean", default)]
+    boolean: Vec<RawType>,
+    #[serde(rename = "String", default)]
+    string: Vec<RawType>,
+    #[serde(rename = "Enumeration", default)]
+    enumeration: Vec<RawType>,
+}
+
+#[derive(Deserialize)]
+struct RawType {
+    #[serde(rename = "@start")]
+    start: Option<String>,
+    #[serde(rename = "@unit")]
+    unit: Option<String>,
+    #[serde(rename = "@declaredType")]
+    declared_type: Option<String>,
+}

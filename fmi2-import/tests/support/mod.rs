@@ -1,0 +1,135 @@
+//! Test support shared by the import and master tests: builds the tiny C FMU of `tiny.c`
+//! with the system C compiler and packs FMU archives, including hostile ones.
+#![allow(dead_code)]
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// Compiles `tiny.c` into `out_dir/<name>.so` with extra `-D` defines.
+pub fn build_tiny_so(out_dir: &Path, name: &str, defines: &[&str]) -> PathBuf {
+    let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fmi2-import/tests/support/tiny.c");
+    let out = out_dir.join(format!("{name}.so"));
+    let compiler = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let mut command = Command::new(&compiler);
+    command
+        .args(["-shared", "-fPIC", "-O1", "-fvisibility=hidden", "-o"])
+        .arg(&out)
+        .arg(&source);
+    for define in defines {
+        command.arg(format!("-D{define}"));
+    }
+    let status = command
+        .status()
+        .unwrap_or_else(|e| panic!("cannot run the C compiler {compiler}: {e}"));
+    assert!(
+        status.success(),
+        "{compiler} failed on {}",
+        source.display()
+    );
+    out
+}
+
+/// The model description of the tiny FMU.
+pub fn tiny_model_description(model_identifier: &str, can_get_and_set_state: bool) -> String {
+    format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="Tiny" guid="{{tiny-guid}}" generationTool="tiny.c" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="{model_identifier}" canGetAndSetFMUstate="{can_get_and_set_state}" canHandleVariableCommunicationStepSize="true">
+    <SourceFiles><File name="tiny.c"/></SourceFiles>
+  </CoSimulation>
+  <UnitDefinitions><Unit name="degC"/><Unit name="V"/></UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="Temperature"><Real unit="degC"/></SimpleType>
+  </TypeDefinitions>
+  <VendorAnnotations><Tool name="someone"><anything goes="here"/></Tool></VendorAnnotations>
+  <ModelVariables>
+    <ScalarVariable name="x" valueReference="0" causality="output" variability="continuous" initial="calculated">
+      <Real declaredType="Temperature"/>
+    </ScalarVariable>
+    <ScalarVariable name="y" valueReference="1" causality="output" variability="continuous" initial="calculated">
+      <Real unit="V"/>
+    </ScalarVariable>
+    <ScalarVariable name="u" valueReference="2" causality="input" variability="continuous">
+      <Real start="0" unit="V"/>
+    </ScalarVariable>
+    <ScalarVariable name="k" valueReference="3" causality="parameter" variability="tunable">
+      <Real start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="x0" valueReference="4" causality="parameter" variability="fixed">
+      <Real start="0" declaredType="Temperature"/>
+    </ScalarVariable>
+    <ScalarVariable name="fail_at" valueReference="5" causality="parameter" variability="fixed">
+      <Real start="1e300"/>
+    </ScalarVariable>
+    <ScalarVariable name="max_step" valueReference="6" causality="parameter" variability="fixed">
+      <Real start="1e300"/>
+    </ScalarVariable>
+    <ScalarVariable name="n" valueReference="7" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="flag" valueReference="8" causality="input" variability="discrete">
+      <Boolean start="false"/>
+      <Annotations><Tool name="x"/></Annotations>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs><Unknown index="1"/><Unknown index="2"/><Unknown index="8"/></Outputs>
+  </ModelStructure>
+</fmiModelDescription>
+"#
+    )
+}
+
+/// One zip entry: a file with contents, or a symbolic link to a target.
+pub enum Entry<'a> {
+    File(&'a str, Vec<u8>),
+    Symlink(&'a str, &'a str),
+}
+
+/// Writes a zip archive with the given entries.
+pub fn write_zip(path: &Path, entries: &[Entry]) {
+    let file = std::fs::File::create(path).expect("create zip");
+    let mut zip = zip::ZipWriter::new(file);
+    let options = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated);
+    for entry in entries {
+        match entry {
+            Entry::File(name, bytes) => {
+                zip.start_file(*name, options).expect("zip entry");
+                zip.write_all(bytes).expect("zip write");
+            }
+            Entry::Symlink(name, target) => zip
+                .add_symlink(*name, *target, options)
+                .expect("zip symlink"),
+        }
+    }
+    zip.finish().expect("zip finish");
+}
+
+/// Builds `dir/<file_stem>.fmu`: the tiny FMU under `model_identifier`, compiled with
+/// `defines`.
+pub fn tiny_fmu(
+    dir: &Path,
+    file_stem: &str,
+    model_identifier: &str,
+    defines: &[&str],
+    can_get_and_set_state: bool,
+) -> PathBuf {
+    let so = build_tiny_so(dir, model_identifier, defines);
+    let binary = std::fs::read(&so).expect("read .so");
+    let path = dir.join(format!("{file_stem}.fmu"));
+    let binary_name = format!("binaries/linux64/{model_identifier}.so");
+    write_zip(
+        &path,
+        &[
+            Entry::File(
+                "modelDescription.xml",
+                tiny_model_description(model_identifier, can_get_and_set_state).into_bytes(),
+            ),
+            Entry::File(&binary_name, binary),
+            Entry::File("resources/note.txt", b"resources are here".to_vec()),
+        ],
+    );
+    path
+}

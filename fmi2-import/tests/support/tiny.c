@@ -1,0 +1,208 @@
+/*
+ * A tiny FMI 2.0 Co-Simulation FMU written in plain C, for the import and master tests: it is
+ * not built by this project's exporter, so it exercises the master on a foreign binary.
+ *
+ *   x  output Real, dx/dt = u over each step (exact with u held):  x(t+h) = x(t) + u*h
+ *   y  output Real, y = k*u (direct feedthrough, as a gain)
+ *   u  input Real;  k, x0, fail_at, max_step  parameters;  n  output Integer (steps done);
+ *   flag  input Boolean (unused, for type checks).
+ * fmi2DoStep returns fmi2Error (and logs why) once t >= fail_at, and fmi2Discard for a step
+ * longer than max_step. FMU state: get/set/free (a copy of the model data, no pointers).
+ * Compile with -DOMIT_DO_STEP / -DOMIT_GET_REAL to leave functions out.
+ */
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef void *fmi2Component;
+typedef void *fmi2ComponentEnvironment;
+typedef void *fmi2FMUstate;
+typedef unsigned int fmi2ValueReference;
+typedef double fmi2Real;
+typedef int fmi2Integer;
+typedef int fmi2Boolean;
+typedef const char *fmi2String;
+typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
+typedef enum { fmi2ModelExchange, fmi2CoSimulation } fmi2Type;
+typedef enum { fmi2DoStepStatus, fmi2PendingStatus, fmi2LastSuccessfulTime, fmi2Terminated } fmi2StatusKind;
+typedef void (*fmi2CallbackLogger)(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...);
+typedef struct {
+    fmi2CallbackLogger logger;
+    void *(*allocateMemory)(size_t, size_t);
+    void (*freeMemory)(void *);
+    void (*stepFinished)(fmi2ComponentEnvironment, fmi2Status);
+    fmi2ComponentEnvironment componentEnvironment;
+} fmi2CallbackFunctions;
+
+#define EXPORT __attribute__((visibility("default")))
+
+enum { VR_X, VR_Y, VR_U, VR_K, VR_X0, VR_FAIL_AT, VR_MAX_STEP, VR_N, VR_FLAG, N_REALS = 7 };
+
+typedef struct {
+    double r[N_REALS];
+    int n;
+    int flag;
+    double time;
+    int initialized;
+} Data;
+
+typedef struct {
+    Data data;
+    char name[128];
+    fmi2CallbackFunctions cb;
+} Tiny;
+
+static void update_outputs(Data *d) { d->r[VR_Y] = d->r[VR_K] * d->r[VR_U]; }
+
+EXPORT const char *fmi2GetTypesPlatform(void) { return "default"; }
+EXPORT const char *fmi2GetVersion(void) { return "2.0"; }
+EXPORT fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cats[]) { return fmi2OK; }
+
+EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,
+                                     const fmi2CallbackFunctions *cb, fmi2Boolean visible, fmi2Boolean logging)
+{
+    Tiny *t;
+    if (strcmp(guid, "{tiny-guid}") != 0) {
+        if (cb && cb->logger) cb->logger(cb->componentEnvironment, name, fmi2Error, "error", "wrong GUID %s", guid);
+        return NULL;
+    }
+    if (strncmp(resources, "file:///", 8) != 0) {
+        if (cb && cb->logger) cb->logger(cb->componentEnvironment, name, fmi2Error, "error", "bad resource URI %s", resources);
+        return NULL;
+    }
+    t = calloc(1, sizeof *t);
+    strncpy(t->name, name, sizeof t->name - 1);
+    t->cb = *cb;
+    t->data.r[VR_K] = 1.0;
+    t->data.r[VR_FAIL_AT] = 1e300;
+    t->data.r[VR_MAX_STEP] = 1e300;
+    if (cb->logger) cb->logger(cb->componentEnvironment, name, fmi2OK, "info", "instantiated with resources at %s", resources);
+    return t;
+}
+
+EXPORT void fmi2FreeInstance(fmi2Component c) { free(c); }
+EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean td, fmi2Real tol, fmi2Real start, fmi2Boolean sd, fmi2Real stop)
+{
+    ((Tiny *)c)->data.time = start;
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2EnterInitializationMode(fmi2Component c) { return fmi2OK; }
+EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c)
+{
+    Tiny *t = c;
+    t->data.r[VR_X] = t->data.r[VR_X0];
+    t->data.initialized = 1;
+    update_outputs(&t->data);
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2Terminate(fmi2Component c) { return fmi2OK; }
+EXPORT fmi2Status fmi2Reset(fmi2Component c) { return fmi2OK; }
+
+#ifndef OMIT_GET_REAL
+EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[])
+{
+    Tiny *t = c;
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] >= N_REALS) return fmi2Error;
+        v[i] = t->data.r[vr[i]];
+    }
+    return fmi2OK;
+}
+#endif
+EXPORT fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[])
+{
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] != VR_N) return fmi2Error;
+        v[i] = ((Tiny *)c)->data.n;
+    }
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[])
+{
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] != VR_FLAG) return fmi2Error;
+        v[i] = ((Tiny *)c)->data.flag;
+    }
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]) { return n ? fmi2Error : fmi2OK; }
+EXPORT fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[])
+{
+    Tiny *t = c;
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] >= N_REALS || vr[i] == VR_X || vr[i] == VR_Y) {
+            t->cb.logger(t->cb.componentEnvironment, t->name, fmi2Error, "error", "cannot set value reference %u", vr[i]);
+            return fmi2Error;
+        }
+        t->data.r[vr[i]] = v[i];
+    }
+    update_outputs(&t->data);
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]) { return n ? fmi2Error : fmi2OK; }
+EXPORT fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[])
+{
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] != VR_FLAG) return fmi2Error;
+        ((Tiny *)c)->data.flag = v[i];
+    }
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]) { return n ? fmi2Error : fmi2OK; }
+
+#ifndef OMIT_DO_STEP
+EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t0, fmi2Real h, fmi2Boolean no_prior)
+{
+    Tiny *t = c;
+    Data *d = &t->data;
+    if (t0 >= d->r[VR_FAIL_AT]) {
+        t->cb.logger(t->cb.componentEnvironment, t->name, fmi2Error, "error",
+                     "%s fails on purpose at t=%g (fail_at=%g), 100%% sure", t->name, t0, d->r[VR_FAIL_AT]);
+        return fmi2Error;
+    }
+    if (h > d->r[VR_MAX_STEP]) {
+        t->cb.logger(t->cb.componentEnvironment, t->name, fmi2Discard, "warning", "step %g longer than max_step %g", h, d->r[VR_MAX_STEP]);
+        return fmi2Discard;
+    }
+    d->r[VR_X] += d->r[VR_U] * h;
+    d->n += 1;
+    d->time = t0 + h;
+    update_outputs(d);
+    return fmi2OK;
+}
+#endif
+EXPORT fmi2Status fmi2CancelStep(fmi2Component c) { return fmi2Error; }
+EXPORT fmi2Status fmi2GetStatus(fmi2Component c, fmi2StatusKind s, fmi2Status *v) { return fmi2Error; }
+EXPORT fmi2Status fmi2GetRealStatus(fmi2Component c, fmi2StatusKind s, fmi2Real *v)
+{
+    if (s != fmi2LastSuccessfulTime) return fmi2Error;
+    *v = ((Tiny *)c)->data.time;
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2GetIntegerStatus(fmi2Component c, fmi2StatusKind s, fmi2Integer *v) { return fmi2Error; }
+EXPORT fmi2Status fmi2GetBooleanStatus(fmi2Component c, fmi2StatusKind s, fmi2Boolean *v) { return fmi2Error; }
+EXPORT fmi2Status fmi2GetStringStatus(fmi2Component c, fmi2StatusKind s, fmi2String *v) { return fmi2Error; }
+
+EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state)
+{
+    if (*state == NULL) *state = malloc(sizeof(Data));
+    memcpy(*state, &((Tiny *)c)->data, sizeof(Data));
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state)
+{
+    memcpy(&((Tiny *)c)->data, state, sizeof(Data));
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state)
+{
+    free(*state);
+    *state = NULL;
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *n) { *n = sizeof(Data); return fmi2OK; }
+EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, char *b, size_t n) { memcpy(b, s, sizeof(Data)); return fmi2OK; }
+EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const char *b, size_t n, fmi2FMUstate *s) { return fmi2Error; }
+EXPORT fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu, const fmi2ValueReference k[], size_t nk, const fmi2Real dk[], fmi2Real du[]) { return fmi2Error; }
+EXPORT fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer o[], const fmi2Real v[]) { return fmi2Error; }
+EXPORT fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer o[], fmi2Real v[]) { return fmi2Error; }
