@@ -273,7 +273,7 @@ impl ExactEngine {
         let p = self.params;
         match self.phase_inputs {
             Some(old) => {
-                if self.derived.as_ref().map_or(true, |d| d.inputs != old) {
+                if !matches!(&self.derived, Some(d) if d.inputs == old) {
                     self.derived = Some(Derived::new(&p, old, &self.phases, &self.state));
                 }
                 let Some(d) = self.derived.as_ref() else {
@@ -341,7 +341,7 @@ impl ExactEngine {
         let m = self.time.abs().max(t_end.abs());
         for i in (0..4).filter(|&i| neuron_present(&self.params, i)) {
             let interval = d.min_cycle(self.model, i);
-            if !(m + interval > m) {
+            if (m + interval).partial_cmp(&m) != Some(std::cmp::Ordering::Greater) {
                 return Err(EngineError::EventRateTooHigh {
                     neuron: i + 1,
                     interval,
@@ -364,7 +364,8 @@ impl ExactEngine {
         let mut t_flow = self.time;
         loop {
             let (k, tk) = earliest(&d.t_event);
-            if !(tk <= t_end) {
+            // Event instants are never NaN (finite anchors, non-negative durations).
+            if tk > t_end {
                 break;
             }
             if tk > t_flow {
@@ -422,7 +423,7 @@ impl ExactEngine {
         let mut t_flow = self.time;
         loop {
             let (k, tk) = earliest(&d.t_event);
-            if !(tk <= t_end) {
+            if tk > t_end {
                 break;
             }
             if tk > t_flow {
