@@ -1,1 +1,86 @@
-//! placeholder
+//! The FMI 2.0 Co-Simulation export layer of this project.
+//!
+//! A model is written in safe Rust: it implements [`Model`] (start values, initialization,
+//! one communication step) and lists its variables once in [`Model::VARIABLES`]. This crate
+//! derives the rest from that one table:
+//!
+//! - [`description::model_description`]: the `modelDescription.xml` text, with a GUID that is
+//!   the SHA-256 of the text itself (guid left blank) — [`description::guid`];
+//! - [`description::documentation_html`]: `documentation/index.html` of the FMU;
+//! - [`export_fmu!`]: every C function a Co-Simulation FMU exports, as `#[no_mangle]` symbols
+//!   of the model's `cdylib`, all forwarding to the generic glue of [`ffi`].
+//!
+//! The glue enforces the FMI 2.0 state machine (a mask of allowed states per function, as the
+//! Reference FMUs do), checks every pointer and value reference, logs every refusal through
+//! the host's logger naming the function and the reason, catches every panic (a panic becomes
+//! `fmi2Fatal`, never an unwind into C), and keeps no global state: each instance is one heap
+//! box behind its `fmi2Component`.
+//!
+//! Layering: `fmi2` (C types) <- this crate <- `fmus/*` (one model each). The unsafe code of the
+//! export side is all in [`ffi`]; [`instance`] is the safe state machine behind it.
+
+pub mod description;
+pub mod ffi;
+pub mod instance;
+pub mod state;
+pub mod units;
+pub mod variables;
+
+mod export;
+
+pub use fmi2;
+pub use variables::{
+    Causality, Dependencies, Initial, SetPhase, Value, VarType, Variability, Variable,
+};
+
+use serde::{de::DeserializeOwned, Serialize};
+
+/// `<DefaultExperiment>` of the model description.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DefaultExperiment {
+    pub start_time: f64,
+    pub stop_time: f64,
+    pub step_size: f64,
+}
+
+/// What a successful communication step reports back to the glue (for the `logEvents`
+/// category).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct StepReport {
+    /// Discrete events (spikes, switch toggles, profile breakpoints) handled inside the step.
+    pub events: u64,
+}
+
+/// A model that the glue can run as an FMI 2.0 Co-Simulation slave.
+///
+/// The whole model value is the FMU state: `fmi2GetFMUstate` clones it and
+/// `fmi2SerializeFMUstate` serializes it (with serde), so a model must keep everything that
+/// determines its future in its fields — no caches that are not restored, no pointers.
+pub trait Model: Clone + Send + Serialize + DeserializeOwned + 'static {
+    /// `modelName` and `modelIdentifier` (the shared library is `<MODEL_IDENTIFIER>.so`).
+    const MODEL_IDENTIFIER: &'static str;
+    /// `description` of the model.
+    const DESCRIPTION: &'static str;
+    /// The single declaration of every variable.
+    const VARIABLES: &'static [Variable<Self>];
+    /// `<DefaultExperiment>`, if the model suggests one.
+    const DEFAULT_EXPERIMENT: Option<DefaultExperiment> = None;
+    /// Model-specific HTML for `documentation/index.html` (paper, equations, errata).
+    const DOCUMENTATION_HTML: &'static str = "";
+
+    /// A model at its start values (parameters at their defaults, inputs at their starts).
+    fn instantiate() -> Self;
+
+    /// `fmi2EnterInitializationMode`: the experiment starts at `start_time`.
+    fn enter_initialization_mode(&mut self, start_time: f64) {
+        let _ = start_time;
+    }
+
+    /// `fmi2ExitInitializationMode`: validate the parameters and set up the state at
+    /// `start_time`. An `Err` is logged and returned as `fmi2Error`.
+    fn exit_initialization_mode(&mut self, start_time: f64) -> Result<(), String>;
+
+    /// `fmi2DoStep`: advance from `t` to `t + h` (`h > 0`) with the inputs held. On `Err` the
+    /// model must be left exactly as it was before the call.
+    fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport, String>;
+}

@@ -8,7 +8,7 @@
 //!
 //! This crate is the bottom layer of both sides: `fmi2-export` (our FMUs) and `fmi2-import`
 //! (the master) depend on it and on nothing of each other.
-#![allow(non_camel_case_types, non_snake_case)]
+#![allow(non_camel_case_types, non_snake_case, non_upper_case_globals)]
 
 use std::os::raw::{c_char, c_int, c_uint, c_void};
 

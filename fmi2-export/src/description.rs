@@ -1,0 +1,402 @@
+//! `modelDescription.xml` and `documentation/index.html`, generated from a model's variable
+//! table ([`Model::VARIABLES`]) and a freshly instantiated model (the start values).
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+
+use quick_xml::escape::escape;
+use sha2::{Digest, Sha256};
+
+use crate::units;
+use crate::variables::{Causality, Dependencies, Initial, Value, VarType, Variability, Variable};
+use crate::Model;
+
+/// Largest value reference a table may use: the glue dispatches through dense per-type
+/// lookup vectors indexed by value reference.
+pub const MAX_VALUE_REFERENCE: u32 = 65_535;
+
+/// The log categories every FMU of this layer declares and honors
+/// (`fmi2SetDebugLogging`). Names are those suggested by FMI 2.0 section 2.2.4.
+pub const LOG_CATEGORIES: &[(&str, &str)] = &[
+    (
+        "logEvents",
+        "Events handled inside fmi2DoStep (spikes, switchings, profile breakpoints)",
+    ),
+    ("logStatusWarning", "Calls that return fmi2Warning"),
+    ("logStatusDiscard", "Calls that return fmi2Discard"),
+    (
+        "logStatusError",
+        "Calls that return fmi2Error (always logged)",
+    ),
+    (
+        "logStatusFatal",
+        "Calls that return fmi2Fatal (always logged)",
+    ),
+    ("logAll", "Every call of the FMI interface"),
+];
+
+/// `generationTool` of the model description.
+pub const GENERATION_TOOL: &str = concat!("thermoreg fmi2-export ", env!("CARGO_PKG_VERSION"));
+
+/// Checks the variable table: unique names, unique value references per type, known units,
+/// legal causality/variability/initial combinations (FMI 2.0 section 2.2.7), setters where a
+/// master may set, and dependencies that name allowed variables.
+pub fn validate_table<M: Model>() -> Result<(), String> {
+    let vars = M::VARIABLES;
+    let mut names = HashMap::new();
+    let mut refs = HashMap::new();
+    for (i, v) in vars.iter().enumerate() {
+        let what = format!("{}: variable `{}`", M::MODEL_IDENTIFIER, v.name);
+        if v.name.is_empty() {
+            return Err(format!("{what}: empty name"));
+        }
+        if names.insert(v.name, i).is_some() {
+            return Err(format!("{what}: name declared twice"));
+        }
+        if v.value_reference > MAX_VALUE_REFERENCE {
+            return Err(format!(
+                "{what}: value reference above {MAX_VALUE_REFERENCE}"
+            ));
+        }
+        if let Some(other) = refs.insert((v.var_type(), v.value_reference), v.name) {
+            return Err(format!(
+                "{what}: {} value reference {} already used by `{other}`",
+                v.var_type().as_str(),
+                v.value_reference
+            ));
+        }
+        if let Some(u) = v.unit {
+            if v.var_type() != VarType::Real {
+                return Err(format!("{what}: only Real variables have units"));
+            }
+            if units::lookup(u).is_none() {
+                return Err(format!(
+                    "{what}: unknown unit `{u}` (add it to fmi2_export::units::UNITS)"
+                ));
+            }
+        }
+        let legal = match v.causality {
+            Causality::Parameter => {
+                matches!(v.variability, Variability::Fixed | Variability::Tunable)
+                    && v.initial == Some(Initial::Exact)
+                    && v.value.has_setter()
+            }
+            Causality::CalculatedParameter => {
+                matches!(v.variability, Variability::Fixed | Variability::Tunable)
+                    && v.initial != Some(Initial::Exact)
+            }
+            Causality::Input => {
+                matches!(
+                    v.variability,
+                    Variability::Discrete | Variability::Continuous
+                ) && v.initial.is_none()
+                    && v.value.has_setter()
+            }
+            Causality::Output | Causality::Local => {
+                matches!(
+                    v.variability,
+                    Variability::Discrete | Variability::Continuous
+                ) && v.initial.is_some()
+            }
+        };
+        let continuous_non_real =
+            v.variability == Variability::Continuous && v.var_type() != VarType::Real;
+        if !legal || continuous_non_real {
+            return Err(format!(
+                "{what}: causality {} with variability {} and initial {:?} is not a legal FMI 2.0 combination here",
+                v.causality.as_str(),
+                v.variability.as_str(),
+                v.initial.map(Initial::as_str)
+            ));
+        }
+    }
+    for v in vars {
+        let what = format!("{}: variable `{}`", M::MODEL_IDENTIFIER, v.name);
+        if let Dependencies::On(deps) = v.dependencies {
+            for d in deps {
+                let j = *names
+                    .get(d)
+                    .ok_or_else(|| format!("{what}: dependency `{d}` is not a variable"))?;
+                if vars[j].causality != Causality::Input {
+                    return Err(format!("{what}: output dependency `{d}` is not an input"));
+                }
+            }
+        }
+        if let Dependencies::On(deps) = v.initial_dependencies {
+            for d in deps {
+                let j = *names
+                    .get(d)
+                    .ok_or_else(|| format!("{what}: initial dependency `{d}` is not a variable"))?;
+                let known = vars[j].causality == Causality::Input
+                    || vars[j].initial == Some(Initial::Exact);
+                if !known {
+                    return Err(format!(
+                        "{what}: initial dependency `{d}` is neither an input nor exact-initial"
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Whether the variable has a `start` attribute (FMI 2.0 section 2.2.7: required for inputs
+/// and for `initial` exact or approx, forbidden for calculated).
+fn has_start<M>(v: &Variable<M>) -> bool {
+    v.causality == Causality::Input || matches!(v.initial, Some(Initial::Exact | Initial::Approx))
+}
+
+/// An f64 as an `xs:double` that parses back to the same bits (Rust's shortest round-trip
+/// formatting), in plain notation where that is readable.
+pub fn format_real(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || (1e-4..1e15).contains(&a) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// The start value of `v` in the fresh model `m`, as the XML attribute text.
+fn start_text<M>(v: &Variable<M>, m: &M) -> String {
+    match &v.value {
+        Value::Real { get, .. } => format_real(get(m)),
+        Value::Integer { get, .. } => get(m).to_string(),
+        Value::Boolean { get, .. } => if get(m) { "true" } else { "false" }.to_string(),
+        Value::String { get, .. } => get(m).to_string(),
+    }
+}
+
+fn dependency_list(names: &HashMap<&str, usize>, deps: Dependencies) -> Option<String> {
+    match deps {
+        Dependencies::All => None,
+        Dependencies::On(list) => {
+            let mut idx: Vec<usize> = list
+                .iter()
+                .filter_map(|d| names.get(d).map(|i| i + 1))
+                .collect();
+            idx.sort_unstable();
+            Some(
+                idx.iter()
+                    .map(usize::to_string)
+                    .collect::<Vec<_>>()
+                    .join(" "),
+            )
+        }
+    }
+}
+
+fn render<M: Model>(guid: &str) -> Result<String, String> {
+    validate_table::<M>()?;
+    let fresh = M::instantiate();
+    let vars = M::VARIABLES;
+    let names: HashMap<&str, usize> = vars.iter().enumerate().map(|(i, v)| (v.name, i)).collect();
+    let id = M::MODEL_IDENTIFIER;
+    let mut x = String::new();
+    // `write!` into a String cannot fail; the results are ignored on purpose.
+    let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
+    let _ = writeln!(
+        x,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{id}" guid="{guid}" description="{}" generationTool="{}" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
+        escape(M::DESCRIPTION),
+        escape(GENERATION_TOOL)
+    );
+    let _ = writeln!(
+        x,
+        concat!(
+            r#"  <CoSimulation modelIdentifier="{}" needsExecutionTool="false" "#,
+            r#"canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" "#,
+            r#"maxOutputDerivativeOrder="0" canRunAsynchronuously="false" "#,
+            r#"canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" "#,
+            r#"canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#
+        ),
+        id
+    );
+    let mut used: Vec<&str> = Vec::new();
+    for v in vars {
+        if let Some(u) = v.unit {
+            if !used.contains(&u) {
+                used.push(u);
+            }
+        }
+    }
+    if !used.is_empty() {
+        let _ = writeln!(x, "  <UnitDefinitions>");
+        for u in units::UNITS.iter().filter(|u| used.contains(&u.name)) {
+            let mut base = String::new();
+            for (sym, e) in [("kg", u.kg), ("m", u.m), ("s", u.s), ("A", u.a), ("K", u.k)] {
+                if e != 0 {
+                    let _ = write!(base, r#" {sym}="{e}""#);
+                }
+            }
+            if u.factor != 1.0 {
+                let _ = write!(base, r#" factor="{}""#, format_real(u.factor));
+            }
+            if u.offset != 0.0 {
+                let _ = write!(base, r#" offset="{}""#, format_real(u.offset));
+            }
+            let _ = writeln!(
+                x,
+                r#"    <Unit name="{}"><BaseUnit{base}/></Unit>"#,
+                escape(u.name)
+            );
+        }
+        let _ = writeln!(x, "  </UnitDefinitions>");
+    }
+    let _ = writeln!(x, "  <LogCategories>");
+    for (name, description) in LOG_CATEGORIES {
+        let _ = writeln!(
+            x,
+            r#"    <Category name="{name}" description="{}"/>"#,
+            escape(*description)
+        );
+    }
+    let _ = writeln!(x, "  </LogCategories>");
+    if let Some(e) = M::DEFAULT_EXPERIMENT {
+        let _ = writeln!(
+            x,
+            r#"  <DefaultExperiment startTime="{}" stopTime="{}" stepSize="{}"/>"#,
+            format_real(e.start_time),
+            format_real(e.stop_time),
+            format_real(e.step_size)
+        );
+    }
+    let _ = writeln!(x, "  <ModelVariables>");
+    for (i, v) in vars.iter().enumerate() {
+        let _ = write!(
+            x,
+            r#"    <!-- index {} -->{}    <ScalarVariable name="{}" valueReference="{}" causality="{}" variability="{}""#,
+            i + 1,
+            "\n",
+            escape(v.name),
+            v.value_reference,
+            v.causality.as_str(),
+            v.variability.as_str()
+        );
+        if let Some(init) = v.initial {
+            let _ = write!(x, r#" initial="{}""#, init.as_str());
+        }
+        if !v.description.is_empty() {
+            let _ = write!(x, r#" description="{}""#, escape(v.description));
+        }
+        let _ = write!(x, ">\n      <{}", v.var_type().as_str());
+        if has_start(v) {
+            let _ = write!(x, r#" start="{}""#, escape(start_text(v, &fresh)));
+        }
+        if let Some(u) = v.unit {
+            let _ = write!(x, r#" unit="{}""#, escape(u));
+        }
+        let _ = writeln!(x, "/>\n    </ScalarVariable>");
+    }
+    let _ = writeln!(x, "  </ModelVariables>");
+    let _ = writeln!(x, "  <ModelStructure>");
+    let unknown = |x: &mut String, i: usize, deps: Dependencies| {
+        match dependency_list(&names, deps) {
+            Some(list) => {
+                let _ = writeln!(
+                    x,
+                    r#"      <Unknown index="{}" dependencies="{list}"/>"#,
+                    i + 1
+                );
+            }
+            None => {
+                let _ = writeln!(x, r#"      <Unknown index="{}"/>"#, i + 1);
+            }
+        };
+    };
+    let outputs: Vec<usize> = (0..vars.len())
+        .filter(|&i| vars[i].causality == Causality::Output)
+        .collect();
+    if !outputs.is_empty() {
+        let _ = writeln!(x, "    <Outputs>");
+        for &i in &outputs {
+            unknown(&mut x, i, vars[i].dependencies);
+        }
+        let _ = writeln!(x, "    </Outputs>");
+    }
+    // FMI 2.0 section 2.2.8: for Co-Simulation the initial unknowns are the outputs with
+    // initial approx or calculated and the calculated parameters, in index order.
+    let initial_unknowns: Vec<usize> = (0..vars.len())
+        .filter(|&i| {
+            let v = &vars[i];
+            (v.causality == Causality::Output && v.initial != Some(Initial::Exact))
+                || v.causality == Causality::CalculatedParameter
+        })
+        .collect();
+    if !initial_unknowns.is_empty() {
+        let _ = writeln!(x, "    <InitialUnknowns>");
+        for &i in &initial_unknowns {
+            unknown(&mut x, i, vars[i].initial_dependencies);
+        }
+        let _ = writeln!(x, "    </InitialUnknowns>");
+    }
+    let _ = writeln!(x, "  </ModelStructure>");
+    let _ = writeln!(x, "</fmiModelDescription>");
+    Ok(x)
+}
+
+/// The GUID of a model: the first 128 bits of the SHA-256 of its model description rendered
+/// with an empty guid, as `{8-4-4-4-12}` hex. Any change to a variable, a start value, a unit
+/// or a flag changes it, so a stale `modelDescription.xml` cannot instantiate a newer binary.
+pub fn guid<M: Model>() -> Result<String, String> {
+    let blank = render::<M>("")?;
+    let d = Sha256::digest(blank.as_bytes());
+    let h: String = d.iter().take(16).map(|b| format!("{b:02x}")).collect();
+    Ok(format!(
+        "{{{}-{}-{}-{}-{}}}",
+        &h[0..8],
+        &h[8..12],
+        &h[12..16],
+        &h[16..20],
+        &h[20..32]
+    ))
+}
+
+/// The complete `modelDescription.xml` of model `M`.
+pub fn model_description<M: Model>() -> Result<String, String> {
+    render::<M>(&guid::<M>()?)
+}
+
+/// `documentation/index.html`: the model's own text, then one table row per variable
+/// (generated from the same table as the XML), then the FMU's behavior at the interface.
+pub fn documentation_html<M: Model>() -> Result<String, String> {
+    validate_table::<M>()?;
+    let fresh = M::instantiate();
+    let id = M::MODEL_IDENTIFIER;
+    let guid = guid::<M>()?;
+    let mut h = String::new();
+    let _ = writeln!(
+        h,
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head><meta charset=\"utf-8\"><title>{id}</title>"
+    );
+    let _ = writeln!(
+        h,
+        "<style>body{{font-family:sans-serif;max-width:60em;margin:auto}}table{{border-collapse:collapse}}td,th{{border:1px solid #999;padding:2px 6px;text-align:left}}code{{background:#eee}}</style></head><body>"
+    );
+    let _ = writeln!(h, "<h1>{id}</h1>\n<p>{}</p>\n<p>FMI 2.0 Co-Simulation, GUID <code>{guid}</code>, generated by {}.</p>", escape(M::DESCRIPTION), escape(GENERATION_TOOL));
+    let _ = writeln!(h, "{}", M::DOCUMENTATION_HTML);
+    let _ = writeln!(h, "<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>value reference</th><th>type</th><th>causality</th><th>variability</th><th>start</th><th>unit</th><th>description</th></tr>");
+    for v in M::VARIABLES {
+        let start = if has_start(v) {
+            start_text(v, &fresh)
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            h,
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            escape(v.name),
+            v.value_reference,
+            v.var_type().as_str(),
+            v.causality.as_str(),
+            v.variability.as_str(),
+            escape(&start),
+            escape(v.unit.unwrap_or("")),
+            escape(v.description)
+        );
+    }
+    let _ = writeln!(h, "</table>");
+    let _ = writeln!(h, "{}", crate::instance::INTERFACE_NOTES_HTML);
+    let _ = writeln!(h, "</body>\n</html>");
+    Ok(h)
+}

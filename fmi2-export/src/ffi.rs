@@ -1,0 +1,795 @@
+//! The unsafe edge of the export side: every FMI 2.0 Co-Simulation function as a generic Rust
+//! function with the C signature, called by the `#[no_mangle]` symbols that [`crate::export_fmu!`]
+//! generates. Each one
+//!
+//! 1. checks the component pointer (null, or not a live instance of this model: `fmi2Error`);
+//! 2. runs the FMI 2.0 state-machine check of [`Instance::enter`];
+//! 3. checks every pointer argument and turns it into a slice or string;
+//! 4. calls the safe method of [`Instance`];
+//!
+//! all inside `catch_unwind`, so that a panic anywhere becomes `fmi2Fatal` and a log message,
+//! never an unwind into the host.
+//!
+//! Not checkable and so not checked: that a non-null pointer points to as many elements as the
+//! count says, and that a component or FMU-state pointer is not dangling. A live instance or
+//! state carries a tag that is checked, which catches a pointer of another kind or model.
+#![allow(clippy::missing_safety_doc)]
+
+use std::any::Any;
+use std::ffi::{CStr, CString};
+use std::os::raw::{c_char, c_int};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::ptr;
+
+use fmi2::*;
+
+use crate::instance::{emit, Category, Function, Instance, Logger, INSTANCE_TAG};
+use crate::state::FmuState;
+use crate::Model;
+
+/// Longest array a get/set call accepts. Larger counts are certainly wrong (a table has at
+/// most 65536 variables of a type) and would make a slice over memory the host does not own.
+pub const MAX_ARRAY: usize = 1 << 20;
+
+fn panic_text(payload: &(dyn Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic payload".to_string()
+    }
+}
+
+/// The live instance behind `c`, if it is one of model `M`.
+unsafe fn instance<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
+    let p = c as *mut Instance<M>;
+    if p.is_null() {
+        return None;
+    }
+    // SAFETY: the host passes the pointer fmi2Instantiate returned; the tag catches pointers to
+    // something else that still point to readable memory.
+    if (*p).tag != INSTANCE_TAG {
+        return None;
+    }
+    Some(&mut *p)
+}
+
+/// Runs `body` on the instance behind `c` after the state-machine check of `f`; catches panics.
+unsafe fn with<M: Model>(
+    c: fmi2Component,
+    f: Function,
+    body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
+) -> fmi2Status {
+    let p = c as *mut Instance<M>;
+    let guarded = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: see `instance`.
+        let Some(inst) = (unsafe { instance::<M>(c) }) else {
+            // No instance, so no logger to tell: the status is all the host gets.
+            return fmi2Status::fmi2Error;
+        };
+        if let Err(s) = inst.enter(f) {
+            return s;
+        }
+        body(inst)
+    }));
+    match guarded {
+        Ok(status) => status,
+        Err(payload) => {
+            let reason = panic_text(payload.as_ref());
+            // SAFETY: `p` was checked to be a live instance before `body` ran (a panic before
+            // that check cannot happen: it only reads the tag).
+            let logged = catch_unwind(AssertUnwindSafe(|| unsafe {
+                match instance::<M>(p as fmi2Component) {
+                    Some(inst) => inst.fatal(f, &reason),
+                    None => fmi2Status::fmi2Fatal,
+                }
+            }));
+            logged.unwrap_or(fmi2Status::fmi2Fatal)
+        }
+    }
+}
+
+/// A C array of `n` elements as a slice; `None` if `n > 0` and the pointer is null or `n` is
+/// absurd.
+unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+    if n == 0 {
+        Some(&[])
+    } else if p.is_null() || n > MAX_ARRAY {
+        None
+    } else {
+        // SAFETY: non-null, and the host promises `n` elements (FMI 2.0).
+        Some(unsafe { std::slice::from_raw_parts(p, n) })
+    }
+}
+
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+    if n == 0 {
+        Some(&mut [])
+    } else if p.is_null() || n > MAX_ARRAY {
+        None
+    } else {
+        // SAFETY: as in `slice`.
+        Some(unsafe { std::slice::from_raw_parts_mut(p, n) })
+    }
+}
+
+/// A C string as UTF-8 (lossy), or `None` if null.
+unsafe fn text<'a>(p: fmi2String) -> Option<std::borrow::Cow<'a, str>> {
+    if p.is_null() {
+        None
+    } else {
+        // SAFETY: the host passes NUL-terminated strings (FMI 2.0).
+        Some(unsafe { CStr::from_ptr(p) }.to_string_lossy())
+    }
+}
+
+fn null_error<M: Model>(inst: &mut Instance<M>, f: Function, what: &str) -> fmi2Status {
+    inst.fail(
+        f,
+        &format!("argument `{what}` is NULL (or its count is above {MAX_ARRAY})"),
+    )
+}
+
+// ------------------------------------------------------------------------- common functions
+
+static TYPES_PLATFORM: &CStr = c"default";
+static VERSION: &CStr = c"2.0";
+
+pub fn get_types_platform() -> *const c_char {
+    TYPES_PLATFORM.as_ptr()
+}
+
+pub fn get_version() -> *const c_char {
+    VERSION.as_ptr()
+}
+
+pub unsafe fn set_debug_logging<M: Model>(
+    c: fmi2Component,
+    logging_on: fmi2Boolean,
+    n_categories: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    let f = Function::SetDebugLogging;
+    with::<M>(c, f, |inst| {
+        let Some(raw) = (unsafe { slice(categories, n_categories) }) else {
+            return null_error(inst, f, "categories");
+        };
+        let mut names = Vec::with_capacity(raw.len());
+        for &p in raw {
+            match unsafe { text(p) } {
+                Some(t) => names.push(t.into_owned()),
+                None => return null_error(inst, f, "categories[i]"),
+            }
+        }
+        let names: Vec<&str> = names.iter().map(String::as_str).collect();
+        inst.set_debug_logging(logging_on != fmi2False, &names)
+    })
+}
+
+pub unsafe fn instantiate<M: Model>(
+    instance_name: fmi2String,
+    fmu_type: c_int,
+    fmu_guid: fmi2String,
+    _fmu_resource_location: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    _visible: fmi2Boolean,
+    logging_on: fmi2Boolean,
+) -> fmi2Component {
+    let made = catch_unwind(AssertUnwindSafe(|| {
+        if functions.is_null() {
+            // Without the callback functions there is no logger to say why.
+            return ptr::null_mut();
+        }
+        // SAFETY: non-null; the host owns the struct for the duration of the call and we copy
+        // the two fields we keep.
+        let cb = unsafe { &*functions };
+        let logger = Logger {
+            callback: cb.logger,
+            environment: cb.componentEnvironment,
+        };
+        let name = match unsafe { text(instance_name) } {
+            Some(n) => CString::new(n.into_owned()).unwrap_or_default(),
+            None => {
+                emit(
+                    &logger,
+                    c"",
+                    fmi2Status::fmi2Error,
+                    Category::StatusError.name(),
+                    "fmi2Instantiate: instanceName is NULL",
+                );
+                return ptr::null_mut();
+            }
+        };
+        let refuse = |reason: &str| {
+            emit(
+                &logger,
+                &name,
+                fmi2Status::fmi2Error,
+                Category::StatusError.name(),
+                &format!("fmi2Instantiate: {reason}"),
+            );
+            ptr::null_mut()
+        };
+        if fmu_type != fmi2Type::fmi2CoSimulation as c_int {
+            return refuse(&format!(
+                "fmuType = {fmu_type}: {} is a Co-Simulation FMU only (fmi2CoSimulation = 1)",
+                M::MODEL_IDENTIFIER
+            ));
+        }
+        let Some(guid) = (unsafe { text(fmu_guid) }) else {
+            return refuse("fmuGUID is NULL");
+        };
+        match Instance::<M>::new(name.clone(), &guid, logger, logging_on != fmi2False) {
+            Ok(inst) => Box::into_raw(Box::new(inst)) as fmi2Component,
+            Err(reason) => refuse(reason.trim_start_matches("fmi2Instantiate: ")),
+        }
+    }));
+    made.unwrap_or(ptr::null_mut())
+}
+
+pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        let Some(inst) = (unsafe { instance::<M>(c) }) else {
+            return;
+        };
+        if inst.enter(Function::FreeInstance).is_err() {
+            return;
+        }
+        inst.tag = 0;
+        // SAFETY: `c` came from Box::into_raw in `instantiate` and is freed once (the tag is
+        // cleared first, so a second free of the same pointer is refused while the memory is
+        // still mapped).
+        drop(unsafe { Box::from_raw(c as *mut Instance<M>) });
+    }));
+}
+
+pub unsafe fn setup_experiment<M: Model>(
+    c: fmi2Component,
+    tolerance_defined: fmi2Boolean,
+    tolerance: fmi2Real,
+    start_time: fmi2Real,
+    stop_time_defined: fmi2Boolean,
+    stop_time: fmi2Real,
+) -> fmi2Status {
+    with::<M>(c, Function::SetupExperiment, |inst| {
+        inst.setup_experiment(
+            (tolerance_defined != fmi2False).then_some(tolerance),
+            start_time,
+            (stop_time_defined != fmi2False).then_some(stop_time),
+        )
+    })
+}
+
+pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
+    with::<M>(c, Function::EnterInitializationMode, |inst| {
+        inst.enter_initialization_mode()
+    })
+}
+
+pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
+    with::<M>(c, Function::ExitInitializationMode, |inst| {
+        inst.exit_initialization_mode()
+    })
+}
+
+pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
+    with::<M>(c, Function::Terminate, |inst| inst.terminate())
+}
+
+pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
+    with::<M>(c, Function::Reset, |inst| inst.reset())
+}
+
+// ------------------------------------------------------------------------- get / set
+
+pub unsafe fn get_real<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    let f = Function::GetReal;
+    with::<M>(c, f, |inst| {
+        let (Some(vrs), Some(out)) = (unsafe { slice(vr, nvr) }, unsafe { slice_mut(value, nvr) })
+        else {
+            return null_error(inst, f, "vr or value");
+        };
+        inst.get::<f64>(f, vrs, out)
+    })
+}
+
+pub unsafe fn get_integer<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
+    let f = Function::GetInteger;
+    with::<M>(c, f, |inst| {
+        let (Some(vrs), Some(out)) = (unsafe { slice(vr, nvr) }, unsafe { slice_mut(value, nvr) })
+        else {
+            return null_error(inst, f, "vr or value");
+        };
+        inst.get::<i32>(f, vrs, out)
+    })
+}
+
+pub unsafe fn get_boolean<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    let f = Function::GetBoolean;
+    with::<M>(c, f, |inst| {
+        let (Some(vrs), Some(out)) = (unsafe { slice(vr, nvr) }, unsafe { slice_mut(value, nvr) })
+        else {
+            return null_error(inst, f, "vr or value");
+        };
+        let mut tmp = vec![false; vrs.len()];
+        let status = inst.get::<bool>(f, vrs, &mut tmp);
+        if status == fmi2Status::fmi2OK {
+            for (o, b) in out.iter_mut().zip(tmp) {
+                *o = if b { fmi2True } else { fmi2False };
+            }
+        }
+        status
+    })
+}
+
+pub unsafe fn get_string<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2String,
+) -> fmi2Status {
+    let f = Function::GetString;
+    with::<M>(c, f, |inst| {
+        let (Some(vrs), Some(out)) = (unsafe { slice(vr, nvr) }, unsafe { slice_mut(value, nvr) })
+        else {
+            return null_error(inst, f, "vr or value");
+        };
+        let status = inst.get_strings(vrs);
+        if status == fmi2Status::fmi2OK {
+            for (o, s) in out.iter_mut().zip(&inst.string_buffer) {
+                *o = s.as_ptr();
+            }
+        }
+        status
+    })
+}
+
+pub unsafe fn set_real<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Real,
+) -> fmi2Status {
+    let f = Function::SetReal;
+    with::<M>(c, f, |inst| {
+        let (Some(vrs), Some(values)) = (unsafe { slice(vr, nvr) }, unsafe { slice(value, nvr) })
+        else {
+            return null_error(inst, f, "vr or value");
+        };
+        inst.set::<f64>(f, vrs, values)
+    })
+}
+
+pub unsafe fn set_integer<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Integer,
+) -> fmi2Status {
+    let f = Function::SetInteger;
+    with::<M>(c, f, |inst| {
+        let (Some(vrs), Some(values)) = (unsafe { slice(vr, nvr) }, unsafe { slice(value, nvr) })
+        else {
+            return null_error(inst, f, "vr or value");
+        };
+        inst.set::<i32>(f, vrs, values)
+    })
+}
+
+pub unsafe fn set_boolean<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Boolean,
+) -> fmi2Status {
+    let f = Function::SetBoolean;
+    with::<M>(c, f, |inst| {
+        let (Some(vrs), Some(values)) = (unsafe { slice(vr, nvr) }, unsafe { slice(value, nvr) })
+        else {
+            return null_error(inst, f, "vr or value");
+        };
+        let values: Vec<bool> = values.iter().map(|&b| b != fmi2False).collect();
+        inst.set::<bool>(f, vrs, &values)
+    })
+}
+
+pub unsafe fn set_string<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2String,
+) -> fmi2Status {
+    let f = Function::SetString;
+    with::<M>(c, f, |inst| {
+        let (Some(vrs), Some(raw)) = (unsafe { slice(vr, nvr) }, unsafe { slice(value, nvr) })
+        else {
+            return null_error(inst, f, "vr or value");
+        };
+        let mut owned = Vec::with_capacity(raw.len());
+        for &p in raw {
+            match unsafe { text(p) } {
+                Some(t) => owned.push(t.into_owned()),
+                None => return null_error(inst, f, "value[i]"),
+            }
+        }
+        let values: Vec<&str> = owned.iter().map(String::as_str).collect();
+        inst.set_strings(vrs, &values)
+    })
+}
+
+// ------------------------------------------------------------------------- FMU state
+
+/// The FMU state behind `s`, if it is one of model `M`.
+unsafe fn fmu_state<'a, M: Model>(s: fmi2FMUstate) -> Option<&'a mut FmuState<M>> {
+    let p = s as *mut FmuState<M>;
+    if p.is_null() {
+        return None;
+    }
+    // SAFETY: the host passes a pointer this library returned; the tag catches others.
+    let st = unsafe { &mut *p };
+    st.is_ours().then_some(st)
+}
+
+pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    let f = Function::GetFMUstate;
+    with::<M>(c, f, |inst| {
+        if state.is_null() {
+            return null_error(inst, f, "FMUstate");
+        }
+        // SAFETY: non-null pointer to the host's fmi2FMUstate variable.
+        let current = unsafe { *state };
+        if current.is_null() {
+            let boxed = Box::new(inst.save_state());
+            unsafe { *state = Box::into_raw(boxed) as fmi2FMUstate };
+            return fmi2Status::fmi2OK;
+        }
+        // FMI 2.0: a non-NULL *FMUstate is a state returned before; it is overwritten in place.
+        match unsafe { fmu_state::<M>(current) } {
+            Some(st) => {
+                inst.save_state_into(st);
+                fmi2Status::fmi2OK
+            }
+            None => inst.fail(
+                f,
+                "*FMUstate is neither NULL nor an FMU state of this model",
+            ),
+        }
+    })
+}
+
+pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+    let f = Function::SetFMUstate;
+    with::<M>(c, f, |inst| match unsafe { fmu_state::<M>(state) } {
+        Some(st) => {
+            inst.restore_state(st);
+            fmi2Status::fmi2OK
+        }
+        None => inst.fail(f, "FMUstate is NULL or not an FMU state of this model"),
+    })
+}
+
+pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    let f = Function::FreeFMUstate;
+    with::<M>(c, f, |inst| {
+        if state.is_null() {
+            return null_error(inst, f, "FMUstate");
+        }
+        let current = unsafe { *state };
+        if current.is_null() {
+            // FMI 2.0: freeing a NULL state is a no-op.
+            return fmi2Status::fmi2OK;
+        }
+        match unsafe { fmu_state::<M>(current) } {
+            Some(st) => {
+                st.tag = 0;
+                // SAFETY: allocated by Box::into_raw in get/deserialize; the host gives up its
+                // pointer here (set to NULL below).
+                drop(unsafe { Box::from_raw(current as *mut FmuState<M>) });
+                unsafe { *state = ptr::null_mut() };
+                fmi2Status::fmi2OK
+            }
+            None => inst.fail(f, "*FMUstate is not an FMU state of this model"),
+        }
+    })
+}
+
+pub unsafe fn serialized_fmu_state_size<M: Model>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
+    let f = Function::SerializedFMUstateSize;
+    with::<M>(c, f, |inst| {
+        if size.is_null() {
+            return null_error(inst, f, "size");
+        }
+        let Some(st) = (unsafe { fmu_state::<M>(state) }) else {
+            return inst.fail(f, "FMUstate is NULL or not an FMU state of this model");
+        };
+        match inst.serialize_state(st) {
+            Ok(bytes) => {
+                unsafe { *size = bytes.len() };
+                fmi2Status::fmi2OK
+            }
+            Err(reason) => inst.fail(f, &reason),
+        }
+    })
+}
+
+pub unsafe fn serialize_fmu_state<M: Model>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    serialized_state: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
+    let f = Function::SerializeFMUstate;
+    with::<M>(c, f, |inst| {
+        let Some(st) = (unsafe { fmu_state::<M>(state) }) else {
+            return inst.fail(f, "FMUstate is NULL or not an FMU state of this model");
+        };
+        let bytes = match inst.serialize_state(st) {
+            Ok(b) => b,
+            Err(reason) => return inst.fail(f, &reason),
+        };
+        if size < bytes.len() {
+            return inst.fail(
+                f,
+                &format!(
+                    "size = {size} is below fmi2SerializedFMUstateSize = {}",
+                    bytes.len()
+                ),
+            );
+        }
+        if serialized_state.is_null() {
+            return null_error(inst, f, "serializedState");
+        }
+        // SAFETY: the host's buffer holds `size >= bytes.len()` bytes.
+        unsafe {
+            ptr::copy_nonoverlapping(bytes.as_ptr(), serialized_state as *mut u8, bytes.len())
+        };
+        fmi2Status::fmi2OK
+    })
+}
+
+pub unsafe fn deserialize_fmu_state<M: Model>(
+    c: fmi2Component,
+    serialized_state: *const fmi2Byte,
+    size: usize,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    let f = Function::DeSerializeFMUstate;
+    with::<M>(c, f, |inst| {
+        if state.is_null() {
+            return null_error(inst, f, "FMUstate");
+        }
+        let Some(bytes) = (unsafe { slice(serialized_state as *const u8, size) }) else {
+            return null_error(inst, f, "serializedState");
+        };
+        match inst.deserialize_state(bytes) {
+            Ok(st) => {
+                unsafe { *state = Box::into_raw(Box::new(st)) as fmi2FMUstate };
+                fmi2Status::fmi2OK
+            }
+            Err(reason) => inst.fail(f, &reason),
+        }
+    })
+}
+
+// ------------------------------------------------------------------------- derivatives
+
+pub unsafe fn get_directional_derivative<M: Model>(
+    c: fmi2Component,
+    _v_unknown_ref: *const fmi2ValueReference,
+    _n_unknown: usize,
+    _v_known_ref: *const fmi2ValueReference,
+    _n_known: usize,
+    _dv_known: *const fmi2Real,
+    _dv_unknown: *mut fmi2Real,
+) -> fmi2Status {
+    let f = Function::GetDirectionalDerivative;
+    with::<M>(c, f, |inst| {
+        inst.fail(f, "not provided (providesDirectionalDerivative = false)")
+    })
+}
+
+pub unsafe fn set_real_input_derivatives<M: Model>(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    _nvr: usize,
+    _order: *const fmi2Integer,
+    _value: *const fmi2Real,
+) -> fmi2Status {
+    let f = Function::SetRealInputDerivatives;
+    // canInterpolateInputs = false: inputs are held constant over a step, and FMI 2.0 lets a
+    // master call this function only when the flag is true. Accepting and ignoring derivatives
+    // would silently compute something else than the master asked for.
+    with::<M>(c, f, |inst| {
+        inst.fail(
+            f,
+            "not supported (canInterpolateInputs = false: inputs are held over a step)",
+        )
+    })
+}
+
+pub unsafe fn get_real_output_derivatives<M: Model>(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    _nvr: usize,
+    _order: *const fmi2Integer,
+    _value: *mut fmi2Real,
+) -> fmi2Status {
+    let f = Function::GetRealOutputDerivatives;
+    with::<M>(c, f, |inst| {
+        inst.fail(f, "not supported (maxOutputDerivativeOrder = 0)")
+    })
+}
+
+// ------------------------------------------------------------------------- stepping
+
+pub unsafe fn do_step<M: Model>(
+    c: fmi2Component,
+    current_communication_point: fmi2Real,
+    communication_step_size: fmi2Real,
+    _no_set_fmu_state_prior_to_current_point: fmi2Boolean,
+) -> fmi2Status {
+    with::<M>(c, Function::DoStep, |inst| {
+        inst.do_step(current_communication_point, communication_step_size)
+    })
+}
+
+pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
+    // Allowed only in stepInProgress, which this synchronous FMU never enters: the state check
+    // of `with` refuses every call with a message.
+    with::<M>(c, Function::CancelStep, |_| fmi2Status::fmi2OK)
+}
+
+fn discard<M: Model>(inst: &mut Instance<M>, f: Function, reason: &str) -> fmi2Status {
+    inst.log(
+        fmi2Status::fmi2Discard,
+        Category::StatusDiscard,
+        &format!("{}: {reason}", f.name()),
+    );
+    fmi2Status::fmi2Discard
+}
+
+fn kind_name(kind: c_int) -> Option<fmi2StatusKind> {
+    Some(match kind {
+        0 => fmi2StatusKind::fmi2DoStepStatus,
+        1 => fmi2StatusKind::fmi2PendingStatus,
+        2 => fmi2StatusKind::fmi2LastSuccessfulTime,
+        3 => fmi2StatusKind::fmi2Terminated,
+        _ => return None,
+    })
+}
+
+/// Shared start of the status functions: state check, kind and value pointer.
+unsafe fn status_query<M: Model, T>(
+    c: fmi2Component,
+    f: Function,
+    kind: c_int,
+    value: *mut T,
+    answer: impl FnOnce(&mut Instance<M>, fmi2StatusKind) -> Result<T, fmi2Status>,
+) -> fmi2Status {
+    with::<M>(c, f, |inst| {
+        if value.is_null() {
+            return null_error(inst, f, "value");
+        }
+        let Some(kind) = kind_name(kind) else {
+            return inst.fail(f, &format!("unknown fmi2StatusKind {kind}"));
+        };
+        match answer(inst, kind) {
+            Ok(v) => {
+                unsafe { *value = v };
+                fmi2Status::fmi2OK
+            }
+            Err(s) => s,
+        }
+    })
+}
+
+pub unsafe fn get_status<M: Model>(
+    c: fmi2Component,
+    kind: c_int,
+    value: *mut fmi2Status,
+) -> fmi2Status {
+    let f = Function::GetStatus;
+    status_query::<M, fmi2Status>(c, f, kind, value, |inst, _| {
+        Err(discard(
+            inst,
+            f,
+            "no asynchronous fmi2DoStep is pending (this FMU never returns fmi2Pending)",
+        ))
+    })
+}
+
+pub unsafe fn get_real_status<M: Model>(
+    c: fmi2Component,
+    kind: c_int,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    let f = Function::GetRealStatus;
+    status_query::<M, fmi2Real>(c, f, kind, value, |inst, kind| match kind {
+        fmi2StatusKind::fmi2LastSuccessfulTime => Ok(inst.last_successful_time()),
+        _ => Err(discard(
+            inst,
+            f,
+            "only fmi2LastSuccessfulTime is available as a Real status",
+        )),
+    })
+}
+
+pub unsafe fn get_integer_status<M: Model>(
+    c: fmi2Component,
+    kind: c_int,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
+    let f = Function::GetIntegerStatus;
+    status_query::<M, fmi2Integer>(c, f, kind, value, |inst, _| {
+        Err(discard(inst, f, "FMI 2.0 defines no Integer status"))
+    })
+}
+
+pub unsafe fn get_boolean_status<M: Model>(
+    c: fmi2Component,
+    kind: c_int,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    let f = Function::GetBooleanStatus;
+    status_query::<M, fmi2Boolean>(c, f, kind, value, |inst, kind| match kind {
+        // The slave never asks to end the simulation.
+        fmi2StatusKind::fmi2Terminated => Ok(fmi2False),
+        _ => Err(discard(
+            inst,
+            f,
+            "only fmi2Terminated is available as a Boolean status",
+        )),
+    })
+}
+
+pub unsafe fn get_string_status<M: Model>(
+    c: fmi2Component,
+    kind: c_int,
+    value: *mut fmi2String,
+) -> fmi2Status {
+    let f = Function::GetStringStatus;
+    status_query::<M, fmi2String>(c, f, kind, value, |inst, _| {
+        Err(discard(
+            inst,
+            f,
+            "no asynchronous fmi2DoStep is pending, so there is no fmi2PendingStatus",
+        ))
+    })
+}
+
+// ------------------------------------------------------------------------- extra symbols
+
+/// Copies `text` into the caller's buffer of `len` bytes (NUL-terminated, truncated if short)
+/// and returns the full length without the NUL: the C idiom `snprintf` uses.
+pub unsafe fn copy_text(text: Result<String, String>, buf: *mut c_char, len: usize) -> usize {
+    let Ok(text) = text else { return 0 };
+    if !buf.is_null() && len > 0 {
+        let n = text.len().min(len - 1);
+        // SAFETY: the caller's buffer holds `len` bytes.
+        unsafe {
+            ptr::copy_nonoverlapping(text.as_ptr(), buf as *mut u8, n);
+            *buf.add(n) = 0;
+        }
+    }
+    text.len()
+}

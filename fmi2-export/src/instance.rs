@@ -1,0 +1,826 @@
+//! One FMU instance: the FMI 2.0 Co-Simulation state machine, logging, value-reference
+//! dispatch and time keeping, in safe Rust. The unsafe edge (`ffi`) turns C pointers into the
+//! slices and strings these methods take.
+
+use std::ffi::{CStr, CString};
+
+use fmi2::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
+use serde::{Deserialize, Serialize};
+
+use crate::description::{self, LOG_CATEGORIES};
+use crate::state::{self, FmuState, Snapshot};
+use crate::variables::{SetPhase, SetResult, Value, VarType, Variable};
+use crate::{Model, StepReport};
+
+/// Relative tolerance of the check that `currentCommunicationPoint` equals the time the
+/// instance has reached: `|t - t_expected| <= TIME_TOLERANCE * max(1, |t_expected|)`.
+/// A master that computes `t_n = t0 + n h` and one that adds up `t + h` differ by a few ulps
+/// per step (1e-16 relative); 1e-12 leaves room for ten thousand such ulps and still refuses
+/// any real mistake (a skipped or repeated step of 1 us at t = 1000 s is 1e-9 relative).
+pub const TIME_TOLERANCE: f64 = 1e-12;
+
+/// The states of the FMI 2.0 Co-Simulation state machine (FMI 2.0.4 section 4.2.4). The bit
+/// values are those of the Reference FMUs, so masks read the same.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum MachineState {
+    Instantiated = 1 << 1,
+    InitializationMode = 1 << 2,
+    StepComplete = 1 << 5,
+    StepInProgress = 1 << 6,
+    StepFailed = 1 << 7,
+    StepCanceled = 1 << 8,
+    Terminated = 1 << 9,
+    Error = 1 << 10,
+    Fatal = 1 << 11,
+}
+
+impl MachineState {
+    pub fn bit(self) -> u32 {
+        self as u32
+    }
+
+    /// The name the standard's state diagram uses.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Instantiated => "instantiated",
+            Self::InitializationMode => "initializationMode",
+            Self::StepComplete => "stepComplete",
+            Self::StepInProgress => "stepInProgress",
+            Self::StepFailed => "stepFailed",
+            Self::StepCanceled => "stepCanceled",
+            Self::Terminated => "terminated",
+            Self::Error => "error",
+            Self::Fatal => "fatal",
+        }
+    }
+
+    const ALL: [MachineState; 9] = [
+        Self::Instantiated,
+        Self::InitializationMode,
+        Self::StepComplete,
+        Self::StepInProgress,
+        Self::StepFailed,
+        Self::StepCanceled,
+        Self::Terminated,
+        Self::Error,
+        Self::Fatal,
+    ];
+}
+
+use MachineState as S;
+
+const fn bits(states: &[MachineState]) -> u32 {
+    let mut m = 0;
+    let mut i = 0;
+    while i < states.len() {
+        m |= states[i] as u32;
+        i += 1;
+    }
+    m
+}
+
+/// Every function that takes an instance, with the mask of states it may be called in
+/// (FMI 2.0.4 section 4.2.4 table; the same masks as the Reference FMUs' `MASK_fmi2*`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Function {
+    SetDebugLogging,
+    FreeInstance,
+    SetupExperiment,
+    EnterInitializationMode,
+    ExitInitializationMode,
+    Terminate,
+    Reset,
+    GetReal,
+    GetInteger,
+    GetBoolean,
+    GetString,
+    SetReal,
+    SetInteger,
+    SetBoolean,
+    SetString,
+    GetFMUstate,
+    SetFMUstate,
+    FreeFMUstate,
+    SerializedFMUstateSize,
+    SerializeFMUstate,
+    DeSerializeFMUstate,
+    GetDirectionalDerivative,
+    SetRealInputDerivatives,
+    GetRealOutputDerivatives,
+    DoStep,
+    CancelStep,
+    GetStatus,
+    GetRealStatus,
+    GetIntegerStatus,
+    GetBooleanStatus,
+    GetStringStatus,
+}
+
+impl Function {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::SetDebugLogging => "fmi2SetDebugLogging",
+            Self::FreeInstance => "fmi2FreeInstance",
+            Self::SetupExperiment => "fmi2SetupExperiment",
+            Self::EnterInitializationMode => "fmi2EnterInitializationMode",
+            Self::ExitInitializationMode => "fmi2ExitInitializationMode",
+            Self::Terminate => "fmi2Terminate",
+            Self::Reset => "fmi2Reset",
+            Self::GetReal => "fmi2GetReal",
+            Self::GetInteger => "fmi2GetInteger",
+            Self::GetBoolean => "fmi2GetBoolean",
+            Self::GetString => "fmi2GetString",
+            Self::SetReal => "fmi2SetReal",
+            Self::SetInteger => "fmi2SetInteger",
+            Self::SetBoolean => "fmi2SetBoolean",
+            Self::SetString => "fmi2SetString",
+            Self::GetFMUstate => "fmi2GetFMUstate",
+            Self::SetFMUstate => "fmi2SetFMUstate",
+            Self::FreeFMUstate => "fmi2FreeFMUstate",
+            Self::SerializedFMUstateSize => "fmi2SerializedFMUstateSize",
+            Self::SerializeFMUstate => "fmi2SerializeFMUstate",
+            Self::DeSerializeFMUstate => "fmi2DeSerializeFMUstate",
+            Self::GetDirectionalDerivative => "fmi2GetDirectionalDerivative",
+            Self::SetRealInputDerivatives => "fmi2SetRealInputDerivatives",
+            Self::GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives",
+            Self::DoStep => "fmi2DoStep",
+            Self::CancelStep => "fmi2CancelStep",
+            Self::GetStatus => "fmi2GetStatus",
+            Self::GetRealStatus => "fmi2GetRealStatus",
+            Self::GetIntegerStatus => "fmi2GetIntegerStatus",
+            Self::GetBooleanStatus => "fmi2GetBooleanStatus",
+            Self::GetStringStatus => "fmi2GetStringStatus",
+        }
+    }
+
+    /// The states in which the function may be called.
+    pub fn allowed(self) -> u32 {
+        const ANY_BUT_FATAL: u32 = bits(&[
+            S::Instantiated,
+            S::InitializationMode,
+            S::StepComplete,
+            S::StepInProgress,
+            S::StepFailed,
+            S::StepCanceled,
+            S::Terminated,
+            S::Error,
+        ]);
+        // FreeInstance and Reset: every state but stepInProgress. The standard forbids every
+        // call after fmi2Fatal; freeing is still accepted then so that a host can reclaim the
+        // memory (documented leniency, it cannot make anything worse).
+        const FREE: u32 = bits(&[
+            S::Instantiated,
+            S::InitializationMode,
+            S::StepComplete,
+            S::StepFailed,
+            S::StepCanceled,
+            S::Terminated,
+            S::Error,
+        ]);
+        const GET: u32 = bits(&[
+            S::InitializationMode,
+            S::StepComplete,
+            S::StepFailed,
+            S::StepCanceled,
+            S::Terminated,
+            S::Error,
+        ]);
+        const SET: u32 = bits(&[S::Instantiated, S::InitializationMode, S::StepComplete]);
+        const FMU_STATE: u32 = bits(&[
+            S::Instantiated,
+            S::InitializationMode,
+            S::StepComplete,
+            S::StepFailed,
+            S::StepCanceled,
+            S::Terminated,
+            S::Error,
+        ]);
+        const STATUS: u32 = bits(&[
+            S::StepComplete,
+            S::StepInProgress,
+            S::StepFailed,
+            S::Terminated,
+        ]);
+        match self {
+            Self::SetDebugLogging => ANY_BUT_FATAL,
+            Self::FreeInstance => FREE | S::Fatal.bit(),
+            Self::Reset => FREE,
+            Self::SetupExperiment | Self::EnterInitializationMode => S::Instantiated.bit(),
+            Self::ExitInitializationMode => S::InitializationMode.bit(),
+            Self::Terminate => bits(&[S::StepComplete, S::StepFailed]),
+            Self::GetReal | Self::GetInteger | Self::GetBoolean | Self::GetString => GET,
+            Self::SetReal | Self::SetInteger | Self::SetBoolean | Self::SetString => SET,
+            Self::GetFMUstate
+            | Self::SetFMUstate
+            | Self::FreeFMUstate
+            | Self::SerializedFMUstateSize
+            | Self::SerializeFMUstate
+            | Self::DeSerializeFMUstate => FMU_STATE,
+            Self::GetDirectionalDerivative => GET,
+            Self::SetRealInputDerivatives => SET,
+            Self::GetRealOutputDerivatives => bits(&[
+                S::StepComplete,
+                S::StepFailed,
+                S::StepCanceled,
+                S::Terminated,
+                S::Error,
+            ]),
+            Self::DoStep => S::StepComplete.bit(),
+            Self::CancelStep => S::StepInProgress.bit(),
+            Self::GetStatus
+            | Self::GetRealStatus
+            | Self::GetIntegerStatus
+            | Self::GetBooleanStatus
+            | Self::GetStringStatus => STATUS,
+        }
+    }
+}
+
+/// Index of a log category in [`LOG_CATEGORIES`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Category {
+    Events = 0,
+    StatusWarning = 1,
+    StatusDiscard = 2,
+    StatusError = 3,
+    StatusFatal = 4,
+    All = 5,
+}
+
+impl Category {
+    pub fn name(self) -> &'static str {
+        LOG_CATEGORIES[self as usize].0
+    }
+}
+
+/// Where the log messages go: the host's logger and its environment pointer.
+#[derive(Clone, Copy)]
+pub struct Logger {
+    pub callback: fmi2CallbackLogger,
+    pub environment: fmi2ComponentEnvironment,
+}
+
+/// Sends `message` to the host's logger, if it gave one.
+pub(crate) fn emit(
+    logger: &Logger,
+    instance_name: &CStr,
+    status: fmi2Status,
+    category: &str,
+    message: &str,
+) {
+    let Some(callback) = logger.callback else {
+        return;
+    };
+    // The logger's message is a printf format: double every '%' so the text comes through as
+    // written, and drop NULs, which would cut it short.
+    let text: String = message
+        .chars()
+        .filter(|&c| c != '\0')
+        .collect::<String>()
+        .replace('%', "%%");
+    let Ok(text) = CString::new(text) else { return };
+    let Ok(cat) = CString::new(category) else {
+        return;
+    };
+    // SAFETY: the host gave this callback at fmi2Instantiate for exactly this use; every
+    // pointer passed lives for the duration of the call, and the format has no conversion
+    // left, so no variadic argument is read.
+    unsafe {
+        callback(
+            logger.environment,
+            instance_name.as_ptr(),
+            status,
+            cat.as_ptr(),
+            text.as_ptr(),
+        )
+    };
+}
+
+/// The HTML section of `documentation/index.html` that describes this glue's behavior.
+pub const INTERFACE_NOTES_HTML: &str = r#"<h2>Behavior at the FMI interface</h2>
+<ul>
+<li>FMI 2.0 Co-Simulation. Capabilities: variable communication step size, get/set and serialize FMU state, any number of instances per process and on several threads (no global state). No directional derivatives, no input interpolation (<code>canInterpolateInputs=false</code>, <code>maxOutputDerivativeOrder=0</code>): <code>fmi2GetDirectionalDerivative</code>, <code>fmi2SetRealInputDerivatives</code> and <code>fmi2GetRealOutputDerivatives</code> return <code>fmi2Error</code> with a message.</li>
+<li>The state machine of FMI 2.0.4 section 4.2.4 is enforced: a call not allowed in the current state, a null pointer, an unknown value reference (or one of another type), a wrong GUID, or setting a variable that may not be set in the current state (a fixed parameter after initialization, an output ever) returns <code>fmi2Error</code> (<code>fmi2Instantiate</code>: NULL) and logs a message naming the function and the reason. As the standard says, after <code>fmi2Error</code> the instance is in the <em>error</em> state: only getters, FMU-state functions, <code>fmi2Reset</code> and <code>fmi2FreeInstance</code> remain; <code>fmi2SetFMUstate</code> with a state saved before brings it back.</li>
+<li>A panic inside the model never crosses the C boundary: it becomes <code>fmi2Fatal</code> with a log message; afterwards only <code>fmi2FreeInstance</code> is accepted.</li>
+<li><code>fmi2DoStep(t, h)</code> requires <code>h &gt; 0</code> (FMI 2.0: the step size must be larger than zero) and <code>t</code> equal to the time reached so far within a relative tolerance of 1e-12. Inputs are held constant over the step.</li>
+<li>Logging: errors (<code>logStatusError</code>, <code>logStatusFatal</code>) always reach the logger; the other categories (<code>logEvents</code>, <code>logStatusWarning</code>, <code>logStatusDiscard</code>, <code>logAll</code> = a trace of every call) only after <code>loggingOn</code> at <code>fmi2Instantiate</code> or <code>fmi2SetDebugLogging</code>. Messages are passed as the logger's format string with every <code>%</code> doubled.</li>
+<li>Serialized FMU states carry a magic, a format version and the GUID; a state of another model or build is refused.</li>
+</ul>
+"#;
+
+/// One instance of model `M` behind an `fmi2Component`.
+pub struct Instance<M: Model> {
+    pub(crate) tag: u64,
+    pub(crate) name: CString,
+    logger: Logger,
+    logging_on: bool,
+    categories: [bool; LOG_CATEGORIES.len()],
+    guid: String,
+    /// Per type (Real, Integer, Boolean, String): value reference -> variable index + 1.
+    lookup: [Vec<u32>; 4],
+    /// Strings handed out by the last `fmi2GetString`; valid until the next call (FMI 2.0).
+    pub(crate) string_buffer: Vec<CString>,
+    pub(crate) snapshot: Snapshot<M>,
+}
+
+/// Tag of a live [`Instance`], checked before a component pointer from the host is trusted.
+pub(crate) const INSTANCE_TAG: u64 = 0x5448_524d_494e_5354; // "THRMINST"
+
+fn type_slot(t: VarType) -> usize {
+    match t {
+        VarType::Real => 0,
+        VarType::Integer => 1,
+        VarType::Boolean => 2,
+        VarType::String => 3,
+    }
+}
+
+fn fresh_snapshot<M: Model>() -> Snapshot<M> {
+    Snapshot {
+        machine: MachineState::Instantiated,
+        time: 0.0,
+        start_time: 0.0,
+        stop_time: None,
+        last_successful_time: 0.0,
+        model: M::instantiate(),
+    }
+}
+
+/// A scalar type that the get/set dispatch can move between the C side and the model.
+pub trait Scalar<M>: Copy {
+    const TYPE: VarType;
+    fn read(value: &Value<M>, model: &M) -> Option<Self>;
+    fn write(value: &Value<M>, model: &mut M, x: Self) -> Option<SetResult>;
+}
+
+impl<M> Scalar<M> for f64 {
+    const TYPE: VarType = VarType::Real;
+    fn read(value: &Value<M>, model: &M) -> Option<Self> {
+        match value {
+            Value::Real { get, .. } => Some(get(model)),
+            _ => None,
+        }
+    }
+    fn write(value: &Value<M>, model: &mut M, x: Self) -> Option<SetResult> {
+        match value {
+            Value::Real { set: Some(set), .. } => Some(set(model, x)),
+            _ => None,
+        }
+    }
+}
+
+impl<M> Scalar<M> for i32 {
+    const TYPE: VarType = VarType::Integer;
+    fn read(value: &Value<M>, model: &M) -> Option<Self> {
+        match value {
+            Value::Integer { get, .. } => Some(get(model)),
+            _ => None,
+        }
+    }
+    fn write(value: &Value<M>, model: &mut M, x: Self) -> Option<SetResult> {
+        match value {
+            Value::Integer { set: Some(set), .. } => Some(set(model, x)),
+            _ => None,
+        }
+    }
+}
+
+impl<M> Scalar<M> for bool {
+    const TYPE: VarType = VarType::Boolean;
+    fn read(value: &Value<M>, model: &M) -> Option<Self> {
+        match value {
+            Value::Boolean { get, .. } => Some(get(model)),
+            _ => None,
+        }
+    }
+    fn write(value: &Value<M>, model: &mut M, x: Self) -> Option<SetResult> {
+        match value {
+            Value::Boolean { set: Some(set), .. } => Some(set(model, x)),
+            _ => None,
+        }
+    }
+}
+
+impl<M: Model> Instance<M> {
+    /// `fmi2Instantiate` after the C arguments were checked: refuses a wrong GUID or a broken
+    /// variable table (the reason is returned for the caller to log).
+    pub fn new(
+        name: CString,
+        guid_given: &str,
+        logger: Logger,
+        logging_on: bool,
+    ) -> Result<Self, String> {
+        let guid = description::guid::<M>()?;
+        if guid_given != guid {
+            return Err(format!(
+                "fmi2Instantiate: GUID {guid_given} does not match this binary's {guid} \
+                 (the modelDescription.xml belongs to another build or model)"
+            ));
+        }
+        let mut lookup: [Vec<u32>; 4] = Default::default();
+        for (i, v) in M::VARIABLES.iter().enumerate() {
+            let slot = &mut lookup[type_slot(v.var_type())];
+            let vr = v.value_reference as usize;
+            if slot.len() <= vr {
+                slot.resize(vr + 1, 0);
+            }
+            slot[vr] = i as u32 + 1;
+        }
+        Ok(Self {
+            tag: INSTANCE_TAG,
+            name,
+            logger,
+            logging_on,
+            categories: [logging_on; LOG_CATEGORIES.len()],
+            guid,
+            lookup,
+            string_buffer: Vec::new(),
+            snapshot: fresh_snapshot(),
+        })
+    }
+
+    pub fn guid(&self) -> &str {
+        &self.guid
+    }
+    pub fn machine_state(&self) -> MachineState {
+        self.snapshot.machine
+    }
+    pub fn time(&self) -> f64 {
+        self.snapshot.time
+    }
+    pub fn model(&self) -> &M {
+        &self.snapshot.model
+    }
+
+    // ---------------------------------------------------------------- logging
+
+    /// Whether a message of `category` reaches the logger now.
+    pub fn logs(&self, category: Category) -> bool {
+        matches!(category, Category::StatusError | Category::StatusFatal)
+            || (self.logging_on
+                && (self.categories[category as usize] || self.categories[Category::All as usize]))
+    }
+
+    /// Sends one message to the host's logger (if it reaches it, see [`Self::logs`]).
+    pub fn log(&self, status: fmi2Status, category: Category, message: &str) {
+        if !self.logs(category) {
+            return;
+        }
+        emit(&self.logger, &self.name, status, category.name(), message);
+    }
+
+    /// Logs an error of `function`, moves to the error state (FMI 2.0: after fmi2Error only a
+    /// restore, reset or free continues) and returns `fmi2Error`.
+    pub fn fail(&mut self, function: Function, reason: &str) -> fmi2Status {
+        self.log(
+            fmi2Status::fmi2Error,
+            Category::StatusError,
+            &format!("{}: {reason}", function.name()),
+        );
+        if self.snapshot.machine != MachineState::Fatal {
+            self.snapshot.machine = MachineState::Error;
+        }
+        fmi2Status::fmi2Error
+    }
+
+    /// A panic was caught inside `function`: the instance can no longer be trusted.
+    pub fn fatal(&mut self, function: Function, reason: &str) -> fmi2Status {
+        self.snapshot.machine = MachineState::Fatal;
+        self.log(
+            fmi2Status::fmi2Fatal,
+            Category::StatusFatal,
+            &format!("{}: internal error (panic): {reason}", function.name()),
+        );
+        fmi2Status::fmi2Fatal
+    }
+
+    /// The state-machine check every function starts with; logs the trace line of `logAll`.
+    pub fn enter(&mut self, function: Function) -> Result<(), fmi2Status> {
+        if self.logs(Category::All) {
+            self.log(
+                fmi2Status::fmi2OK,
+                Category::All,
+                &format!(
+                    "{} (state {})",
+                    function.name(),
+                    self.snapshot.machine.name()
+                ),
+            );
+        }
+        let state = self.snapshot.machine;
+        if function.allowed() & state.bit() == 0 {
+            let allowed: Vec<&str> = MachineState::ALL
+                .iter()
+                .filter(|s| function.allowed() & s.bit() != 0)
+                .map(|s| s.name())
+                .collect();
+            return Err(self.fail(
+                function,
+                &format!(
+                    "illegal call sequence: not allowed in state {} (allowed in: {})",
+                    state.name(),
+                    allowed.join(", ")
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    // ---------------------------------------------------------------- common functions
+
+    pub fn set_debug_logging(&mut self, logging_on: bool, categories: &[&str]) -> fmi2Status {
+        let f = Function::SetDebugLogging;
+        if categories.is_empty() {
+            self.categories = [logging_on; LOG_CATEGORIES.len()];
+            self.logging_on = logging_on;
+            return fmi2Status::fmi2OK;
+        }
+        let mut indices = Vec::with_capacity(categories.len());
+        for c in categories {
+            match LOG_CATEGORIES.iter().position(|(name, _)| name == c) {
+                Some(i) => indices.push(i),
+                None => {
+                    let known: Vec<&str> = LOG_CATEGORIES.iter().map(|(n, _)| *n).collect();
+                    return self.fail(
+                        f,
+                        &format!("unknown log category `{c}` (known: {})", known.join(", ")),
+                    );
+                }
+            }
+        }
+        for i in indices {
+            self.categories[i] = logging_on;
+        }
+        self.logging_on = self.categories.iter().any(|&on| on);
+        fmi2Status::fmi2OK
+    }
+
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start_time: f64,
+        stop_time: Option<f64>,
+    ) -> fmi2Status {
+        let f = Function::SetupExperiment;
+        // The models integrate in closed form: a tolerance has nothing to act on.
+        let _ = tolerance;
+        if !start_time.is_finite() {
+            return self.fail(f, &format!("startTime = {start_time} is not finite"));
+        }
+        if let Some(stop) = stop_time {
+            if stop.is_nan() || stop < start_time {
+                return self.fail(
+                    f,
+                    &format!("stopTime = {stop} is before startTime = {start_time}"),
+                );
+            }
+        }
+        self.snapshot.start_time = start_time;
+        self.snapshot.stop_time = stop_time;
+        self.snapshot.time = start_time;
+        self.snapshot.last_successful_time = start_time;
+        fmi2Status::fmi2OK
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> fmi2Status {
+        let t0 = self.snapshot.start_time;
+        self.snapshot.time = t0;
+        self.snapshot.model.enter_initialization_mode(t0);
+        self.snapshot.machine = MachineState::InitializationMode;
+        fmi2Status::fmi2OK
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> fmi2Status {
+        let f = Function::ExitInitializationMode;
+        let t0 = self.snapshot.start_time;
+        match self.snapshot.model.exit_initialization_mode(t0) {
+            Ok(()) => {
+                self.snapshot.machine = MachineState::StepComplete;
+                fmi2Status::fmi2OK
+            }
+            Err(reason) => self.fail(f, &reason),
+        }
+    }
+
+    pub fn terminate(&mut self) -> fmi2Status {
+        self.snapshot.machine = MachineState::Terminated;
+        fmi2Status::fmi2OK
+    }
+
+    pub fn reset(&mut self) -> fmi2Status {
+        self.snapshot = fresh_snapshot();
+        self.string_buffer.clear();
+        fmi2Status::fmi2OK
+    }
+
+    // ---------------------------------------------------------------- get / set
+
+    /// The variable of type `t` with value reference `vr`, or the reason there is none.
+    fn variable(&self, t: VarType, vr: u32) -> Result<&'static Variable<M>, String> {
+        let hit = self.lookup[type_slot(t)]
+            .get(vr as usize)
+            .copied()
+            .unwrap_or(0);
+        if hit > 0 {
+            return Ok(&M::VARIABLES[hit as usize - 1]);
+        }
+        let other = M::VARIABLES.iter().find(|v| v.value_reference == vr);
+        Err(match other {
+            Some(v) => format!(
+                "value reference {vr} is the {} variable `{}`, not a {} variable",
+                v.var_type().as_str(),
+                v.name,
+                t.as_str()
+            ),
+            None => format!("unknown {} value reference {vr}", t.as_str()),
+        })
+    }
+
+    /// `fmi2GetReal`/`Integer`/`Boolean`: `values.len() == vrs.len()`.
+    pub fn get<T: Scalar<M>>(&mut self, f: Function, vrs: &[u32], values: &mut [T]) -> fmi2Status {
+        for (k, &vr) in vrs.iter().enumerate() {
+            let var = match self.variable(T::TYPE, vr) {
+                Ok(v) => v,
+                Err(reason) => return self.fail(f, &reason),
+            };
+            match T::read(&var.value, &self.snapshot.model) {
+                Some(x) => values[k] = x,
+                None => {
+                    return self.fail(
+                        f,
+                        &format!("`{}` cannot be read as {}", var.name, T::TYPE.as_str()),
+                    )
+                }
+            }
+        }
+        fmi2Status::fmi2OK
+    }
+
+    /// `fmi2GetString`: fills `string_buffer` (one C string per value reference).
+    pub fn get_strings(&mut self, vrs: &[u32]) -> fmi2Status {
+        let f = Function::GetString;
+        self.string_buffer.clear();
+        for &vr in vrs {
+            let var = match self.variable(VarType::String, vr) {
+                Ok(v) => v,
+                Err(reason) => return self.fail(f, &reason),
+            };
+            let Value::String { get, .. } = &var.value else {
+                return self.fail(f, &format!("`{}` is not a String", var.name));
+            };
+            let text: String = get(&self.snapshot.model)
+                .chars()
+                .filter(|&c| c != '\0')
+                .collect();
+            match CString::new(text) {
+                Ok(c) => self.string_buffer.push(c),
+                Err(_) => return self.fail(f, &format!("`{}` holds a NUL character", var.name)),
+            }
+        }
+        fmi2Status::fmi2OK
+    }
+
+    fn phase(&self) -> Option<SetPhase> {
+        match self.snapshot.machine {
+            MachineState::Instantiated => Some(SetPhase::Instantiated),
+            MachineState::InitializationMode => Some(SetPhase::Initialization),
+            MachineState::StepComplete => Some(SetPhase::Stepping),
+            _ => None,
+        }
+    }
+
+    /// Resolves and checks every value reference of a set call before anything is written.
+    fn settable(
+        &mut self,
+        f: Function,
+        t: VarType,
+        vrs: &[u32],
+    ) -> Result<Vec<&'static Variable<M>>, fmi2Status> {
+        let Some(phase) = self.phase() else {
+            return Err(self.fail(f, "not allowed in this state"));
+        };
+        let mut vars = Vec::with_capacity(vrs.len());
+        for &vr in vrs {
+            let var = match self.variable(t, vr) {
+                Ok(v) => v,
+                Err(reason) => return Err(self.fail(f, &reason)),
+            };
+            if !var.settable_in(phase) {
+                let why = format!(
+                    "`{}` (causality {}, variability {}) may not be set in state {}",
+                    var.name,
+                    var.causality.as_str(),
+                    var.variability.as_str(),
+                    self.snapshot.machine.name()
+                );
+                return Err(self.fail(f, &why));
+            }
+            vars.push(var);
+        }
+        Ok(vars)
+    }
+
+    /// `fmi2SetReal`/`Integer`/`Boolean`: `values.len() == vrs.len()`.
+    pub fn set<T: Scalar<M>>(&mut self, f: Function, vrs: &[u32], values: &[T]) -> fmi2Status {
+        let vars = match self.settable(f, T::TYPE, vrs) {
+            Ok(v) => v,
+            Err(s) => return s,
+        };
+        for (var, &x) in vars.iter().zip(values) {
+            match T::write(&var.value, &mut self.snapshot.model, x) {
+                Some(Ok(())) => {}
+                Some(Err(reason)) => return self.fail(f, &format!("`{}`: {reason}", var.name)),
+                None => return self.fail(f, &format!("`{}` has no setter", var.name)),
+            }
+        }
+        fmi2Status::fmi2OK
+    }
+
+    /// `fmi2SetString`.
+    pub fn set_strings(&mut self, vrs: &[u32], values: &[&str]) -> fmi2Status {
+        let f = Function::SetString;
+        let vars = match self.settable(f, VarType::String, vrs) {
+            Ok(v) => v,
+            Err(s) => return s,
+        };
+        for (var, x) in vars.iter().zip(values) {
+            let result = match &var.value {
+                Value::String { set: Some(set), .. } => set(&mut self.snapshot.model, x),
+                _ => Err("has no setter".to_string()),
+            };
+            if let Err(reason) = result {
+                return self.fail(f, &format!("`{}`: {reason}", var.name));
+            }
+        }
+        fmi2Status::fmi2OK
+    }
+
+    // ---------------------------------------------------------------- FMU state
+
+    pub fn save_state(&self) -> FmuState<M> {
+        FmuState::new(self.snapshot.clone())
+    }
+
+    pub fn save_state_into(&self, state: &mut FmuState<M>) {
+        state.snapshot.clone_from(&self.snapshot);
+    }
+
+    pub fn restore_state(&mut self, state: &FmuState<M>) {
+        self.snapshot.clone_from(&state.snapshot);
+    }
+
+    pub fn serialize_state(&self, state: &FmuState<M>) -> Result<Vec<u8>, String> {
+        state::serialize(&state.snapshot, &self.guid)
+    }
+
+    pub fn deserialize_state(&self, bytes: &[u8]) -> Result<FmuState<M>, String> {
+        state::deserialize::<M>(bytes, &self.guid).map(FmuState::new)
+    }
+
+    // ---------------------------------------------------------------- stepping
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> fmi2Status {
+        let f = Function::DoStep;
+        if !t.is_finite() {
+            return self.fail(f, &format!("currentCommunicationPoint = {t} is not finite"));
+        }
+        if !(h.is_finite() && h > 0.0) {
+            return self.fail(
+                f,
+                &format!("communicationStepSize = {h} must be finite and > 0 (FMI 2.0)"),
+            );
+        }
+        let expected = self.snapshot.time;
+        if (t - expected).abs() > TIME_TOLERANCE * expected.abs().max(1.0) {
+            return self.fail(
+                f,
+                &format!(
+                    "currentCommunicationPoint = {t} but the instance is at t = {expected} \
+                     (steps must follow each other; restore an FMU state to go back)"
+                ),
+            );
+        }
+        match self.snapshot.model.do_step(t, h) {
+            Ok(StepReport { events }) => {
+                self.snapshot.time = t + h;
+                self.snapshot.last_successful_time = self.snapshot.time;
+                if events > 0 && self.logs(Category::Events) {
+                    self.log(
+                        fmi2Status::fmi2OK,
+                        Category::Events,
+                        &format!("fmi2DoStep: {events} event(s) in ({t}, {}]", t + h),
+                    );
+                }
+                fmi2Status::fmi2OK
+            }
+            Err(reason) => self.fail(
+                f,
+                &format!("step from t = {t} by h = {h} refused: {reason}"),
+            ),
+        }
+    }
+
+    pub fn last_successful_time(&self) -> f64 {
+        self.snapshot.last_successful_time
+    }
+}
