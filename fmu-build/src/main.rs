@@ -34,11 +34,18 @@ struct FmuCrate {
     model_identifier: &'static str,
 }
 
-const FMUS: &[FmuCrate] = &[FmuCrate {
-    package: "thermal-plant",
-    lib_name: "thermal_plant",
-    model_identifier: "ThermalPlant",
-}];
+const FMUS: &[FmuCrate] = &[
+    FmuCrate {
+        package: "spiking-regulator",
+        lib_name: "spiking_regulator",
+        model_identifier: "SpikingRegulator",
+    },
+    FmuCrate {
+        package: "thermal-plant",
+        lib_name: "thermal_plant",
+        model_identifier: "ThermalPlant",
+    },
+];
 
 type Result<T> = std::result::Result<T, Box<dyn Error>>;
 

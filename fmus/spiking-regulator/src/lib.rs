@@ -1,1 +1,316 @@
-//! placeholder
+//! `SpikingRegulator`: the regulator of the paper (four integrate-and-fire neurons, feedback
+//! and feedforward buffers, low-pass filter, amplifier) as an FMI 2.0 Co-Simulation FMU.
+//!
+//! Inside `fmi2DoStep` it runs [`thermoreg::exact::ExactEngine`]: with the inputs `T_core` and
+//! `T_amb` held over the step, every spike is located in closed form, so outputs and spike
+//! counters do not depend on how the master cuts time into steps. Hybrid model A or B is chosen
+//! by the Integer parameter `model` (0 = A, 1 = B), the feedforward path by the Boolean
+//! `feedforward`, its gain by the tunable `K` (DESIGN.md 5).
+
+use fmi2_export::{boolean, real, DefaultExperiment, Model, StepReport, Value, Variable};
+use serde::{Deserialize, Serialize};
+use thermoreg::circuit::{amplifier, buffer};
+use thermoreg::exact::{ExactEngine, RegulatorState, SpikeStats};
+use thermoreg::{RegulatorParams, SpikeModel};
+
+/// Parameters, inputs and (after initialization) the engine of one regulator instance.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SpikingRegulator {
+    pub params: RegulatorParams,
+    /// The `model` parameter: 0 = hybrid model A, 1 = hybrid model B.
+    pub model: i32,
+    /// Input: core temperature T (degC), sensed by neurons 1, 2.
+    pub t_core: f64,
+    /// Input: ambient temperature T_amb (degC), sensed by neurons 3, 4.
+    pub t_amb: f64,
+    /// The exact engine, built at fmi2ExitInitializationMode from the validated parameters.
+    pub engine: Option<ExactEngine>,
+}
+
+/// Value references, fixed here once: inputs 0-1, outputs 2-20, parameters from 100.
+pub mod vr {
+    pub const T_CORE: u32 = 0;
+    pub const T_AMB: u32 = 1;
+    pub const V_OUT: u32 = 2;
+    pub const U: u32 = 3;
+    pub const U_FB: u32 = 4;
+    pub const U_FF: u32 = 5;
+    pub const V_FB: u32 = 6;
+    pub const V_FF: u32 = 7;
+    pub const V_LP: u32 = 8;
+    /// V1..V4 are `V1 + i`.
+    pub const V1: u32 = 9;
+    /// f1..f4 are `F1 + i`.
+    pub const F1: u32 = 13;
+    /// spikes1..spikes4 (Integer) are `SPIKES1 + i`.
+    pub const SPIKES1: u32 = 17;
+    /// R1..R10 are `R1 + i`.
+    pub const R1: u32 = 100;
+    /// C1..C4 are `C1 + i`.
+    pub const C1: u32 = 110;
+    pub const C_FB: u32 = 114;
+    pub const C_FF: u32 = 115;
+    pub const C_LP: u32 = 116;
+    pub const VCC: u32 = 117;
+    pub const V_A: u32 = 118;
+    pub const V_B: u32 = 119;
+    pub const V_ON: u32 = 120;
+    pub const V_OFF: u32 = 121;
+    pub const KP: u32 = 122;
+    pub const V_TH: u32 = 123;
+    pub const V_SWITCH: u32 = 124;
+    pub const R25: u32 = 125;
+    pub const B: u32 = 126;
+    pub const T_REF: u32 = 127;
+    pub const K: u32 = 128;
+    pub const FEEDFORWARD: u32 = 129;
+    pub const MODEL: u32 = 130;
+}
+
+/// The `model` parameter's values.
+pub const MODEL_A: i32 = 0;
+pub const MODEL_B: i32 = 1;
+
+fn spike_model(code: i32) -> Result<SpikeModel, String> {
+    match code {
+        MODEL_A => Ok(SpikeModel::A),
+        MODEL_B => Ok(SpikeModel::B),
+        other => Err(format!(
+            "model = {other}: use 0 for hybrid model A or 1 for hybrid model B"
+        )),
+    }
+}
+
+fn model_code(m: SpikeModel) -> i32 {
+    match m {
+        SpikeModel::A => MODEL_A,
+        SpikeModel::B => MODEL_B,
+    }
+}
+
+impl SpikingRegulator {
+    /// The regulator state: the engine's, or before initialization the initial state of
+    /// DESIGN.md 4 for the current parameters.
+    pub fn state(&self) -> RegulatorState {
+        match &self.engine {
+            Some(e) => *e.state(),
+            None => RegulatorState::initial(&self.params),
+        }
+    }
+
+    fn stats(&self) -> SpikeStats {
+        self.engine.as_ref().map(|e| *e.stats()).unwrap_or_default()
+    }
+
+    /// `u_fb` (V): paper, `u_j = V_j - V_A/2`.
+    pub fn u_fb(&self) -> f64 {
+        buffer::control(&self.params, self.state().v_fb)
+    }
+
+    /// `u_ff` (V); 0 without the feedforward path.
+    pub fn u_ff(&self) -> f64 {
+        if self.params.feedforward {
+            buffer::control(&self.params, self.state().v_ff)
+        } else {
+            0.0
+        }
+    }
+
+    /// `u = u_fb + K u_ff` (V).
+    pub fn u(&self) -> f64 {
+        match &self.engine {
+            Some(e) => e.outputs().u,
+            None => {
+                self.u_fb()
+                    + if self.params.feedforward {
+                        self.params.k * self.u_ff()
+                    } else {
+                        0.0
+                    }
+            }
+        }
+    }
+
+    /// `V_out = (1 + R4/R5) V_LP` (V), eq. vout.
+    pub fn v_out(&self) -> f64 {
+        amplifier::v_out(&self.params, self.state().v_lp)
+    }
+
+    fn v(&self, i: usize) -> f64 {
+        self.state().v[i]
+    }
+
+    fn f(&self, i: usize) -> f64 {
+        self.stats().frequency(i)
+    }
+
+    fn spikes(&self, i: usize) -> i32 {
+        i32::try_from(self.stats().count[i]).unwrap_or(i32::MAX)
+    }
+
+    fn set_k(&mut self, k: f64) -> Result<(), String> {
+        if let Some(e) = &mut self.engine {
+            e.set_k(k).map_err(|e| e.to_string())?;
+        }
+        self.params.k = k;
+        Ok(())
+    }
+}
+
+const DOC: &str = r#"<h2>Model</h2>
+<p>Rosito, Petri, Steur, Heemels, <em>Design, Modelling and Analysis of a Bio-inspired Spiking Temperature Regulator</em>, section II:
+four integrate-and-fire neurons charge their capacitors with MOSFET currents <code>I_FET = Kp (V_G - V_S - V_th)^2</code> set by NTC thermistors (neurons 1, 2 sense <code>T_core</code>, neurons 3, 4 sense <code>T_amb</code>; odd ones are warmth-, even ones cold-sensitive).
+A neuron spikes when its voltage reaches <code>V_on</code> and discharges through R5 to <code>V_off</code>. Spikes of neurons 1, 2 move the feedback buffer V_fb, those of 3, 4 the feedforward buffer V_ff;
+<code>u_j = V_j - V_A/2</code>, <code>u = u_fb + K u_ff</code>; a low-pass filter <code>dV_LP/dt = (u - V_LP)/(C_LP R9) - V_LP/(C_LP R10)</code> and the amplifier <code>V_out = (1 + R4/R5) V_LP</code> give the output.</p>
+<p><code>model</code> = 0 runs hybrid model A (spikes as fast continuous discharges, eight switches), 1 runs hybrid model B (instantaneous spikes, buffer jump ratio <code>a = exp(-tau/(C_fb R4))</code>, <code>tau = -C_i R5 ln(V_off/V_on)</code>).
+Inside each <code>fmi2DoStep</code> the inputs are held and the exact engine of the <code>thermoreg</code> library advances in closed form, locating every spike exactly: the result does not depend on the communication step size.
+Initial state (the paper gives none): <code>V_i = V_off</code>, <code>V_fb = V_ff = V_A/2</code>, <code>V_LP = 0</code>, all switches off. <code>f_i</code> is 1 / (last inter-spike interval of neuron i), 0 until the neuron has spiked twice.</p>
+<h2>Errata and choices (DESIGN.md 3)</h2>
+<ul>
+<li>Thermistor: the paper names the NTCLE100E3 series only; a beta model with <code>R25</code> = 470 kOhm, <code>B</code> = 4570 K at <code>T_ref</code> = 25 degC puts the crossing of V_G1 and V_G2 at 39.83 degC, the paper's T_set = 39.84 degC. All three are parameters.</li>
+<li><code>V_th</code> names two things in the paper: the MOSFET threshold (parameter <code>V_th</code>) and the buffer input-switch threshold (parameter <code>V_switch</code>, which must lie below <code>V_off</code> for model B's jump ratio to hold).</li>
+<li>Table I lists <code>V_B</code> and <code>R6</code>, which no equation uses; they are parameters and otherwise unused.</li>
+<li>The warm neurons use eqs. gate1/gate3 (the text after eq. ifet cites gate1/gate2).</li>
+<li>C3 = C1 and C4 = C2 (paper IV-B: the ambient neurons are chosen identically).</li>
+<li>The paper's tuned K = 0.9 is not hard-coded: <code>K</code> defaults to 0 and is tunable between steps.</li>
+<li>Model B's jump map does not commute: exactly simultaneous spikes are taken in ascending neuron index.</li>
+</ul>
+<p>Parameters are validated at <code>fmi2ExitInitializationMode</code> with the rules of <code>RegulatorParams::validate</code> (positive resistances and capacitances, <code>V_off &lt; V_on</code>, <code>V_switch &lt; V_off</code>, ...); a violation is logged and returns <code>fmi2Error</code>. A non-finite input at <code>fmi2DoStep</code> returns <code>fmi2Error</code> with a message and leaves the state unchanged.</p>
+"#;
+
+type R = SpikingRegulator;
+
+impl Model for SpikingRegulator {
+    const MODEL_IDENTIFIER: &'static str = "SpikingRegulator";
+    const DESCRIPTION: &'static str =
+        "Bio-inspired spiking temperature regulator (Rosito et al.): neurons, buffers, low-pass filter and amplifier, hybrid model A or B, spikes located exactly inside each step";
+    const DEFAULT_EXPERIMENT: Option<DefaultExperiment> = Some(DefaultExperiment {
+        start_time: 0.0,
+        stop_time: 20.0,
+        step_size: 1e-3,
+    });
+    const DOCUMENTATION_HTML: &'static str = DOC;
+
+    const VARIABLES: &'static [Variable<Self>] = &[
+        // Inputs.
+        Variable::input("T_core", vr::T_CORE, real!(R, |m| m.t_core))
+            .unit("degC")
+            .describe("Core temperature T sensed by neurons 1 (warm) and 2 (cold)"),
+        Variable::input("T_amb", vr::T_AMB, real!(R, |m| m.t_amb))
+            .unit("degC")
+            .describe("Ambient temperature T_amb sensed by neurons 3 (warm) and 4 (cold)"),
+        // Outputs: functions of the state only (no direct feedthrough from the inputs).
+        Variable::output("V_out", vr::V_OUT, Value::real(R::v_out))
+            .unit("V")
+            .describe("Amplifier output V_out = (1 + R4/R5) V_LP (eq. vout)"),
+        Variable::output("u", vr::U, Value::real(R::u)).unit("V").describe("Control signal u = u_fb + K u_ff"),
+        Variable::output("u_fb", vr::U_FB, Value::real(R::u_fb)).unit("V").describe("Feedback control u_fb = V_fb - V_A/2"),
+        Variable::output("u_ff", vr::U_FF, Value::real(R::u_ff))
+            .unit("V")
+            .describe("Feedforward control u_ff = V_ff - V_A/2 (0 without feedforward)"),
+        Variable::output("V_fb", vr::V_FB, Value::real(|m: &R| m.state().v_fb)).unit("V").describe("Feedback buffer voltage V_fb"),
+        Variable::output("V_ff", vr::V_FF, Value::real(|m: &R| m.state().v_ff)).unit("V").describe("Feedforward buffer voltage V_ff"),
+        Variable::output("V_LP", vr::V_LP, Value::real(|m: &R| m.state().v_lp)).unit("V").describe("Low-pass filter voltage V_LP"),
+        Variable::output("V1", vr::V1, Value::real(|m: &R| m.v(0))).unit("V").describe("Capacitor voltage of neuron 1 (warm, core)"),
+        Variable::output("V2", vr::V1 + 1, Value::real(|m: &R| m.v(1))).unit("V").describe("Capacitor voltage of neuron 2 (cold, core)"),
+        Variable::output("V3", vr::V1 + 2, Value::real(|m: &R| m.v(2))).unit("V").describe("Capacitor voltage of neuron 3 (warm, ambient)"),
+        Variable::output("V4", vr::V1 + 3, Value::real(|m: &R| m.v(3))).unit("V").describe("Capacitor voltage of neuron 4 (cold, ambient)"),
+        Variable::output("f1", vr::F1, Value::real(|m: &R| m.f(0))).discrete().unit("Hz").describe("Spike frequency of neuron 1: 1 / last inter-spike interval"),
+        Variable::output("f2", vr::F1 + 1, Value::real(|m: &R| m.f(1))).discrete().unit("Hz").describe("Spike frequency of neuron 2"),
+        Variable::output("f3", vr::F1 + 2, Value::real(|m: &R| m.f(2))).discrete().unit("Hz").describe("Spike frequency of neuron 3"),
+        Variable::output("f4", vr::F1 + 3, Value::real(|m: &R| m.f(3))).discrete().unit("Hz").describe("Spike frequency of neuron 4"),
+        Variable::output("spikes1", vr::SPIKES1, Value::integer(|m: &R| m.spikes(0))).describe("Number of spikes of neuron 1 so far"),
+        Variable::output("spikes2", vr::SPIKES1 + 1, Value::integer(|m: &R| m.spikes(1))).describe("Number of spikes of neuron 2 so far"),
+        Variable::output("spikes3", vr::SPIKES1 + 2, Value::integer(|m: &R| m.spikes(2))).describe("Number of spikes of neuron 3 so far"),
+        Variable::output("spikes4", vr::SPIKES1 + 3, Value::integer(|m: &R| m.spikes(3))).describe("Number of spikes of neuron 4 so far"),
+        // Parameters: Table I of the paper.
+        Variable::parameter("R1", vr::R1, real!(R, |m| m.params.r[0])).unit("Ohm").describe("R1 (Table I)"),
+        Variable::parameter("R2", vr::R1 + 1, real!(R, |m| m.params.r[1])).unit("Ohm").describe("R2 (Table I)"),
+        Variable::parameter("R3", vr::R1 + 2, real!(R, |m| m.params.r[2])).unit("Ohm").describe("R3 (Table I)"),
+        Variable::parameter("R4", vr::R1 + 3, real!(R, |m| m.params.r[3])).unit("Ohm").describe("R4 (Table I): buffers, amplifier gain 1 + R4/R5"),
+        Variable::parameter("R5", vr::R1 + 4, real!(R, |m| m.params.r[4])).unit("Ohm").describe("R5 (Table I): neuron discharge resistor"),
+        Variable::parameter("R6", vr::R1 + 5, real!(R, |m| m.params.r[5])).unit("Ohm").describe("R6 (Table I): used by no equation (DESIGN.md 3.4)"),
+        Variable::parameter("R7", vr::R1 + 6, real!(R, |m| m.params.r[6])).unit("Ohm").describe("R7 (Table I)"),
+        Variable::parameter("R8", vr::R1 + 7, real!(R, |m| m.params.r[7])).unit("Ohm").describe("R8 (Table I)"),
+        Variable::parameter("R9", vr::R1 + 8, real!(R, |m| m.params.r[8])).unit("Ohm").describe("R9 (Table I): low-pass input resistor"),
+        Variable::parameter("R10", vr::R1 + 9, real!(R, |m| m.params.r[9])).unit("Ohm").describe("R10 (Table I): low-pass leak resistor"),
+        Variable::parameter("C1", vr::C1, real!(R, |m| m.params.c[0])).unit("F").describe("Capacitance of neuron 1 (Table I)"),
+        Variable::parameter("C2", vr::C1 + 1, real!(R, |m| m.params.c[1])).unit("F").describe("Capacitance of neuron 2 (Table I)"),
+        Variable::parameter("C3", vr::C1 + 2, real!(R, |m| m.params.c[2])).unit("F").describe("Capacitance of neuron 3 (= C1, paper IV-B)"),
+        Variable::parameter("C4", vr::C1 + 3, real!(R, |m| m.params.c[3])).unit("F").describe("Capacitance of neuron 4 (= C2, paper IV-B)"),
+        Variable::parameter("C_fb", vr::C_FB, real!(R, |m| m.params.c_fb)).unit("F").describe("Feedback buffer capacitance"),
+        Variable::parameter("C_ff", vr::C_FF, real!(R, |m| m.params.c_ff)).unit("F").describe("Feedforward buffer capacitance"),
+        Variable::parameter("C_LP", vr::C_LP, real!(R, |m| m.params.c_lp)).unit("F").describe("Low-pass filter capacitance"),
+        Variable::parameter("Vcc", vr::VCC, real!(R, |m| m.params.vcc)).unit("V").describe("Supply voltage, also the MOSFET source voltage V_S"),
+        Variable::parameter("V_A", vr::V_A, real!(R, |m| m.params.v_a)).unit("V").describe("Buffer upper limit; neutral position V_A/2"),
+        Variable::parameter("V_B", vr::V_B, real!(R, |m| m.params.v_b)).unit("V").describe("V_B of Table I: used by no equation (DESIGN.md 3.4)"),
+        Variable::parameter("V_on", vr::V_ON, real!(R, |m| m.params.v_on)).unit("V").describe("Neuron output switch turns on at V_i >= V_on"),
+        Variable::parameter("V_off", vr::V_OFF, real!(R, |m| m.params.v_off)).unit("V").describe("Neuron output switch turns off at V_i <= V_off"),
+        Variable::parameter("Kp", vr::KP, real!(R, |m| m.params.kp)).unit("A/V2").describe("MOSFET transconductance (eq. ifet)"),
+        Variable::parameter("V_th", vr::V_TH, real!(R, |m| m.params.v_th)).unit("V").describe("MOSFET threshold voltage (eq. ifet)"),
+        Variable::parameter("V_switch", vr::V_SWITCH, real!(R, |m| m.params.v_switch))
+            .unit("V")
+            .describe("Buffer input-switch threshold, below V_off (the paper's second V_th, DESIGN.md 3.3)"),
+        Variable::parameter("R25", vr::R25, real!(R, |m| m.params.thermistor.r25))
+            .unit("Ohm")
+            .describe("Thermistor resistance at T_ref (NTCLE100E3 470 kOhm part, DESIGN.md 3.1)"),
+        Variable::parameter("B", vr::B, real!(R, |m| m.params.thermistor.b)).unit("K").describe("Thermistor beta constant B25/85"),
+        Variable::parameter("T_ref", vr::T_REF, real!(R, |m| m.params.thermistor.t_ref_c))
+            .unit("degC")
+            .describe("Thermistor reference temperature"),
+        Variable::parameter(
+            "K",
+            vr::K,
+            Value::Real { get: |m: &R| m.params.k, set: Some(|m: &mut R, k: f64| m.set_k(k)) },
+        )
+        .tunable()
+        .describe("Feedforward gain K in u = u_fb + K u_ff (tunable; the paper's tuned value is 0.9)"),
+        Variable::parameter("feedforward", vr::FEEDFORWARD, boolean!(R, |m| m.params.feedforward))
+            .describe("Whether the ambient neurons 3, 4 and the feedforward buffer are present"),
+        Variable::parameter(
+            "model",
+            vr::MODEL,
+            Value::Integer {
+                get: |m: &R| m.model,
+                set: Some(|m: &mut R, code: i32| {
+                    spike_model(code)?;
+                    m.model = code;
+                    Ok(())
+                }),
+            },
+        )
+        .describe("Hybrid model: 0 = model A (continuous discharges), 1 = model B (instantaneous spikes)"),
+    ];
+
+    fn instantiate() -> Self {
+        Self {
+            params: RegulatorParams::default(),
+            model: model_code(SpikeModel::default()),
+            t_core: 25.0,
+            t_amb: 20.0,
+            engine: None,
+        }
+    }
+
+    fn exit_initialization_mode(&mut self, start_time: f64) -> Result<(), String> {
+        let model = spike_model(self.model)?;
+        let engine = ExactEngine::new(self.params, model).map_err(|e| e.to_string())?;
+        let state = RegulatorState::initial(&self.params);
+        self.engine = Some(engine.with_state(start_time, state));
+        Ok(())
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport, String> {
+        let Some(engine) = &mut self.engine else {
+            return Err("the engine is missing (not initialized)".into());
+        };
+        // advance_to the master's communication point t + h, so that the engine's clock and
+        // the master's cannot drift apart by rounding.
+        let events = engine
+            .advance_to(self.t_core, self.t_amb, t + h)
+            .map_err(|e| e.to_string())?;
+        Ok(StepReport { events })
+    }
+}
+
+fmi2_export::export_fmu!(SpikingRegulator);
