@@ -1,1 +1,28 @@
-//! placeholder
+//! A co-simulation master for FMI 2.0 Co-Simulation FMUs wired by SSP 1.0 system files.
+//!
+//! It imports FMUs only through their published interface (`fmi2-import`), so it runs FMUs
+//! from any tool. Roles, after libcosim:
+//! - [`ssd`]: reading `.ssd` files and `.ssp` archives (and packing `.ssp`);
+//! - [`system_structure`]: resolving them against the FMUs and checking them;
+//! - [`slave`]: one FMU instance with its preallocated exchange buffers;
+//! - [`algorithm`]: Jacobi, Gauss–Seidel and adaptive stepping;
+//! - [`observer`]: recording (CSV, memory);
+//! - [`input`]: top-level inputs from a CSV file in fmpy's format.
+
+pub mod algorithm;
+pub mod input;
+pub mod logging;
+pub mod observer;
+mod problem;
+pub mod slave;
+pub mod ssd;
+pub mod system_structure;
+mod xml;
+
+pub use algorithm::{simulate, Algorithm, Execution, Options, RunError, Summary};
+pub use input::InputTable;
+pub use logging::log_to_stderr;
+pub use observer::{CsvObserver, MemoryObserver, Observer};
+pub use problem::{Problem, SystemError};
+pub use ssd::{pack_ssp, SystemDescription};
+pub use system_structure::{Override, SystemStructure};

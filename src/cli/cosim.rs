@@ -1,13 +1,181 @@
-//! `thermoreg cosim`: the co-simulation master's command line (being written).
+//! `thermoreg cosim`: runs an SSP system of FMI 2.0 Co-Simulation FMUs through the master of
+//! the `cosim` crate and writes a CSV of the chosen variables.
 
-use clap::Args;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+use cosim::{
+    Algorithm, CsvObserver, InputTable, Observer, Options, Override, SystemDescription,
+    SystemStructure,
+};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum AlgorithmArg {
+    /// Fixed step; every FMU takes its inputs from the outputs of the last point.
+    Jacobi,
+    /// Fixed step; FMUs step one after another in the order of the connection graph.
+    GaussSeidel,
+    /// Step doubling with rollback (fmi2Get/SetFMUstate); needs every FMU to support it.
+    Adaptive,
+}
 
 #[derive(Debug, Args)]
 pub struct CosimArgs {
     /// The system: a SystemStructure.ssd file or an .ssp archive.
-    pub system: std::path::PathBuf,
+    pub system: PathBuf,
+    /// Stop time in s [default: the system's DefaultExperiment stopTime].
+    #[arg(long)]
+    pub stop: Option<f64>,
+    /// Communication step in s (for --algorithm adaptive: the largest step).
+    #[arg(long)]
+    pub step: f64,
+    /// Start time in s [default: the system's DefaultExperiment startTime, or 0].
+    #[arg(long)]
+    pub start: Option<f64>,
+    #[arg(long, value_enum, default_value = "jacobi")]
+    pub algorithm: AlgorithmArg,
+    /// Tolerance of the adaptive algorithm's error estimate (mixed absolute/relative).
+    #[arg(long, default_value_t = 1e-4)]
+    pub tolerance: f64,
+    /// Top-level inputs: a CSV in fmpy's format (time, then columns named like the inputs).
+    #[arg(long)]
+    pub input: Option<PathBuf>,
+    /// Output CSV [default: standard output].
+    #[arg(long, short)]
+    pub output: Option<PathBuf>,
+    /// Time between output rows, a whole multiple of the step [default: every step].
+    #[arg(long)]
+    pub output_interval: Option<f64>,
+    /// Variables to record, comma separated, as COMPONENT.VARIABLE [default: every output].
+    #[arg(long, value_delimiter = ',')]
+    pub vars: Vec<String>,
+    /// Set a parameter or input before initialization (repeatable; wins over the system file).
+    #[arg(long = "set", value_name = "COMPONENT.VARIABLE=VALUE")]
+    pub set: Vec<Override>,
+    /// Look for each FMU here first, by its file name, before the path in the system file.
+    #[arg(long)]
+    pub fmu_dir: Option<PathBuf>,
+    /// Write the system as a self-contained .ssp archive (FMUs inside) and exit.
+    #[arg(long, value_name = "SSP")]
+    pub pack: Option<PathBuf>,
+    /// Turn the FMUs' own logging on (fmi2Instantiate loggingOn); see them with -v.
+    #[arg(long)]
+    pub fmu_logging: bool,
+    /// More messages (-v: FMU information messages).
+    #[arg(short, long, action = clap::ArgAction::Count)]
+    pub verbose: u8,
+    /// No progress bar and no summary.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// Shows the simulated time on a progress bar (only on a terminal).
+struct Progress {
+    bar: indicatif::ProgressBar,
+    start: f64,
+}
+
+impl Observer for Progress {
+    fn start(&mut self, _columns: &[String]) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn record(&mut self, _time: f64, _values: &[f64]) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn progress(&mut self, time: f64) {
+        self.bar.set_position(((time - self.start) * 1000.0) as u64);
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        self.bar.finish_and_clear();
+        Ok(())
+    }
 }
 
 pub fn run(args: CosimArgs) -> super::CliResult {
-    Err(format!("cosim {}: not implemented yet", args.system.display()).into())
+    cosim::log_to_stderr(args.verbose);
+    let fmu_dir = args.fmu_dir.as_deref();
+    if let Some(out) = &args.pack {
+        cosim::pack_ssp(&args.system, fmu_dir, out)?;
+        if !args.quiet {
+            eprintln!("wrote {}", out.display());
+        }
+        return Ok(());
+    }
+    let description = SystemDescription::open(&args.system)?;
+    let system = SystemStructure::load(&description, fmu_dir, &args.set)?;
+    let start = args.start.or(system.start_time).unwrap_or(0.0);
+    let stop = args
+        .stop
+        .or(system.stop_time)
+        .ok_or("no --stop given and the system has no DefaultExperiment stopTime")?;
+    let inputs = args.input.as_deref().map(InputTable::read).transpose()?;
+    let algorithm = match args.algorithm {
+        AlgorithmArg::Jacobi => Algorithm::Jacobi,
+        AlgorithmArg::GaussSeidel => Algorithm::GaussSeidel,
+        AlgorithmArg::Adaptive => Algorithm::Adaptive {
+            tolerance: args.tolerance,
+        },
+    };
+    let options = Options {
+        start,
+        stop,
+        step: args.step,
+        algorithm,
+        output_interval: args.output_interval,
+        variables: args.vars.clone(),
+        fmu_logging: args.fmu_logging,
+    };
+    let mut execution = cosim::Execution::new(&system, inputs.as_ref(), options)?;
+
+    let sink: Box<dyn std::io::Write> = match &args.output {
+        Some(path) => Box::new(
+            std::fs::File::create(path)
+                .map_err(|e| format!("{}: cannot be created ({e})", path.display()))?,
+        ),
+        None => Box::new(std::io::stdout().lock()),
+    };
+    let mut csv = CsvObserver::new(sink);
+    let show_bar = !args.quiet && std::io::stderr().is_terminal();
+    let mut progress = Progress {
+        bar: if show_bar {
+            let bar = indicatif::ProgressBar::new(((stop - start) * 1000.0) as u64);
+            if let Ok(style) =
+                indicatif::ProgressStyle::with_template("{bar:40} {msg} {percent}% ({eta} left)")
+            {
+                bar.set_style(style);
+            }
+            bar.set_message(format!("{} to t = {stop} s", system.name));
+            bar
+        } else {
+            indicatif::ProgressBar::hidden()
+        },
+        start,
+    };
+    let mut observers = cosim::observer::Observers(vec![&mut csv, &mut progress]);
+    let summary = execution.run(&mut observers)?;
+    if !args.quiet {
+        let output = args
+            .output
+            .as_ref()
+            .map_or("standard output".to_string(), |p| p.display().to_string());
+        eprintln!(
+            "{}: {} steps ({}, order {}), {} rejected, step {}..{} s; {} rows to {output}",
+            system.name,
+            summary.steps,
+            summary.algorithm,
+            summary.order.join(" -> "),
+            summary.rejected_steps,
+            summary.smallest_step,
+            summary.largest_step,
+            summary.rows,
+        );
+        eprintln!(
+            "simulated {} s in {:.3} s wall time: {:.0} times faster than real time",
+            summary.simulated_time,
+            summary.wall_time.as_secs_f64(),
+            summary.real_time_factor()
+        );
+    }
+    Ok(())
 }

@@ -1,0 +1,845 @@
+//! How the slaves are stepped and connected.
+//!
+//! - **Jacobi** (fixed step h): at each communication point t_n = t0 + n*h, every slave gets
+//!   its inputs from the outputs all slaves had at t_n, then all step to t_{n+1}. Every
+//!   coupling is delayed by one step (zero-order hold), whatever the order.
+//! - **Gauss–Seidel** (fixed step h): the slaves step one after another in an order taken
+//!   from the connection graph; a slave takes the outputs of the slaves before it at
+//!   t_{n+1}, of those after it at t_n. In an algebraic loop (here regulator <-> plant) one
+//!   edge must lag: the order comes from a topological sort that, when every remaining slave
+//!   has an unfinished predecessor, takes the one with the fewest inputs from the remaining
+//!   slaves, ties by declaration order, so it is deterministic and printed.
+//! - **Adaptive** (step doubling with rollback): from t, the system takes one Jacobi step H
+//!   and, after restoring every slave (fmi2SetFMUstate), two Jacobi steps H/2. The estimate
+//!   of the coupling error is the largest difference of the coupled Real outputs,
+//!   `err = max |y_H - y_H/2| / (tol * (1 + |y_H/2|))`. With err <= 1 the step is accepted
+//!   and the (more accurate) two-half-step result is kept; otherwise the slaves are restored
+//!   and H shrinks. The coupling error of a Jacobi step with held inputs is O(H^2) locally,
+//!   so err scales like H^2: H doubles when err < 1/4 and shrinks by 2^ceil(log2(sqrt(err)))
+//!   on rejection. Steps are whole multiples of a quantum q = h_max / 2^16 and time is
+//!   t0 + n*q with n an integer, so every communication point is exact. A step an FMU
+//!   discards (fmi2Discard) counts as a rejection. It needs every FMU to declare
+//!   canGetAndSetFMUstate and export the state functions.
+//!
+//! Communication points are always t0 + n*h from an integer counter, never a running sum.
+
+use std::time::{Duration, Instant};
+
+use fmi2_import::{FmuError, StepOutcome, Value, VariableType};
+
+use crate::input::InputTable;
+use crate::observer::Observer;
+use crate::slave::{Batch, Slave};
+use crate::system_structure::{Source, SystemStructure};
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Algorithm {
+    Jacobi,
+    GaussSeidel,
+    Adaptive { tolerance: f64 },
+}
+
+impl Algorithm {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Algorithm::Jacobi => "jacobi",
+            Algorithm::GaussSeidel => "gauss-seidel",
+            Algorithm::Adaptive { .. } => "adaptive",
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct Options {
+    pub start: f64,
+    pub stop: f64,
+    /// Fixed step, or the largest step of the adaptive algorithm.
+    pub step: f64,
+    pub algorithm: Algorithm,
+    /// Time between output rows (a whole multiple of `step`); `None`: every step.
+    pub output_interval: Option<f64>,
+    /// `component.variable` to record; empty: every output of every component.
+    pub variables: Vec<String>,
+    /// The FMUs' `loggingOn`.
+    pub fmu_logging: bool,
+}
+
+/// What a run did.
+#[derive(Debug, Clone)]
+pub struct Summary {
+    pub algorithm: &'static str,
+    /// The Gauss–Seidel order (component names), or the declaration order.
+    pub order: Vec<String>,
+    pub steps: u64,
+    pub rejected_steps: u64,
+    pub rows: u64,
+    pub smallest_step: f64,
+    pub largest_step: f64,
+    pub simulated_time: f64,
+    pub wall_time: Duration,
+}
+
+impl Summary {
+    /// Simulated time over wall time.
+    pub fn real_time_factor(&self) -> f64 {
+        self.simulated_time / self.wall_time.as_secs_f64().max(1e-12)
+    }
+}
+
+/// Why a run stopped early.
+#[derive(Debug)]
+pub enum RunError {
+    /// An FMI call failed.
+    Fmu {
+        time: f64,
+        component: String,
+        error: FmuError,
+        rows: u64,
+    },
+    /// A step was discarded where the algorithm cannot shorten it, or the adaptive step
+    /// fell below its smallest size.
+    Step {
+        time: f64,
+        message: String,
+        rows: u64,
+    },
+    /// The options do not fit the system.
+    Setup(String),
+    /// An observer could not write.
+    Output {
+        time: f64,
+        error: std::io::Error,
+        rows: u64,
+    },
+}
+
+impl std::fmt::Display for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunError::Fmu { time, component, error, rows } => write!(
+                f,
+                "at t = {time} s, component '{component}' failed: {error}\n({rows} output rows up to the failure were written)"
+            ),
+            RunError::Step { time, message, rows } => {
+                write!(f, "at t = {time} s: {message}\n({rows} output rows up to the failure were written)")
+            }
+            RunError::Setup(message) => write!(f, "{message}"),
+            RunError::Output { time, error, rows } => write!(f, "at t = {time} s: cannot write the output ({error}); {rows} rows written"),
+        }
+    }
+}
+
+impl std::error::Error for RunError {}
+
+/// A value copied from one buffer to another at each exchange.
+#[derive(Debug, Clone, Copy)]
+struct Route {
+    ty: VariableType,
+    from_slave: usize,
+    from_index: usize,
+    to_index: usize,
+}
+
+/// A system input fed from the input table.
+#[derive(Debug, Clone, Copy)]
+struct ExternalRoute {
+    ty: VariableType,
+    column: usize,
+    to_index: usize,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Probe {
+    slave: usize,
+    ty: VariableType,
+    index: usize,
+}
+
+/// Quanta per largest step of the adaptive algorithm.
+const ADAPTIVE_LEVELS: u32 = 16;
+
+/// The Gauss–Seidel order of `n` slaves given edges `from -> to` (see the module doc).
+pub fn gauss_seidel_order(n: usize, edges: &[(usize, usize)]) -> Vec<usize> {
+    let mut done = vec![false; n];
+    let mut order = Vec::with_capacity(n);
+    while order.len() < n {
+        // Inputs each remaining slave still waits for.
+        let waiting = |s: usize, done: &[bool]| {
+            edges
+                .iter()
+                .filter(|&&(from, to)| to == s && from != s && !done[from])
+                .count()
+        };
+        let next = (0..n)
+            .filter(|&s| !done[s])
+            .min_by_key(|&s| (waiting(s, &done), s))
+            .unwrap_or(0);
+        done[next] = true;
+        order.push(next);
+    }
+    order
+}
+
+/// A prepared run: slaves instantiated and initialized, buffers and routes laid out.
+pub struct Execution<'a> {
+    // Slaves first: dropped (freed) before anything they might point into.
+    slaves: Vec<Slave>,
+    system: &'a SystemStructure,
+    inputs: Option<&'a InputTable>,
+    options: Options,
+    /// routes[s]: the values copied into slave s's inputs.
+    routes: Vec<Vec<Route>>,
+    external: Vec<Vec<ExternalRoute>>,
+    probes: Vec<Probe>,
+    columns: Vec<String>,
+    row: Vec<f64>,
+    order: Vec<usize>,
+    /// (slave, index) of the Real outputs that feed connections: the adaptive error norm.
+    coupled: Vec<(usize, usize)>,
+    rows: u64,
+}
+
+impl<'a> Execution<'a> {
+    /// Instantiates every component, applies the settings, runs the initialization mode
+    /// with an exchange of the initial values in Gauss–Seidel order, and records t0.
+    pub fn new(
+        system: &'a SystemStructure,
+        inputs: Option<&'a InputTable>,
+        options: Options,
+    ) -> Result<Self, RunError> {
+        let n = system.components.len();
+        if !(options.step > 0.0 && options.step.is_finite()) {
+            return Err(RunError::Setup(format!(
+                "the step must be positive, not {}",
+                options.step
+            )));
+        }
+        if !(options.stop > options.start) {
+            return Err(RunError::Setup(format!(
+                "the stop time {} is not after the start time {}",
+                options.stop, options.start
+            )));
+        }
+        let steps = (options.stop - options.start) / options.step;
+        if (steps - steps.round()).abs() > 1e-6 * steps.max(1.0) {
+            return Err(RunError::Setup(format!(
+                "the stop time {} is not a whole number of steps {} from the start {}",
+                options.stop, options.step, options.start
+            )));
+        }
+        if let Some(dt) = options.output_interval {
+            let ratio = dt / options.step;
+            if !(dt > 0.0)
+                || ratio.round() < 1.0
+                || (ratio - ratio.round()).abs() > 1e-6 * ratio.max(1.0)
+            {
+                return Err(RunError::Setup(format!(
+                    "the output interval {dt} is not a whole multiple of the step {}",
+                    options.step
+                )));
+            }
+        }
+        if let Algorithm::Adaptive { tolerance } = options.algorithm {
+            if !(tolerance > 0.0) {
+                return Err(RunError::Setup(format!(
+                    "the tolerance must be positive, not {tolerance}"
+                )));
+            }
+            let stuck: Vec<String> = system
+                .components
+                .iter()
+                .filter(|c| !c.fmu.can_get_and_set_state())
+                .map(|c| format!("{} ({})", c.name, c.fmu.label()))
+                .collect();
+            if !stuck.is_empty() {
+                return Err(RunError::Setup(format!(
+                    "the adaptive algorithm rolls every FMU back, but {} cannot (canGetAndSetFMUstate is not declared or the state functions are missing); use --algorithm jacobi or gauss-seidel",
+                    stuck.join(", ")
+                )));
+            }
+        }
+
+        // Lay out buffers and routes.
+        let mut outputs = vec![Batch::default(); n];
+        let mut inputs_batches = vec![Batch::default(); n];
+        let mut routes = vec![Vec::new(); n];
+        let mut external = vec![Vec::new(); n];
+        let mut edges = Vec::new();
+        let string_refused = |what: &str| {
+            RunError::Setup(format!("{what} is a String; the master exchanges and records Real, Integer and Boolean values only"))
+        };
+        for c in &system.connections {
+            let to_index = inputs_batches[c.component]
+                .index(c.ty, c.vr)
+                .ok_or_else(|| string_refused(&c.variable))?;
+            match &c.from {
+                Source::Output {
+                    component,
+                    vr,
+                    variable,
+                } => {
+                    let from_index = outputs[*component]
+                        .index(c.ty, *vr)
+                        .ok_or_else(|| string_refused(variable))?;
+                    routes[c.component].push(Route {
+                        ty: c.ty,
+                        from_slave: *component,
+                        from_index,
+                        to_index,
+                    });
+                    edges.push((*component, c.component));
+                }
+                Source::SystemInput { name } => {
+                    let column = inputs.and_then(|t| t.column(name));
+                    match column {
+                        Some(column) => external[c.component].push(ExternalRoute {
+                            ty: c.ty,
+                            column,
+                            to_index,
+                        }),
+                        None => {
+                            // Without a column the input keeps its start value: drop it from
+                            // the batch would shift indices, so set it to the start value.
+                            let v = system.components[c.component]
+                                .fmu
+                                .model_description()
+                                .variable(&c.variable);
+                            match v.and_then(|v| v.start.clone()) {
+                                Some(start) => {
+                                    let value = value_as_f64(&start);
+                                    inputs_batches[c.component].set(c.ty, to_index, value);
+                                    log::info!("system input '{name}' has no column in the input file; {} keeps its start value {value}", c.variable);
+                                }
+                                None => {
+                                    return Err(RunError::Setup(format!(
+                                        "system input '{name}' feeds {}.{}, which has no start value, but no input file column is named '{name}'",
+                                        system.components[c.component].name, c.variable
+                                    )))
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        // Input-file columns named component.variable feed that input directly.
+        if let Some(table) = inputs {
+            for (column, name) in table.names.iter().enumerate() {
+                if system
+                    .connections
+                    .iter()
+                    .any(|c| matches!(&c.from, Source::SystemInput { name: n } if n == name))
+                {
+                    continue;
+                }
+                let (s, v) = system
+                    .find_variable(name)
+                    .map_err(|e| RunError::Setup(format!("{}: column {e}", table.file)))?;
+                if v.causality != fmi2_import::Causality::Input {
+                    return Err(RunError::Setup(format!(
+                        "{}: column '{name}' is not an input",
+                        table.file
+                    )));
+                }
+                if system
+                    .connections
+                    .iter()
+                    .any(|c| c.component == s && c.vr == v.value_reference)
+                {
+                    return Err(RunError::Setup(format!(
+                        "{}: column '{name}' feeds an input that is already connected",
+                        table.file
+                    )));
+                }
+                let to_index = inputs_batches[s]
+                    .index(v.ty, v.value_reference)
+                    .ok_or_else(|| string_refused(name))?;
+                external[s].push(ExternalRoute {
+                    ty: v.ty,
+                    column,
+                    to_index,
+                });
+            }
+        }
+        let coupled: Vec<(usize, usize)> = {
+            let mut list: Vec<(usize, usize)> = routes
+                .iter()
+                .flatten()
+                .filter(|r| r.ty == VariableType::Real)
+                .map(|r| (r.from_slave, r.from_index))
+                .collect();
+            list.sort_unstable();
+            list.dedup();
+            list
+        };
+        let mut probes = Vec::new();
+        let mut columns = Vec::new();
+        let wanted: Vec<String> = if options.variables.is_empty() {
+            system
+                .components
+                .iter()
+                .flat_map(|c| {
+                    c.fmu
+                        .model_description()
+                        .variables
+                        .iter()
+                        .filter(|v| {
+                            v.causality == fmi2_import::Causality::Output
+                                && v.ty != VariableType::String
+                        })
+                        .map(move |v| format!("{}.{}", c.name, v.name))
+                })
+                .collect()
+        } else {
+            options.variables.clone()
+        };
+        for name in &wanted {
+            let (s, v) = system
+                .find_variable(name)
+                .map_err(|e| RunError::Setup(format!("--vars {e}")))?;
+            let index = outputs[s]
+                .index(v.ty, v.value_reference)
+                .ok_or_else(|| string_refused(name))?;
+            probes.push(Probe {
+                slave: s,
+                ty: v.ty,
+                index,
+            });
+            columns.push(name.clone());
+        }
+        let order = match options.algorithm {
+            Algorithm::GaussSeidel => gauss_seidel_order(n, &edges),
+            _ => (0..n).collect(),
+        };
+
+        // Instantiate and initialize.
+        let mut slaves = Vec::with_capacity(n);
+        let start = options.start;
+        let fail = |component: &str, error: FmuError| RunError::Fmu {
+            time: start,
+            component: component.into(),
+            error,
+            rows: 0,
+        };
+        for (i, c) in system.components.iter().enumerate() {
+            let instance = c
+                .fmu
+                .instantiate(&c.name, options.fmu_logging)
+                .map_err(|e| fail(&c.name, e))?;
+            slaves.push(Slave {
+                name: c.name.clone(),
+                instance,
+                outputs: std::mem::take(&mut outputs[i]),
+                inputs: std::mem::take(&mut inputs_batches[i]),
+                state: None,
+            });
+        }
+        for s in slaves.iter_mut() {
+            s.instance
+                .setup_experiment(None, options.start, Some(options.stop))
+                .map_err(|e| fail(&s.name, e))?;
+        }
+        for setting in &system.settings {
+            let s = &mut slaves[setting.component];
+            let vr = [setting.vr];
+            let result = match &setting.value {
+                Value::Real(v) => s.instance.set_real(&vr, &[*v]),
+                Value::Integer(v) => s.instance.set_integer(&vr, &[*v]),
+                Value::Boolean(v) => s.instance.set_boolean(&vr, &[i32::from(*v)]),
+                Value::String(v) => s.instance.set_string(&vr, &[v.as_str()]),
+            };
+            result.map_err(|mut e| {
+                e.detail = Some(format!(
+                    "setting {}={:?} from {}",
+                    setting.variable, setting.value, setting.origin
+                ));
+                fail(&s.name, e)
+            })?;
+        }
+        for s in slaves.iter_mut() {
+            s.instance
+                .enter_initialization_mode()
+                .map_err(|e| fail(&s.name, e))?;
+        }
+        let row = vec![0.0; probes.len()];
+        let mut execution = Execution {
+            slaves,
+            system,
+            inputs,
+            options,
+            routes,
+            external,
+            probes,
+            columns,
+            row,
+            order: order.clone(),
+            coupled,
+            rows: 0,
+        };
+        // Exchange initial values: as many Gauss–Seidel sweeps as slaves, enough to carry a
+        // value along any chain of direct dependencies.
+        let sweep_order = gauss_seidel_order(n, &edges);
+        for _ in 0..n.max(1) {
+            for &s in &sweep_order {
+                execution.feed(s, execution.options.start);
+                let slave = &mut execution.slaves[s];
+                slave.write_inputs().map_err(|e| fail(&slave.name, e))?;
+                slave.read_outputs().map_err(|e| fail(&slave.name, e))?;
+            }
+        }
+        for s in execution.slaves.iter_mut() {
+            s.instance
+                .exit_initialization_mode()
+                .map_err(|e| fail(&s.name, e))?;
+            s.read_outputs().map_err(|e| fail(&s.name, e))?;
+        }
+        Ok(execution)
+    }
+
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
+    /// The stepping order (component names).
+    pub fn order(&self) -> Vec<String> {
+        self.order
+            .iter()
+            .map(|&i| self.slaves[i].name.clone())
+            .collect()
+    }
+
+    /// Copies the current outputs (and the input table at `t`) into slave `s`'s inputs.
+    fn feed(&mut self, s: usize, t: f64) {
+        for k in 0..self.routes[s].len() {
+            let r = self.routes[s][k];
+            let value = self.slaves[r.from_slave].outputs.get(r.ty, r.from_index);
+            self.slaves[s].inputs.set(r.ty, r.to_index, value);
+        }
+        if let Some(table) = self.inputs {
+            for k in 0..self.external[s].len() {
+                let r = self.external[s][k];
+                let value = table.value(r.column, t, r.ty == VariableType::Real);
+                self.slaves[s].inputs.set(r.ty, r.to_index, value);
+            }
+        }
+    }
+
+    fn record(&mut self, observer: &mut dyn Observer, t: f64) -> Result<(), RunError> {
+        for (value, p) in self.row.iter_mut().zip(&self.probes) {
+            *value = self.slaves[p.slave].outputs.get(p.ty, p.index);
+        }
+        observer
+            .record(t, &self.row)
+            .map_err(|error| RunError::Output {
+                time: t,
+                error,
+                rows: self.rows,
+            })?;
+        self.rows += 1;
+        Ok(())
+    }
+
+    fn fmu_error(&self, t: f64, s: usize, error: FmuError) -> RunError {
+        RunError::Fmu {
+            time: t,
+            component: self.slaves[s].name.clone(),
+            error,
+            rows: self.rows,
+        }
+    }
+
+    /// One Jacobi step from t: all inputs from the outputs at t, then all slaves step.
+    /// Returns the slave that discarded the step, if one did.
+    fn jacobi_step(&mut self, t: f64, h: f64, no_prior: bool) -> Result<Option<usize>, RunError> {
+        for s in 0..self.slaves.len() {
+            self.feed(s, t);
+        }
+        for s in 0..self.slaves.len() {
+            self.slaves[s]
+                .write_inputs()
+                .map_err(|e| self.fmu_error(t, s, e))?;
+        }
+        let mut discarded = None;
+        for s in 0..self.slaves.len() {
+            match self.slaves[s]
+                .do_step(t, h, no_prior)
+                .map_err(|e| self.fmu_error(t, s, e))?
+            {
+                StepOutcome::Completed => {}
+                StepOutcome::Discarded => discarded = discarded.or(Some(s)),
+            }
+        }
+        if discarded.is_some() {
+            return Ok(discarded);
+        }
+        for s in 0..self.slaves.len() {
+            self.slaves[s]
+                .read_outputs()
+                .map_err(|e| self.fmu_error(t, s, e))?;
+        }
+        Ok(None)
+    }
+
+    /// One Gauss–Seidel step from t, in `self.order`.
+    fn gauss_seidel_step(&mut self, t: f64, h: f64) -> Result<Option<usize>, RunError> {
+        for k in 0..self.order.len() {
+            let s = self.order[k];
+            self.feed(s, t);
+            self.slaves[s]
+                .write_inputs()
+                .map_err(|e| self.fmu_error(t, s, e))?;
+            match self.slaves[s]
+                .do_step(t, h, true)
+                .map_err(|e| self.fmu_error(t, s, e))?
+            {
+                StepOutcome::Completed => {}
+                StepOutcome::Discarded => return Ok(Some(s)),
+            }
+            self.slaves[s]
+                .read_outputs()
+                .map_err(|e| self.fmu_error(t, s, e))?;
+        }
+        Ok(None)
+    }
+
+    /// Runs to the stop time, telling `observer`. On failure the observer is finished too,
+    /// so the rows so far are on disk, and every slave that did not fail is terminated.
+    pub fn run(&mut self, observer: &mut dyn Observer) -> Result<Summary, RunError> {
+        let wall = Instant::now();
+        let result = self.run_inner(observer);
+        let finished = observer.finish();
+        let mut summary = result?;
+        finished.map_err(|error| RunError::Output {
+            time: self.options.stop,
+            error,
+            rows: self.rows,
+        })?;
+        for s in 0..self.slaves.len() {
+            let t = self.options.stop;
+            self.slaves[s]
+                .instance
+                .terminate()
+                .map_err(|e| self.fmu_error(t, s, e))?;
+        }
+        summary.wall_time = wall.elapsed();
+        Ok(summary)
+    }
+
+    fn run_inner(&mut self, observer: &mut dyn Observer) -> Result<Summary, RunError> {
+        observer
+            .start(&self.columns)
+            .map_err(|error| RunError::Output {
+                time: self.options.start,
+                error,
+                rows: 0,
+            })?;
+        let (t0, h) = (self.options.start, self.options.step);
+        self.record(observer, t0)?;
+        let mut summary = Summary {
+            algorithm: self.options.algorithm.name(),
+            order: self.order(),
+            steps: 0,
+            rejected_steps: 0,
+            rows: 0,
+            smallest_step: h,
+            largest_step: h,
+            simulated_time: self.options.stop - t0,
+            wall_time: Duration::ZERO,
+        };
+        let steps = ((self.options.stop - t0) / h).round() as u64;
+        let every = self
+            .options
+            .output_interval
+            .map_or(1, |dt| (dt / h).round() as u64);
+        match self.options.algorithm {
+            Algorithm::Jacobi | Algorithm::GaussSeidel => {
+                let jacobi = self.options.algorithm == Algorithm::Jacobi;
+                for n in 0..steps {
+                    let t = t0 + n as f64 * h;
+                    let discarded = if jacobi {
+                        self.jacobi_step(t, h, true)?
+                    } else {
+                        self.gauss_seidel_step(t, h)?
+                    };
+                    if let Some(s) = discarded {
+                        return Err(RunError::Step {
+                            time: t,
+                            message: format!(
+                                "component '{}' discarded the step of {h} s (fmi2Discard); the fixed-step {} algorithm cannot shorten a step: use --algorithm adaptive or a smaller --step{}",
+                                self.slaves[s].name,
+                                self.options.algorithm.name(),
+                                self.slaves[s].instance.last_log().last().map(|l| format!(" (its last log message: {l})")).unwrap_or_default()
+                            ),
+                            rows: self.rows,
+                        });
+                    }
+                    summary.steps += 1;
+                    if (n + 1) % every == 0 || n + 1 == steps {
+                        self.record(observer, t0 + (n + 1) as f64 * h)?;
+                    }
+                    if n % 4096 == 0 {
+                        observer.progress(t);
+                    }
+                }
+            }
+            Algorithm::Adaptive { tolerance } => {
+                self.run_adaptive(observer, tolerance, steps, every, &mut summary)?
+            }
+        }
+        summary.rows = self.rows;
+        Ok(summary)
+    }
+
+    fn save_all(&mut self, t: f64) -> Result<(), RunError> {
+        for s in 0..self.slaves.len() {
+            self.slaves[s]
+                .save_state()
+                .map_err(|e| self.fmu_error(t, s, e))?;
+        }
+        Ok(())
+    }
+
+    fn restore_all(&mut self, t: f64, saved_outputs: &[Batch]) -> Result<(), RunError> {
+        for s in 0..self.slaves.len() {
+            self.slaves[s]
+                .restore_state()
+                .map_err(|e| self.fmu_error(t, s, e))?;
+            let o = &mut self.slaves[s].outputs;
+            let b = &saved_outputs[s];
+            o.real.copy_from_slice(&b.real);
+            o.integer.copy_from_slice(&b.integer);
+            o.boolean.copy_from_slice(&b.boolean);
+        }
+        Ok(())
+    }
+
+    fn run_adaptive(
+        &mut self,
+        observer: &mut dyn Observer,
+        tolerance: f64,
+        steps: u64,
+        every: u64,
+        summary: &mut Summary,
+    ) -> Result<(), RunError> {
+        let t0 = self.options.start;
+        let quanta_per_step = 1u64 << ADAPTIVE_LEVELS;
+        let q = self.options.step / quanta_per_step as f64;
+        let total = steps * quanta_per_step;
+        let output_quanta = if self.options.output_interval.is_some() {
+            every * quanta_per_step
+        } else {
+            0
+        };
+        // Buffers for the rollback and the error estimate, allocated once.
+        let mut saved: Vec<Batch> = self.slaves.iter().map(|s| s.outputs.clone()).collect();
+        let mut y_full = vec![0.0; self.coupled.len()];
+        let mut level = ADAPTIVE_LEVELS; // step = q * 2^level
+        let mut n: u64 = 0;
+        summary.smallest_step = f64::INFINITY;
+        summary.largest_step = 0.0;
+        let mut attempts: u64 = 0;
+        while n < total {
+            let t = t0 + n as f64 * q;
+            let mut count = (1u64 << level).min(total - n);
+            if output_quanta > 0 {
+                count = count.min(output_quanta - n % output_quanta);
+            }
+            // count is even: every bound is a multiple of 2 quanta (level >= 1).
+            let half = count / 2;
+            let big = count as f64 * q;
+            let t_mid = t0 + (n + half) as f64 * q;
+            for (b, s) in saved.iter_mut().zip(&self.slaves) {
+                b.real.copy_from_slice(&s.outputs.real);
+                b.integer.copy_from_slice(&s.outputs.integer);
+                b.boolean.copy_from_slice(&s.outputs.boolean);
+            }
+            self.save_all(t)?;
+            let mut discarded = self.jacobi_step(t, big, false)?.is_some();
+            let mut error = 0.0f64;
+            if !discarded {
+                for (y, &(s, i)) in y_full.iter_mut().zip(&self.coupled) {
+                    *y = self.slaves[s].outputs.real[i];
+                }
+                self.restore_all(t, &saved)?;
+                let h_half = half as f64 * q;
+                discarded = self.jacobi_step(t, h_half, false)?.is_some()
+                    || self
+                        .jacobi_step(t_mid, (count - half) as f64 * q, false)?
+                        .is_some();
+                if !discarded {
+                    for (y, &(s, i)) in y_full.iter().zip(&self.coupled) {
+                        let fine = self.slaves[s].outputs.real[i];
+                        error = error.max((y - fine).abs() / (tolerance * (1.0 + fine.abs())));
+                    }
+                    // NaN never compares below 1: treat it as a rejection.
+                    if error.is_nan() {
+                        error = f64::INFINITY;
+                    }
+                }
+            }
+            attempts += 1;
+            if !discarded && error <= 1.0 {
+                n += count;
+                summary.steps += 1;
+                summary.smallest_step = summary.smallest_step.min(big);
+                summary.largest_step = summary.largest_step.max(big);
+                let at_output = output_quanta == 0 || n % output_quanta == 0 || n == total;
+                if at_output {
+                    self.record(observer, t0 + n as f64 * q)?;
+                }
+                if error < 0.25 && level < ADAPTIVE_LEVELS && count == 1u64 << level {
+                    level += 1;
+                }
+            } else {
+                summary.rejected_steps += 1;
+                self.restore_all(t, &saved)?;
+                let shrink = if discarded {
+                    1
+                } else {
+                    (error.sqrt().log2().ceil() as u32).clamp(1, ADAPTIVE_LEVELS)
+                };
+                if level <= shrink || count <= 2 {
+                    return Err(RunError::Step {
+                        time: t,
+                        message: format!(
+                            "the adaptive step fell below its smallest size {} s ({}); tolerance {tolerance} cannot be met",
+                            2.0 * q,
+                            if discarded { "an FMU discards every step".to_string() } else { format!("error estimate {error:.3e} x tolerance") }
+                        ),
+                        rows: self.rows,
+                    });
+                }
+                level = (level - shrink).min(63 - (count - 1).leading_zeros());
+            }
+            if attempts % 4096 == 0 {
+                observer.progress(t);
+            }
+        }
+        Ok(())
+    }
+
+    /// The system this execution runs.
+    pub fn system(&self) -> &SystemStructure {
+        self.system
+    }
+}
+
+fn value_as_f64(v: &Value) -> f64 {
+    match v {
+        Value::Real(x) => *x,
+        Value::Integer(i) => f64::from(*i),
+        Value::Boolean(b) => f64::from(i32::from(*b)),
+        Value::String(_) => f64::NAN,
+    }
+}
+
+/// Runs `system` from start to stop: instantiate, initialize, step, terminate.
+pub fn simulate(
+    system: &SystemStructure,
+    inputs: Option<&InputTable>,
+    options: Options,
+    observer: &mut dyn Observer,
+) -> Result<Summary, RunError> {
+    let mut execution = Execution::new(system, inputs, options)?;
+    execution.run(observer)
+}
