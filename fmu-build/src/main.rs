@@ -45,6 +45,11 @@ const FMUS: &[FmuCrate] = &[
         lib_name: "thermal_plant",
         model_identifier: "ThermalPlant",
     },
+    FmuCrate {
+        package: "ambient-profile",
+        lib_name: "ambient_profile",
+        model_identifier: "AmbientProfile",
+    },
 ];
 
 type Result<T> = std::result::Result<T, Box<dyn Error>>;

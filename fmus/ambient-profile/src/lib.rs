@@ -1,1 +1,311 @@
-//! placeholder
+//! `AmbientProfile`: the ambient temperature of a co-simulated system, as a small FMI 2.0
+//! Co-Simulation FMU with one output `T_amb` (degC), so that the systems in `systems/` are
+//! self-contained and run in any SSP tool (issue 4).
+//!
+//! The profile is chosen by the Integer parameter `mode`:
+//!
+//! | mode | profile | parameters |
+//! |------|---------|------------|
+//! | 0 | constant `T_start` | `T_start` |
+//! | 1 | ramp: `T_start` until `t_start`, linear to `T_end` at `t_end`, `T_end` after | `T_start`, `T_end`, `t_start`, `t_end` |
+//! | 2 | steps: piecewise constant through the points of `table`, right-continuous (the value of point k holds on `[t_k, t_k+1)`), the first value before the first point | `table` |
+//! | 3 | table: piecewise linear through the points of `table`, held constant before the first and after the last point | `table` |
+//!
+//! `table` is a String of `time:value` pairs separated by `;`, times strictly increasing, e.g.
+//! `"0:20; 100:30; 200:25"`. After each `fmi2DoStep(t, h)` the output is the profile at
+//! `t + h`; during initialization it is the profile at the start time. The paper's `ramp`
+//! scenario (section V) is `mode = 1`, `T_start = 0`, `T_end = 80`, `t_start = 0`,
+//! `t_end = 800`.
+
+use fmi2_export::{integer, real, DefaultExperiment, Model, StepReport, Value, Variable};
+use serde::{Deserialize, Serialize};
+
+pub const MODE_CONSTANT: i32 = 0;
+pub const MODE_RAMP: i32 = 1;
+pub const MODE_STEPS: i32 = 2;
+pub const MODE_TABLE: i32 = 3;
+
+/// Value references, fixed here once.
+pub mod vr {
+    pub const T_AMB: u32 = 0;
+    pub const MODE: u32 = 1;
+    pub const T_START: u32 = 2;
+    pub const T_END: u32 = 3;
+    pub const TIME_START: u32 = 4;
+    pub const TIME_END: u32 = 5;
+    pub const TABLE: u32 = 6;
+}
+
+/// A validated profile: what `T_amb(t)` is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Profile {
+    Constant(f64),
+    Ramp {
+        t_start: f64,
+        t_end: f64,
+        v_start: f64,
+        v_end: f64,
+    },
+    Steps(Vec<(f64, f64)>),
+    Table(Vec<(f64, f64)>),
+}
+
+/// Parses `"t:value; t:value; ..."`: finite numbers, strictly increasing times, at least one
+/// point.
+pub fn parse_table(text: &str) -> Result<Vec<(f64, f64)>, String> {
+    let mut points: Vec<(f64, f64)> = Vec::new();
+    for (k, item) in text
+        .split(';')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .enumerate()
+    {
+        let (t, v) = item
+            .split_once(':')
+            .ok_or_else(|| format!("table entry {} `{item}` is not `time:value`", k + 1))?;
+        let number = |s: &str, what: &str| -> Result<f64, String> {
+            let x: f64 = s.trim().parse().map_err(|_| {
+                format!(
+                    "table entry {} `{item}`: {what} `{}` is not a number",
+                    k + 1,
+                    s.trim()
+                )
+            })?;
+            if x.is_finite() {
+                Ok(x)
+            } else {
+                Err(format!(
+                    "table entry {} `{item}`: {what} is not finite",
+                    k + 1
+                ))
+            }
+        };
+        let (t, v) = (number(t, "time")?, number(v, "value")?);
+        if let Some(&(t_prev, _)) = points.last() {
+            if t <= t_prev {
+                return Err(format!(
+                    "table entry {} `{item}`: times must increase strictly ({t} after {t_prev})",
+                    k + 1
+                ));
+            }
+        }
+        points.push((t, v));
+    }
+    if points.is_empty() {
+        return Err("table is empty: give at least one `time:value` pair".into());
+    }
+    Ok(points)
+}
+
+impl Profile {
+    /// The value at time `t`.
+    pub fn value(&self, t: f64) -> f64 {
+        match self {
+            Self::Constant(v) => *v,
+            Self::Ramp {
+                t_start,
+                t_end,
+                v_start,
+                v_end,
+            } => {
+                if t <= *t_start {
+                    *v_start
+                } else if t >= *t_end {
+                    *v_end
+                } else {
+                    v_start + (v_end - v_start) * (t - t_start) / (t_end - t_start)
+                }
+            }
+            Self::Steps(points) => {
+                // The last point at or before t; the first one before all of them.
+                let k = points.partition_point(|&(tk, _)| tk <= t);
+                points[k.saturating_sub(1)].1
+            }
+            Self::Table(points) => {
+                let k = points.partition_point(|&(tk, _)| tk <= t);
+                if k == 0 {
+                    points[0].1
+                } else if k == points.len() {
+                    points[k - 1].1
+                } else {
+                    let (t0, v0) = points[k - 1];
+                    let (t1, v1) = points[k];
+                    v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+                }
+            }
+        }
+    }
+
+    /// Breakpoints in `(t0, t1]`: the events of a step, for the `logEvents` category.
+    pub fn breakpoints_in(&self, t0: f64, t1: f64) -> u64 {
+        let inside = |t: f64| t > t0 && t <= t1;
+        match self {
+            Self::Constant(_) => 0,
+            Self::Ramp { t_start, t_end, .. } => inside(*t_start) as u64 + inside(*t_end) as u64,
+            Self::Steps(p) | Self::Table(p) => p.iter().filter(|&&(t, _)| inside(t)).count() as u64,
+        }
+    }
+}
+
+/// Parameters, the validated profile and the current output.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AmbientProfile {
+    pub mode: i32,
+    pub v_start: f64,
+    pub v_end: f64,
+    pub t_start: f64,
+    pub t_end: f64,
+    pub table: String,
+    /// The experiment's start time, known from fmi2EnterInitializationMode.
+    pub start_time: f64,
+    /// Built at fmi2ExitInitializationMode.
+    pub profile: Option<Profile>,
+    /// The output at the time reached.
+    pub t_amb: f64,
+}
+
+impl AmbientProfile {
+    /// Checks the parameters of the chosen mode and builds the profile.
+    pub fn build_profile(&self) -> Result<Profile, String> {
+        let finite = |name: &str, x: f64| {
+            if x.is_finite() {
+                Ok(x)
+            } else {
+                Err(format!("invalid parameter `{name}` = {x}: must be finite"))
+            }
+        };
+        match self.mode {
+            MODE_CONSTANT => Ok(Profile::Constant(finite("T_start", self.v_start)?)),
+            MODE_RAMP => {
+                let p = Profile::Ramp {
+                    t_start: finite("t_start", self.t_start)?,
+                    t_end: finite("t_end", self.t_end)?,
+                    v_start: finite("T_start", self.v_start)?,
+                    v_end: finite("T_end", self.v_end)?,
+                };
+                if self.t_end <= self.t_start {
+                    return Err(format!(
+                        "invalid parameter `t_end` = {}: a ramp needs t_end > t_start = {}",
+                        self.t_end, self.t_start
+                    ));
+                }
+                Ok(p)
+            }
+            MODE_STEPS => Ok(Profile::Steps(
+                parse_table(&self.table).map_err(|e| format!("parameter `table`: {e}"))?,
+            )),
+            MODE_TABLE => Ok(Profile::Table(
+                parse_table(&self.table).map_err(|e| format!("parameter `table`: {e}"))?,
+            )),
+            other => Err(format!(
+                "invalid parameter `mode` = {other}: 0 constant, 1 ramp, 2 steps, 3 table"
+            )),
+        }
+    }
+
+    /// The output `T_amb` (degC); during initialization the profile at the start time as the
+    /// parameters stand (NaN while they do not form a valid profile).
+    pub fn output(&self) -> f64 {
+        match &self.profile {
+            Some(_) => self.t_amb,
+            None => self
+                .build_profile()
+                .map_or(f64::NAN, |p| p.value(self.start_time)),
+        }
+    }
+}
+
+type A = AmbientProfile;
+
+impl Model for AmbientProfile {
+    const MODEL_IDENTIFIER: &'static str = "AmbientProfile";
+    const DESCRIPTION: &'static str =
+        "Ambient temperature profile T_amb(t): constant, ramp, steps or table, set by parameters";
+    const DEFAULT_EXPERIMENT: Option<DefaultExperiment> = Some(DefaultExperiment {
+        start_time: 0.0,
+        stop_time: 800.0,
+        step_size: 0.1,
+    });
+    const DOCUMENTATION_HTML: &'static str = r#"<h2>Profile</h2>
+<table>
+<tr><th>mode</th><th>T_amb(t)</th></tr>
+<tr><td>0</td><td>constant <code>T_start</code></td></tr>
+<tr><td>1</td><td>ramp: <code>T_start</code> until <code>t_start</code>, linear to <code>T_end</code> at <code>t_end</code> (t_end &gt; t_start), <code>T_end</code> after</td></tr>
+<tr><td>2</td><td>steps: piecewise constant through the points of <code>table</code>; point k's value holds on [t_k, t_k+1); the first value before the first point</td></tr>
+<tr><td>3</td><td>table: piecewise linear through the points of <code>table</code>, held constant before the first and after the last point</td></tr>
+</table>
+<p><code>table</code> is a String of <code>time:value</code> pairs separated by <code>;</code>, with strictly increasing times, e.g. <code>0:20; 100:30; 200:25</code>.
+After each <code>fmi2DoStep(t, h)</code> the output is the profile at <code>t + h</code>; during initialization, at the start time.
+The <code>ramp</code> scenario of the paper (section V: T_amb rising linearly from 0 to 80 degC over 800 s) is mode 1 with T_start = 0, T_end = 80, t_start = 0, t_end = 800.
+Parameters are checked at <code>fmi2ExitInitializationMode</code> (finite values, t_end &gt; t_start for a ramp, a table that parses); a violation is logged and returns <code>fmi2Error</code>.</p>
+"#;
+
+    const VARIABLES: &'static [Variable<Self>] = &[
+        Variable::output("T_amb", vr::T_AMB, Value::real(A::output))
+            .unit("degC")
+            .describe("Ambient temperature T_amb at the time reached"),
+        Variable::parameter("mode", vr::MODE, integer!(A, |m| m.mode))
+            .describe("Profile: 0 constant, 1 ramp, 2 steps, 3 table"),
+        Variable::parameter("T_start", vr::T_START, real!(A, |m| m.v_start))
+            .unit("degC")
+            .describe("Constant value (mode 0); ramp value up to t_start (mode 1)"),
+        Variable::parameter("T_end", vr::T_END, real!(A, |m| m.v_end))
+            .unit("degC")
+            .describe("Ramp value from t_end on (mode 1)"),
+        Variable::parameter("t_start", vr::TIME_START, real!(A, |m| m.t_start))
+            .unit("s")
+            .describe("Ramp start time (mode 1)"),
+        Variable::parameter("t_end", vr::TIME_END, real!(A, |m| m.t_end))
+            .unit("s")
+            .describe("Ramp end time (mode 1)"),
+        Variable::parameter(
+            "table",
+            vr::TABLE,
+            Value::String {
+                get: |m: &A| m.table.as_str(),
+                set: Some(|m: &mut A, s: &str| {
+                    m.table = s.to_string();
+                    Ok(())
+                }),
+            },
+        )
+        .describe("Points `time:value; time:value; ...` for modes 2 (steps) and 3 (table)"),
+    ];
+
+    fn instantiate() -> Self {
+        Self {
+            mode: MODE_CONSTANT,
+            v_start: 20.0,
+            v_end: 80.0,
+            t_start: 0.0,
+            t_end: 800.0,
+            table: "0:20".to_string(),
+            start_time: 0.0,
+            profile: None,
+            t_amb: 20.0,
+        }
+    }
+
+    fn enter_initialization_mode(&mut self, start_time: f64) {
+        self.start_time = start_time;
+    }
+
+    fn exit_initialization_mode(&mut self, start_time: f64) -> Result<(), String> {
+        let profile = self.build_profile()?;
+        self.t_amb = profile.value(start_time);
+        self.profile = Some(profile);
+        Ok(())
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport, String> {
+        let Some(profile) = &self.profile else {
+            return Err("the profile is missing (not initialized)".into());
+        };
+        self.t_amb = profile.value(t + h);
+        Ok(StepReport {
+            events: profile.breakpoints_in(t, t + h),
+        })
+    }
+}
+
+fmi2_export::export_fmu!(AmbientProfile);
