@@ -11,6 +11,9 @@
 //! charging neurons carry their error, they do not forget it). A wrong closed form (a sign, a
 //! missing term, a wrong rate) errs by far more.
 
+// The neuron index i of the paper indexes several per-neuron arrays at once.
+#![allow(clippy::needless_range_loop)]
+
 use thermoreg::circuit::{self, buffer, lowpass, neuron, WARM};
 use thermoreg::exact::ExactEngine;
 use thermoreg::{RegulatorParams, SpikeModel};

@@ -2,6 +2,9 @@
 //! never-ending discharge, absent ambient neurons, event order, re-anchoring on an input
 //! change, refused inputs, and serde round trips.
 
+// The neuron index i of the paper indexes several per-neuron arrays at once.
+#![allow(clippy::needless_range_loop)]
+
 use thermoreg::circuit::{self, buffer, neuron};
 use thermoreg::exact::{EngineError, ExactEngine, NeuronMode, RegulatorState};
 use thermoreg::{RegulatorParams, SpikeModel};
