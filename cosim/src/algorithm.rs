@@ -491,7 +491,16 @@ impl<'a> Execution<'a> {
             s.instance
                 .exit_initialization_mode()
                 .map_err(|e| fail(&s.name, e))?;
-            s.read_outputs().map_err(|e| fail(&s.name, e))?;
+        }
+        // Exchange again at t0 in step mode: an FMU that computes its outputs only when it
+        // leaves initialization (allowed by the standard) gave stale values above.
+        for _ in 0..n.max(1) {
+            for &s in &sweep_order {
+                execution.feed(s, execution.options.start);
+                let slave = &mut execution.slaves[s];
+                slave.write_inputs().map_err(|e| fail(&slave.name, e))?;
+                slave.read_outputs().map_err(|e| fail(&slave.name, e))?;
+            }
         }
         Ok(execution)
     }

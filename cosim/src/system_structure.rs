@@ -12,6 +12,7 @@ use crate::problem::{Problem, SystemError};
 use crate::ssd::{ComponentDescription, SystemDescription};
 
 /// One component: its name in the system and its opened FMU.
+#[derive(Debug)]
 pub struct Component {
     pub name: String,
     pub fmu: Fmu,
@@ -53,6 +54,7 @@ pub struct Setting {
 }
 
 /// A checked, runnable system.
+#[derive(Debug)]
 pub struct SystemStructure {
     pub name: String,
     pub file: String,
@@ -384,16 +386,25 @@ fn causality_name(c: Causality) -> &'static str {
     }
 }
 
-/// " (did you mean 'T_amb'?)" when a variable of the FMU is one edit or a case change away.
+/// " (did you mean 'T_amb'?)" when a variable of the FMU differs only in case or by at most
+/// two edits (the closest one).
 fn suggestion(fmu: &Fmu, wanted: &str) -> String {
     let close = fmu
         .model_description()
         .variables
         .iter()
-        .map(|v| &v.name)
-        .find(|name| name.eq_ignore_ascii_case(wanted) || edit_distance(name, wanted) <= 2);
+        .map(|v| {
+            let distance = if v.name.eq_ignore_ascii_case(wanted) {
+                0
+            } else {
+                edit_distance(&v.name, wanted)
+            };
+            (distance, &v.name)
+        })
+        .filter(|(d, _)| *d <= 2)
+        .min();
     close
-        .map(|n| format!(" (did you mean '{n}'?)"))
+        .map(|(_, n)| format!(" (did you mean '{n}'?)"))
         .unwrap_or_default()
 }
 

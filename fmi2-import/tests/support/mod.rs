@@ -116,6 +116,18 @@ pub fn tiny_fmu(
     defines: &[&str],
     can_get_and_set_state: bool,
 ) -> PathBuf {
+    let description = tiny_model_description(model_identifier, can_get_and_set_state);
+    tiny_fmu_with_description(dir, file_stem, model_identifier, defines, &description)
+}
+
+/// Like [`tiny_fmu`] with a given model description.
+pub fn tiny_fmu_with_description(
+    dir: &Path,
+    file_stem: &str,
+    model_identifier: &str,
+    defines: &[&str],
+    description: &str,
+) -> PathBuf {
     let so = build_tiny_so(dir, model_identifier, defines);
     let binary = std::fs::read(&so).expect("read .so");
     let path = dir.join(format!("{file_stem}.fmu"));
@@ -123,10 +135,7 @@ pub fn tiny_fmu(
     write_zip(
         &path,
         &[
-            Entry::File(
-                "modelDescription.xml",
-                tiny_model_description(model_identifier, can_get_and_set_state).into_bytes(),
-            ),
+            Entry::File("modelDescription.xml", description.as_bytes().to_vec()),
             Entry::File(&binary_name, binary),
             Entry::File("resources/note.txt", b"resources are here".to_vec()),
         ],

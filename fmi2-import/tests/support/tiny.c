@@ -135,6 +135,7 @@ EXPORT fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], si
             return fmi2Error;
         }
         t->data.r[vr[i]] = v[i];
+        if (vr[i] == VR_X0 && !t->data.initialized) t->data.r[VR_X] = v[i]; /* x starts at x0 */
     }
     update_outputs(&t->data);
     return fmi2OK;
