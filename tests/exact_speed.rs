@@ -56,4 +56,26 @@ fn events_per_second() {
     // The FMU's pattern: one advance per 1 ms communication step, inputs unchanged.
     measure(SpikeModel::B, true, 2e3, Some(1e-3));
     measure(SpikeModel::A, true, 2e3, Some(1e-3));
+    // Closed loop: T changes at every 1 ms step, so every advance re-anchors the core neurons
+    // and recomputes the charge currents.
+    for model in [SpikeModel::B, SpikeModel::A] {
+        let p = RegulatorParams {
+            feedforward: true,
+            k: 0.9,
+            ..Default::default()
+        };
+        let mut e = ExactEngine::new(p, model).unwrap();
+        let n = 2_000_000u32;
+        let start = Instant::now();
+        for k in 1..=n {
+            let t = f64::from(k) * 1e-3;
+            e.advance_to(T_CORE + 1e-4 * (t % 100.0), T_AMB, t).unwrap();
+        }
+        let wall = start.elapsed().as_secs_f64();
+        println!(
+            "{model:?} ff=true, T changing every 1 ms step: {:.0} ns per advance call ({} jumps)",
+            wall / f64::from(n) * 1e9,
+            e.jumps()
+        );
+    }
 }

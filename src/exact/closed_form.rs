@@ -116,7 +116,9 @@ mod tests {
         let (l, t) = (-3.0, 1e-9);
         let z: f64 = l * t;
         let series = t * (1.0 + z / 2.0 + z * z / 6.0);
-        assert!((integral_exp(l, t) - series).abs() <= 1e-16 * t);
+        // exp_m1 (1 ulp) then one division (1/2 ulp): within 2 ulp, where 1 - e^{-x} computed
+        // directly would have lost 9 of its 16 digits.
+        assert!((integral_exp(l, t) - series).abs() <= 4.5e-16 * t);
         assert_eq!(integral_exp(0.0, 2.5), 2.5);
     }
 

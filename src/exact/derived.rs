@@ -70,8 +70,16 @@ impl Derived {
         phases: &[NeuronPhase; 4],
         state: &RegulatorState,
     ) -> Self {
-        let i_fet = circuit::charge_currents(p, inputs.t_core, inputs.t_amb);
-        let rates = std::array::from_fn(|i| NeuronRates::new(p, i, i_fet[i]));
+        let core = sensor_currents(p, inputs.t_core);
+        let amb = sensor_currents(p, inputs.t_amb);
+        let rates = std::array::from_fn(|i| {
+            let pair = if circuit::SENSES_AMBIENT[i] {
+                amb
+            } else {
+                core
+            };
+            NeuronRates::new(p, i, if circuit::WARM[i] { pair[0] } else { pair[1] })
+        });
         let t_event = std::array::from_fn(|i| phase_end(&phases[i], &rates[i], p.v_on, p.v_off));
         let jump_ratio = std::array::from_fn(|i| buffer::jump_ratio(p, i, buffer_of(i)));
         let table = std::array::from_fn(|j| {
@@ -99,6 +107,31 @@ impl Derived {
         d
     }
 
+    /// The same quantities for new inputs, recomputing only the neurons marked `changed`
+    /// (whose phases were re-anchored in `phases`): one thermistor evaluation per changed
+    /// temperature instead of the whole set.
+    pub fn with_inputs(
+        &self,
+        p: &RegulatorParams,
+        inputs: HeldInputs,
+        phases: &[NeuronPhase; 4],
+        changed: &[bool; 4],
+    ) -> Self {
+        let mut d = self.clone();
+        d.inputs = inputs;
+        for ambient in [false, true] {
+            let neurons = (0..4).filter(|&i| changed[i] && circuit::SENSES_AMBIENT[i] == ambient);
+            let mut pair = None;
+            for i in neurons {
+                let [warm, cold] =
+                    *pair.get_or_insert_with(|| sensor_currents(p, inputs.sensed(i)));
+                d.rates[i] = NeuronRates::new(p, i, if circuit::WARM[i] { warm } else { cold });
+                d.t_event[i] = phase_end(&phases[i], &d.rates[i], p.v_on, p.v_off);
+            }
+        }
+        d
+    }
+
     /// Re-reads buffer j's coefficients from the switches S_b of its warm and cold neuron.
     pub fn update_coef(&mut self, state: &RegulatorState, j: usize) {
         self.coef[j] = self.table[j][switch_index(state.s_b[2 * j], state.s_b[2 * j + 1])];
@@ -112,6 +145,15 @@ impl Derived {
             SpikeModel::A => r.charge_from_off.min(r.discharge_from_on),
         }
     }
+}
+
+/// Charge currents `[warm, cold]` of the two neurons sensing temperature `t` (degC): eqs.
+/// gate1/gate2 (or gate3/gate4) and ifet, exactly as [`circuit::charge_currents`] composes
+/// them. The only place the engine evaluates them, so every path gives the same bits.
+fn sensor_currents(p: &RegulatorParams, t: f64) -> [f64; 2] {
+    let r = circuit::thermistor::r_ntc(&p.thermistor, t);
+    [circuit::gate::v_g_warm(p, r), circuit::gate::v_g_cold(p, r)]
+        .map(|v_g| circuit::mosfet::i_fet(p, v_g))
 }
 
 /// The phase a neuron starts in when the engine is (re)started from a plain state.

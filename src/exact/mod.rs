@@ -295,7 +295,7 @@ impl ExactEngine {
                             };
                         }
                     }
-                    let cand = Derived::new(&p, inputs, &phases, &self.state);
+                    let cand = d.with_inputs(&p, inputs, &phases, &changed);
                     self.check_event_rate(&cand, t_end)?;
                     self.phases = phases;
                     self.derived = Some(cand);
