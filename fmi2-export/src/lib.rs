@@ -23,6 +23,8 @@ pub mod description;
 pub mod ffi;
 pub mod instance;
 pub mod state;
+#[cfg(feature = "testing")]
+pub mod testing;
 pub mod units;
 pub mod variables;
 

@@ -1,0 +1,865 @@
+//! Test support for the FMU crates (feature `testing`, enabled only as a dev-dependency, so no
+//! FMU binary contains it): a recording logger, the table of an FMU's C functions, a thin
+//! driver over them, and conformance checks every FMU of this layer must pass.
+//!
+//! Everything here goes through the exported `extern "C"` functions, exactly as a host would.
+#![allow(clippy::missing_safety_doc, clippy::new_without_default)]
+
+use std::ffi::{CStr, CString};
+use std::os::raw::{c_int, c_void};
+use std::ptr;
+use std::sync::Mutex;
+
+use fmi2::*;
+
+use crate::variables::{Causality, VarType, Variability};
+use crate::Model;
+
+/// One message the FMU sent to the logger.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Record {
+    pub instance: String,
+    pub status: c_int,
+    pub category: String,
+    pub message: String,
+}
+
+/// A host logger that keeps every message. Boxed, because its address is the
+/// `componentEnvironment` the FMU hands back.
+pub struct Recorder {
+    records: Mutex<Vec<Record>>,
+}
+
+/// The logger as this test host defines it: non-variadic. The FMU passes the whole message as
+/// the format with every `%` doubled and no further argument, so on the C ABIs of this project
+/// (x86-64 System V, AArch64 Linux) a callee that reads only the five named arguments receives
+/// exactly what a variadic one would (fmpy's ctypes logger works the same way).
+unsafe extern "C" fn record(
+    env: *mut c_void,
+    instance: fmi2String,
+    status: c_int,
+    category: fmi2String,
+    message: fmi2String,
+) {
+    let s = |p: fmi2String| {
+        if p.is_null() {
+            String::from("<NULL>")
+        } else {
+            // SAFETY: the FMU passes NUL-terminated strings valid for the call.
+            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+        }
+    };
+    if env.is_null() {
+        return;
+    }
+    // SAFETY: env is the Recorder registered in `callbacks`, alive while the instance lives.
+    let rec = unsafe { &*(env as *const Recorder) };
+    let r = Record {
+        instance: s(instance),
+        status,
+        category: s(category),
+        message: s(message).replace("%%", "%"),
+    };
+    if let Ok(mut v) = rec.records.lock() {
+        v.push(r);
+    }
+}
+
+impl Recorder {
+    pub fn new() -> Box<Self> {
+        Box::new(Self {
+            records: Mutex::new(Vec::new()),
+        })
+    }
+
+    /// Callback functions whose logger records into `self`.
+    pub fn callbacks(&self) -> fmi2CallbackFunctions {
+        type Plain = unsafe extern "C" fn(*mut c_void, fmi2String, c_int, fmi2String, fmi2String);
+        // SAFETY: see `record`: the FMU calls it with the five named arguments only.
+        let logger: unsafe extern "C" fn(
+            fmi2ComponentEnvironment,
+            fmi2String,
+            fmi2Status,
+            fmi2String,
+            fmi2String,
+            ...
+        ) = unsafe { std::mem::transmute::<Plain, _>(record as Plain) };
+        fmi2CallbackFunctions {
+            logger: Some(logger),
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: self as *const Self as *mut c_void,
+        }
+    }
+
+    /// Takes every message recorded so far.
+    pub fn take(&self) -> Vec<Record> {
+        self.records
+            .lock()
+            .map(|mut v| std::mem::take(&mut *v))
+            .unwrap_or_default()
+    }
+
+    /// Takes the messages and asserts that one has error status and contains every needle.
+    pub fn expect_error(&self, needles: &[&str]) -> Record {
+        let all = self.take();
+        match all.iter().find(|r| {
+            r.status == fmi2Status::fmi2Error as c_int
+                && needles.iter().all(|n| r.message.contains(n))
+        }) {
+            Some(r) => r.clone(),
+            None => panic!("no error message containing {needles:?}; messages: {all:#?}"),
+        }
+    }
+}
+
+pub type InstantiateFn = unsafe extern "C" fn(
+    fmi2String,
+    c_int,
+    fmi2String,
+    fmi2String,
+    *const fmi2CallbackFunctions,
+    fmi2Boolean,
+    fmi2Boolean,
+) -> fmi2Component;
+pub type StatusFn<T> = unsafe extern "C" fn(fmi2Component, c_int, *mut T) -> fmi2Status;
+pub type TextFn = unsafe extern "C" fn(*mut std::os::raw::c_char, usize) -> usize;
+
+/// Every function an FMU of this layer exports.
+#[derive(Clone, Copy)]
+pub struct Api {
+    pub get_types_platform: fmi2GetTypesPlatformTYPE,
+    pub get_version: fmi2GetVersionTYPE,
+    pub set_debug_logging: fmi2SetDebugLoggingTYPE,
+    pub instantiate: InstantiateFn,
+    pub free_instance: fmi2FreeInstanceTYPE,
+    pub setup_experiment: fmi2SetupExperimentTYPE,
+    pub enter_initialization_mode: fmi2EnterInitializationModeTYPE,
+    pub exit_initialization_mode: fmi2ExitInitializationModeTYPE,
+    pub terminate: fmi2TerminateTYPE,
+    pub reset: fmi2ResetTYPE,
+    pub get_real: fmi2GetRealTYPE,
+    pub get_integer: fmi2GetIntegerTYPE,
+    pub get_boolean: fmi2GetBooleanTYPE,
+    pub get_string: fmi2GetStringTYPE,
+    pub set_real: fmi2SetRealTYPE,
+    pub set_integer: fmi2SetIntegerTYPE,
+    pub set_boolean: fmi2SetBooleanTYPE,
+    pub set_string: fmi2SetStringTYPE,
+    pub get_fmu_state: fmi2GetFMUstateTYPE,
+    pub set_fmu_state: fmi2SetFMUstateTYPE,
+    pub free_fmu_state: fmi2FreeFMUstateTYPE,
+    pub serialized_fmu_state_size: fmi2SerializedFMUstateSizeTYPE,
+    pub serialize_fmu_state: fmi2SerializeFMUstateTYPE,
+    pub deserialize_fmu_state: fmi2DeSerializeFMUstateTYPE,
+    pub get_directional_derivative: fmi2GetDirectionalDerivativeTYPE,
+    pub set_real_input_derivatives: fmi2SetRealInputDerivativesTYPE,
+    pub get_real_output_derivatives: fmi2GetRealOutputDerivativesTYPE,
+    pub do_step: fmi2DoStepTYPE,
+    pub cancel_step: fmi2CancelStepTYPE,
+    pub get_status: StatusFn<fmi2Status>,
+    pub get_real_status: StatusFn<fmi2Real>,
+    pub get_integer_status: StatusFn<fmi2Integer>,
+    pub get_boolean_status: StatusFn<fmi2Boolean>,
+    pub get_string_status: StatusFn<fmi2String>,
+    pub model_description: TextFn,
+}
+
+/// `fmu_api!(my_fmu_crate)`: the [`Api`] of an FMU crate that invoked `export_fmu!`.
+#[macro_export]
+macro_rules! fmu_api {
+    ($krate:ident) => {{
+        use $krate::fmi2_functions as f;
+        $crate::testing::Api {
+            get_types_platform: f::fmi2GetTypesPlatform,
+            get_version: f::fmi2GetVersion,
+            set_debug_logging: f::fmi2SetDebugLogging,
+            instantiate: f::fmi2Instantiate,
+            free_instance: f::fmi2FreeInstance,
+            setup_experiment: f::fmi2SetupExperiment,
+            enter_initialization_mode: f::fmi2EnterInitializationMode,
+            exit_initialization_mode: f::fmi2ExitInitializationMode,
+            terminate: f::fmi2Terminate,
+            reset: f::fmi2Reset,
+            get_real: f::fmi2GetReal,
+            get_integer: f::fmi2GetInteger,
+            get_boolean: f::fmi2GetBoolean,
+            get_string: f::fmi2GetString,
+            set_real: f::fmi2SetReal,
+            set_integer: f::fmi2SetInteger,
+            set_boolean: f::fmi2SetBoolean,
+            set_string: f::fmi2SetString,
+            get_fmu_state: f::fmi2GetFMUstate,
+            set_fmu_state: f::fmi2SetFMUstate,
+            free_fmu_state: f::fmi2FreeFMUstate,
+            serialized_fmu_state_size: f::fmi2SerializedFMUstateSize,
+            serialize_fmu_state: f::fmi2SerializeFMUstate,
+            deserialize_fmu_state: f::fmi2DeSerializeFMUstate,
+            get_directional_derivative: f::fmi2GetDirectionalDerivative,
+            set_real_input_derivatives: f::fmi2SetRealInputDerivatives,
+            get_real_output_derivatives: f::fmi2GetRealOutputDerivatives,
+            do_step: f::fmi2DoStep,
+            cancel_step: f::fmi2CancelStep,
+            get_status: f::fmi2GetStatus,
+            get_real_status: f::fmi2GetRealStatus,
+            get_integer_status: f::fmi2GetIntegerStatus,
+            get_boolean_status: f::fmi2GetBooleanStatus,
+            get_string_status: f::fmi2GetStringStatus,
+            model_description: f::thermoregModelDescription,
+        }
+    }};
+}
+
+const OK: fmi2Status = fmi2Status::fmi2OK;
+const ERROR: fmi2Status = fmi2Status::fmi2Error;
+
+/// One instance, driven through the C functions; freed on drop.
+pub struct Slave<'a> {
+    pub api: &'a Api,
+    pub c: fmi2Component,
+}
+
+impl<'a> Slave<'a> {
+    /// `fmi2Instantiate` as a Co-Simulation slave with the given GUID; `None` if refused.
+    pub fn instantiate(
+        api: &'a Api,
+        name: &str,
+        guid: &str,
+        rec: &Recorder,
+        logging_on: bool,
+    ) -> Option<Self> {
+        let name = CString::new(name).ok()?;
+        let guid = CString::new(guid).ok()?;
+        let cb = rec.callbacks();
+        let c = unsafe {
+            (api.instantiate)(
+                name.as_ptr(),
+                fmi2Type::fmi2CoSimulation as c_int,
+                guid.as_ptr(),
+                ptr::null(),
+                &cb,
+                fmi2False,
+                if logging_on { fmi2True } else { fmi2False },
+            )
+        };
+        (!c.is_null()).then_some(Self { api, c })
+    }
+
+    /// `fmi2SetupExperiment(start)`, enter and exit initialization mode.
+    pub fn setup(&self, start: f64) -> fmi2Status {
+        unsafe { (self.api.setup_experiment)(self.c, fmi2False, 0.0, start, fmi2False, 0.0) }
+    }
+    pub fn enter_init(&self) -> fmi2Status {
+        unsafe { (self.api.enter_initialization_mode)(self.c) }
+    }
+    pub fn exit_init(&self) -> fmi2Status {
+        unsafe { (self.api.exit_initialization_mode)(self.c) }
+    }
+    pub fn init(&self, start: f64) -> fmi2Status {
+        for s in [self.setup(start), self.enter_init(), self.exit_init()] {
+            if s != OK {
+                return s;
+            }
+        }
+        OK
+    }
+    pub fn reset(&self) -> fmi2Status {
+        unsafe { (self.api.reset)(self.c) }
+    }
+    pub fn terminate(&self) -> fmi2Status {
+        unsafe { (self.api.terminate)(self.c) }
+    }
+    pub fn do_step(&self, t: f64, h: f64) -> fmi2Status {
+        unsafe { (self.api.do_step)(self.c, t, h, fmi2True) }
+    }
+    pub fn set_real(&self, vr: u32, x: f64) -> fmi2Status {
+        unsafe { (self.api.set_real)(self.c, &vr, 1, &x) }
+    }
+    pub fn set_integer(&self, vr: u32, x: i32) -> fmi2Status {
+        unsafe { (self.api.set_integer)(self.c, &vr, 1, &x) }
+    }
+    pub fn set_boolean(&self, vr: u32, x: bool) -> fmi2Status {
+        let b = if x { fmi2True } else { fmi2False };
+        unsafe { (self.api.set_boolean)(self.c, &vr, 1, &b) }
+    }
+    pub fn set_string(&self, vr: u32, x: &str) -> fmi2Status {
+        let Ok(s) = CString::new(x) else { return ERROR };
+        let p = s.as_ptr();
+        unsafe { (self.api.set_string)(self.c, &vr, 1, &p) }
+    }
+    pub fn get_reals(&self, vrs: &[u32]) -> Result<Vec<f64>, fmi2Status> {
+        let mut out = vec![f64::NAN; vrs.len()];
+        match unsafe { (self.api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) } {
+            OK => Ok(out),
+            s => Err(s),
+        }
+    }
+    pub fn get_real(&self, vr: u32) -> Result<f64, fmi2Status> {
+        self.get_reals(&[vr]).map(|v| v[0])
+    }
+    pub fn get_integers(&self, vrs: &[u32]) -> Result<Vec<i32>, fmi2Status> {
+        let mut out = vec![i32::MIN; vrs.len()];
+        match unsafe { (self.api.get_integer)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) } {
+            OK => Ok(out),
+            s => Err(s),
+        }
+    }
+    pub fn get_booleans(&self, vrs: &[u32]) -> Result<Vec<bool>, fmi2Status> {
+        let mut out = vec![-1; vrs.len()];
+        match unsafe { (self.api.get_boolean)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) } {
+            OK => Ok(out.iter().map(|&b| b != fmi2False).collect()),
+            s => Err(s),
+        }
+    }
+    pub fn get_strings(&self, vrs: &[u32]) -> Result<Vec<String>, fmi2Status> {
+        let mut out = vec![ptr::null(); vrs.len()];
+        match unsafe { (self.api.get_string)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) } {
+            OK => Ok(out
+                .iter()
+                .map(|&p| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
+                .collect()),
+            s => Err(s),
+        }
+    }
+    pub fn get_state(&self) -> Result<fmi2FMUstate, fmi2Status> {
+        let mut s: fmi2FMUstate = ptr::null_mut();
+        match unsafe { (self.api.get_fmu_state)(self.c, &mut s) } {
+            OK => Ok(s),
+            e => Err(e),
+        }
+    }
+    pub fn set_state(&self, s: fmi2FMUstate) -> fmi2Status {
+        unsafe { (self.api.set_fmu_state)(self.c, s) }
+    }
+    pub fn free_state(&self, mut s: fmi2FMUstate) -> fmi2Status {
+        unsafe { (self.api.free_fmu_state)(self.c, &mut s) }
+    }
+    pub fn serialize(&self, s: fmi2FMUstate) -> Result<Vec<u8>, fmi2Status> {
+        let mut n = 0usize;
+        let st = unsafe { (self.api.serialized_fmu_state_size)(self.c, s, &mut n) };
+        if st != OK {
+            return Err(st);
+        }
+        let mut buf = vec![0u8; n];
+        match unsafe {
+            (self.api.serialize_fmu_state)(self.c, s, buf.as_mut_ptr() as *mut fmi2Byte, n)
+        } {
+            OK => Ok(buf),
+            e => Err(e),
+        }
+    }
+    pub fn deserialize(&self, bytes: &[u8]) -> Result<fmi2FMUstate, fmi2Status> {
+        let mut s: fmi2FMUstate = ptr::null_mut();
+        match unsafe {
+            (self.api.deserialize_fmu_state)(
+                self.c,
+                bytes.as_ptr() as *const fmi2Byte,
+                bytes.len(),
+                &mut s,
+            )
+        } {
+            OK => Ok(s),
+            e => Err(e),
+        }
+    }
+    pub fn set_debug_logging(&self, on: bool, categories: &[&str]) -> fmi2Status {
+        let owned: Vec<CString> = categories
+            .iter()
+            .filter_map(|c| CString::new(*c).ok())
+            .collect();
+        let ptrs: Vec<fmi2String> = owned.iter().map(|c| c.as_ptr()).collect();
+        unsafe {
+            (self.api.set_debug_logging)(
+                self.c,
+                if on { fmi2True } else { fmi2False },
+                ptrs.len(),
+                ptrs.as_ptr(),
+            )
+        }
+    }
+}
+
+impl Drop for Slave<'_> {
+    fn drop(&mut self) {
+        unsafe { (self.api.free_instance)(self.c) };
+    }
+}
+
+/// Value references of a model's outputs, by type: (Real, Integer).
+pub fn output_refs<M: Model>() -> (Vec<u32>, Vec<u32>) {
+    let out = |t: VarType| {
+        M::VARIABLES
+            .iter()
+            .filter(|v| v.causality == Causality::Output && v.var_type() == t)
+            .map(|v| v.value_reference)
+            .collect()
+    };
+    (out(VarType::Real), out(VarType::Integer))
+}
+
+/// Every output of the slave as raw bits (Reals) and values (Integers), for bit-for-bit
+/// comparisons.
+pub fn output_bits<M: Model>(s: &Slave) -> Vec<u64> {
+    let (reals, ints) = output_refs::<M>();
+    let mut bits: Vec<u64> = s
+        .get_reals(&reals)
+        .expect("fmi2GetReal of the outputs")
+        .iter()
+        .map(|x| x.to_bits())
+        .collect();
+    bits.extend(
+        s.get_integers(&ints)
+            .expect("fmi2GetInteger of the outputs")
+            .iter()
+            .map(|&i| i as u32 as u64),
+    );
+    bits
+}
+
+fn first<M: Model>(
+    pred: impl Fn(&crate::Variable<M>) -> bool,
+) -> Option<&'static crate::Variable<M>> {
+    M::VARIABLES.iter().find(|v| pred(v))
+}
+
+/// The conformance checks of the state machine every FMU of this layer must pass: each
+/// illegal call returns `fmi2Error` (or NULL) and logs a message naming the function and the
+/// reason, and the process and the other instances live on. The instance is reset after each
+/// refused call (FMI 2.0: an fmi2Error leaves the instance in the error state).
+pub fn check_state_machine<M: Model>(api: &Api) {
+    let guid = crate::description::guid::<M>().expect("guid");
+    let rec = Recorder::new();
+
+    // fmi2Instantiate: wrong GUID, wrong type, NULL arguments.
+    assert!(Slave::instantiate(
+        api,
+        "bad",
+        "{00000000-0000-0000-0000-000000000000}",
+        &rec,
+        false
+    )
+    .is_none());
+    rec.expect_error(&["fmi2Instantiate", "GUID"]);
+    let name = CString::new("x").unwrap_or_default();
+    let g = CString::new(guid.clone()).unwrap_or_default();
+    let cb = rec.callbacks();
+    let me = unsafe { (api.instantiate)(name.as_ptr(), 0, g.as_ptr(), ptr::null(), &cb, 0, 0) };
+    assert!(me.is_null());
+    rec.expect_error(&["fmi2Instantiate", "Co-Simulation"]);
+    assert!(
+        unsafe { (api.instantiate)(ptr::null(), 1, g.as_ptr(), ptr::null(), &cb, 0, 0) }.is_null()
+    );
+    rec.expect_error(&["fmi2Instantiate", "instanceName"]);
+    assert!(
+        unsafe { (api.instantiate)(name.as_ptr(), 1, ptr::null(), ptr::null(), &cb, 0, 0) }
+            .is_null()
+    );
+    rec.expect_error(&["fmi2Instantiate", "GUID"]);
+    assert!(unsafe {
+        (api.instantiate)(name.as_ptr(), 1, g.as_ptr(), ptr::null(), ptr::null(), 0, 0)
+    }
+    .is_null());
+
+    // A NULL component: every function answers fmi2Error (there is no logger to tell).
+    let null = ptr::null_mut();
+    unsafe {
+        assert_eq!((api.do_step)(null, 0.0, 1.0, 0), ERROR);
+        assert_eq!((api.enter_initialization_mode)(null), ERROR);
+        assert_eq!((api.get_real)(null, ptr::null(), 0, ptr::null_mut()), ERROR);
+        assert_eq!((api.reset)(null), ERROR);
+        (api.free_instance)(null);
+    }
+    unsafe {
+        assert_eq!(CStr::from_ptr((api.get_version)()).to_str(), Ok("2.0"));
+        assert_eq!(
+            CStr::from_ptr((api.get_types_platform)()).to_str(),
+            Ok("default")
+        );
+    }
+
+    let s =
+        Slave::instantiate(api, "sm", &guid, &rec, false).expect("instantiate with the right GUID");
+    let bystander =
+        Slave::instantiate(api, "bystander", &guid, &rec, false).expect("second instance");
+    assert_eq!(bystander.init(0.0), OK);
+    let out = first::<M>(|v| v.causality == Causality::Output && v.var_type() == VarType::Real)
+        .expect("a Real output");
+    let input = first::<M>(|v| v.causality == Causality::Input && v.var_type() == VarType::Real);
+    let fixed = first::<M>(|v| {
+        v.causality == Causality::Parameter
+            && v.variability == Variability::Fixed
+            && v.var_type() == VarType::Real
+    });
+    let integer = first::<M>(|v| v.var_type() == VarType::Integer);
+    let unknown = 60_000u32;
+
+    // Calls before initialization.
+    let refused = |status: fmi2Status, needles: &[&str]| {
+        assert_eq!(status, ERROR, "expected fmi2Error for {needles:?}");
+        rec.expect_error(needles);
+        assert_eq!(s.reset(), OK, "fmi2Reset after an error");
+    };
+    refused(
+        s.do_step(0.0, 1.0),
+        &["fmi2DoStep", "illegal call sequence", "instantiated"],
+    );
+    refused(
+        s.exit_init(),
+        &["fmi2ExitInitializationMode", "illegal call sequence"],
+    );
+    refused(s.terminate(), &["fmi2Terminate", "illegal call sequence"]);
+    refused(
+        s.get_real(out.value_reference).err().unwrap_or(OK),
+        &["fmi2GetReal", "illegal call sequence"],
+    );
+    refused(
+        unsafe { (api.cancel_step)(s.c) },
+        &["fmi2CancelStep", "illegal call sequence"],
+    );
+    refused(
+        s.set_real(out.value_reference, 1.0),
+        &["fmi2SetReal", "may not be set"],
+    );
+    refused(
+        s.set_real(unknown, 1.0),
+        &["fmi2SetReal", "unknown Real value reference 60000"],
+    );
+    refused(
+        unsafe { (api.set_real)(s.c, ptr::null(), 1, &1.0) },
+        &["fmi2SetReal", "NULL"],
+    );
+    refused(
+        s.set_debug_logging(true, &["logNothing"]),
+        &["fmi2SetDebugLogging", "unknown log category"],
+    );
+    assert_eq!(s.set_debug_logging(false, &["logEvents"]), OK);
+    assert_eq!(s.setup(0.0), OK);
+    refused(
+        unsafe { (api.setup_experiment)(s.c, 0, 0.0, 1.0, 1, 0.5) },
+        &["fmi2SetupExperiment", "stopTime"],
+    );
+
+    // In initialization mode.
+    assert_eq!(s.enter_init(), OK);
+    refused(
+        s.enter_init(),
+        &[
+            "fmi2EnterInitializationMode",
+            "illegal call sequence",
+            "initializationMode",
+        ],
+    );
+    assert_eq!(s.init(0.0), OK);
+
+    // Step complete.
+    let step = |s: &Slave| {
+        assert_eq!(s.init(0.0), OK);
+    };
+    refused(
+        s.set_real(out.value_reference, 1.0),
+        &["fmi2SetReal", "may not be set", "stepComplete"],
+    );
+    step(&s);
+    if let Some(p) = fixed {
+        refused(
+            s.set_real(p.value_reference, 1.0),
+            &["fmi2SetReal", p.name, "may not be set", "stepComplete"],
+        );
+        step(&s);
+    }
+    if let Some(i) = input {
+        assert_eq!(s.set_real(i.value_reference, 21.0), OK);
+    }
+    refused(
+        s.get_real(unknown).err().unwrap_or(OK),
+        &["fmi2GetReal", "unknown Real value reference"],
+    );
+    step(&s);
+    if let Some(i) = integer {
+        refused(
+            s.get_real(i.value_reference).err().unwrap_or(OK),
+            &["fmi2GetReal", i.name, "not a Real variable"],
+        );
+        step(&s);
+    }
+    let mut v = 0.0;
+    refused(
+        unsafe { (api.get_real)(s.c, &out.value_reference, 1, ptr::null_mut()) },
+        &["fmi2GetReal", "NULL"],
+    );
+    step(&s);
+    let vr = out.value_reference;
+    assert_eq!(
+        unsafe { (api.get_real)(s.c, ptr::null(), 0, ptr::null_mut()) },
+        OK,
+        "nvr = 0 with NULL arrays is fine"
+    );
+    assert_eq!(unsafe { (api.get_real)(s.c, &vr, 1, &mut v) }, OK);
+    refused(
+        s.do_step(0.5, 1.0),
+        &["fmi2DoStep", "currentCommunicationPoint = 0.5"],
+    );
+    step(&s);
+    refused(
+        s.do_step(0.0, 0.0),
+        &["fmi2DoStep", "must be finite and > 0"],
+    );
+    step(&s);
+    refused(
+        s.do_step(0.0, -1.0),
+        &["fmi2DoStep", "must be finite and > 0"],
+    );
+    step(&s);
+    refused(s.do_step(f64::NAN, 1.0), &["fmi2DoStep", "not finite"]);
+    step(&s);
+    refused(
+        unsafe { (api.get_directional_derivative)(s.c, &vr, 1, &vr, 1, &1.0, &mut v) },
+        &[
+            "fmi2GetDirectionalDerivative",
+            "providesDirectionalDerivative",
+        ],
+    );
+    step(&s);
+    refused(
+        unsafe { (api.set_real_input_derivatives)(s.c, &vr, 1, &1, &1.0) },
+        &["fmi2SetRealInputDerivatives", "canInterpolateInputs"],
+    );
+    step(&s);
+    refused(
+        unsafe { (api.get_real_output_derivatives)(s.c, &vr, 1, &1, &mut v) },
+        &["fmi2GetRealOutputDerivatives", "maxOutputDerivativeOrder"],
+    );
+    step(&s);
+    refused(
+        unsafe { (api.get_fmu_state)(s.c, ptr::null_mut()) },
+        &["fmi2GetFMUstate", "NULL"],
+    );
+    step(&s);
+    refused(s.set_state(ptr::null_mut()), &["fmi2SetFMUstate", "NULL"]);
+    step(&s);
+    refused(
+        s.deserialize(b"not a state").err().unwrap_or(OK),
+        &["fmi2DeSerializeFMUstate", "bad magic"],
+    );
+    step(&s);
+    refused(
+        s.deserialize(b"THRM").err().unwrap_or(OK),
+        &["fmi2DeSerializeFMUstate", "truncated"],
+    );
+    step(&s);
+    refused(
+        s.deserialize(b"THRMFMU\0garbage-garbage")
+            .err()
+            .unwrap_or(OK),
+        &["fmi2DeSerializeFMUstate"],
+    );
+    step(&s);
+
+    // Status functions.
+    let mut t_last = f64::NAN;
+    assert_eq!(s.do_step(0.0, 0.25), OK);
+    assert_eq!(
+        unsafe {
+            (api.get_real_status)(
+                s.c,
+                fmi2StatusKind::fmi2LastSuccessfulTime as c_int,
+                &mut t_last,
+            )
+        },
+        OK
+    );
+    assert_eq!(t_last, 0.25);
+    let mut st = OK;
+    assert_eq!(
+        unsafe { (api.get_status)(s.c, fmi2StatusKind::fmi2DoStepStatus as c_int, &mut st) },
+        fmi2Status::fmi2Discard
+    );
+    let mut b = -1;
+    assert_eq!(
+        unsafe { (api.get_boolean_status)(s.c, fmi2StatusKind::fmi2Terminated as c_int, &mut b) },
+        OK
+    );
+    assert_eq!(b, fmi2False);
+    refused(
+        unsafe { (api.get_real_status)(s.c, 99, &mut t_last) },
+        &["fmi2GetRealStatus", "unknown fmi2StatusKind"],
+    );
+
+    // Terminated: no more steps, getters still work; then the error state allows a free.
+    assert_eq!(s.init(0.0), OK);
+    assert_eq!(s.terminate(), OK);
+    assert!(s.get_real(vr).is_ok());
+    assert_eq!(s.do_step(0.0, 1.0), ERROR);
+    rec.expect_error(&["fmi2DoStep", "terminated"]);
+
+    // The other instance never noticed.
+    assert_eq!(bystander.do_step(0.0, 0.5), OK);
+    assert!(bystander.get_real(vr).is_ok());
+}
+
+/// Save/restore and serialize/deserialize continue bit for bit: `prepare` brings a fresh slave
+/// to an interesting state, `drive(slave, k)` sets the inputs before step `k`.
+pub fn check_state_round_trip<M: Model>(
+    api: &Api,
+    prepare: impl Fn(&Slave),
+    drive: impl Fn(&Slave, usize),
+    h: f64,
+    steps: usize,
+) {
+    let guid = crate::description::guid::<M>().expect("guid");
+    let rec = Recorder::new();
+    let s = Slave::instantiate(api, "a", &guid, &rec, false).expect("instantiate");
+    prepare(&s);
+    let mut t = 0.0;
+    let run = |s: &Slave, t0: f64| -> Vec<Vec<u64>> {
+        (0..steps)
+            .map(|k| {
+                drive(s, steps + k);
+                assert_eq!(
+                    s.do_step(t0 + k as f64 * h, h),
+                    OK,
+                    "step {k}: {:?}",
+                    rec.take()
+                );
+                output_bits::<M>(s)
+            })
+            .collect()
+    };
+    for k in 0..steps {
+        drive(&s, k);
+        assert_eq!(s.do_step(t, h), OK);
+        t += h;
+    }
+    let saved = s.get_state().expect("fmi2GetFMUstate");
+    let bytes = s.serialize(saved).expect("fmi2SerializeFMUstate");
+    let first_run = run(&s, t);
+    // Restore in place.
+    assert_eq!(s.set_state(saved), OK);
+    assert_eq!(run(&s, t), first_run, "after fmi2SetFMUstate");
+    // Overwrite the saved state in place (non-NULL *FMUstate), restore it.
+    let mut again = saved;
+    assert_eq!(unsafe { (api.get_fmu_state)(s.c, &mut again) }, OK);
+    assert_eq!(
+        again, saved,
+        "fmi2GetFMUstate with a non-NULL state reuses it"
+    );
+    // Deserialize into a fresh instance of the same FMU.
+    let other = Slave::instantiate(api, "b", &guid, &rec, false).expect("instantiate");
+    let restored = other.deserialize(&bytes).expect("fmi2DeSerializeFMUstate");
+    assert_eq!(other.set_state(restored), OK);
+    assert_eq!(
+        run(&other, t),
+        first_run,
+        "after serialize / deserialize into another instance"
+    );
+    // The serialized form is stable: serializing the restored state gives the same bytes.
+    assert_eq!(other.serialize(restored).expect("serialize"), bytes);
+    // A truncated byte string or one with a flipped GUID byte is refused with a message.
+    assert!(other.deserialize(&bytes[..bytes.len() - 1]).is_err());
+    rec.expect_error(&["fmi2DeSerializeFMUstate", "truncated"]);
+    let mut flipped = bytes.clone();
+    flipped[14] ^= 1;
+    assert!(s.deserialize(&flipped).is_err());
+    rec.expect_error(&["fmi2DeSerializeFMUstate", "GUID"]);
+    for st in [saved, restored] {
+        let owner = if st == saved { &s } else { &other };
+        assert_eq!(owner.free_state(st), OK);
+    }
+}
+
+/// `threads` instances on as many threads, each driven like `drive`, give exactly the outputs
+/// of the same runs made one after the other on one thread.
+pub fn check_threads<M: Model>(
+    api: &Api,
+    threads: usize,
+    prepare: impl Fn(&Slave, usize) + Sync,
+    drive: impl Fn(&Slave, usize, usize) + Sync,
+    h: f64,
+    steps: usize,
+) {
+    let guid = crate::description::guid::<M>().expect("guid");
+    let one = |id: usize| -> Vec<Vec<u64>> {
+        let rec = Recorder::new();
+        let s = Slave::instantiate(api, &format!("thread{id}"), &guid, &rec, true)
+            .expect("instantiate");
+        prepare(&s, id);
+        (0..steps)
+            .map(|k| {
+                drive(&s, id, k);
+                assert_eq!(s.do_step(k as f64 * h, h), OK);
+                output_bits::<M>(&s)
+            })
+            .collect()
+    };
+    let sequential: Vec<_> = (0..threads).map(one).collect();
+    let parallel: Vec<_> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|id| scope.spawn(move || one(id)))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("thread panicked"))
+            .collect()
+    });
+    for id in 0..threads {
+        assert_eq!(
+            parallel[id], sequential[id],
+            "instance {id} differs between threads and sequence"
+        );
+    }
+}
+
+/// Fails when the kept `modelDescription/<id>.xml` differs from what the code generates, and
+/// says how to regenerate it (or rewrites it when `FMI2_WRITE_MODEL_DESCRIPTIONS=1`).
+pub fn check_model_description_file<M: Model>(path: &std::path::Path) {
+    let generated = crate::description::model_description::<M>().expect("model description");
+    if std::env::var("FMI2_WRITE_MODEL_DESCRIPTIONS").as_deref() == Ok("1") {
+        std::fs::write(path, &generated).expect("write model description");
+        return;
+    }
+    let kept = std::fs::read_to_string(path).unwrap_or_default();
+    assert!(
+        kept == generated,
+        "{} is not what the code generates; regenerate it with \
+         `cargo run --release -p fmu-build -- --write-model-descriptions` \
+         (or FMI2_WRITE_MODEL_DESCRIPTIONS=1 cargo test -p <fmu crate>)",
+        path.display()
+    );
+}
+
+/// 1000 instantiate / initialize / step / save / serialize / free cycles leave the heap as it
+/// was. `live_bytes` reads the test binary's counting allocator; it must be the only test in
+/// its binary, so that no other thread allocates meanwhile.
+pub fn check_no_leak<M: Model>(api: &Api, live_bytes: fn() -> isize, prepare: impl Fn(&Slave)) {
+    let guid = crate::description::guid::<M>().expect("guid");
+    let rec = Recorder::new();
+    let cycle = || {
+        let s = Slave::instantiate(api, "leak", &guid, &rec, true).expect("instantiate");
+        prepare(&s);
+        assert_eq!(s.do_step(0.0, 0.1), OK);
+        let st = s.get_state().expect("get state");
+        let bytes = s.serialize(st).expect("serialize");
+        let st2 = s.deserialize(&bytes).expect("deserialize");
+        assert_eq!(s.set_state(st2), OK);
+        let _ = s.get_strings(&[]);
+        assert_eq!(s.free_state(st), OK);
+        assert_eq!(s.free_state(st2), OK);
+        // An error path too: the message is formatted and logged.
+        assert_eq!(s.do_step(5.0, 0.1), ERROR);
+        drop(s);
+        rec.take();
+    };
+    cycle(); // warm-up: one-time allocations of the runtime (thread-locals, stdout) happen here
+    let before = live_bytes();
+    for _ in 0..1000 {
+        cycle();
+    }
+    let after = live_bytes();
+    assert_eq!(
+        after,
+        before,
+        "heap grew by {} bytes over 1000 cycles",
+        after - before
+    );
+}
