@@ -107,7 +107,35 @@ fn model_a_discharge_that_never_ends() {
         assert!(rel(e.state().v[i], i_fet[i] * p.r[4]) < 1e-12);
     }
     assert!(e.next_event_time(40.0, 20.0).unwrap().is_infinite());
+    // One closed-form step of 1e6 s: no overflow, and the buffer and filter settle at their
+    // equilibria with both feedback switches on: V_fb = V_eq, V_LP = dc gain * u.
     assert_eq!(e.advance(40.0, 20.0, 1e6).unwrap(), 0);
+    let (_, v_eq) = buffer::affine(&p, 0, true, true);
+    assert!((e.state().v_fb - v_eq).abs() < 1e-14);
+    let u = e.outputs().u;
+    assert!((e.state().v_lp - circuit::lowpass::dc_gain(&p) * u).abs() < 1e-14);
+}
+
+/// A restart from a state whose buffer switch contradicts its neuron (model A, jump set
+/// D_i,b) toggles the switch at once, as one jump.
+#[test]
+fn model_a_restart_repairs_a_contradicting_buffer_switch() {
+    let p = params(false);
+    let mut st = RegulatorState::initial(&p);
+    st.v[0] = 5.0;
+    st.s_out[0] = true; // discharging, V_1,out = 5 V > threshold: S_1,b must be on
+    st.s_b[1] = true; // neuron 2 is off, V_2,out = 0: S_2,b must be off
+    let mut e = ExactEngine::new(p, SpikeModel::A)
+        .unwrap()
+        .with_state(1.0, st);
+    assert_eq!(e.advance(40.0, 20.0, 0.0).unwrap(), 2);
+    assert_eq!(e.state().s_b[..2], [true, false]);
+    assert_eq!(e.phases()[0].mode, NeuronMode::Discharging);
+    // The discharge from 5 V ends at the closed-form instant.
+    let i_fet = circuit::charge_currents(&p, 40.0, 20.0);
+    let v_inf = i_fet[0] * p.r[4];
+    let t_off = 1.0 + p.r[4] * p.c[0] * ((5.0 - v_inf) / (p.v_off - v_inf)).ln();
+    assert!(rel(e.next_event_time(40.0, 20.0).unwrap(), t_off) < 1e-14);
 }
 
 /// Without feedforward, neurons 3, 4 and the feedforward buffer are absent.

@@ -273,11 +273,9 @@ impl ExactEngine {
         let p = self.params;
         match self.phase_inputs {
             Some(old) => {
-                if !matches!(&self.derived, Some(d) if d.inputs == old) {
-                    self.derived = Some(Derived::new(&p, old, &self.phases, &self.state));
-                }
-                let Some(d) = self.derived.as_ref() else {
-                    unreachable!("derived was just built")
+                let d: &Derived = match &mut self.derived {
+                    Some(d) if d.inputs == old => d,
+                    slot => slot.insert(Derived::new(&p, old, &self.phases, &self.state)),
                 };
                 // Re-anchor only the neurons whose sensed input changed (bitwise).
                 let changed: [bool; 4] = std::array::from_fn(|i| {
@@ -296,12 +294,12 @@ impl ExactEngine {
                         }
                     }
                     let cand = d.with_inputs(&p, inputs, &phases, &changed);
-                    self.check_event_rate(&cand, t_end)?;
+                    check_event_rate(&p, self.model, self.time, &cand, t_end)?;
                     self.phases = phases;
                     self.derived = Some(cand);
                     self.phase_inputs = Some(inputs);
                 } else {
-                    self.check_event_rate(d, t_end)?;
+                    check_event_rate(&p, self.model, self.time, d, t_end)?;
                 }
             }
             None => {
@@ -324,28 +322,12 @@ impl ExactEngine {
                 let phases =
                     std::array::from_fn(|i| phase_from_state(&p, self.model, &state, i, self.time));
                 let cand = Derived::new(&p, inputs, &phases, &state);
-                self.check_event_rate(&cand, t_end)?;
+                check_event_rate(&p, self.model, self.time, &cand, t_end)?;
                 self.state = state;
                 self.jumps += fixups;
                 self.phases = phases;
                 self.derived = Some(cand);
                 self.phase_inputs = Some(inputs);
-            }
-        }
-        Ok(())
-    }
-
-    /// Refuses an advance whose events could not move time forward: `t + interval == t`
-    /// somewhere on `[time, t_end]` would make the event loop spin in place.
-    fn check_event_rate(&self, d: &Derived, t_end: f64) -> Result<(), EngineError> {
-        let m = self.time.abs().max(t_end.abs());
-        for i in (0..4).filter(|&i| neuron_present(&self.params, i)) {
-            let interval = d.min_cycle(self.model, i);
-            if (m + interval).partial_cmp(&m) != Some(std::cmp::Ordering::Greater) {
-                return Err(EngineError::EventRateTooHigh {
-                    neuron: i + 1,
-                    interval,
-                });
             }
         }
         Ok(())
@@ -497,6 +479,28 @@ impl ExactEngine {
             }
         }
     }
+}
+
+/// Refuses an advance whose events could not move time forward: `t + interval == t`
+/// somewhere on `[time, t_end]` would make the event loop spin in place.
+fn check_event_rate(
+    p: &RegulatorParams,
+    model: SpikeModel,
+    time: f64,
+    d: &Derived,
+    t_end: f64,
+) -> Result<(), EngineError> {
+    let m = time.abs().max(t_end.abs());
+    for i in (0..4).filter(|&i| neuron_present(p, i)) {
+        let interval = d.min_cycle(model, i);
+        if (m + interval).partial_cmp(&m) != Some(std::cmp::Ordering::Greater) {
+            return Err(EngineError::EventRateTooHigh {
+                neuron: i + 1,
+                interval,
+            });
+        }
+    }
+    Ok(())
 }
 
 fn check_input(name: &'static str, value: f64) -> Result<(), EngineError> {
