@@ -3,7 +3,7 @@
 //! switches), so recomputing them after a restore gives the same bits and the run continues
 //! bit-identically.
 
-use super::closed_form::{Affine, LowPass};
+use super::closed_form::{self, Affine, LowPass};
 use super::neuron::{phase_end, NeuronMode, NeuronPhase, NeuronRates};
 use super::RegulatorState;
 use crate::circuit::{self, buffer, lowpass};
@@ -130,6 +130,22 @@ impl Derived {
             }
         }
         d
+    }
+
+    /// Advances the buffers `v` and the filter `v_lp` by `t` under the current switches
+    /// ([`closed_form::flow`]).
+    #[inline]
+    pub fn flow(&self, v: &mut [f64; 2], v_lp: &mut f64, t: f64) {
+        closed_form::flow(
+            v,
+            v_lp,
+            &self.coef,
+            &self.weight,
+            &self.present,
+            &self.lp,
+            self.half_va,
+            t,
+        );
     }
 
     /// Re-reads buffer j's coefficients from the switches S_b of its warm and cold neuron.

@@ -351,16 +351,7 @@ impl ExactEngine {
                 break;
             }
             if tk > t_flow {
-                closed_form::flow(
-                    &mut v,
-                    &mut v_lp,
-                    &d.coef,
-                    &d.weight,
-                    &d.present,
-                    &d.lp,
-                    d.half_va,
-                    tk - t_flow,
-                );
+                d.flow(&mut v, &mut v_lp, tk - t_flow);
                 t_flow = tk;
             }
             record_spike(&mut self.stats, k, tk);
@@ -375,16 +366,7 @@ impl ExactEngine {
             v[j] = buffer::jump_b(p, v[j], d.jump_ratio[k], WARM[k]);
         }
         if t_end > t_flow {
-            closed_form::flow(
-                &mut v,
-                &mut v_lp,
-                &d.coef,
-                &d.weight,
-                &d.present,
-                &d.lp,
-                d.half_va,
-                t_end - t_flow,
-            );
+            d.flow(&mut v, &mut v_lp, t_end - t_flow);
         }
         self.state.v_fb = v[0];
         self.state.v_ff = v[1];
@@ -409,16 +391,7 @@ impl ExactEngine {
                 break;
             }
             if tk > t_flow {
-                closed_form::flow(
-                    &mut v,
-                    &mut v_lp,
-                    &d.coef,
-                    &d.weight,
-                    &d.present,
-                    &d.lp,
-                    d.half_va,
-                    tk - t_flow,
-                );
+                d.flow(&mut v, &mut v_lp, tk - t_flow);
                 t_flow = tk;
             }
             let ph = self.phases[k];
@@ -451,16 +424,7 @@ impl ExactEngine {
             d.t_event[k] = neuron::phase_end(&self.phases[k], &d.rates[k], p.v_on, p.v_off);
         }
         if t_end > t_flow {
-            closed_form::flow(
-                &mut v,
-                &mut v_lp,
-                &d.coef,
-                &d.weight,
-                &d.present,
-                &d.lp,
-                d.half_va,
-                t_end - t_flow,
-            );
+            d.flow(&mut v, &mut v_lp, t_end - t_flow);
         }
         self.state.v_fb = v[0];
         self.state.v_ff = v[1];
