@@ -3,7 +3,12 @@
 //! driver over them, and conformance checks every FMU of this layer must pass.
 //!
 //! Everything here goes through the exported `extern "C"` functions, exactly as a host would.
-#![allow(clippy::missing_safety_doc, clippy::new_without_default)]
+// The FMU-state pointers a test passes go to the FMU, which checks their tag before use.
+#![allow(
+    clippy::missing_safety_doc,
+    clippy::new_without_default,
+    clippy::not_unsafe_ptr_arg_deref
+)]
 
 use std::ffi::{CStr, CString};
 use std::os::raw::{c_int, c_void};
