@@ -1,0 +1,207 @@
+//! The Dormand–Prince 5(4) pair with Shampine's 4th-order continuous extension, as in Hairer,
+//! Nørsett and Wanner, *Solving Ordinary Differential Equations I*, section II.5/II.6 (the
+//! `DOPRI5` code). Fixed-size arrays throughout: one step allocates nothing.
+
+/// Nodes `c_i` of the tableau (`c_1 = 0`, `c_6 = c_7 = 1`).
+const C2: f64 = 1.0 / 5.0;
+const C3: f64 = 3.0 / 10.0;
+const C4: f64 = 4.0 / 5.0;
+const C5: f64 = 8.0 / 9.0;
+
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+/// The 5th-order weights; the 7th stage is evaluated at the new point (FSAL).
+const A71: f64 = 35.0 / 384.0;
+const A73: f64 = 500.0 / 1113.0;
+const A74: f64 = 125.0 / 192.0;
+const A75: f64 = -2187.0 / 6784.0;
+const A76: f64 = 11.0 / 84.0;
+
+/// Differences between the 5th- and the embedded 4th-order weights (the error estimate).
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+
+/// Shampine's (1986) dense-output coefficients, as used by Hairer's `CONTD5`.
+const D1: f64 = -12715105075.0 / 11282082432.0;
+const D3: f64 = 87487479700.0 / 32700410799.0;
+const D4: f64 = -10690763975.0 / 1880347072.0;
+const D5: f64 = 701980252875.0 / 199316789632.0;
+const D6: f64 = -1453857185.0 / 822651844.0;
+const D7: f64 = 69997945.0 / 29380423.0;
+
+/// The continuous extension of one step `[t0, t0 + h]`:
+/// `y(t0 + θh) = r0 + θ (r1 + (1-θ) (r2 + θ (r3 + (1-θ) r4)))`, of order 4, exact at both
+/// ends (up to the rounding of `r0 + r1`).
+#[derive(Debug, Clone, Copy)]
+pub struct Dense<const N: usize> {
+    pub t0: f64,
+    pub h: f64,
+    r: [[f64; N]; 5],
+}
+
+impl<const N: usize> Dense<N> {
+    /// The interpolated state at time `t` (meant for `t` in `[t0, t0 + h]`).
+    #[inline]
+    pub fn eval(&self, t: f64) -> [f64; N] {
+        let theta = (t - self.t0) / self.h;
+        let theta1 = 1.0 - theta;
+        let [r0, r1, r2, r3, r4] = &self.r;
+        let mut y = [0.0; N];
+        for i in 0..N {
+            y[i] = r0[i] + theta * (r1[i] + theta1 * (r2[i] + theta * (r3[i] + theta1 * r4[i])));
+        }
+        y
+    }
+}
+
+/// One attempted step: the 5th-order solution, the derivative there (the next step's first
+/// stage), the weighted RMS error estimate, and the continuous extension.
+pub struct Step<const N: usize> {
+    pub y1: [f64; N],
+    pub k7: [f64; N],
+    /// Hairer's norm: `sqrt(mean((e_i / (atol + rtol max(|y0_i|, |y1_i|)))^2))`; accept if <= 1.
+    pub error: f64,
+    pub dense: Dense<N>,
+}
+
+#[inline(always)]
+fn combine<const N: usize>(y: &[f64; N], h: f64, terms: &[(f64, &[f64; N])]) -> [f64; N] {
+    let mut out = *y;
+    for (i, o) in out.iter_mut().enumerate() {
+        let mut s = 0.0;
+        for (a, k) in terms {
+            s += a * k[i];
+        }
+        *o += h * s;
+    }
+    out
+}
+
+/// Takes one Dormand–Prince step of size `h` from `(t, y)`, where `k1 = f(t, y)`.
+/// Costs six evaluations of `f`.
+pub fn step<const N: usize>(
+    f: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
+    t: f64,
+    y: &[f64; N],
+    k1: &[f64; N],
+    h: f64,
+    rtol: f64,
+    atol: f64,
+) -> Step<N> {
+    let k2 = f(t + C2 * h, &combine(y, h, &[(A21, k1)]));
+    let k3 = f(t + C3 * h, &combine(y, h, &[(A31, k1), (A32, &k2)]));
+    let k4 = f(
+        t + C4 * h,
+        &combine(y, h, &[(A41, k1), (A42, &k2), (A43, &k3)]),
+    );
+    let k5 = f(
+        t + C5 * h,
+        &combine(y, h, &[(A51, k1), (A52, &k2), (A53, &k3), (A54, &k4)]),
+    );
+    let t1 = t + h;
+    let k6 = f(
+        t1,
+        &combine(
+            y,
+            h,
+            &[(A61, k1), (A62, &k2), (A63, &k3), (A64, &k4), (A65, &k5)],
+        ),
+    );
+    let y1 = combine(
+        y,
+        h,
+        &[(A71, k1), (A73, &k3), (A74, &k4), (A75, &k5), (A76, &k6)],
+    );
+    let k7 = f(t1, &y1);
+
+    let mut sum = 0.0;
+    let mut r1 = [0.0; N];
+    let mut r2 = [0.0; N];
+    let mut r3 = [0.0; N];
+    let mut r4 = [0.0; N];
+    for i in 0..N {
+        let e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+        let sk = atol + rtol * y[i].abs().max(y1[i].abs());
+        sum += (e / sk) * (e / sk);
+        let ydiff = y1[i] - y[i];
+        let bspl = h * k1[i] - ydiff;
+        r1[i] = ydiff;
+        r2[i] = bspl;
+        r3[i] = ydiff - h * k7[i] - bspl;
+        r4[i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+    }
+    let error = (sum / N as f64).sqrt();
+    Step {
+        y1,
+        k7,
+        error,
+        dense: Dense {
+            t0: t,
+            h,
+            r: [*y, r1, r2, r3, r4],
+        },
+    }
+}
+
+/// Hairer's starting step heuristic (`HINIT` of DOPRI5, order 5): from `f0 = f(t, y)` and one
+/// more evaluation of `f`, a step whose local error is about the tolerance. The norms are
+/// Hairer's (sums of squares, not means).
+pub fn initial_step<const N: usize>(
+    f: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
+    t: f64,
+    y: &[f64; N],
+    f0: &[f64; N],
+    rtol: f64,
+    atol: f64,
+    max_step: f64,
+) -> f64 {
+    let mut dnf = 0.0;
+    let mut dny = 0.0;
+    for i in 0..N {
+        let sk = atol + rtol * y[i].abs();
+        dnf += (f0[i] / sk) * (f0[i] / sk);
+        dny += (y[i] / sk) * (y[i] / sk);
+    }
+    let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
+        1e-6
+    } else {
+        0.01 * (dny / dnf).sqrt()
+    };
+    h = h.min(max_step);
+    let mut y1 = *y;
+    for (y1, f0) in y1.iter_mut().zip(f0) {
+        *y1 += h * f0;
+    }
+    let f1 = f(t + h, &y1);
+    let mut der2 = 0.0;
+    for i in 0..N {
+        let sk = atol + rtol * y[i].abs();
+        let d = (f1[i] - f0[i]) / sk;
+        der2 += d * d;
+    }
+    let der2 = der2.sqrt() / h;
+    let der12 = der2.max(dnf.sqrt());
+    let h1 = if der12 <= 1e-15 {
+        (h * 1e-3).max(1e-6)
+    } else {
+        (0.01 / der12).powf(1.0 / 5.0)
+    };
+    (100.0 * h).min(h1).min(max_step)
+}
