@@ -97,9 +97,9 @@ pub fn b_of_u(regulator: &RegulatorParams, plant: &PlantParams, u: f64) -> f64 {
     actuator::a(plant, amplifier::v_out(regulator, lowpass::dc_gain(regulator) * u))
 }
 
-/// The set point T_set: the zero of u~(T), by linear interpolation between the two levels
-/// that bracket the first sign change.
-pub fn t_set(curve: &UbarCurve) -> Result<f64, AveragedError> {
+/// Zero of u~ by linear interpolation between the two levels that bracket its first sign
+/// change.
+pub fn bracketed_zero(curve: &UbarCurve) -> Result<f64, AveragedError> {
     for k in 1..curve.t.len() {
         let (u0, u1) = (curve.u_mean[k - 1], curve.u_mean[k]);
         if u0 == 0.0 {
@@ -112,6 +112,44 @@ pub fn t_set(curve: &UbarCurve) -> Result<f64, AveragedError> {
     }
     let (first, last) = (curve.t.first().copied().unwrap_or(f64::NAN), curve.t.last().copied().unwrap_or(f64::NAN));
     Err(AveragedError::NoSetPoint(first, last))
+}
+
+/// Half width (degC) of the window of levels whose regression line gives T_set.
+pub const T_SET_FIT_HALF_WIDTH: f64 = 3.0;
+
+/// The set point T_set: the zero of u~(T). Each level's mean carries a scatter of about
+/// 1e-3 V (0.06 degC at the curve's slope): near T_set the warm and cold neurons fire at
+/// almost the same rate, so over a 20 s level their relative phase barely drifts and the
+/// level's mean depends on it (model B's jumps do not commute, DESIGN.md 3.9). Interpolating
+/// between two levels keeps that scatter; the zero of the least-squares line through the
+/// levels within [`T_SET_FIT_HALF_WIDTH`] of the bracketed zero averages it out over
+/// 2*3+1 levels, where u~ is linear to well below the scatter.
+pub fn t_set(curve: &UbarCurve) -> Result<f64, AveragedError> {
+    let t0 = bracketed_zero(curve)?;
+    let window = curve
+        .t
+        .iter()
+        .copied()
+        .zip(curve.u_mean.iter().copied())
+        .filter(|(t, _)| (t - t0).abs() <= T_SET_FIT_HALF_WIDTH);
+    if window.clone().count() < 3 {
+        return Ok(t0);
+    }
+    let (slope, intercept) = ols_line(window);
+    if slope > 0.0 && slope.is_finite() {
+        Ok(-intercept / slope)
+    } else {
+        Ok(t0)
+    }
+}
+
+/// Least-squares line y = slope x + intercept.
+fn ols_line(points: impl Iterator<Item = (f64, f64)> + Clone) -> (f64, f64) {
+    let n = points.clone().count() as f64;
+    let (sx, sy) = points.clone().fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
+    let (mx, my) = (sx / n, sy / n);
+    let slope = ols_slope(points);
+    (slope, my - slope * mx)
 }
 
 /// Least-squares slope of y against x.
