@@ -107,6 +107,26 @@ fn exponential_crossing_located_to_1e_12() {
     assert_eq!(it.stats().jump_instants, 7);
 }
 
+/// The event time is the jump-set end of the final bracket: never before the crossing, at most
+/// `event_tol` after it (here a coarse 1e-6 s, so the bracket and not the flow decides).
+#[test]
+fn event_time_lies_on_the_jump_set_side_within_event_tol() {
+    let options = Options {
+        rtol: 1e-13,
+        atol: 1e-15,
+        event_tol: 1e-6,
+        ..Options::default()
+    };
+    let mut it = Integrator::new(HalfLife, 0.0, [1.0], (), options).unwrap();
+    let mut log = JumpLog::default();
+    it.advance_to(1.0, &mut log).unwrap();
+    let late = log.0[0].0 - std::f64::consts::LN_2;
+    assert!(
+        (-1e-13..=1e-6 + 1e-13).contains(&late),
+        "located {late:e} s after the crossing"
+    );
+}
+
 #[test]
 fn piecewise_advance_finds_the_same_crossings() {
     let options = Options {

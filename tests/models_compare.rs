@@ -57,11 +57,14 @@ fn largest_difference(a: &[f64], b: &[f64]) -> (usize, f64) {
 }
 
 /// The criterion: the 1 s means of T of models A and B differ by less than 0.05 degC.
-/// Also prints the largest pointwise difference, which the lead reports: model A's spikes
-/// take ~94 us and its neurons charge again only after the discharge, so its spike trains
-/// slowly fall out of phase with model B's; the jump of V_fb that model B applies at once,
-/// model A spreads over the discharge, so the two T trajectories differ by the phase of the
-/// ripple rather than by their average.
+/// Also prints the largest pointwise difference, which the lead reports (seen: 0.032 degC for
+/// the means, in second 3; 0.046 degC pointwise, at 3.54 s). Two things separate the models:
+/// - a bias: model A's neurons charge again only after their ~94 us discharge, so at the same
+///   T its spike rates are lower (f1 by 0.3 %, f2 by 0.55 % here), which shifts u and leaves
+///   T_A about 0.012 degC above T_B once settled;
+/// - a phase: T carries a slow ripple of 0.015 to 0.02 degC peak to peak from the beating of
+///   the two spike trains through the filter; the trains of A and B drift apart in phase
+///   (DESIGN.md 3.9), so their ripples do not line up, most visibly while T settles.
 #[test]
 fn models_a_and_b_agree_in_scenario_models() {
     let options = SolverOptions::default();

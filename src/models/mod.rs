@@ -138,7 +138,11 @@ pub struct RunStats {
     pub accepted_steps: u64,
     pub rejected_steps: u64,
     /// Distinct instants with one or more jumps (model A: 2 per spike, the instants at which
-    /// the discharge starts and ends; model B: one per spike time).
+    /// the discharge starts and ends; model B: one per spike time). In scenario `models` this
+    /// gives A 3624 instants (7248 toggles) and B 1821 jumps. The paper's 1405 (A) and 705 (B)
+    /// have the ratio 2 of instants to spikes, as if its model A toggled S_out and S_b in one
+    /// jump; its absolute counts are about 2.6 times below the spike rates that Table I gives
+    /// here (f1 = 31 Hz, f2 = 59 Hz at T = 22.5 degC).
     pub jump_instants: u64,
     /// Evaluations of the flow map.
     pub flow_evals: u64,
