@@ -26,7 +26,10 @@ pub struct Record {
     pub instance: String,
     pub status: c_int,
     pub category: String,
+    /// The text as a printf would print it (`%%` -> `%`).
     pub message: String,
+    /// The format string exactly as passed.
+    pub raw: String,
 }
 
 /// A host logger that keeps every message. Boxed, because its address is the
@@ -59,11 +62,13 @@ unsafe extern "C" fn record(
     }
     // SAFETY: env is the Recorder registered in `callbacks`, alive while the instance lives.
     let rec = unsafe { &*(env as *const Recorder) };
+    let raw = s(message);
     let r = Record {
         instance: s(instance),
         status,
         category: s(category),
-        message: s(message).replace("%%", "%"),
+        message: raw.replace("%%", "%"),
+        raw,
     };
     if let Ok(mut v) = rec.records.lock() {
         v.push(r);
@@ -174,7 +179,7 @@ pub struct Api {
 /// `fmu_api!(my_fmu_crate)`: the [`Api`] of an FMU crate that invoked `export_fmu!`.
 #[macro_export]
 macro_rules! fmu_api {
-    ($krate:ident) => {{
+    ($krate:tt) => {{
         use $krate::fmi2_functions as f;
         $crate::testing::Api {
             get_types_platform: f::fmi2GetTypesPlatform,

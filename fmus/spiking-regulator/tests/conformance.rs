@@ -56,10 +56,10 @@ fn saved_and_serialized_states_continue_bit_for_bit_model_a() {
 fn instances_on_threads_do_not_interfere() {
     let prepare = |s: &Slave, id: usize| {
         assert_eq!(
-            s.set_integer(vr::MODEL, if id % 2 == 0 { MODEL_A } else { MODEL_B }),
+            s.set_integer(vr::MODEL, if id & 1 == 0 { MODEL_A } else { MODEL_B }),
             fmi2OK
         );
-        assert_eq!(s.set_boolean(vr::FEEDFORWARD, id % 3 == 0), fmi2OK);
+        assert_eq!(s.set_boolean(vr::FEEDFORWARD, matches!(id, 0 | 3)), fmi2OK);
         assert_eq!(s.init(0.0), fmi2OK);
     };
     let drive = |s: &Slave, id: usize, k: usize| {

@@ -1,0 +1,270 @@
+//! The glue on a toy model whose step can panic, and the table checks of the generator.
+
+use fmi2_export::fmi2::fmi2Status::{fmi2Error, fmi2Fatal, fmi2OK};
+use fmi2_export::testing::{self, Recorder, Slave};
+use fmi2_export::{boolean, description, fmu_api, real, Model, StepReport, Value, Variable};
+use serde::{Deserialize, Serialize};
+
+/// x' = -x with a trigger input that makes the step panic.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Toy {
+    x: f64,
+    trigger: bool,
+    label: String,
+}
+
+impl Model for Toy {
+    const MODEL_IDENTIFIER: &'static str = "Toy";
+    const DESCRIPTION: &'static str = "toy";
+    const VARIABLES: &'static [Variable<Self>] = &[
+        Variable::output("x", 0, Value::real(|m: &Toy| m.x)).unit("V"),
+        Variable::input("trigger", 1, boolean!(Toy, |m| m.trigger)),
+        Variable::parameter("x0", 2, real!(Toy, |m| m.x))
+            .unit("V")
+            .describe("start <&> \"value\""),
+        Variable::parameter(
+            "label",
+            3,
+            Value::String {
+                get: |m: &Toy| m.label.as_str(),
+                set: Some(|m: &mut Toy, s: &str| {
+                    if s.ends_with('!') {
+                        return Err(format!("refused `{s}`"));
+                    }
+                    m.label = s.to_string();
+                    Ok(())
+                }),
+            },
+        ),
+    ];
+    fn instantiate() -> Self {
+        Self {
+            x: 1.0,
+            trigger: false,
+            label: "100% <toy>".into(),
+        }
+    }
+    fn exit_initialization_mode(&mut self, _: f64) -> Result<(), String> {
+        Ok(())
+    }
+    fn do_step(&mut self, _t: f64, h: f64) -> Result<StepReport, String> {
+        if self.trigger {
+            panic!("the trigger was pulled");
+        }
+        self.x *= (-h).exp();
+        Ok(StepReport::default())
+    }
+}
+
+fmi2_export::export_fmu!(Toy);
+
+#[test]
+fn a_panic_becomes_fmi2_fatal_and_the_process_lives_on() {
+    let api = fmu_api!(crate);
+    let rec = Recorder::new();
+    let guid = description::guid::<Toy>().expect("guid");
+    let s = Slave::instantiate(&api, "toy", &guid, &rec, false).expect("instantiate");
+    let other = Slave::instantiate(&api, "other", &guid, &rec, false).expect("instantiate");
+    assert_eq!(s.init(0.0), fmi2OK);
+    assert_eq!(other.init(0.0), fmi2OK);
+    assert_eq!(s.set_boolean(1, true), fmi2OK);
+    assert_eq!(s.do_step(0.0, 0.1), fmi2Fatal);
+    let logged = rec.take();
+    assert!(
+        logged.iter().any(|r| r.status == fmi2Fatal as i32
+            && r.message.contains("fmi2DoStep")
+            && r.message.contains("the trigger was pulled")),
+        "{logged:?}"
+    );
+    // After fmi2Fatal nothing but fmi2FreeInstance is accepted.
+    assert_eq!(s.reset(), fmi2Error);
+    assert!(s.get_real(0).is_err());
+    // The other instance is unaffected.
+    assert_eq!(other.do_step(0.0, 0.1), fmi2OK);
+    assert_eq!(other.get_real(0), Ok((-0.1f64).exp()));
+}
+
+#[test]
+fn percent_signs_reach_the_logger_as_written() {
+    let api = fmu_api!(crate);
+    let rec = Recorder::new();
+    let guid = description::guid::<Toy>().expect("guid");
+    let s = Slave::instantiate(&api, "toy", &guid, &rec, false).expect("instantiate");
+    assert_eq!(s.init(0.0), fmi2OK);
+    assert_eq!(s.get_strings(&[3]), Ok(vec!["100% <toy>".to_string()]));
+    assert_eq!(s.reset(), fmi2OK);
+    assert_eq!(s.set_string(3, "50%s %d!"), fmi2Error);
+    // The message is passed as a printf format with every '%' doubled, so a C logger that
+    // formats it prints the text as written and reads no argument.
+    let r = rec.expect_error(&["fmi2SetString", "refused `50%s %d!`"]);
+    assert!(r.raw.contains("refused `50%%s %%d!`"), "{r:?}");
+}
+
+#[test]
+fn conformance() {
+    let api = fmu_api!(crate);
+    testing::check_state_machine::<Toy>(&api);
+    testing::check_state_round_trip::<Toy>(
+        &api,
+        |s| assert_eq!(s.init(0.0), fmi2OK),
+        |_, _| {},
+        0.1,
+        10,
+    );
+}
+
+#[test]
+fn xml_escapes_text_and_the_guid_follows_the_content() {
+    let xml = description::model_description::<Toy>().expect("xml");
+    assert!(
+        xml.contains(r#"description="start &lt;&amp;&gt; &quot;value&quot;""#),
+        "{xml}"
+    );
+    assert!(
+        xml.contains(r#"<String start="100% &lt;toy&gt;"/>"#),
+        "{xml}"
+    );
+    let guid = description::guid::<Toy>().expect("guid");
+    assert!(xml.contains(&format!(r#"guid="{guid}""#)));
+    // {8-4-4-4-12} hex.
+    let parts: Vec<usize> = guid
+        .trim_matches(|c| c == '{' || c == '}')
+        .split('-')
+        .map(str::len)
+        .collect();
+    assert_eq!(parts, [8, 4, 4, 4, 12]);
+    // Same table, other start value: other GUID.
+    assert_ne!(description::guid::<Toy2>().expect("guid"), guid);
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Toy2(Toy);
+impl Model for Toy2 {
+    const MODEL_IDENTIFIER: &'static str = "Toy";
+    const DESCRIPTION: &'static str = "toy";
+    const VARIABLES: &'static [Variable<Self>] = &[
+        Variable::output("x", 0, Value::real(|m: &Toy2| m.0.x)).unit("V"),
+        Variable::input("trigger", 1, boolean!(Toy2, |m| m.0.trigger)),
+        Variable::parameter("x0", 2, real!(Toy2, |m| m.0.x))
+            .unit("V")
+            .describe("start <&> \"value\""),
+    ];
+    fn instantiate() -> Self {
+        Self(Toy {
+            x: 2.0,
+            ..Toy::instantiate()
+        })
+    }
+    fn exit_initialization_mode(&mut self, _: f64) -> Result<(), String> {
+        Ok(())
+    }
+    fn do_step(&mut self, _: f64, _: f64) -> Result<StepReport, String> {
+        Ok(StepReport::default())
+    }
+}
+
+/// A model whose table is `$vars`, for the generator's refusals.
+macro_rules! bad_model {
+    ($name:ident, $vars:expr) => {
+        #[derive(Debug, Clone, Serialize, Deserialize)]
+        struct $name(f64);
+        impl Model for $name {
+            const MODEL_IDENTIFIER: &'static str = stringify!($name);
+            const DESCRIPTION: &'static str = "";
+            const VARIABLES: &'static [Variable<Self>] = $vars;
+            fn instantiate() -> Self {
+                Self(0.0)
+            }
+            fn exit_initialization_mode(&mut self, _: f64) -> Result<(), String> {
+                Ok(())
+            }
+            fn do_step(&mut self, _: f64, _: f64) -> Result<StepReport, String> {
+                Ok(StepReport::default())
+            }
+        }
+    };
+}
+
+bad_model!(
+    SameName,
+    &[
+        Variable::output("y", 0, Value::real(|m: &SameName| m.0)),
+        Variable::output("y", 1, Value::real(|m: &SameName| m.0)),
+    ]
+);
+bad_model!(
+    SameRef,
+    &[
+        Variable::output("y", 0, Value::real(|m: &SameRef| m.0)),
+        Variable::output("z", 0, Value::real(|m: &SameRef| m.0)),
+    ]
+);
+bad_model!(
+    BadUnit,
+    &[Variable::output("y", 0, Value::real(|m: &BadUnit| m.0)).unit("furlong")]
+);
+bad_model!(
+    ReadOnlyParameter,
+    &[Variable::parameter(
+        "p",
+        0,
+        Value::real(|m: &ReadOnlyParameter| m.0)
+    )]
+);
+bad_model!(
+    BadDependency,
+    &[Variable::output("y", 0, Value::real(|m: &BadDependency| m.0)).depends_on(&["nope"]),]
+);
+bad_model!(
+    DependsOnOutput,
+    &[
+        Variable::output("y", 0, Value::real(|m: &DependsOnOutput| m.0)).depends_on(&["z"]),
+        Variable::output("z", 1, Value::real(|m: &DependsOnOutput| m.0)),
+    ]
+);
+
+#[test]
+fn the_generator_refuses_broken_tables() {
+    let err = |r: Result<String, String>| r.expect_err("a broken table must be refused");
+    assert!(err(description::model_description::<SameName>()).contains("declared twice"));
+    assert!(err(description::model_description::<SameRef>()).contains("already used by `y`"));
+    assert!(err(description::model_description::<BadUnit>()).contains("unknown unit `furlong`"));
+    assert!(err(description::model_description::<ReadOnlyParameter>())
+        .contains("not a legal FMI 2.0 combination"));
+    assert!(
+        err(description::model_description::<BadDependency>()).contains("`nope` is not a variable")
+    );
+    assert!(err(description::model_description::<DependsOnOutput>()).contains("not an input"));
+}
+
+#[test]
+fn reals_are_written_so_that_they_parse_back_bit_for_bit() {
+    // A deterministic spread over magnitudes and mantissas (xorshift), plus edge values.
+    let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut values = vec![
+        0.0,
+        -0.0,
+        1.0,
+        0.047e-6,
+        470e3,
+        1e-4,
+        1e15,
+        273.15,
+        f64::MIN_POSITIVE,
+        f64::MAX,
+    ];
+    for _ in 0..10_000 {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        let v = f64::from_bits(x);
+        if v.is_finite() {
+            values.push(v);
+        }
+    }
+    for v in values {
+        let text = description::format_real(v);
+        let back: f64 = text.parse().expect("parses");
+        assert_eq!(back.to_bits(), v.to_bits(), "{v:e} written as {text}");
+    }
+}
