@@ -32,7 +32,14 @@ pub struct UbarOptions {
 
 impl Default for UbarOptions {
     fn default() -> Self {
-        Self { t_min: 0.0, t_max: 80.0, t_step: 1.0, dwell: 20.0, sample_dt: 1e-4, model: SpikeModel::B }
+        Self {
+            t_min: 0.0,
+            t_max: 80.0,
+            t_step: 1.0,
+            dwell: 20.0,
+            sample_dt: 1e-4,
+            model: SpikeModel::B,
+        }
     }
 }
 
@@ -62,7 +69,8 @@ pub fn ubar_curve(
     opts: &UbarOptions,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<UbarCurve, AveragedError> {
-    if !(opts.t_step > 0.0 && opts.dwell > 0.0 && opts.sample_dt > 0.0 && opts.t_max >= opts.t_min) {
+    if !(opts.t_step > 0.0 && opts.dwell > 0.0 && opts.sample_dt > 0.0 && opts.t_max >= opts.t_min)
+    {
         return Err(AveragedError::Options(format!("{opts:?}")));
     }
     let mut p = *regulator;
@@ -71,7 +79,10 @@ pub fn ubar_curve(
     let levels = ((opts.t_max - opts.t_min) / opts.t_step).round() as usize + 1;
     let samples = (opts.dwell / opts.sample_dt).round().max(1.0) as usize;
     let h = opts.dwell / samples as f64;
-    let mut curve = UbarCurve { t: Vec::with_capacity(levels), u_mean: Vec::with_capacity(levels) };
+    let mut curve = UbarCurve {
+        t: Vec::with_capacity(levels),
+        u_mean: Vec::with_capacity(levels),
+    };
     for level in 0..levels {
         let t_core = opts.t_min + level as f64 * opts.t_step;
         // Trapezoidal mean over the level; u is held by the engine between samples only in
@@ -94,7 +105,10 @@ pub fn ubar_curve(
 /// The steady-state actuation map B(u) (paper eq. T): a constant u through the low-pass
 /// filter (DC gain R10/(R9+R10)), the amplifier (1 + R4/R5) and the actuator A.
 pub fn b_of_u(regulator: &RegulatorParams, plant: &PlantParams, u: f64) -> f64 {
-    actuator::a(plant, amplifier::v_out(regulator, lowpass::dc_gain(regulator) * u))
+    actuator::a(
+        plant,
+        amplifier::v_out(regulator, lowpass::dc_gain(regulator) * u),
+    )
 }
 
 /// Zero of u~ by linear interpolation between the two levels that bracket its first sign
@@ -110,7 +124,10 @@ pub fn bracketed_zero(curve: &UbarCurve) -> Result<f64, AveragedError> {
             return Ok(curve.t[k - 1] + w * (curve.t[k] - curve.t[k - 1]));
         }
     }
-    let (first, last) = (curve.t.first().copied().unwrap_or(f64::NAN), curve.t.last().copied().unwrap_or(f64::NAN));
+    let (first, last) = (
+        curve.t.first().copied().unwrap_or(f64::NAN),
+        curve.t.last().copied().unwrap_or(f64::NAN),
+    );
     Err(AveragedError::NoSetPoint(first, last))
 }
 
@@ -146,7 +163,9 @@ pub fn t_set(curve: &UbarCurve) -> Result<f64, AveragedError> {
 /// Least-squares line y = slope x + intercept.
 fn ols_line(points: impl Iterator<Item = (f64, f64)> + Clone) -> (f64, f64) {
     let n = points.clone().count() as f64;
-    let (sx, sy) = points.clone().fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
+    let (sx, sy) = points
+        .clone()
+        .fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
     let (mx, my) = (sx / n, sy / n);
     let slope = ols_slope(points);
     (slope, my - slope * mx)
@@ -155,9 +174,13 @@ fn ols_line(points: impl Iterator<Item = (f64, f64)> + Clone) -> (f64, f64) {
 /// Least-squares slope of y against x.
 fn ols_slope(points: impl Iterator<Item = (f64, f64)> + Clone) -> f64 {
     let n = points.clone().count() as f64;
-    let (sx, sy) = points.clone().fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
+    let (sx, sy) = points
+        .clone()
+        .fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
     let (mx, my) = (sx / n, sy / n);
-    let (sxy, sxx) = points.fold((0.0, 0.0), |(a, b), (x, y)| (a + (x - mx) * (y - my), b + (x - mx) * (x - mx)));
+    let (sxy, sxx) = points.fold((0.0, 0.0), |(a, b), (x, y)| {
+        (a + (x - mx) * (y - my), b + (x - mx) * (x - mx))
+    });
     sxy / sxx
 }
 
@@ -200,7 +223,12 @@ pub fn tune(
         .zip(curve.u_mean.iter().copied())
         .filter(move |(t, _)| (t - t_set_c).abs() <= fit_half_width);
     let slope = ols_slope(window);
-    let k = curve.t.iter().position(|&t| t > t_set_c).unwrap_or(curve.t.len() - 1).max(1);
+    let k = curve
+        .t
+        .iter()
+        .position(|&t| t > t_set_c)
+        .unwrap_or(curve.t.len() - 1)
+        .max(1);
     let local = (curve.u_mean[k] - curve.u_mean[k - 1]) / (curve.t[k] - curve.t[k - 1]);
     // B is linear in u, so B'(u) = B(1).
     let c = b_of_u(regulator, plant, 1.0) * slope;
@@ -238,7 +266,9 @@ pub fn equilibrium_nonlinear(
 ) -> f64 {
     let ubar = |t: f64| interpolate(curve, t);
     let residual = |t: f64| {
-        plant.alpha * (t_amb - t) - b_of_u(regulator, plant, ubar(t)) - k * b_of_u(regulator, plant, ubar(t_amb))
+        plant.alpha * (t_amb - t)
+            - b_of_u(regulator, plant, ubar(t))
+            - k * b_of_u(regulator, plant, ubar(t_amb))
     };
     // The residual decreases strictly in T (u~ increasing, -alpha T): bisection on the curve's
     // range is safe and needs no derivative.

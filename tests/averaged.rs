@@ -5,7 +5,12 @@ use thermoreg::{PlantParams, RegulatorParams};
 
 fn curve() -> averaged::UbarCurve {
     // The paper's measurement: model B, 0..80 degC in 1 degC levels of 20 s each.
-    averaged::ubar_curve(&RegulatorParams::default(), &UbarOptions::default(), &mut |_, _| {}).unwrap()
+    averaged::ubar_curve(
+        &RegulatorParams::default(),
+        &UbarOptions::default(),
+        &mut |_, _| {},
+    )
+    .unwrap()
 }
 
 /// The zero of the simulated u~(T) sits where V_G1 = V_G2 (both feedback neurons fire at the
@@ -16,7 +21,10 @@ fn set_point_matches_the_gate_crossing() {
     let c = curve();
     let t_set = averaged::t_set(&c).unwrap();
     let crossing = averaged::gate_crossing(&p, 0.0, 100.0).unwrap();
-    assert!((t_set - crossing).abs() < 0.05, "T_set {t_set} vs crossing {crossing}");
+    assert!(
+        (t_set - crossing).abs() < 0.05,
+        "T_set {t_set} vs crossing {crossing}"
+    );
     // DESIGN.md 3.1: the 470 k thermistor puts the crossing at the paper's 39.84 degC.
     assert!((crossing - 39.84).abs() < 0.02, "crossing {crossing}");
 }

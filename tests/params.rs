@@ -65,7 +65,10 @@ fn v_off_must_lie_below_v_on() {
 fn switch_threshold_must_lie_below_v_off() {
     let mut p = RegulatorParams::default();
     p.v_switch = p.v_off;
-    assert_msg(&err(&p), &["`V_switch` = 1", "below V_off = 1", "DESIGN.md 3.3"]);
+    assert_msg(
+        &err(&p),
+        &["`V_switch` = 1", "below V_off = 1", "DESIGN.md 3.3"],
+    );
     p.v_switch = 5.0;
     assert_msg(&err(&p), &["`V_switch` = 5"]);
 }
@@ -106,10 +109,24 @@ fn non_finite_values_are_rejected() {
 
 #[test]
 fn plant_rules() {
-    let p = PlantParams { alpha: 0.0, ..PlantParams::default() };
-    assert!(p.validate().unwrap_err().to_string().contains("`alpha` = 0: must be positive"));
-    let p = PlantParams { gain: f64::NAN, ..PlantParams::default() };
-    assert!(p.validate().unwrap_err().to_string().contains("`gain` = NaN: must be finite"));
+    let p = PlantParams {
+        alpha: 0.0,
+        ..PlantParams::default()
+    };
+    assert!(p
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("`alpha` = 0: must be positive"));
+    let p = PlantParams {
+        gain: f64::NAN,
+        ..PlantParams::default()
+    };
+    assert!(p
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("`gain` = NaN: must be finite"));
 }
 
 #[test]

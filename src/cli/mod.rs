@@ -2,6 +2,7 @@
 
 pub mod cosim;
 pub mod plot;
+pub mod reproduce;
 
 use clap::{Parser, Subcommand};
 
@@ -16,6 +17,11 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Run the paper's study: scenarios `models`, `ubar` and `ramp` (DESIGN.md 4); writes
+    /// CSV files, PNG figures and summary.json into --out.
+    Reproduce(reproduce::ReproduceArgs),
+    /// Measure u~(T) and derive T_set, the slope c and the tuned feedforward gain K = alpha/c.
+    Tune(reproduce::TuneArgs),
     /// Co-simulate an SSP system (SystemStructure.ssd or .ssp) of FMI 2.0 Co-Simulation FMUs.
     Cosim(cosim::CosimArgs),
 }
@@ -24,6 +30,8 @@ pub type CliResult = Result<(), Box<dyn std::error::Error>>;
 
 pub fn run(cli: Cli) -> CliResult {
     match cli.command {
+        Command::Reproduce(args) => reproduce::reproduce(args),
+        Command::Tune(args) => reproduce::tune(args),
         Command::Cosim(args) => cosim::run(args),
     }
 }

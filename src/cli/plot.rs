@@ -54,7 +54,12 @@ impl<'a> Panel<'a> {
         }
     }
     pub fn series(mut self, label: &str, x: &'a [f64], y: &'a [f64], color: RGBColor) -> Self {
-        self.series.push(Series { label: label.into(), x, y, color });
+        self.series.push(Series {
+            label: label.into(),
+            x,
+            y,
+            color,
+        });
         self
     }
     pub fn hline(mut self, value: f64, label: &str) -> Self {
@@ -63,10 +68,6 @@ impl<'a> Panel<'a> {
     }
     pub fn x_range(mut self, lo: f64, hi: f64) -> Self {
         self.x_range = Some((lo, hi));
-        self
-    }
-    pub fn y_range(mut self, lo: f64, hi: f64) -> Self {
-        self.y_range = Some((lo, hi));
         self
     }
 }
@@ -78,10 +79,12 @@ pub const GREEN: RGBColor = RGBColor(119, 172, 48);
 pub const GREY: RGBColor = RGBColor(90, 90, 90);
 
 fn finite_range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
-    values.filter(|v| v.is_finite()).fold(None, |acc, v| match acc {
-        None => Some((v, v)),
-        Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
-    })
+    values
+        .filter(|v| v.is_finite())
+        .fold(None, |acc, v| match acc {
+            None => Some((v, v)),
+            Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
+        })
 }
 
 /// Draws `panels` in a grid of `columns` into a PNG of `width` x `height` pixels.
@@ -103,12 +106,18 @@ pub fn draw(
             .x_range
             .or_else(|| finite_range(panel.series.iter().flat_map(|s| s.x.iter().copied())))
             .unwrap_or((0.0, 1.0));
+        let inside = |x: f64| x >= x0 && x <= x1;
         let (y0, y1) = panel.y_range.unwrap_or_else(|| {
             let (lo, hi) = finite_range(
                 panel
                     .series
                     .iter()
-                    .flat_map(|s| s.y.iter().copied())
+                    .flat_map(|s| {
+                        s.x.iter()
+                            .zip(s.y)
+                            .filter(|(x, _)| inside(**x))
+                            .map(|(_, y)| *y)
+                    })
                     .chain(panel.hlines.iter().map(|h| h.0)),
             )
             .unwrap_or((0.0, 1.0));
@@ -131,19 +140,29 @@ pub fn draw(
             .draw()?;
         for (value, label) in &panel.hlines {
             chart
-                .draw_series(LineSeries::new([(x0, *value), (x1, *value)], GREY.stroke_width(1)))?
+                .draw_series(LineSeries::new(
+                    [(x0, *value), (x1, *value)],
+                    GREY.stroke_width(1),
+                ))?
                 .label(label.as_str())
                 .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], GREY));
         }
         for s in &panel.series {
             let color = s.color;
+            // Width 1: plotters draws wider lines as polygons with miter joins, which spike far
+            // outside the axes on the zig-zags of a spiking signal.
             chart
                 .draw_series(LineSeries::new(
-                    s.x.iter().copied().zip(s.y.iter().copied()).filter(|(_, y)| y.is_finite()),
-                    color.stroke_width(2),
+                    s.x.iter()
+                        .copied()
+                        .zip(s.y.iter().copied())
+                        .filter(|(x, y)| y.is_finite() && inside(*x) && *y >= y0 && *y <= y1),
+                    color.stroke_width(1),
                 ))?
                 .label(s.label.as_str())
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], color.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 16, y)], color.stroke_width(2))
+                });
         }
         if panel.series.len() + panel.hlines.len() > 1 {
             chart
