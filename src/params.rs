@@ -31,7 +31,11 @@ pub struct Thermistor {
 
 impl Default for Thermistor {
     fn default() -> Self {
-        Self { r25: 470e3, b: 4570.0, t_ref_c: 25.0 }
+        Self {
+            r25: 470e3,
+            b: 4570.0,
+            t_ref_c: 25.0,
+        }
     }
 }
 
@@ -121,7 +125,10 @@ pub struct PlantParams {
 
 impl Default for PlantParams {
     fn default() -> Self {
-        Self { alpha: 2.0, gain: 2.0 }
+        Self {
+            alpha: 2.0,
+            gain: 2.0,
+        }
     }
 }
 
@@ -132,7 +139,11 @@ fn finite(name: &'static str, value: f64) -> Result<(), ParamError> {
     if value.is_finite() {
         Ok(())
     } else {
-        Err(ParamError { name, value, rule: "must be finite".into() })
+        Err(ParamError {
+            name,
+            value,
+            rule: "must be finite".into(),
+        })
     }
 }
 
@@ -141,7 +152,11 @@ fn positive(name: &'static str, value: f64) -> Result<(), ParamError> {
     if value > 0.0 {
         Ok(())
     } else {
-        Err(ParamError { name, value, rule: "must be positive".into() })
+        Err(ParamError {
+            name,
+            value,
+            rule: "must be positive".into(),
+        })
     }
 }
 
