@@ -214,7 +214,7 @@ impl<'a> Execution<'a> {
                 options.step
             )));
         }
-        if !(options.stop > options.start) {
+        if options.stop.is_nan() || options.start.is_nan() || options.stop <= options.start {
             return Err(RunError::Setup(format!(
                 "the stop time {} is not after the start time {}",
                 options.stop, options.start
@@ -229,7 +229,8 @@ impl<'a> Execution<'a> {
         }
         if let Some(dt) = options.output_interval {
             let ratio = dt / options.step;
-            if !(dt > 0.0)
+            if dt.is_nan()
+                || dt <= 0.0
                 || ratio.round() < 1.0
                 || (ratio - ratio.round()).abs() > 1e-6 * ratio.max(1.0)
             {
@@ -240,7 +241,7 @@ impl<'a> Execution<'a> {
             }
         }
         if let Algorithm::Adaptive { tolerance } = options.algorithm {
-            if !(tolerance > 0.0) {
+            if tolerance.is_nan() || tolerance <= 0.0 {
                 return Err(RunError::Setup(format!(
                     "the tolerance must be positive, not {tolerance}"
                 )));
@@ -709,12 +710,11 @@ impl<'a> Execution<'a> {
     }
 
     fn restore_all(&mut self, t: f64, saved_outputs: &[Batch]) -> Result<(), RunError> {
-        for s in 0..self.slaves.len() {
+        for (s, b) in saved_outputs.iter().enumerate() {
             self.slaves[s]
                 .restore_state()
                 .map_err(|e| self.fmu_error(t, s, e))?;
             let o = &mut self.slaves[s].outputs;
-            let b = &saved_outputs[s];
             o.real.copy_from_slice(&b.real);
             o.integer.copy_from_slice(&b.integer);
             o.boolean.copy_from_slice(&b.boolean);
