@@ -302,7 +302,7 @@ pub const INTERFACE_NOTES_HTML: &str = r#"<h2>Behavior at the FMI interface</h2>
 <li>FMI 2.0 Co-Simulation. Capabilities: variable communication step size, get/set and serialize FMU state, any number of instances per process and on several threads (no global state). No directional derivatives, no input interpolation (<code>canInterpolateInputs=false</code>, <code>maxOutputDerivativeOrder=0</code>): <code>fmi2GetDirectionalDerivative</code>, <code>fmi2SetRealInputDerivatives</code> and <code>fmi2GetRealOutputDerivatives</code> return <code>fmi2Error</code> with a message.</li>
 <li>The state machine of FMI 2.0.4 section 4.2.4 is enforced: a call not allowed in the current state, a null pointer, an unknown value reference (or one of another type), a wrong GUID, or setting a variable that may not be set in the current state (a fixed parameter after initialization, an output ever) returns <code>fmi2Error</code> (<code>fmi2Instantiate</code>: NULL) and logs a message naming the function and the reason. As the standard says, after <code>fmi2Error</code> the instance is in the <em>error</em> state: only getters, FMU-state functions, <code>fmi2Reset</code> and <code>fmi2FreeInstance</code> remain; <code>fmi2SetFMUstate</code> with a state saved before brings it back.</li>
 <li>A panic inside the model never crosses the C boundary: it becomes <code>fmi2Fatal</code> with a log message; afterwards only <code>fmi2FreeInstance</code> is accepted.</li>
-<li><code>fmi2DoStep(t, h)</code> requires <code>h &gt; 0</code> (FMI 2.0: the step size must be larger than zero) and <code>t</code> equal to the time reached so far within a relative tolerance of 1e-12. Inputs are held constant over the step.</li>
+<li><code>fmi2DoStep(t, h)</code> requires <code>h &gt; 0</code> (FMI 2.0: the step size must be larger than zero), <code>t</code> equal to the time reached so far within a relative tolerance of 1e-12, and, if <code>fmi2SetupExperiment</code> defined a stopTime, <code>t + h</code> not past it (same tolerance). Inputs are held constant over the step.</li>
 <li>Logging: errors (<code>logStatusError</code>, <code>logStatusFatal</code>) always reach the logger; the other categories (<code>logEvents</code>, <code>logStatusWarning</code>, <code>logStatusDiscard</code>, <code>logAll</code> = a trace of every call) only after <code>loggingOn</code> at <code>fmi2Instantiate</code> or <code>fmi2SetDebugLogging</code>. Messages are passed as the logger's format string with every <code>%</code> doubled.</li>
 <li>Serialized FMU states carry a magic, a format version and the GUID; a state of another model or build is refused.</li>
 </ul>
@@ -799,6 +799,16 @@ impl<M: Model> Instance<M> {
                      (steps must follow each other; restore an FMU state to go back)"
                 ),
             );
+        }
+        // FMI 2.0 (fmi2SetupExperiment): "if the environment tries to compute past stopTime
+        // the FMU has to return fmi2Error".
+        if let Some(stop) = self.snapshot.stop_time {
+            if t + h > stop + TIME_TOLERANCE * stop.abs().max(1.0) {
+                return self.fail(
+                    f,
+                    &format!("the step to t = {} goes past stopTime = {stop}", t + h),
+                );
+            }
         }
         match self.snapshot.model.do_step(t, h) {
             Ok(StepReport { events }) => {

@@ -703,6 +703,19 @@ pub fn check_state_machine<M: Model>(api: &Api) {
     assert_eq!(s.do_step(0.0, 1.0), ERROR);
     rec.expect_error(&["fmi2DoStep", "terminated"]);
 
+    // A defined stopTime may be reached but not passed.
+    let timed = Slave::instantiate(api, "timed", &guid, &rec, false).expect("instantiate");
+    assert_eq!(
+        unsafe { (api.setup_experiment)(timed.c, 0, 0.0, 0.0, 1, 1.0) },
+        OK
+    );
+    assert_eq!(timed.enter_init(), OK);
+    assert_eq!(timed.exit_init(), OK);
+    assert_eq!(timed.do_step(0.0, 0.5), OK);
+    assert_eq!(timed.do_step(0.5, 0.5), OK);
+    assert_eq!(timed.do_step(1.0, 0.5), ERROR);
+    rec.expect_error(&["fmi2DoStep", "past stopTime = 1"]);
+
     // The other instance never noticed.
     assert_eq!(bystander.do_step(0.0, 0.5), OK);
     assert!(bystander.get_real(vr).is_ok());
