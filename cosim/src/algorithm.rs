@@ -520,16 +520,22 @@ impl<'a> Execution<'a> {
 
     /// Copies the current outputs (and the input table at `t`) into slave `s`'s inputs.
     fn feed(&mut self, s: usize, t: f64) {
-        for k in 0..self.routes[s].len() {
-            let r = self.routes[s][k];
-            let value = self.slaves[r.from_slave].outputs.get(r.ty, r.from_index);
-            self.slaves[s].inputs.set(r.ty, r.to_index, value);
+        // Disjoint borrows of the fields: no copies of the route lists.
+        let slaves = &mut self.slaves;
+        for r in &self.routes[s] {
+            if r.ty == VariableType::Real {
+                // The common case, without the conversions through f64 of `Batch::get/set`.
+                let value = slaves[r.from_slave].outputs.real[r.from_index];
+                slaves[s].inputs.real[r.to_index] = value;
+            } else {
+                let value = slaves[r.from_slave].outputs.get(r.ty, r.from_index);
+                slaves[s].inputs.set(r.ty, r.to_index, value);
+            }
         }
         if let Some(table) = self.inputs {
-            for k in 0..self.external[s].len() {
-                let r = self.external[s][k];
+            for r in &self.external[s] {
                 let value = table.value(r.column, t, r.ty == VariableType::Real);
-                self.slaves[s].inputs.set(r.ty, r.to_index, value);
+                slaves[s].inputs.set(r.ty, r.to_index, value);
             }
         }
     }

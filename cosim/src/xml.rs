@@ -96,6 +96,9 @@ pub fn parse(text: &str) -> Result<Element, (usize, String)> {
             Event::Empty(e) => Some(element(&e, line)?),
             Event::End(_) => stack.pop(),
             Event::Eof => break,
+            Event::Text(t) if stack.is_empty() && !t.iter().all(u8::is_ascii_whitespace) => {
+                return Err((line, "malformed XML: text outside the root element".into()));
+            }
             _ => None,
         };
         if let Some(done) = finished {

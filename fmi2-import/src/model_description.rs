@@ -479,6 +479,12 @@ fn scan(xml: &str) -> Result<Index, (usize, String)> {
                 continue;
             }
             Event::Eof => break,
+            Event::Text(text) if open.is_empty() && !text.iter().all(u8::is_ascii_whitespace) => {
+                return Err((
+                    line_of(xml, start),
+                    "malformed XML: text outside the root element".into(),
+                ));
+            }
             _ => continue,
         };
         let line = line_of(xml, start);
