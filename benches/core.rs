@@ -1,63 +1,100 @@
-//! Benchmarks of the core library (issue 2, "Speed"): `cargo bench --bench core`.
+//! Benchmarks of the core (issue 2, "Speed"): scenario `models` with model A and with model B,
+//! the 800 s `ramp` with the tuned K, and the exact engine alone (events per second).
 //!
-//! Each group is one function below; add further groups (scenario `models` with A and B, the
-//! 800 s `ramp`) beside `exact_engine` and list them in `criterion_group!`.
+//! `cargo bench --bench core` (criterion). The paper's Matlab/HyEQ runs took 11.9 s for 1405
+//! jumps (model A) and 2.2 s for 705 jumps (model B), about 3 ms per jump; criterion prints
+//! the time per run, and `thermoreg reproduce` writes the cost per jump into summary.json.
 
-use criterion::{black_box, criterion_group, criterion_main, BatchSize, Criterion, Throughput};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use thermoreg::averaged::{self, UbarOptions};
 use thermoreg::exact::ExactEngine;
-use thermoreg::{RegulatorParams, SpikeModel};
+use thermoreg::models::SolverOptions;
+use thermoreg::scenarios::{self, RampRun};
+use thermoreg::{PlantParams, RegulatorParams, SpikeModel};
 
-/// The exact engine alone (target: above 10 million events per second). T = 40 degC,
-/// T_amb = 25 degC, feedforward on: four neurons at 40..45 Hz that never fire at the same
-/// instant. Throughput is in jumps (model B: spikes; model A: switch toggles, 4 per spike).
-fn exact_engine(c: &mut Criterion) {
-    const T_CORE: f64 = 40.0;
-    const T_AMB: f64 = 25.0;
-    let p = RegulatorParams {
-        feedforward: true,
-        k: 0.9,
-        ..Default::default()
-    };
-    let mut group = c.benchmark_group("exact_engine");
-    for model in [SpikeModel::B, SpikeModel::A] {
-        let Ok(engine) = ExactEngine::new(p, model) else {
-            panic!("default parameters are valid")
-        };
-        // One long advance: the event loop itself.
-        let span = 200.0;
-        let mut probe = engine.clone();
-        let Ok(jumps) = probe.advance(T_CORE, T_AMB, span) else {
-            panic!("valid inputs")
-        };
-        group.throughput(Throughput::Elements(jumps));
-        group.bench_function(format!("{model:?}/one advance of {span} s"), |b| {
-            b.iter_batched_ref(
-                || engine.clone(),
-                |e| e.advance(black_box(T_CORE), black_box(T_AMB), span),
-                BatchSize::SmallInput,
-            )
-        });
-        // The FMU's pattern: one advance per 1 ms communication step.
-        let steps = 10_000u32;
-        let mut probe = engine.clone();
-        for k in 1..=steps {
-            let _ = probe.advance_to(T_CORE, T_AMB, f64::from(k) * 1e-3);
-        }
-        group.throughput(Throughput::Elements(probe.jumps()));
-        group.bench_function(format!("{model:?}/{steps} advances of 1 ms"), |b| {
-            b.iter_batched_ref(
-                || engine.clone(),
-                |e| {
-                    for k in 1..=steps {
-                        let _ = e.advance_to(black_box(T_CORE), T_AMB, f64::from(k) * 1e-3);
-                    }
-                },
-                BatchSize::SmallInput,
-            )
+fn scenario_models(c: &mut Criterion) {
+    let p = RegulatorParams::default();
+    let plant = PlantParams::default();
+    let opts = SolverOptions::default();
+    let mut g = c.benchmark_group("models");
+    g.sample_size(20);
+    for model in [SpikeModel::A, SpikeModel::B] {
+        let mut pm = p;
+        pm.feedforward = false;
+        g.bench_function(BenchmarkId::new("20s", format!("{model:?}")), |b| {
+            b.iter(|| {
+                scenarios::closed_loop(
+                    model,
+                    &pm,
+                    &plant,
+                    scenarios::MODELS_T0,
+                    &|_| scenarios::MODELS_T_AMB,
+                    scenarios::MODELS_STOP,
+                    1e-3,
+                    &opts,
+                    &mut |_| {},
+                )
+                .expect("scenario models runs")
+            })
         });
     }
-    group.finish();
+    g.finish();
 }
 
-criterion_group!(benches, exact_engine);
+fn scenario_ramp(c: &mut Criterion) {
+    let p = RegulatorParams::default();
+    let plant = PlantParams::default();
+    let opts = SolverOptions::default();
+    // K is tuned once, outside the timed loop, exactly as `thermoreg reproduce` does.
+    let curve = averaged::ubar_curve(&p, &UbarOptions::default(), &mut |_, _| {}).expect("ubar");
+    let k = averaged::tune(&curve, &p, &plant, 10.0)
+        .expect("tune")
+        .k_tuned;
+    let mut g = c.benchmark_group("ramp");
+    g.sample_size(10);
+    for which in RampRun::ALL {
+        g.bench_function(BenchmarkId::new("800s", which.key()), |b| {
+            b.iter(|| {
+                scenarios::ramp_run(which, k, &p, &plant, 0.1, &opts, &mut |_| {})
+                    .expect("ramp runs")
+            })
+        });
+    }
+    g.finish();
+}
+
+fn exact_engine(c: &mut Criterion) {
+    let mut g = c.benchmark_group("exact_engine");
+    for (model, ff) in [
+        (SpikeModel::B, true),
+        (SpikeModel::B, false),
+        (SpikeModel::A, true),
+    ] {
+        let p = RegulatorParams {
+            feedforward: ff,
+            k: 0.9,
+            ..RegulatorParams::default()
+        };
+        // Events per 10 s at T = T_amb = 40 degC, counted once so criterion reports events/s.
+        let mut probe = ExactEngine::new(p, model).expect("valid");
+        probe.advance(40.0, 40.0, 10.0).expect("advance");
+        g.throughput(Throughput::Elements(probe.jumps()));
+        g.bench_function(
+            BenchmarkId::new("10s_one_call", format!("{model:?}_ff{ff}")),
+            |b| {
+                b.iter_batched(
+                    || ExactEngine::new(p, model).expect("valid"),
+                    |mut e| {
+                        e.advance(40.0, 40.0, 10.0).expect("advance");
+                        e
+                    },
+                    criterion::BatchSize::SmallInput,
+                )
+            },
+        );
+    }
+    g.finish();
+}
+
+criterion_group!(benches, scenario_models, scenario_ramp, exact_engine);
 criterion_main!(benches);
