@@ -173,3 +173,42 @@ fn tiny_steps_across_an_event() {
         assert!(d < 1e-13, "{model:?}: {d:e}");
     }
 }
+
+/// Irregular communication points: random step sizes, log-uniform over 1 us .. 0.5 s (a
+/// fixed-seed generator, so the test is reproducible), some landing on event instants.
+#[test]
+fn irregular_steps_agree_with_one_step() {
+    // SplitMix64: small, well-mixed, and enough for picking step sizes.
+    let mut seed: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut uniform = move || {
+        seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = seed;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for model in [SpikeModel::A, SpikeModel::B] {
+        let p = params(true);
+        let one = run_grid(p, model, 1);
+        for run in 0..3 {
+            let mut e = ExactEngine::new(p, model).unwrap();
+            let mut calls = 0;
+            while e.time() < T_STOP {
+                let t_next = if uniform() < 0.05 {
+                    // Land exactly on the next event.
+                    e.next_event_time(T_CORE, T_AMB).unwrap()
+                } else {
+                    e.time() + 1e-6 * (5e5f64).powf(uniform())
+                };
+                e.advance_to(T_CORE, T_AMB, t_next.min(T_STOP)).unwrap();
+                calls += 1;
+            }
+            assert!(calls > 100);
+            check(
+                &one,
+                &end(&e),
+                &format!("{model:?} irregular run {run} ({calls} calls)"),
+            );
+        }
+    }
+}
