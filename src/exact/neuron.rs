@@ -36,7 +36,7 @@ pub struct NeuronRates {
     /// Charging slope `I_FET / C_i` (V/s).
     pub slope: f64,
     /// `(V_on - V_off) / slope`: the charge time after a reset, the same expression as
-    /// [`charge_end`] evaluates for `V_anchor = V_off`, so both give identical bits.
+    /// [`phase_end`] evaluates for `V_anchor = V_off`, so both give identical bits.
     pub charge_from_off: f64,
     /// Discharge target `V_inf = I_FET R5` (V).
     pub v_inf: f64,
