@@ -20,6 +20,8 @@ pub mod system_structure;
 mod xml;
 
 pub use algorithm::{simulate, Algorithm, Execution, Options, RunError, Summary};
+/// Re-exported for tools that run FMUs needing a host library (e.g. pythonfmu: libpython).
+pub use fmi2_import::preload_global;
 pub use input::InputTable;
 pub use logging::log_to_stderr;
 pub use observer::{CsvObserver, MemoryObserver, Observer};

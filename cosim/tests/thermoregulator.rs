@@ -213,3 +213,67 @@ fn a_packed_ssp_holds_the_three_fmus_and_runs() {
     .0;
     assert_eq!(from_ssp.rows, from_ssd.rows);
 }
+
+/// The plant swapped for one written in Python with pythonfmu, by editing only the system
+/// file. Needs `THERMOREG_PYTHON`: a Python with pythonfmu installed (pythonfmu's binary runs
+/// the Python that built it and must find libpython, preloaded here from that Python).
+#[test]
+fn a_pythonfmu_plant_replaces_the_rust_plant() {
+    let Some(dir) = fmu_dir() else { return };
+    let Some(python) = std::env::var_os("THERMOREG_PYTHON") else {
+        eprintln!(
+            "skipped: set THERMOREG_PYTHON to a Python with pythonfmu to run the pythonfmu plant"
+        );
+        return;
+    };
+    let work = tempfile::tempdir().unwrap();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python/PyPlant.py");
+    let status = std::process::Command::new(&python)
+        .args(["-m", "pythonfmu", "build", "-f"])
+        .arg(&script)
+        .current_dir(work.path())
+        .status()
+        .unwrap();
+    assert!(status.success(), "pythonfmu build failed");
+    let out = std::process::Command::new(&python)
+        .args(["-c", "import sysconfig, os; print(os.path.join(sysconfig.get_config_var('LIBDIR'), sysconfig.get_config_var('LDLIBRARY')))"])
+        .output()
+        .unwrap();
+    let libpython = String::from_utf8(out.stdout).unwrap();
+    cosim::preload_global(Path::new(libpython.trim())).unwrap();
+
+    let text = std::fs::read_to_string(workspace().join("systems/thermoregulator.ssd")).unwrap();
+    let edited = text.replace(
+        "source=\"../target/fmu/ThermalPlant.fmu\"",
+        "source=\"PyPlant.fmu\"",
+    );
+    let ssd = work.path().join("python-plant.ssd");
+    std::fs::write(&ssd, edited).unwrap();
+    let description = SystemDescription::open(&ssd).unwrap();
+    let python_system =
+        SystemStructure::load(&description, Some(&dir), &[]).unwrap_or_else(|e| panic!("{e}"));
+    let vars = ["plant.T", "regulator.V_out"];
+    let python_run = run(
+        &python_system,
+        options(5.0, 0.001, Algorithm::Jacobi, &vars),
+    )
+    .0;
+    let rust_run = run(
+        &load("thermoregulator.ssd", &dir),
+        options(5.0, 0.001, Algorithm::Jacobi, &vars),
+    )
+    .0;
+    for name in vars {
+        let (a, b) = (
+            python_run.column(name).unwrap(),
+            rust_run.column(name).unwrap(),
+        );
+        let worst = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        // Same equation, same exact step formula; only rounding differs (exp in Python vs Rust).
+        assert!(worst < 1e-9, "{name}: largest difference {worst}");
+    }
+}

@@ -848,3 +848,23 @@ impl Drop for Instance {
         unsafe { (self.binary.functions.free_instance)(self.component) };
     }
 }
+
+/// Loads a shared library into the global symbol namespace (`RTLD_GLOBAL`) for the rest of
+/// the process, for FMUs whose binary expects its host to provide symbols: pythonfmu's
+/// binaries are not linked against libpython and need it loaded first (what a Python host
+/// such as fmpy provides by being Python).
+pub fn preload_global(path: &Path) -> Result<(), ImportError> {
+    use libloading::os::unix::{Library as UnixLibrary, RTLD_GLOBAL, RTLD_NOW};
+    // SAFETY: loading a library runs its initialisers; the caller names the library.
+    let library =
+        unsafe { UnixLibrary::open(Some(path), RTLD_NOW | RTLD_GLOBAL) }.map_err(|e| {
+            ImportError::Load {
+                fmu: "preload".into(),
+                binary: path.display().to_string(),
+                reason: e.to_string(),
+            }
+        })?;
+    // Never unloaded: FMUs loaded later may hold pointers into it until the process ends.
+    std::mem::forget(library);
+    Ok(())
+}

@@ -31,7 +31,7 @@ use std::sync::Arc;
 
 pub use archive::Limits;
 pub use error::{FmuError, FmuFailure, ImportError};
-pub use ffi::{FmuState, Instance, StepOutcome};
+pub use ffi::{preload_global, FmuState, Instance, StepOutcome};
 pub use model_description::{
     Causality, Initial, ModelDescription, ScalarVariable, Value, Variability, VariableType,
 };

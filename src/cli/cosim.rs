@@ -56,6 +56,11 @@ pub struct CosimArgs {
     /// Look for each FMU here first, by its file name, before the path in the system file.
     #[arg(long)]
     pub fmu_dir: Option<PathBuf>,
+    /// Load this shared library globally before the FMUs (repeatable), for FMUs that expect
+    /// their host to provide it: pythonfmu FMUs need libpython (e.g. the `LDLIBRARY` in the
+    /// `LIBDIR` of `python3 -m sysconfig` of the Python that built them).
+    #[arg(long, value_name = "LIB")]
+    pub preload: Vec<PathBuf>,
     /// Write the system as a self-contained .ssp archive (FMUs inside) and exit.
     #[arg(long, value_name = "SSP")]
     pub pack: Option<PathBuf>,
@@ -101,6 +106,9 @@ pub fn run(args: CosimArgs) -> super::CliResult {
             eprintln!("wrote {}", out.display());
         }
         return Ok(());
+    }
+    for library in &args.preload {
+        cosim::preload_global(library)?;
     }
     let description = SystemDescription::open(&args.system)?;
     let system = SystemStructure::load(&description, fmu_dir, &args.set)?;
