@@ -75,9 +75,11 @@ fn exact_engine(c: &mut Criterion) {
             k: 0.9,
             ..RegulatorParams::default()
         };
-        // Events per 10 s at T = T_amb = 40 degC, counted once so criterion reports events/s.
+        // Events per 10 s at T = 40, T_amb = 25 degC (distinct rates: at T = T_amb neurons 1/3 and
+        // 2/4 would fire at the same instants and half the events would cost no flow), counted
+        // once so criterion reports events/s.
         let mut probe = ExactEngine::new(p, model).expect("valid");
-        probe.advance(40.0, 40.0, 10.0).expect("advance");
+        probe.advance(40.0, 25.0, 10.0).expect("advance");
         g.throughput(Throughput::Elements(probe.jumps()));
         g.bench_function(
             BenchmarkId::new("10s_one_call", format!("{model:?}_ff{ff}")),
@@ -85,7 +87,7 @@ fn exact_engine(c: &mut Criterion) {
                 b.iter_batched(
                     || ExactEngine::new(p, model).expect("valid"),
                     |mut e| {
-                        e.advance(40.0, 40.0, 10.0).expect("advance");
+                        e.advance(40.0, 25.0, 10.0).expect("advance");
                         e
                     },
                     criterion::BatchSize::SmallInput,

@@ -27,9 +27,9 @@ pub struct CosimArgs {
     /// Stop time in s [default: the system's DefaultExperiment stopTime].
     #[arg(long)]
     pub stop: Option<f64>,
-    /// Communication step in s (for --algorithm adaptive: the largest step).
+    /// Communication step in s (for --algorithm adaptive: the largest step); needed to run.
     #[arg(long)]
-    pub step: f64,
+    pub step: Option<f64>,
     /// Start time in s [default: the system's DefaultExperiment startTime, or 0].
     #[arg(long)]
     pub start: Option<f64>,
@@ -110,6 +110,7 @@ pub fn run(args: CosimArgs) -> super::CliResult {
     for library in &args.preload {
         cosim::preload_global(library)?;
     }
+    let step = args.step.ok_or("--step is needed to run a system")?;
     let description = SystemDescription::open(&args.system)?;
     let system = SystemStructure::load(&description, fmu_dir, &args.set)?;
     let start = args.start.or(system.start_time).unwrap_or(0.0);
@@ -128,7 +129,7 @@ pub fn run(args: CosimArgs) -> super::CliResult {
     let options = Options {
         start,
         stop,
-        step: args.step,
+        step,
         algorithm,
         output_interval: args.output_interval,
         variables: args.vars.clone(),

@@ -1,6 +1,7 @@
 //! Command line of `thermoreg`. Each subcommand lives in its own module.
 
 pub mod cosim;
+pub mod paper;
 pub mod plot;
 pub mod reproduce;
 
@@ -17,6 +18,10 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// The main job: the study of `reproduce`, then the ramp experiment co-simulated through
+    /// the FMUs and the master (with and without feedforward), compared with the monolithic
+    /// model. Build the FMUs first: `cargo run --release -p fmu-build`.
+    Paper(paper::PaperArgs),
     /// Run the paper's study: scenarios `models`, `ubar` and `ramp` (DESIGN.md 4); writes
     /// CSV files, PNG figures and summary.json into --out.
     Reproduce(reproduce::ReproduceArgs),
@@ -30,6 +35,7 @@ pub type CliResult = Result<(), Box<dyn std::error::Error>>;
 
 pub fn run(cli: Cli) -> CliResult {
     match cli.command {
+        Command::Paper(args) => paper::paper(args),
         Command::Reproduce(args) => reproduce::reproduce(args),
         Command::Tune(args) => reproduce::tune(args),
         Command::Cosim(args) => cosim::run(args),

@@ -164,7 +164,30 @@ fn write_csv(
     Ok(())
 }
 
+/// What the study computed, for callers that go on (the `paper` main job).
+pub struct Study {
+    pub tuning: Tuning,
+    pub ramp: Vec<(RampRun, Run, scenarios::RampMetrics)>,
+    pub summary: serde_json::Value,
+}
+
 pub fn reproduce(args: ReproduceArgs) -> CliResult {
+    let study = run_study(&args)?;
+    write_summary(&args.out, &study.summary)?;
+    Ok(())
+}
+
+/// Writes `summary.json` into `dir`.
+pub fn write_summary(dir: &Path, summary: &serde_json::Value) -> CliResult {
+    let path = dir.join("summary.json");
+    let mut f = fs::File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    writeln!(f, "{}", serde_json::to_string_pretty(summary)?)?;
+    Ok(())
+}
+
+/// Runs scenarios `ubar`, `models` and `ramp`, writes their CSVs and figures into `args.out`,
+/// and returns the results with the summary (not yet written).
+pub fn run_study(args: &ReproduceArgs) -> Result<Study, Box<dyn std::error::Error>> {
     let (regulator, plant) = load_params(args.study.params.as_deref())?;
     fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     let options = SolverOptions::default();
@@ -387,9 +410,6 @@ pub fn reproduce(args: ReproduceArgs) -> CliResult {
         "ramp_ripple_k_tuned_30_50": ripple,
         "predicted_equilibrium_errors": d_points,
     });
-    let mut f = fs::File::create(out("summary.json"))
-        .map_err(|e| format!("{}: {e}", out("summary.json").display()))?;
-    writeln!(f, "{}", serde_json::to_string_pretty(&summary)?)?;
     eprintln!(
         "wrote {}: models.csv ubar.csv ramp.csv models.png ubar.png ramp.png summary.json",
         args.out.display()
@@ -403,5 +423,9 @@ pub fn reproduce(args: ReproduceArgs) -> CliResult {
         runs[1].2.mean_abs_error_30_50,
         runs[2].2.mean_abs_error_30_50
     );
-    Ok(())
+    Ok(Study {
+        tuning,
+        ramp: runs,
+        summary,
+    })
 }
