@@ -618,8 +618,10 @@ impl<'a> Execution<'a> {
         Ok(None)
     }
 
-    /// Runs to the stop time, telling `observer`. On failure the observer is finished too,
-    /// so the rows so far are on disk, and every slave that did not fail is terminated.
+    /// Runs to the stop time, telling `observer`, and terminates the slaves. On failure the
+    /// observer is finished too, so the rows so far are on disk; no FMU is called again (after
+    /// fmi2Error the standard allows little more than fmi2FreeInstance), and the instances
+    /// are freed when the execution is dropped.
     pub fn run(&mut self, observer: &mut dyn Observer) -> Result<Summary, RunError> {
         let wall = Instant::now();
         let result = self.run_inner(observer);
