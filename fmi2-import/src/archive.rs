@@ -109,6 +109,9 @@ pub fn extract(
             .by_index_raw(index)
             .map_err(|e| refuse(format!("has an unreadable entry #{index} ({e})")))?;
         let name = entry.name().to_string();
+        if entry.is_dir() && name.split('/').all(|part| part.is_empty() || part == ".") {
+            continue; // "./": the directory itself
+        }
         let path =
             checked_entry_path(&name).map_err(|why| refuse(format!("entry '{name}' {why}")))?;
         let is_link = entry.is_symlink()
@@ -135,19 +138,19 @@ pub fn extract(
                 limits.max_total_size
             )));
         }
-        paths.push((path, entry.is_dir()));
+        paths.push((index, path, entry.is_dir()));
     }
 
     // Second pass: write. The sizes in the headers may lie, so the bytes actually written are
     // counted against the same limit.
     let mut written: u64 = 0;
-    for (index, (relative, is_dir)) in paths.iter().enumerate() {
+    for &(index, ref relative, is_dir) in &paths {
         let target = dest.join(relative);
         let io_err = |source| ImportError::Io {
             path: target.clone(),
             source,
         };
-        if *is_dir {
+        if is_dir {
             fs::create_dir_all(&target).map_err(io_err)?;
             continue;
         }

@@ -160,6 +160,32 @@ fn refuses_a_zip_with_parent_directory_entries() {
 }
 
 #[test]
+fn accepts_a_dot_directory_entry_and_refuses_duplicates() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("Dot.fmu");
+    let (xml, so) = good_entries("Tiny", dir.path());
+    let file = std::fs::File::create(&path).unwrap();
+    let mut zip = zip::ZipWriter::new(file);
+    let options = zip::write::SimpleFileOptions::default();
+    zip.add_directory("./", options).unwrap();
+    zip.start_file("modelDescription.xml", options).unwrap();
+    std::io::Write::write_all(&mut zip, xml.as_bytes()).unwrap();
+    zip.start_file("binaries/linux64/Tiny.so", options).unwrap();
+    std::io::Write::write_all(&mut zip, &so).unwrap();
+    zip.finish().unwrap();
+    assert!(Fmu::open(&path).is_ok());
+
+    write_zip(
+        &path,
+        &[
+            Entry::File("resources/a.txt", b"1".to_vec()),
+            Entry::File("resources/./a.txt", b"2".to_vec()),
+        ],
+    );
+    assert_eq!(open_error(&path), "Dot.fmu: holds 'resources/a.txt' twice");
+}
+
+#[test]
 fn refuses_a_zip_with_an_absolute_path_entry() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("Evil.fmu");
