@@ -50,6 +50,11 @@ const FMUS: &[FmuCrate] = &[
         lib_name: "ambient_profile",
         model_identifier: "AmbientProfile",
     },
+    FmuCrate {
+        package: "peltier-plant",
+        lib_name: "peltier_plant",
+        model_identifier: "PeltierPlant",
+    },
 ];
 
 type Result<T> = std::result::Result<T, Box<dyn Error>>;

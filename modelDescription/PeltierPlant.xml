@@ -1,0 +1,97 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="PeltierPlant" guid="{22e01a10-ece3-1669-5efe-cce5938e031a}" description="Core mass with a Peltier module and a heat sink (Seebeck, Joule and conduction terms, current driver with a voltage limit), a drop-in replacement for ThermalPlant; integrated exactly over each step" generationTool="thermoreg fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="PeltierPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="degC"><BaseUnit K="1" offset="273.15"/></Unit>
+    <Unit name="V"><BaseUnit kg="1" m="2" s="-3" A="-1"/></Unit>
+    <Unit name="A"><BaseUnit A="1"/></Unit>
+    <Unit name="Ohm"><BaseUnit kg="1" m="2" s="-3" A="-2"/></Unit>
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Events handled inside fmi2DoStep (spikes, switchings, profile breakpoints)"/>
+    <Category name="logStatusWarning" description="Calls that return fmi2Warning"/>
+    <Category name="logStatusDiscard" description="Calls that return fmi2Discard"/>
+    <Category name="logStatusError" description="Calls that return fmi2Error (always logged)"/>
+    <Category name="logStatusFatal" description="Calls that return fmi2Fatal (always logged)"/>
+    <Category name="logAll" description="Every call of the FMI interface"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0" stopTime="20" stepSize="0.001"/>
+  <ModelVariables>
+    <!-- index 1 -->
+    <ScalarVariable name="V_out" valueReference="0" causality="input" variability="continuous" description="Regulator output V_out: the driver makes the module current I = clamp(V_out, -V_max, V_max) / R_el of it">
+      <Real start="0" unit="V"/>
+    </ScalarVariable>
+    <!-- index 2 -->
+    <ScalarVariable name="T_amb" valueReference="1" causality="input" variability="continuous" description="Ambient temperature T_amb">
+      <Real start="20" unit="degC"/>
+    </ScalarVariable>
+    <!-- index 3 -->
+    <ScalarVariable name="T" valueReference="2" causality="output" variability="continuous" initial="calculated" description="Core temperature T (the module&apos;s cold side)">
+      <Real unit="degC"/>
+    </ScalarVariable>
+    <!-- index 4 -->
+    <ScalarVariable name="S" valueReference="3" causality="parameter" variability="fixed" initial="exact" description="Seebeck coefficient S of the module, all couples together [V/K]">
+      <Real start="0.05"/>
+    </ScalarVariable>
+    <!-- index 5 -->
+    <ScalarVariable name="R_pe" valueReference="4" causality="parameter" variability="fixed" initial="exact" description="Electrical resistance R_pe of the module (Joule term R_pe I^2 / 2 on each side)">
+      <Real start="2" unit="Ohm"/>
+    </ScalarVariable>
+    <!-- index 6 -->
+    <ScalarVariable name="K_th" valueReference="5" causality="parameter" variability="fixed" initial="exact" description="Thermal conductance K_th of the module between its plates [W/K]">
+      <Real start="0.5"/>
+    </ScalarVariable>
+    <!-- index 7 -->
+    <ScalarVariable name="R_el" valueReference="6" causality="parameter" variability="fixed" initial="exact" description="Transresistance R_el of the current driver: I = clamp(V_out, -V_max, V_max) / R_el">
+      <Real start="2" unit="Ohm"/>
+    </ScalarVariable>
+    <!-- index 8 -->
+    <ScalarVariable name="V_max" valueReference="7" causality="parameter" variability="fixed" initial="exact" description="Voltage limit V_max of the driver input">
+      <Real start="12" unit="V"/>
+    </ScalarVariable>
+    <!-- index 9 -->
+    <ScalarVariable name="C_core" valueReference="8" causality="parameter" variability="fixed" initial="exact" description="Heat capacity C_core of the core [J/K]">
+      <Real start="0.75"/>
+    </ScalarVariable>
+    <!-- index 10 -->
+    <ScalarVariable name="alpha_amb" valueReference="9" causality="parameter" variability="fixed" initial="exact" description="Thermal conductance alpha_amb between core and ambient [W/K]">
+      <Real start="1"/>
+    </ScalarVariable>
+    <!-- index 11 -->
+    <ScalarVariable name="C_hs" valueReference="10" causality="parameter" variability="fixed" initial="exact" description="Heat capacity C_hs of the heat sink [J/K]">
+      <Real start="20"/>
+    </ScalarVariable>
+    <!-- index 12 -->
+    <ScalarVariable name="G_hs" valueReference="11" causality="parameter" variability="fixed" initial="exact" description="Thermal conductance G_hs between heat sink and ambient [W/K]">
+      <Real start="10"/>
+    </ScalarVariable>
+    <!-- index 13 -->
+    <ScalarVariable name="T_start" valueReference="12" causality="parameter" variability="fixed" initial="exact" description="Core temperature T at the start time">
+      <Real start="25" unit="degC"/>
+    </ScalarVariable>
+    <!-- index 14 -->
+    <ScalarVariable name="T_hs_start" valueReference="13" causality="parameter" variability="fixed" initial="exact" description="Heat-sink temperature T_hs at the start time">
+      <Real start="25" unit="degC"/>
+    </ScalarVariable>
+    <!-- index 15 -->
+    <ScalarVariable name="T_hs" valueReference="14" causality="output" variability="continuous" initial="calculated" description="Heat-sink temperature T_hs (the module&apos;s hot side)">
+      <Real unit="degC"/>
+    </ScalarVariable>
+    <!-- index 16 -->
+    <ScalarVariable name="I" valueReference="15" causality="output" variability="continuous" initial="calculated" description="Module current I = clamp(V_out, -V_max, V_max) / R_el (direct feedthrough of V_out)">
+      <Real unit="A"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="3" dependencies=""/>
+      <Unknown index="15" dependencies=""/>
+      <Unknown index="16" dependencies="1"/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="3" dependencies="13"/>
+      <Unknown index="15" dependencies="14"/>
+      <Unknown index="16" dependencies="1 7 8"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
