@@ -153,6 +153,8 @@ struct Probe {
     slave: usize,
     ty: VariableType,
     index: usize,
+    /// In the slave's coupled outputs (read every step) or its observed batch (read per row).
+    coupled: bool,
 }
 
 /// Quanta per largest step of the adaptive algorithm.
@@ -375,6 +377,7 @@ impl<'a> Execution<'a> {
         };
         let mut probes = Vec::new();
         let mut columns = Vec::new();
+        let mut observed = vec![Batch::default(); n];
         let wanted: Vec<String> = if options.variables.is_empty() {
             system
                 .components
@@ -398,13 +401,22 @@ impl<'a> Execution<'a> {
             let (s, v) = system
                 .find_variable(name)
                 .map_err(|e| RunError::Setup(format!("--vars {e}")))?;
-            let index = outputs[s]
-                .index(v.ty, v.value_reference)
-                .ok_or_else(|| string_refused(name))?;
+            // Outputs that feed a connection are read every step anyway; the others only
+            // when a row is written (every 100th step of the ramp at 1 ms and 0.1 s).
+            let (index, coupled) = match outputs[s].position(v.ty, v.value_reference) {
+                Some(index) => (index, true),
+                None => (
+                    observed[s]
+                        .index(v.ty, v.value_reference)
+                        .ok_or_else(|| string_refused(name))?,
+                    false,
+                ),
+            };
             probes.push(Probe {
                 slave: s,
                 ty: v.ty,
                 index,
+                coupled,
             });
             columns.push(name.clone());
         }
@@ -432,6 +444,7 @@ impl<'a> Execution<'a> {
                 instance,
                 outputs: std::mem::take(&mut outputs[i]),
                 inputs: std::mem::take(&mut inputs_batches[i]),
+                observed: std::mem::take(&mut observed[i]),
                 state: None,
             });
         }
@@ -541,8 +554,21 @@ impl<'a> Execution<'a> {
     }
 
     fn record(&mut self, observer: &mut dyn Observer, t: f64) -> Result<(), RunError> {
+        for s in 0..self.slaves.len() {
+            if !self.slaves[s].observed.is_empty() {
+                self.slaves[s]
+                    .read_observed()
+                    .map_err(|e| self.fmu_error(t, s, e))?;
+            }
+        }
         for (value, p) in self.row.iter_mut().zip(&self.probes) {
-            *value = self.slaves[p.slave].outputs.get(p.ty, p.index);
+            let slave = &self.slaves[p.slave];
+            let batch = if p.coupled {
+                &slave.outputs
+            } else {
+                &slave.observed
+            };
+            *value = batch.get(p.ty, p.index);
         }
         observer
             .record(t, &self.row)

@@ -30,6 +30,21 @@ impl Batch {
         }
     }
 
+    /// Index of `vr` in the batch of type `ty`, if it is there.
+    pub fn position(&self, ty: VariableType, vr: u32) -> Option<usize> {
+        let vrs = match ty {
+            VariableType::Real => &self.real_vrs,
+            VariableType::Integer | VariableType::Enumeration => &self.integer_vrs,
+            VariableType::Boolean => &self.boolean_vrs,
+            VariableType::String => return None,
+        };
+        vrs.iter().position(|&v| v == vr)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.real_vrs.is_empty() && self.integer_vrs.is_empty() && self.boolean_vrs.is_empty()
+    }
+
     /// Reads value `i` of type `ty` as f64 (Booleans 0/1).
     pub fn get(&self, ty: VariableType, i: usize) -> f64 {
         match ty {
@@ -70,23 +85,19 @@ pub struct Slave {
     pub outputs: Batch,
     /// Written before every step: the connected inputs.
     pub inputs: Batch,
+    /// Read only when a row is recorded: observed variables that feed no connection.
+    pub observed: Batch,
     /// The saved state for rollback (adaptive algorithm).
     pub state: Option<FmuState>,
 }
 
 impl Slave {
     pub fn read_outputs(&mut self) -> Result<(), FmuError> {
-        let o = &mut self.outputs;
-        if !o.real_vrs.is_empty() {
-            self.instance.get_real(&o.real_vrs, &mut o.real)?;
-        }
-        if !o.integer_vrs.is_empty() {
-            self.instance.get_integer(&o.integer_vrs, &mut o.integer)?;
-        }
-        if !o.boolean_vrs.is_empty() {
-            self.instance.get_boolean(&o.boolean_vrs, &mut o.boolean)?;
-        }
-        Ok(())
+        read(&mut self.instance, &mut self.outputs)
+    }
+
+    pub fn read_observed(&mut self) -> Result<(), FmuError> {
+        read(&mut self.instance, &mut self.observed)
     }
 
     pub fn write_inputs(&mut self) -> Result<(), FmuError> {
@@ -129,4 +140,18 @@ impl Slave {
             None => Ok(()),
         }
     }
+}
+
+/// One get call per type present in the batch.
+fn read(instance: &mut Instance, batch: &mut Batch) -> Result<(), FmuError> {
+    if !batch.real_vrs.is_empty() {
+        instance.get_real(&batch.real_vrs, &mut batch.real)?;
+    }
+    if !batch.integer_vrs.is_empty() {
+        instance.get_integer(&batch.integer_vrs, &mut batch.integer)?;
+    }
+    if !batch.boolean_vrs.is_empty() {
+        instance.get_boolean(&batch.boolean_vrs, &mut batch.boolean)?;
+    }
+    Ok(())
 }
