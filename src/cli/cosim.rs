@@ -188,3 +188,63 @@ pub fn run(args: CosimArgs) -> super::CliResult {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Debug, Parser)]
+    struct Command {
+        #[command(flatten)]
+        args: CosimArgs,
+    }
+
+    #[test]
+    fn parses_the_documented_options() {
+        let command = Command::try_parse_from([
+            "cosim",
+            "systems/thermoregulator.ssd",
+            "--stop",
+            "800",
+            "--step",
+            "0.001",
+            "--algorithm",
+            "gauss-seidel",
+            "--vars",
+            "plant.T,regulator.u",
+            "--set",
+            "regulator.K=1.2",
+            "--set",
+            "plant.T_start=25",
+            "--output-interval",
+            "0.1",
+        ])
+        .unwrap();
+        let a = command.args;
+        assert_eq!(a.algorithm, AlgorithmArg::GaussSeidel);
+        assert_eq!(
+            (a.stop, a.step, a.output_interval),
+            (Some(800.0), Some(0.001), Some(0.1))
+        );
+        assert_eq!(a.vars, ["plant.T", "regulator.u"]);
+        let first = &a.set[0];
+        assert_eq!(
+            (
+                first.component.as_str(),
+                first.variable.as_str(),
+                first.value.as_str()
+            ),
+            ("regulator", "K", "1.2")
+        );
+        assert_eq!(a.set.len(), 2);
+    }
+
+    #[test]
+    fn refuses_a_malformed_set() {
+        let e = Command::try_parse_from(["cosim", "x.ssd", "--set", "K=1"])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("'K' is not COMPONENT.VARIABLE"), "{e}");
+    }
+}
