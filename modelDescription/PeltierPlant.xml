@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="PeltierPlant" guid="{22e01a10-ece3-1669-5efe-cce5938e031a}" description="Core mass with a Peltier module and a heat sink (Seebeck, Joule and conduction terms, current driver with a voltage limit), a drop-in replacement for ThermalPlant; integrated exactly over each step" generationTool="thermoreg fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="PeltierPlant" guid="{d84e57a0-105a-b364-fc02-7abcec25fc67}" description="Core mass with a Peltier module and a heat sink (Seebeck, Joule and conduction terms, current driver with a voltage limit), a drop-in replacement for ThermalPlant; integrated exactly over each step" generationTool="thermoreg fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="PeltierPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="degC"><BaseUnit K="1" offset="273.15"/></Unit>
@@ -51,11 +51,11 @@
     </ScalarVariable>
     <!-- index 9 -->
     <ScalarVariable name="C_core" valueReference="8" causality="parameter" variability="fixed" initial="exact" description="Heat capacity C_core of the core [J/K]">
-      <Real start="0.75"/>
+      <Real start="7.5"/>
     </ScalarVariable>
     <!-- index 10 -->
     <ScalarVariable name="alpha_amb" valueReference="9" causality="parameter" variability="fixed" initial="exact" description="Thermal conductance alpha_amb between core and ambient [W/K]">
-      <Real start="1"/>
+      <Real start="0.5"/>
     </ScalarVariable>
     <!-- index 11 -->
     <ScalarVariable name="C_hs" valueReference="10" causality="parameter" variability="fixed" initial="exact" description="Heat capacity C_hs of the heat sink [J/K]">

@@ -100,9 +100,9 @@ C_hs   dT_hs/dt = G_hs      (T_amb - T_hs) + Q_h
 <p>Same sign convention as ThermalPlant: <code>V_out &gt; 0</code> cools the core. With <code>V_out</code> and <code>T_amb</code> held over a step the balances are linear with constant coefficients;
 the FMU applies their exact solution (2x2 matrix exponential in closed form), so results do not depend on the step size beyond rounding.</p>
 <h2>Defaults</h2>
-<p>A 127-couple module (S = 0.05 V/K, R_pe = 2 Ohm, K_th = 0.5 W/K) on a 12 V / 6 A driver (R_el = 2 Ohm). The core time constant
-C_core / (alpha_amb + K_th) = 0.5 s equals the paper plant's 1/alpha. Holding T = 39.8 degC takes V_out = -3.5 V at T_amb = 20 degC and +4.8 V at 60 degC,
-inside the regulator's feedback range.</p>
+<p>A 127-couple module (S = 0.05 V/K, R_pe = 2 Ohm, K_th = 0.5 W/K) on a 12 V / 6 A driver (R_el = 2 Ohm). Holding T = 39.8 degC takes V_out = -2.4 V at T_amb = 20 degC
+and +3.0 V at 60 degC, inside the regulator's feedback range; the static gain is 7.6 K/V (the paper plant: 1 K/V). The core time constant
+C_core / (alpha_amb + K_th) = 7.5 s low-passes the spike-quantization noise of the regulator's V_out.</p>
 <p>Parameters are checked at <code>fmi2ExitInitializationMode</code>: all finite; S and K_th at least 0; the others positive; and the balances stable at the driver's current limit
 (otherwise the Seebeck term would make the model run away). A non-finite input at <code>fmi2DoStep</code> is refused with <code>fmi2Error</code> and the state is left unchanged.</p>
 "#;

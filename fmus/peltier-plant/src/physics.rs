@@ -68,20 +68,20 @@ impl Default for PeltierParams {
     /// order of a 6 A module) with a 12 V, 6 A current driver (R_el = 2 Ohm), and masses chosen
     /// so that the unchanged regulator, built for the paper's plant, regulates it:
     ///
-    /// - core time constant `C_core / (alpha_amb + K_th) = 0.5 s`, the paper plant's
-    ///   `1/alpha`, so the loop has the time scale the regulator was designed for;
-    /// - small-signal actuator gain at T_set = 39.8 degC: `S T_c / R_el = 7.8 W/V` against
-    ///   `alpha_amb + K_th = 1.5 W/K`; with the sink's feedback the static gain is
-    ///   `dT/dV_out = -5.0 K/V` (the paper plant: `gain / alpha = 1 K/V`), so the loop is
-    ///   stiffer and the regulation error smaller, while the eigenvalues of the balances
-    ///   (-2.0 and -0.51 1/s at V_out = 0) keep the core as fast as the paper's plant;
-    /// - holding T = 39.8 degC needs V_out = -3.5 V at T_amb = 20 degC and +4.8 V at
-    ///   60 degC (steady state of the balances), well inside both the driver's 12 V limit and
-    ///   the regulator's feedback range of +-10 V, so regulation does not rest on the
-    ///   feedforward path.
+    /// - static small-signal gain at T_set = 39.8 degC: `dT/dV_out = -7.6 K/V` (pumping
+    ///   `S T_c / R_el = 7.8 W/V` against `alpha_amb + K_th = 1.0 W/K`, less what returns from
+    ///   the sink; the paper plant has `gain / alpha = 1 K/V`), so the loop is stiffer;
+    /// - holding T = 39.8 degC takes V_out = -2.4 V at T_amb = 20 degC and +3.0 V at 60 degC
+    ///   (-4.5 V and +7.1 V at 0 and 80 degC), inside both the driver's 12 V limit and the
+    ///   regulator's feedback range of +-10 V, so regulation does not rest on feedforward;
+    /// - the core is slow, `C_core / (alpha_amb + K_th) = 7.5 s` (eigenvalues of the balances
+    ///   -0.13 and -0.53 1/s at V_out = 0), because near T_set the regulator's V_out carries
+    ///   spike-quantization noise of about +-0.5 V: a core as fast as the paper plant's (0.5 s)
+    ///   turned it, through the 7.6 K/V gain, into a ripple of 0.43 K (standard deviation
+    ///   about a 10 s mean, 800 s ramp at 1 ms) against 0.08 K with the defaults.
     ///
     /// The heat sink (C_hs = 20 J/K, G_hs = 10 W/K: a finned sink with a fan) has a 2 s time
-    /// constant and rises 3.5 K above ambient at the 60 degC operating point.
+    /// constant and runs 1.6 K above ambient at the 60 degC operating point.
     fn default() -> Self {
         Self {
             seebeck: 0.05,
@@ -89,8 +89,8 @@ impl Default for PeltierParams {
             k_th: 0.5,
             r_el: 2.0,
             v_max: 12.0,
-            c_core: 0.75,
-            alpha_amb: 1.0,
+            c_core: 7.5,
+            alpha_amb: 0.5,
             c_hs: 20.0,
             g_hs: 10.0,
         }
@@ -401,8 +401,8 @@ mod tests {
     #[test]
     fn constant_current_reaches_the_steady_state_of_the_energy_balances() {
         let p = PeltierParams::default();
-        for (t_amb, v_out) in [(60.0, 4.8), (20.0, -3.5), (40.0, 11.0), (0.0, -12.0)] {
-            // 200 s = 100 sink time constants: the transient is below 1e-40.
+        for (t_amb, v_out) in [(60.0, 3.0), (20.0, -2.4), (40.0, 11.0), (0.0, -12.0)] {
+            // 1000 s = 90 time constants of the slowest mode (11 s at -12 V): no transient left.
             let x = advance_exact(
                 &p,
                 PlantState {
@@ -411,7 +411,7 @@ mod tests {
                 },
                 t_amb,
                 v_out,
-                200.0,
+                1000.0,
             );
             let i = p.current(v_out);
             let q_c = cold_side_heat(&p, i, x.t, x.t_hs);
@@ -436,13 +436,18 @@ mod tests {
 
     #[test]
     fn default_operating_points_hold_t_set_as_documented() {
-        // PeltierParams::default's claim: T = 39.8 degC at T_amb = 20 (V_out = -3.5 V) and
-        // T_amb = 60 (V_out = +4.8 V), to the 2 significant digits quoted (0.1 degC).
+        // PeltierParams::default's claims, to the digits quoted there.
         let p = PeltierParams::default();
-        assert!(close(equilibrium(&p, 20.0, -3.484).t, 39.8, 0.02));
-        assert!(close(equilibrium(&p, 60.0, 4.846).t, 39.8, 0.02));
-        let sink = equilibrium(&p, 60.0, 4.846).t_hs;
-        assert!(close(sink - 60.0, 3.5, 0.1), "sink rise {}", sink - 60.0);
+        assert!(close(equilibrium(&p, 20.0, -2.386).t, 39.8, 0.01));
+        assert!(close(equilibrium(&p, 60.0, 2.966).t, 39.8, 0.01));
+        assert!(close(equilibrium(&p, 0.0, -4.48).t, 39.8, 0.01));
+        assert!(close(equilibrium(&p, 80.0, 7.08).t, 39.8, 0.01));
+        let sink = equilibrium(&p, 60.0, 2.966).t_hs;
+        assert!(close(sink - 60.0, 1.6, 0.05), "sink rise {}", sink - 60.0);
+        // dT/dV_out by a central difference of the steady state (linear in V_out near 0 up
+        // to the I^2 Joule term, whose contribution cancels in the central difference).
+        let gain = (equilibrium(&p, 39.8, 1e-3).t - equilibrium(&p, 39.8, -1e-3).t) / 2e-3;
+        assert!(close(gain, -7.6, 0.05), "gain {gain}");
     }
 
     #[test]
@@ -454,7 +459,7 @@ mod tests {
         };
         for (t_amb, v_out, h) in [(60.0, 7.0, 3.0), (20.0, -9.0, 1.5), (35.0, 0.5, 0.2)] {
             let exact = advance_exact(&p, x0, t_amb, v_out, h);
-            // RK4 with dt = h/20000 <= 1.5e-4 s against the fastest mode (about 2.5 1/s):
+            // RK4 with dt = h/20000 <= 1.5e-4 s against the fastest mode (about 0.55 1/s):
             // global error of order (dt * 2.5)^4 * 40 K < 1e-12, plus rounding of 2e4 steps.
             let reference = rk4(&p, x0, t_amb, v_out, h, 20_000);
             assert!(

@@ -89,8 +89,8 @@ fn current_output_follows_v_out_through_the_voltage_limit() {
 #[test]
 fn cooling_holds_the_core_below_a_hot_ambient() {
     // Sign convention shared with ThermalPlant: V_out > 0 cools. At T_amb = 60 degC the
-    // default plant settles at 39.8 degC with V_out = 4.846 V (PeltierParams::default), and
-    // far above it with V_out = 0.
+    // default plant settles at 39.8 degC with V_out = 2.966 V (PeltierParams::default), and
+    // at the ambient with V_out = 0. 300 s are 39 time constants of the slowest mode.
     let api = fmu_api!(peltier_plant);
     let rec = Recorder::new();
     let settle = |v: f64| {
@@ -98,10 +98,10 @@ fn cooling_holds_the_core_below_a_hot_ambient() {
         assert_eq!(s.init(0.0), fmi2OK);
         assert_eq!(s.set_real(vr::T_AMB, 60.0), fmi2OK);
         assert_eq!(s.set_real(vr::V_OUT, v), fmi2OK);
-        assert_eq!(s.do_step(0.0, 100.0), fmi2OK);
+        assert_eq!(s.do_step(0.0, 300.0), fmi2OK);
         s.get_real(vr::T).expect("T")
     };
-    assert!((settle(4.846) - 39.8).abs() < 0.02);
+    assert!((settle(2.966) - 39.8).abs() < 0.02);
     assert!((settle(0.0) - 60.0).abs() < 1e-9);
 }
 
