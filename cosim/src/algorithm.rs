@@ -260,6 +260,23 @@ impl<'a> Execution<'a> {
                     stuck.join(", ")
                 )));
             }
+            let fixed: Vec<String> = system
+                .components
+                .iter()
+                .filter(|c| {
+                    !c.fmu
+                        .model_description()
+                        .co_simulation
+                        .can_handle_variable_communication_step_size
+                })
+                .map(|c| format!("{} ({})", c.name, c.fmu.label()))
+                .collect();
+            if !fixed.is_empty() {
+                return Err(RunError::Setup(format!(
+                    "the adaptive algorithm changes the step size, but {} cannot (canHandleVariableCommunicationStepSize is not declared); use --algorithm jacobi or gauss-seidel",
+                    fixed.join(", ")
+                )));
+            }
         }
 
         // Lay out buffers and routes.

@@ -222,6 +222,27 @@ fn adaptive_needs_every_fmu_to_roll_back() {
 }
 
 #[test]
+fn adaptive_needs_every_fmu_to_accept_variable_steps() {
+    let f = fixture(&feedback_loop(""));
+    let description = support::tiny_model_description("Tiny", true)
+        .replace(" canHandleVariableCommunicationStepSize=\"true\"", "");
+    support::tiny_fmu_with_description(f.dir.path(), "Tiny", "Tiny", &[], &description);
+    let system = load(&f).unwrap();
+    let mut memory = MemoryObserver::default();
+    let e = simulate(
+        &system,
+        None,
+        options(1.0, 0.1, Algorithm::Adaptive { tolerance: 1e-3 }),
+        &mut memory,
+    )
+    .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "the adaptive algorithm changes the step size, but integrator (Tiny.fmu), gain (Tiny.fmu) cannot (canHandleVariableCommunicationStepSize is not declared); use --algorithm jacobi or gauss-seidel"
+    );
+}
+
+#[test]
 fn an_fmu_error_mid_run_keeps_the_rows_so_far_on_disk() {
     let f = fixture(&feedback_loop(&real("fail_at", 0.5)));
     let system = load(&f).unwrap();

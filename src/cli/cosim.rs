@@ -111,6 +111,7 @@ pub fn run(args: CosimArgs) -> super::CliResult {
         cosim::preload_global(library)?;
     }
     let step = args.step.ok_or("--step is needed to run a system")?;
+    let loading = std::time::Instant::now();
     let description = SystemDescription::open(&args.system)?;
     let system = SystemStructure::load(&description, fmu_dir, &args.set)?;
     let start = args.start.or(system.start_time).unwrap_or(0.0);
@@ -136,6 +137,7 @@ pub fn run(args: CosimArgs) -> super::CliResult {
         fmu_logging: args.fmu_logging,
     };
     let mut execution = cosim::Execution::new(&system, inputs.as_ref(), options)?;
+    let setup = loading.elapsed();
 
     let sink: Box<dyn std::io::Write> = match &args.output {
         Some(path) => Box::new(
@@ -180,10 +182,11 @@ pub fn run(args: CosimArgs) -> super::CliResult {
             summary.rows,
         );
         eprintln!(
-            "simulated {} s in {:.3} s wall time: {:.0} times faster than real time",
+            "simulated {} s in {:.3} s wall time: {:.0} times faster than real time (stepping loop; loading and initializing the FMUs took {:.3} s)",
             summary.simulated_time,
             summary.wall_time.as_secs_f64(),
-            summary.real_time_factor()
+            summary.real_time_factor(),
+            setup.as_secs_f64()
         );
     }
     Ok(())
