@@ -22,6 +22,21 @@
 //!   canGetAndSetFMUstate and export the state functions.
 //!
 //! Communication points are always t0 + n*h from an integer counter, never a running sum.
+//!
+//! The FMI call sequence, so that another master (e.g. a Python loop over fmpy) can
+//! reproduce a run exactly:
+//! 1. every FMU: `fmi2Instantiate`, `fmi2SetupExperiment(no tolerance, start, stop)`;
+//! 2. the settings (system file, `.ssv`, command line, in that order) with `fmi2Set*`;
+//! 3. every FMU: `fmi2EnterInitializationMode`; then N sweeps (N = number of FMUs) in the
+//!    Gauss–Seidel order, each FMU: set its connected inputs from the current outputs, get
+//!    its outputs;
+//! 4. every FMU: `fmi2ExitInitializationMode`; the same N sweeps again (an FMU may compute
+//!    its outputs only on leaving initialization); the row at t0 is written;
+//! 5. Jacobi, per step: set every FMU's inputs from the outputs at t_n, `fmi2DoStep(t_n, h)`
+//!    for every FMU in declaration order, get every FMU's coupled outputs;
+//! 6. at the end: `fmi2Terminate`, `fmi2FreeInstance`.
+//!
+//! Inputs from an input file are sampled at the start of each step (t_n) and held.
 
 use std::time::{Duration, Instant};
 
