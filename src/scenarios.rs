@@ -218,9 +218,9 @@ pub fn ramp_run(
     Ok((run, k, ff))
 }
 
-/// Ripple of a signal over a time window: the peak-to-peak of its deviation from a centred
-/// moving mean of width `smooth` seconds, and its dominant period from the mean interval
-/// between upward crossings of that mean.
+/// Ripple of a signal over a time window: the peak-to-peak and rms of its deviation from a
+/// centred moving mean of width `smooth` seconds, and the period of the deviation's strongest
+/// spectral line (between one cycle per window and 5 Hz, [`dominant_period`]).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Ripple {
     pub peak_to_peak: f64,
@@ -230,33 +230,22 @@ pub struct Ripple {
 
 pub fn ripple(t: &[f64], y: &[f64], from: f64, to: f64, smooth: f64) -> Ripple {
     let dt = if t.len() > 1 { t[1] - t[0] } else { 1.0 };
-    let half = ((smooth / dt / 2.0).round() as usize).max(1);
-    let idx: Vec<usize> = (0..t.len())
+    let m = moving_mean(y, ((smooth / dt).round() as usize).max(1));
+    let dev: Vec<(f64, f64)> = (0..t.len())
         .filter(|&i| t[i] >= from && t[i] <= to)
+        .map(|i| (t[i], y[i] - m[i]))
         .collect();
-    let mut dev = Vec::with_capacity(idx.len());
-    for &i in &idx {
-        let lo = i.saturating_sub(half);
-        let hi = (i + half).min(y.len() - 1);
-        let m = y[lo..=hi].iter().sum::<f64>() / (hi - lo + 1) as f64;
-        dev.push((t[i], y[i] - m));
-    }
     let (mn, mx) = dev
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &(_, d)| {
             (a.min(d), b.max(d))
         });
     let rms = (dev.iter().map(|(_, d)| d * d).sum::<f64>() / dev.len().max(1) as f64).sqrt();
-    let ups: Vec<f64> = dev
-        .windows(2)
-        .filter(|w| w[0].1 < 0.0 && w[1].1 >= 0.0)
-        .map(|w| w[1].0)
-        .collect();
-    let period = if ups.len() > 1 {
-        (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64
-    } else {
-        f64::NAN
-    };
+    // Lines up to 5 Hz are searched: sample the deviation every 50 ms (or as given, if coarser).
+    let stride = ((0.05 / dt).floor() as usize).max(1);
+    let (td, yd): (Vec<f64>, Vec<f64>) = dev.iter().copied().step_by(stride).unzip();
+    let f_max = (0.25 / (dt * stride as f64)).min(5.0);
+    let period = dominant_period(&td, &yd, 1.0 / (to - from).max(dt), f_max);
     Ripple {
         peak_to_peak: mx - mn,
         period_s: period,
@@ -279,4 +268,103 @@ pub fn moving_mean(y: &[f64], width: usize) -> Vec<f64> {
             (prefix[hi] - prefix[lo]) / (hi - lo) as f64
         })
         .collect()
+}
+
+/// The slow wander of the buffer's mean when a warm and a cold neuron fire at nearly equal
+/// rates (near T_set). Each spike scales the buffer's distance to its target by the jump
+/// ratio a, so the buffer responds to the *timing* of the two spike trains, not only to their
+/// rates: its mean over a few spike periods depends on the relative phase of the trains, and
+/// that phase turns once per beat period `1 / |f1 - f2|`. This runs the exact engine with the
+/// core temperature held at `t_core` for `duration` seconds and returns the peak-to-peak and
+/// the period of the moving mean of u_fb over `smooth` seconds, beside the beat period that
+/// the closed-form rates predict.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Beat {
+    pub t_core: f64,
+    pub predicted_beat_period_s: f64,
+    pub measured_period_s: f64,
+    pub u_fb_mean_peak_to_peak: f64,
+}
+
+pub fn phase_beat(
+    regulator: &RegulatorParams,
+    model: SpikeModel,
+    t_core: f64,
+    duration: f64,
+    smooth: f64,
+) -> Result<Beat, crate::exact::EngineError> {
+    let mut p = *regulator;
+    p.feedforward = false;
+    let dt = 1e-3;
+    let mut engine = crate::exact::ExactEngine::new(p, model).map_err(|e| {
+        crate::exact::EngineError::NonFiniteInput {
+            name: e.name,
+            value: e.value,
+        }
+    })?;
+    let n = (duration / dt).round() as usize;
+    let mut t = Vec::with_capacity(n);
+    let mut u = Vec::with_capacity(n);
+    for k in 1..=n {
+        engine.advance_to(t_core, t_core, k as f64 * dt)?;
+        t.push(k as f64 * dt);
+        u.push(engine.outputs().u_fb);
+    }
+    let m = moving_mean(&u, (smooth / dt).round() as usize);
+    // Skip the first second (start-up from V_fb = V_A/2) and the smoothing edges.
+    let r = ripple(
+        &t,
+        &m,
+        1.0 + smooth,
+        duration - smooth,
+        4.0 * smooth.max(1.0),
+    );
+    let skip = ((1.0 + smooth) / dt) as usize;
+    // Every 10th sample (10 ms) resolves the <= 2 Hz lines searched for and keeps the Fourier
+    // sum cheap.
+    let (td, md): (Vec<f64>, Vec<f64>) = t[skip..n - skip]
+        .iter()
+        .zip(&m[skip..n - skip])
+        .step_by(10)
+        .map(|(a, b)| (*a, *b))
+        .unzip();
+    let measured = dominant_period(&td, &md, 0.5 / duration.max(1.0), 0.5 / smooth);
+    let i = crate::circuit::charge_currents(&p, t_core, t_core);
+    let period = |k: usize| match model {
+        SpikeModel::A => crate::circuit::neuron::period_a(&p, k, i[k]),
+        SpikeModel::B => crate::circuit::neuron::period_b(&p, k, i[k]),
+    };
+    let beat = 1.0 / (1.0 / period(0) - 1.0 / period(1)).abs();
+    Ok(Beat {
+        t_core,
+        predicted_beat_period_s: beat,
+        measured_period_s: measured,
+        u_fb_mean_peak_to_peak: r.peak_to_peak,
+    })
+}
+
+/// Period (s) of the strongest spectral line of `y` between `f_min` and `f_max` (Hz): a direct
+/// discrete Fourier sum over a 1e-3-relative frequency grid of the mean-removed signal. Plain
+/// and O(n * grid), which is ample for the few seconds of signal it is used on.
+pub fn dominant_period(t: &[f64], y: &[f64], f_min: f64, f_max: f64) -> f64 {
+    let n = y.len().max(1) as f64;
+    let mean = y.iter().sum::<f64>() / n;
+    let (mut best_f, mut best_p) = (f64::NAN, -1.0);
+    let mut f = f_min;
+    while f <= f_max {
+        let w = std::f64::consts::TAU * f;
+        let (mut re, mut im) = (0.0, 0.0);
+        for (ti, yi) in t.iter().zip(y) {
+            let (s, c) = (w * ti).sin_cos();
+            re += (yi - mean) * c;
+            im += (yi - mean) * s;
+        }
+        let power = re * re + im * im;
+        if power > best_p {
+            best_p = power;
+            best_f = f;
+        }
+        f *= 1.001;
+    }
+    1.0 / best_f
 }

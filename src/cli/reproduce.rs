@@ -255,6 +255,11 @@ pub fn run_study(args: &ReproduceArgs) -> Result<Study, Box<dyn std::error::Erro
         &header,
         &cols.iter().map(|c| c.as_slice()).collect::<Vec<_>>(),
     )?;
+    // Steady-state ripple of T in scenario `models` (after the start-up, 5..20 s).
+    let models_ripple = [
+        scenarios::ripple(&t, &cols[1], 5.0, 20.0, 1.0),
+        scenarios::ripple(&t, &cols[2], 5.0, 20.0, 1.0),
+    ];
     let max_pointwise = cols[1]
         .iter()
         .zip(&cols[2])
@@ -362,6 +367,20 @@ pub fn run_study(args: &ReproduceArgs) -> Result<Study, Box<dyn std::error::Erro
     let to = 50.0 / 80.0 * scenarios::RAMP_STOP;
     let ripple = scenarios::ripple(&t_r, &column(tuned, |s| s.t_core), from, to, 5.0);
 
+    // The beat of the feedback pair near T_set (the cause of the ripple; README).
+    let beats: Vec<scenarios::Beat> = [-0.8, -0.5, -0.2, 0.2, 0.5, 0.8]
+        .iter()
+        .map(|de| {
+            scenarios::phase_beat(
+                &regulator,
+                thermoreg::SpikeModel::B,
+                tuning.t_set_c + de,
+                30.0,
+                0.25,
+            )
+        })
+        .collect::<Result<_, _>>()?;
+
     // --- summary -------------------------------------------------------------------------
     let d_points: Vec<serde_json::Value> = [0.0, 20.0, 30.0, 50.0, 80.0]
         .iter()
@@ -408,6 +427,12 @@ pub fn run_study(args: &ReproduceArgs) -> Result<Study, Box<dyn std::error::Erro
         },
         "ramp": runs.iter().map(|(w, _, m)| (w.key().to_string(), serde_json::to_value(m).unwrap_or_default())).collect::<serde_json::Map<_, _>>(),
         "ramp_ripple_k_tuned_30_50": ripple,
+        "ramp_ripple_k_tuned_30_37": scenarios::ripple(&t_r, &column(tuned, |s| s.t_core), 300.0, 370.0, 5.0),
+        "ramp_ripple_k_tuned_43_50": scenarios::ripple(&t_r, &column(tuned, |s| s.t_core), 430.0, 500.0, 5.0),
+        "ramp_ripple_k_tuned_38_42": scenarios::ripple(&t_r, &column(tuned, |s| s.t_core), 380.0, 420.0, 5.0),
+        "models_ripple_A_5_20": models_ripple[0],
+        "models_ripple_B_5_20": models_ripple[1],
+        "beat_u_fb_held_t": beats,
         "predicted_equilibrium_errors": d_points,
     });
     eprintln!(
