@@ -494,3 +494,48 @@ fn fmu_dir_is_searched_first() {
     assert!(SystemStructure::load(&d, Some(f.dir.path()), &[]).is_ok());
     let _: &Path = f.dir.path();
 }
+
+#[test]
+fn malformed_system_files_are_reported_with_their_line() {
+    let f = fixture(&feedback_loop("").replace("</ssd:Connections>", "</ssd:Connection>"));
+    let message = load(&f).unwrap_err();
+    assert!(
+        message.starts_with(&format!("{}:21: malformed XML: ", label(&f))),
+        "{message}"
+    );
+
+    let f = fixture(&feedback_loop("").replacen(" startConnector=\"x\"", "", 1));
+    assert_eq!(
+        load(&f).unwrap_err(),
+        format!(
+            "{}:19: <ssd:Connection> lacks the required attribute startConnector",
+            label(&f)
+        )
+    );
+}
+
+#[test]
+fn a_system_input_without_a_column_keeps_the_start_value_or_is_refused() {
+    let body = format!(
+        "    <ssd:Connectors><ssd:Connector name=\"drive\" kind=\"input\"><ssc:Real/></ssd:Connector></ssd:Connectors>\n    <ssd:Elements>\n{}    </ssd:Elements>\n    <ssd:Connections>\n      <ssd:Connection startConnector=\"drive\" endElement=\"integrator\" endConnector=\"u\"/>\n    </ssd:Connections>\n",
+        component("integrator", "")
+    );
+    let f = fixture(&body);
+    let system = load(&f).unwrap();
+    // No input file: u keeps its start value 0, so x stays at x0 = 0.
+    let mut memory = MemoryObserver::default();
+    let mut o = options(1.0, 0.5, Algorithm::Jacobi);
+    o.variables = vec!["integrator.x".into()];
+    simulate(&system, None, o.clone(), &mut memory).unwrap();
+    assert_eq!(memory.column("integrator.x").unwrap(), [0.0, 0.0, 0.0]);
+
+    let description = support::tiny_model_description("Tiny", true)
+        .replace("<Real start=\"0\" unit=\"V\"/>", "<Real unit=\"V\"/>");
+    support::tiny_fmu_with_description(f.dir.path(), "Tiny", "Tiny", &[], &description);
+    let system = load(&f).unwrap();
+    let e = simulate(&system, None, o, &mut memory).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "system input 'drive' feeds integrator.u, which has no start value, but no input file column is named 'drive'"
+    );
+}
