@@ -1,6 +1,7 @@
 //! Command line of `thermoreg`. Each subcommand lives in its own module.
 
 pub mod cosim;
+pub mod coupling;
 pub mod paper;
 pub mod plot;
 pub mod reproduce;
@@ -27,6 +28,9 @@ pub enum Command {
     Reproduce(reproduce::ReproduceArgs),
     /// Measure u~(T) and derive T_set, the slope c and the tuned feedforward gain K = alpha/c.
     Tune(reproduce::TuneArgs),
+    /// Measure the coupling error of the master: the ramp experiment through the FMUs for
+    /// several communication steps against the monolithic models (README, "Coupling error").
+    Coupling(coupling::CouplingArgs),
     /// Co-simulate an SSP system (SystemStructure.ssd or .ssp) of FMI 2.0 Co-Simulation FMUs.
     Cosim(cosim::CosimArgs),
 }
@@ -38,6 +42,7 @@ pub fn run(cli: Cli) -> CliResult {
         Command::Paper(args) => paper::paper(args),
         Command::Reproduce(args) => reproduce::reproduce(args),
         Command::Tune(args) => reproduce::tune(args),
+        Command::Coupling(args) => coupling::run(args),
         Command::Cosim(args) => cosim::run(args),
     }
 }
