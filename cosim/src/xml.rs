@@ -75,6 +75,8 @@ fn element(start: &BytesStart, line: usize) -> Result<Element, (usize, String)> 
 
 /// Parses a document into its root element; errors carry the line.
 pub fn parse(text: &str) -> Result<Element, (usize, String)> {
+    // A UTF-8 byte order mark is allowed before the XML declaration.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut reader = quick_xml::Reader::from_str(text);
     reader.config_mut().check_end_names = true;
     let mut stack: Vec<Element> = Vec::new();

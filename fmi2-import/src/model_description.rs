@@ -162,6 +162,8 @@ impl ModelDescription {
             line,
             problem,
         };
+        // A UTF-8 byte order mark is allowed before the XML declaration.
+        let xml = xml.strip_prefix('\u{feff}').unwrap_or(xml);
         let index = scan(xml).map_err(|(line, problem)| err(Some(line), problem))?;
         let raw: RawModelDescription = quick_xml::de::from_str(xml).map_err(|e| {
             err(

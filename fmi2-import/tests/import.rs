@@ -371,6 +371,13 @@ fn malformed_xml_is_reported_with_its_line() {
 }
 
 #[test]
+fn a_byte_order_mark_is_accepted() {
+    let xml = format!("\u{feff}{}", tiny_model_description("Tiny", true));
+    let md = fmi2_import::ModelDescription::parse(&xml, "Bom.fmu: modelDescription.xml").unwrap();
+    assert_eq!(md.variable("u").unwrap().line, 18);
+}
+
+#[test]
 fn fmi_requirements_are_checked_with_lines() {
     let good = tiny_model_description("Tiny", true);
     assert_eq!(
