@@ -53,7 +53,8 @@ pub struct CosimArgs {
     /// Set a parameter or input before initialization (repeatable; wins over the system file).
     #[arg(long = "set", value_name = "COMPONENT.VARIABLE=VALUE")]
     pub set: Vec<Override>,
-    /// Look for each FMU here first, by its file name, before the path in the system file.
+    /// Look for each FMU here first, by its file name, before the path in the system file
+    /// [default: $THERMOREG_FMU_DIR if set].
     #[arg(long)]
     pub fmu_dir: Option<PathBuf>,
     /// Load this shared library globally before the FMUs (repeatable), for FMUs that expect
@@ -99,7 +100,11 @@ impl Observer for Progress {
 
 pub fn run(args: CosimArgs) -> super::CliResult {
     cosim::log_to_stderr(args.verbose);
-    let fmu_dir = args.fmu_dir.as_deref();
+    let fmu_dir = args
+        .fmu_dir
+        .clone()
+        .or_else(|| std::env::var_os("THERMOREG_FMU_DIR").map(PathBuf::from));
+    let fmu_dir = fmu_dir.as_deref();
     if let Some(out) = &args.pack {
         cosim::pack_ssp(&args.system, fmu_dir, out)?;
         if !args.quiet {
@@ -113,7 +118,20 @@ pub fn run(args: CosimArgs) -> super::CliResult {
     let step = args.step.ok_or("--step is needed to run a system")?;
     let loading = std::time::Instant::now();
     let description = SystemDescription::open(&args.system)?;
-    let system = SystemStructure::load(&description, fmu_dir, &args.set)?;
+    let system = SystemStructure::load(&description, fmu_dir, &args.set).map_err(|e| {
+        let missing = description
+            .components
+            .iter()
+            .any(|c| !description.fmu_path(c, fmu_dir).exists());
+        if missing {
+            format!(
+                "{e}\n(hint: `cargo run --release -p fmu-build` builds this project's FMUs into \
+                 <target dir>/fmu; point --fmu-dir or THERMOREG_FMU_DIR there if it is not ./target)"
+            )
+        } else {
+            e.to_string()
+        }
+    })?;
     let start = args.start.or(system.start_time).unwrap_or(0.0);
     let stop = args
         .stop
