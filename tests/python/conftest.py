@@ -138,10 +138,10 @@ class Slave:
         def log(env, inst, status, category, message):
             self.messages.append(
                 (
-                    (inst or b"").decode(),
+                    (inst or b"").decode(errors="replace"),
                     status,
-                    (category or b"").decode(),
-                    (message or b"").decode(),
+                    (category or b"").decode(errors="replace"),
+                    (message or b"").decode(errors="replace"),
                 )
             )
 
