@@ -15,11 +15,14 @@ cargo fmt --all -- --check
 echo "== cargo clippy"
 cargo clippy --workspace --all-targets --release -q -- -D warnings
 
+echo "== fmu-build (the FMUs are needed by the master's tests and the Python suite)"
+cargo run --release -q -p fmu-build
+target_dir=$(cargo metadata --format-version 1 --no-deps | python3 -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')
+export THERMOREG_FMU_DIR="${THERMOREG_FMU_DIR:-$target_dir/fmu}"
+export THERMOREG_BIN="${THERMOREG_BIN:-$target_dir/release/thermoreg}"
+
 echo "== cargo test (release: the numerical tests simulate hundreds of seconds)"
 cargo test --workspace --release
-
-echo "== fmu-build"
-cargo run --release -q -p fmu-build
 
 echo "== python test environment (.venv)"
 python="${PYTHON:-python3}"
@@ -29,7 +32,4 @@ fi
 .venv/bin/python -m pip install -q --disable-pip-version-check -r tests/python/requirements.txt
 
 echo "== pytest"
-target_dir=$(cargo metadata --format-version 1 --no-deps | .venv/bin/python -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')
-export THERMOREG_FMU_DIR="${THERMOREG_FMU_DIR:-$target_dir/fmu}"
-export THERMOREG_BIN="${THERMOREG_BIN:-$target_dir/release/thermoreg}"
 .venv/bin/python -m pytest tests/python -q -p no:cacheprovider
