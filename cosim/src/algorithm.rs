@@ -23,6 +23,12 @@
 //!
 //! Communication points are always t0 + n*h from an integer counter, never a running sum.
 //!
+//! fmi2Discard: after a discarded step FMI 2.0 allows no further fmi2DoStep until a saved
+//! state is restored (the "stepFailed" state), so a step can be shortened only by an
+//! algorithm that saved the states before it: the adaptive one treats the discard as a
+//! rejection and retries with half the step. The fixed-step algorithms, which save no state
+//! (that would cost every step), stop with a message naming the FMU and its last log line.
+//!
 //! The FMI call sequence, so that another master (e.g. a Python loop over fmpy) can
 //! reproduce a run exactly:
 //! 1. every FMU: `fmi2Instantiate`, `fmi2SetupExperiment(no tolerance, start, stop)`;
