@@ -156,6 +156,7 @@ impl std::error::Error for RunError {}
 #[derive(Debug, Clone, Copy)]
 struct Route {
     ty: VariableType,
+    transformation: Option<crate::ssd::LinearTransformation>,
     from_slave: usize,
     from_index: usize,
     to_index: usize,
@@ -165,6 +166,7 @@ struct Route {
 #[derive(Debug, Clone, Copy)]
 struct ExternalRoute {
     ty: VariableType,
+    transformation: Option<crate::ssd::LinearTransformation>,
     column: usize,
     to_index: usize,
 }
@@ -324,6 +326,7 @@ impl<'a> Execution<'a> {
                         .ok_or_else(|| string_refused(variable))?;
                     routes[c.component].push(Route {
                         ty: c.ty,
+                        transformation: c.transformation,
                         from_slave: *component,
                         from_index,
                         to_index,
@@ -335,6 +338,7 @@ impl<'a> Execution<'a> {
                     match column {
                         Some(column) => external[c.component].push(ExternalRoute {
                             ty: c.ty,
+                            transformation: c.transformation,
                             column,
                             to_index,
                         }),
@@ -397,6 +401,7 @@ impl<'a> Execution<'a> {
                     .ok_or_else(|| string_refused(name))?;
                 external[s].push(ExternalRoute {
                     ty: v.ty,
+                    transformation: None,
                     column,
                     to_index,
                 });
@@ -576,7 +581,10 @@ impl<'a> Execution<'a> {
         for r in &self.routes[s] {
             if r.ty == VariableType::Real {
                 // The common case, without the conversions through f64 of `Batch::get/set`.
-                let value = slaves[r.from_slave].outputs.real[r.from_index];
+                let mut value = slaves[r.from_slave].outputs.real[r.from_index];
+                if let Some(t) = r.transformation {
+                    value = t.factor * value + t.offset;
+                }
                 slaves[s].inputs.real[r.to_index] = value;
             } else {
                 let value = slaves[r.from_slave].outputs.get(r.ty, r.from_index);
@@ -585,7 +593,10 @@ impl<'a> Execution<'a> {
         }
         if let Some(table) = self.inputs {
             for r in &self.external[s] {
-                let value = table.value(r.column, t, r.ty == VariableType::Real);
+                let mut value = table.value(r.column, t, r.ty == VariableType::Real);
+                if let Some(tr) = r.transformation {
+                    value = tr.factor * value + tr.offset;
+                }
                 slaves[s].inputs.set(r.ty, r.to_index, value);
             }
         }

@@ -4,6 +4,9 @@
 //! files (`ssd:ParameterBinding source="..."`). Only the structure is read here; checking it
 //! against the FMUs is `system_structure`'s job.
 //!
+//! Connections may carry an `ssc:LinearTransformation` (factor, offset), applied to the Real
+//! value on the way; other transformations are refused.
+//!
 //! Conventions of this master, beyond SSP 1.0's letter:
 //! - a parameter binding on a component names that component's FMU variables (after
 //!   removing the binding's `prefix`); a binding on the system names `component.variable`;
@@ -55,7 +58,16 @@ pub struct ConnectionDescription {
     pub start_connector: String,
     pub end_element: Option<String>,
     pub end_connector: String,
+    /// `ssc:LinearTransformation`: the value arrives as `factor * value + offset`.
+    pub transformation: Option<LinearTransformation>,
     pub line: usize,
+}
+
+/// SSP's `ssc:LinearTransformation` of a connection (e.g. a unit conversion).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearTransformation {
+    pub factor: f64,
+    pub offset: f64,
 }
 
 impl ConnectionDescription {
@@ -212,11 +224,33 @@ impl SystemDescription {
                         )
                     })
                 };
+                let mut transformation = None;
+                if let Some(t) = c.child("LinearTransformation") {
+                    let number = |attribute: &str, default: f64| -> Result<f64, SystemError> {
+                        match t.attribute(attribute) {
+                            None => Ok(default),
+                            Some(v) => v.trim().parse().map_err(|_| {
+                                fail(t.line, format!("<ssc:LinearTransformation> {attribute}=\"{v}\" is not a number"))
+                            }),
+                        }
+                    };
+                    transformation = Some(LinearTransformation {
+                        factor: number("factor", 1.0)?,
+                        offset: number("offset", 0.0)?,
+                    });
+                } else if let Some(other) = c
+                    .children
+                    .iter()
+                    .find(|t| t.name.ends_with("Transformation"))
+                {
+                    return Err(fail(other.line, format!("<ssc:{}> is not supported by this master (only ssc:LinearTransformation)", other.name)));
+                }
                 connections.push(ConnectionDescription {
                     start_element: c.attribute("startElement").map(str::to_string),
                     start_connector: required("startConnector")?,
                     end_element: c.attribute("endElement").map(str::to_string),
                     end_connector: required("endConnector")?,
+                    transformation,
                     line: c.line,
                 });
             }

@@ -34,6 +34,8 @@ pub enum Source {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Connection {
     pub from: Source,
+    /// Applied to Real values on the way (`ssc:LinearTransformation`).
+    pub transformation: Option<crate::ssd::LinearTransformation>,
     /// Receiving component and input.
     pub component: usize,
     pub variable: String,
@@ -216,7 +218,19 @@ impl SystemStructure {
                     continue;
                 }
             }
-            if let (Some(a), Some(b)) = (&from_unit, &input.unit) {
+            if c.transformation.is_some() && input.ty != VariableType::Real {
+                checker.error(
+                    c.line,
+                    format!(
+                        "{what}: a linear transformation needs Real values, not {}",
+                        input.ty.name()
+                    ),
+                );
+                continue;
+            }
+            // A linear transformation is how SSP converts units: with one, differing units are
+            // intended.
+            if let (Some(a), Some(b), None) = (&from_unit, &input.unit, &c.transformation) {
                 if a != b {
                     checker.warning(c.line, format!(
                         "{what}: unit mismatch: {} is in {a} but {} is in {b} (no conversion is applied)",
@@ -234,6 +248,7 @@ impl SystemStructure {
             fed.insert((component, input.value_reference), (c.start_name(), c.line));
             connections.push(Connection {
                 from,
+                transformation: c.transformation,
                 component,
                 variable: input.name.clone(),
                 vr: input.value_reference,

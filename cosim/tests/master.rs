@@ -539,3 +539,19 @@ fn a_system_input_without_a_column_keeps_the_start_value_or_is_refused() {
         "system input 'drive' feeds integrator.u, which has no start value, but no input file column is named 'drive'"
     );
 }
+
+#[test]
+fn a_linear_transformation_converts_on_the_way_and_silences_the_unit_warning() {
+    // integrator.x [degC] -> gain.u [V] through factor 2, offset 1: gain.y = k * (2x + 1).
+    let body = feedback_loop("").replace(
+        "<ssd:Connection startElement=\"integrator\" startConnector=\"x\" endElement=\"gain\" endConnector=\"u\"/>",
+        "<ssd:Connection startElement=\"integrator\" startConnector=\"x\" endElement=\"gain\" endConnector=\"u\"><ssc:LinearTransformation factor=\"2\" offset=\"1\"/></ssd:Connection>",
+    );
+    assert!(body.contains("LinearTransformation"));
+    let f = fixture(&body);
+    let system = load(&f).unwrap();
+    assert!(system.warnings.is_empty(), "{:?}", system.warnings);
+    let (memory, _) = run(&system, options(0.1, 0.1, Algorithm::Jacobi));
+    // At t0: x = 1, so gain.u = 3 and gain.y = -3.
+    assert_eq!(memory.column("gain.y").unwrap()[0], -3.0);
+}
