@@ -275,6 +275,8 @@ def test_fmu_state_restore_and_serialize_continue_bit_for_bit(make_slave, name, 
     # Into a FRESH instance (only instantiated): deserialize, set, continue.
     fresh = make_slave(name, instance_name="fresh")
     st = fresh.fmu.deSerializeFMUstate(blob)
+    # Serializing the deserialized state gives the same bytes (nothing lost on the way).
+    assert fresh.fmu.serializeFMUstate(st) == blob
     fresh.fmu.setFMUstate(st)
     fresh.fmu.freeFMUstate(st)
     _, other = run_steps(fresh, t1, steps2, inputs)
