@@ -219,98 +219,156 @@ pub struct Execution<'a> {
     columns: Vec<String>,
     row: Vec<f64>,
     order: Vec<usize>,
+    /// The Gauss–Seidel order, used for the exchange of initial values.
+    sweep_order: Vec<usize>,
     /// (slave, index) of the Real outputs that feed connections: the adaptive error norm.
     coupled: Vec<(usize, usize)>,
     rows: u64,
 }
 
-impl<'a> Execution<'a> {
-    /// Instantiates every component, applies the settings, runs the initialization mode
-    /// with an exchange of the initial values in Gauss–Seidel order, and records t0.
-    pub fn new(
-        system: &'a SystemStructure,
-        inputs: Option<&'a InputTable>,
-        options: Options,
-    ) -> Result<Self, RunError> {
-        let n = system.components.len();
-        if !(options.step > 0.0 && options.step.is_finite()) {
+/// Checks the options against each other and the system, before anything is instantiated.
+fn check_options(system: &SystemStructure, options: &Options) -> Result<(), RunError> {
+    if !(options.step > 0.0 && options.step.is_finite()) {
+        return Err(RunError::Setup(format!(
+            "the step must be positive, not {}",
+            options.step
+        )));
+    }
+    if options.stop.is_nan() || options.start.is_nan() || options.stop <= options.start {
+        return Err(RunError::Setup(format!(
+            "the stop time {} is not after the start time {}",
+            options.stop, options.start
+        )));
+    }
+    let steps = (options.stop - options.start) / options.step;
+    if (steps - steps.round()).abs() > 1e-6 * steps.max(1.0) {
+        return Err(RunError::Setup(format!(
+            "the stop time {} is not a whole number of steps {} from the start {}",
+            options.stop, options.step, options.start
+        )));
+    }
+    if let Some(dt) = options.output_interval {
+        let ratio = dt / options.step;
+        if dt.is_nan()
+            || dt <= 0.0
+            || ratio.round() < 1.0
+            || (ratio - ratio.round()).abs() > 1e-6 * ratio.max(1.0)
+        {
             return Err(RunError::Setup(format!(
-                "the step must be positive, not {}",
+                "the output interval {dt} is not a whole multiple of the step {}",
                 options.step
             )));
         }
-        if options.stop.is_nan() || options.start.is_nan() || options.stop <= options.start {
+    }
+    if let Algorithm::Adaptive { tolerance } = options.algorithm {
+        if tolerance.is_nan() || tolerance <= 0.0 {
             return Err(RunError::Setup(format!(
-                "the stop time {} is not after the start time {}",
-                options.stop, options.start
+                "the tolerance must be positive, not {tolerance}"
             )));
         }
-        let steps = (options.stop - options.start) / options.step;
-        if (steps - steps.round()).abs() > 1e-6 * steps.max(1.0) {
+        let stuck: Vec<String> = system
+            .components
+            .iter()
+            .filter(|c| !c.fmu.can_get_and_set_state())
+            .map(|c| format!("{} ({})", c.name, c.fmu.label()))
+            .collect();
+        if !stuck.is_empty() {
             return Err(RunError::Setup(format!(
-                "the stop time {} is not a whole number of steps {} from the start {}",
-                options.stop, options.step, options.start
-            )));
-        }
-        if let Some(dt) = options.output_interval {
-            let ratio = dt / options.step;
-            if dt.is_nan()
-                || dt <= 0.0
-                || ratio.round() < 1.0
-                || (ratio - ratio.round()).abs() > 1e-6 * ratio.max(1.0)
-            {
-                return Err(RunError::Setup(format!(
-                    "the output interval {dt} is not a whole multiple of the step {}",
-                    options.step
-                )));
-            }
-        }
-        if let Algorithm::Adaptive { tolerance } = options.algorithm {
-            if tolerance.is_nan() || tolerance <= 0.0 {
-                return Err(RunError::Setup(format!(
-                    "the tolerance must be positive, not {tolerance}"
-                )));
-            }
-            let stuck: Vec<String> = system
-                .components
-                .iter()
-                .filter(|c| !c.fmu.can_get_and_set_state())
-                .map(|c| format!("{} ({})", c.name, c.fmu.label()))
-                .collect();
-            if !stuck.is_empty() {
-                return Err(RunError::Setup(format!(
                     "the adaptive algorithm rolls every FMU back, but {} cannot (canGetAndSetFMUstate is not declared or the state functions are missing); use --algorithm jacobi or gauss-seidel",
                     stuck.join(", ")
                 )));
-            }
-            let fixed: Vec<String> = system
-                .components
-                .iter()
-                .filter(|c| {
-                    !c.fmu
-                        .model_description()
-                        .co_simulation
-                        .can_handle_variable_communication_step_size
-                })
-                .map(|c| format!("{} ({})", c.name, c.fmu.label()))
-                .collect();
-            if !fixed.is_empty() {
-                return Err(RunError::Setup(format!(
+        }
+        let fixed: Vec<String> = system
+            .components
+            .iter()
+            .filter(|c| {
+                !c.fmu
+                    .model_description()
+                    .co_simulation
+                    .can_handle_variable_communication_step_size
+            })
+            .map(|c| format!("{} ({})", c.name, c.fmu.label()))
+            .collect();
+        if !fixed.is_empty() {
+            return Err(RunError::Setup(format!(
                     "the adaptive algorithm changes the step size, but {} cannot (canHandleVariableCommunicationStepSize is not declared); use --algorithm jacobi or gauss-seidel",
                     fixed.join(", ")
                 )));
-            }
         }
+    }
 
-        // Lay out buffers and routes.
-        let mut outputs = vec![Batch::default(); n];
-        let mut inputs_batches = vec![Batch::default(); n];
-        let mut routes = vec![Vec::new(); n];
-        let mut external = vec![Vec::new(); n];
-        let mut edges = Vec::new();
-        let string_refused = |what: &str| {
-            RunError::Setup(format!("{what} is a String; the master exchanges and records Real, Integer and Boolean values only"))
+    Ok(())
+}
+
+/// The buffers and routes of a run, decided before any FMU is instantiated.
+struct Layout {
+    outputs: Vec<Batch>,
+    inputs: Vec<Batch>,
+    observed: Vec<Batch>,
+    routes: Vec<Vec<Route>>,
+    external: Vec<Vec<ExternalRoute>>,
+    /// `from -> to` between slaves, for the Gauss–Seidel order.
+    edges: Vec<(usize, usize)>,
+    coupled: Vec<(usize, usize)>,
+    probes: Vec<Probe>,
+    columns: Vec<String>,
+}
+
+fn string_refused(what: &str) -> RunError {
+    RunError::Setup(format!(
+        "{what} is a String; the master exchanges and records Real, Integer and Boolean values only"
+    ))
+}
+
+impl Layout {
+    fn new(
+        system: &SystemStructure,
+        inputs: Option<&InputTable>,
+        options: &Options,
+    ) -> Result<Layout, RunError> {
+        let n = system.components.len();
+        let mut layout = Layout {
+            outputs: vec![Batch::default(); n],
+            inputs: vec![Batch::default(); n],
+            observed: vec![Batch::default(); n],
+            routes: vec![Vec::new(); n],
+            external: vec![Vec::new(); n],
+            edges: Vec::new(),
+            coupled: Vec::new(),
+            probes: Vec::new(),
+            columns: Vec::new(),
         };
+        layout.connect(system, inputs)?;
+        if let Some(table) = inputs {
+            layout.feed_columns(system, table)?;
+        }
+        layout.coupled = layout
+            .routes
+            .iter()
+            .flatten()
+            .filter(|r| r.ty == VariableType::Real)
+            .map(|r| (r.from_slave, r.from_index))
+            .collect();
+        layout.coupled.sort_unstable();
+        layout.coupled.dedup();
+        layout.observe(system, options)?;
+        Ok(layout)
+    }
+
+    /// Routes of the connections; system inputs come from the input table's columns.
+    fn connect(
+        &mut self,
+        system: &SystemStructure,
+        inputs: Option<&InputTable>,
+    ) -> Result<(), RunError> {
+        let Layout {
+            outputs,
+            inputs: inputs_batches,
+            routes,
+            external,
+            edges,
+            ..
+        } = self;
         for c in &system.connections {
             let to_index = inputs_batches[c.component]
                 .index(c.ty, c.vr)
@@ -343,84 +401,65 @@ impl<'a> Execution<'a> {
                             to_index,
                         }),
                         None => {
-                            // Without a column the input keeps its start value: drop it from
-                            // the batch would shift indices, so set it to the start value.
-                            let v = system.components[c.component]
-                                .fmu
-                                .model_description()
-                                .variable(&c.variable);
-                            match v.and_then(|v| v.start.clone()) {
-                                Some(start) => {
-                                    let value = value_as_f64(&start);
-                                    inputs_batches[c.component].set(c.ty, to_index, value);
-                                    log::info!("system input '{name}' has no column in the input file; {} keeps its start value {value}", c.variable);
-                                }
-                                None => {
-                                    return Err(RunError::Setup(format!(
-                                        "system input '{name}' feeds {}.{}, which has no start value, but no input file column is named '{name}'",
-                                        system.components[c.component].name, c.variable
-                                    )))
-                                }
-                            }
+                            // No column: the input keeps its start value for the whole run.
+                            let value = start_value(system, c, name)?;
+                            inputs_batches[c.component].set(c.ty, to_index, value);
                         }
                     }
                 }
             }
         }
-        // Input-file columns named component.variable feed that input directly.
-        if let Some(table) = inputs {
-            for (column, name) in table.names.iter().enumerate() {
-                if system
-                    .connections
-                    .iter()
-                    .any(|c| matches!(&c.from, Source::SystemInput { name: n } if n == name))
-                {
-                    continue;
-                }
-                let (s, v) = system
-                    .find_variable(name)
-                    .map_err(|e| RunError::Setup(format!("{}: column {e}", table.file)))?;
-                if v.causality != fmi2_import::Causality::Input {
-                    return Err(RunError::Setup(format!(
-                        "{}: column '{name}' is not an input",
-                        table.file
-                    )));
-                }
-                if system
-                    .connections
-                    .iter()
-                    .any(|c| c.component == s && c.vr == v.value_reference)
-                {
-                    return Err(RunError::Setup(format!(
-                        "{}: column '{name}' feeds an input that is already connected",
-                        table.file
-                    )));
-                }
-                let to_index = inputs_batches[s]
-                    .index(v.ty, v.value_reference)
-                    .ok_or_else(|| string_refused(name))?;
-                external[s].push(ExternalRoute {
-                    ty: v.ty,
-                    transformation: None,
-                    column,
-                    to_index,
-                });
-            }
-        }
-        let coupled: Vec<(usize, usize)> = {
-            let mut list: Vec<(usize, usize)> = routes
+        Ok(())
+    }
+
+    /// Input-file columns named `component.variable` feed that input directly.
+    fn feed_columns(
+        &mut self,
+        system: &SystemStructure,
+        table: &InputTable,
+    ) -> Result<(), RunError> {
+        for (column, name) in table.names.iter().enumerate() {
+            if system
+                .connections
                 .iter()
-                .flatten()
-                .filter(|r| r.ty == VariableType::Real)
-                .map(|r| (r.from_slave, r.from_index))
-                .collect();
-            list.sort_unstable();
-            list.dedup();
-            list
-        };
-        let mut probes = Vec::new();
-        let mut columns = Vec::new();
-        let mut observed = vec![Batch::default(); n];
+                .any(|c| matches!(&c.from, Source::SystemInput { name: n } if n == name))
+            {
+                continue;
+            }
+            let (s, v) = system
+                .find_variable(name)
+                .map_err(|e| RunError::Setup(format!("{}: column {e}", table.file)))?;
+            if v.causality != fmi2_import::Causality::Input {
+                return Err(RunError::Setup(format!(
+                    "{}: column '{name}' is not an input",
+                    table.file
+                )));
+            }
+            if system
+                .connections
+                .iter()
+                .any(|c| c.component == s && c.vr == v.value_reference)
+            {
+                return Err(RunError::Setup(format!(
+                    "{}: column '{name}' feeds an input that is already connected",
+                    table.file
+                )));
+            }
+            let to_index = self.inputs[s]
+                .index(v.ty, v.value_reference)
+                .ok_or_else(|| string_refused(name))?;
+            self.external[s].push(ExternalRoute {
+                ty: v.ty,
+                transformation: None,
+                column,
+                to_index,
+            });
+        }
+        Ok(())
+    }
+
+    /// The observed variables: every output of every component unless `--vars` chose some.
+    fn observe(&mut self, system: &SystemStructure, options: &Options) -> Result<(), RunError> {
         let wanted: Vec<String> = if options.variables.is_empty() {
             system
                 .components
@@ -446,56 +485,89 @@ impl<'a> Execution<'a> {
                 .map_err(|e| RunError::Setup(format!("--vars {e}")))?;
             // Outputs that feed a connection are read every step anyway; the others only
             // when a row is written (every 100th step of the ramp at 1 ms and 0.1 s).
-            let (index, coupled) = match outputs[s].position(v.ty, v.value_reference) {
+            let (index, coupled) = match self.outputs[s].position(v.ty, v.value_reference) {
                 Some(index) => (index, true),
                 None => (
-                    observed[s]
+                    self.observed[s]
                         .index(v.ty, v.value_reference)
                         .ok_or_else(|| string_refused(name))?,
                     false,
                 ),
             };
-            probes.push(Probe {
+            self.probes.push(Probe {
                 slave: s,
                 ty: v.ty,
                 index,
                 coupled,
             });
-            columns.push(name.clone());
+            self.columns.push(name.clone());
         }
+        Ok(())
+    }
+}
+
+impl<'a> Execution<'a> {
+    /// Instantiates every component, applies the settings, runs the initialization mode
+    /// with an exchange of the initial values in Gauss–Seidel order; `run` records t0.
+    pub fn new(
+        system: &'a SystemStructure,
+        inputs: Option<&'a InputTable>,
+        options: Options,
+    ) -> Result<Self, RunError> {
+        check_options(system, &options)?;
+        let mut layout = Layout::new(system, inputs, &options)?;
+        let n = system.components.len();
+        let sweep_order = gauss_seidel_order(n, &layout.edges);
         let order = match options.algorithm {
-            Algorithm::GaussSeidel => gauss_seidel_order(n, &edges),
+            Algorithm::GaussSeidel => sweep_order.clone(),
             _ => (0..n).collect(),
         };
-
-        // Instantiate and initialize.
         let mut slaves = Vec::with_capacity(n);
-        let start = options.start;
-        let fail = |component: &str, error: FmuError| RunError::Fmu {
-            time: start,
-            component: component.into(),
-            error,
-            rows: 0,
-        };
         for (i, c) in system.components.iter().enumerate() {
             let instance = c
                 .fmu
                 .instantiate(&c.name, options.fmu_logging)
-                .map_err(|e| fail(&c.name, e))?;
+                .map_err(|e| setup_failure(&options, &c.name, e))?;
             slaves.push(Slave {
                 name: c.name.clone(),
                 instance,
-                outputs: std::mem::take(&mut outputs[i]),
-                inputs: std::mem::take(&mut inputs_batches[i]),
-                observed: std::mem::take(&mut observed[i]),
+                outputs: std::mem::take(&mut layout.outputs[i]),
+                inputs: std::mem::take(&mut layout.inputs[i]),
+                observed: std::mem::take(&mut layout.observed[i]),
                 state: None,
             });
         }
+        let mut execution = Execution {
+            slaves,
+            system,
+            inputs,
+            row: vec![0.0; layout.probes.len()],
+            options,
+            routes: layout.routes,
+            external: layout.external,
+            probes: layout.probes,
+            columns: layout.columns,
+            order,
+            sweep_order,
+            coupled: layout.coupled,
+            rows: 0,
+        };
+        execution.initialize()?;
+        Ok(execution)
+    }
+
+    /// fmi2SetupExperiment, the settings, and the initialization mode with the exchange of
+    /// initial values (the call sequence of the module doc, steps 1 to 4).
+    fn initialize(&mut self) -> Result<(), RunError> {
+        let options = &self.options;
+        let fail = |component: &str, error: FmuError| setup_failure(options, component, error);
+        let slaves = &mut self.slaves;
         for s in slaves.iter_mut() {
             s.instance
                 .setup_experiment(None, options.start, Some(options.stop))
                 .map_err(|e| fail(&s.name, e))?;
         }
+        let system = self.system;
         for setting in &system.settings {
             let s = &mut slaves[setting.component];
             let vr = [setting.vr];
@@ -518,48 +590,32 @@ impl<'a> Execution<'a> {
                 .enter_initialization_mode()
                 .map_err(|e| fail(&s.name, e))?;
         }
-        let row = vec![0.0; probes.len()];
-        let mut execution = Execution {
-            slaves,
-            system,
-            inputs,
-            options,
-            routes,
-            external,
-            probes,
-            columns,
-            row,
-            order: order.clone(),
-            coupled,
-            rows: 0,
-        };
         // Exchange initial values: as many Gauss–Seidel sweeps as slaves, enough to carry a
         // value along any chain of direct dependencies.
-        let sweep_order = gauss_seidel_order(n, &edges);
-        for _ in 0..n.max(1) {
-            for &s in &sweep_order {
-                execution.feed(s, execution.options.start);
-                let slave = &mut execution.slaves[s];
-                slave.write_inputs().map_err(|e| fail(&slave.name, e))?;
-                slave.read_outputs().map_err(|e| fail(&slave.name, e))?;
-            }
-        }
-        for s in execution.slaves.iter_mut() {
+        self.sweep()?;
+        for s in self.slaves.iter_mut() {
             s.instance
                 .exit_initialization_mode()
-                .map_err(|e| fail(&s.name, e))?;
+                .map_err(|e| setup_failure(&self.options, &s.name, e))?;
         }
         // Exchange again at t0 in step mode: an FMU that computes its outputs only when it
         // leaves initialization (allowed by the standard) gave stale values above.
-        for _ in 0..n.max(1) {
-            for &s in &sweep_order {
-                execution.feed(s, execution.options.start);
-                let slave = &mut execution.slaves[s];
-                slave.write_inputs().map_err(|e| fail(&slave.name, e))?;
-                slave.read_outputs().map_err(|e| fail(&slave.name, e))?;
+        self.sweep()
+    }
+
+    /// N Gauss–Seidel sweeps at the start time: set inputs, get outputs.
+    fn sweep(&mut self) -> Result<(), RunError> {
+        let start = self.options.start;
+        for _ in 0..self.slaves.len().max(1) {
+            for k in 0..self.sweep_order.len() {
+                let s = self.sweep_order[k];
+                self.feed(s, start);
+                let slave = &mut self.slaves[s];
+                let result = slave.write_inputs().and_then(|()| slave.read_outputs());
+                result.map_err(|e| setup_failure(&self.options, &self.slaves[s].name, e))?;
             }
         }
-        Ok(execution)
+        Ok(())
     }
 
     pub fn columns(&self) -> &[String] {
@@ -913,6 +969,46 @@ impl<'a> Execution<'a> {
     /// The system this execution runs.
     pub fn system(&self) -> &SystemStructure {
         self.system
+    }
+}
+
+/// The start value of the input a system input feeds, when the input file has no column
+/// for it.
+fn start_value(
+    system: &SystemStructure,
+    c: &crate::system_structure::Connection,
+    name: &str,
+) -> Result<f64, RunError> {
+    let component = &system.components[c.component];
+    let start = component
+        .fmu
+        .model_description()
+        .variable(&c.variable)
+        .and_then(|v| v.start.as_ref());
+    match start {
+        Some(start) => {
+            let value = value_as_f64(start);
+            log::info!(
+                "system input '{name}' has no column in the input file; {}.{} keeps its start value {value}",
+                component.name,
+                c.variable
+            );
+            Ok(value)
+        }
+        None => Err(RunError::Setup(format!(
+            "system input '{name}' feeds {}.{}, which has no start value, but no input file column is named '{name}'",
+            component.name, c.variable
+        ))),
+    }
+}
+
+/// A failure before the first step.
+fn setup_failure(options: &Options, component: &str, error: FmuError) -> RunError {
+    RunError::Fmu {
+        time: options.start,
+        component: component.into(),
+        error,
+        rows: 0,
     }
 }
 
