@@ -116,3 +116,24 @@ def test_plant_interface_of_design_5(model_descriptions):
     assert (v["T"].causality, v["T"].unit) == ("output", "degC")
     for n in ("alpha", "gain", "T_start"):
         assert v[n].causality == "parameter"
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_documentation_describes_every_variable(fmu_paths, model_descriptions, name):
+    # Issue 3 item 5: documentation/index.html describes the variables, the paper and the
+    # errata. Its variable table must list exactly the model description's variables.
+    with zipfile.ZipFile(fmu_paths[name]) as z:
+        html = z.read("documentation/index.html")
+    doc = etree.fromstring(html, etree.HTMLParser())
+    (table,) = [t for t in doc.iter("table")
+                if any("value reference" in "".join(th.itertext()) for th in t.iter("th"))]
+    rows = [[("".join(td.itertext())).strip() for td in tr.findall("td")]
+            for tr in table.iter("tr")]
+    rows = [r for r in rows if r]
+    listed = [(r[0], int(r[1]), r[2], r[3]) for r in rows]
+    md = model_descriptions[name]
+    assert listed == [(v.name, v.valueReference, v.type, v.causality) for v in md.modelVariables]
+    text = "".join(doc.itertext())
+    assert "Behavior at the FMI interface" in text
+    if name != "AmbientProfile":
+        assert "Rosito" in text and "Errata" in text

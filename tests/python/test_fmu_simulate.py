@@ -253,3 +253,14 @@ def test_plant_matches_closed_form(fmu_paths, v_out, t_amb, t_start, alpha, gain
     assert res["T"][0] == t_start
     # The run moves away from the start far enough that a wrong sign or rate would show.
     assert abs(res["T"][-1] - t_start) > 1.0
+
+
+def test_regulator_defaults_are_table_i(model_descriptions):
+    # The start values of the parameters are Table I, section V and DESIGN.md 3.1, as the
+    # closed-form reference above assumes; K defaults to 0 (never the hard-coded tuned value).
+    md = {v.name: v for v in model_descriptions["SpikingRegulator"].modelVariables}
+    for name, value in P.items():
+        assert float(md[name].start) == value, name
+    assert float(md["K"].start) == 0.0
+    plant = {v.name: v for v in model_descriptions["ThermalPlant"].modelVariables}
+    assert float(plant["alpha"].start) == 2.0 and float(plant["gain"].start) == 2.0
