@@ -7,7 +7,28 @@
 //! - [`slave`]: one FMU instance with its preallocated exchange buffers;
 //! - [`algorithm`]: Jacobi, Gauss–Seidel and adaptive stepping;
 //! - [`observer`]: recording (CSV, memory);
-//! - [`input`]: top-level inputs from a CSV file in fmpy's format.
+//! - [`input`]: top-level inputs from a CSV file in fmpy's format;
+//! - [`logging`]: a small stderr backend for the `log` messages (FMU logs arrive there).
+//!
+//! ```no_run
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! use cosim::{Algorithm, CsvObserver, Options, SystemDescription, SystemStructure};
+//! let description = SystemDescription::open("systems/thermoregulator.ssd".as_ref())?;
+//! let system = SystemStructure::load(&description, Some("target/fmu".as_ref()), &[])?;
+//! let options = Options {
+//!     start: 0.0,
+//!     stop: 800.0,
+//!     step: 0.001,
+//!     algorithm: Algorithm::Jacobi,
+//!     output_interval: Some(0.1),
+//!     variables: vec!["ambient.T_amb".into(), "plant.T".into()],
+//!     fmu_logging: false,
+//! };
+//! let mut csv = CsvObserver::new(std::fs::File::create("ramp.csv")?);
+//! let summary = cosim::simulate(&system, None, options, &mut csv)?;
+//! println!("{} steps, {:.0}x real time", summary.steps, summary.real_time_factor());
+//! # Ok(()) }
+//! ```
 
 pub mod algorithm;
 pub mod input;
