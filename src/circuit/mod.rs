@@ -31,3 +31,15 @@ pub fn charge_currents(p: &RegulatorParams, t_core: f64, t_amb: f64) -> [f64; 4]
     let g_cold_amb = gate::v_g_cold(p, r_amb);
     [g_warm_core, g_cold_core, g_warm_amb, g_cold_amb].map(|v_g| mosfet::i_fet(p, v_g))
 }
+
+/// The control signals `(u_fb, u_ff, u)`: `u_j = V_j - V_A/2` and `u = u_fb + K u_ff` (paper,
+/// after eq. bufferff). Without feedforward the ambient buffer is absent: `u_ff = 0`, `u = u_fb`.
+pub fn control(p: &RegulatorParams, v_fb: f64, v_ff: f64) -> (f64, f64, f64) {
+    let u_fb = buffer::control(p, v_fb);
+    let u_ff = if p.feedforward {
+        buffer::control(p, v_ff)
+    } else {
+        0.0
+    };
+    (u_fb, u_ff, u_fb + p.k * u_ff)
+}

@@ -208,13 +208,7 @@ impl ExactEngine {
 
     pub fn outputs(&self) -> RegulatorOutputs {
         let p = &self.params;
-        let u_fb = buffer::control(p, self.state.v_fb);
-        let u_ff = if p.feedforward {
-            buffer::control(p, self.state.v_ff)
-        } else {
-            0.0
-        };
-        let u = u_fb + if p.feedforward { p.k * u_ff } else { 0.0 };
+        let (u_fb, u_ff, u) = crate::circuit::control(p, self.state.v_fb, self.state.v_ff);
         RegulatorOutputs {
             u_fb,
             u_ff,

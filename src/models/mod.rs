@@ -204,14 +204,7 @@ impl<'a> Regulator<'a> {
 
     /// `(u_fb, u_ff, u)` from the buffer voltages; `u_ff = 0` without feedforward.
     pub fn control(&self, v_fb: f64, v_ff: f64) -> (f64, f64, f64) {
-        let p = self.params;
-        let u_fb = circuit::buffer::control(p, v_fb);
-        let u_ff = if p.feedforward {
-            circuit::buffer::control(p, v_ff)
-        } else {
-            0.0
-        };
-        (u_fb, u_ff, u_fb + p.k * u_ff)
+        circuit::control(self.params, v_fb, v_ff)
     }
 
     /// The flow map `f(x, S)` of the paper.
