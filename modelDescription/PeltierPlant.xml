@@ -1,11 +1,14 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="PeltierPlant" guid="{d84e57a0-105a-b364-fc02-7abcec25fc67}" description="Core mass with a Peltier module and a heat sink (Seebeck, Joule and conduction terms, current driver with a voltage limit), a drop-in replacement for ThermalPlant; integrated exactly over each step" generationTool="thermoreg fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="PeltierPlant" guid="{85b31ad2-8274-2f30-7867-1f00d112660b}" description="Core mass with a Peltier module and a heat sink (Seebeck, Joule and conduction terms, current driver with a voltage limit), a drop-in replacement for ThermalPlant; integrated exactly over each step" generationTool="thermoreg fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="PeltierPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="degC"><BaseUnit K="1" offset="273.15"/></Unit>
     <Unit name="V"><BaseUnit kg="1" m="2" s="-3" A="-1"/></Unit>
     <Unit name="A"><BaseUnit A="1"/></Unit>
     <Unit name="Ohm"><BaseUnit kg="1" m="2" s="-3" A="-2"/></Unit>
+    <Unit name="V/K"><BaseUnit kg="1" m="2" s="-3" A="-1" K="-1"/></Unit>
+    <Unit name="W/K"><BaseUnit kg="1" m="2" s="-3" K="-1"/></Unit>
+    <Unit name="J/K"><BaseUnit kg="1" m="2" s="-2" K="-1"/></Unit>
   </UnitDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Events handled inside fmi2DoStep (spikes, switchings, profile breakpoints)"/>
@@ -30,16 +33,16 @@
       <Real unit="degC"/>
     </ScalarVariable>
     <!-- index 4 -->
-    <ScalarVariable name="S" valueReference="3" causality="parameter" variability="fixed" initial="exact" description="Seebeck coefficient S of the module, all couples together [V/K]">
-      <Real start="0.05"/>
+    <ScalarVariable name="S" valueReference="3" causality="parameter" variability="fixed" initial="exact" description="Seebeck coefficient S of the module, all couples together">
+      <Real start="0.05" unit="V/K"/>
     </ScalarVariable>
     <!-- index 5 -->
     <ScalarVariable name="R_pe" valueReference="4" causality="parameter" variability="fixed" initial="exact" description="Electrical resistance R_pe of the module (Joule term R_pe I^2 / 2 on each side)">
       <Real start="2" unit="Ohm"/>
     </ScalarVariable>
     <!-- index 6 -->
-    <ScalarVariable name="K_th" valueReference="5" causality="parameter" variability="fixed" initial="exact" description="Thermal conductance K_th of the module between its plates [W/K]">
-      <Real start="0.5"/>
+    <ScalarVariable name="K_th" valueReference="5" causality="parameter" variability="fixed" initial="exact" description="Thermal conductance K_th of the module between its plates">
+      <Real start="0.5" unit="W/K"/>
     </ScalarVariable>
     <!-- index 7 -->
     <ScalarVariable name="R_el" valueReference="6" causality="parameter" variability="fixed" initial="exact" description="Transresistance R_el of the current driver: I = clamp(V_out, -V_max, V_max) / R_el">
@@ -50,20 +53,20 @@
       <Real start="12" unit="V"/>
     </ScalarVariable>
     <!-- index 9 -->
-    <ScalarVariable name="C_core" valueReference="8" causality="parameter" variability="fixed" initial="exact" description="Heat capacity C_core of the core [J/K]">
-      <Real start="7.5"/>
+    <ScalarVariable name="C_core" valueReference="8" causality="parameter" variability="fixed" initial="exact" description="Heat capacity C_core of the core">
+      <Real start="7.5" unit="J/K"/>
     </ScalarVariable>
     <!-- index 10 -->
-    <ScalarVariable name="alpha_amb" valueReference="9" causality="parameter" variability="fixed" initial="exact" description="Thermal conductance alpha_amb between core and ambient [W/K]">
-      <Real start="0.5"/>
+    <ScalarVariable name="alpha_amb" valueReference="9" causality="parameter" variability="fixed" initial="exact" description="Thermal conductance alpha_amb between core and ambient">
+      <Real start="0.5" unit="W/K"/>
     </ScalarVariable>
     <!-- index 11 -->
-    <ScalarVariable name="C_hs" valueReference="10" causality="parameter" variability="fixed" initial="exact" description="Heat capacity C_hs of the heat sink [J/K]">
-      <Real start="20"/>
+    <ScalarVariable name="C_hs" valueReference="10" causality="parameter" variability="fixed" initial="exact" description="Heat capacity C_hs of the heat sink">
+      <Real start="20" unit="J/K"/>
     </ScalarVariable>
     <!-- index 12 -->
-    <ScalarVariable name="G_hs" valueReference="11" causality="parameter" variability="fixed" initial="exact" description="Thermal conductance G_hs between heat sink and ambient [W/K]">
-      <Real start="10"/>
+    <ScalarVariable name="G_hs" valueReference="11" causality="parameter" variability="fixed" initial="exact" description="Thermal conductance G_hs between heat sink and ambient">
+      <Real start="10" unit="W/K"/>
     </ScalarVariable>
     <!-- index 13 -->
     <ScalarVariable name="T_start" valueReference="12" causality="parameter" variability="fixed" initial="exact" description="Core temperature T at the start time">

@@ -52,6 +52,10 @@ pub const UNITS: &[UnitDef] = &[
     unit("K/(s.V)", -1, -2, 2, 1, 1),
     // A temperature rate, for ramps: K/s.
     unit("K/s", 0, 0, -1, 0, 1),
+    // The Peltier plant's Seebeck coefficient, conductances and heat capacities.
+    unit("V/K", 1, 2, -3, -1, -1),
+    unit("W/K", 1, 2, -3, 0, -1),
+    unit("J/K", 1, 2, -2, 0, -1),
 ];
 
 /// The definition of a unit name, if the generator knows it.

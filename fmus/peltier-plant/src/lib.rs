@@ -121,12 +121,14 @@ C_core / (alpha_amb + K_th) = 7.5 s low-passes the spike-quantization noise of t
         // S, K_th, C_core, alpha_amb, C_hs and G_hs carry their unit in the description only:
         // V/K, W/K and J/K are not among fmi2_export::units::UNITS.
         Variable::parameter("S", vr::S, real!(PeltierPlant, |m| m.params.seebeck))
-            .describe("Seebeck coefficient S of the module, all couples together [V/K]"),
+            .unit("V/K")
+            .describe("Seebeck coefficient S of the module, all couples together"),
         Variable::parameter("R_pe", vr::R_PE, real!(PeltierPlant, |m| m.params.r_pe))
             .unit("Ohm")
             .describe("Electrical resistance R_pe of the module (Joule term R_pe I^2 / 2 on each side)"),
         Variable::parameter("K_th", vr::K_TH, real!(PeltierPlant, |m| m.params.k_th))
-            .describe("Thermal conductance K_th of the module between its plates [W/K]"),
+            .unit("W/K")
+            .describe("Thermal conductance K_th of the module between its plates"),
         Variable::parameter("R_el", vr::R_EL, real!(PeltierPlant, |m| m.params.r_el))
             .unit("Ohm")
             .describe("Transresistance R_el of the current driver: I = clamp(V_out, -V_max, V_max) / R_el"),
@@ -134,13 +136,17 @@ C_core / (alpha_amb + K_th) = 7.5 s low-passes the spike-quantization noise of t
             .unit("V")
             .describe("Voltage limit V_max of the driver input"),
         Variable::parameter("C_core", vr::C_CORE, real!(PeltierPlant, |m| m.params.c_core))
-            .describe("Heat capacity C_core of the core [J/K]"),
+            .unit("J/K")
+            .describe("Heat capacity C_core of the core"),
         Variable::parameter("alpha_amb", vr::ALPHA_AMB, real!(PeltierPlant, |m| m.params.alpha_amb))
-            .describe("Thermal conductance alpha_amb between core and ambient [W/K]"),
+            .unit("W/K")
+            .describe("Thermal conductance alpha_amb between core and ambient"),
         Variable::parameter("C_hs", vr::C_HS, real!(PeltierPlant, |m| m.params.c_hs))
-            .describe("Heat capacity C_hs of the heat sink [J/K]"),
+            .unit("J/K")
+            .describe("Heat capacity C_hs of the heat sink"),
         Variable::parameter("G_hs", vr::G_HS, real!(PeltierPlant, |m| m.params.g_hs))
-            .describe("Thermal conductance G_hs between heat sink and ambient [W/K]"),
+            .unit("W/K")
+            .describe("Thermal conductance G_hs between heat sink and ambient"),
         Variable::parameter("T_start", vr::T_START, real!(PeltierPlant, |m| m.t_start))
             .unit("degC")
             .describe("Core temperature T at the start time"),
