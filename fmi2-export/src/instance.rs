@@ -690,16 +690,13 @@ impl<M: Model> Instance<M> {
     }
 
     /// Resolves and checks every value reference of a set call before anything is written.
-    fn settable(
-        &mut self,
-        f: Function,
-        t: VarType,
-        vrs: &[u32],
-    ) -> Result<Vec<&'static Variable<M>>, fmi2Status> {
+    /// Checks that every value reference in `vrs` names a variable of type `t` that may be set
+    /// in the current state, before any value is written (so a bad vector changes nothing).
+    /// Allocation-free on success: `fmi2SetReal` runs every communication step.
+    fn check_settable(&mut self, f: Function, t: VarType, vrs: &[u32]) -> Result<(), fmi2Status> {
         let Some(phase) = self.phase() else {
             return Err(self.fail(f, "not allowed in this state"));
         };
-        let mut vars = Vec::with_capacity(vrs.len());
         for &vr in vrs {
             let var = match self.variable(t, vr) {
                 Ok(v) => v,
@@ -715,18 +712,30 @@ impl<M: Model> Instance<M> {
                 );
                 return Err(self.fail(f, &why));
             }
-            vars.push(var);
         }
-        Ok(vars)
+        Ok(())
+    }
+
+    /// The variable of a value reference that [`Self::check_settable`] has accepted.
+    fn checked(
+        &mut self,
+        f: Function,
+        t: VarType,
+        vr: u32,
+    ) -> Result<&'static Variable<M>, fmi2Status> {
+        self.variable(t, vr).map_err(|reason| self.fail(f, &reason))
     }
 
     /// `fmi2SetReal`/`Integer`/`Boolean`: `values.len() == vrs.len()`.
     pub fn set<T: Scalar<M>>(&mut self, f: Function, vrs: &[u32], values: &[T]) -> fmi2Status {
-        let vars = match self.settable(f, T::TYPE, vrs) {
-            Ok(v) => v,
-            Err(s) => return s,
-        };
-        for (var, &x) in vars.iter().zip(values) {
+        if let Err(s) = self.check_settable(f, T::TYPE, vrs) {
+            return s;
+        }
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let var = match self.checked(f, T::TYPE, vr) {
+                Ok(v) => v,
+                Err(s) => return s,
+            };
             match T::write(&var.value, &mut self.snapshot.model, x) {
                 Some(Ok(())) => {}
                 Some(Err(reason)) => return self.fail(f, &format!("`{}`: {reason}", var.name)),
@@ -739,11 +748,14 @@ impl<M: Model> Instance<M> {
     /// `fmi2SetString`.
     pub fn set_strings(&mut self, vrs: &[u32], values: &[&str]) -> fmi2Status {
         let f = Function::SetString;
-        let vars = match self.settable(f, VarType::String, vrs) {
-            Ok(v) => v,
-            Err(s) => return s,
-        };
-        for (var, x) in vars.iter().zip(values) {
+        if let Err(s) = self.check_settable(f, VarType::String, vrs) {
+            return s;
+        }
+        for (&vr, x) in vrs.iter().zip(values) {
+            let var = match self.checked(f, VarType::String, vr) {
+                Ok(v) => v,
+                Err(s) => return s,
+            };
             let result = match &var.value {
                 Value::String { set: Some(set), .. } => set(&mut self.snapshot.model, x),
                 _ => Err("has no setter".to_string()),
