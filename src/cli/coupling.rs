@@ -243,11 +243,13 @@ fn orders(h: &[f64], e: &[f64]) -> Vec<Option<f64>> {
 }
 
 /// Perturbations of the monolithic run that measure how sensitive the closed loop is to tiny
-/// changes: the initial temperature moved by 1e-6 degC, and the solver's tolerances / 100.
-fn perturbations() -> [(&'static str, f64, SolverOptions); 2] {
+/// changes: the initial temperature moved by 1e-6 and by 1e-3 degC, and the solver's
+/// tolerances / 100.
+fn perturbations() -> [(&'static str, f64, SolverOptions); 3] {
     let d = SolverOptions::default();
     [
         ("T(0) + 1e-6 degC", scenarios::RAMP_T0 + 1e-6, d),
+        ("T(0) + 1e-3 degC", scenarios::RAMP_T0 + 1e-3, d),
         (
             "rtol, atol / 100",
             scenarios::RAMP_T0,

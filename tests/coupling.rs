@@ -1,0 +1,194 @@
+//! The master's coupling error, measured (issue 4, "What must hold"): runs a reduced
+//! `thermoreg coupling` study and checks its `coupling.json`.
+//!
+//! What it runs (about 10 s in release): model B ramp (800 s) with and without feedforward at
+//! 2 and 1 ms, Jacobi and Gauss–Seidel, against the monolithic model B; model A over the first
+//! 25 s of the ramp at 1, 0.25 and 0.0625 ms against the monolithic model A; the two-plant
+//! system with a closed form (`systems/tests/two-plants.ssd`) at fixed steps and adaptive with
+//! tolerances 1e-3, 1e-4, 1e-5.
+//!
+//! It needs the FMUs: `THERMOREG_FMU_DIR`, else `<cargo target dir>/fmu` (what
+//! `cargo run --release -p fmu-build` writes). Without them it fails and says so.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use serde_json::Value;
+
+fn fmu_dir() -> PathBuf {
+    let dir = match std::env::var_os("THERMOREG_FMU_DIR") {
+        Some(d) => PathBuf::from(d),
+        None => {
+            // <target>/<profile>/thermoreg -> <target>/fmu
+            let exe = PathBuf::from(env!("CARGO_BIN_EXE_thermoreg"));
+            exe.parent()
+                .and_then(|p| p.parent())
+                .map(|t| t.join("fmu"))
+                .unwrap_or_else(|| PathBuf::from("target/fmu"))
+        }
+    };
+    for fmu in ["AmbientProfile", "SpikingRegulator", "ThermalPlant"] {
+        let path = dir.join(format!("{fmu}.fmu"));
+        assert!(
+            path.is_file(),
+            "{} is missing: build the FMUs first with `cargo run --release -p fmu-build` (same CARGO_TARGET_DIR), or set THERMOREG_FMU_DIR",
+            path.display()
+        );
+    }
+    dir
+}
+
+fn study() -> Value {
+    let out = std::env::temp_dir().join(format!("thermoreg-coupling-test-{}", std::process::id()));
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let output = Command::new(env!("CARGO_BIN_EXE_thermoreg"))
+        .arg("coupling")
+        .arg("--out")
+        .arg(&out)
+        .arg("--fmu-dir")
+        .arg(fmu_dir())
+        .arg("--systems")
+        .arg(root.join("systems"))
+        .args(["--parts", "model-b,model-a,known"])
+        .args(["--b-steps-ms", "2,1"])
+        .args(["--a-steps-ms", "1,0.25,0.0625", "--a-stop", "25"])
+        .args(["--tolerances", "1e-3,1e-4,1e-5"])
+        .output()
+        .expect("run thermoreg coupling");
+    assert!(
+        output.status.success(),
+        "thermoreg coupling failed:\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let text = std::fs::read_to_string(out.join("coupling.json")).expect("coupling.json");
+    assert!(out.join("coupling.md").is_file());
+    let _ = std::fs::remove_dir_all(&out);
+    serde_json::from_str(&text).expect("coupling.json parses")
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64()
+        .unwrap_or_else(|| panic!("expected a number, got {v}"))
+}
+
+/// The closed form of the two-plant system (independent of the study's own): dT1/dt =
+/// a1 (T2 - T1) - g1 V1, dT2/dt = a2 (T1 - T2) - g2 V2 with a = (2, 0.5), g V = (2, -0.5),
+/// T(0) = (1, 0), as written in systems/tests/two-plants.ssd.
+fn two_plants_exact(t: f64) -> [f64; 2] {
+    let (a1, a2, b1, b2) = (2.0, 0.5, -2.0, 0.5);
+    let lam: f64 = a1 + a2;
+    let d_inf = (b1 - b2) / lam;
+    let d = d_inf + (1.0 - d_inf) * (-lam * t).exp();
+    let s = a2 * 1.0 + (a2 * b1 + a1 * b2) * t;
+    [(s + a1 * d) / lam, (s - a2 * d) / lam]
+}
+
+#[test]
+fn coupling_error_study() {
+    let r = study();
+
+    // --- Model B: statistics at 1 ms within 0.2 degC of the monolithic run -------------
+    for case in ["k_tuned", "no_ff"] {
+        let c = &r["model_b"][case];
+        let runs = c["runs"].as_array().expect("runs");
+        let at_1ms = runs
+            .iter()
+            .find(|row| (f(&row["step_ms"]) - 1.0).abs() < 1e-12)
+            .expect("a 1 ms row");
+        for alg in ["jacobi", "gauss-seidel"] {
+            let m = &at_1ms[alg];
+            let dmean = f(&m["diff_mean_abs_error_30_50"]);
+            let d50 = f(&m["max_abs_diff_50s_means"]);
+            assert!(
+                dmean.abs() <= 0.2 && d50 <= 0.2,
+                "model B {case} {alg} at 1 ms: mean |T - T_set| differs by {dmean} degC, 50 s means by up to {d50} degC (limit 0.2)"
+            );
+        }
+        // The monolithic reference is the run the paper's study reports (independent check
+        // of its plausibility: regulated near T_set with feedforward, far off without).
+        let mono = f(&c["monolithic"]["mean_abs_error_30_50"]);
+        if case == "k_tuned" {
+            assert!(mono < 0.5, "monolithic k_tuned mean |T - T_set| = {mono}");
+        } else {
+            assert!(mono > 2.0, "monolithic no_ff mean |T - T_set| = {mono}");
+        }
+    }
+    // Jacobi delays both couplings by one step (a loop delay of about h); Gauss–Seidel (order
+    // ambient -> regulator -> plant) feeds the plant the V_out of the end of the step, a lead
+    // of about h/2 that cancels the lag h/2 of the held T: without feedforward its
+    // statistics are the closer ones at each step.
+    for row in r["model_b"]["no_ff"]["runs"].as_array().expect("runs") {
+        let j = f(&row["jacobi"]["max_abs_diff_50s_means"]);
+        let gs = f(&row["gauss-seidel"]["max_abs_diff_50s_means"]);
+        assert!(
+            gs < j,
+            "no_ff at {} ms: Gauss–Seidel 50 s means off by {gs}, Jacobi by {j}",
+            row["step_ms"]
+        );
+        assert_eq!(
+            row["gauss-seidel"]["order"],
+            serde_json::json!(["ambient", "regulator", "plant"])
+        );
+    }
+
+    // --- Model A: pointwise convergence over the first 25 s ------------------------------
+    for alg in ["jacobi", "gauss-seidel"] {
+        let runs = r["model_a"]["runs"][alg].as_array().expect("model A runs");
+        let e: Vec<f64> = runs.iter().map(|x| f(&x["max_abs_error"])).collect();
+        // 1 -> 0.0625 ms is a factor 16 in h: first order would give 16, ask for 8.
+        assert!(
+            e[2] < e[0] / 8.0 && e[2] < 0.01,
+            "model A {alg}: max |T_cosim - T_mono| over 25 s = {e:?} at 1, 0.25, 0.0625 ms"
+        );
+    }
+
+    // --- The known case: Jacobi and Gauss–Seidel, explained --------------------------------
+    let k = &r["known"];
+    // The first-order constants of the final error, from the closed form: Jacobi
+    // -a1 a2 / (2 lam) * change of (T1 + T2), Gauss–Seidel +a1 a2 / (2 lam) * change of
+    // (T1 - T2) (the neutral mode a2 T1 + a1 T2 keeps each step's error).
+    let (a1, a2): (f64, f64) = (2.0, 0.5);
+    let lam = a1 + a2;
+    let end = two_plants_exact(4.0);
+    let c_j = -a1 * a2 / (2.0 * lam) * ((end[0] + end[1]) - 1.0);
+    let c_gs = a1 * a2 / (2.0 * lam) * ((end[0] - end[1]) - 1.0);
+    assert!((c_j - 0.24).abs() < 1e-3 && (c_gs + 0.4).abs() < 1e-3);
+    for row in k["fixed"].as_array().expect("fixed") {
+        let h = f(&row["step_s"]);
+        for (alg, c) in [("jacobi", c_j), ("gauss-seidel", c_gs)] {
+            let m = &row[alg];
+            // The master implements exactly the documented discrete map.
+            let map = f(&m["max_abs_diff_to_discrete_map"]);
+            assert!(map <= 1e-12, "{alg} h = {h}: {map} off the discrete map");
+            if h <= 0.02 {
+                for e in m["end_error_over_h"].as_array().expect("end errors") {
+                    let e = f(e);
+                    // O(h) relative corrections: 0.5% at h = 0.02 measured, 1% allowed.
+                    assert!(
+                        (e - c).abs() <= 0.01 * c.abs(),
+                        "{alg} h = {h}: final error / h = {e}, first-order prediction {c}"
+                    );
+                }
+            }
+        }
+    }
+    // Adaptive: every accepted step's local error (against the closed form from the step's
+    // start) within the tolerance; more steps for tighter tolerances; global error falling.
+    let ad = k["adaptive"].as_array().expect("adaptive");
+    assert_eq!(ad.len(), 3);
+    let mut prev: Option<(f64, f64)> = None;
+    for a in ad {
+        let tol = f(&a["tolerance"]);
+        let local = f(&a["max_local_error_scaled"]);
+        assert!(
+            local <= tol,
+            "tolerance {tol}: a step's local error is {local}"
+        );
+        let steps = f(&a["accepted_steps"]);
+        let global = f(&a["max_abs_error"]);
+        if let Some((s0, g0)) = prev {
+            assert!(steps > s0 && global < g0, "tolerance {tol}: {a}");
+        }
+        prev = Some((steps, global));
+    }
+}
