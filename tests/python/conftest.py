@@ -86,6 +86,27 @@ def fmu_dir():
 
 
 @pytest.fixture(scope="session")
+def thermoreg_bin():
+    """The release `thermoreg` binary: THERMOREG_BIN (tests/run_all.sh sets it), else
+    release/thermoreg under `cargo metadata`'s target directory. Missing: the suite fails."""
+    env = os.environ.get("THERMOREG_BIN")
+    if env:
+        path, how = pathlib.Path(env), f"THERMOREG_BIN={env}"
+    else:
+        target, err = _cargo_target_dir()
+        if target is None:
+            pytest.fail(f"THERMOREG_BIN is not set and {err}", pytrace=False)
+        path, how = target / "release" / "thermoreg", "`cargo metadata` target directory"
+    if not (path.is_file() and os.access(path, os.X_OK)):
+        pytest.fail(
+            f"thermoreg binary {path} (from {how}) not found: build it with "
+            "`cargo build --release` or set THERMOREG_BIN; tests/run_all.sh does both.",
+            pytrace=False,
+        )
+    return path
+
+
+@pytest.fixture(scope="session")
 def fmu_paths(fmu_dir):
     return {n: fmu_dir / f"{n}.fmu" for n in FMU_NAMES}
 
