@@ -21,15 +21,17 @@ target_dir=$(cargo metadata --format-version 1 --no-deps | python3 -c 'import js
 export THERMOREG_FMU_DIR="${THERMOREG_FMU_DIR:-$target_dir/fmu}"
 export THERMOREG_BIN="${THERMOREG_BIN:-$target_dir/release/thermoreg}"
 
-echo "== cargo test (release: the numerical tests simulate hundreds of seconds)"
-cargo test --workspace --release
-
 echo "== python test environment (.venv)"
 python="${PYTHON:-python3}"
 if [ ! -x .venv/bin/python ]; then
     "$python" -m venv .venv
 fi
 .venv/bin/python -m pip install -q --disable-pip-version-check -r tests/python/requirements.txt
+
+echo "== cargo test (release: the numerical tests simulate hundreds of seconds)"
+# The master runs a pythonfmu plant too: it needs the Python that has pythonfmu.
+export THERMOREG_PYTHON="${THERMOREG_PYTHON:-$(pwd)/.venv/bin/python}"
+cargo test --workspace --release
 
 echo "== pytest"
 .venv/bin/python -m pytest tests/python -q -p no:cacheprovider

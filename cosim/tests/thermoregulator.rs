@@ -1,7 +1,8 @@
 //! The shipped systems (`systems/*.ssd`) with the project's FMUs, end to end. The FMUs are
 //! built by `cargo run --release -p fmu-build`; they are looked for in `$THERMOREG_FMU_DIR`,
-//! `$CARGO_TARGET_DIR/fmu` and `target/fmu`. Without them these tests say so and pass
-//! without running (the FMU build is a separate step of the README and of CI).
+//! `$CARGO_TARGET_DIR/fmu` and `target/fmu`. When `THERMOREG_FMU_DIR` is set (the test
+//! command sets it) a missing FMU fails the tests; otherwise (a bare `cargo test`) they say so
+//! and pass without running.
 
 use std::path::{Path, PathBuf};
 
@@ -28,6 +29,14 @@ fn fmu_dir() -> Option<PathBuf> {
         .flatten()
         .find(|d| FMUS.iter().all(|f| d.join(f).is_file()));
     if found.is_none() {
+        // The project's test command (tests/run_all.sh) builds the FMUs first and says where:
+        // there a missing FMU is a failure, never a silent pass.
+        if let Some(dir) = std::env::var_os("THERMOREG_FMU_DIR") {
+            panic!(
+                "THERMOREG_FMU_DIR={} lacks the FMUs {FMUS:?}: run `cargo run --release -p fmu-build`",
+                PathBuf::from(dir).display()
+            );
+        }
         eprintln!(
             "skipped: the project's FMUs are not built (run `cargo run --release -p fmu-build`)"
         );
