@@ -155,6 +155,7 @@ class Result:
     steps: int
     wall_time: float  # seconds of the stepping loop (instantiation and initialization excluded)
     order: list[str]
+    cpu_time: float = 0.0  # CPU seconds of this process during the stepping loop
 
     def __getitem__(self, name):
         return self.columns[name]
@@ -277,7 +278,7 @@ class JacobiMaster:
         all_real = all(tty == "Real" and fty == "Real" for r in routes for tty, _, _, fty, _ in r)
         writes = [s.write_inputs for s in slaves]
         reads = [s.read_outputs for s in slaves]
-        wall = _time.perf_counter()
+        wall, cpu = _time.perf_counter(), _time.process_time()
         for n in range(steps):
             t = t0 + n * h
             if all_real:
@@ -295,8 +296,8 @@ class JacobiMaster:
                 r()
             if (n + 1) % every == 0 or n + 1 == steps:
                 record(t0 + (n + 1) * h)
-        wall = _time.perf_counter() - wall
+        wall, cpu = _time.perf_counter() - wall, _time.process_time() - cpu
         for s in slaves:
             s.fmu.terminate()
         columns = {name: np.array([r[k] for r in rows]) for k, name in enumerate(variables)}
-        return Result(np.array(times), columns, steps, wall, [slaves[i].name for i in sweep])
+        return Result(np.array(times), columns, steps, wall, [slaves[i].name for i in sweep], cpu)

@@ -11,6 +11,7 @@ import dataclasses
 import os
 import pathlib
 import re
+import resource
 import stat
 import subprocess
 import tempfile
@@ -30,6 +31,7 @@ class Run:
     wall_time: float  # seconds: the tool's own stepping time where it reports one
     process_time: float | None = None  # seconds of the whole process (Rust master)
     info: str = ""
+    cpu_time: float | None = None  # CPU seconds (user + system) of what wall_time or process_time covers
 
     def __getitem__(self, name):
         return self.columns[name]
@@ -68,16 +70,24 @@ def run_master(
         cmd += ["--fmu-dir", str(fmu_dir)]
     for s in sets:
         cmd += ["--set", s]
+    cpu = children_cpu()
     t = _time.perf_counter()
     p = subprocess.run(cmd, capture_output=True, text=True)
     process = _time.perf_counter() - t
+    cpu = children_cpu() - cpu
     if p.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed ({p.returncode}):\n{p.stderr}")
     m = _SUMMARY.search(p.stderr)
     wall = float(m.group(2)) if m else process
     time, cols = read_csv(out)
     out.unlink()
-    return Run(time, cols, wall, process, p.stderr.strip())
+    return Run(time, cols, wall, process, p.stderr.strip(), cpu)
+
+
+def children_cpu() -> float:
+    """User + system CPU seconds of the finished child processes so far."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
 
 
 def pack(binary, system, out, fmu_dir=None) -> pathlib.Path:
@@ -165,16 +175,16 @@ def run_ecos(ssp, *, stop, step, variables, decimation=1, parameter_set="ramp") 
         get = sim.get_real
         times = [sim.get_time()]
         rows = [[get(i) for i in ids]]
-        t = _time.perf_counter()
+        t, cpu = _time.perf_counter(), _time.process_time()
         for _ in range(steps // decimation):
             times.append(sim.step(decimation))
             rows.append([get(i) for i in ids])
-        wall = _time.perf_counter() - t
+        wall, cpu = _time.perf_counter() - t, _time.process_time() - cpu
         sim.terminate()
     finally:
         sim.free()
     data = np.array(rows, dtype=float)
-    return Run(np.array(times), {v: data[:, k] for k, v in enumerate(variables)}, wall)
+    return Run(np.array(times), {v: data[:, k] for k, v in enumerate(variables)}, wall, cpu_time=cpu)
 
 
 # -- statistics --------------------------------------------------------------------------------
