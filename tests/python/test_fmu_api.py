@@ -176,7 +176,8 @@ def test_every_function_answers_as_the_standard_says(make_slave, name):
     assert "fmi2GetDirectionalDerivative" in last_error(s)
     assert "providesDirectionalDerivative" in last_error(s)
     f.setFMUstate(keep)
-    in_vr = next(v.valueReference for v in s.md.modelVariables if v.causality in ("input", "parameter"))
+    in_vr = next(v.valueReference for v in s.md.modelVariables
+                 if v.causality in ("input", "parameter"))
     expect(ERROR, f.setRealInputDerivatives, [in_vr], [1], [0.0])
     assert "canInterpolateInputs" in last_error(s)
     f.setFMUstate(keep)

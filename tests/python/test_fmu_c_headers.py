@@ -28,7 +28,8 @@ CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror", f"-I{FM
 def gcc():
     cc = shutil.which("gcc")
     if cc is None:
-        pytest.fail("gcc is needed to compile tests/c against fmpy's FMI 2.0 headers", pytrace=False)
+        pytest.fail("gcc is needed to compile tests/c against fmpy's FMI 2.0 headers",
+                    pytrace=False)
     assert (FMPY_C_CODE / "fmi2Functions.h").is_file(), FMPY_C_CODE
     return cc
 

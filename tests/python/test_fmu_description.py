@@ -101,7 +101,8 @@ def test_regulator_interface_of_design_5(model_descriptions):
         assert (v[n].causality, v[n].type) == ("output", "Real"), n
     for i in range(1, 5):
         assert (v[f"spikes{i}"].causality, v[f"spikes{i}"].type) == ("output", "Integer")
-    table_1 = [f"R{i}" for i in range(1, 11)] + ["C1", "C2", "C_fb", "C_ff", "C_LP", "Vcc", "V_A", "V_B"]
+    table_1 = [f"R{i}" for i in range(1, 11)]
+    table_1 += ["C1", "C2", "C_fb", "C_ff", "C_LP", "Vcc", "V_A", "V_B"]
     for n in table_1 + ["R25", "B", "T_ref", "K", "V_on", "V_off", "Kp", "V_th"]:
         assert v[n].causality == "parameter", n
     assert v["K"].variability == "tunable"

@@ -34,7 +34,8 @@ reals = st.one_of(
     st.sampled_from([0.0, -0.0, 1e-300, 5e-324, 1e300, -1e300, math.nan, math.inf, -math.inf]),
     st.floats(min_value=-100.0, max_value=100.0),
 )
-ints = st.one_of(st.integers(min_value=-(2**31), max_value=2**31 - 1), st.sampled_from([0, 1, 2, -1]))
+ints = st.one_of(st.integers(min_value=-(2**31), max_value=2**31 - 1),
+                 st.sampled_from([0, 1, 2, -1]))
 # Step sizes: zero, negative, non-finite, subnormal and absurd ones are refused at once. Positive
 # finite steps are capped at 1000 s: the regulator handles every spike of a step (~5e6 per
 # second of CPU, ~180 spikes per simulated second), so a step of 1e9 s is a legitimate ten-hour
@@ -47,7 +48,8 @@ step_sizes = st.one_of(
     st.floats(min_value=1e-12, max_value=1e3),
     st.floats(max_value=0.0),
 )
-texts = st.one_of(st.text(max_size=20), st.sampled_from(["", "0:20", "0:20; 1:25", "%s%n%x", "1:nan"]))
+texts = st.one_of(st.text(max_size=20),
+                  st.sampled_from(["", "0:20", "0:20; 1:25", "%s%n%x", "1:nan"]))
 categories = st.lists(
     st.one_of(
         st.sampled_from(["logEvents", "logStatusWarning", "logStatusDiscard", "logStatusError",
@@ -107,7 +109,8 @@ def ops_for(md, mostly_legal=False):
         st.tuples(st.just("setInteger"), n_values(ints)),
         st.tuples(st.just("setBoolean"), n_values(st.one_of(st.booleans(), ints))),
         st.tuples(st.just("setString"), n_values(texts.filter(lambda s: "\x00" not in s))),
-        st.tuples(st.just("get"), st.sampled_from(["Real", "Integer", "Boolean", "String"]), vr_lists),
+        st.tuples(st.just("get"), st.sampled_from(["Real", "Integer", "Boolean", "String"]),
+                  vr_lists),
         st.tuples(st.just("nullArrays"), st.sampled_from(["GetReal", "SetReal", "GetInteger",
                                                            "SetBoolean", "GetString"]),
                   st.integers(0, 3)),
@@ -183,7 +186,8 @@ class Driver:
                 values = [v.encode() for v in values]
             vr_arr = (fmi2.fmi2ValueReference * len(vrs))(*vrs)
             val_arr = (ctype * len(vrs))(*values)
-            return status_of(getattr(f, "fmi2" + name[0].upper() + name[1:]), c, vr_arr, len(vrs), val_arr)
+            fn = getattr(f, "fmi2" + name[0].upper() + name[1:])
+            return status_of(fn, c, vr_arr, len(vrs), val_arr)
         if name == "get":
             _, typ, vrs = op
             ctype = {"Real": fmi2.fmi2Real, "Integer": fmi2.fmi2Integer,
@@ -274,7 +278,8 @@ class Driver:
             order = (fmi2.fmi2Integer * n)(*([1] * n))
             vals = (fmi2.fmi2Real * n)()
             if which == "dir":
-                return status_of(f.fmi2GetDirectionalDerivative, c, vr_arr, n, vr_arr, n, vals, vals)
+                return status_of(f.fmi2GetDirectionalDerivative, c, vr_arr, n, vr_arr, n, vals,
+                                 vals)
             if which == "in":
                 return status_of(f.fmi2SetRealInputDerivatives, c, vr_arr, n, order, vals)
             return status_of(f.fmi2GetRealOutputDerivatives, c, vr_arr, n, order, vals)
@@ -296,7 +301,8 @@ class Driver:
 
 # Functions that FMI 2.0 does not allow in the error state: while the instance is there they
 # must keep returning fmi2Error.
-REFUSED_IN_ERROR = {"setupExperiment", "enterInitializationMode", "exitInitializationMode", "terminate", "doStep",
+REFUSED_IN_ERROR = {"setupExperiment", "enterInitializationMode", "exitInitializationMode",
+                    "terminate", "doStep",
                     "setReal", "setInteger", "setBoolean", "setString", "cancelStep"}
 
 

@@ -12,7 +12,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from test_fmu_simulate import P, v_g_cold, v_g_warm
+from test_fmu_simulate import v_g_cold, v_g_warm
 
 # The binary's defaults (src/averaged.rs, src/cli): levels 0..80 degC by 1, 20 s each, the fit
 # half width 10 degC, the T_set regression window 3 degC. The sampling interval is raised from
@@ -63,7 +63,8 @@ def tuning_from_curve(t, u):
     w = np.abs(t - t0) <= T_SET_WINDOW
     slope, intercept = ols(t[w], u[w])
     t_set = -intercept / slope
-    slope_fit, _ = ols(t[np.abs(t - t_set) <= FIT_HALF_WIDTH], u[np.abs(t - t_set) <= FIT_HALF_WIDTH])
+    fit = np.abs(t - t_set) <= FIT_HALF_WIDTH
+    slope_fit, _ = ols(t[fit], u[fit])
     j = max(1, int(np.argmax(t > t_set)))
     local = (u[j] - u[j - 1]) / (t[j] - t[j - 1])
     return t_set, slope_fit, local
