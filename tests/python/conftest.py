@@ -143,17 +143,22 @@ class Slave:
     the log messages the FMU sent (formatted through fmpy's native printf proxy, as a host
     would show them), and teardown that frees the instance exactly once."""
 
-    def __init__(self, name, unzip_dir, md, instance_name=None, guid=None, logging_on=False):
+    def __init__(self, name, unzip_dir, md, instance_name=None, guid=None, logging_on=False,
+                 record_calls=False):
         self.name = name
         self.md = md
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
         self.messages = []  # (instanceName, status, category, message)
+        self.called = set()  # names of the FMI functions fmpy called (record_calls=True)
         self.freed = False
         self.fmu = fmi2.FMU2Slave(
             guid=md.guid if guid is None else guid,
             unzipDirectory=str(unzip_dir),
             modelIdentifier=md.coSimulation.modelIdentifier,
             instanceName=instance_name or name,
+            # fmpy logs "fmi2Xxx(arguments) -> status" after every call it makes.
+            fmiCallLogger=(lambda msg: self.called.add(msg.split("(", 1)[0]))
+            if record_calls else None,
         )
 
         def log(env, inst, status, category, message):

@@ -73,7 +73,7 @@ def test_shared_object_exports_exactly_the_fmi2_cs_functions(shared_objects, nam
 
 @pytest.mark.parametrize("name", ["SpikingRegulator", "ThermalPlant", "AmbientProfile"])
 def test_every_function_answers_as_the_standard_says(make_slave, name):
-    s = make_slave(name, logging_on=True)
+    s = make_slave(name, logging_on=True, record_calls=True)
     f = s.fmu
     assert f.getTypesPlatform() == "default"  # fmi2TypesPlatform.h
     assert f.getVersion() == "2.0"  # fmi2Version in fmi2Functions.h
@@ -133,6 +133,33 @@ def test_every_function_answers_as_the_standard_says(make_slave, name):
         expect(ERROR, f.setString, [s.vr["table"]], ["1:2"])  # fixed after init
         assert "table" in last_error(s)
         f.setFMUstate(state0)
+
+    # Every typed getter and setter once more, generically: a variable of the type if the
+    # model has one (settable after initialization only if it is an input or tunable), else
+    # an unknown value reference, refused.
+    getters = {"Real": f.getReal, "Integer": f.getInteger, "Boolean": f.getBoolean,
+               "String": f.getString}
+    setters = {"Real": (f.setReal, 1.5), "Integer": (f.setInteger, 1),
+               "Boolean": (f.setBoolean, True), "String": (f.setString, "0:1")}
+    for typ in getters:
+        of_type = [v for v in s.md.modelVariables if v.type == typ]
+        if of_type:
+            assert len(getters[typ]([of_type[0].valueReference])) == 1
+        else:
+            expect(ERROR, getters[typ], [999])
+            assert f"unknown {typ} value reference 999" in last_error(s)
+            f.setFMUstate(state0)
+        setter, value = setters[typ]
+        settable = [v for v in of_type if v.causality == "input" or v.variability == "tunable"]
+        if settable:
+            state_here = f.getFMUstate()
+            setter([settable[0].valueReference], [value])
+            f.setFMUstate(state_here)  # back to the values before
+            f.freeFMUstate(state_here)
+        else:
+            vr = of_type[0].valueReference if of_type else 999
+            expect(ERROR, setter, [vr], [value])
+            f.setFMUstate(state0)
 
     # Stepping and the status functions.
     f.doStep(0.0, 0.25)
@@ -207,6 +234,8 @@ def test_every_function_answers_as_the_standard_says(make_slave, name):
     f.terminate()
     expect(ERROR, f.doStep, 0.5, 0.5)  # nothing steps after fmi2Terminate
     s.free()
+    # fmpy's ctypes calls reached every function of the FMI 2.0 Co-Simulation API.
+    assert s.called == FMI2_CS_FUNCTIONS, sorted(FMI2_CS_FUNCTIONS ^ s.called)
 
 
 def test_set_debug_logging_refuses_an_unknown_category(make_slave):
