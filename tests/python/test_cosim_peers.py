@@ -17,8 +17,9 @@
 3. Ecos (ecospy 0.7.2) on the packed .ssp with the parameter set "ramp". Its master is its
    `fixed_step_algorithm`: every instance, in parallel (TBB), sets its inputs, steps, reads its
    outputs, and the connections are copied after all have stepped: a Jacobi scheme. It
-   accumulates time (t += h). It agrees with the Rust master's Jacobi run pointwise over 20 s
-   to 1e-9, and by the ramp statistics over 800 s.
+   accumulates time (t += h): the Python loop with a running-sum clock reproduces Ecos bit for
+   bit. It agrees with the Rust master's Jacobi run pointwise over 20 s to 1e-9 (2e-11
+   observed, all from the clock), and by the ramp statistics over 800 s.
 
 Needs the FMUs (THERMOREG_FMU_DIR, conftest's `fmu_dir`) and the master binary (THERMOREG_BIN,
 else <cargo target dir>/release/thermoreg); tests/run_all.sh sets both.
@@ -188,6 +189,21 @@ def test_ecos_matches_master_jacobi_pointwise_20s(packed_ssp, thermoreg_bin, fmu
     np.testing.assert_allclose(e.time, rust.time, rtol=0, atol=1e-9)
     worst = {x: float(np.max(np.abs(e[x] - rust[x]))) for x in v}
     assert max(worst.values()) <= 1e-9, worst
+
+
+def test_ecos_is_jacobi_with_accumulated_time(packed_ssp, fmu_dir):
+    """What Ecos's master is, exactly: the Python Jacobi loop with the communication points
+    summed (t += h) instead of t0 + n*h reproduces Ecos's run (which differs from the Rust
+    master's by up to 2e-11 over these 20 s) bit for bit (so it does over 800 s, checked by
+    hand once): same binaries, same doubles, same order of calls."""
+    v = ["ambient.T_amb", "plant.T", "regulator.V_out", "regulator.u"]
+    e = tools.run_ecos(packed_ssp, stop=20.0, step=1e-3, variables=v, decimation=10)
+    py = JacobiMaster(read_system(RAMP, fmu_dir)).run(20.0, 1e-3, 0.01, v, accumulate_time=True)
+    np.testing.assert_array_equal(py.time, e.time)
+    for x in v:
+        np.testing.assert_array_equal(py[x], e[x], err_msg=x)
+    exact = JacobiMaster(read_system(RAMP, fmu_dir)).run(20.0, 1e-3, 0.01, v)
+    assert np.max(np.abs(exact["regulator.V_out"] - e["regulator.V_out"])) > 1e-13
 
 
 def test_ecos_ramp_statistics_match_master(packed_ssp, thermoreg_bin, fmu_dir):

@@ -180,18 +180,23 @@ class JacobiMaster:
         self.system = system
         self.overrides = list(overrides)
 
-    def run(self, stop, step, output_interval=None, variables=(), start=0.0) -> Result:
+    def run(self, stop, step, output_interval=None, variables=(), start=0.0, accumulate_time=False) -> Result:
+        """Steps from ``start`` to ``stop``; rows every ``output_interval`` (default: every
+        step) with ``variables`` (``component.variable``). Communication points are
+        t0 + n*h from the step counter, as the Rust master computes them; with
+        ``accumulate_time`` they are a running sum t += h instead, as Ecos and fmpy's
+        simulate_ssp compute them (after 800 s at 1 ms the sum is 1.2e-8 s off)."""
         tmp = tempfile.mkdtemp(prefix="peers-jacobi-")
         slaves: list[_Slave] = []
         try:
-            return self._run(slaves, tmp, start, stop, step, output_interval, list(variables))
+            return self._run(slaves, tmp, start, stop, step, output_interval, list(variables), accumulate_time)
         finally:
             for s in slaves:
                 if s.fmu.component is not None:
                     s.fmu.freeInstance()
             shutil.rmtree(tmp, ignore_errors=True)
 
-    def _run(self, slaves, tmp, t0, stop, h, output_interval, variables):
+    def _run(self, slaves, tmp, t0, stop, h, output_interval, variables, accumulate_time):
         system = self.system
         for c in system.components:
             slaves.append(_Slave(c, tmp))
@@ -279,8 +284,10 @@ class JacobiMaster:
         writes = [s.write_inputs for s in slaves]
         reads = [s.read_outputs for s in slaves]
         wall, cpu = _time.perf_counter(), _time.process_time()
+        t = t0
         for n in range(steps):
-            t = t0 + n * h
+            if not accumulate_time:
+                t = t0 + n * h
             if all_real:
                 for dst, rs in feeds:
                     for ti, src, fi in rs:
@@ -294,8 +301,10 @@ class JacobiMaster:
                 do_step(c, t, h, fmi2True)
             for r in reads:
                 r()
+            if accumulate_time:
+                t += h
             if (n + 1) % every == 0 or n + 1 == steps:
-                record(t0 + (n + 1) * h)
+                record(t if accumulate_time else t0 + (n + 1) * h)
         wall, cpu = _time.perf_counter() - wall, _time.process_time() - cpu
         for s in slaves:
             s.fmu.terminate()
