@@ -264,3 +264,32 @@ def test_regulator_defaults_are_table_i(model_descriptions):
     assert float(md["K"].start) == 0.0
     plant = {v.name: v for v in model_descriptions["ThermalPlant"].modelVariables}
     assert float(plant["alpha"].start) == 2.0 and float(plant["gain"].start) == 2.0
+
+
+@pytest.mark.parametrize("start", [1e3, 1e6])
+@pytest.mark.parametrize("model", [0, 1])
+def test_regulator_step_size_invariance_at_late_start_times(make_slave, start, model):
+    # The same invariance through fmpy's FMU2Slave with communication points start + n h
+    # (simulate_fmu's own grid is not exact at large start times): 10 s in 1e4 steps of 1 ms,
+    # in 100 steps of 0.1 s and in one step. At t = 1e6 s an ulp of time is 1.2e-10 s, so the
+    # spike instants carry that much rounding: the outputs still agree to 1e-9.
+    def run(h, n):
+        s = make_slave("SpikingRegulator", instance_name=f"h{h}")
+        s.init(start_time=start, T_core=42.0, T_amb=30.0, model=model, feedforward=True,
+               K=0.9)
+        t = start
+        for k in range(n):
+            nxt = start + (k + 1) * h
+            s.fmu.doStep(t, nxt - t)
+            t = nxt
+        return s.outputs()
+
+    fine = run(1e-3, 10_000)
+    assert fine["spikes1"] > 400
+    for h, n in ((0.1, 100), (10.0, 1)):
+        other = run(h, n)
+        for name in COUNTERS:
+            assert other[name] == fine[name], (h, name)
+        for name in REAL_OUTPUTS:
+            assert abs(other[name] - fine[name]) <= INVARIANCE_TOL * max(1.0, abs(fine[name])), (
+                h, name)
