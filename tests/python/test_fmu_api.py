@@ -498,3 +498,24 @@ def test_instances_on_several_threads(make_slave):
     for t in threads:
         t.join()
     assert all(o == alone for o in outs)
+
+
+def test_instantiate_refuses_model_exchange_and_null_arguments(make_slave):
+    # A Co-Simulation-only FMU: fmuType = fmi2ModelExchange gets NULL and a message; a NULL
+    # instance name or GUID too (FMI 2.0: fmi2Instantiate returns NULL on failure).
+    s = make_slave("SpikingRegulator", instantiate=False)
+    f = s.fmu
+    callbacks = ctypes.byref(s.callbacks)
+    guid = s.md.guid.encode()
+    assert f.fmi2Instantiate(b"me", fmi2.fmi2ModelExchange, guid, b"", callbacks, 0, 0) is None
+    assert "fmuType = 0" in last_error(s)
+    assert f.fmi2Instantiate(None, fmi2.fmi2CoSimulation, guid, b"", callbacks, 0, 0) is None
+    assert "instanceName is NULL" in last_error(s)
+    assert f.fmi2Instantiate(b"x", fmi2.fmi2CoSimulation, None, b"", callbacks, 0, 0) is None
+    assert "fmuGUID is NULL" in last_error(s)
+    # Without callbacks there is no logger to tell; still NULL, no crash.
+    assert f.fmi2Instantiate(b"x", fmi2.fmi2CoSimulation, guid, b"", None, 0, 0) is None
+    # And the correct call works.
+    c = f.fmi2Instantiate(b"ok", fmi2.fmi2CoSimulation, guid, b"", callbacks, 0, 0)
+    assert c is not None
+    f.fmi2FreeInstance(c)
