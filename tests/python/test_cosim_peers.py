@@ -163,8 +163,9 @@ def test_simulate_ssp_ramp_statistics_match_master(packed_ssp, thermoreg_bin, fm
     h, stop = 0.01, 800.0
     ps = tools.bindings_as_parameter_set(packed_ssp)
     fm = tools.run_simulate_ssp(packed_ssp, stop=stop, step=h, parameter_set=ps)
-    # time += h: one step more than stop / h (the last label is 800 - 6e-10), so drop rows
-    # past the master's last.
+    # `while time < stop: ...; time += h`: the sum after 80000 steps is 800 - 6e-10 < 800,
+    # so it takes one step more (80001 rows, one per step, labelled 0 .. 799.9999999994 and
+    # holding the values at 0.01 .. 800.01); the master writes 80001 rows at 0 .. 800.
     assert len(fm.time) == round(stop / h) + 1 and abs(fm.time[-1] - stop) < 1e-6
     rust = master(thermoreg_bin, fmu_dir, RAMP, stop=stop, step=h, variables=["plant.T", "ambient.T_amb"], output_interval=h)
     e_fm = tools.mean_abs_error(fm["plant.T"], fm["ambient.T_amb"])
