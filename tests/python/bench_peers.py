@@ -53,7 +53,10 @@ TARGET = 2000.0
 def target_dir():
     out = subprocess.run(
         ["cargo", "metadata", "--format-version", "1", "--no-deps"],
-        cwd=REPO, capture_output=True, text=True, check=True,
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        check=True,
     ).stdout
     return pathlib.Path(json.loads(out)["target_directory"])
 
@@ -61,8 +64,19 @@ def target_dir():
 def ecos_cli(ssp):
     """`ecos simulate` without CSV output: (its reported seconds, process seconds)."""
     exe = tools.ecos_ready() / "ecos"
-    cmd = [str(exe), "simulate", "--path", str(ssp), "--stopTime", repr(STOP), "--stepSize",
-           repr(STEP), "--parameterSet", "ramp", "--noCsv"]
+    cmd = [
+        str(exe),
+        "simulate",
+        "--path",
+        str(ssp),
+        "--stopTime",
+        repr(STOP),
+        "--stepSize",
+        repr(STEP),
+        "--parameterSet",
+        "ramp",
+        "--noCsv",
+    ]
     t = time.perf_counter()
     p = subprocess.run(cmd, capture_output=True, text=True)
     process = time.perf_counter() - t
@@ -82,18 +96,34 @@ def main():
 
     tdir = None
     fmu_dir = os.environ.get("THERMOREG_FMU_DIR") or str((tdir := target_dir()) / "fmu")
-    binary = os.environ.get("THERMOREG_BIN") or str((tdir or target_dir()) / "release" / "thermoreg")
+    binary = os.environ.get("THERMOREG_BIN") or str(
+        (tdir or target_dir()) / "release" / "thermoreg"
+    )
     tmp = pathlib.Path(tempfile.mkdtemp(prefix="bench-peers-"))
     ssp = tools.pack(binary, SYSTEM, tmp / "thermoregulator.ssp", fmu_dir)
-    print(f"system {SYSTEM.name}: {STOP:g} s, step {STEP * 1e3:g} ms, output every {DT} s, vars {', '.join(VARS)}")
-    print(f"FMUs {fmu_dir}; master {binary}; {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f} at start")
+    print(
+        f"system {SYSTEM.name}: {STOP:g} s, step {STEP * 1e3:g} ms, output every {DT} s, "
+        f"vars {', '.join(VARS)}"
+    )
+    print(
+        f"FMUs {fmu_dir}; master {binary}; {os.cpu_count()} CPUs, "
+        f"load average {os.getloadavg()[0]:.2f} at start"
+    )
 
     # Per measurement: (wall seconds, CPU seconds or None); the best (least wall) run is kept.
     meas = {k: [] for k in ("rust", "rust_proc", "ecos_lib", "ecos_cmd", "ecos_cmd_proc")}
     runs = {}
     for _ in range(max(args.runs, 1)):
-        m = tools.run_master(binary, SYSTEM, stop=STOP, step=STEP, variables=VARS, output_interval=DT,
-                             fmu_dir=fmu_dir, out_dir=tmp)
+        m = tools.run_master(
+            binary,
+            SYSTEM,
+            stop=STOP,
+            step=STEP,
+            variables=VARS,
+            output_interval=DT,
+            fmu_dir=fmu_dir,
+            out_dir=tmp,
+        )
         meas["rust"].append((m.wall_time, None))
         meas["rust_proc"].append((m.process_time, m.cpu_time))
         runs["master"] = m
@@ -114,7 +144,10 @@ def main():
     for name, r in runs.items():
         if r.time[-1] >= 500.0:
             stats[name] = tools.mean_abs_error(r["plant.T"], r["ambient.T_amb"])
-    print("mean |T - T_set| for 30 <= T_amb <= 50: " + ", ".join(f"{k} {v:.6f}" for k, v in stats.items()))
+    print(
+        "mean |T - T_set| for 30 <= T_amb <= 50: "
+        + ", ".join(f"{k} {v:.6f}" for k, v in stats.items())
+    )
     if max(stats.values()) - min(stats.values()) > 0.02:
         raise SystemExit("the tools disagree: the timings below would compare different runs")
 
@@ -129,18 +162,25 @@ def main():
     ]
     master = STOP / best["rust"][0]
     master_proc = STOP / best["rust_proc"][0]
-    print(f"\n{'tool':<44} {'sim s':>6} {'wall s':>8} {'CPU s':>7} {'x real time':>12} {'master / tool':>14}")
+    print(
+        f"\n{'tool':<44} {'sim s':>6} {'wall s':>8} {'CPU s':>7} {'x real time':>12} "
+        f"{'master / tool':>14}"
+    )
     for name, sim, wall, cpu in rows:
         factor = sim / wall
         ref = master_proc if "process" in name else master
         cpu_text = f"{cpu:7.3f}" if cpu is not None else f"{'-':>7}"
-        print(f"{name:<44} {sim:>6.0f} {wall:>8.3f} {cpu_text} {factor:>12.0f} {ref / factor:>14.1f}")
+        print(
+            f"{name:<44} {sim:>6.0f} {wall:>8.3f} {cpu_text} {factor:>12.0f} {ref / factor:>14.1f}"
+        )
     print(
-        f"\nx real time = simulated / wall seconds. master / tool: the master's stepping loop against the "
-        f"tools' stepping, its process against the other processes. Best of {args.runs} interleaved runs, "
-        f"the Python loop once. CPU s (user + system, all threads) > wall s means threads ran in parallel; "
+        f"\nx real time = simulated / wall seconds. master / tool: the master's stepping loop "
+        f"against the tools' stepping, its process against the other processes. Best of "
+        f"{args.runs} interleaved runs, the Python loop once. CPU s (user + system, all threads) "
+        f"> wall s means threads ran in parallel; "
         f"wall s >> CPU s means the machine was busy. Target for the master {TARGET:.0f}x: "
-        f"{'met' if master >= TARGET else 'NOT met'} ({master:.0f}x; load average {os.getloadavg()[0]:.2f} at the end)."
+        f"{'met' if master >= TARGET else 'NOT met'} ({master:.0f}x; "
+        f"load average {os.getloadavg()[0]:.2f} at the end)."
     )
 
 

@@ -44,8 +44,21 @@ FEEDBACK = SYSTEMS / "thermoregulator-feedback.ssd"
 #: Every Real output of the regulator and the plant, the ambient temperature and the Integer
 #: spike counters: a difference anywhere in the loop shows up in one of them.
 REGULATOR_OUTPUTS = [
-    "V_out", "u", "u_fb", "u_ff", "V_fb", "V_ff", "V_LP", "V1", "V2", "V3", "V4",
-    "spikes1", "spikes2", "spikes3", "spikes4",
+    "V_out",
+    "u",
+    "u_fb",
+    "u_ff",
+    "V_fb",
+    "V_ff",
+    "V_LP",
+    "V1",
+    "V2",
+    "V3",
+    "V4",
+    "spikes1",
+    "spikes2",
+    "spikes3",
+    "spikes4",
 ]
 VARS = ["ambient.T_amb", "plant.T"] + [f"regulator.{v}" for v in REGULATOR_OUTPUTS]
 
@@ -65,20 +78,29 @@ def thermoreg_bin():
     else:
         out = subprocess.run(
             ["cargo", "metadata", "--format-version", "1", "--no-deps"],
-            cwd=REPO, capture_output=True, text=True,
+            cwd=REPO,
+            capture_output=True,
+            text=True,
         )
         if out.returncode != 0:
-            pytest.fail(f"THERMOREG_BIN is not set and cargo metadata failed: {out.stderr}", pytrace=False)
+            pytest.fail(
+                f"THERMOREG_BIN is not set and cargo metadata failed: {out.stderr}", pytrace=False
+            )
         b = pathlib.Path(json.loads(out.stdout)["target_directory"]) / "release" / "thermoreg"
     if not b.is_file():
-        pytest.fail(f"{b} not found: build it with `cargo build --release` (or set THERMOREG_BIN)", pytrace=False)
+        pytest.fail(
+            f"{b} not found: build it with `cargo build --release` (or set THERMOREG_BIN)",
+            pytrace=False,
+        )
     return b
 
 
 @pytest.fixture(scope="session")
 def packed_ssp(thermoreg_bin, fmu_dir, tmp_path_factory):
     """systems/thermoregulator.ssd with its three FMUs inside (the master's --pack)."""
-    return tools.pack(thermoreg_bin, RAMP, tmp_path_factory.mktemp("ssp") / "thermoregulator.ssp", fmu_dir)
+    return tools.pack(
+        thermoreg_bin, RAMP, tmp_path_factory.mktemp("ssp") / "thermoregulator.ssp", fmu_dir
+    )
 
 
 def master(thermoreg_bin, fmu_dir, system, **kw):
@@ -96,8 +118,15 @@ CASES = {
     # Overrides of each type after the bindings: model A (Integer), a constant ambient
     # (Integer mode 0), another K and start temperature; a coarser step.
     "overrides-5ms": (
-        RAMP, 5e-3,
-        ["regulator.model=0", "ambient.mode=0", "ambient.T_start=25", "regulator.K=1.3", "plant.T_start=30"],
+        RAMP,
+        5e-3,
+        [
+            "regulator.model=0",
+            "ambient.mode=0",
+            "ambient.T_start=25",
+            "regulator.K=1.3",
+            "plant.T_start=30",
+        ],
     ),
     "feedforward-off-2ms": (RAMP, 2e-3, ["regulator.feedforward=false"]),
 }
@@ -107,7 +136,16 @@ CASES = {
 def test_fmpy_jacobi_loop_equals_master_jacobi(case, thermoreg_bin, fmu_dir):
     ssd, h, sets = CASES[case]
     stop, dt = 20.0, 0.01 if h < 2e-3 else 0.02 if h < 5e-3 else 0.05
-    rust = master(thermoreg_bin, fmu_dir, ssd, stop=stop, step=h, variables=VARS, output_interval=dt, sets=sets)
+    rust = master(
+        thermoreg_bin,
+        fmu_dir,
+        ssd,
+        stop=stop,
+        step=h,
+        variables=VARS,
+        output_interval=dt,
+        sets=sets,
+    )
     py = JacobiMaster(read_system(ssd, fmu_dir), sets).run(stop, h, dt, VARS)
     assert py.order == ["ambient", "regulator", "plant"]
     assert "order ambient -> regulator -> plant" in rust.info
@@ -124,7 +162,16 @@ def test_negative_control_gauss_seidel_differs(thermoreg_bin, fmu_dir):
     """The 1e-9 comparison discriminates: the Rust master's Gauss-Seidel run (plant after the
     regulator in the same step) is off the Python Jacobi loop by far more than 1e-9."""
     v = ["plant.T", "regulator.V_out"]
-    gs = master(thermoreg_bin, fmu_dir, RAMP, stop=5.0, step=1e-3, variables=v, output_interval=0.01, algorithm="gauss-seidel")
+    gs = master(
+        thermoreg_bin,
+        fmu_dir,
+        RAMP,
+        stop=5.0,
+        step=1e-3,
+        variables=v,
+        output_interval=0.01,
+        algorithm="gauss-seidel",
+    )
     py = JacobiMaster(read_system(RAMP, fmu_dir)).run(5.0, 1e-3, 0.01, v)
     assert np.max(np.abs(py["plant.T"] - gs["plant.T"])) > 1e-6
 
@@ -141,8 +188,14 @@ def test_simulate_ssp_ignores_parameter_bindings(packed_ssp):
     assert abs(r["plant.T"][0] - 25.0) < 1.0
     ps = tools.bindings_as_parameter_set(packed_ssp)
     assert {p.name: p.value for p in ps.parameters} == {
-        "ambient.mode": 1, "ambient.T_start": 0.0, "ambient.T_end": 80.0, "ambient.t_start": 0.0,
-        "ambient.t_end": 800.0, "regulator.feedforward": True, "regulator.K": 0.9, "plant.T_start": 20.0,
+        "ambient.mode": 1,
+        "ambient.T_start": 0.0,
+        "ambient.T_end": 80.0,
+        "ambient.t_start": 0.0,
+        "ambient.t_end": 800.0,
+        "regulator.feedforward": True,
+        "regulator.K": 0.9,
+        "plant.T_start": 20.0,
     }
 
 
@@ -167,7 +220,15 @@ def test_simulate_ssp_ramp_statistics_match_master(packed_ssp, thermoreg_bin, fm
     # so it takes one step more (80001 rows, one per step, labelled 0 .. 799.9999999994 and
     # holding the values at 0.01 .. 800.01); the master writes 80001 rows at 0 .. 800.
     assert len(fm.time) == round(stop / h) + 1 and abs(fm.time[-1] - stop) < 1e-6
-    rust = master(thermoreg_bin, fmu_dir, RAMP, stop=stop, step=h, variables=["plant.T", "ambient.T_amb"], output_interval=h)
+    rust = master(
+        thermoreg_bin,
+        fmu_dir,
+        RAMP,
+        stop=stop,
+        step=h,
+        variables=["plant.T", "ambient.T_amb"],
+        output_interval=h,
+    )
     e_fm = tools.mean_abs_error(fm["plant.T"], fm["ambient.T_amb"])
     e_rs = tools.mean_abs_error(rust["plant.T"], rust["ambient.T_amb"])
     assert abs(e_fm - e_rs) < STAT_TOL, (e_fm, e_rs)
@@ -182,9 +243,18 @@ def test_simulate_ssp_ramp_statistics_match_master(packed_ssp, thermoreg_bin, fm
 
 
 def test_ecos_matches_master_jacobi_pointwise_20s(packed_ssp, thermoreg_bin, fmu_dir):
-    v = ["ambient.T_amb", "plant.T", "regulator.V_out", "regulator.u", "regulator.V_fb", "regulator.V_ff"]
+    v = [
+        "ambient.T_amb",
+        "plant.T",
+        "regulator.V_out",
+        "regulator.u",
+        "regulator.V_fb",
+        "regulator.V_ff",
+    ]
     e = tools.run_ecos(packed_ssp, stop=20.0, step=1e-3, variables=v, decimation=10)
-    rust = master(thermoreg_bin, fmu_dir, RAMP, stop=20.0, step=1e-3, variables=v, output_interval=0.01)
+    rust = master(
+        thermoreg_bin, fmu_dir, RAMP, stop=20.0, step=1e-3, variables=v, output_interval=0.01
+    )
     assert len(e.time) == len(rust.time)
     # Ecos accumulates t += h: 3e-12 s off after 20 s.
     np.testing.assert_allclose(e.time, rust.time, rtol=0, atol=1e-9)
@@ -217,5 +287,7 @@ def test_ecos_ramp_statistics_match_master(packed_ssp, thermoreg_bin, fmu_dir):
     e_ec = tools.mean_abs_error(e["plant.T"], e["ambient.T_amb"])
     e_rs = tools.mean_abs_error(rust["plant.T"], rust["ambient.T_amb"])
     assert abs(e_ec - e_rs) < STAT_TOL, (e_ec, e_rs)
-    w = tools.window_means(e.time, e["plant.T"], 50.0, stop) - tools.window_means(rust.time, rust["plant.T"], 50.0, stop)
+    w = tools.window_means(e.time, e["plant.T"], 50.0, stop) - tools.window_means(
+        rust.time, rust["plant.T"], 50.0, stop
+    )
     assert np.max(np.abs(w)) < STAT_TOL, w

@@ -180,7 +180,9 @@ class JacobiMaster:
         self.system = system
         self.overrides = list(overrides)
 
-    def run(self, stop, step, output_interval=None, variables=(), start=0.0, accumulate_time=False) -> Result:
+    def run(
+        self, stop, step, output_interval=None, variables=(), start=0.0, accumulate_time=False
+    ) -> Result:
         """Steps from ``start`` to ``stop``; rows every ``output_interval`` (default: every
         step) with ``variables`` (``component.variable``). Communication points are
         t0 + n*h from the step counter, as the Rust master computes them; with
@@ -189,7 +191,9 @@ class JacobiMaster:
         tmp = tempfile.mkdtemp(prefix="peers-jacobi-")
         slaves: list[_Slave] = []
         try:
-            return self._run(slaves, tmp, start, stop, step, output_interval, list(variables), accumulate_time)
+            return self._run(
+                slaves, tmp, start, stop, step, output_interval, list(variables), accumulate_time
+            )
         finally:
             for s in slaves:
                 if s.fmu.component is not None:
@@ -207,7 +211,9 @@ class JacobiMaster:
         edges = []
         for con in system.connections:
             src, dst = index[con.start_element], index[con.end_element]
-            fty, fi = slaves[src].add(slaves[src].out_index, slaves[src]._out_vrs, con.start_connector)
+            fty, fi = slaves[src].add(
+                slaves[src].out_index, slaves[src]._out_vrs, con.start_connector
+            )
             tty, ti = slaves[dst].add(slaves[dst].in_index, slaves[dst]._in_vrs, con.end_connector)
             routes[dst].append((tty, ti, src, fty, fi))
             edges.append((src, dst))
@@ -229,7 +235,11 @@ class JacobiMaster:
                 value = slaves[src].outs[fty].values[fi]
                 if tty != fty:  # through f64, as the Rust master converts
                     value = float(value)
-                    value = int(round(value)) if tty == "Integer" else int(value != 0.0) if tty == "Boolean" else value
+                    value = (
+                        int(round(value))
+                        if tty == "Integer"
+                        else int(value != 0.0) if tty == "Boolean" else value
+                    )
                 ins[tty].values[ti] = value
 
         # 1-2: instantiate, set up, settings.
@@ -266,7 +276,9 @@ class JacobiMaster:
                 if coupled is not None:
                     ty, i = coupled
                     v = s.outs[ty].values[i]
-                    row.append(float(v) if ty == "Real" else float(v != 0) if ty == "Boolean" else float(v))
+                    row.append(
+                        float(v) if ty == "Real" else float(v != 0) if ty == "Boolean" else float(v)
+                    )
                 else:
                     row.append(s.get(var))
             times.append(t)
@@ -276,7 +288,10 @@ class JacobiMaster:
         # 5: the step loop, with everything looked up once.
         do_steps = [(s.fmu.fmi2DoStep, s.fmu.component) for s in slaves]
         feeds = [
-            (slaves[d].ins["Real"].values, [(ti, slaves[src].outs["Real"].values, fi) for _, ti, src, _, fi in routes[d]])
+            (
+                slaves[d].ins["Real"].values,
+                [(ti, slaves[src].outs["Real"].values, fi) for _, ti, src, _, fi in routes[d]],
+            )
             for d in range(len(slaves))
             if routes[d]
         ]

@@ -139,7 +139,10 @@ def read_system(path, fmu_dir=None) -> System:
         )
     connections = [
         Connection(
-            e.get("startElement"), e.get("startConnector"), e.get("endElement"), e.get("endConnector")
+            e.get("startElement"),
+            e.get("startConnector"),
+            e.get("endElement"),
+            e.get("endConnector"),
         )
         for e in system.findall("ssd:Connections/ssd:Connection", namespaces=NS)
     ]

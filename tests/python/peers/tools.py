@@ -31,7 +31,9 @@ class Run:
     wall_time: float  # seconds: the tool's own stepping time where it reports one
     process_time: float | None = None  # seconds of the whole process (Rust master)
     info: str = ""
-    cpu_time: float | None = None  # CPU seconds (user + system) of what wall_time or process_time covers
+    cpu_time: float | None = (
+        None  # CPU seconds (user + system) of what wall_time or process_time covers
+    )
 
     def __getitem__(self, name):
         return self.columns[name]
@@ -53,16 +55,36 @@ _SUMMARY = re.compile(r"simulated (\S+) s in (\S+) s wall time")
 
 
 def run_master(
-    binary, system, *, stop, step, variables, output_interval=None, sets=(), fmu_dir=None,
-    algorithm="jacobi", out_dir=None,
+    binary,
+    system,
+    *,
+    stop,
+    step,
+    variables,
+    output_interval=None,
+    sets=(),
+    fmu_dir=None,
+    algorithm="jacobi",
+    out_dir=None,
 ) -> Run:
     """Runs ``thermoreg cosim`` and reads its CSV. ``wall_time`` is the stepping loop as the
     master reports it; ``process_time`` the whole process (loading, unzipping included)."""
     out_dir = pathlib.Path(out_dir or tempfile.mkdtemp(prefix="peers-master-"))
     out = out_dir / f"master-{os.getpid()}-{_time.monotonic_ns()}.csv"
     cmd = [
-        str(binary), "cosim", str(system), "--stop", repr(stop), "--step", repr(step),
-        "--algorithm", algorithm, "--output", str(out), "--vars", ",".join(variables),
+        str(binary),
+        "cosim",
+        str(system),
+        "--stop",
+        repr(stop),
+        "--step",
+        repr(step),
+        "--algorithm",
+        algorithm,
+        "--output",
+        str(out),
+        "--vars",
+        ",".join(variables),
     ]
     if output_interval is not None:
         cmd += ["--output-interval", repr(output_interval)]
@@ -121,7 +143,11 @@ def bindings_as_parameter_set(ssp):
             for ps in b.parameterValues:
                 for p in ps.parameters:
                     params.append(
-                        Parameter(name=f"{c.name}.{p.name}", type=p.type, value=typed_value(p.type, p.value))
+                        Parameter(
+                            name=f"{c.name}.{p.name}",
+                            type=p.type,
+                            value=typed_value(p.type, p.value),
+                        )
                     )
     return ParameterSet(name="bindings", parameters=params)
 
@@ -184,7 +210,9 @@ def run_ecos(ssp, *, stop, step, variables, decimation=1, parameter_set="ramp") 
     finally:
         sim.free()
     data = np.array(rows, dtype=float)
-    return Run(np.array(times), {v: data[:, k] for k, v in enumerate(variables)}, wall, cpu_time=cpu)
+    return Run(
+        np.array(times), {v: data[:, k] for k, v in enumerate(variables)}, wall, cpu_time=cpu
+    )
 
 
 # -- statistics --------------------------------------------------------------------------------
