@@ -292,16 +292,11 @@ pub fn phase_beat(
     t_core: f64,
     duration: f64,
     smooth: f64,
-) -> Result<Beat, crate::exact::EngineError> {
+) -> Result<Beat, crate::averaged::AveragedError> {
     let mut p = *regulator;
     p.feedforward = false;
     let dt = 1e-3;
-    let mut engine = crate::exact::ExactEngine::new(p, model).map_err(|e| {
-        crate::exact::EngineError::NonFiniteInput {
-            name: e.name,
-            value: e.value,
-        }
-    })?;
+    let mut engine = crate::exact::ExactEngine::new(p, model)?;
     let n = (duration / dt).round() as usize;
     let mut t = Vec::with_capacity(n);
     let mut u = Vec::with_capacity(n);

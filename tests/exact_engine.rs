@@ -255,7 +255,7 @@ fn refused_advance_changes_nothing() {
         ));
         assert!(matches!(
             e.set_k(f64::NAN),
-            Err(EngineError::NonFiniteInput { name: "K", .. })
+            Err(EngineError::NonFiniteParameter { name: "K", .. })
         ));
         assert_eq!(snapshot(&e), before);
         // New inputs refused after a change of temperature was prepared: still unchanged.
@@ -331,4 +331,39 @@ fn set_k_changes_only_the_filter_drive() {
     assert_eq!(b.params().k, 2.0);
     let o = b.outputs();
     assert!((o.u - (o.u_fb + 2.0 * o.u_ff)).abs() < 1e-15);
+}
+
+/// A huge step is refused at once with a message (an FMU host could not cancel it), and a
+/// temperature at or below absolute zero is refused; in both cases the engine is unchanged.
+#[test]
+fn huge_steps_and_impossible_temperatures_are_refused() {
+    let p = RegulatorParams {
+        feedforward: true,
+        k: 0.9,
+        ..RegulatorParams::default()
+    };
+    for model in [SpikeModel::A, SpikeModel::B] {
+        let mut e = ExactEngine::new(p, model).unwrap();
+        e.advance(39.0, 25.0, 0.1).unwrap();
+        let before = format!("{e:?}");
+        let err = e.advance(39.0, 25.0, 1e9).unwrap_err().to_string();
+        assert!(
+            err.contains("holds about") && err.contains("use shorter steps"),
+            "{err}"
+        );
+        assert_eq!(format!("{e:?}"), before);
+        for (t_core, t_amb, name) in [(-273.15, 25.0, "T_core"), (39.0, -300.0, "T_amb")] {
+            let err = e.advance(t_core, t_amb, 0.1).unwrap_err().to_string();
+            assert!(
+                err.contains(&format!("`{name}`")) && err.contains("absolute zero"),
+                "{err}"
+            );
+            assert_eq!(format!("{e:?}"), before);
+        }
+        // A long but reasonable step (about 5e5 spikes) still goes through.
+        e.advance(39.0, 25.0, 3000.0).unwrap();
+    }
+    let mut e = ExactEngine::new(p, SpikeModel::B).unwrap();
+    let err = e.set_k(f64::INFINITY).unwrap_err().to_string();
+    assert_eq!(err, "parameter `K` = inf is not finite");
 }

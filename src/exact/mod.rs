@@ -103,6 +103,20 @@ pub struct RegulatorOutputs {
 pub enum EngineError {
     #[error("input `{name}` = {value} is not finite")]
     NonFiniteInput { name: &'static str, value: f64 },
+    #[error("input `{name}` = {value} degC is at or below absolute zero (-273.15 degC)")]
+    BelowAbsoluteZero { name: &'static str, value: f64 },
+    #[error("parameter `{name}` = {value} is not finite")]
+    NonFiniteParameter { name: &'static str, value: f64 },
+    /// The interval holds more events than one call may handle: a host that asks for a huge
+    /// step would otherwise be blocked for hours with no way to cancel.
+    #[error(
+        "an interval of {interval} s holds about {expected:.3e} events, more than the {limit:.0e} one call handles; use shorter steps"
+    )]
+    TooManyEvents {
+        interval: f64,
+        expected: f64,
+        limit: f64,
+    },
     #[error("step size {0} is negative or not finite")]
     BadStep(f64),
     /// A neuron's inter-event time is below the resolution of the time axis, so the event
@@ -171,7 +185,7 @@ impl ExactEngine {
     /// Sets the feedforward gain K (tunable in the FMU); the neurons are unaffected.
     pub fn set_k(&mut self, k: f64) -> Result<(), EngineError> {
         if !k.is_finite() {
-            return Err(EngineError::NonFiniteInput {
+            return Err(EngineError::NonFiniteParameter {
                 name: "K",
                 value: k,
             });
@@ -439,8 +453,14 @@ impl ExactEngine {
     }
 }
 
+/// The most events one `advance` handles: about 2 to 4 s of computing on this project's
+/// machine (25 to 50 M events/s), so an FMU host asking for an enormous step gets an error
+/// at once instead of a call that cannot be cancelled.
+pub const MAX_EVENTS_PER_ADVANCE: f64 = 1e8;
+
 /// Refuses an advance whose events could not move time forward: `t + interval == t`
-/// somewhere on `[time, t_end]` would make the event loop spin in place.
+/// somewhere on `[time, t_end]` would make the event loop spin in place; and one with more
+/// than [`MAX_EVENTS_PER_ADVANCE`] events (each neuron's shortest cycle bounds its count).
 fn check_event_rate(
     p: &RegulatorParams,
     model: SpikeModel,
@@ -449,6 +469,7 @@ fn check_event_rate(
     t_end: f64,
 ) -> Result<(), EngineError> {
     let m = time.abs().max(t_end.abs());
+    let mut expected = 0.0;
     for i in (0..4).filter(|&i| neuron_present(p, i)) {
         let interval = d.min_cycle(model, i);
         if (m + interval).partial_cmp(&m) != Some(std::cmp::Ordering::Greater) {
@@ -457,15 +478,33 @@ fn check_event_rate(
                 interval,
             });
         }
+        // A full cycle: model B charges V_off -> V_on and jumps once; model A also discharges
+        // and takes four jumps (S_out and S_b, on and off).
+        let r = &d.rates[i];
+        let (cycle, jumps) = match model {
+            SpikeModel::B => (r.charge_from_off, 1.0),
+            SpikeModel::A => (r.charge_from_off + r.discharge_from_on, 4.0),
+        };
+        expected += jumps * (1.0 + (t_end - time) / cycle);
+    }
+    if expected > MAX_EVENTS_PER_ADVANCE {
+        return Err(EngineError::TooManyEvents {
+            interval: t_end - time,
+            expected,
+            limit: MAX_EVENTS_PER_ADVANCE,
+        });
     }
     Ok(())
 }
 
 fn check_input(name: &'static str, value: f64) -> Result<(), EngineError> {
-    if value.is_finite() {
-        Ok(())
-    } else {
+    if !value.is_finite() {
         Err(EngineError::NonFiniteInput { name, value })
+    } else if value <= -crate::circuit::thermistor::KELVIN_OFFSET {
+        // The thermistor's beta model is finite there but meaningless.
+        Err(EngineError::BelowAbsoluteZero { name, value })
+    } else {
+        Ok(())
     }
 }
 
