@@ -179,13 +179,22 @@ def test_negative_control_gauss_seidel_differs(thermoreg_bin, fmu_dir):
 # -- 2. fmpy's simulate_ssp ----------------------------------------------------------------
 
 
-def test_simulate_ssp_ignores_parameter_bindings(packed_ssp):
+def test_simulate_ssp_ignores_parameter_bindings(packed_ssp, model_descriptions):
     """Without parameter_set, simulate_ssp runs the FMUs' start values, not the file's ramp."""
+    start = {
+        (n, v.name): v.start for n, md in model_descriptions.items() for v in md.modelVariables
+    }
+    # The start values differ from the bindings (mode 1 = ramp from 0 degC, plant at 20 degC),
+    # or this test would show nothing.
+    assert int(start["AmbientProfile", "mode"]) == 0
+    t_amb, t_core = float(start["AmbientProfile", "T_start"]), float(
+        start["ThermalPlant", "T_start"]
+    )
+    assert t_amb != 0.0 and t_core != 20.0
     r = tools.run_simulate_ssp(packed_ssp, stop=1.0, step=0.01, parameter_set=None)
-    # AmbientProfile's defaults: mode 0 (constant), T_start 20 degC; the bindings say a ramp
-    # from 0 degC. ThermalPlant starts at its default 25 degC, not the bound 20 degC.
-    np.testing.assert_array_equal(r["ambient.T_amb"], 20.0)
-    assert abs(r["plant.T"][0] - 25.0) < 1.0
+    np.testing.assert_array_equal(r["ambient.T_amb"], t_amb)  # constant, not the ramp
+    # The first row holds T after one 10 ms step from the plant's own start value.
+    assert abs(r["plant.T"][0] - t_core) < abs(r["plant.T"][0] - 20.0)
     ps = tools.bindings_as_parameter_set(packed_ssp)
     assert {p.name: p.value for p in ps.parameters} == {
         "ambient.mode": 1,
@@ -291,3 +300,20 @@ def test_ecos_ramp_statistics_match_master(packed_ssp, thermoreg_bin, fmu_dir):
         rust.time, rust["plant.T"], 50.0, stop
     )
     assert np.max(np.abs(w)) < STAT_TOL, w
+
+
+def test_ecos_applies_the_bindings_only_when_the_set_is_named(packed_ssp, model_descriptions):
+    """Ecos applies an ssv:ParameterSet only when it is chosen by name (here "ramp"); without a
+    name it runs the FMUs' start values, like simulate_ssp without parameter_set."""
+    t_amb = float(
+        next(
+            v.start
+            for v in model_descriptions["AmbientProfile"].modelVariables
+            if v.name == "T_start"
+        )
+    )
+    v = ["ambient.T_amb"]
+    unnamed = tools.run_ecos(packed_ssp, stop=1.0, step=0.01, variables=v, parameter_set=None)
+    np.testing.assert_array_equal(unnamed["ambient.T_amb"], t_amb)
+    named = tools.run_ecos(packed_ssp, stop=1.0, step=0.01, variables=v, parameter_set="ramp")
+    np.testing.assert_allclose(named["ambient.T_amb"], 0.1 * named.time, rtol=0, atol=1e-12)
