@@ -20,7 +20,7 @@ import pytest
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 
-FMU_NAMES = ("SpikingRegulator", "ThermalPlant", "AmbientProfile")
+FMU_NAMES = ("SpikingRegulator", "ThermalPlant", "AmbientProfile", "PeltierPlant")
 
 #: The functions of fmi2Functions.h that a Co-Simulation FMU exports (FMI 2.0.4 section 2.1
 #: "common functions" and 4.2 "Co-Simulation"): what `nm -D` must show.

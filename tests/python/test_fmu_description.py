@@ -136,5 +136,6 @@ def test_documentation_describes_every_variable(fmu_paths, model_descriptions, n
     assert listed == [(v.name, v.valueReference, v.type, v.causality) for v in md.modelVariables]
     text = "".join(doc.itertext())
     assert "Behavior at the FMI interface" in text
-    if name != "AmbientProfile":
+    # The paper's models cite the paper; the signal source and the Peltier plant are not from it.
+    if name in ("SpikingRegulator", "ThermalPlant"):
         assert "Rosito" in text and "Errata" in text
