@@ -1,9 +1,10 @@
 //! The master's coupling error, measured (issue 4, "What must hold"): runs a reduced
 //! `thermoreg coupling` study and checks its `coupling.json`.
 //!
-//! What it runs (about 10 s in release): model B ramp (800 s) with and without feedforward at
-//! 2 and 1 ms, Jacobi and Gauss–Seidel, against the monolithic model B; model A over the first
-//! 25 s of the ramp at 1, 0.25 and 0.0625 ms against the monolithic model A; the two-plant
+//! What it runs (about 15 s in release): model B ramp (800 s) with and without feedforward at
+//! 2 and 1 ms, Jacobi and Gauss–Seidel, against the monolithic model B (and its perturbed
+//! and T_amb-shifted variants); model A over the first 25 s of the ramp at 1, 0.25 and
+//! 0.0625 ms against the monolithic model A (at 1 ms also against the T_amb-shifted one); the two-plant
 //! system with a closed form (`systems/tests/two-plants.ssd`) at fixed steps and adaptive with
 //! tolerances 1e-3, 1e-4, 1e-5.
 //!
@@ -131,6 +132,23 @@ fn coupling_error_study() {
         );
     }
 
+    // With feedforward (K about 6) the systematic part of the statistics' difference is the
+    // held T_amb that the ambient neurons see: the monolithic run with T_amb shifted by the
+    // held input's mean lag (Jacobi h/2 late, Gauss–Seidel h/2 early) has the co-simulation's
+    // mean |T - T_set| to 0.01 degC (measured: 0.003 or better at 1 and 2 ms), while the
+    // unshifted one is 0.02 to 0.05 degC off.
+    for row in r["model_b"]["k_tuned"]["runs"].as_array().expect("runs") {
+        for alg in ["jacobi", "gauss-seidel"] {
+            let s = &row[alg]["shifted_monolithic"];
+            let c_s = f(&s["cosim_minus_shifted_mean_abs_error_30_50"]);
+            assert!(
+                c_s.abs() <= 0.01,
+                "k_tuned {alg} at {} ms: co-simulation and T_amb-shifted monolithic differ by {c_s} in mean |T - T_set|",
+                row["step_ms"]
+            );
+        }
+    }
+
     // --- Model A: pointwise convergence over the first 25 s ------------------------------
     for alg in ["jacobi", "gauss-seidel"] {
         let runs = r["model_a"]["runs"][alg].as_array().expect("model A runs");
@@ -141,6 +159,18 @@ fn coupling_error_study() {
             "model A {alg}: max |T_cosim - T_mono| over 25 s = {e:?} at 1, 0.25, 0.0625 ms"
         );
     }
+
+    // Jacobi at 1 ms: most of the error is the T_amb held over the step (the ambient
+    // neurons drive u_ff, weighted by K): against the monolithic run with T_amb delayed by
+    // h/2 the error is less than half of that against the monolithic run.
+    let j1 = &r["model_a"]["runs"]["jacobi"][0];
+    assert_eq!(f(&j1["step_ms"]), 1.0);
+    let to_mono = f(&j1["max_abs_error_per_window"][0]);
+    let to_shifted = f(&j1["vs_shifted_monolithic"]["cosim_vs_shifted_per_window"][0]);
+    assert!(
+        to_shifted < 0.5 * to_mono,
+        "model A Jacobi 1 ms, 0-25 s: {to_shifted} from the T_amb-shifted monolithic run, {to_mono} from the monolithic run"
+    );
 
     // --- The known case: Jacobi and Gauss–Seidel, explained --------------------------------
     let k = &r["known"];

@@ -81,6 +81,11 @@ pub struct CouplingArgs {
         value_name = "MS"
     )]
     pub a_steps_ms: Vec<f64>,
+    /// Steps of the model A study (ms) at which the co-simulation is also compared with the
+    /// monolithic run whose T_amb is shifted by the held input's mean lag (one more
+    /// monolithic model A run each).
+    #[arg(long, value_delimiter = ',', default_value = "1", value_name = "MS")]
+    pub a_shifted_ms: Vec<f64>,
     /// Horizon of the model A study (s); the ramp itself always spans 800 s.
     #[arg(long, default_value_t = scenarios::RAMP_STOP, value_name = "S")]
     pub a_stop: f64,
@@ -242,24 +247,82 @@ fn orders(h: &[f64], e: &[f64]) -> Vec<Option<f64>> {
         .collect()
 }
 
-/// Perturbations of the monolithic run that measure how sensitive the closed loop is to tiny
-/// changes: the initial temperature moved by 1e-6 and by 1e-3 degC, and the solver's
-/// tolerances / 100.
-fn perturbations() -> [(&'static str, f64, SolverOptions); 3] {
+/// A perturbation of the monolithic run, to measure how sensitive the closed loop is.
+struct Perturbation {
+    what: &'static str,
+    t0: f64,
+    plant: PlantParams,
+    /// Delay of the ramp T_amb (s).
+    t_amb_delay: f64,
+    options: SolverOptions,
+}
+
+/// The monolithic ramp run itself.
+fn unperturbed() -> Perturbation {
+    Perturbation {
+        what: "none",
+        t0: scenarios::RAMP_T0,
+        plant: PlantParams::default(),
+        t_amb_delay: 0.0,
+        options: SolverOptions::default(),
+    }
+}
+
+/// The initial temperature moved by 1e-6 and by 1e-3 degC, the solver's tolerances / 100
+/// (tiny one-off perturbations), and two tiny persistent ones of the size a coupling error
+/// has: alpha times 1 + 1e-4, and T_amb delayed by 0.5 ms (what a held input does on average
+/// at h = 1 ms).
+fn perturbations() -> Vec<Perturbation> {
     let d = SolverOptions::default();
-    [
-        ("T(0) + 1e-6 degC", scenarios::RAMP_T0 + 1e-6, d),
-        ("T(0) + 1e-3 degC", scenarios::RAMP_T0 + 1e-3, d),
-        (
-            "rtol, atol / 100",
-            scenarios::RAMP_T0,
-            SolverOptions {
+    let p = PlantParams::default();
+    let base = |what, t0| Perturbation {
+        what,
+        t0,
+        ..unperturbed()
+    };
+    vec![
+        base("T(0) + 1e-6 degC", scenarios::RAMP_T0 + 1e-6),
+        base("T(0) + 1e-3 degC", scenarios::RAMP_T0 + 1e-3),
+        Perturbation {
+            options: SolverOptions {
                 rtol: d.rtol / 100.0,
                 atol: d.atol / 100.0,
                 ..d
             },
-        ),
+            ..base("rtol, atol / 100", scenarios::RAMP_T0)
+        },
+        Perturbation {
+            plant: PlantParams {
+                alpha: p.alpha * (1.0 + 1e-4),
+                ..p
+            },
+            ..base("alpha x (1 + 1e-4)", scenarios::RAMP_T0)
+        },
+        Perturbation {
+            t_amb_delay: 5e-4,
+            ..base("T_amb delayed 0.5 ms", scenarios::RAMP_T0)
+        },
     ]
+}
+
+fn perturbed_run(
+    model: SpikeModel,
+    reg: &RegulatorParams,
+    q: &Perturbation,
+    stop: f64,
+) -> Result<scenarios::Run, Error> {
+    let delay = q.t_amb_delay;
+    Ok(scenarios::closed_loop(
+        model,
+        reg,
+        &q.plant,
+        q.t0,
+        &move |t| scenarios::ramp_t_amb(t - delay),
+        stop,
+        GRID,
+        &q.options,
+        &mut |_| {},
+    )?)
 }
 
 /// Boundaries of model A's error windows (s), up to `stop`.
@@ -332,28 +395,20 @@ fn model_b(args: &CouplingArgs, k: f64, t_set: f64, md: &mut String) -> Result<V
         let metrics = scenarios::ramp_metrics(&run, t_set, k_used, ff);
         let t_mono: Vec<f64> = run.samples.iter().map(|s| s.t).collect();
         let core_mono: Vec<f64> = run.samples.iter().map(|s| s.t_core).collect();
+        let amb_mono: Vec<f64> = run.samples.iter().map(|s| s.t_amb).collect();
         let means_mono = window_means(&t_mono, &core_mono, MEAN_WINDOW);
         // The sensitivity floor: the monolithic model against itself, perturbed.
         let mut p = reg;
         p.k = k_used;
         p.feedforward = ff;
         let mut floors = Vec::new();
-        for (what, t0, opts) in perturbations() {
-            let r = scenarios::closed_loop(
-                SpikeModel::B,
-                &p,
-                &plant,
-                t0,
-                &scenarios::ramp_t_amb,
-                scenarios::RAMP_STOP,
-                GRID,
-                &opts,
-                &mut |_| {},
-            )?;
-            let m = scenarios::ramp_metrics(&r, t_set, k_used, ff);
+        for q in perturbations() {
+            let r = perturbed_run(SpikeModel::B, &p, &q, scenarios::RAMP_STOP)?;
             let core: Vec<f64> = r.samples.iter().map(|s| s.t_core).collect();
             let t: Vec<f64> = r.samples.iter().map(|s| s.t).collect();
             let n = common_grid(&t, &t_mono, "model B floor")?;
+            // The window 30 <= T_amb <= 50 of the unperturbed ramp (T_amb may be delayed).
+            let mean_err = mean_abs_error_30_50(&core[..n], &amb_mono[..n], t_set);
             let d50 = window_means(&t[..n], &core[..n], MEAN_WINDOW)
                 .iter()
                 .zip(&means_mono)
@@ -361,8 +416,8 @@ fn model_b(args: &CouplingArgs, k: f64, t_set: f64, md: &mut String) -> Result<V
                 .fold(0.0, f64::max);
             let d: Vec<f64> = (0..n).map(|i| core[i] - core_mono[i]).collect();
             floors.push(json!({
-                "perturbation": what,
-                "diff_mean_abs_error_30_50": m.mean_abs_error_30_50 - metrics.mean_abs_error_30_50,
+                "perturbation": q.what,
+                "diff_mean_abs_error_30_50": mean_err - metrics.mean_abs_error_30_50,
                 "max_abs_diff_50s_means": d50,
                 "pointwise_max_abs_diff": max_abs(&d),
             }));
@@ -388,13 +443,53 @@ fn model_b(args: &CouplingArgs, k: f64, t_set: f64, md: &mut String) -> Result<V
                 let n = common_grid(&tr.t, &t_mono, label)?;
                 let mean_err = mean_abs_error_30_50(&tr.cols[1], &tr.cols[0], t_set);
                 let means = window_means(&tr.t[..n], &tr.cols[1][..n], MEAN_WINDOW);
-                let d50 = means
-                    .iter()
-                    .zip(&means_mono)
-                    .map(|(a, b)| (a - b).abs())
-                    .fold(0.0, f64::max);
+                let diffs: Vec<f64> = means.iter().zip(&means_mono).map(|(a, b)| a - b).collect();
+                let d50 = max_abs(&diffs);
                 let d: Vec<f64> = (0..n).map(|i| tr.cols[1][i] - core_mono[i]).collect();
+                // The monolithic run with T_amb shifted by the mean lag of the held T_amb:
+                // Jacobi feeds T_amb(t_n) over the step (a lag of h/2 on average),
+                // Gauss–Seidel with the ambient first T_amb(t_n+1) (a lead of h/2).
+                let delay = match alg {
+                    Algorithm::Jacobi => 0.5 * h_ms * 1e-3,
+                    _ => -0.5 * h_ms * 1e-3,
+                };
+                let shifted = perturbed_run(
+                    SpikeModel::B,
+                    &p,
+                    &Perturbation {
+                        t_amb_delay: delay,
+                        ..unperturbed()
+                    },
+                    scenarios::RAMP_STOP,
+                )?;
+                let core_s: Vec<f64> = shifted.samples.iter().map(|s| s.t_core).collect();
+                let m = n.min(core_s.len());
+                let mean_s = mean_abs_error_30_50(&core_s[..m], &amb_mono[..m], t_set);
+                let means_s = window_means(&tr.t[..m], &core_s[..m], MEAN_WINDOW);
+                let d50_s = max_abs(
+                    &means_s
+                        .iter()
+                        .zip(&means_mono)
+                        .map(|(a, b)| a - b)
+                        .collect::<Vec<_>>(),
+                );
+                let d50_cs = max_abs(
+                    &means
+                        .iter()
+                        .zip(&means_s)
+                        .map(|(a, b)| a - b)
+                        .collect::<Vec<_>>(),
+                );
+                let d_cs: Vec<f64> = (0..m).map(|i| tr.cols[1][i] - core_s[i]).collect();
                 row[alg.name()] = json!({
+                    "shifted_monolithic": {
+                        "t_amb_delay_s": delay,
+                        "diff_mean_abs_error_30_50": mean_s - metrics.mean_abs_error_30_50,
+                        "max_abs_diff_50s_means": d50_s,
+                        "cosim_minus_shifted_mean_abs_error_30_50": mean_err - mean_s,
+                        "cosim_vs_shifted_max_abs_diff_50s_means": d50_cs,
+                        "cosim_vs_shifted_pointwise_max_abs_diff": max_abs(&d_cs),
+                    },
                     "order": tr.summary.order,
                     "steps": tr.summary.steps,
                     "wall_s": tr.summary.wall_time.as_secs_f64(),
@@ -402,6 +497,7 @@ fn model_b(args: &CouplingArgs, k: f64, t_set: f64, md: &mut String) -> Result<V
                     "mean_abs_error_30_50": mean_err,
                     "diff_mean_abs_error_30_50": mean_err - metrics.mean_abs_error_30_50,
                     "max_abs_diff_50s_means": d50,
+                    "diff_50s_means": diffs,
                     "pointwise_max_abs_diff": max_abs(&d),
                     "t_at_800": tr.cols[1].last().copied().unwrap_or(f64::NAN),
                 });
@@ -437,6 +533,28 @@ fn model_b(args: &CouplingArgs, k: f64, t_set: f64, md: &mut String) -> Result<V
                 g("jacobi", "wall_s"),
                 g("gauss-seidel", "wall_s"),
             )?;
+        }
+        writeln!(md, "\nThe monolithic run with only T_amb shifted by the mean lag of the held T_amb (Jacobi: delayed h/2; Gauss–Seidel, ambient first: advanced h/2): its `dmean`, `d50` against the monolithic run, and the co-simulation against it (`c-s`: difference of mean |T - T_set|, of the 50 s means, and the pointwise max).\n")?;
+        writeln!(md, "| h (ms) | J shifted dmean | J shifted d50 | J c-s dmean | J c-s d50 | J c-s pointwise | GS shifted dmean | GS shifted d50 | GS c-s dmean | GS c-s d50 | GS c-s pointwise |")?;
+        writeln!(
+            md,
+            "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        )?;
+        for r in &rows {
+            let mut line = format!("| {} |", r["step_ms"]);
+            for a in ["jacobi", "gauss-seidel"] {
+                let g = |f: &str| r[a]["shifted_monolithic"][f].as_f64().unwrap_or(f64::NAN);
+                write!(
+                    line,
+                    " {:+.4} | {:.4} | {:+.4} | {:.4} | {:.3} |",
+                    g("diff_mean_abs_error_30_50"),
+                    g("max_abs_diff_50s_means"),
+                    g("cosim_minus_shifted_mean_abs_error_30_50"),
+                    g("cosim_vs_shifted_max_abs_diff_50s_means"),
+                    g("cosim_vs_shifted_pointwise_max_abs_diff"),
+                )?;
+            }
+            writeln!(md, "{line}")?;
         }
         writeln!(
             md,
@@ -491,21 +609,10 @@ fn model_b(args: &CouplingArgs, k: f64, t_set: f64, md: &mut String) -> Result<V
 
 fn model_a_mono(
     reg: &RegulatorParams,
-    t0: f64,
+    q: &Perturbation,
     stop: f64,
-    opts: &SolverOptions,
 ) -> Result<(Vec<f64>, Vec<f64>), Error> {
-    let r = scenarios::closed_loop(
-        SpikeModel::A,
-        reg,
-        &PlantParams::default(),
-        t0,
-        &scenarios::ramp_t_amb,
-        stop,
-        GRID,
-        opts,
-        &mut |_| {},
-    )?;
+    let r = perturbed_run(SpikeModel::A, reg, q, stop)?;
     Ok((
         r.samples.iter().map(|s| s.t).collect(),
         r.samples.iter().map(|s| s.t_core).collect(),
@@ -518,8 +625,7 @@ fn model_a(args: &CouplingArgs, k: f64, md: &mut String) -> Result<Value, Error>
     reg.k = k;
     reg.feedforward = true;
     let start = Instant::now();
-    let (t_mono, core_mono) =
-        model_a_mono(&reg, scenarios::RAMP_T0, stop, &SolverOptions::default())?;
+    let (t_mono, core_mono) = model_a_mono(&reg, &unperturbed(), stop)?;
     let mono_wall = start.elapsed().as_secs_f64();
     eprintln!("model A monolithic: {stop} s in {mono_wall:.2} s");
     let windows = error_windows(stop);
@@ -527,12 +633,12 @@ fn model_a(args: &CouplingArgs, k: f64, md: &mut String) -> Result<Value, Error>
     // the ripple of T (peak-to-peak of T minus its 5 s moving mean), which bounds the
     // pointwise difference of two runs whose ripples have lost phase.
     let mut floors = Vec::new();
-    for (what, t0, opts) in perturbations() {
-        let (t, core) = model_a_mono(&reg, t0, stop, &opts)?;
+    for q in perturbations() {
+        let (t, core) = model_a_mono(&reg, &q, stop)?;
         let n = common_grid(&t, &t_mono, "model A floor")?;
         let d: Vec<f64> = (0..n).map(|i| core[i] - core_mono[i]).collect();
         floors.push(json!({
-            "perturbation": what,
+            "perturbation": q.what,
             "max_abs_diff_per_window": per_window(&t[..n], &d, &windows),
         }));
     }
@@ -603,8 +709,38 @@ fn model_a(args: &CouplingArgs, k: f64, md: &mut String) -> Result<Value, Error>
                     .map(|j| (tr.cols[1][j] - p.cols[1][j]).abs())
                     .fold(0.0, f64::max)
             });
+            // Against the monolithic run with T_amb shifted by the held input's mean lag.
+            let shifted = if args
+                .a_shifted_ms
+                .iter()
+                .any(|x| (x * 1e-3 - hs[i]).abs() < 1e-12)
+            {
+                let delay = match alg {
+                    Algorithm::Jacobi => 0.5 * hs[i],
+                    _ => -0.5 * hs[i],
+                };
+                let (_, core_s) = model_a_mono(
+                    &reg,
+                    &Perturbation {
+                        t_amb_delay: delay,
+                        ..unperturbed()
+                    },
+                    stop,
+                )?;
+                let m = n.min(core_s.len());
+                let ds: Vec<f64> = (0..m).map(|j| tr.cols[1][j] - core_s[j]).collect();
+                let dm: Vec<f64> = (0..m).map(|j| core_s[j] - core_mono[j]).collect();
+                Some(json!({
+                    "t_amb_delay_s": delay,
+                    "shifted_vs_monolithic_per_window": per_window(&tr.t[..m], &dm, &windows),
+                    "cosim_vs_shifted_per_window": per_window(&tr.t[..m], &ds, &windows),
+                }))
+            } else {
+                None
+            };
             rows.push(json!({
                 "step_ms": hs[i] * 1e3,
+                "vs_shifted_monolithic": shifted,
                 "max_abs_error": max_abs(&d),
                 "rms_error": rms(&d),
                 "max_abs_error_per_window": per_window(&tr.t[..n], &d, &windows),
@@ -678,6 +814,36 @@ fn model_a(args: &CouplingArgs, k: f64, md: &mut String) -> Result<Value, Error>
                 )?;
             }
             writeln!(md, "{line}")?;
+        }
+        let shifted: Vec<&Value> = rows
+            .iter()
+            .filter(|r| !r["vs_shifted_monolithic"].is_null())
+            .collect();
+        if !shifted.is_empty() {
+            writeln!(md, "\nAgainst the monolithic model A with T_amb shifted by the held input's mean lag ({}), max |difference| per window:\n", if alg == Algorithm::Jacobi { "delayed h/2" } else { "advanced h/2" })?;
+            window_header(md, "| h (ms) | comparison |", 2)?;
+            for r in shifted {
+                for (what, key) in [
+                    (
+                        "shifted monolithic - monolithic",
+                        "shifted_vs_monolithic_per_window",
+                    ),
+                    (
+                        "co-simulation - shifted monolithic",
+                        "cosim_vs_shifted_per_window",
+                    ),
+                ] {
+                    let mut line = format!("| {} | {what} |", r["step_ms"]);
+                    for v in r["vs_shifted_monolithic"][key]
+                        .as_array()
+                        .into_iter()
+                        .flatten()
+                    {
+                        write!(line, " {:.2e} |", v.as_f64().unwrap_or(f64::NAN))?;
+                    }
+                    writeln!(md, "{line}")?;
+                }
+            }
         }
         writeln!(md)?;
         by_alg.insert(alg.name().to_string(), Value::Array(rows));
