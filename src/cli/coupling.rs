@@ -601,6 +601,7 @@ fn model_b(args: &CouplingArgs, k: f64, t_set: f64, md: &mut String) -> Result<V
             }),
         );
     }
+    writeln!(md, "Reading: the monolithic model B shrugs off one-off perturbations (T(0), tolerances), but a persistent perturbation of the spike timing as small as alpha x (1 + 1e-4) or T_amb 0.5 ms late moves the 50 s means by 0.01 to 0.06 degC and T pointwise by up to 1 degC: near-coincident spikes swap order (DESIGN.md 3.9). A held input is such a perturbation, so the statistics keep a swap noise that does not shrink with h in this range. With feedforward the co-simulation's offset in mean |T - T_set| is that of the monolithic run with T_amb shifted by the held input's mean lag (`c-s dmean`): the ambient neurons, weighted by K, see T_amb h/2 late (Jacobi) or h/2 early (Gauss–Seidel, ambient first). Without feedforward Gauss–Seidel (regulator before plant: the plant gets the V_out of the end of the step, a lead of h/2 that cancels the lag h/2 of the held T) matches the monolithic run to 3e-4 degC from 2 ms on, while Jacobi (both couplings h/2 late) shows swap excursions.\n")?;
     Ok(Value::Object(out))
 }
 
@@ -621,9 +622,11 @@ fn model_a_mono(
 
 fn model_a(args: &CouplingArgs, k: f64, md: &mut String) -> Result<Value, Error> {
     let stop = args.a_stop;
-    let mut reg = RegulatorParams::default();
-    reg.k = k;
-    reg.feedforward = true;
+    let reg = RegulatorParams {
+        k,
+        feedforward: true,
+        ..RegulatorParams::default()
+    };
     let start = Instant::now();
     let (t_mono, core_mono) = model_a_mono(&reg, &unperturbed(), stop)?;
     let mono_wall = start.elapsed().as_secs_f64();
@@ -869,6 +872,7 @@ fn model_a(args: &CouplingArgs, k: f64, md: &mut String) -> Result<Value, Error>
         write!(line, " {v:.2e} |")?;
     }
     writeln!(md, "{line}\n")?;
+    writeln!(md, "Reading: every coupling error has a first-order source (each held input is h/2 late, or early), but the closed loop amplifies it: the start transient (dT/dt = -40 degC/s at t = 0); the spike timing, since a model A discharge lasts R5 C ln(V_on/V_off) = 0.094 ms and the buffers respond to the relative timing of overlapping warm and cold discharges on that scale (continuous but steep: the smoothed form of model B's order discontinuity), so the asymptotic regime needs h well below 0.1 ms; and the neutral phase of each neuron (an oscillator: a timing error never decays). The monolithic model A itself turns a 1e-6 degC change of T(0) into 3e-3 degC by 100 s and 0.17 degC by 800 s, so beyond about 100 s no pointwise reference exists at the 0.1 degC level. The T_amb-shifted comparison shows that with K about 6 the held T_amb (the ambient neurons) is most of Jacobi's error over the first 100 s.\n")?;
     out.insert("stop_s".into(), json!(stop));
     out.insert("k".into(), json!(k));
     out.insert("windows_s".into(), json!(windows));
@@ -959,10 +963,10 @@ fn known(args: &CouplingArgs, md: &mut String) -> Result<Value, Error> {
         let (mut abs, mut scaled) = (0.0f64, 0.0f64);
         for (j, &t) in tr.t.iter().enumerate() {
             let y = f(j, t);
-            for c in 0..2 {
-                let e = (tr.cols[c][j] - y[c]).abs();
+            for (col, yc) in tr.cols.iter().zip(y) {
+                let e = (col[j] - yc).abs();
                 abs = abs.max(e);
-                scaled = scaled.max(e / (1.0 + y[c].abs()));
+                scaled = scaled.max(e / (1.0 + yc.abs()));
             }
         }
         (abs, scaled)
@@ -978,7 +982,7 @@ fn known(args: &CouplingArgs, md: &mut String) -> Result<Value, Error> {
     writeln!(md, "### Fixed steps\n")?;
     writeln!(md, "`err` = max |T - T_exact|; `err/h` its first-order constant; `map` = max |master - the algorithm's discrete map computed independently| (held inputs, the plant's exact step).\n")?;
     let (c_j, c_gs) = sys.first_order_constants(KNOWN_STOP);
-    writeln!(md, "`end/h` = the signed error of T1 at t = {KNOWN_STOP} s over h; first-order prediction (see the report): Jacobi {c_j:+.4}, Gauss–Seidel {c_gs:+.4} (both T1 and T2).\n")?;
+    writeln!(md, "`end/h` = the signed error of T1 at t = {KNOWN_STOP} s over h; first-order prediction (see Reading below): Jacobi {c_j:+.4}, Gauss–Seidel {c_gs:+.4} (both T1 and T2).\n")?;
     writeln!(md, "| h (s) | Jacobi err | Jacobi err/h | Jacobi end/h | Jacobi map | GS err | GS err/h | GS end/h | GS map | Jacobi/GS |")?;
     writeln!(md, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")?;
     for &h in &hs {
@@ -1077,7 +1081,7 @@ fn known(args: &CouplingArgs, md: &mut String) -> Result<Value, Error> {
             "max_scaled_error": s,
         }));
     }
-    writeln!(md)?;
+    writeln!(md, "\nReading: the neutral mode S = a2 T1 + a1 T2 keeps every step's error. Holding p2's T costs p1 -a1 T2' h^2/2 per step; feeding p2 the T1 of the start of the step (Jacobi) costs -a2 T1' h^2/2, of the end of the step (Gauss–Seidel, p1 first) +a2 T1' h^2/2. Summed: Jacobi dS = -a1 a2 h/2 x change of (T1 + T2), Gauss–Seidel dS = +a1 a2 h/2 x change of (T1 - T2), and both temperatures end off by dS/(a1 + a2): +0.24 h and -0.40 h here, as measured. Gauss–Seidel removes the delay of one coupling but replaces it by a lead of the same size, so which algorithm is better depends on the system (here Jacobi). The adaptive algorithm bounds each step's local error by the tolerance (`local / tol` <= 1); the global error adds up the local ones (S never forgets), so it is 5 to 60 times the tolerance and falls like sqrt(tolerance): the estimate is per step, H ~ sqrt(tol), and the number of steps grows as 1/H.\n")?;
     Ok(json!({
         "system": file,
         "stop_s": KNOWN_STOP,
