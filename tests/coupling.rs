@@ -202,8 +202,10 @@ fn coupling_error_study() {
             }
         }
     }
-    // Adaptive: every accepted step's local error (against the closed form from the step's
-    // start) within the tolerance; more steps for tighter tolerances; global error falling.
+    // Adaptive: the tolerance bounds each step's local error, as in ODE solvers (the global
+    // error is measured and reported, not controlled): every accepted step's local error
+    // (against the closed form from the step's start) within the tolerance; more steps for
+    // tighter tolerances; global error falling.
     let ad = k["adaptive"].as_array().expect("adaptive");
     assert_eq!(ad.len(), 3);
     let mut prev: Option<(f64, f64)> = None;
