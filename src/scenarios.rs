@@ -22,7 +22,9 @@ pub struct Run {
     pub wall_s: f64,
 }
 
-/// Runs one closed-loop simulation and keeps every sample.
+/// Runs one closed-loop simulation and keeps every sample. The arguments are those of
+/// [`models::simulate`] plus a progress callback.
+#[allow(clippy::too_many_arguments)]
 pub fn closed_loop(
     model: SpikeModel,
     regulator: &RegulatorParams,

@@ -3,6 +3,11 @@
 
 use thermoreg::{PlantParams, RegulatorParams};
 
+/// A named change to a parameter set.
+type Edit = (&'static str, fn(&mut RegulatorParams));
+/// A named setter of one value.
+type Setter = (&'static str, fn(&mut RegulatorParams, f64));
+
 fn err(p: &RegulatorParams) -> String {
     match p.validate() {
         Ok(()) => panic!("parameters {p:?} were accepted"),
@@ -40,7 +45,7 @@ fn non_positive_capacitances_are_rejected() {
         p.c[i] = 0.0;
         assert_msg(&err(&p), &[&format!("`C{}`", i + 1), "must be positive"]);
     }
-    let cases: [(&str, fn(&mut RegulatorParams)); 3] = [
+    let cases: [Edit; 3] = [
         ("C_fb", |p| p.c_fb = -1e-9),
         ("C_ff", |p| p.c_ff = 0.0),
         ("C_LP", |p| p.c_lp = -0.47e-6),
@@ -88,7 +93,7 @@ fn thermistor_needs_positive_r25_and_b() {
 
 #[test]
 fn non_finite_values_are_rejected() {
-    let setters: [(&str, fn(&mut RegulatorParams, f64)); 8] = [
+    let setters: [Setter; 8] = [
         ("R3", |p, v| p.r[2] = v),
         ("Vcc", |p, v| p.vcc = v),
         ("V_on", |p, v| p.v_on = v),

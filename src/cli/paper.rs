@@ -81,6 +81,15 @@ fn cosim_ramp(
     })
 }
 
+/// One co-simulated run beside its monolithic counterpart, on their output grids.
+struct Compared {
+    t_cosim: Vec<f64>,
+    core_cosim: Vec<f64>,
+    t_mono: Vec<f64>,
+    core_mono: Vec<f64>,
+    name: String,
+}
+
 fn column(run: &CosimRun, name: &str) -> Result<Vec<f64>, String> {
     run.observer
         .column(name)
@@ -123,7 +132,7 @@ pub fn paper(args: PaperArgs) -> CliResult {
     ];
     let mut cosim_json = serde_json::Map::new();
     let mut panels = Vec::new();
-    let mut data: Vec<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, String)> = Vec::new();
+    let mut data: Vec<Compared> = Vec::new();
     for run in &runs {
         write_cosim_csv(&out(&format!("cosim_{}.csv", run.name)), run)?;
         let (_, mono, metrics) = ramp
@@ -183,9 +192,22 @@ pub fn paper(args: PaperArgs) -> CliResult {
                 "t_at_800": t_core.last().copied().unwrap_or(f64::NAN),
             }),
         );
-        data.push((t_cosim, t_core, t_mono, core_mono, run.name.to_string()));
+        data.push(Compared {
+            t_cosim,
+            core_cosim: t_core,
+            t_mono,
+            core_mono,
+            name: run.name.to_string(),
+        });
     }
-    for (t_cosim, t_core, t_mono, core_mono, name) in &data {
+    for Compared {
+        t_cosim,
+        core_cosim,
+        t_mono,
+        core_mono,
+        name,
+    } in &data
+    {
         let label = if name == "k_tuned" {
             format!("with feedforward, K = {:.3}", tuning.k_tuned)
         } else {
@@ -197,7 +219,7 @@ pub fn paper(args: PaperArgs) -> CliResult {
                 .series(
                     &format!("FMUs + master, Gauss-Seidel, h = {} ms", args.step * 1e3),
                     t_cosim,
-                    t_core,
+                    core_cosim,
                     ORANGE,
                 )
                 .hline(tuning.t_set_c, "T_set"),
@@ -206,10 +228,17 @@ pub fn paper(args: PaperArgs) -> CliResult {
     // The difference panel: co-simulation minus monolithic, on the common output grid.
     let diffs: Vec<(Vec<f64>, Vec<f64>)> = data
         .iter()
-        .map(|(t_c, y_c, _, y_m, _)| {
-            let n = y_c.len().min(y_m.len());
-            (t_c[..n].to_vec(), (0..n).map(|i| y_c[i] - y_m[i]).collect())
-        })
+        .map(
+            |Compared {
+                 t_cosim: t_c,
+                 core_cosim: y_c,
+                 core_mono: y_m,
+                 ..
+             }| {
+                let n = y_c.len().min(y_m.len());
+                (t_c[..n].to_vec(), (0..n).map(|i| y_c[i] - y_m[i]).collect())
+            },
+        )
         .collect();
     let mut diff_panel = Panel::new("Co-simulation minus monolithic", "t [s]", "dT [degC]");
     for ((t, d), (color, name)) in diffs

@@ -226,7 +226,7 @@ pub fn run_study(args: &ReproduceArgs) -> Result<Study, Box<dyn std::error::Erro
     let models =
         scenarios::models_scenario(&regulator, &plant, args.models_dt, &options, &mut |_| {
             n += 1;
-            if n % 1000 == 0 {
+            if n.is_multiple_of(1000) {
                 pb.set_position(n);
             }
         })?;
