@@ -851,6 +851,52 @@ pub fn check_model_description_file<M: Model>(path: &std::path::Path) {
     );
 }
 
+/// A global allocator that counts live heap bytes, for [`check_no_leak`]. Install it in the
+/// leak test's binary:
+///
+/// ```ignore
+/// #[global_allocator]
+/// static ALLOCATOR: fmi2_export::testing::CountingAllocator = fmi2_export::testing::CountingAllocator::new();
+/// // ... check_no_leak::<M>(&api, || ALLOCATOR.live(), prepare)
+/// ```
+pub struct CountingAllocator {
+    live: std::sync::atomic::AtomicIsize,
+}
+
+impl CountingAllocator {
+    pub const fn new() -> Self {
+        Self {
+            live: std::sync::atomic::AtomicIsize::new(0),
+        }
+    }
+    /// Bytes allocated and not yet freed.
+    pub fn live(&self) -> isize {
+        self.live.load(std::sync::atomic::Ordering::SeqCst)
+    }
+}
+
+impl Default for CountingAllocator {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+// SAFETY: every call is forwarded to the system allocator unchanged; only a counter is kept.
+unsafe impl std::alloc::GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
+        self.live
+            .fetch_add(layout.size() as isize, std::sync::atomic::Ordering::SeqCst);
+        // SAFETY: the caller's contract is the system allocator's.
+        unsafe { std::alloc::System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
+        self.live
+            .fetch_sub(layout.size() as isize, std::sync::atomic::Ordering::SeqCst);
+        // SAFETY: `ptr` came from `alloc` above, i.e. from the system allocator.
+        unsafe { std::alloc::System.dealloc(ptr, layout) }
+    }
+}
+
 /// 1000 instantiate / initialize / step / save / serialize / free cycles leave the heap as it
 /// was. `live_bytes` reads the test binary's counting allocator; it must be the only test in
 /// its binary, so that no other thread allocates meanwhile.
