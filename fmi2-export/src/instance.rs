@@ -691,7 +691,8 @@ impl<M: Model> Instance<M> {
 
     /// Resolves and checks every value reference of a set call before anything is written.
     /// Checks that every value reference in `vrs` names a variable of type `t` that may be set
-    /// in the current state, before any value is written (so a bad vector changes nothing).
+    /// in the current state, before any value is written (so an unknown or unsettable value
+    /// reference changes nothing; a value that its setter refuses stops the loop there).
     /// Allocation-free on success: `fmi2SetReal` runs every communication step.
     fn check_settable(&mut self, f: Function, t: VarType, vrs: &[u32]) -> Result<(), fmi2Status> {
         let Some(phase) = self.phase() else {
