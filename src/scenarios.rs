@@ -36,7 +36,10 @@ pub fn closed_loop(
     options: &SolverOptions,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Run, SimError> {
-    let mut samples = Vec::with_capacity((stop / output_interval) as usize + 2);
+    // Reserve for the expected samples, but not beyond a few million: an absurd interval must
+    // not abort the process in one allocation (it runs, and fails cleanly if memory runs out).
+    let expected = (stop / output_interval).clamp(0.0, 4e6) as usize;
+    let mut samples = Vec::with_capacity(expected + 2);
     let start = Instant::now();
     let stats = models::simulate(
         model,

@@ -226,6 +226,9 @@ pub struct Execution<'a> {
     rows: u64,
 }
 
+/// The most communication steps one run takes (about ten hours at this master's speed).
+const MAX_STEPS: f64 = 1e11;
+
 /// Checks the options against each other and the system, before anything is instantiated.
 fn check_options(system: &SystemStructure, options: &Options) -> Result<(), RunError> {
     if !(options.step > 0.0 && options.step.is_finite()) {
@@ -234,14 +237,24 @@ fn check_options(system: &SystemStructure, options: &Options) -> Result<(), RunE
             options.step
         )));
     }
-    if options.stop.is_nan() || options.start.is_nan() || options.stop <= options.start {
+    if !(options.stop.is_finite() && options.start.is_finite()) || options.stop <= options.start {
         return Err(RunError::Setup(format!(
-            "the stop time {} is not after the start time {}",
-            options.stop, options.start
+            "the start and stop times must be finite, stop after start (start {}, stop {})",
+            options.start, options.stop
         )));
     }
     let steps = (options.stop - options.start) / options.step;
-    if (steps - steps.round()).abs() > 1e-6 * steps.max(1.0) {
+    // The step counter is an integer and every communication point is start + n * step: more
+    // steps than a float counts exactly would neither end in reasonable time nor be exact.
+    if steps > MAX_STEPS {
+        return Err(RunError::Setup(format!(
+            "{steps:.3e} steps of {} s from {} to {}: more than {MAX_STEPS:.0e}",
+            options.step, options.start, options.stop
+        )));
+    }
+    // A whole number of steps up to the rounding of (stop - start) / step, a few ulps of
+    // `steps`, so that the last communication point is the stop time itself.
+    if (steps - steps.round()).abs() > 4.0 * f64::EPSILON * steps + 1e-9 {
         return Err(RunError::Setup(format!(
             "the stop time {} is not a whole number of steps {} from the start {}",
             options.stop, options.step, options.start

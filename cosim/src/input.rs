@@ -68,9 +68,11 @@ impl InputTable {
                 match text {
                     "true" => Ok(1.0),
                     "false" => Ok(0.0),
-                    _ => text
-                        .parse()
-                        .map_err(|_| format!("{file}:{line}: '{text}' is not a number")),
+                    _ => match text.parse::<f64>() {
+                        Ok(x) if x.is_finite() => Ok(x),
+                        Ok(_) => Err(format!("{file}:{line}: '{text}' is not a finite number")),
+                        Err(_) => Err(format!("{file}:{line}: '{text}' is not a number")),
+                    },
                 }
             };
             let t = number(0)?;

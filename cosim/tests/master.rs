@@ -555,3 +555,46 @@ fn a_linear_transformation_converts_on_the_way_and_silences_the_unit_warning() {
     // At t0: x = 1, so gain.u = 3 and gain.y = -3.
     assert_eq!(memory.column("gain.y").unwrap()[0], -3.0);
 }
+
+/// Times that could never end, or that are not a whole number of steps, are refused before
+/// anything is instantiated, with the numbers in the message.
+#[test]
+fn impossible_stop_times_are_refused() {
+    let f = fixture(&feedback_loop(""));
+    let system = load(&f).unwrap();
+    let cases = [
+        (
+            f64::INFINITY,
+            0.1,
+            "must be finite, stop after start (start 0, stop inf)",
+        ),
+        (1e300, 0.1, "steps of 0.1 s from 0 to"),
+        (1000.0004, 0.001, "is not a whole number of steps 0.001"),
+    ];
+    for (stop, step, expected) in cases {
+        let mut memory = MemoryObserver::default();
+        let e = simulate(
+            &system,
+            None,
+            options(stop, step, Algorithm::Jacobi),
+            &mut memory,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains(expected), "stop {stop}, step {step}: {e}");
+    }
+    // A long run that is a whole number of steps up to rounding is accepted (not run here:
+    // 800 s of 1 ms steps is checked by the end-to-end tests).
+}
+
+/// An input file with a non-finite number names the file and the line.
+#[test]
+fn non_finite_input_values_are_refused_with_file_and_line() {
+    for (text, line) in [("time,u\n0,1\nnan,2\n", 3), ("time,u\n0,1\n1,inf\n", 3)] {
+        let e = InputTable::parse(text, "inputs.csv").unwrap_err();
+        assert!(
+            e.starts_with(&format!("inputs.csv:{line}: ")) && e.contains("is not a finite number"),
+            "{e}"
+        );
+    }
+}

@@ -21,6 +21,8 @@ pub enum AlgorithmArg {
 }
 
 #[derive(Debug, Args)]
+// FMI start and stop times may be negative: `--start -5` is a value, not an option.
+#[command(allow_negative_numbers = true)]
 pub struct CosimArgs {
     /// The system: a SystemStructure.ssd file or an .ssp archive.
     pub system: PathBuf,

@@ -153,7 +153,11 @@ fn cosim_run_every(
         .iter()
         .map(|o| o.parse::<Override>())
         .collect::<Result<Vec<_>, _>>()?;
-    let system = SystemStructure::load(&description, args.fmu_dir.as_deref(), &overrides)
+    let fmu_dir = args
+        .fmu_dir
+        .clone()
+        .or_else(|| std::env::var_os("THERMOREG_FMU_DIR").map(PathBuf::from));
+    let system = SystemStructure::load(&description, fmu_dir.as_deref(), &overrides)
         .map_err(|e| {
             format!("{e}\n(build the FMUs first: cargo run --release -p fmu-build, and pass --fmu-dir $CARGO_TARGET_DIR/fmu if the target dir is not ./target)")
         })?;

@@ -17,8 +17,8 @@ use thermoreg::scenarios;
 pub struct PaperArgs {
     #[command(flatten)]
     pub reproduce: ReproduceArgs,
-    /// Directory holding the FMUs built by `cargo run --release -p fmu-build` [default: the
-    /// paths in the system files, i.e. target/fmu].
+    /// Directory holding the FMUs built by `cargo run --release -p fmu-build`, searched first
+    /// [default: $THERMOREG_FMU_DIR if set, else the paths in the system files: target/fmu].
     #[arg(long, value_name = "DIR")]
     pub fmu_dir: Option<PathBuf>,
     /// Directory holding thermoregulator.ssd and thermoregulator-feedback.ssd.
@@ -45,6 +45,26 @@ struct CosimRun {
     summary: cosim::Summary,
 }
 
+fn fmu_dir(args: &PaperArgs) -> Option<PathBuf> {
+    args.fmu_dir
+        .clone()
+        .or_else(|| std::env::var_os("THERMOREG_FMU_DIR").map(PathBuf::from))
+}
+
+/// Opens a system and its FMUs, with a hint when the FMUs are not built.
+fn load_system(
+    args: &PaperArgs,
+    file: &str,
+    overrides: &[Override],
+) -> Result<SystemStructure, Box<dyn std::error::Error>> {
+    let path = args.systems.join(file);
+    let description = SystemDescription::open(&path)?;
+    SystemStructure::load(&description, fmu_dir(args).as_deref(), overrides).map_err(|e| {
+        format!("{e}\n(build the FMUs first: cargo run --release -p fmu-build; or give --fmu-dir)")
+            .into()
+    })
+}
+
 fn cosim_ramp(
     args: &PaperArgs,
     file: &str,
@@ -52,12 +72,11 @@ fn cosim_ramp(
     k: Option<f64>,
 ) -> Result<CosimRun, Box<dyn std::error::Error>> {
     let path = args.systems.join(file);
-    let description = SystemDescription::open(&path)?;
     let mut overrides: Vec<Override> = Vec::new();
     if let Some(k) = k {
         overrides.push(format!("regulator.K={k}").parse::<Override>()?);
     }
-    let system = SystemStructure::load(&description, args.fmu_dir.as_deref(), &overrides)?;
+    let system = load_system(args, file, &overrides)?;
     for w in &system.warnings {
         eprintln!("warning: {w}");
     }
@@ -111,6 +130,10 @@ fn write_cosim_csv(path: &Path, run: &CosimRun) -> CliResult {
 }
 
 pub fn paper(args: PaperArgs) -> CliResult {
+    // Check the systems and their FMUs before the study's minutes of work.
+    for file in ["thermoregulator.ssd", "thermoregulator-feedback.ssd"] {
+        load_system(&args, file, &[])?;
+    }
     let Study {
         tuning,
         ramp,

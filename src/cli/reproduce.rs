@@ -188,6 +188,24 @@ pub fn write_summary(dir: &Path, summary: &serde_json::Value) -> CliResult {
 /// Runs scenarios `ubar`, `models` and `ramp`, writes their CSVs and figures into `args.out`,
 /// and returns the results with the summary (not yet written).
 pub fn run_study(args: &ReproduceArgs) -> Result<Study, Box<dyn std::error::Error>> {
+    for (name, dt, stop) in [
+        ("--models-dt", args.models_dt, scenarios::MODELS_STOP),
+        ("--ramp-dt", args.ramp_dt, scenarios::RAMP_STOP),
+    ] {
+        // At least 1e-5 s: finer output than that only fills memory (the events themselves
+        // are located to 1e-14 s whatever the output grid).
+        if !(dt.is_finite() && (1e-5..=stop).contains(&dt)) {
+            return Err(format!("{name} {dt}: must lie between 1e-5 s and {stop} s").into());
+        }
+    }
+    if !(args.study.ubar_sample_dt.is_finite() && (1e-6..=1.0).contains(&args.study.ubar_sample_dt))
+    {
+        return Err(format!(
+            "--ubar-sample-dt {}: must lie between 1e-6 s and 1 s",
+            args.study.ubar_sample_dt
+        )
+        .into());
+    }
     let (regulator, plant) = load_params(args.study.params.as_deref())?;
     fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     let options = SolverOptions::default();
