@@ -98,5 +98,51 @@ fn exact_engine(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, scenario_models, scenario_ramp, exact_engine);
+/// The FMU's pattern: one `advance_to` per 1 ms communication step, 1000 steps per iteration,
+/// with T held (inputs unchanged between calls) and with T changing at every step as in the
+/// closed loop (each call re-anchors the core neurons and recomputes their charge currents).
+fn exact_engine_fmu_pattern(c: &mut Criterion) {
+    let mut g = c.benchmark_group("exact_engine_1ms_steps");
+    g.throughput(Throughput::Elements(1000));
+    let p = RegulatorParams {
+        feedforward: true,
+        k: 0.9,
+        ..RegulatorParams::default()
+    };
+    for model in [SpikeModel::B, SpikeModel::A] {
+        for changing in [false, true] {
+            let name = format!(
+                "{model:?}_{}",
+                if changing { "T_changing" } else { "T_held" }
+            );
+            g.bench_function(BenchmarkId::new("1000_steps", name), |b| {
+                b.iter_batched(
+                    || ExactEngine::new(p, model).expect("valid"),
+                    |mut e| {
+                        for k in 1..=1000u32 {
+                            let t = f64::from(k) * 1e-3;
+                            let t_core = if changing {
+                                40.0 + 1e-4 * f64::from(k % 100)
+                            } else {
+                                40.0
+                            };
+                            e.advance_to(t_core, 25.0, t).expect("advance");
+                        }
+                        e
+                    },
+                    criterion::BatchSize::SmallInput,
+                )
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    scenario_models,
+    scenario_ramp,
+    exact_engine,
+    exact_engine_fmu_pattern
+);
 criterion_main!(benches);
