@@ -854,7 +854,7 @@ pub fn check_model_description_file<M: Model>(path: &std::path::Path) {
 /// A global allocator that counts live heap bytes, for [`check_no_leak`]. Install it in the
 /// leak test's binary:
 ///
-/// ```ignore
+/// ```text
 /// #[global_allocator]
 /// static ALLOCATOR: fmi2_export::testing::CountingAllocator = fmi2_export::testing::CountingAllocator::new();
 /// // ... check_no_leak::<M>(&api, || ALLOCATOR.live(), prepare)
