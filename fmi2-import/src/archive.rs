@@ -175,12 +175,27 @@ pub fn extract(
                 }
             })?;
         let budget = limits.max_total_size - written;
-        let copied = io::copy(&mut (&mut entry).take(budget + 1), &mut out).map_err(|e| {
+        // The expansion limit applies to the bytes actually produced, not only to the size
+        // the header declares: an entry may expand to max_ratio times its compressed size
+        // (or ratio_floor bytes, whichever is more).
+        let compressed = entry.compressed_size();
+        let expansion = limits
+            .ratio_floor
+            .max(compressed.saturating_mul(limits.max_ratio));
+        let cap = budget.min(expansion);
+        let copied = io::copy(&mut (&mut entry).take(cap + 1), &mut out).map_err(|e| {
             refuse(format!(
                 "entry '{}' cannot be extracted ({e})",
                 relative.display()
             ))
         })?;
+        if copied > expansion {
+            return Err(refuse(format!(
+                "entry '{}' expands to more than {expansion} bytes from {compressed}, more than the limit of {} times",
+                relative.display(),
+                limits.max_ratio
+            )));
+        }
         written += copied;
         if written > limits.max_total_size {
             return Err(refuse(format!(

@@ -413,3 +413,40 @@ fn fmi_requirements_are_checked_with_lines() {
         "Broken.fmu: modelDescription.xml:2: has no <CoSimulation> element: this is not a Co-Simulation FMU (Model Exchange only?)"
     );
 }
+
+/// A bomb whose headers lie about its size: the declared uncompressed size is patched down to
+/// 100 bytes (local header and central directory), so the first pass sees nothing wrong. The
+/// bytes actually produced are counted against the expansion limit while extracting.
+#[test]
+fn a_bomb_with_lying_headers_is_stopped_while_extracting() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("Liar.fmu");
+    write_zip(
+        &path,
+        &[Entry::File("resources/zeros.bin", vec![0u8; 8 << 20])],
+    );
+    let mut bytes = std::fs::read(&path).unwrap();
+    let actual = (8u32 << 20).to_le_bytes();
+    let fake = 100u32.to_le_bytes();
+    let mut patched = 0;
+    // The uncompressed size field holds 8 MiB in both headers; rewrite each occurrence.
+    for i in 0..bytes.len().saturating_sub(4) {
+        if bytes[i..i + 4] == actual {
+            bytes[i..i + 4].copy_from_slice(&fake);
+            patched += 1;
+        }
+    }
+    assert!(patched >= 2, "found {patched} size fields");
+    std::fs::write(&path, &bytes).unwrap();
+    let message = open_error(&path);
+    // The zip reader itself does not stop at the declared size: the expansion limit on the
+    // bytes produced is what refuses it.
+    assert!(
+        message.starts_with("Liar.fmu: entry 'resources/zeros.bin' expands to more than "),
+        "{message}"
+    );
+    assert!(
+        message.ends_with("more than the limit of 1000 times"),
+        "{message}"
+    );
+}
