@@ -108,29 +108,34 @@ pub fn models_scenario(
     Ok(ModelsScenario { a, b })
 }
 
-/// Means of T over consecutive windows of `window` seconds (samples on a uniform grid).
-pub fn window_means(samples: &[Sample], window: f64) -> Vec<f64> {
-    let mut means = Vec::new();
-    let (mut sum, mut n, mut k) = (0.0, 0usize, 1usize);
-    for s in samples {
-        // A sample exactly on a boundary closes the window before it (half-open windows).
-        while s.t >= k as f64 * window - 1e-9 * window && n > 0 {
-            means.push(sum / n as f64);
-            sum = 0.0;
-            n = 0;
-            k += 1;
-        }
-        sum += s.t_core;
+/// Means of `y` over consecutive half-open windows `[k w, (k+1) w)` of a time grid `t`; the
+/// last sample (at the stop time) closes the last window. The 1e-9 absorbs the rounding of
+/// grid times computed as `k * dt`, so a sample on a boundary opens the next window.
+pub fn window_means(t: &[f64], y: &[f64], w: f64) -> Vec<f64> {
+    let n = (t.last().copied().unwrap_or(0.0) / w + 1e-9).round() as usize;
+    let mut acc = vec![(0.0, 0usize); n.max(1)];
+    for (ti, yi) in t.iter().zip(y) {
+        let k = ((ti / w + 1e-9).floor() as usize).min(acc.len() - 1);
+        acc[k].0 += yi;
+        acc[k].1 += 1;
+    }
+    acc.iter().map(|(s, c)| s / (*c).max(1) as f64).collect()
+}
+
+/// Mean and largest |T - T_set| over the samples with 30 <= T_amb <= 50 (the paper's zoom).
+pub fn error_30_50(t_core: &[f64], t_amb: &[f64], t_set: f64) -> (f64, f64) {
+    let (mut sum, mut max, mut n) = (0.0, 0.0f64, 0usize);
+    for (t, _) in t_core
+        .iter()
+        .zip(t_amb)
+        .filter(|(_, a)| (30.0..=50.0).contains(*a))
+    {
+        let e = (t - t_set).abs();
+        sum += e;
+        max = max.max(e);
         n += 1;
     }
-    if n > 0
-        && samples
-            .last()
-            .is_some_and(|s| s.t >= k as f64 * window - 1e-9 * window)
-    {
-        means.push(sum / n as f64);
-    }
-    means
+    (sum / n.max(1) as f64, max)
 }
 
 /// The ramp of scenario `ramp`: T_amb from 0 to 80 degC over 800 s.
@@ -172,14 +177,9 @@ pub struct RampMetrics {
 }
 
 pub fn ramp_metrics(run: &Run, t_set: f64, k: f64, feedforward: bool) -> RampMetrics {
-    let window: Vec<f64> = run
-        .samples
-        .iter()
-        .filter(|s| (30.0..=50.0).contains(&s.t_amb))
-        .map(|s| (s.t_core - t_set).abs())
-        .collect();
-    let mean = window.iter().sum::<f64>() / window.len().max(1) as f64;
-    let max = window.iter().copied().fold(0.0, f64::max);
+    let t_core: Vec<f64> = run.samples.iter().map(|s| s.t_core).collect();
+    let t_amb: Vec<f64> = run.samples.iter().map(|s| s.t_amb).collect();
+    let (mean, max) = error_30_50(&t_core, &t_amb, t_set);
     RampMetrics {
         k,
         feedforward,

@@ -24,6 +24,13 @@ fn u_fb_wanders_at_the_beat_of_the_feedback_pair() {
 
 #[test]
 fn window_means_and_moving_mean_are_exact_on_simple_signals() {
+    // Samples at 0, 0.5, ..., 3 s: windows [0,1), [1,2), [2,3]; the stop sample closes the last.
+    let tw: Vec<f64> = (0..=6).map(|k| f64::from(k) * 0.5).collect();
+    let yw: Vec<f64> = tw.iter().map(|t| 2.0 * t).collect();
+    assert_eq!(scenarios::window_means(&tw, &yw, 1.0), vec![0.5, 2.5, 5.0]);
+    let (mean, max) =
+        scenarios::error_30_50(&[40.0, 41.0, 38.0, 10.0], &[29.0, 30.0, 50.0, 51.0], 40.0);
+    assert_eq!((mean, max), (1.5, 2.0));
     let y: Vec<f64> = (0..10).map(f64::from).collect();
     let m = scenarios::moving_mean(&y, 3);
     assert_eq!(m[0], 0.5);

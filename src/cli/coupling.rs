@@ -188,28 +188,9 @@ fn cosim_run_every(
     })
 }
 
-/// Means of `y` over consecutive half-open windows `[k w, (k+1) w)`; the last sample (at the
-/// stop time) closes the last window, as [`scenarios::window_means`] does.
-fn window_means(t: &[f64], y: &[f64], w: f64) -> Vec<f64> {
-    let n = (t.last().copied().unwrap_or(0.0) / w + 1e-9).round() as usize;
-    let mut acc = vec![(0.0, 0usize); n.max(1)];
-    for (ti, yi) in t.iter().zip(y) {
-        let k = ((ti / w + 1e-9).floor() as usize).min(acc.len() - 1);
-        acc[k].0 += yi;
-        acc[k].1 += 1;
-    }
-    acc.iter().map(|(s, c)| s / (*c).max(1) as f64).collect()
-}
-
 /// Mean |T - T_set| over the samples with 30 <= T_amb <= 50.
 fn mean_abs_error_30_50(t_core: &[f64], t_amb: &[f64], t_set: f64) -> f64 {
-    let e: Vec<f64> = t_core
-        .iter()
-        .zip(t_amb)
-        .filter(|(_, a)| (30.0..=50.0).contains(*a))
-        .map(|(t, _)| (t - t_set).abs())
-        .collect();
-    e.iter().sum::<f64>() / e.len().max(1) as f64
+    scenarios::error_30_50(t_core, t_amb, t_set).0
 }
 
 /// Checks that two grids are the same (to 1e-9 s) and returns their common length.
@@ -400,7 +381,7 @@ fn model_b(args: &CouplingArgs, k: f64, t_set: f64, md: &mut String) -> Result<V
         let t_mono: Vec<f64> = run.samples.iter().map(|s| s.t).collect();
         let core_mono: Vec<f64> = run.samples.iter().map(|s| s.t_core).collect();
         let amb_mono: Vec<f64> = run.samples.iter().map(|s| s.t_amb).collect();
-        let means_mono = window_means(&t_mono, &core_mono, MEAN_WINDOW);
+        let means_mono = scenarios::window_means(&t_mono, &core_mono, MEAN_WINDOW);
         // The sensitivity floor: the monolithic model against itself, perturbed.
         let mut p = reg;
         p.k = k_used;
@@ -413,7 +394,7 @@ fn model_b(args: &CouplingArgs, k: f64, t_set: f64, md: &mut String) -> Result<V
             let n = common_grid(&t, &t_mono, "model B floor")?;
             // The window 30 <= T_amb <= 50 of the unperturbed ramp (T_amb may be delayed).
             let mean_err = mean_abs_error_30_50(&core[..n], &amb_mono[..n], t_set);
-            let d50 = window_means(&t[..n], &core[..n], MEAN_WINDOW)
+            let d50 = scenarios::window_means(&t[..n], &core[..n], MEAN_WINDOW)
                 .iter()
                 .zip(&means_mono)
                 .map(|(a, b)| (a - b).abs())
@@ -446,7 +427,7 @@ fn model_b(args: &CouplingArgs, k: f64, t_set: f64, md: &mut String) -> Result<V
                 )?;
                 let n = common_grid(&tr.t, &t_mono, label)?;
                 let mean_err = mean_abs_error_30_50(&tr.cols[1], &tr.cols[0], t_set);
-                let means = window_means(&tr.t[..n], &tr.cols[1][..n], MEAN_WINDOW);
+                let means = scenarios::window_means(&tr.t[..n], &tr.cols[1][..n], MEAN_WINDOW);
                 let diffs: Vec<f64> = means.iter().zip(&means_mono).map(|(a, b)| a - b).collect();
                 let d50 = max_abs(&diffs);
                 let d: Vec<f64> = (0..n).map(|i| tr.cols[1][i] - core_mono[i]).collect();
@@ -469,7 +450,7 @@ fn model_b(args: &CouplingArgs, k: f64, t_set: f64, md: &mut String) -> Result<V
                 let core_s: Vec<f64> = shifted.samples.iter().map(|s| s.t_core).collect();
                 let m = n.min(core_s.len());
                 let mean_s = mean_abs_error_30_50(&core_s[..m], &amb_mono[..m], t_set);
-                let means_s = window_means(&tr.t[..m], &core_s[..m], MEAN_WINDOW);
+                let means_s = scenarios::window_means(&tr.t[..m], &core_s[..m], MEAN_WINDOW);
                 let d50_s = max_abs(
                     &means_s
                         .iter()

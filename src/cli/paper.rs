@@ -167,24 +167,9 @@ pub fn paper(args: PaperArgs) -> CliResult {
         let t_amb = column(run, "ambient.T_amb")?;
         let t_mono: Vec<f64> = mono.samples.iter().map(|s| s.t).collect();
         let core_mono: Vec<f64> = mono.samples.iter().map(|s| s.t_core).collect();
-        let in_window: Vec<f64> = t_core
-            .iter()
-            .zip(&t_amb)
-            .filter(|(_, ta)| (30.0..=50.0).contains(*ta))
-            .map(|(t, _)| (t - tuning.t_set_c).abs())
-            .collect();
-        let mean_err = in_window.iter().sum::<f64>() / in_window.len().max(1) as f64;
-        let means = |t: &[f64], y: &[f64]| -> Vec<f64> {
-            let mut m = vec![(0.0, 0usize); (scenarios::RAMP_STOP / 50.0) as usize];
-            for (ti, yi) in t.iter().zip(y) {
-                let k = ((ti / 50.0) as usize).min(m.len() - 1);
-                m[k].0 += yi;
-                m[k].1 += 1;
-            }
-            m.iter().map(|(s, n)| s / (*n).max(1) as f64).collect()
-        };
-        let m_cosim = means(&t_cosim, &t_core);
-        let m_mono = means(&t_mono, &core_mono);
+        let (mean_err, _) = scenarios::error_30_50(&t_core, &t_amb, tuning.t_set_c);
+        let m_cosim = scenarios::window_means(&t_cosim, &t_core, 50.0);
+        let m_mono = scenarios::window_means(&t_mono, &core_mono, 50.0);
         let max_50s = m_cosim
             .iter()
             .zip(&m_mono)

@@ -283,8 +283,8 @@ pub fn run_study(args: &ReproduceArgs) -> Result<Study, Box<dyn std::error::Erro
         .zip(&cols[2])
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max);
-    let means_a = scenarios::window_means(&a.samples, 1.0);
-    let means_b = scenarios::window_means(&b.samples, 1.0);
+    let means_a = scenarios::window_means(&t, &cols[1], 1.0);
+    let means_b = scenarios::window_means(&t, &cols[2], 1.0);
     let max_mean_diff = means_a
         .iter()
         .zip(&means_b)
