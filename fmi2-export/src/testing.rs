@@ -851,27 +851,41 @@ pub fn check_model_description_file<M: Model>(path: &std::path::Path) {
     );
 }
 
-/// A global allocator that counts live heap bytes, for [`check_no_leak`]. Install it in the
-/// leak test's binary:
+/// A global allocator that counts the live heap bytes of each thread, for [`check_no_leak`].
+/// Install it in the leak test's binary:
 ///
 /// ```text
 /// #[global_allocator]
 /// static ALLOCATOR: fmi2_export::testing::CountingAllocator = fmi2_export::testing::CountingAllocator::new();
 /// // ... check_no_leak::<M>(&api, || ALLOCATOR.live(), prepare)
 /// ```
+///
+/// The count is per thread because the test harness allocates on other threads while a test
+/// runs (libtest's main thread, output capture): a process-wide count saw their bytes as a
+/// 900-byte "leak" in about half the runs. The FMU calls run on the test's thread and the FMUs
+/// start no threads, so the calling thread's balance is exactly the FMU's own.
 pub struct CountingAllocator {
-    live: std::sync::atomic::AtomicIsize,
+    _private: (),
+}
+
+thread_local! {
+    // `const` initialisation and a `Cell` without destructor: reading it allocates nothing,
+    // which matters inside the allocator itself.
+    static LIVE_BYTES: std::cell::Cell<isize> = const { std::cell::Cell::new(0) };
 }
 
 impl CountingAllocator {
     pub const fn new() -> Self {
-        Self {
-            live: std::sync::atomic::AtomicIsize::new(0),
-        }
+        Self { _private: () }
     }
-    /// Bytes allocated and not yet freed.
+    /// Bytes allocated and not yet freed by the calling thread (a negative balance means it
+    /// freed more than it allocated, e.g. memory another thread had allocated).
     pub fn live(&self) -> isize {
-        self.live.load(std::sync::atomic::Ordering::SeqCst)
+        LIVE_BYTES.with(|c| c.get())
+    }
+    fn add(delta: isize) {
+        // `try_with`: during thread teardown the slot may be gone; such bytes are not the FMU's.
+        let _ = LIVE_BYTES.try_with(|c| c.set(c.get() + delta));
     }
 }
 
@@ -884,22 +898,20 @@ impl Default for CountingAllocator {
 // SAFETY: every call is forwarded to the system allocator unchanged; only a counter is kept.
 unsafe impl std::alloc::GlobalAlloc for CountingAllocator {
     unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
-        self.live
-            .fetch_add(layout.size() as isize, std::sync::atomic::Ordering::SeqCst);
+        Self::add(layout.size() as isize);
         // SAFETY: the caller's contract is the system allocator's.
         unsafe { std::alloc::System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
-        self.live
-            .fetch_sub(layout.size() as isize, std::sync::atomic::Ordering::SeqCst);
+        Self::add(-(layout.size() as isize));
         // SAFETY: `ptr` came from `alloc` above, i.e. from the system allocator.
         unsafe { std::alloc::System.dealloc(ptr, layout) }
     }
 }
 
 /// 1000 instantiate / initialize / step / save / serialize / free cycles leave the heap as it
-/// was. `live_bytes` reads the test binary's counting allocator; it must be the only test in
-/// its binary, so that no other thread allocates meanwhile.
+/// was. `live_bytes` reads the test binary's counting allocator for the calling thread
+/// ([`CountingAllocator::live`]), so the harness's own threads do not count.
 pub fn check_no_leak<M: Model>(api: &Api, live_bytes: fn() -> isize, prepare: impl Fn(&Slave)) {
     let guid = crate::description::guid::<M>().expect("guid");
     let rec = Recorder::new();
@@ -919,7 +931,11 @@ pub fn check_no_leak<M: Model>(api: &Api, live_bytes: fn() -> isize, prepare: im
         drop(s);
         rec.take();
     };
-    cycle(); // warm-up: one-time allocations of the runtime (thread-locals, stdout) happen here
+    // Warm-up: one-time allocations of this thread (thread-locals, the logger's buffers) happen
+    // here, not in the measured cycles.
+    for _ in 0..3 {
+        cycle();
+    }
     let before = live_bytes();
     for _ in 0..1000 {
         cycle();

@@ -1,5 +1,5 @@
 //! A thousand instantiate/free cycles leak nothing: a counting global allocator in this test
-//! binary (its only test, so no other thread allocates meanwhile) sees the same live bytes
+//! binary, counting only the test thread's allocations, sees the same live bytes
 //! before and after.
 
 use fmi2_export::fmi2::fmi2Status::fmi2OK;
