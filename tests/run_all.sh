@@ -33,5 +33,8 @@ echo "== cargo test (release: the numerical tests simulate hundreds of seconds)"
 export THERMOREG_PYTHON="${THERMOREG_PYTHON:-$(pwd)/.venv/bin/python}"
 cargo test --workspace --release
 
+echo "== study outputs unchanged (tests/golden/outputs.json)"
+.venv/bin/python tests/golden/check_outputs.py --bin "$THERMOREG_BIN"
+
 echo "== pytest"
 .venv/bin/python -m pytest tests/python -q -p no:cacheprovider
