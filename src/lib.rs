@@ -4,6 +4,7 @@
 //! Layers, each depending only on those above it:
 //! - [`params`]: Table I and the validation rules;
 //! - [`circuit`]: the paper's physics, one module per part;
+//! - [`state`]: the regulator's state and spike counts, shared by the models and the engine;
 //! - [`hybrid`] (general hybrid integrator), [`models`] (models A and B on it) and [`exact`]
 //!   (the closed-form engine for the regulator with held inputs);
 //! - [`averaged`] (paper section IV) and [`scenarios`] (paper section V).
@@ -15,5 +16,6 @@ pub mod hybrid;
 pub mod models;
 pub mod params;
 pub mod scenarios;
+pub mod state;
 
 pub use params::{ParamError, PlantParams, RegulatorParams, SpikeModel, Thermistor};

@@ -17,6 +17,17 @@ pub struct ParamError {
     pub rule: String,
 }
 
+/// degC to kelvin. Temperatures are degC at every interface and kelvin only inside the
+/// thermistor's beta model (DESIGN.md 3.1), so this is the crate's one conversion constant.
+pub const KELVIN_OFFSET: f64 = 273.15;
+
+/// Whether a finite temperature `t_c` (degC) lies above absolute zero. The one check for both
+/// the thermistor's reference temperature ([`RegulatorParams::validate`]) and the engine's
+/// inputs: the beta model is finite at or below absolute zero, but meaningless there.
+pub fn above_absolute_zero(t_c: f64) -> bool {
+    t_c > -KELVIN_OFFSET
+}
+
 /// The beta model of an NTC thermistor: `R(T) = R25 * exp(B * (1/T - 1/T_ref))`, T in kelvin.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -53,8 +64,10 @@ pub enum SpikeModel {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RegulatorParams {
-    /// Resistances R1..R10 of Table I (Ohm). `r[0]` is R1. R6 is listed in Table I but used by
-    /// no equation (DESIGN.md 3.4); it is kept, validated, and otherwise unused.
+    /// Resistances R1..R10 of Table I (Ohm), in the paper's numbering: `r[n - 1]` is R_n. The
+    /// physics reads them by name ([`r1`](Self::r1) .. [`r10`](Self::r10)). R6 is listed in
+    /// Table I but used by no equation (DESIGN.md 3.4); it is kept, validated, and otherwise
+    /// unused, so it has no accessor.
     pub r: [f64; 10],
     /// Neuron capacitances C1..C4 (F). Table I gives C1 and C2; the ambient neurons are
     /// "chosen identically" to their core counterparts (paper IV-B), so C3 = C1, C4 = C2.
@@ -160,6 +173,64 @@ fn positive(name: &'static str, value: f64) -> Result<(), ParamError> {
     }
 }
 
+/// Table I's resistors by name, so that the physics reads as the paper's equations
+/// (`1 + R4/R5`, not `1 + r[3]/r[4]`).
+impl RegulatorParams {
+    /// R1: gate divider of the warm neurons, eqs. gate1 / gate3.
+    #[inline]
+    pub const fn r1(&self) -> f64 {
+        self.r[0]
+    }
+    /// R2: in the gate dividers of all four neurons, eqs. gate1..gate4.
+    #[inline]
+    pub const fn r2(&self) -> f64 {
+        self.r[1]
+    }
+    /// R3: gate divider of the warm neurons, eqs. gate1 / gate3.
+    #[inline]
+    pub const fn r3(&self) -> f64 {
+        self.r[2]
+    }
+    /// R4: the buffers' switched path (eqs. bufferfb / bufferff), model B's jump ratio and the
+    /// amplifier gain `1 + R4/R5` (eq. vout).
+    #[inline]
+    pub const fn r4(&self) -> f64 {
+        self.r[3]
+    }
+    /// R5: the neurons' discharge path (eq. neuron), model B's spike duration and the
+    /// amplifier gain `1 + R4/R5` (eq. vout).
+    #[inline]
+    pub const fn r5(&self) -> f64 {
+        self.r[4]
+    }
+    /// R7: gate divider of the cold neurons, eqs. gate2 / gate4.
+    #[inline]
+    pub const fn r7(&self) -> f64 {
+        self.r[6]
+    }
+    /// R8: in series with the thermistor of the cold neurons, eqs. gate2 / gate4.
+    #[inline]
+    pub const fn r8(&self) -> f64 {
+        self.r[7]
+    }
+    /// R9: gate divider of the cold neurons (eqs. gate2 / gate4) and the low-pass filter's
+    /// input resistor (eq. lowpass).
+    #[inline]
+    pub const fn r9(&self) -> f64 {
+        self.r[8]
+    }
+    /// R10: the buffers' leak towards V_A/2 (eqs. bufferfb / bufferff) and the low-pass
+    /// filter's leak (eq. lowpass).
+    #[inline]
+    pub const fn r10(&self) -> f64 {
+        self.r[9]
+    }
+    /// R_n in the paper's numbering (1..=10), for callers that change one resistor by number.
+    pub fn r_mut(&mut self, n: usize) -> &mut f64 {
+        &mut self.r[n - 1]
+    }
+}
+
 impl RegulatorParams {
     /// Checks every rule once; the engines assume a set that passed.
     pub fn validate(&self) -> Result<(), ParamError> {
@@ -200,7 +271,7 @@ impl RegulatorParams {
         positive("R25", self.thermistor.r25)?;
         positive("B", self.thermistor.b)?;
         finite("T_ref", self.thermistor.t_ref_c)?;
-        if self.thermistor.t_ref_c <= -crate::circuit::thermistor::KELVIN_OFFSET {
+        if !above_absolute_zero(self.thermistor.t_ref_c) {
             return Err(ParamError {
                 name: "T_ref",
                 value: self.thermistor.t_ref_c,

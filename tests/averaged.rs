@@ -14,7 +14,9 @@ fn curve() -> averaged::UbarCurve {
 }
 
 /// The zero of the simulated u~(T) sits where V_G1 = V_G2 (both feedback neurons fire at the
-/// same rate and the buffer's jumps are symmetric about V_A/2): within 0.05 degC (issue 2).
+/// same rate and the buffer's jumps are symmetric about V_A/2): within 0.05 degC, the
+/// scatter of the levels' means near the zero (README, "u~ and T_set": interpolation is off by
+/// 0.049 degC; the least-squares estimator used here does better).
 #[test]
 fn set_point_matches_the_gate_crossing() {
     let p = RegulatorParams::default();

@@ -161,7 +161,7 @@ fn model_b_with_coinciding_buffer_and_filter_rates() {
         ..Default::default()
     };
     // -2/(C_b R10) = -(1/(C_LP R9) + 1/(C_LP R10))  <=>  C_b = 2 C_LP R9 / (R9 + R10).
-    let c_b = 2.0 * base.c_lp * base.r[8] / (base.r[8] + base.r[9]);
+    let c_b = 2.0 * base.c_lp * base.r9() / (base.r9() + base.r10());
     for (c_fb, c_ff) in [(c_b, c_b), (c_b * (1.0 + 1e-9), c_b * (1.0 - 1e-7))] {
         let p = RegulatorParams { c_fb, c_ff, ..base };
         let (l_lp, _) = lowpass::coefficients(&p);
@@ -193,7 +193,7 @@ fn model_b_against_rk4(p: RegulatorParams, label: &str) {
         t = te;
         x[i] = p.v_off;
         let a =
-            (-neuron::spike_duration_b(&p, i) / (buffer::capacitance(&p, i / 2) * p.r[3])).exp();
+            (-neuron::spike_duration_b(&p, i) / (buffer::capacitance(&p, i / 2) * p.r4())).exp();
         let b = 4 + i / 2;
         x[b] = if WARM[i] {
             a * x[b] + (1.0 - a) * p.v_a

@@ -6,7 +6,8 @@
 #![allow(clippy::needless_range_loop)]
 
 use thermoreg::circuit::{self, buffer, neuron};
-use thermoreg::exact::{EngineError, ExactEngine, NeuronMode, RegulatorState};
+use thermoreg::exact::{EngineError, ExactEngine, NeuronMode};
+use thermoreg::state::RegulatorState;
 use thermoreg::{RegulatorParams, SpikeModel};
 
 fn params(feedforward: bool) -> RegulatorParams {
@@ -66,8 +67,8 @@ fn model_a_period_adds_the_discharge_time() {
         let mut jumps = 0;
         for i in 0..4 {
             let charge = (p.v_on - p.v_off) * p.c[i] / i_fet[i];
-            let v_inf = i_fet[i] * p.r[4];
-            let discharge = p.r[4] * p.c[i] * ((p.v_on - v_inf) / (p.v_off - v_inf)).ln();
+            let v_inf = i_fet[i] * p.r5();
+            let discharge = p.r5() * p.c[i] * ((p.v_on - v_inf) / (p.v_off - v_inf)).ln();
             assert!(rel(neuron::discharge_time_a(&p, i, i_fet[i]), discharge) < 1e-14);
             let period = charge + discharge;
             let s = e.stats();
@@ -92,9 +93,9 @@ fn model_a_period_adds_the_discharge_time() {
 #[test]
 fn model_a_discharge_that_never_ends() {
     let mut p = params(false);
-    p.r[4] = 2e5;
+    *p.r_mut(5) = 2e5;
     let i_fet = circuit::charge_currents(&p, 40.0, 20.0);
-    assert!(i_fet[0] * p.r[4] > p.v_off && i_fet[0] * p.r[4] < p.v_on);
+    assert!(i_fet[0] * p.r5() > p.v_off && i_fet[0] * p.r5() < p.v_on);
     assert!(neuron::discharge_time_a(&p, 0, i_fet[0]).is_infinite());
     let mut e = ExactEngine::new(p, SpikeModel::A).unwrap();
     let jumps = e.advance(40.0, 20.0, 10.0).unwrap();
@@ -104,7 +105,7 @@ fn model_a_discharge_that_never_ends() {
         assert!(e.state().s_out[i] && e.state().s_b[i]);
         assert_eq!(e.phases()[i].mode, NeuronMode::Discharging);
         // tau = R5 C = 9.4 ms, so after ~10 s only V_inf is left.
-        assert!(rel(e.state().v[i], i_fet[i] * p.r[4]) < 1e-12);
+        assert!(rel(e.state().v[i], i_fet[i] * p.r5()) < 1e-12);
     }
     assert!(e.next_event_time(40.0, 20.0).unwrap().is_infinite());
     // One closed-form step of 1e6 s: no overflow, and the buffer and filter settle at their
@@ -133,8 +134,8 @@ fn model_a_restart_repairs_a_contradicting_buffer_switch() {
     assert_eq!(e.phases()[0].mode, NeuronMode::Discharging);
     // The discharge from 5 V ends at the closed-form instant.
     let i_fet = circuit::charge_currents(&p, 40.0, 20.0);
-    let v_inf = i_fet[0] * p.r[4];
-    let t_off = 1.0 + p.r[4] * p.c[0] * ((5.0 - v_inf) / (p.v_off - v_inf)).ln();
+    let v_inf = i_fet[0] * p.r5();
+    let t_off = 1.0 + p.r5() * p.c[0] * ((5.0 - v_inf) / (p.v_off - v_inf)).ln();
     assert!(rel(e.next_event_time(40.0, 20.0).unwrap(), t_off) < 1e-14);
 }
 

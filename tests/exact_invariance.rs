@@ -2,7 +2,8 @@
 //! spike counters at t = 10 s do not depend on how the interval was cut into `advance`
 //! calls, and an event exactly on a step boundary is handled once.
 
-use thermoreg::exact::{ExactEngine, RegulatorOutputs, RegulatorState, SpikeStats};
+use thermoreg::exact::{ExactEngine, RegulatorOutputs};
+use thermoreg::state::{RegulatorState, SpikeStats};
 use thermoreg::{RegulatorParams, SpikeModel};
 
 const T_CORE: f64 = 38.5;

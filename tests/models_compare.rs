@@ -56,8 +56,9 @@ fn largest_difference(a: &[f64], b: &[f64]) -> (usize, f64) {
         .fold((0, 0.0), |m, (i, d)| if d > m.1 { (i, d) } else { m })
 }
 
-/// The criterion: the 1 s means of T of models A and B differ by less than 0.05 degC.
-/// Also prints the largest pointwise difference, which the lead reports (seen: 0.032 degC for
+/// The paper finds A and B "very close" (section V); the criterion here: the 1 s means of T of
+/// models A and B differ by less than 0.05 degC. Also prints the largest pointwise
+/// difference, which the README's results table reports (seen: 0.032 degC for
 /// the means, in second 3; 0.046 degC pointwise, at 3.54 s). Two things separate the models:
 /// - a bias: model A's neurons charge again only after their ~94 us discharge, so at the same
 ///   T its spike rates are lower (f1 by 0.3 %, f2 by 0.55 % here), which shifts u and leaves

@@ -56,7 +56,8 @@ fn closed_form(model: SpikeModel) -> [(f64, f64); 4] {
     })
 }
 
-/// Inter-spike intervals equal the closed-form period to 1e-9 relative (the issue's bound).
+/// Inter-spike intervals equal the closed-form period to 1e-9 relative, the accuracy this
+/// project asks of the hybrid integrator's event location (the largest error is printed).
 fn check_periods(model: SpikeModel) {
     let spikes = spike_times(model, 20.0, &SolverOptions::default());
     let forms = closed_form(model);
@@ -115,8 +116,8 @@ fn model_a_period_adds_the_closed_form_discharge() {
     check_periods(SpikeModel::A);
 }
 
-/// Model B: every spike time of a 20 s run equals the closed form to 1e-10 s (the issue asks
-/// for event location to 1e-10 s or better). Each spike resets V_i to V_off exactly, so spike k
+/// Model B: every spike time of a 20 s run equals the closed form to 1e-10 s, the accuracy
+/// this project asks of event location in absolute time. Each spike resets V_i to V_off exactly, so spike k
 /// carries the summed lateness of spikes 1..k (at most `event_tol` each): about 700 spikes of
 /// at most 1e-14 s.
 #[test]

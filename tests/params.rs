@@ -1,4 +1,5 @@
-//! Every validation rule of the parameter set (issue 2, item 1) rejects a bad value with a
+//! Every validation rule of the parameter set ([`RegulatorParams::validate`],
+//! [`PlantParams::validate`]: Table I and DESIGN.md 3.1, 3.3) rejects a bad value with a
 //! message naming the parameter and the rule.
 
 use thermoreg::{PlantParams, RegulatorParams};
@@ -29,11 +30,11 @@ fn defaults_are_valid() {
 
 #[test]
 fn non_positive_resistances_are_rejected() {
-    for i in 0..10 {
+    for n in 1..=10 {
         for bad in [0.0, -1.0] {
             let mut p = RegulatorParams::default();
-            p.r[i] = bad;
-            assert_msg(&err(&p), &[&format!("`R{}`", i + 1), "must be positive"]);
+            *p.r_mut(n) = bad;
+            assert_msg(&err(&p), &[&format!("`R{n}`"), "must be positive"]);
         }
     }
 }
@@ -94,7 +95,7 @@ fn thermistor_needs_positive_r25_and_b() {
 #[test]
 fn non_finite_values_are_rejected() {
     let setters: [Setter; 8] = [
-        ("R3", |p, v| p.r[2] = v),
+        ("R3", |p, v| *p.r_mut(3) = v),
         ("Vcc", |p, v| p.vcc = v),
         ("V_on", |p, v| p.v_on = v),
         ("Kp", |p, v| p.kp = v),

@@ -3,7 +3,7 @@
 use crate::params::RegulatorParams;
 
 pub fn gain(p: &RegulatorParams) -> f64 {
-    1.0 + p.r[3] / p.r[4]
+    1.0 + p.r4() / p.r5()
 }
 
 pub fn v_out(p: &RegulatorParams, v_lp: f64) -> f64 {

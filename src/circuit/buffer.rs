@@ -15,14 +15,12 @@ pub fn capacitance(p: &RegulatorParams, j: usize) -> f64 {
 /// `dV/dt = -(2V - V_A)/(C R10) + (V_A - V)/(C R4) S_warm - V/(C R4) S_cold`.
 pub fn dv(p: &RegulatorParams, j: usize, v: f64, s_warm: bool, s_cold: bool) -> f64 {
     let c = capacitance(p, j);
-    let r4 = p.r[3];
-    let r10 = p.r[9];
-    let mut d = -(2.0 * v - p.v_a) / (c * r10);
+    let mut d = -(2.0 * v - p.v_a) / (c * p.r10());
     if s_warm {
-        d += (p.v_a - v) / (c * r4);
+        d += (p.v_a - v) / (c * p.r4());
     }
     if s_cold {
-        d -= v / (c * r4);
+        d -= v / (c * p.r4());
     }
     d
 }
@@ -31,10 +29,10 @@ pub fn dv(p: &RegulatorParams, j: usize, v: f64, s_warm: bool, s_cold: bool) -> 
 /// `dV/dt = lambda (V - V_eq)`. Returns `(lambda, V_eq)`, used by the exact engine.
 pub fn affine(p: &RegulatorParams, j: usize, s_warm: bool, s_cold: bool) -> (f64, f64) {
     let c = capacitance(p, j);
-    let g_leak = 2.0 / (c * p.r[9]);
-    let g_sw = 1.0 / (c * p.r[3]);
+    let g_leak = 2.0 / (c * p.r10());
+    let g_sw = 1.0 / (c * p.r4());
     let mut rate = g_leak;
-    let mut drive = p.v_a / (c * p.r[9]);
+    let mut drive = p.v_a / (c * p.r10());
     if s_warm {
         rate += g_sw;
         drive += p.v_a * g_sw;
@@ -50,7 +48,7 @@ pub fn affine(p: &RegulatorParams, j: usize, s_warm: bool, s_cold: bool) -> (f64
 /// buffer its own capacitance C_ff is the one its equation uses.
 pub fn jump_ratio(p: &RegulatorParams, i: usize, j: usize) -> f64 {
     let tau = super::neuron::spike_duration_b(p, i);
-    (-tau / (capacitance(p, j) * p.r[3])).exp()
+    (-tau / (capacitance(p, j) * p.r4())).exp()
 }
 
 /// Model B's jump map V_b (paper, after eq. systemB): a warm spike moves the buffer a fraction

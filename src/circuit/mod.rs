@@ -20,6 +20,19 @@ pub const SENSES_AMBIENT: [bool; 4] = [false, false, true, true];
 /// Odd neurons (1, 3) are warmth-sensitive, even ones (2, 4) cold-sensitive.
 pub const WARM: [bool; 4] = [true, false, true, false];
 
+/// The buffer neuron `i` feeds: 0 (feedback, eq. bufferfb) for neurons 1, 2; 1 (feedforward,
+/// eq. bufferff) for neurons 3, 4.
+#[inline]
+pub fn buffer_of(i: usize) -> usize {
+    i / 2
+}
+
+/// Whether neuron `i` is part of the circuit: the ambient neurons 3, 4 only with feedforward.
+#[inline]
+pub fn neuron_present(p: &RegulatorParams, i: usize) -> bool {
+    p.feedforward || !SENSES_AMBIENT[i]
+}
+
 /// Charge currents I_FET(V_G,i) of the four neurons (A) at core temperature `t_core` and
 /// ambient temperature `t_amb` (degC): eqs. gate1..gate4 and ifet.
 pub fn charge_currents(p: &RegulatorParams, t_core: f64, t_amb: f64) -> [f64; 4] {
@@ -34,12 +47,16 @@ pub fn charge_currents(p: &RegulatorParams, t_core: f64, t_amb: f64) -> [f64; 4]
 
 /// The control signals `(u_fb, u_ff, u)`: `u_j = V_j - V_A/2` and `u = u_fb + K u_ff` (paper,
 /// after eq. bufferff). Without feedforward the ambient buffer is absent: `u_ff = 0`, `u = u_fb`.
+///
+/// Without feedforward `u` is `u_fb` itself, not `u_fb + K * 0`: the two agree for every finite
+/// K, and a K that is not finite yet (the FMU's, before its parameters are validated) then
+/// leaves `u` finite.
 pub fn control(p: &RegulatorParams, v_fb: f64, v_ff: f64) -> (f64, f64, f64) {
     let u_fb = buffer::control(p, v_fb);
-    let u_ff = if p.feedforward {
-        buffer::control(p, v_ff)
+    if p.feedforward {
+        let u_ff = buffer::control(p, v_ff);
+        (u_fb, u_ff, u_fb + p.k * u_ff)
     } else {
-        0.0
-    };
-    (u_fb, u_ff, u_fb + p.k * u_ff)
+        (u_fb, 0.0, u_fb)
+    }
 }

@@ -4,7 +4,7 @@ use crate::params::RegulatorParams;
 
 /// Right-hand side of eq. neuron for neuron `i` (0-based) with charge current `i_fet`.
 pub fn dv(p: &RegulatorParams, i: usize, i_fet: f64, v: f64, s_out: bool) -> f64 {
-    let discharge = if s_out { v / p.r[4] } else { 0.0 };
+    let discharge = if s_out { v / p.r5() } else { 0.0 };
     (i_fet - discharge) / p.c[i]
 }
 
@@ -21,7 +21,7 @@ pub fn period_b(p: &RegulatorParams, i: usize, i_fet: f64) -> f64 {
 /// Model A's discharge, eq. neuron with `S_out = 1`, in closed form: V relaxes to
 /// `V_inf = I_FET R5` with time constant `R5 C_i`. Returns `(V_inf, time constant)`.
 pub fn discharge_target(p: &RegulatorParams, i: usize, i_fet: f64) -> (f64, f64) {
-    (i_fet * p.r[4], p.r[4] * p.c[i])
+    (i_fet * p.r5(), p.r5() * p.c[i])
 }
 
 /// Model A's discharge time from V_on to V_off (closed form of eq. neuron with S_out = 1):
@@ -44,5 +44,5 @@ pub fn period_a(p: &RegulatorParams, i: usize, i_fet: f64) -> f64 {
 /// Model B's spike duration `tau = -C_i R5 ln(V_off / V_on)` (paper, after eq. systemB),
 /// which neglects the MOSFET current during the discharge.
 pub fn spike_duration_b(p: &RegulatorParams, i: usize) -> f64 {
-    -p.c[i] * p.r[4] * (p.v_off / p.v_on).ln()
+    -p.c[i] * p.r5() * (p.v_off / p.v_on).ln()
 }

@@ -1,9 +1,6 @@
 //! NTC thermistor R_NTC(T) (paper: NTCLE100E3 series; DESIGN.md 3.1 fixes the beta model).
 
-use crate::params::Thermistor;
-
-/// degC to kelvin. Temperatures are degC at every interface, kelvin only inside [`r_ntc`].
-pub const KELVIN_OFFSET: f64 = 273.15;
+use crate::params::{Thermistor, KELVIN_OFFSET};
 
 /// Beta model: `R(T) = R25 exp(B (1/T - 1/T_ref))` with T, T_ref in kelvin; `t_c` in degC.
 pub fn r_ntc(th: &Thermistor, t_c: f64) -> f64 {

@@ -5,9 +5,9 @@
 
 use super::closed_form::{self, Affine, LowPass};
 use super::neuron::{phase_end, NeuronMode, NeuronPhase, NeuronRates};
-use super::RegulatorState;
-use crate::circuit::{self, buffer, lowpass};
+use crate::circuit::{self, buffer, buffer_of, lowpass, neuron_present};
 use crate::params::{RegulatorParams, SpikeModel};
+use crate::state::RegulatorState;
 
 /// The inputs held over an `advance`, T and T_amb (degC).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -30,16 +30,6 @@ impl HeldInputs {
 /// Index into a buffer's coefficient table: bit 0 = warm switch, bit 1 = cold switch.
 pub fn switch_index(s_warm: bool, s_cold: bool) -> usize {
     usize::from(s_warm) | (usize::from(s_cold) << 1)
-}
-
-/// The buffer neuron `i` feeds: 0 (feedback) for neurons 1, 2, 1 (feedforward) for 3, 4.
-pub fn buffer_of(i: usize) -> usize {
-    i / 2
-}
-
-/// Whether neuron `i` is part of the circuit.
-pub fn neuron_present(p: &RegulatorParams, i: usize) -> bool {
-    p.feedforward || !circuit::SENSES_AMBIENT[i]
 }
 
 #[derive(Debug, Clone)]

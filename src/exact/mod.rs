@@ -31,63 +31,17 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::circuit::{buffer, WARM};
-use crate::params::{ParamError, RegulatorParams, SpikeModel};
+use crate::circuit::{self, amplifier, buffer, buffer_of, neuron_present, WARM};
+use crate::params::{self, ParamError, RegulatorParams, SpikeModel};
+use crate::state::{RegulatorState, SpikeStats};
 
 pub mod closed_form;
 mod derived;
 pub mod neuron;
 
 pub use derived::HeldInputs;
-use derived::{buffer_of, neuron_present, phase_from_state, Derived};
+use derived::{phase_from_state, Derived};
 pub use neuron::{NeuronMode, NeuronPhase};
-
-/// Continuous and discrete state of the regulator (paper eq. x without T, plus the switches).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct RegulatorState {
-    /// Neuron capacitor voltages V1..V4 (V); index 0 is neuron 1.
-    pub v: [f64; 4],
-    /// Output switches S_i,out (model A; always off in model B).
-    pub s_out: [bool; 4],
-    /// Buffer input switches S_i,b (model A; always off in model B).
-    pub s_b: [bool; 4],
-    /// Feedback buffer voltage V_fb (V).
-    pub v_fb: f64,
-    /// Feedforward buffer voltage V_ff (V).
-    pub v_ff: f64,
-    /// Low-pass filter voltage V_LP (V).
-    pub v_lp: f64,
-}
-
-impl RegulatorState {
-    /// DESIGN.md 4: V_i = V_off, V_fb = V_ff = V_A/2, V_LP = 0, all switches off.
-    pub fn initial(p: &RegulatorParams) -> Self {
-        Self {
-            v: [p.v_off; 4],
-            s_out: [false; 4],
-            s_b: [false; 4],
-            v_fb: 0.5 * p.v_a,
-            v_ff: 0.5 * p.v_a,
-            v_lp: 0.0,
-        }
-    }
-}
-
-/// Spike bookkeeping: counts, last spike instants and the last inter-spike interval, from which
-/// the spike frequency `f_i = 1 / (last interval)` of DESIGN.md 4 follows.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct SpikeStats {
-    pub count: [u64; 4],
-    pub last_spike: [Option<f64>; 4],
-    pub last_interval: [Option<f64>; 4],
-}
-
-impl SpikeStats {
-    /// `f_i` (Hz); 0 until neuron i has spiked twice.
-    pub fn frequency(&self, i: usize) -> f64 {
-        self.last_interval[i].map_or(0.0, |dt| 1.0 / dt)
-    }
-}
 
 /// Outputs derived from the state (paper: u_j = V_j - V_A/2, u = u_fb + K u_ff, eq. vout).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -222,12 +176,12 @@ impl ExactEngine {
 
     pub fn outputs(&self) -> RegulatorOutputs {
         let p = &self.params;
-        let (u_fb, u_ff, u) = crate::circuit::control(p, self.state.v_fb, self.state.v_ff);
+        let (u_fb, u_ff, u) = circuit::control(p, self.state.v_fb, self.state.v_ff);
         RegulatorOutputs {
             u_fb,
             u_ff,
             u,
-            v_out: crate::circuit::amplifier::v_out(p, self.state.v_lp),
+            v_out: amplifier::v_out(p, self.state.v_lp),
         }
     }
 
@@ -362,7 +316,7 @@ impl ExactEngine {
                 d.flow(&mut v, &mut v_lp, tk - t_flow);
                 t_flow = tk;
             }
-            record_spike(&mut self.stats, k, tk);
+            self.stats.record(k, tk);
             self.jumps += 1;
             self.phases[k] = NeuronPhase {
                 mode: NeuronMode::Charging,
@@ -406,7 +360,7 @@ impl ExactEngine {
             let (mode, v_event, s_out, v_out) = match ph.mode {
                 NeuronMode::Charging => {
                     // The spike instant: V_i reaches V_on (or starts above it).
-                    record_spike(&mut self.stats, k, tk);
+                    self.stats.record(k, tk);
                     let v_event = ph.v_anchor.max(p.v_on);
                     (NeuronMode::Discharging, v_event, true, v_event)
                 }
@@ -500,7 +454,7 @@ fn check_event_rate(
 fn check_input(name: &'static str, value: f64) -> Result<(), EngineError> {
     if !value.is_finite() {
         Err(EngineError::NonFiniteInput { name, value })
-    } else if value <= -crate::circuit::thermistor::KELVIN_OFFSET {
+    } else if !params::above_absolute_zero(value) {
         // The thermistor's beta model is finite there but meaningless.
         Err(EngineError::BelowAbsoluteZero { name, value })
     } else {
@@ -535,13 +489,4 @@ fn toggle_buffer_switch(s_b: &mut bool, v_out: f64, v_switch: f64) -> bool {
         *s_b = !*s_b;
     }
     toggle
-}
-
-#[inline]
-fn record_spike(stats: &mut SpikeStats, k: usize, t: f64) {
-    if let Some(prev) = stats.last_spike[k] {
-        stats.last_interval[k] = Some(t - prev);
-    }
-    stats.last_spike[k] = Some(t);
-    stats.count[k] += 1;
 }

@@ -31,14 +31,14 @@
 //!
 //! # Entry point
 //! [`simulate`] runs one model from the initial state of DESIGN.md 4
-//! ([`crate::exact::RegulatorState::initial`]) and reports samples on a uniform grid and every
+//! ([`RegulatorState::initial`], shared with the exact engine) and reports samples on a uniform grid and every
 //! spike. The systems [`ModelA`] and [`ModelB`] are public for callers that want to drive the
 //! [`Integrator`] themselves.
 
-use crate::circuit::{self, WARM};
-use crate::exact::{RegulatorState, SpikeStats};
+use crate::circuit::{self, buffer_of, WARM};
 use crate::hybrid::{self, HybridError, HybridSystem, Integrator, Observer, Segment};
 use crate::params::{ParamError, PlantParams, RegulatorParams, SpikeModel};
+use crate::state::{RegulatorState, SpikeStats};
 
 /// Index of the core temperature T in the state vector.
 pub const T: usize = 0;
@@ -290,11 +290,6 @@ impl<'a> ModelB<'a> {
     }
 }
 
-/// The buffer a neuron feeds: 0 (feedback) for neurons 1, 2; 1 (feedforward) for 3, 4.
-fn buffer_of(i: usize) -> usize {
-    i / 2
-}
-
 const ALL_OFF: Switches = Switches {
     s_out: [false; 4],
     s_b: [false; 4],
@@ -417,12 +412,7 @@ impl<S: Spiking> Observer<NX, S::Discrete> for Recorder<'_, '_, S> {
         _after: (&[f64; NX], &S::Discrete),
     ) {
         if let Some(i) = self.system.spike(guard, before.1) {
-            let s = &mut self.spikes;
-            s.count[i] += 1;
-            if let Some(last) = s.last_spike[i] {
-                s.last_interval[i] = Some(t - last);
-            }
-            s.last_spike[i] = Some(t);
+            self.spikes.record(i, t);
             (self.on_spike)(i, t);
         }
     }

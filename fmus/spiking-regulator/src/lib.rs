@@ -9,8 +9,9 @@
 
 use fmi2_export::{boolean, real, DefaultExperiment, Model, StepReport, Value, Variable};
 use serde::{Deserialize, Serialize};
-use thermoreg::circuit::{amplifier, buffer};
-use thermoreg::exact::{ExactEngine, RegulatorState, SpikeStats};
+use thermoreg::circuit::{self, amplifier};
+use thermoreg::exact::ExactEngine;
+use thermoreg::state::{RegulatorState, SpikeStats};
 use thermoreg::{RegulatorParams, SpikeModel};
 
 /// Parameters, inputs and (after initialization) the engine of one regulator instance.
@@ -102,33 +103,27 @@ impl SpikingRegulator {
         self.engine.as_ref().map(|e| *e.stats()).unwrap_or_default()
     }
 
+    /// `(u_fb, u_ff, u)` from the buffer voltages, by the circuit's [`circuit::control`] (the
+    /// engine's outputs are the same function). `self.params` is the engine's parameter set:
+    /// the fixed ones cannot change after initialization, and `K` is set on both.
+    fn control(&self) -> (f64, f64, f64) {
+        let s = self.state();
+        circuit::control(&self.params, s.v_fb, s.v_ff)
+    }
+
     /// `u_fb` (V): paper, `u_j = V_j - V_A/2`.
     pub fn u_fb(&self) -> f64 {
-        buffer::control(&self.params, self.state().v_fb)
+        self.control().0
     }
 
     /// `u_ff` (V); 0 without the feedforward path.
     pub fn u_ff(&self) -> f64 {
-        if self.params.feedforward {
-            buffer::control(&self.params, self.state().v_ff)
-        } else {
-            0.0
-        }
+        self.control().1
     }
 
     /// `u = u_fb + K u_ff` (V).
     pub fn u(&self) -> f64 {
-        match &self.engine {
-            Some(e) => e.outputs().u,
-            None => {
-                self.u_fb()
-                    + if self.params.feedforward {
-                        self.params.k * self.u_ff()
-                    } else {
-                        0.0
-                    }
-            }
-        }
+        self.control().2
     }
 
     /// `V_out = (1 + R4/R5) V_LP` (V), eq. vout.
@@ -178,6 +173,33 @@ Initial state (the paper gives none): <code>V_i = V_off</code>, <code>V_fb = V_f
 <p>Parameters are validated at <code>fmi2ExitInitializationMode</code> with the rules of <code>RegulatorParams::validate</code> (positive resistances and capacitances, <code>V_off &lt; V_on</code>, <code>V_switch &lt; V_off</code>, ...); a violation is logged and returns <code>fmi2Error</code>. A non-finite input at <code>fmi2DoStep</code> returns <code>fmi2Error</code> with a message and leaves the state unchanged.</p>
 "#;
 
+/// Writes the variable table with each indexed family declared once. Plain rows are
+/// `Variable` expressions as they are. A family
+/// `family "V" |I, NAME, DESC| { 1 => "doc of V1", 2 => ... } => row` expands `row` once per
+/// member `n`, in the order listed, with the constants `I = n - 1` (the 0-based index of the
+/// physics and of the value reference), `NAME = "V" n` and `DESC` (the member's description)
+/// in scope. Getters stay plain function pointers: `I` is a constant, not a captured variable.
+macro_rules! variable_table {
+    (@rows [$($row:expr,)*]) => { &[$($row),*] };
+    (@rows [$($row:expr,)*]
+        family $prefix:literal |$i:ident, $name:ident, $desc:ident| {
+            $($n:literal => $d:literal),+ $(,)?
+        } => $make:expr
+        $(, $($rest:tt)*)?
+    ) => {
+        variable_table!(@rows [$($row,)* $({
+            const $i: usize = $n - 1;
+            const $name: &str = concat!($prefix, $n);
+            const $desc: &str = $d;
+            $make
+        },)+] $($($rest)*)?)
+    };
+    (@rows [$($row:expr,)*] $next:expr $(, $($rest:tt)*)?) => {
+        variable_table!(@rows [$($row,)* $next,] $($($rest)*)?)
+    };
+    ($($body:tt)*) => { variable_table!(@rows [] $($body)*) };
+}
+
 type R = SpikingRegulator;
 
 impl Model for SpikingRegulator {
@@ -191,7 +213,7 @@ impl Model for SpikingRegulator {
     });
     const DOCUMENTATION_HTML: &'static str = DOC;
 
-    const VARIABLES: &'static [Variable<Self>] = &[
+    const VARIABLES: &'static [Variable<Self>] = variable_table![
         // Inputs.
         Variable::input("T_core", vr::T_CORE, real!(R, |m| m.t_core))
             .unit("degC")
@@ -211,33 +233,44 @@ impl Model for SpikingRegulator {
         Variable::output("V_fb", vr::V_FB, Value::real(|m: &R| m.state().v_fb)).unit("V").describe("Feedback buffer voltage V_fb"),
         Variable::output("V_ff", vr::V_FF, Value::real(|m: &R| m.state().v_ff)).unit("V").describe("Feedforward buffer voltage V_ff"),
         Variable::output("V_LP", vr::V_LP, Value::real(|m: &R| m.state().v_lp)).unit("V").describe("Low-pass filter voltage V_LP"),
-        Variable::output("V1", vr::V1, Value::real(|m: &R| m.v(0))).unit("V").describe("Capacitor voltage of neuron 1 (warm, core)"),
-        Variable::output("V2", vr::V1 + 1, Value::real(|m: &R| m.v(1))).unit("V").describe("Capacitor voltage of neuron 2 (cold, core)"),
-        Variable::output("V3", vr::V1 + 2, Value::real(|m: &R| m.v(2))).unit("V").describe("Capacitor voltage of neuron 3 (warm, ambient)"),
-        Variable::output("V4", vr::V1 + 3, Value::real(|m: &R| m.v(3))).unit("V").describe("Capacitor voltage of neuron 4 (cold, ambient)"),
-        Variable::output("f1", vr::F1, Value::real(|m: &R| m.f(0))).discrete().unit("Hz").describe("Spike frequency of neuron 1: 1 / last inter-spike interval"),
-        Variable::output("f2", vr::F1 + 1, Value::real(|m: &R| m.f(1))).discrete().unit("Hz").describe("Spike frequency of neuron 2"),
-        Variable::output("f3", vr::F1 + 2, Value::real(|m: &R| m.f(2))).discrete().unit("Hz").describe("Spike frequency of neuron 3"),
-        Variable::output("f4", vr::F1 + 3, Value::real(|m: &R| m.f(3))).discrete().unit("Hz").describe("Spike frequency of neuron 4"),
-        Variable::output("spikes1", vr::SPIKES1, Value::integer(|m: &R| m.spikes(0))).describe("Number of spikes of neuron 1 so far"),
-        Variable::output("spikes2", vr::SPIKES1 + 1, Value::integer(|m: &R| m.spikes(1))).describe("Number of spikes of neuron 2 so far"),
-        Variable::output("spikes3", vr::SPIKES1 + 2, Value::integer(|m: &R| m.spikes(2))).describe("Number of spikes of neuron 3 so far"),
-        Variable::output("spikes4", vr::SPIKES1 + 3, Value::integer(|m: &R| m.spikes(3))).describe("Number of spikes of neuron 4 so far"),
-        // Parameters: Table I of the paper.
-        Variable::parameter("R1", vr::R1, real!(R, |m| m.params.r[0])).unit("Ohm").describe("R1 (Table I)"),
-        Variable::parameter("R2", vr::R1 + 1, real!(R, |m| m.params.r[1])).unit("Ohm").describe("R2 (Table I)"),
-        Variable::parameter("R3", vr::R1 + 2, real!(R, |m| m.params.r[2])).unit("Ohm").describe("R3 (Table I)"),
-        Variable::parameter("R4", vr::R1 + 3, real!(R, |m| m.params.r[3])).unit("Ohm").describe("R4 (Table I): buffers, amplifier gain 1 + R4/R5"),
-        Variable::parameter("R5", vr::R1 + 4, real!(R, |m| m.params.r[4])).unit("Ohm").describe("R5 (Table I): neuron discharge resistor"),
-        Variable::parameter("R6", vr::R1 + 5, real!(R, |m| m.params.r[5])).unit("Ohm").describe("R6 (Table I): used by no equation (DESIGN.md 3.4)"),
-        Variable::parameter("R7", vr::R1 + 6, real!(R, |m| m.params.r[6])).unit("Ohm").describe("R7 (Table I)"),
-        Variable::parameter("R8", vr::R1 + 7, real!(R, |m| m.params.r[7])).unit("Ohm").describe("R8 (Table I)"),
-        Variable::parameter("R9", vr::R1 + 8, real!(R, |m| m.params.r[8])).unit("Ohm").describe("R9 (Table I): low-pass input resistor"),
-        Variable::parameter("R10", vr::R1 + 9, real!(R, |m| m.params.r[9])).unit("Ohm").describe("R10 (Table I): low-pass leak resistor"),
-        Variable::parameter("C1", vr::C1, real!(R, |m| m.params.c[0])).unit("F").describe("Capacitance of neuron 1 (Table I)"),
-        Variable::parameter("C2", vr::C1 + 1, real!(R, |m| m.params.c[1])).unit("F").describe("Capacitance of neuron 2 (Table I)"),
-        Variable::parameter("C3", vr::C1 + 2, real!(R, |m| m.params.c[2])).unit("F").describe("Capacitance of neuron 3 (= C1, paper IV-B)"),
-        Variable::parameter("C4", vr::C1 + 3, real!(R, |m| m.params.c[3])).unit("F").describe("Capacitance of neuron 4 (= C2, paper IV-B)"),
+        // One row per neuron: V1..V4, f1..f4, spikes1..spikes4.
+        family "V" |I, NAME, DESC| {
+            1 => "Capacitor voltage of neuron 1 (warm, core)",
+            2 => "Capacitor voltage of neuron 2 (cold, core)",
+            3 => "Capacitor voltage of neuron 3 (warm, ambient)",
+            4 => "Capacitor voltage of neuron 4 (cold, ambient)",
+        } => Variable::output(NAME, vr::V1 + I as u32, Value::real(|m: &R| m.v(I))).unit("V").describe(DESC),
+        family "f" |I, NAME, DESC| {
+            1 => "Spike frequency of neuron 1: 1 / last inter-spike interval",
+            2 => "Spike frequency of neuron 2",
+            3 => "Spike frequency of neuron 3",
+            4 => "Spike frequency of neuron 4",
+        } => Variable::output(NAME, vr::F1 + I as u32, Value::real(|m: &R| m.f(I))).discrete().unit("Hz").describe(DESC),
+        family "spikes" |I, NAME, DESC| {
+            1 => "Number of spikes of neuron 1 so far",
+            2 => "Number of spikes of neuron 2 so far",
+            3 => "Number of spikes of neuron 3 so far",
+            4 => "Number of spikes of neuron 4 so far",
+        } => Variable::output(NAME, vr::SPIKES1 + I as u32, Value::integer(|m: &R| m.spikes(I))).describe(DESC),
+        // Parameters: Table I of the paper. R_n is `params.r[n - 1]`, C_n is `params.c[n - 1]`.
+        family "R" |I, NAME, DESC| {
+            1 => "R1 (Table I)",
+            2 => "R2 (Table I)",
+            3 => "R3 (Table I)",
+            4 => "R4 (Table I): buffers, amplifier gain 1 + R4/R5",
+            5 => "R5 (Table I): neuron discharge resistor",
+            6 => "R6 (Table I): used by no equation (DESIGN.md 3.4)",
+            7 => "R7 (Table I)",
+            8 => "R8 (Table I)",
+            9 => "R9 (Table I): low-pass input resistor",
+            10 => "R10 (Table I): low-pass leak resistor",
+        } => Variable::parameter(NAME, vr::R1 + I as u32, real!(R, |m| m.params.r[I])).unit("Ohm").describe(DESC),
+        family "C" |I, NAME, DESC| {
+            1 => "Capacitance of neuron 1 (Table I)",
+            2 => "Capacitance of neuron 2 (Table I)",
+            3 => "Capacitance of neuron 3 (= C1, paper IV-B)",
+            4 => "Capacitance of neuron 4 (= C2, paper IV-B)",
+        } => Variable::parameter(NAME, vr::C1 + I as u32, real!(R, |m| m.params.c[I])).unit("F").describe(DESC),
         Variable::parameter("C_fb", vr::C_FB, real!(R, |m| m.params.c_fb)).unit("F").describe("Feedback buffer capacitance"),
         Variable::parameter("C_ff", vr::C_FF, real!(R, |m| m.params.c_ff)).unit("F").describe("Feedforward buffer capacitance"),
         Variable::parameter("C_LP", vr::C_LP, real!(R, |m| m.params.c_lp)).unit("F").describe("Low-pass filter capacitance"),
