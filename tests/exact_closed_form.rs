@@ -192,9 +192,9 @@ fn model_b_against_rk4(p: RegulatorParams, label: &str) {
         rk4(&p, &i_fet, &s, &mut x, te - t);
         t = te;
         x[i] = p.v_off;
-        let a =
-            (-neuron::spike_duration_b(&p, i) / (buffer::capacitance(&p, i / 2) * p.r4())).exp();
-        let b = 4 + i / 2;
+        let j = circuit::buffer_of(i);
+        let a = (-neuron::spike_duration_b(&p, i) / (buffer::capacitance(&p, j) * p.r4())).exp();
+        let b = 4 + j;
         x[b] = if WARM[i] {
             a * x[b] + (1.0 - a) * p.v_a
         } else {
