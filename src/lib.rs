@@ -1,12 +1,15 @@
 //! Bio-inspired spiking temperature regulator (Rosito, Petri, Steur, Heemels): the circuit,
-//! hybrid models A and B, the exact event engine, the averaged model and the paper's study.
+//! hybrid models A and B, the exact event engine, the averaged model and the paper's named scenarios.
 //!
 //! Layers, each depending only on those above it:
 //! - [`params`]: Table I and the validation rules;
 //! - [`circuit`]: the paper's physics, one module per part;
 //! - [`hybrid`] (general hybrid integrator), [`models`] (models A and B on it) and [`exact`]
 //!   (the closed-form engine for the regulator with held inputs);
-//! - [`averaged`] (paper section IV) and [`scenarios`] (paper section V).
+//! - [`averaged`] (paper section IV) and [`scenarios`] (paper section V: the named runs).
+//!
+//! The studies built on these runs (package thermoreg-studies) and the command line (package
+//! thermoreg-cli) depend on this crate, never the other way round.
 
 pub mod averaged;
 pub mod circuit;

@@ -32,6 +32,7 @@
 
 pub mod algorithm;
 pub mod input;
+pub mod loading;
 pub mod logging;
 pub mod observer;
 mod problem;

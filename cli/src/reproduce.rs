@@ -1,19 +1,22 @@
-//! `thermoreg reproduce` and `thermoreg tune`: the paper's numerical study (section V).
+//! `thermoreg reproduce` and `thermoreg tune`: the paper's numerical study (section V), run by
+//! [`thermoreg_studies::reproduce`] and written here as CSV, PNG and `summary.json`.
 
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
 use super::plot::{self, Panel, BLUE, GREEN, ORANGE};
+use super::progress::Bars;
 use super::CliResult;
-use thermoreg::averaged::{self, Tuning, UbarCurve, UbarOptions};
-use thermoreg::models::{Sample, SolverOptions};
+use thermoreg::averaged;
+use thermoreg::models::Sample;
 use thermoreg::scenarios::{self, RampRun, Run};
 use thermoreg::{PlantParams, RegulatorParams};
+use thermoreg_studies::analysis;
+use thermoreg_studies::reproduce::{self as study, ReproduceOptions, Reproduction};
 
 /// Options shared by `reproduce` and `tune`.
 #[derive(Debug, Args, Clone)]
@@ -82,42 +85,15 @@ fn load_params(
     Ok((file.regulator, file.plant))
 }
 
-fn bar(len: u64, message: &str) -> ProgressBar {
-    // indicatif draws only when stderr is a terminal; in CI and pipes the bar stays hidden.
-    let pb = ProgressBar::new(len);
-    pb.set_style(
-        ProgressStyle::with_template(
-            "{msg:>14} [{bar:40}] {percent:>3}% {elapsed_precise} eta {eta}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    pb.set_message(message.to_string());
-    pb
-}
-
-fn measure_ubar(
-    regulator: &RegulatorParams,
-    plant: &PlantParams,
-    study: &StudyOptions,
-) -> Result<(UbarCurve, Tuning), Box<dyn std::error::Error>> {
-    let opts = UbarOptions {
-        sample_dt: study.ubar_sample_dt,
-        ..UbarOptions::default()
-    };
-    let pb = bar(81, "ubar");
-    let curve = averaged::ubar_curve(regulator, &opts, &mut |done, total| {
-        pb.set_length(total as u64);
-        pb.set_position(done as u64);
-    })?;
-    pb.finish_and_clear();
-    let tuning = averaged::tune(&curve, regulator, plant, study.fit_half_width)?;
-    Ok((curve, tuning))
-}
-
 pub fn tune(args: TuneArgs) -> CliResult {
     let (regulator, plant) = load_params(args.study.params.as_deref())?;
-    let (_, t) = measure_ubar(&regulator, &plant, &args.study)?;
+    let (_, t) = study::measure_ubar(
+        &regulator,
+        &plant,
+        args.study.ubar_sample_dt,
+        args.study.fit_half_width,
+        &mut Bars::default(),
+    )?;
     let crossing = averaged::gate_crossing(&regulator, 0.0, 100.0);
     if args.json {
         let mut v = serde_json::to_value(&t)?;
@@ -164,16 +140,9 @@ fn write_csv(
     Ok(())
 }
 
-/// What the study computed, for callers that go on (the `paper` main job).
-pub struct Study {
-    pub tuning: Tuning,
-    pub ramp: Vec<(RampRun, Run, scenarios::RampMetrics)>,
-    pub summary: serde_json::Value,
-}
-
 pub fn reproduce(args: ReproduceArgs) -> CliResult {
-    let study = run_study(&args)?;
-    write_summary(&args.out, &study.summary)?;
+    let (_, summary) = run_study(&args)?;
+    write_summary(&args.out, &summary)?;
     Ok(())
 }
 
@@ -185,9 +154,11 @@ pub fn write_summary(dir: &Path, summary: &serde_json::Value) -> CliResult {
     Ok(())
 }
 
-/// Runs scenarios `ubar`, `models` and `ramp`, writes their CSVs and figures into `args.out`,
-/// and returns the results with the summary (not yet written).
-pub fn run_study(args: &ReproduceArgs) -> Result<Study, Box<dyn std::error::Error>> {
+/// Checks the options, runs the study ([`thermoreg_studies::reproduce`]), writes its CSVs and
+/// figures into `args.out`, and returns the results with the summary (not yet written).
+pub fn run_study(
+    args: &ReproduceArgs,
+) -> Result<(Reproduction, serde_json::Value), Box<dyn std::error::Error>> {
     for (name, dt, stop) in [
         ("--models-dt", args.models_dt, scenarios::MODELS_STOP),
         ("--ramp-dt", args.ramp_dt, scenarios::RAMP_STOP),
@@ -208,21 +179,51 @@ pub fn run_study(args: &ReproduceArgs) -> Result<Study, Box<dyn std::error::Erro
     }
     let (regulator, plant) = load_params(args.study.params.as_deref())?;
     fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
-    let options = SolverOptions::default();
-    let out = |name: &str| args.out.join(name);
+    let r = study::reproduce(
+        &ReproduceOptions {
+            regulator,
+            plant,
+            models_dt: args.models_dt,
+            ramp_dt: args.ramp_dt,
+            ubar_sample_dt: args.study.ubar_sample_dt,
+            fit_half_width: args.study.fit_half_width,
+        },
+        &mut Bars::default(),
+    )?;
+    write_ubar(&args.out, &r)?;
+    write_models(&args.out, &r)?;
+    write_ramp(&args.out, &r, args.ramp_dt)?;
+    let summary = summary(&r);
+    eprintln!(
+        "wrote {}: models.csv ubar.csv ramp.csv models.png ubar.png ramp.png summary.json",
+        args.out.display()
+    );
+    let mean = |w: RampRun| {
+        r.ramp_run(w)
+            .map_or(f64::NAN, |x| x.metrics.mean_abs_error_30_50)
+    };
+    eprintln!(
+        "T_set = {:.3} degC, c = {:.4} 1/s, K tuned = {:.4} (paper 0.9); ramp mean |T - T_set| (30..50): no_ff {:.3}, k_paper {:.3}, k_tuned {:.3}",
+        r.tuning.t_set_c,
+        r.tuning.c_per_s,
+        r.tuning.k_tuned,
+        mean(RampRun::NoFeedforward),
+        mean(RampRun::KPaper),
+        mean(RampRun::KTuned),
+    );
+    Ok((r, summary))
+}
 
-    // --- scenario ubar -------------------------------------------------------------------
-    let ubar_start = std::time::Instant::now();
-    let (curve, tuning) = measure_ubar(&regulator, &plant, &args.study)?;
-    let ubar_wall = ubar_start.elapsed().as_secs_f64();
-    let crossing = averaged::gate_crossing(&regulator, 0.0, 100.0);
+/// Scenario `ubar`: `ubar.csv` and `ubar.png`.
+fn write_ubar(dir: &Path, r: &Reproduction) -> CliResult {
+    let (curve, tuning) = (&r.curve, &r.tuning);
     write_csv(
-        &out("ubar.csv"),
+        &dir.join("ubar.csv"),
         &["T".into(), "u_mean".into()],
         &[&curve.t, &curve.u_mean],
     )?;
     plot::draw(
-        &out("ubar.png"),
+        &dir.join("ubar.png"),
         "Averaged input u~(T) (model B, 20 s per 1 degC level)",
         &[Panel::new(
             &format!("T_set = {:.2} degC", tuning.t_set_c),
@@ -234,22 +235,12 @@ pub fn run_study(args: &ReproduceArgs) -> Result<Study, Box<dyn std::error::Erro
         1,
         (900, 600),
     )?;
+    Ok(())
+}
 
-    // --- scenario models -----------------------------------------------------------------
-    let pb = bar(
-        (2.0 * scenarios::MODELS_STOP / args.models_dt) as u64,
-        "models",
-    );
-    let mut n = 0u64;
-    let models =
-        scenarios::models_scenario(&regulator, &plant, args.models_dt, &options, &mut |_| {
-            n += 1;
-            if n.is_multiple_of(1000) {
-                pb.set_position(n);
-            }
-        })?;
-    pb.finish_and_clear();
-    let (a, b) = (&models.a, &models.b);
+/// Scenario `models`: `models.csv` and `models.png`.
+fn write_models(dir: &Path, r: &Reproduction) -> CliResult {
+    let (a, b) = (&r.models.a, &r.models.b);
     let t: Vec<f64> = column(a, |s| s.t);
     let cols: Vec<Vec<f64>> = vec![
         t.clone(),
@@ -269,29 +260,12 @@ pub fn run_study(args: &ReproduceArgs) -> Result<Study, Box<dyn std::error::Erro
     .map(|s| s.to_string())
     .collect();
     write_csv(
-        &out("models.csv"),
+        &dir.join("models.csv"),
         &header,
         &cols.iter().map(|c| c.as_slice()).collect::<Vec<_>>(),
     )?;
-    // Steady-state ripple of T in scenario `models` (after the start-up, 5..20 s).
-    let models_ripple = [
-        scenarios::ripple(&t, &cols[1], 5.0, 20.0, 1.0),
-        scenarios::ripple(&t, &cols[2], 5.0, 20.0, 1.0),
-    ];
-    let max_pointwise = cols[1]
-        .iter()
-        .zip(&cols[2])
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max);
-    let means_a = scenarios::window_means(&t, &cols[1], 1.0);
-    let means_b = scenarios::window_means(&t, &cols[2], 1.0);
-    let max_mean_diff = means_a
-        .iter()
-        .zip(&means_b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max);
     plot::draw(
-        &out("models.png"),
+        &dir.join("models.png"),
         "Hybrid model A (blue) and hybrid model B (orange), no feedforward, T_amb = 20 degC",
         &[
             Panel::new("Core temperature", "t [s]", "T [degC]")
@@ -310,36 +284,24 @@ pub fn run_study(args: &ReproduceArgs) -> Result<Study, Box<dyn std::error::Erro
         2,
         (1200, 850),
     )?;
+    Ok(())
+}
 
-    // --- scenario ramp -------------------------------------------------------------------
-    let mut runs = Vec::new();
-    for which in RampRun::ALL {
-        let pb = bar(scenarios::RAMP_STOP as u64, which.key());
-        let (run, k, ff) = scenarios::ramp_run(
-            which,
-            tuning.k_tuned,
-            &regulator,
-            &plant,
-            args.ramp_dt,
-            &options,
-            &mut |t| pb.set_position(t as u64),
-        )?;
-        pb.finish_and_clear();
-        let metrics = scenarios::ramp_metrics(&run, tuning.t_set_c, k, ff);
-        runs.push((which, run, metrics));
-    }
-    let t_r: Vec<f64> = column(&runs[0].1, |s| s.t);
-    let t_amb: Vec<f64> = column(&runs[0].1, |s| s.t_amb);
+/// Scenario `ramp`: `ramp.csv` and `ramp.png`.
+fn write_ramp(dir: &Path, r: &Reproduction, ramp_dt: f64) -> CliResult {
+    let runs = &r.ramp;
+    let t_r: Vec<f64> = column(&runs[0].run, |s| s.t);
+    let t_amb: Vec<f64> = column(&runs[0].run, |s| s.t_amb);
     let mut header = vec!["t".to_string(), "T_amb".to_string()];
     let mut cols: Vec<Vec<f64>> = vec![t_r.clone(), t_amb.clone()];
-    for (which, run, _) in &runs {
+    for x in runs {
         for (name, f) in [("T", 0usize), ("u_fb", 1), ("u_ff", 2)] {
-            header.push(format!("{name}_{}", which.key()));
-            cols.push(column(run, move |s| [s.t_core, s.u_fb, s.u_ff][f]));
+            header.push(format!("{name}_{}", x.which.key()));
+            cols.push(column(&x.run, move |s| [s.t_core, s.u_fb, s.u_ff][f]));
         }
     }
     write_csv(
-        &out("ramp.csv"),
+        &dir.join("ramp.csv"),
         &header,
         &cols.iter().map(|c| c.as_slice()).collect::<Vec<_>>(),
     )?;
@@ -348,18 +310,18 @@ pub fn run_study(args: &ReproduceArgs) -> Result<Study, Box<dyn std::error::Erro
         RampRun::KPaper => format!("K = {k} (paper)"),
         RampRun::KTuned => format!("K = {k:.3} (tuned)"),
     };
-    let labels: Vec<String> = runs.iter().map(|(w, _, m)| label(*w, m.k)).collect();
+    let labels: Vec<String> = runs.iter().map(|x| label(x.which, x.metrics.k)).collect();
     let colors = [BLUE, ORANGE, GREEN];
-    let mut p_t =
-        Panel::new("Core temperature", "t [s]", "T [degC]").hline(tuning.t_set_c, "T_set");
+    let t_set = r.tuning.t_set_c;
+    let mut p_t = Panel::new("Core temperature", "t [s]", "T [degC]").hline(t_set, "T_set");
     let mut p_zoom = Panel::new("Zoom: 30 <= T_amb <= 50 degC", "T_amb [degC]", "T [degC]")
-        .hline(tuning.t_set_c, "T_set")
+        .hline(t_set, "T_set")
         .x_range(30.0, 50.0);
     // The buffers jump at every spike (tens of Hz); sampled raw they fill the panel. The
     // panels show their 1 s moving mean, the CSV keeps the raw samples.
     let smooth: Vec<Vec<f64>> = cols
         .iter()
-        .map(|c| scenarios::moving_mean(c, (1.0 / args.ramp_dt).round() as usize))
+        .map(|c| analysis::moving_mean(c, (1.0 / ramp_dt).round() as usize))
         .collect();
     let mut p_fb = Panel::new("Feedback control signal (1 s mean)", "t [s]", "u_fb [V]");
     let mut p_ff = Panel::new("Feedforward control signal (1 s mean)", "t [s]", "u_ff [V]");
@@ -372,103 +334,59 @@ pub fn run_study(args: &ReproduceArgs) -> Result<Study, Box<dyn std::error::Erro
         }
     }
     plot::draw(
-        &out("ramp.png"),
+        &dir.join("ramp.png"),
         "Ramp of T_amb 0 -> 80 degC over 800 s (model B)",
         &[p_t, p_zoom, p_fb, p_ff],
         2,
         (1200, 850),
     )?;
+    Ok(())
+}
 
-    // Ripple of the tuned run inside the zoom window: deviation from a 5 s moving mean.
-    let tuned = &runs[2].1;
-    let from = 30.0 / 80.0 * scenarios::RAMP_STOP;
-    let to = 50.0 / 80.0 * scenarios::RAMP_STOP;
-    let ripple = scenarios::ripple(&t_r, &column(tuned, |s| s.t_core), from, to, 5.0);
-
-    // The beat of the feedback pair near T_set (the cause of the ripple; README).
-    let beats: Vec<scenarios::Beat> = [-0.8, -0.5, -0.2, 0.2, 0.5, 0.8]
-        .iter()
-        .map(|de| {
-            scenarios::phase_beat(
-                &regulator,
-                thermoreg::SpikeModel::B,
-                tuning.t_set_c + de,
-                30.0,
-                0.25,
-            )
-        })
-        .collect::<Result<_, _>>()?;
-
-    // --- summary -------------------------------------------------------------------------
-    let d_points: Vec<serde_json::Value> = [0.0, 20.0, 30.0, 50.0, 80.0]
-        .iter()
-        .map(|&ta| {
-            let d = ta - tuning.t_set_c;
-            json!({
-                "t_amb": ta,
-                "e_star_no_ff": averaged::e_star_feedback(plant.alpha, tuning.c_per_s, d),
-                "e_star_k_tuned": averaged::e_star_feedforward(plant.alpha, tuning.c_per_s, tuning.k_tuned, d),
-                "e_star_k_paper": averaged::e_star_feedforward(plant.alpha, tuning.c_per_s, averaged::K_PAPER, d),
-                "equilibrium_nonlinear_no_ff": averaged::equilibrium_nonlinear(&curve, &regulator, &plant, ta, 0.0) - tuning.t_set_c,
-            })
-        })
-        .collect();
-    let model_json = |r: &Run, paper_jumps: u64, paper_wall: f64| {
+/// `summary.json`: the study's numbers under the keys that docs/results.md and the golden
+/// outputs (tests/golden/outputs.json) refer to.
+fn summary(r: &Reproduction) -> serde_json::Value {
+    let tuning = &r.tuning;
+    let model_json = |run: &Run, (paper_jumps, paper_wall): (u64, f64)| {
         json!({
-            "jumps": r.stats.jumps,
-            "spikes": r.stats.spikes,
-            "accepted_steps": r.stats.accepted_steps,
-            "rejected_steps": r.stats.rejected_steps,
-            "wall_s": r.wall_s,
-            "wall_per_jump_s": r.wall_s / r.stats.jumps.max(1) as f64,
+            "jumps": run.stats.jumps,
+            "spikes": run.stats.spikes,
+            "accepted_steps": run.stats.accepted_steps,
+            "rejected_steps": run.stats.rejected_steps,
+            "wall_s": run.wall_s,
+            "wall_per_jump_s": run.wall_s / run.stats.jumps.max(1) as f64,
             "paper_jumps": paper_jumps,
             "paper_wall_s": paper_wall,
             "paper_wall_per_jump_s": paper_wall / paper_jumps as f64,
         })
     };
-    let summary = json!({
+    let m = &r.models_comparison;
+    let ripple = &r.ramp_ripple;
+    json!({
         "t_set_c": tuning.t_set_c,
-        "gate_crossing_c": crossing,
-        "t_set_paper_c": 39.84,
+        "gate_crossing_c": r.gate_crossing_c,
+        "t_set_paper_c": study::T_SET_PAPER_C,
         "slope_u_per_degc": tuning.slope_u_per_degc,
         "local_slope_u_per_degc": tuning.local_slope_u_per_degc,
         "c_per_s": tuning.c_per_s,
         "k_tuned": tuning.k_tuned,
         "k_paper": tuning.k_paper,
         "fit_half_width_c": tuning.fit_half_width,
-        "ubar_wall_s": ubar_wall,
+        "ubar_wall_s": r.ubar_wall_s,
         "models": {
-            "A": model_json(a, 1405, 11.9),
-            "B": model_json(b, 705, 2.2),
-            "max_pointwise_abs_dT": max_pointwise,
-            "max_abs_diff_1s_means_T": max_mean_diff,
+            "A": model_json(&r.models.a, study::PAPER_MODEL_A),
+            "B": model_json(&r.models.b, study::PAPER_MODEL_B),
+            "max_pointwise_abs_dT": m.max_pointwise_abs_dt,
+            "max_abs_diff_1s_means_T": m.max_abs_diff_1s_means_t,
         },
-        "ramp": runs.iter().map(|(w, _, m)| (w.key().to_string(), serde_json::to_value(m).unwrap_or_default())).collect::<serde_json::Map<_, _>>(),
-        "ramp_ripple_k_tuned_30_50": ripple,
-        "ramp_ripple_k_tuned_30_37": scenarios::ripple(&t_r, &column(tuned, |s| s.t_core), 300.0, 370.0, 5.0),
-        "ramp_ripple_k_tuned_43_50": scenarios::ripple(&t_r, &column(tuned, |s| s.t_core), 430.0, 500.0, 5.0),
-        "ramp_ripple_k_tuned_38_42": scenarios::ripple(&t_r, &column(tuned, |s| s.t_core), 380.0, 420.0, 5.0),
-        "models_ripple_A_5_20": models_ripple[0],
-        "models_ripple_B_5_20": models_ripple[1],
-        "beat_u_fb_held_t": beats,
-        "predicted_equilibrium_errors": d_points,
-    });
-    eprintln!(
-        "wrote {}: models.csv ubar.csv ramp.csv models.png ubar.png ramp.png summary.json",
-        args.out.display()
-    );
-    eprintln!(
-        "T_set = {:.3} degC, c = {:.4} 1/s, K tuned = {:.4} (paper 0.9); ramp mean |T - T_set| (30..50): no_ff {:.3}, k_paper {:.3}, k_tuned {:.3}",
-        tuning.t_set_c,
-        tuning.c_per_s,
-        tuning.k_tuned,
-        runs[0].2.mean_abs_error_30_50,
-        runs[1].2.mean_abs_error_30_50,
-        runs[2].2.mean_abs_error_30_50
-    );
-    Ok(Study {
-        tuning,
-        ramp: runs,
-        summary,
+        "ramp": r.ramp.iter().map(|x| (x.which.key().to_string(), json!(x.metrics))).collect::<serde_json::Map<_, _>>(),
+        "ramp_ripple_k_tuned_30_50": ripple.k_tuned_30_50,
+        "ramp_ripple_k_tuned_30_37": ripple.k_tuned_30_37,
+        "ramp_ripple_k_tuned_43_50": ripple.k_tuned_43_50,
+        "ramp_ripple_k_tuned_38_42": ripple.k_tuned_38_42,
+        "models_ripple_A_5_20": m.ripple_a_5_20,
+        "models_ripple_B_5_20": m.ripple_b_5_20,
+        "beat_u_fb_held_t": r.beats,
+        "predicted_equilibrium_errors": r.predicted_equilibrium_errors,
     })
 }

@@ -1,10 +1,13 @@
-//! Command line of `thermoreg`. Each subcommand lives in its own module.
+//! `thermoreg`: the paper's study (`paper`, `reproduce`, `tune`), the master's coupling study
+//! (`coupling`) and the co-simulation master (`cosim`). This package only parses arguments and
+//! formats and writes results; the studies are in thermoreg-studies, the master in cosim.
 
-pub mod cosim;
-pub mod coupling;
-pub mod paper;
-pub mod plot;
-pub mod reproduce;
+mod cosim;
+mod coupling;
+mod paper;
+mod plot;
+mod progress;
+mod reproduce;
 
 use clap::{Parser, Subcommand};
 
@@ -12,13 +15,13 @@ use clap::{Parser, Subcommand};
 /// paper's study, tune the feedforward gain, and co-simulate FMI 2.0 FMUs wired by SSP files.
 #[derive(Debug, Parser)]
 #[command(name = "thermoreg", version, about, long_about = None)]
-pub struct Cli {
+struct Cli {
     #[command(subcommand)]
-    pub command: Command,
+    command: Command,
 }
 
 #[derive(Debug, Subcommand)]
-pub enum Command {
+enum Command {
     /// The main job: the study of `reproduce`, then the ramp experiment co-simulated through
     /// the FMUs and the master (with and without feedforward), compared with the monolithic
     /// model. Build the FMUs first: `cargo run --release -p fmu-build`.
@@ -29,7 +32,7 @@ pub enum Command {
     /// Measure u~(T) and derive T_set, the slope c and the tuned feedforward gain K = alpha/c.
     Tune(reproduce::TuneArgs),
     /// Measure the coupling error of the master: the ramp experiment through the FMUs for
-    /// several communication steps against the monolithic models (README, "Coupling error").
+    /// several communication steps against the monolithic models (docs/coupling.md).
     Coupling(coupling::CouplingArgs),
     /// Co-simulate an SSP system (SystemStructure.ssd or .ssp) of FMI 2.0 Co-Simulation FMUs.
     Cosim(cosim::CosimArgs),
@@ -37,12 +40,23 @@ pub enum Command {
 
 pub type CliResult = Result<(), Box<dyn std::error::Error>>;
 
-pub fn run(cli: Cli) -> CliResult {
+fn run(cli: Cli) -> CliResult {
     match cli.command {
         Command::Paper(args) => paper::paper(args),
         Command::Reproduce(args) => reproduce::reproduce(args),
         Command::Tune(args) => reproduce::tune(args),
         Command::Coupling(args) => coupling::run(args),
         Command::Cosim(args) => cosim::run(args),
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    let args = Cli::parse();
+    match run(args) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("thermoreg: error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
     }
 }

@@ -5,10 +5,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
-use cosim::{
-    Algorithm, CsvObserver, InputTable, Observer, Options, Override, SystemDescription,
-    SystemStructure,
-};
+use cosim::{Algorithm, CsvObserver, InputTable, Observer, Options, Override};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum AlgorithmArg {
@@ -102,10 +99,7 @@ impl Observer for Progress {
 
 pub fn run(args: CosimArgs) -> super::CliResult {
     cosim::log_to_stderr(args.verbose);
-    let fmu_dir = args
-        .fmu_dir
-        .clone()
-        .or_else(|| std::env::var_os("THERMOREG_FMU_DIR").map(PathBuf::from));
+    let fmu_dir = cosim::loading::fmu_dir_or_env(args.fmu_dir.as_deref());
     let fmu_dir = fmu_dir.as_deref();
     if let Some(out) = &args.pack {
         cosim::pack_ssp(&args.system, fmu_dir, out)?;
@@ -119,21 +113,7 @@ pub fn run(args: CosimArgs) -> super::CliResult {
     }
     let step = args.step.ok_or("--step is needed to run a system")?;
     let loading = std::time::Instant::now();
-    let description = SystemDescription::open(&args.system)?;
-    let system = SystemStructure::load(&description, fmu_dir, &args.set).map_err(|e| {
-        let missing = description
-            .components
-            .iter()
-            .any(|c| !description.fmu_path(c, fmu_dir).exists());
-        if missing {
-            format!(
-                "{e}\n(hint: `cargo run --release -p fmu-build` builds this project's FMUs into \
-                 <target dir>/fmu; point --fmu-dir or THERMOREG_FMU_DIR there if it is not ./target)"
-            )
-        } else {
-            e.to_string()
-        }
-    })?;
+    let system = cosim::loading::load_system(&args.system, fmu_dir, &args.set)?;
     let start = args.start.or(system.start_time).unwrap_or(0.0);
     let stop = args
         .stop

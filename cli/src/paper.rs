@@ -1,0 +1,144 @@
+//! `thermoreg paper`: the main job. Runs the paper's study on the monolithic models (as
+//! `reproduce` does), then co-simulates the ramp experiment through the FMUs and the master,
+//! with and without feedforward ([`thermoreg_studies::paper`]), and compares both with the
+//! monolithic model B run.
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use serde_json::json;
+
+use super::plot::{self, Panel, BLUE, GREEN, ORANGE};
+use super::reproduce::{self, ReproduceArgs};
+use super::CliResult;
+use thermoreg::scenarios::RampRun;
+use thermoreg_studies::paper::{self as study, CosimRamp, PaperOptions};
+
+#[derive(Debug, Args)]
+pub struct PaperArgs {
+    #[command(flatten)]
+    pub reproduce: ReproduceArgs,
+    /// Directory holding the FMUs built by `cargo run --release -p fmu-build`, searched first
+    /// [default: $THERMOREG_FMU_DIR if set, else the paths in the system files: target/fmu].
+    #[arg(long, value_name = "DIR")]
+    pub fmu_dir: Option<PathBuf>,
+    /// Directory holding thermoregulator.ssd and thermoregulator-feedback.ssd.
+    #[arg(long, default_value = "systems", value_name = "DIR")]
+    pub systems: PathBuf,
+    /// Communication step of the co-simulation (s).
+    #[arg(long, default_value_t = 1e-3, value_name = "S")]
+    pub step: f64,
+}
+
+fn write_cosim_csv(path: &Path, run: &CosimRamp) -> CliResult {
+    let observer = &run.observer;
+    let mut w = csv::Writer::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut header = vec!["time".to_string()];
+    header.extend(observer.columns.iter().cloned());
+    w.write_record(&header)?;
+    for (t, row) in observer.times.iter().zip(&observer.rows) {
+        let mut rec = vec![format!("{t}")];
+        rec.extend(row.iter().map(|v| format!("{v}")));
+        w.write_record(&rec)?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+pub fn paper(args: PaperArgs) -> CliResult {
+    let options = PaperOptions {
+        systems: args.systems.clone(),
+        fmu_dir: cosim::loading::fmu_dir_or_env(args.fmu_dir.as_deref()),
+        step: args.step,
+        output_interval: args.reproduce.ramp_dt,
+    };
+    // Check the systems and their FMUs before the study's minutes of work.
+    study::check_systems(&options)?;
+    let (reproduction, mut summary) = reproduce::run_study(&args.reproduce)?;
+    let out = |name: &str| args.reproduce.out.join(name);
+    let runs = study::cosim_ramps(&options, &reproduction)?;
+    let t_set = reproduction.tuning.t_set_c;
+
+    let mut cosim_json = serde_json::Map::new();
+    for run in &runs {
+        for w in &run.warnings {
+            eprintln!("warning: {w}");
+        }
+        let name = run.which.key();
+        write_cosim_csv(&out(&format!("cosim_{name}.csv")), run)?;
+        eprintln!(
+            "cosim {name}: {} steps, {:.0}x real time; mean |T - T_set| (30..50) {:.3} degC (monolithic {:.3}); 50 s means of T within {:.3} degC",
+            run.summary.steps,
+            run.summary.real_time_factor(),
+            run.mean_abs_error_30_50,
+            run.monolithic_mean_abs_error_30_50,
+            run.max_abs_diff_50s_means_t
+        );
+        cosim_json.insert(
+            name.to_string(),
+            json!({
+                "k": run.k,
+                "algorithm": run.summary.algorithm,
+                "order": run.summary.order,
+                "step_s": run.step_s,
+                "steps": run.summary.steps,
+                "wall_s": run.summary.wall_time.as_secs_f64(),
+                "real_time_factor": run.summary.real_time_factor(),
+                "mean_abs_error_30_50": run.mean_abs_error_30_50,
+                "monolithic_mean_abs_error_30_50": run.monolithic_mean_abs_error_30_50,
+                "max_abs_diff_50s_means_T": run.max_abs_diff_50s_means_t,
+                "t_at_800": run.t_at_800,
+            }),
+        );
+    }
+    let mut panels = Vec::new();
+    for run in &runs {
+        let label = if run.which == RampRun::KTuned {
+            format!("with feedforward, K = {:.3}", reproduction.tuning.k_tuned)
+        } else {
+            "no feedforward".to_string()
+        };
+        panels.push(
+            Panel::new(&label, "t [s]", "T [degC]")
+                .series("monolithic model B", &run.t_mono, &run.core_mono, BLUE)
+                .series(
+                    &format!("FMUs + master, Gauss-Seidel, h = {} ms", args.step * 1e3),
+                    &run.t_cosim,
+                    &run.core_cosim,
+                    ORANGE,
+                )
+                .hline(t_set, "T_set"),
+        );
+    }
+    // The difference panel: co-simulation minus monolithic, on the common output grid.
+    let diffs: Vec<(Vec<f64>, Vec<f64>)> = runs
+        .iter()
+        .map(|run| {
+            let (y_c, y_m) = (&run.core_cosim, &run.core_mono);
+            let n = y_c.len().min(y_m.len());
+            (
+                run.t_cosim[..n].to_vec(),
+                (0..n).map(|i| y_c[i] - y_m[i]).collect(),
+            )
+        })
+        .collect();
+    let mut diff_panel = Panel::new("Co-simulation minus monolithic", "t [s]", "dT [degC]");
+    for ((t, d), (color, name)) in diffs
+        .iter()
+        .zip([(GREEN, "with feedforward"), (BLUE, "no feedforward")])
+    {
+        diff_panel = diff_panel.series(name, t, d, color);
+    }
+    panels.push(diff_panel);
+    plot::draw(
+        &out("cosim.png"),
+        "Ramp experiment: FMUs through the master against the monolithic model",
+        &panels,
+        1,
+        (1100, 1100),
+    )?;
+    summary["cosim"] = serde_json::Value::Object(cosim_json);
+    reproduce::write_summary(&args.reproduce.out, &summary)?;
+    eprintln!("wrote cosim_k_tuned.csv cosim_no_ff.csv cosim.png; summary.json updated");
+    Ok(())
+}
