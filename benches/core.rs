@@ -1,4 +1,4 @@
-//! Benchmarks of the core (issue 2, "Speed"): scenario `models` with model A and with model B,
+//! Benchmarks of the core (docs/speed.md): scenario `models` with model A and with model B,
 //! the 800 s `ramp` with the tuned K, and the exact engine alone (events per second).
 //!
 //! `cargo bench --bench core` (criterion). The paper's Matlab/HyEQ runs took 11.9 s for 1405

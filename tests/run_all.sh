@@ -29,9 +29,13 @@ fi
 .venv/bin/python -m pip install -q --disable-pip-version-check -r tests/python/requirements.txt
 
 echo "== cargo test (release: the numerical tests simulate hundreds of seconds)"
+# Includes cli/tests/layers.rs: the FMU crates link neither cosim, clap nor plotters.
 # The master runs a pythonfmu plant too: it needs the Python that has pythonfmu.
 export THERMOREG_PYTHON="${THERMOREG_PYTHON:-$(pwd)/.venv/bin/python}"
 cargo test --workspace --release
+
+echo "== the thermoreg binary (target/release/thermoreg, package thermoreg-cli)"
+cargo build --release -q -p thermoreg-cli
 
 echo "== study outputs unchanged (tests/golden/outputs.json)"
 .venv/bin/python tests/golden/check_outputs.py --bin "$THERMOREG_BIN"
