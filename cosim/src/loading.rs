@@ -72,3 +72,38 @@ pub fn load_system(
             .collect(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The project's feedforward system, copied where its relative FMU paths resolve to
+    /// nothing: every FMU is missing, and the error says how to build them.
+    #[test]
+    fn a_missing_build_is_named_with_the_hint() {
+        let dir = tempfile::tempdir().unwrap();
+        let ssd = dir.path().join("thermoregulator.ssd");
+        std::fs::copy(
+            concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../systems/thermoregulator.ssd"
+            ),
+            &ssd,
+        )
+        .unwrap();
+        let empty = dir.path().join("fmu");
+        std::fs::create_dir(&empty).unwrap();
+        let e = load_system(&ssd, Some(&empty), &[]).unwrap_err();
+        assert_eq!(e.missing_fmus.len(), 3, "{e}");
+        let text = e.to_string();
+        assert!(text.contains("cargo run --release -p fmu-build"), "{text}");
+        assert!(text.contains(FMU_DIR_VAR), "{text}");
+    }
+
+    #[test]
+    fn an_unreadable_system_file_has_no_build_hint() {
+        let e = load_system(Path::new("/nonexistent/system.ssd"), None, &[]).unwrap_err();
+        assert!(e.missing_fmus.is_empty());
+        assert!(!e.to_string().contains("fmu-build"), "{e}");
+    }
+}
