@@ -199,7 +199,7 @@ pub fn run_study(
         args.out.display()
     );
     let mean = |w: RampRun| {
-        r.ramp_run(w)
+        r.ramp_result(w)
             .map_or(f64::NAN, |x| x.metrics.mean_abs_error_30_50)
     };
     eprintln!(

@@ -112,7 +112,7 @@ fn cosim_ramp(
     let summary = cosim::simulate(&system, None, options, &mut observer)
         .map_err(|e| StudyError::Cosim(path.display().to_string(), e))?;
     let mono = study
-        .ramp_run(which)
+        .ramp_result(which)
         .ok_or_else(|| StudyError::Invalid(format!("no monolithic run {}", which.key())))?;
     let t_cosim = observer.times.clone();
     let core_cosim = column(&observer, "plant.T", which)?;

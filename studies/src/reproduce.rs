@@ -144,7 +144,7 @@ pub struct Reproduction {
 
 impl Reproduction {
     /// The ramp run `which`.
-    pub fn ramp_run(&self, which: RampRun) -> Option<&RampResult> {
+    pub fn ramp_result(&self, which: RampRun) -> Option<&RampResult> {
         self.ramp.iter().find(|r| r.which == which)
     }
 }
@@ -224,7 +224,11 @@ pub fn reproduce(
     // Ripple of the tuned run inside the zoom window (and its parts): deviation from a 5 s
     // moving mean, on the grid of the first run (all three share it).
     let t_r = column(&ramp[0].run, |s| s.t);
-    let tuned = column(&ramp[2].run, |s| s.t_core);
+    let tuned = ramp
+        .iter()
+        .find(|x| x.which == RampRun::KTuned)
+        .map(|x| column(&x.run, |s| s.t_core))
+        .unwrap_or_default();
     let from = 30.0 / 80.0 * scenarios::RAMP_STOP;
     let to = 50.0 / 80.0 * scenarios::RAMP_STOP;
     let ramp_ripple = RampRipple {
