@@ -12,7 +12,11 @@
 //!   removing the binding's `prefix`); a binding on the system names `component.variable`;
 //! - a component's `source` is a path relative to the `.ssd` file's directory (or a
 //!   `file:` URI); the master's `fmu_dir` option, when given, is searched first by the FMU's
-//!   file name, so a system file can run against FMUs built elsewhere.
+//!   file name, so a system file can run against FMUs built elsewhere;
+//! - in an `.ssp`, every reference (a component's `source`, a parameter binding's `source`)
+//!   must name a file inside the archive: a relative path without `..` that passes through
+//!   no symbolic link. Extraction refuses such entry names; resolution refuses them too, so
+//!   an archive cannot load an FMU or read a file from elsewhere on the machine.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -188,11 +192,13 @@ impl SystemDescription {
             .unwrap_or("system")
             .to_string();
 
+        // References of an extracted archive must stay inside it.
+        let archive = extracted.is_some();
         let mut components = Vec::new();
         if let Some(elements) = system.child("Elements") {
             for element in &elements.children {
                 match element.name.as_str() {
-                    "Component" => components.push(component(element, file, &dir)?),
+                    "Component" => components.push(component(element, file, &dir, archive)?),
                     "System" => {
                         return Err(fail(
                             element.line,
@@ -256,7 +262,7 @@ impl SystemDescription {
             }
         }
         let parameters = match system.child("ParameterBindings") {
-            Some(bindings) => parameter_bindings(bindings, file, &dir)?,
+            Some(bindings) => parameter_bindings(bindings, file, &dir, archive)?,
             None => Vec::new(),
         };
         let experiment = root.child("DefaultExperiment");
@@ -307,10 +313,32 @@ impl SystemDescription {
     }
 }
 
+/// Checks that `reference` (a `source` attribute of an `.ssp`'s SystemStructure.ssd, as
+/// `fmu_path` and the `.ssv` reader resolve it) names a file inside the extracted archive
+/// `dir`, or says why it does not.
+fn inside_archive(dir: &Path, reference: &str) -> Result<(), String> {
+    let path = reference.strip_prefix("file://").unwrap_or(reference);
+    let relative = fmi2_import::archive::checked_entry_path(path)
+        .map_err(|why| format!("is outside the archive (it {why})"))?;
+    let mut resolved = dir.to_path_buf();
+    for part in relative.components() {
+        resolved.push(part);
+        if std::fs::symlink_metadata(&resolved).is_ok_and(|m| m.file_type().is_symlink()) {
+            let link = resolved.strip_prefix(dir).unwrap_or(&resolved);
+            return Err(format!(
+                "is outside the archive (it passes through the symbolic link {})",
+                link.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn component(
     element: &Element,
     file: &str,
     dir: &Path,
+    archive: bool,
 ) -> Result<ComponentDescription, SystemError> {
     let fail = |message: String| SystemError::one(file, Some(element.line), message);
     let name = element
@@ -332,12 +360,19 @@ fn component(
             )));
         }
     }
+    if archive {
+        inside_archive(dir, &source).map_err(|why| {
+            fail(format!(
+                "component '{name}': source \"{source}\" {why}; an .ssp must hold its FMUs"
+            ))
+        })?;
+    }
     let connectors = match element.child("Connectors") {
         Some(c) => connectors_of(c, file)?,
         None => Vec::new(),
     };
     let parameters = match element.child("ParameterBindings") {
-        Some(b) => parameter_bindings(b, file, dir)?,
+        Some(b) => parameter_bindings(b, file, dir, archive)?,
         None => Vec::new(),
     };
     Ok(ComponentDescription {
@@ -395,12 +430,22 @@ fn parameter_bindings(
     bindings: &Element,
     file: &str,
     dir: &Path,
+    archive: bool,
 ) -> Result<Vec<ParameterDescription>, SystemError> {
     let mut parameters = Vec::new();
     for binding in bindings.children("ParameterBinding") {
         let prefix = binding.attribute("prefix").unwrap_or("");
         let (set, set_file, owned_root);
         if let Some(source) = binding.attribute("source") {
+            if archive {
+                inside_archive(dir, source).map_err(|why| {
+                    SystemError::one(
+                        file,
+                        Some(binding.line),
+                        format!("parameter file '{source}' {why}"),
+                    )
+                })?;
+            }
             let path = dir.join(source);
             let label = format!("{} (from {file}:{})", path.display(), binding.line);
             let text = std::fs::read_to_string(&path).map_err(|e| {

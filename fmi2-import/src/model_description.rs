@@ -445,14 +445,47 @@ struct Index {
     variable_lines: Vec<usize>,
 }
 
-/// 1-based line of byte offset `pos` in `text`.
-pub fn line_of(text: &str, pos: usize) -> usize {
-    let end = pos.min(text.len());
-    text.as_bytes()[..end]
-        .iter()
-        .filter(|&&b| b == b'\n')
-        .count()
-        + 1
+/// 1-based lines of byte offsets in a text, for offsets met in increasing order (as a parser
+/// meets its events): each call counts only the newlines since the previous offset, so a
+/// whole document costs one pass over it. (Counting from byte 0 at every event made parsing
+/// quadratic: 33 s for 80,000 elements.) An offset before the previous one recounts from the
+/// start, which a parser does at most once, for its error.
+#[derive(Debug, Clone)]
+pub struct Lines<'a> {
+    text: &'a [u8],
+    pos: usize,
+    line: usize,
+    scanned: usize,
+}
+
+impl<'a> Lines<'a> {
+    pub fn new(text: &'a str) -> Lines<'a> {
+        Lines {
+            text: text.as_bytes(),
+            pos: 0,
+            line: 1,
+            scanned: 0,
+        }
+    }
+
+    /// The 1-based line of byte offset `pos` (the end of the text if beyond it).
+    pub fn at(&mut self, pos: usize) -> usize {
+        let pos = pos.min(self.text.len());
+        if pos < self.pos {
+            self.pos = 0;
+            self.line = 1;
+        }
+        let newlines = self.text[self.pos..pos].iter().filter(|&&b| b == b'\n');
+        self.line += newlines.count();
+        self.scanned += pos - self.pos;
+        self.pos = pos;
+        self.line
+    }
+
+    /// Bytes examined so far, over all calls: the work the line numbers cost.
+    pub fn scanned(&self) -> usize {
+        self.scanned
+    }
 }
 
 /// The well-formedness pass: every syntax error is returned with its line.
@@ -467,11 +500,12 @@ fn scan(xml: &str) -> Result<Index, (usize, String)> {
         variable_lines: Vec::new(),
     };
     let mut open: Vec<(String, usize)> = Vec::new();
+    let mut lines = Lines::new(xml);
     loop {
         let start = reader.buffer_position() as usize;
         let event = reader.read_event().map_err(|e| {
             let pos = reader.error_position() as usize;
-            (line_of(xml, pos), format!("malformed XML: {e}"))
+            (lines.at(pos), format!("malformed XML: {e}"))
         })?;
         let (element, is_empty) = match &event {
             Event::Start(e) => (e, false),
@@ -483,13 +517,13 @@ fn scan(xml: &str) -> Result<Index, (usize, String)> {
             Event::Eof => break,
             Event::Text(text) if open.is_empty() && !text.iter().all(u8::is_ascii_whitespace) => {
                 return Err((
-                    line_of(xml, start),
+                    lines.at(start),
                     "malformed XML: text outside the root element".into(),
                 ));
             }
             _ => continue,
         };
-        let line = line_of(xml, start);
+        let line = lines.at(start);
         for attribute in element.attributes() {
             attribute.map_err(|e| (line, format!("malformed XML attribute: {e}")))?;
         }
@@ -516,7 +550,7 @@ fn scan(xml: &str) -> Result<Index, (usize, String)> {
     }
     if let Some((name, line)) = open.last() {
         return Err((
-            line_of(xml, xml.len()),
+            lines.at(xml.len()),
             format!("malformed XML: the document ends inside <{name}> opened on line {line}"),
         ));
     }
@@ -633,4 +667,32 @@ struct RawType {
     unit: Option<String>,
     #[serde(rename = "@declaredType")]
     declared_type: Option<String>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_numbers_cost_one_pass() {
+        let text = format!(
+            "<fmiModelDescription>\n{}</fmiModelDescription>\n",
+            "<Tool name=\"t\"/>\n".repeat(10_000)
+        );
+        let mut lines = Lines::new(&text);
+        let mut reader = quick_xml::Reader::from_str(&text);
+        let mut last = 0;
+        loop {
+            let start = reader.buffer_position() as usize;
+            if reader.read_event().unwrap() == Event::Eof {
+                break;
+            }
+            last = lines.at(start);
+        }
+        assert_eq!(last, 10_002);
+        assert!(lines.scanned() <= text.len(), "{}", lines.scanned());
+        // Backwards recounts from the start, and still right.
+        assert_eq!(lines.at(0), 1);
+        assert_eq!(lines.at(text.len()), 10_003);
+    }
 }
