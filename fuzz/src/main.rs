@@ -616,7 +616,7 @@ fn fuzz(target: Target, options: &Options) -> Result<(), String> {
                 let _ = worker.child.kill();
                 let _ = worker.child.wait();
                 Some(format!(
-                    "stalled: no answer within {:.0} s",
+                    "stalled: no answer within {:.3} s",
                     options.stall.as_secs_f64()
                 ))
             }
