@@ -580,6 +580,7 @@ fn fuzz(target: Target, options: &Options) -> Result<(), String> {
     let deadline = Duration::from_secs_f64(options.seconds);
     let (mut count, mut accepted, mut bytes, mut largest) = (0u64, 0u64, 0u64, 0usize);
     let mut slowest = (Duration::ZERO, 0u64, 0usize);
+    let mut slowest_input = Vec::new();
     // The seeds themselves first, unmutated: they must all pass.
     let mut pending: Vec<Vec<u8>> = corpus.seeds.iter().rev().cloned().collect();
     while started.elapsed() < deadline && options.iterations.map_or(true, |n| count < n) {
@@ -603,6 +604,7 @@ fn fuzz(target: Target, options: &Options) -> Result<(), String> {
         let took = sent.elapsed();
         if took > slowest.0 {
             slowest = (took, iteration, input.len());
+            slowest_input = input.clone();
         }
         let finding = match answer {
             Ok(ACCEPTED) => {
@@ -650,15 +652,26 @@ fn fuzz(target: Target, options: &Options) -> Result<(), String> {
     drop(worker.stdin);
     let _ = worker.child.wait();
     let elapsed = started.elapsed().as_secs_f64();
+    // The slowest input is kept for a look at where the time goes (--replay).
+    let slowest_file = options.out.join(format!(
+        "{}-seed{}-slowest.{}",
+        target.name(),
+        options.seed,
+        target.extension()
+    ));
+    std::fs::create_dir_all(&options.out)
+        .and_then(|()| std::fs::write(&slowest_file, &slowest_input))
+        .map_err(|e| format!("{}: {e}", slowest_file.display()))?;
     println!(
-        "{}: {count} inputs in {elapsed:.1} s ({:.0}/s, {:.1} MB), {accepted} accepted, largest {} bytes, slowest {:.3} s (#{}, {} bytes): no panic, abort or stall",
+        "{}: {count} inputs in {elapsed:.1} s ({:.0}/s, {:.1} MB), {accepted} accepted, largest {} bytes, slowest {:.3} s (#{}, {} bytes, saved as {}): no panic, abort or stall",
         target.name(),
         count as f64 / elapsed,
         bytes as f64 / 1e6,
         largest,
         slowest.0.as_secs_f64(),
         slowest.1,
-        slowest.2
+        slowest.2,
+        slowest_file.display()
     );
     Ok(())
 }
