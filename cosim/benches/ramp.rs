@@ -1,5 +1,5 @@
-//! `cargo bench -p cosim`: the paper's ramp experiment through the master, as the issue's
-//! speed target states it: 800 s with feedforward at a 1 ms step through the three FMUs,
+//! `cargo bench -p cosim`: the paper's ramp experiment through the master, the work of the
+//! README's speed comparison: 800 s with feedforward at a 1 ms step through the three FMUs,
 //! output every 0.1 s, in times faster than real time (simulated time / wall time of the
 //! stepping loop; unzipping and instantiation excluded). Best and median of five runs per
 //! algorithm. Needs the FMUs of `cargo run --release -p fmu-build` (found as the tests find

@@ -4,9 +4,17 @@
 //! from any tool. Roles, after libcosim:
 //! - [`ssd`]: reading `.ssd` files and `.ssp` archives (and packing `.ssp`);
 //! - [`system_structure`]: resolving them against the FMUs and checking them;
-//! - [`slave`]: one FMU instance with its preallocated exchange buffers;
-//! - [`algorithm`]: Jacobi, Gauss–Seidel and adaptive stepping;
+//! - [`options`]: what a run is asked to do, checked against the system;
+//! - `connections`: routing, which value goes where at each exchange, and the Gauss–Seidel
+//!   order;
+//! - [`slave`]: the [`Slave`](slave::Slave) interface the algorithms step, and the FMU
+//!   instance behind it;
+//! - `coupling`: the slaves with their exchange buffers; the Jacobi and Gauss–Seidel steps;
+//! - [`algorithm`]: Jacobi and Gauss–Seidel stepping; `adaptive`: step doubling with
+//!   rollback, whose step-size policy is the pure functions of `step_size`;
+//! - [`execution`]: a run, instantiation to termination, with the FMI call sequence;
 //! - [`observer`]: recording (CSV, memory);
+//! - [`error`]: why a run stopped;
 //! - [`input`]: top-level inputs from a CSV file in fmpy's format;
 //! - [`logging`]: a small stderr backend for the `log` messages (FMU logs arrive there).
 //!
@@ -30,22 +38,33 @@
 //! # Ok(()) }
 //! ```
 
+mod adaptive;
 pub mod algorithm;
+mod connections;
+mod coupling;
+pub mod error;
+pub mod execution;
 pub mod input;
 pub mod logging;
 pub mod observer;
+pub mod options;
 mod problem;
 pub mod slave;
 pub mod ssd;
+mod step_size;
 pub mod system_structure;
+#[cfg(test)]
+mod testing;
 mod xml;
 
-pub use algorithm::{simulate, Algorithm, Execution, Options, RunError, Summary};
+pub use error::RunError;
+pub use execution::{simulate, Execution, Summary};
 /// Re-exported for tools that run FMUs needing a host library (e.g. pythonfmu: libpython).
 pub use fmi2_import::preload_global;
 pub use input::InputTable;
 pub use logging::log_to_stderr;
 pub use observer::{CsvObserver, MemoryObserver, Observer};
+pub use options::{Algorithm, Options};
 pub use problem::{Problem, SystemError};
 pub use ssd::{pack_ssp, SystemDescription};
 pub use system_structure::{Override, SystemStructure};

@@ -5,6 +5,11 @@ use std::fmt::Write as _;
 use std::io::{self, Write};
 use std::time::{Duration, Instant};
 
+use crate::connections::Probe;
+use crate::coupling::Coupling;
+use crate::error::RunError;
+use crate::slave::Slave;
+
 pub trait Observer {
     /// Called once before the first row with the column names (time excluded).
     fn start(&mut self, columns: &[String]) -> io::Result<()>;
@@ -132,5 +137,65 @@ impl Observer for Observers<'_> {
             }
         }
         result
+    }
+}
+
+/// The master's side of observing: reads the observed variables into one row and tells the
+/// observer, counting the rows.
+pub(crate) struct Recorder<'o> {
+    pub(crate) observer: &'o mut dyn Observer,
+    probes: &'o [Probe],
+    row: &'o mut [f64],
+    pub(crate) rows: u64,
+}
+
+impl<'o> Recorder<'o> {
+    pub(crate) fn new(
+        observer: &'o mut dyn Observer,
+        probes: &'o [Probe],
+        row: &'o mut [f64],
+    ) -> Self {
+        Recorder {
+            observer,
+            probes,
+            row,
+            rows: 0,
+        }
+    }
+
+    /// Writes the row at `t`: the coupled outputs as the last step left them, the other
+    /// observed variables read now.
+    pub(crate) fn record<S: Slave>(
+        &mut self,
+        coupling: &mut Coupling<'_, S>,
+        t: f64,
+    ) -> Result<(), RunError> {
+        for s in 0..coupling.slaves.len() {
+            if !coupling.observed[s].is_empty() {
+                coupling.get_observed(s, t)?;
+            }
+        }
+        for (value, p) in self.row.iter_mut().zip(self.probes) {
+            let batch = if p.coupled {
+                &coupling.outputs[p.slave]
+            } else {
+                &coupling.observed[p.slave]
+            };
+            *value = batch.get(p.ty, p.index);
+        }
+        self.observer
+            .record(t, self.row)
+            .map_err(|error| RunError::Output {
+                time: t,
+                error,
+                rows: self.rows,
+            })?;
+        self.rows += 1;
+        Ok(())
+    }
+
+    /// Tells the observer how far the run is (the algorithms call it now and then).
+    pub(crate) fn progress(&mut self, t: f64) {
+        self.observer.progress(t);
     }
 }

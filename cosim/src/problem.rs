@@ -19,8 +19,10 @@ impl fmt::Display for Problem {
     }
 }
 
-/// Everything wrong with a system, reported together so one run shows every problem.
-#[derive(Debug, Clone)]
+/// Everything wrong with a system, reported together so one run shows every problem: one
+/// per line.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("{}", lines(problems))]
 pub struct SystemError {
     pub problems: Vec<Problem>,
 }
@@ -37,16 +39,7 @@ impl SystemError {
     }
 }
 
-impl fmt::Display for SystemError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        for (i, problem) in self.problems.iter().enumerate() {
-            if i > 0 {
-                writeln!(f)?;
-            }
-            write!(f, "{problem}")?;
-        }
-        Ok(())
-    }
+fn lines(problems: &[Problem]) -> String {
+    let lines: Vec<String> = problems.iter().map(Problem::to_string).collect();
+    lines.join("\n")
 }
-
-impl std::error::Error for SystemError {}

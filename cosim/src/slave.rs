@@ -1,7 +1,10 @@
-//! One FMU instance in a run, with the value buffers of its batched get and set calls. The
-//! buffers are sized once before the run, so a step allocates nothing: one `fmi2GetReal` (and
-//! one `fmi2GetInteger`/`fmi2GetBoolean` when the slave has such outputs) and one call per
-//! type for the inputs.
+//! The slave: one simulator as the algorithms see it, after libcosim's `slave`. The
+//! algorithms step and connect slaves only through the [`Slave`] trait, so they can be tested
+//! on an in-process mock (`testing.rs`) as well as run on FMUs ([`FmuSlave`]).
+//!
+//! Values move in [`Batch`]es whose buffers are sized once before the run, so a step
+//! allocates nothing: one `fmi2GetReal` (and one `fmi2GetInteger`/`fmi2GetBoolean` when the
+//! slave has such outputs) and one set call per type for the inputs.
 
 use fmi2_import::{FmuError, FmuState, Instance, StepOutcome, VariableType};
 
@@ -66,6 +69,14 @@ impl Batch {
             VariableType::String => {}
         }
     }
+
+    /// Copies the values (not the value references) of a batch of the same layout: the
+    /// outputs saved before an adaptive attempt, restored on rollback without allocating.
+    pub fn copy_values_from(&mut self, other: &Batch) {
+        self.real.copy_from_slice(&other.real);
+        self.integer.copy_from_slice(&other.integer);
+        self.boolean.copy_from_slice(&other.boolean);
+    }
 }
 
 fn index_in<T: Default>(vrs: &mut Vec<u32>, values: &mut Vec<T>, vr: u32) -> usize {
@@ -77,44 +88,86 @@ fn index_in<T: Default>(vrs: &mut Vec<u32>, values: &mut Vec<T>, vr: u32) -> usi
     vrs.len() - 1
 }
 
-pub struct Slave {
+/// What an algorithm needs of a simulator: FMI 2.0's batched get and set, `fmi2DoStep`, and
+/// the saving and restoring of its state (`fmi2GetFMUstate`/`fmi2SetFMUstate`) for rollback.
+pub trait Slave {
+    /// The component's name in the system, for messages.
+    fn name(&self) -> &str;
+    /// Sets the batch's values (`fmi2SetReal`, `fmi2SetInteger`, `fmi2SetBoolean`).
+    fn set_values(&mut self, batch: &Batch) -> Result<(), FmuError>;
+    /// Gets the batch's values (`fmi2GetReal`, `fmi2GetInteger`, `fmi2GetBoolean`).
+    fn get_values(&mut self, batch: &mut Batch) -> Result<(), FmuError>;
+    /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint)`.
+    fn do_step(
+        &mut self,
+        t: f64,
+        h: f64,
+        no_set_state_prior: bool,
+    ) -> Result<StepOutcome, FmuError>;
+    /// Saves the state in the slave's one slot, overwriting what it held.
+    fn save_state(&mut self) -> Result<(), FmuError>;
+    /// Restores the state last saved; nothing when none was.
+    fn restore_state(&mut self) -> Result<(), FmuError>;
+    /// The slave's last log message, so that a report carries its own words.
+    fn last_log(&self) -> Option<String>;
+}
+
+/// An FMU instance as a slave.
+pub struct FmuSlave {
     /// The component's name in the system.
     pub name: String,
     pub instance: Instance,
-    /// Read after every step: the outputs that feed connections or are observed.
-    pub outputs: Batch,
-    /// Written before every step: the connected inputs.
-    pub inputs: Batch,
-    /// Read only when a row is recorded: observed variables that feed no connection.
-    pub observed: Batch,
-    /// The saved state for rollback (adaptive algorithm).
+    /// The saved state for rollback (adaptive algorithm): allocated at the first save and
+    /// updated in place after, so rollback allocates nothing per step.
     pub state: Option<FmuState>,
 }
 
-impl Slave {
-    pub fn read_outputs(&mut self) -> Result<(), FmuError> {
-        read(&mut self.instance, &mut self.outputs)
+impl FmuSlave {
+    pub fn new(name: String, instance: Instance) -> FmuSlave {
+        FmuSlave {
+            name,
+            instance,
+            state: None,
+        }
+    }
+}
+
+impl Slave for FmuSlave {
+    fn name(&self) -> &str {
+        &self.name
     }
 
-    pub fn read_observed(&mut self) -> Result<(), FmuError> {
-        read(&mut self.instance, &mut self.observed)
-    }
-
-    pub fn write_inputs(&mut self) -> Result<(), FmuError> {
-        let i = &self.inputs;
-        if !i.real_vrs.is_empty() {
-            self.instance.set_real(&i.real_vrs, &i.real)?;
+    fn set_values(&mut self, batch: &Batch) -> Result<(), FmuError> {
+        if !batch.real_vrs.is_empty() {
+            self.instance.set_real(&batch.real_vrs, &batch.real)?;
         }
-        if !i.integer_vrs.is_empty() {
-            self.instance.set_integer(&i.integer_vrs, &i.integer)?;
+        if !batch.integer_vrs.is_empty() {
+            self.instance
+                .set_integer(&batch.integer_vrs, &batch.integer)?;
         }
-        if !i.boolean_vrs.is_empty() {
-            self.instance.set_boolean(&i.boolean_vrs, &i.boolean)?;
+        if !batch.boolean_vrs.is_empty() {
+            self.instance
+                .set_boolean(&batch.boolean_vrs, &batch.boolean)?;
         }
         Ok(())
     }
 
-    pub fn do_step(
+    fn get_values(&mut self, batch: &mut Batch) -> Result<(), FmuError> {
+        if !batch.real_vrs.is_empty() {
+            self.instance.get_real(&batch.real_vrs, &mut batch.real)?;
+        }
+        if !batch.integer_vrs.is_empty() {
+            self.instance
+                .get_integer(&batch.integer_vrs, &mut batch.integer)?;
+        }
+        if !batch.boolean_vrs.is_empty() {
+            self.instance
+                .get_boolean(&batch.boolean_vrs, &mut batch.boolean)?;
+        }
+        Ok(())
+    }
+
+    fn do_step(
         &mut self,
         t: f64,
         h: f64,
@@ -123,8 +176,7 @@ impl Slave {
         self.instance.do_step(t, h, no_set_state_prior)
     }
 
-    /// Saves the state in this slave's slot (allocated at the first save, reused after).
-    pub fn save_state(&mut self) -> Result<(), FmuError> {
+    fn save_state(&mut self) -> Result<(), FmuError> {
         match self.state {
             Some(state) => self.instance.update_fmu_state(state),
             None => {
@@ -134,24 +186,14 @@ impl Slave {
         }
     }
 
-    pub fn restore_state(&mut self) -> Result<(), FmuError> {
+    fn restore_state(&mut self) -> Result<(), FmuError> {
         match self.state {
             Some(state) => self.instance.set_fmu_state(state),
             None => Ok(()),
         }
     }
-}
 
-/// One get call per type present in the batch.
-fn read(instance: &mut Instance, batch: &mut Batch) -> Result<(), FmuError> {
-    if !batch.real_vrs.is_empty() {
-        instance.get_real(&batch.real_vrs, &mut batch.real)?;
+    fn last_log(&self) -> Option<String> {
+        self.instance.last_log().pop()
     }
-    if !batch.integer_vrs.is_empty() {
-        instance.get_integer(&batch.integer_vrs, &mut batch.integer)?;
-    }
-    if !batch.boolean_vrs.is_empty() {
-        instance.get_boolean(&batch.boolean_vrs, &mut batch.boolean)?;
-    }
-    Ok(())
 }

@@ -1,0 +1,309 @@
+//! Routing: which value goes where at each exchange, decided from the system before any FMU
+//! is instantiated. A connection becomes a [`Route`] from an output buffer to an input buffer;
+//! a system input becomes an [`ExternalRoute`] from a column of the input table; an observed
+//! variable becomes a [`Probe`] into the buffer it is read into. The edges between slaves give
+//! the Gauss–Seidel order.
+
+use fmi2_import::{Causality, Value, VariableType};
+
+use crate::error::RunError;
+use crate::input::InputTable;
+use crate::options::Options;
+use crate::slave::Batch;
+use crate::ssd::LinearTransformation;
+use crate::system_structure::{Connection, Source, SystemStructure};
+
+/// A value copied from one buffer to another at each exchange.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Route {
+    pub(crate) ty: VariableType,
+    pub(crate) transformation: Option<LinearTransformation>,
+    pub(crate) from_slave: usize,
+    pub(crate) from_index: usize,
+    pub(crate) to_index: usize,
+}
+
+/// A system input fed from the input table.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ExternalRoute {
+    pub(crate) ty: VariableType,
+    pub(crate) transformation: Option<LinearTransformation>,
+    pub(crate) column: usize,
+    pub(crate) to_index: usize,
+}
+
+/// Where an observed variable's value is read from at each output row.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Probe {
+    pub(crate) slave: usize,
+    pub(crate) ty: VariableType,
+    pub(crate) index: usize,
+    /// In the slave's coupled outputs (read every step) or its observed batch (read per row).
+    pub(crate) coupled: bool,
+}
+
+/// The Gauss–Seidel order of `n` slaves given edges `from -> to`: a topological sort that,
+/// when every remaining slave has an unfinished predecessor (an algebraic loop, where one edge
+/// must lag), takes the one with the fewest inputs from the remaining slaves, ties by
+/// declaration order, so that the order is deterministic.
+pub fn gauss_seidel_order(n: usize, edges: &[(usize, usize)]) -> Vec<usize> {
+    let mut done = vec![false; n];
+    let mut order = Vec::with_capacity(n);
+    while order.len() < n {
+        // Inputs each remaining slave still waits for.
+        let waiting = |s: usize, done: &[bool]| {
+            edges
+                .iter()
+                .filter(|&&(from, to)| to == s && from != s && !done[from])
+                .count()
+        };
+        let next = (0..n)
+            .filter(|&s| !done[s])
+            .min_by_key(|&s| (waiting(s, &done), s))
+            .unwrap_or(0);
+        done[next] = true;
+        order.push(next);
+    }
+    order
+}
+
+/// The buffers and routes of a run, decided before any FMU is instantiated.
+pub(crate) struct Layout {
+    pub(crate) outputs: Vec<Batch>,
+    pub(crate) inputs: Vec<Batch>,
+    pub(crate) observed: Vec<Batch>,
+    pub(crate) routes: Vec<Vec<Route>>,
+    pub(crate) external: Vec<Vec<ExternalRoute>>,
+    /// `from -> to` between slaves, for the Gauss–Seidel order.
+    pub(crate) edges: Vec<(usize, usize)>,
+    /// (slave, index) of the Real outputs that feed connections: the adaptive error norm.
+    pub(crate) coupled: Vec<(usize, usize)>,
+    pub(crate) probes: Vec<Probe>,
+    pub(crate) columns: Vec<String>,
+}
+
+fn string_refused(what: &str) -> RunError {
+    RunError::Setup(format!(
+        "{what} is a String; the master exchanges and records Real, Integer and Boolean values only"
+    ))
+}
+
+impl Layout {
+    pub(crate) fn new(
+        system: &SystemStructure,
+        inputs: Option<&InputTable>,
+        options: &Options,
+    ) -> Result<Layout, RunError> {
+        let n = system.components.len();
+        let mut layout = Layout {
+            outputs: vec![Batch::default(); n],
+            inputs: vec![Batch::default(); n],
+            observed: vec![Batch::default(); n],
+            routes: vec![Vec::new(); n],
+            external: vec![Vec::new(); n],
+            edges: Vec::new(),
+            coupled: Vec::new(),
+            probes: Vec::new(),
+            columns: Vec::new(),
+        };
+        layout.connect(system, inputs)?;
+        if let Some(table) = inputs {
+            layout.feed_columns(system, table)?;
+        }
+        layout.coupled = layout
+            .routes
+            .iter()
+            .flatten()
+            .filter(|r| r.ty == VariableType::Real)
+            .map(|r| (r.from_slave, r.from_index))
+            .collect();
+        layout.coupled.sort_unstable();
+        layout.coupled.dedup();
+        layout.observe(system, options)?;
+        Ok(layout)
+    }
+
+    /// Routes of the connections; system inputs come from the input table's columns.
+    fn connect(
+        &mut self,
+        system: &SystemStructure,
+        inputs: Option<&InputTable>,
+    ) -> Result<(), RunError> {
+        let Layout {
+            outputs,
+            inputs: inputs_batches,
+            routes,
+            external,
+            edges,
+            ..
+        } = self;
+        for c in &system.connections {
+            let to_index = inputs_batches[c.component]
+                .index(c.ty, c.vr)
+                .ok_or_else(|| string_refused(&c.variable))?;
+            match &c.from {
+                Source::Output {
+                    component,
+                    vr,
+                    variable,
+                } => {
+                    let from_index = outputs[*component]
+                        .index(c.ty, *vr)
+                        .ok_or_else(|| string_refused(variable))?;
+                    routes[c.component].push(Route {
+                        ty: c.ty,
+                        transformation: c.transformation,
+                        from_slave: *component,
+                        from_index,
+                        to_index,
+                    });
+                    edges.push((*component, c.component));
+                }
+                Source::SystemInput { name } => {
+                    let column = inputs.and_then(|t| t.column(name));
+                    match column {
+                        Some(column) => external[c.component].push(ExternalRoute {
+                            ty: c.ty,
+                            transformation: c.transformation,
+                            column,
+                            to_index,
+                        }),
+                        None => {
+                            // No column: the input keeps its start value for the whole run.
+                            let value = start_value(system, c, name)?;
+                            inputs_batches[c.component].set(c.ty, to_index, value);
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Input-file columns named `component.variable` feed that input directly.
+    fn feed_columns(
+        &mut self,
+        system: &SystemStructure,
+        table: &InputTable,
+    ) -> Result<(), RunError> {
+        for (column, name) in table.names.iter().enumerate() {
+            if system
+                .connections
+                .iter()
+                .any(|c| matches!(&c.from, Source::SystemInput { name: n } if n == name))
+            {
+                continue;
+            }
+            let (s, v) = system
+                .find_variable(name)
+                .map_err(|e| RunError::Setup(format!("{}: column {e}", table.file)))?;
+            if v.causality != Causality::Input {
+                return Err(RunError::Setup(format!(
+                    "{}: column '{name}' is not an input",
+                    table.file
+                )));
+            }
+            if system
+                .connections
+                .iter()
+                .any(|c| c.component == s && c.vr == v.value_reference)
+            {
+                return Err(RunError::Setup(format!(
+                    "{}: column '{name}' feeds an input that is already connected",
+                    table.file
+                )));
+            }
+            let to_index = self.inputs[s]
+                .index(v.ty, v.value_reference)
+                .ok_or_else(|| string_refused(name))?;
+            self.external[s].push(ExternalRoute {
+                ty: v.ty,
+                transformation: None,
+                column,
+                to_index,
+            });
+        }
+        Ok(())
+    }
+
+    /// The observed variables: every output of every component unless `--vars` chose some.
+    fn observe(&mut self, system: &SystemStructure, options: &Options) -> Result<(), RunError> {
+        let wanted: Vec<String> = if options.variables.is_empty() {
+            system
+                .components
+                .iter()
+                .flat_map(|c| {
+                    c.fmu
+                        .model_description()
+                        .variables
+                        .iter()
+                        .filter(|v| {
+                            v.causality == Causality::Output && v.ty != VariableType::String
+                        })
+                        .map(move |v| format!("{}.{}", c.name, v.name))
+                })
+                .collect()
+        } else {
+            options.variables.clone()
+        };
+        for name in &wanted {
+            let (s, v) = system
+                .find_variable(name)
+                .map_err(|e| RunError::Setup(format!("--vars {e}")))?;
+            // Outputs that feed a connection are read every step anyway; the others only
+            // when a row is written (every 100th step of the ramp at 1 ms and 0.1 s).
+            let (index, coupled) = match self.outputs[s].position(v.ty, v.value_reference) {
+                Some(index) => (index, true),
+                None => (
+                    self.observed[s]
+                        .index(v.ty, v.value_reference)
+                        .ok_or_else(|| string_refused(name))?,
+                    false,
+                ),
+            };
+            self.probes.push(Probe {
+                slave: s,
+                ty: v.ty,
+                index,
+                coupled,
+            });
+            self.columns.push(name.clone());
+        }
+        Ok(())
+    }
+}
+
+/// The start value of the input a system input feeds, when the input file has no column
+/// for it.
+fn start_value(system: &SystemStructure, c: &Connection, name: &str) -> Result<f64, RunError> {
+    let component = &system.components[c.component];
+    let start = component
+        .fmu
+        .model_description()
+        .variable(&c.variable)
+        .and_then(|v| v.start.as_ref());
+    match start {
+        Some(start) => {
+            let value = value_as_f64(start);
+            log::info!(
+                "system input '{name}' has no column in the input file; {}.{} keeps its start value {value}",
+                component.name,
+                c.variable
+            );
+            Ok(value)
+        }
+        None => Err(RunError::Setup(format!(
+            "system input '{name}' feeds {}.{}, which has no start value, but no input file column is named '{name}'",
+            component.name, c.variable
+        ))),
+    }
+}
+
+fn value_as_f64(v: &Value) -> f64 {
+    match v {
+        Value::Real(x) => *x,
+        Value::Integer(i) => f64::from(*i),
+        Value::Boolean(b) => f64::from(i32::from(*b)),
+        Value::String(_) => f64::NAN,
+    }
+}

@@ -1,0 +1,145 @@
+//! What a user asks of a run, and the checks that it fits the system before any FMU is
+//! instantiated.
+
+use crate::error::RunError;
+use crate::system_structure::SystemStructure;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Algorithm {
+    Jacobi,
+    GaussSeidel,
+    Adaptive { tolerance: f64 },
+}
+
+impl Algorithm {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Algorithm::Jacobi => "jacobi",
+            Algorithm::GaussSeidel => "gauss-seidel",
+            Algorithm::Adaptive { .. } => "adaptive",
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct Options {
+    pub start: f64,
+    pub stop: f64,
+    /// Fixed step, or the largest step of the adaptive algorithm.
+    pub step: f64,
+    pub algorithm: Algorithm,
+    /// Time between output rows (a whole multiple of `step`); `None`: every step.
+    pub output_interval: Option<f64>,
+    /// `component.variable` to record; empty: every output of every component.
+    pub variables: Vec<String>,
+    /// The FMUs' `loggingOn`.
+    pub fmu_logging: bool,
+}
+
+impl Options {
+    /// The number of steps of `step` from start to stop (checked to be whole).
+    pub(crate) fn steps(&self) -> u64 {
+        ((self.stop - self.start) / self.step).round() as u64
+    }
+
+    /// Steps between output rows: 1 without an output interval.
+    pub(crate) fn steps_per_row(&self) -> u64 {
+        self.output_interval
+            .map_or(1, |dt| (dt / self.step).round() as u64)
+    }
+}
+
+/// The most communication steps one run takes (about ten hours at this master's speed).
+const MAX_STEPS: f64 = 1e11;
+
+/// Checks the options against each other and the system, before anything is instantiated.
+pub(crate) fn check(system: &SystemStructure, options: &Options) -> Result<(), RunError> {
+    check_times(options)?;
+    if let Algorithm::Adaptive { tolerance } = options.algorithm {
+        check_adaptive(system, tolerance)?;
+    }
+    Ok(())
+}
+
+fn check_times(options: &Options) -> Result<(), RunError> {
+    if !(options.step > 0.0 && options.step.is_finite()) {
+        return Err(RunError::Setup(format!(
+            "the step must be positive, not {}",
+            options.step
+        )));
+    }
+    if !(options.stop.is_finite() && options.start.is_finite()) || options.stop <= options.start {
+        return Err(RunError::Setup(format!(
+            "the start and stop times must be finite, stop after start (start {}, stop {})",
+            options.start, options.stop
+        )));
+    }
+    let steps = (options.stop - options.start) / options.step;
+    // The step counter is an integer and every communication point is start + n * step: more
+    // steps than a float counts exactly would neither end in reasonable time nor be exact.
+    if steps > MAX_STEPS {
+        return Err(RunError::Setup(format!(
+            "{steps:.3e} steps of {} s from {} to {}: more than {MAX_STEPS:.0e}",
+            options.step, options.start, options.stop
+        )));
+    }
+    // A whole number of steps up to the rounding of (stop - start) / step, a few ulps of
+    // `steps`, so that the last communication point is the stop time itself.
+    if (steps - steps.round()).abs() > 4.0 * f64::EPSILON * steps + 1e-9 {
+        return Err(RunError::Setup(format!(
+            "the stop time {} is not a whole number of steps {} from the start {}",
+            options.stop, options.step, options.start
+        )));
+    }
+    if let Some(dt) = options.output_interval {
+        let ratio = dt / options.step;
+        if dt.is_nan()
+            || dt <= 0.0
+            || ratio.round() < 1.0
+            || (ratio - ratio.round()).abs() > 1e-6 * ratio.max(1.0)
+        {
+            return Err(RunError::Setup(format!(
+                "the output interval {dt} is not a whole multiple of the step {}",
+                options.step
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The adaptive algorithm rolls every FMU back and changes the step size: each FMU must
+/// declare that it can.
+fn check_adaptive(system: &SystemStructure, tolerance: f64) -> Result<(), RunError> {
+    if tolerance.is_nan() || tolerance <= 0.0 {
+        return Err(RunError::Setup(format!(
+            "the tolerance must be positive, not {tolerance}"
+        )));
+    }
+    let lacking = |can: &dyn Fn(&fmi2_import::Fmu) -> bool| -> Vec<String> {
+        system
+            .components
+            .iter()
+            .filter(|c| !can(&c.fmu))
+            .map(|c| format!("{} ({})", c.name, c.fmu.label()))
+            .collect()
+    };
+    let stuck = lacking(&|fmu| fmu.can_get_and_set_state());
+    if !stuck.is_empty() {
+        return Err(RunError::Setup(format!(
+            "the adaptive algorithm rolls every FMU back, but {} cannot (canGetAndSetFMUstate is not declared or the state functions are missing); use --algorithm jacobi or gauss-seidel",
+            stuck.join(", ")
+        )));
+    }
+    let fixed = lacking(&|fmu| {
+        fmu.model_description()
+            .co_simulation
+            .can_handle_variable_communication_step_size
+    });
+    if !fixed.is_empty() {
+        return Err(RunError::Setup(format!(
+            "the adaptive algorithm changes the step size, but {} cannot (canHandleVariableCommunicationStepSize is not declared); use --algorithm jacobi or gauss-seidel",
+            fixed.join(", ")
+        )));
+    }
+    Ok(())
+}
