@@ -24,12 +24,7 @@ pub(crate) fn run<S: Slave>(
 ) -> Result<Steps, RunError> {
     let quanta = Quanta::new(grid);
     let mut rollback = Rollback::new(coupling);
-    let mut steps = Steps {
-        accepted: 0,
-        rejected: 0,
-        smallest: f64::INFINITY,
-        largest: 0.0,
-    };
+    let mut steps = Steps::none();
     let (mut level, mut n, mut attempts) = (LEVELS, 0u64, 0u64);
     while n < quanta.total {
         let t = quanta.time(n);
@@ -61,14 +56,6 @@ pub(crate) fn run<S: Slave>(
         }
     }
     Ok(steps)
-}
-
-impl Steps {
-    fn accept(&mut self, h: f64) {
-        self.accepted += 1;
-        self.smallest = self.smallest.min(h);
-        self.largest = self.largest.max(h);
-    }
 }
 
 /// The adaptive grid: time t0 + n*q, q = h_max / 2^LEVELS.

@@ -9,7 +9,7 @@
 //!   edge must lag: the order comes from a topological sort that, when every remaining slave
 //!   has an unfinished predecessor, takes the one with the fewest inputs from the remaining
 //!   slaves, ties by declaration order, so it is deterministic and printed
-//!   ([`gauss_seidel_order`](crate::connections::gauss_seidel_order)).
+//!   ([`gauss_seidel_order`]).
 //! - **Adaptive** (step doubling with rollback, `adaptive.rs`): one Jacobi step H against two
 //!   of H/2 from the same saved state; the step-size policy is in `step_size.rs`.
 //!
@@ -66,6 +66,24 @@ pub(crate) struct Steps {
     pub(crate) rejected: u64,
     pub(crate) smallest: f64,
     pub(crate) largest: f64,
+}
+
+impl Steps {
+    /// No step yet: the smallest and largest step are set by the first [`Steps::accept`].
+    pub(crate) fn none() -> Steps {
+        Steps {
+            accepted: 0,
+            rejected: 0,
+            smallest: f64::INFINITY,
+            largest: 0.0,
+        }
+    }
+
+    pub(crate) fn accept(&mut self, h: f64) {
+        self.accepted += 1;
+        self.smallest = self.smallest.min(h);
+        self.largest = self.largest.max(h);
+    }
 }
 
 /// How often (in steps or attempts) the observer hears of the progress.
