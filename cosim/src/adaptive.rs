@@ -102,14 +102,18 @@ struct Rollback {
 impl Rollback {
     fn new<S: Slave>(coupling: &Coupling<'_, S>) -> Rollback {
         Rollback {
-            saved: coupling.outputs.clone(),
+            saved: coupling
+                .simulators
+                .iter()
+                .map(|s| s.outputs.clone())
+                .collect(),
             coarse: vec![0.0; coupling.coupled.len()],
         }
     }
 
     fn save<S: Slave>(&mut self, coupling: &mut Coupling<'_, S>, t: f64) -> Result<(), RunError> {
-        for (saved, outputs) in self.saved.iter_mut().zip(&coupling.outputs) {
-            saved.copy_values_from(outputs);
+        for (saved, simulator) in self.saved.iter_mut().zip(&coupling.simulators) {
+            saved.copy_values_from(&simulator.outputs);
         }
         coupling.save_states(t)
     }
@@ -137,7 +141,7 @@ impl Rollback {
             return Ok(Attempt::Discarded);
         }
         for (y, &(s, i)) in self.coarse.iter_mut().zip(&coupling.coupled) {
-            *y = coupling.outputs[s].real[i];
+            *y = coupling.simulators[s].outputs.real[i];
         }
         self.restore(coupling, t)?;
         if coupling
@@ -152,7 +156,7 @@ impl Rollback {
         let fine = coupling
             .coupled
             .iter()
-            .map(|&(s, i)| coupling.outputs[s].real[i]);
+            .map(|&(s, i)| coupling.simulators[s].outputs.real[i]);
         Ok(Attempt::Estimated(step_size::error_norm(
             self.coarse.iter().copied().zip(fine),
             tolerance,

@@ -129,7 +129,7 @@ fn cannot_shorten<S: Slave>(
     h: f64,
     gauss_seidel: bool,
 ) -> RunError {
-    let slave = &coupling.slaves[s];
+    let slave = &coupling.simulators[s].slave;
     let algorithm = if gauss_seidel {
         Algorithm::GaussSeidel
     } else {

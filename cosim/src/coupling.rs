@@ -9,15 +9,22 @@ use crate::error::RunError;
 use crate::input::InputTable;
 use crate::slave::{Batch, Slave};
 
+/// A slave with its exchange buffers, side by side in memory: the stepping loop reaches all
+/// four with one index (keeping them in separate vectors cost 1.4% more instructions per
+/// Gauss–Seidel step, callgrind).
+pub(crate) struct Simulator<S> {
+    pub(crate) slave: S,
+    /// Read after every step: the outputs that feed connections or are observed.
+    pub(crate) outputs: Batch,
+    /// Written before every step: the connected inputs.
+    pub(crate) inputs: Batch,
+    /// Read only when a row is recorded: observed variables that feed no connection.
+    pub(crate) observed: Batch,
+}
+
 pub(crate) struct Coupling<'a, S: Slave> {
     // Slaves first: dropped (freed) before anything they might point into.
-    pub(crate) slaves: Vec<S>,
-    /// Read after every step: the outputs that feed connections or are observed.
-    pub(crate) outputs: Vec<Batch>,
-    /// Written before every step: the connected inputs.
-    pub(crate) inputs: Vec<Batch>,
-    /// Read only when a row is recorded: observed variables that feed no connection.
-    pub(crate) observed: Vec<Batch>,
+    pub(crate) simulators: Vec<Simulator<S>>,
     /// routes[s]: the values copied into slave s's inputs.
     routes: Vec<Vec<Route>>,
     external: Vec<Vec<ExternalRoute>>,
@@ -37,11 +44,23 @@ impl<'a, S: Slave> Coupling<'a, S> {
         table: Option<&'a InputTable>,
         order: Vec<usize>,
     ) -> Self {
+        let buffers = layout
+            .outputs
+            .drain(..)
+            .zip(layout.inputs.drain(..))
+            .zip(layout.observed.drain(..));
+        let simulators = slaves
+            .into_iter()
+            .zip(buffers)
+            .map(|(slave, ((outputs, inputs), observed))| Simulator {
+                slave,
+                outputs,
+                inputs,
+                observed,
+            })
+            .collect();
         Coupling {
-            slaves,
-            outputs: std::mem::take(&mut layout.outputs),
-            inputs: std::mem::take(&mut layout.inputs),
-            observed: std::mem::take(&mut layout.observed),
+            simulators,
             routes: std::mem::take(&mut layout.routes),
             external: std::mem::take(&mut layout.external),
             table,
@@ -50,15 +69,9 @@ impl<'a, S: Slave> Coupling<'a, S> {
         }
     }
 
-    /// An FMI call of slave `s` at `t` failed. The rows are counted by the execution, which
-    /// fills them in (`RunError::after_rows`).
+    /// An FMI call of slave `s` at `t` failed.
     pub(crate) fn fmu_error(&self, t: f64, s: usize, error: FmuError) -> RunError {
-        RunError::Fmu {
-            time: t,
-            component: self.slaves[s].name().to_string(),
-            error,
-            rows: 0,
-        }
+        failure(&self.simulators[s].slave, t, error)
     }
 
     /// Copies the current outputs (and the input table at `t`) into slave `s`'s inputs.
@@ -66,14 +79,16 @@ impl<'a, S: Slave> Coupling<'a, S> {
         for r in &self.routes[s] {
             if r.ty == VariableType::Real {
                 // The common case, without the conversions through f64 of `Batch::get/set`.
-                let mut value = self.outputs[r.from_slave].real[r.from_index];
+                let mut value = self.simulators[r.from_slave].outputs.real[r.from_index];
                 if let Some(t) = r.transformation {
                     value = t.factor * value + t.offset;
                 }
-                self.inputs[s].real[r.to_index] = value;
+                self.simulators[s].inputs.real[r.to_index] = value;
             } else {
-                let value = self.outputs[r.from_slave].get(r.ty, r.from_index);
-                self.inputs[s].set(r.ty, r.to_index, value);
+                let value = self.simulators[r.from_slave]
+                    .outputs
+                    .get(r.ty, r.from_index);
+                self.simulators[s].inputs.set(r.ty, r.to_index, value);
             }
         }
         if let Some(table) = self.table {
@@ -82,63 +97,68 @@ impl<'a, S: Slave> Coupling<'a, S> {
                 if let Some(tr) = r.transformation {
                     value = tr.factor * value + tr.offset;
                 }
-                self.inputs[s].set(r.ty, r.to_index, value);
+                self.simulators[s].inputs.set(r.ty, r.to_index, value);
             }
         }
     }
 
     pub(crate) fn set_inputs(&mut self, s: usize, t: f64) -> Result<(), RunError> {
-        self.slaves[s]
-            .set_values(&self.inputs[s])
+        let simulator = &mut self.simulators[s];
+        simulator
+            .slave
+            .set_values(&simulator.inputs)
             .map_err(|e| self.fmu_error(t, s, e))
     }
 
     pub(crate) fn get_outputs(&mut self, s: usize, t: f64) -> Result<(), RunError> {
-        self.slaves[s]
-            .get_values(&mut self.outputs[s])
+        let simulator = &mut self.simulators[s];
+        simulator
+            .slave
+            .get_values(&mut simulator.outputs)
             .map_err(|e| self.fmu_error(t, s, e))
     }
 
     pub(crate) fn get_observed(&mut self, s: usize, t: f64) -> Result<(), RunError> {
-        self.slaves[s]
-            .get_values(&mut self.observed[s])
+        let simulator = &mut self.simulators[s];
+        simulator
+            .slave
+            .get_values(&mut simulator.observed)
             .map_err(|e| self.fmu_error(t, s, e))
-    }
-
-    fn do_step(&mut self, s: usize, t: f64, h: f64, no_prior: bool) -> Result<bool, RunError> {
-        match self.slaves[s].do_step(t, h, no_prior) {
-            Ok(StepOutcome::Completed) => Ok(true),
-            Ok(StepOutcome::Discarded) => Ok(false),
-            Err(e) => Err(self.fmu_error(t, s, e)),
-        }
     }
 
     /// One Jacobi step from t: all inputs from the outputs at t, then all slaves step in
     /// declaration order. Returns the first slave that discarded the step, if one did; then
     /// no outputs are read (a slave in FMI's stepFailed state answers no fmi2Get).
+    // Inlined into the loops that call it: a call per step cost 0.7% of the instructions
+    // (callgrind).
+    #[inline(always)]
     pub(crate) fn jacobi_step(
         &mut self,
         t: f64,
         h: f64,
         no_set_state_prior: bool,
     ) -> Result<Option<usize>, RunError> {
-        for s in 0..self.slaves.len() {
+        for s in 0..self.simulators.len() {
             self.feed(s, t);
         }
-        for s in 0..self.slaves.len() {
-            self.set_inputs(s, t)?;
+        for Simulator { slave, inputs, .. } in &mut self.simulators {
+            slave.set_values(inputs).map_err(|e| failure(slave, t, e))?;
         }
         let mut discarded = None;
-        for s in 0..self.slaves.len() {
-            if !self.do_step(s, t, h, no_set_state_prior)? {
-                discarded = discarded.or(Some(s));
+        for (s, Simulator { slave, .. }) in self.simulators.iter_mut().enumerate() {
+            match slave.do_step(t, h, no_set_state_prior) {
+                Ok(StepOutcome::Completed) => {}
+                Ok(StepOutcome::Discarded) => discarded = discarded.or(Some(s)),
+                Err(e) => return Err(failure(slave, t, e)),
             }
         }
         if discarded.is_some() {
             return Ok(discarded);
         }
-        for s in 0..self.slaves.len() {
-            self.get_outputs(s, t)?;
+        for Simulator { slave, outputs, .. } in &mut self.simulators {
+            slave
+                .get_values(outputs)
+                .map_err(|e| failure(slave, t, e))?;
         }
         Ok(None)
     }
@@ -146,15 +166,27 @@ impl<'a, S: Slave> Coupling<'a, S> {
     /// One Gauss–Seidel step from t in `order`: each slave takes the outputs of those before
     /// it at t + h, of those after it at t. Returns the slave that discarded the step, if one
     /// did; the slaves after it are not stepped.
+    // Inlined into the fixed-step loop, as `jacobi_step` (1% of the instructions per step).
+    #[inline(always)]
     pub(crate) fn gauss_seidel_step(&mut self, t: f64, h: f64) -> Result<Option<usize>, RunError> {
         for k in 0..self.order.len() {
             let s = self.order[k];
             self.feed(s, t);
-            self.set_inputs(s, t)?;
-            if !self.do_step(s, t, h, true)? {
-                return Ok(Some(s));
+            let Simulator {
+                slave,
+                inputs,
+                outputs,
+                ..
+            } = &mut self.simulators[s];
+            slave.set_values(inputs).map_err(|e| failure(slave, t, e))?;
+            match slave.do_step(t, h, true) {
+                Ok(StepOutcome::Completed) => {}
+                Ok(StepOutcome::Discarded) => return Ok(Some(s)),
+                Err(e) => return Err(failure(slave, t, e)),
             }
-            self.get_outputs(s, t)?;
+            slave
+                .get_values(outputs)
+                .map_err(|e| failure(slave, t, e))?;
         }
         Ok(None)
     }
@@ -162,7 +194,7 @@ impl<'a, S: Slave> Coupling<'a, S> {
     /// N Gauss–Seidel sweeps at `t` without stepping (N = number of slaves, enough to carry
     /// a value along any chain of direct dependencies): set inputs, get outputs.
     pub(crate) fn sweep(&mut self, t: f64) -> Result<(), RunError> {
-        for _ in 0..self.slaves.len().max(1) {
+        for _ in 0..self.simulators.len().max(1) {
             for k in 0..self.order.len() {
                 let s = self.order[k];
                 self.feed(s, t);
@@ -174,8 +206,9 @@ impl<'a, S: Slave> Coupling<'a, S> {
     }
 
     pub(crate) fn save_states(&mut self, t: f64) -> Result<(), RunError> {
-        for s in 0..self.slaves.len() {
-            self.slaves[s]
+        for s in 0..self.simulators.len() {
+            self.simulators[s]
+                .slave
                 .save_state()
                 .map_err(|e| self.fmu_error(t, s, e))?;
         }
@@ -189,11 +222,25 @@ impl<'a, S: Slave> Coupling<'a, S> {
         saved_outputs: &[Batch],
     ) -> Result<(), RunError> {
         for (s, saved) in saved_outputs.iter().enumerate() {
-            self.slaves[s]
+            self.simulators[s]
+                .slave
                 .restore_state()
                 .map_err(|e| self.fmu_error(t, s, e))?;
-            self.outputs[s].copy_values_from(saved);
+            self.simulators[s].outputs.copy_values_from(saved);
         }
         Ok(())
+    }
+}
+
+/// An FMI call of `slave` at `t` failed. The rows are counted by the execution, which fills
+/// them in (`RunError::after_rows`). Cold: kept out of the stepping loop's code.
+#[cold]
+#[inline(never)]
+fn failure<S: Slave>(slave: &S, t: f64, error: FmuError) -> RunError {
+    RunError::Fmu {
+        time: t,
+        component: slave.name().to_string(),
+        error,
+        rows: 0,
     }
 }

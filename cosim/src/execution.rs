@@ -21,7 +21,7 @@ use fmi2_import::{FmuError, Value};
 use crate::adaptive;
 use crate::algorithm::{self, Grid, Steps};
 use crate::connections::{gauss_seidel_order, Layout, Probe};
-use crate::coupling::Coupling;
+use crate::coupling::{Coupling, Simulator};
 use crate::error::RunError;
 use crate::input::InputTable;
 use crate::observer::{Observer, Recorder};
@@ -106,14 +106,14 @@ impl<'a> Execution<'a> {
     fn initialize(&mut self) -> Result<(), RunError> {
         let options = &self.options;
         let fail = |component: &str, error: FmuError| setup_failure(options, component, error);
-        let slaves = &mut self.coupling.slaves;
-        for s in slaves.iter_mut() {
+        let slaves = &mut self.coupling.simulators;
+        for Simulator { slave: s, .. } in slaves.iter_mut() {
             s.instance
                 .setup_experiment(None, options.start, Some(options.stop))
                 .map_err(|e| fail(&s.name, e))?;
         }
         for setting in &self.system.settings {
-            let s = &mut slaves[setting.component];
+            let s = &mut slaves[setting.component].slave;
             let vr = [setting.vr];
             let result = match &setting.value {
                 Value::Real(v) => s.instance.set_real(&vr, &[*v]),
@@ -129,14 +129,14 @@ impl<'a> Execution<'a> {
                 fail(&s.name, e)
             })?;
         }
-        for s in slaves.iter_mut() {
+        for Simulator { slave: s, .. } in slaves.iter_mut() {
             s.instance
                 .enter_initialization_mode()
                 .map_err(|e| fail(&s.name, e))?;
         }
         // Exchange initial values.
         self.coupling.sweep(options.start)?;
-        for s in self.coupling.slaves.iter_mut() {
+        for Simulator { slave: s, .. } in self.coupling.simulators.iter_mut() {
             s.instance
                 .exit_initialization_mode()
                 .map_err(|e| fail(&s.name, e))?;
@@ -154,7 +154,7 @@ impl<'a> Execution<'a> {
     pub fn order(&self) -> Vec<String> {
         self.order
             .iter()
-            .map(|&i| self.coupling.slaves[i].name.clone())
+            .map(|&i| self.coupling.simulators[i].slave.name.clone())
             .collect()
     }
 
@@ -185,8 +185,9 @@ impl<'a> Execution<'a> {
             rows,
         })?;
         let t = self.options.stop;
-        for s in 0..self.coupling.slaves.len() {
-            self.coupling.slaves[s]
+        for s in 0..self.coupling.simulators.len() {
+            self.coupling.simulators[s]
+                .slave
                 .instance
                 .terminate()
                 .map_err(|e| self.coupling.fmu_error(t, s, e).after_rows(rows))?;

@@ -170,16 +170,17 @@ impl<'o> Recorder<'o> {
         coupling: &mut Coupling<'_, S>,
         t: f64,
     ) -> Result<(), RunError> {
-        for s in 0..coupling.slaves.len() {
-            if !coupling.observed[s].is_empty() {
+        for s in 0..coupling.simulators.len() {
+            if !coupling.simulators[s].observed.is_empty() {
                 coupling.get_observed(s, t)?;
             }
         }
         for (value, p) in self.row.iter_mut().zip(self.probes) {
+            let simulator = &coupling.simulators[p.slave];
             let batch = if p.coupled {
-                &coupling.outputs[p.slave]
+                &simulator.outputs
             } else {
-                &coupling.observed[p.slave]
+                &simulator.observed
             };
             *value = batch.get(p.ty, p.index);
         }

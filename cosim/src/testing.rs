@@ -225,7 +225,7 @@ mod tests {
         Run {
             result,
             rows,
-            slaves: coupling.slaves,
+            slaves: coupling.simulators.into_iter().map(|s| s.slave).collect(),
         }
     }
 
