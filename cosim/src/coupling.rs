@@ -1,0 +1,246 @@
+//! The slaves with their exchange buffers and the routes between them: what the algorithms
+//! step. The transfer of values ([`Coupling::feed`]) and the two kinds of step (Jacobi and
+//! Gauss–Seidel) are here, once, for every algorithm and for any [`Slave`].
+
+use fmi2_import::{FmuError, StepOutcome, VariableType};
+
+use crate::connections::{ExternalRoute, Layout, Route};
+use crate::error::RunError;
+use crate::input::InputTable;
+use crate::slave::{Batch, Slave};
+
+/// A slave with its exchange buffers, side by side in memory: the stepping loop reaches all
+/// four with one index (keeping them in separate vectors cost 1.4% more instructions per
+/// Gauss–Seidel step, callgrind).
+pub(crate) struct Simulator<S> {
+    pub(crate) slave: S,
+    /// Read after every step: the outputs that feed connections or are observed.
+    pub(crate) outputs: Batch,
+    /// Written before every step: the connected inputs.
+    pub(crate) inputs: Batch,
+    /// Read only when a row is recorded: observed variables that feed no connection.
+    pub(crate) observed: Batch,
+}
+
+pub(crate) struct Coupling<'a, S: Slave> {
+    // Slaves first: dropped (freed) before anything they might point into.
+    pub(crate) simulators: Vec<Simulator<S>>,
+    /// routes[s]: the values copied into slave s's inputs.
+    routes: Vec<Vec<Route>>,
+    external: Vec<Vec<ExternalRoute>>,
+    table: Option<&'a InputTable>,
+    /// The Gauss–Seidel stepping order.
+    pub(crate) order: Vec<usize>,
+    /// (slave, index) of the Real outputs that feed connections: the adaptive error norm.
+    pub(crate) coupled: Vec<(usize, usize)>,
+}
+
+impl<'a, S: Slave> Coupling<'a, S> {
+    /// The slaves (in declaration order) wired as `layout` says, stepped in `order` by
+    /// Gauss–Seidel; the layout's buffers move into the coupling.
+    pub(crate) fn new(
+        slaves: Vec<S>,
+        layout: &mut Layout,
+        table: Option<&'a InputTable>,
+        order: Vec<usize>,
+    ) -> Self {
+        let buffers = layout
+            .outputs
+            .drain(..)
+            .zip(layout.inputs.drain(..))
+            .zip(layout.observed.drain(..));
+        let simulators = slaves
+            .into_iter()
+            .zip(buffers)
+            .map(|(slave, ((outputs, inputs), observed))| Simulator {
+                slave,
+                outputs,
+                inputs,
+                observed,
+            })
+            .collect();
+        Coupling {
+            simulators,
+            routes: std::mem::take(&mut layout.routes),
+            external: std::mem::take(&mut layout.external),
+            table,
+            order,
+            coupled: std::mem::take(&mut layout.coupled),
+        }
+    }
+
+    /// An FMI call of slave `s` at `t` failed.
+    pub(crate) fn fmu_error(&self, t: f64, s: usize, error: FmuError) -> RunError {
+        failure(&self.simulators[s].slave, t, error)
+    }
+
+    /// Copies the current outputs (and the input table at `t`) into slave `s`'s inputs.
+    pub(crate) fn feed(&mut self, s: usize, t: f64) {
+        for r in &self.routes[s] {
+            if r.ty == VariableType::Real {
+                // The common case, without the conversions through f64 of `Batch::get/set`.
+                let mut value = self.simulators[r.from_slave].outputs.real[r.from_index];
+                if let Some(t) = r.transformation {
+                    value = t.factor * value + t.offset;
+                }
+                self.simulators[s].inputs.real[r.to_index] = value;
+            } else {
+                let value = self.simulators[r.from_slave]
+                    .outputs
+                    .get(r.ty, r.from_index);
+                self.simulators[s].inputs.set(r.ty, r.to_index, value);
+            }
+        }
+        if let Some(table) = self.table {
+            for r in &self.external[s] {
+                let mut value = table.value(r.column, t, r.ty == VariableType::Real);
+                if let Some(tr) = r.transformation {
+                    value = tr.factor * value + tr.offset;
+                }
+                self.simulators[s].inputs.set(r.ty, r.to_index, value);
+            }
+        }
+    }
+
+    pub(crate) fn set_inputs(&mut self, s: usize, t: f64) -> Result<(), RunError> {
+        let simulator = &mut self.simulators[s];
+        simulator
+            .slave
+            .set_values(&simulator.inputs)
+            .map_err(|e| self.fmu_error(t, s, e))
+    }
+
+    pub(crate) fn get_outputs(&mut self, s: usize, t: f64) -> Result<(), RunError> {
+        let simulator = &mut self.simulators[s];
+        simulator
+            .slave
+            .get_values(&mut simulator.outputs)
+            .map_err(|e| self.fmu_error(t, s, e))
+    }
+
+    pub(crate) fn get_observed(&mut self, s: usize, t: f64) -> Result<(), RunError> {
+        let simulator = &mut self.simulators[s];
+        simulator
+            .slave
+            .get_values(&mut simulator.observed)
+            .map_err(|e| self.fmu_error(t, s, e))
+    }
+
+    /// One Jacobi step from t: all inputs from the outputs at t, then all slaves step in
+    /// declaration order. Returns the first slave that discarded the step, if one did; then
+    /// no outputs are read (a slave in FMI's stepFailed state answers no fmi2Get).
+    // Inlined into the loops that call it: a call per step cost 0.7% of the instructions
+    // (callgrind).
+    #[inline(always)]
+    pub(crate) fn jacobi_step(
+        &mut self,
+        t: f64,
+        h: f64,
+        no_set_state_prior: bool,
+    ) -> Result<Option<usize>, RunError> {
+        for s in 0..self.simulators.len() {
+            self.feed(s, t);
+        }
+        for Simulator { slave, inputs, .. } in &mut self.simulators {
+            slave.set_values(inputs).map_err(|e| failure(slave, t, e))?;
+        }
+        let mut discarded = None;
+        for (s, Simulator { slave, .. }) in self.simulators.iter_mut().enumerate() {
+            match slave.do_step(t, h, no_set_state_prior) {
+                Ok(StepOutcome::Completed) => {}
+                Ok(StepOutcome::Discarded) => discarded = discarded.or(Some(s)),
+                Err(e) => return Err(failure(slave, t, e)),
+            }
+        }
+        if discarded.is_some() {
+            return Ok(discarded);
+        }
+        for Simulator { slave, outputs, .. } in &mut self.simulators {
+            slave
+                .get_values(outputs)
+                .map_err(|e| failure(slave, t, e))?;
+        }
+        Ok(None)
+    }
+
+    /// One Gauss–Seidel step from t in `order`: each slave takes the outputs of those before
+    /// it at t + h, of those after it at t. Returns the slave that discarded the step, if one
+    /// did; the slaves after it are not stepped.
+    // Inlined into the fixed-step loop, as `jacobi_step` (1% of the instructions per step).
+    #[inline(always)]
+    pub(crate) fn gauss_seidel_step(&mut self, t: f64, h: f64) -> Result<Option<usize>, RunError> {
+        for k in 0..self.order.len() {
+            let s = self.order[k];
+            self.feed(s, t);
+            let Simulator {
+                slave,
+                inputs,
+                outputs,
+                ..
+            } = &mut self.simulators[s];
+            slave.set_values(inputs).map_err(|e| failure(slave, t, e))?;
+            match slave.do_step(t, h, true) {
+                Ok(StepOutcome::Completed) => {}
+                Ok(StepOutcome::Discarded) => return Ok(Some(s)),
+                Err(e) => return Err(failure(slave, t, e)),
+            }
+            slave
+                .get_values(outputs)
+                .map_err(|e| failure(slave, t, e))?;
+        }
+        Ok(None)
+    }
+
+    /// N Gauss–Seidel sweeps at `t` without stepping (N = number of slaves, enough to carry
+    /// a value along any chain of direct dependencies): set inputs, get outputs.
+    pub(crate) fn sweep(&mut self, t: f64) -> Result<(), RunError> {
+        for _ in 0..self.simulators.len().max(1) {
+            for k in 0..self.order.len() {
+                let s = self.order[k];
+                self.feed(s, t);
+                self.set_inputs(s, t)?;
+                self.get_outputs(s, t)?;
+            }
+        }
+        Ok(())
+    }
+
+    pub(crate) fn save_states(&mut self, t: f64) -> Result<(), RunError> {
+        for s in 0..self.simulators.len() {
+            self.simulators[s]
+                .slave
+                .save_state()
+                .map_err(|e| self.fmu_error(t, s, e))?;
+        }
+        Ok(())
+    }
+
+    /// Restores every slave's saved state and the outputs it had then (`saved_outputs`).
+    pub(crate) fn restore_states(
+        &mut self,
+        t: f64,
+        saved_outputs: &[Batch],
+    ) -> Result<(), RunError> {
+        for (s, saved) in saved_outputs.iter().enumerate() {
+            self.simulators[s]
+                .slave
+                .restore_state()
+                .map_err(|e| self.fmu_error(t, s, e))?;
+            self.simulators[s].outputs.copy_values_from(saved);
+        }
+        Ok(())
+    }
+}
+
+/// An FMI call of `slave` at `t` failed. The rows are counted by the execution, which fills
+/// them in (`RunError::after_rows`). Cold: kept out of the stepping loop's code.
+#[cold]
+#[inline(never)]
+fn failure<S: Slave>(slave: &S, t: f64, error: FmuError) -> RunError {
+    RunError::Fmu {
+        time: t,
+        component: slave.name().to_string(),
+        error,
+        rows: 0,
+    }
+}
