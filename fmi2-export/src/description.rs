@@ -7,6 +7,7 @@ use std::fmt::Write as _;
 use quick_xml::escape::escape;
 use sha2::{Digest, Sha256};
 
+use crate::logging::LOG_CATEGORIES;
 use crate::units;
 use crate::variables::{Causality, Dependencies, Initial, Value, VarType, Variability, Variable};
 use crate::Model;
@@ -14,26 +15,6 @@ use crate::Model;
 /// Largest value reference a table may use: the glue dispatches through dense per-type
 /// lookup vectors indexed by value reference.
 pub const MAX_VALUE_REFERENCE: u32 = 65_535;
-
-/// The log categories every FMU of this layer declares and honors
-/// (`fmi2SetDebugLogging`). Names are those suggested by FMI 2.0 section 2.2.4.
-pub const LOG_CATEGORIES: &[(&str, &str)] = &[
-    (
-        "logEvents",
-        "Events handled inside fmi2DoStep (spikes, switchings, profile breakpoints)",
-    ),
-    ("logStatusWarning", "Calls that return fmi2Warning"),
-    ("logStatusDiscard", "Calls that return fmi2Discard"),
-    (
-        "logStatusError",
-        "Calls that return fmi2Error (always logged)",
-    ),
-    (
-        "logStatusFatal",
-        "Calls that return fmi2Fatal (always logged)",
-    ),
-    ("logAll", "Every call of the FMI interface"),
-];
 
 /// `generationTool` of the model description.
 pub const GENERATION_TOOL: &str = concat!("thermoreg fmi2-export ", env!("CARGO_PKG_VERSION"));
@@ -396,7 +377,19 @@ pub fn documentation_html<M: Model>() -> Result<String, String> {
         );
     }
     let _ = writeln!(h, "</table>");
-    let _ = writeln!(h, "{}", crate::instance::INTERFACE_NOTES_HTML);
+    let _ = writeln!(h, "{}", INTERFACE_NOTES_HTML);
     let _ = writeln!(h, "</body>\n</html>");
     Ok(h)
 }
+
+/// The HTML section of `documentation/index.html` that describes this glue's behavior.
+pub const INTERFACE_NOTES_HTML: &str = r#"<h2>Behavior at the FMI interface</h2>
+<ul>
+<li>FMI 2.0 Co-Simulation. Capabilities: variable communication step size, get/set and serialize FMU state, any number of instances per process and on several threads (no global state). No directional derivatives, no input interpolation (<code>canInterpolateInputs=false</code>, <code>maxOutputDerivativeOrder=0</code>): <code>fmi2GetDirectionalDerivative</code>, <code>fmi2SetRealInputDerivatives</code> and <code>fmi2GetRealOutputDerivatives</code> return <code>fmi2Error</code> with a message.</li>
+<li>The state machine of FMI 2.0.4 section 4.2.4 is enforced: a call not allowed in the current state, a null pointer, an unknown value reference (or one of another type), a wrong GUID, or setting a variable that may not be set in the current state (a fixed parameter after initialization, an output ever) returns <code>fmi2Error</code> (<code>fmi2Instantiate</code>: NULL) and logs a message naming the function and the reason. As the standard says, after <code>fmi2Error</code> the instance is in the <em>error</em> state: only getters, FMU-state functions, <code>fmi2Reset</code> and <code>fmi2FreeInstance</code> remain; <code>fmi2SetFMUstate</code> with a state saved before brings it back.</li>
+<li>A panic inside the model never crosses the C boundary: it becomes <code>fmi2Fatal</code> with a log message; afterwards only <code>fmi2FreeInstance</code> is accepted.</li>
+<li><code>fmi2DoStep(t, h)</code> requires <code>h &gt; 0</code> (FMI 2.0: the step size must be larger than zero), <code>t</code> equal to the time reached so far within a relative tolerance of 1e-12, and, if <code>fmi2SetupExperiment</code> defined a stopTime, <code>t + h</code> not past it (same tolerance). Inputs are held constant over the step.</li>
+<li>Logging: errors (<code>logStatusError</code>, <code>logStatusFatal</code>) always reach the logger; the other categories (<code>logEvents</code>, <code>logStatusWarning</code>, <code>logStatusDiscard</code>, <code>logAll</code> = a trace of every call) only after <code>loggingOn</code> at <code>fmi2Instantiate</code> or <code>fmi2SetDebugLogging</code>. Messages are passed as the logger's format string with every <code>%</code> doubled.</li>
+<li>Serialized FMU states carry a magic, a format version and the GUID; a state of another model or build is refused.</li>
+</ul>
+"#;

@@ -17,13 +17,15 @@
 
 use std::any::Any;
 use std::ffi::{CStr, CString};
-use std::os::raw::{c_char, c_int};
+use std::os::raw::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
 
 use fmi2::*;
 
-use crate::instance::{emit, Category, Function, Instance, Logger, INSTANCE_TAG};
+use crate::instance::{Instance, INSTANCE_TAG};
+use crate::logging::{emit, Category, Logger};
+use crate::machine::Function;
 use crate::state::FmuState;
 use crate::Model;
 
@@ -60,7 +62,7 @@ unsafe fn with<M: Model>(
     c: fmi2Component,
     f: Function,
     body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let p = c as *mut Instance<M>;
     let guarded = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: see `instance`.
@@ -74,7 +76,7 @@ unsafe fn with<M: Model>(
         body(inst)
     }));
     match guarded {
-        Ok(status) => status,
+        Ok(status) => status.into(),
         Err(payload) => {
             let reason = panic_text(payload.as_ref());
             // SAFETY: `p` was checked to be a live instance before `body` ran (a panic before
@@ -85,7 +87,7 @@ unsafe fn with<M: Model>(
                     None => fmi2Status::fmi2Fatal,
                 }
             }));
-            logged.unwrap_or(fmi2Status::fmi2Fatal)
+            logged.unwrap_or(fmi2Status::fmi2Fatal).into()
         }
     }
 }
@@ -149,7 +151,7 @@ pub unsafe fn set_debug_logging<M: Model>(
     logging_on: fmi2Boolean,
     n_categories: usize,
     categories: *const fmi2String,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::SetDebugLogging;
     with::<M>(c, f, |inst| {
         let Some(raw) = (unsafe { slice(categories, n_categories) }) else {
@@ -169,7 +171,7 @@ pub unsafe fn set_debug_logging<M: Model>(
 
 pub unsafe fn instantiate<M: Model>(
     instance_name: fmi2String,
-    fmu_type: c_int,
+    fmu_type: fmi2Type,
     fmu_guid: fmi2String,
     _fmu_resource_location: fmi2String,
     functions: *const fmi2CallbackFunctions,
@@ -211,9 +213,10 @@ pub unsafe fn instantiate<M: Model>(
             );
             ptr::null_mut()
         };
-        if fmu_type != fmi2Type::fmi2CoSimulation as c_int {
+        if fmu_type != fmi2Type::fmi2CoSimulation {
             return refuse(&format!(
-                "fmuType = {fmu_type}: {} is a Co-Simulation FMU only (fmi2CoSimulation = 1)",
+                "fmuType = {}: {} is a Co-Simulation FMU only (fmi2CoSimulation = 1)",
+                fmu_type.0,
                 M::MODEL_IDENTIFIER
             ));
         }
@@ -251,7 +254,7 @@ pub unsafe fn setup_experiment<M: Model>(
     start_time: fmi2Real,
     stop_time_defined: fmi2Boolean,
     stop_time: fmi2Real,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     with::<M>(c, Function::SetupExperiment, |inst| {
         inst.setup_experiment(
             (tolerance_defined != fmi2False).then_some(tolerance),
@@ -261,23 +264,23 @@ pub unsafe fn setup_experiment<M: Model>(
     })
 }
 
-pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2StatusRaw {
     with::<M>(c, Function::EnterInitializationMode, |inst| {
         inst.enter_initialization_mode()
     })
 }
 
-pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2StatusRaw {
     with::<M>(c, Function::ExitInitializationMode, |inst| {
         inst.exit_initialization_mode()
     })
 }
 
-pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2StatusRaw {
     with::<M>(c, Function::Terminate, |inst| inst.terminate())
 }
 
-pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2StatusRaw {
     with::<M>(c, Function::Reset, |inst| inst.reset())
 }
 
@@ -288,7 +291,7 @@ pub unsafe fn get_real<M: Model>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *mut fmi2Real,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::GetReal;
     with::<M>(c, f, |inst| {
         let (Some(vrs), Some(out)) = (unsafe { slice(vr, nvr) }, unsafe { slice_mut(value, nvr) })
@@ -304,7 +307,7 @@ pub unsafe fn get_integer<M: Model>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *mut fmi2Integer,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::GetInteger;
     with::<M>(c, f, |inst| {
         let (Some(vrs), Some(out)) = (unsafe { slice(vr, nvr) }, unsafe { slice_mut(value, nvr) })
@@ -320,7 +323,7 @@ pub unsafe fn get_boolean<M: Model>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *mut fmi2Boolean,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::GetBoolean;
     with::<M>(c, f, |inst| {
         let (Some(vrs), Some(out)) = (unsafe { slice(vr, nvr) }, unsafe { slice_mut(value, nvr) })
@@ -343,7 +346,7 @@ pub unsafe fn get_string<M: Model>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *mut fmi2String,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::GetString;
     with::<M>(c, f, |inst| {
         let (Some(vrs), Some(out)) = (unsafe { slice(vr, nvr) }, unsafe { slice_mut(value, nvr) })
@@ -365,7 +368,7 @@ pub unsafe fn set_real<M: Model>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *const fmi2Real,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::SetReal;
     with::<M>(c, f, |inst| {
         let (Some(vrs), Some(values)) = (unsafe { slice(vr, nvr) }, unsafe { slice(value, nvr) })
@@ -381,7 +384,7 @@ pub unsafe fn set_integer<M: Model>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *const fmi2Integer,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::SetInteger;
     with::<M>(c, f, |inst| {
         let (Some(vrs), Some(values)) = (unsafe { slice(vr, nvr) }, unsafe { slice(value, nvr) })
@@ -397,7 +400,7 @@ pub unsafe fn set_boolean<M: Model>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *const fmi2Boolean,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::SetBoolean;
     with::<M>(c, f, |inst| {
         let (Some(vrs), Some(values)) = (unsafe { slice(vr, nvr) }, unsafe { slice(value, nvr) })
@@ -414,7 +417,7 @@ pub unsafe fn set_string<M: Model>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *const fmi2String,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::SetString;
     with::<M>(c, f, |inst| {
         let (Some(vrs), Some(raw)) = (unsafe { slice(vr, nvr) }, unsafe { slice(value, nvr) })
@@ -446,7 +449,7 @@ unsafe fn fmu_state<'a, M: Model>(s: fmi2FMUstate) -> Option<&'a mut FmuState<M>
     st.is_ours().then_some(st)
 }
 
-pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2StatusRaw {
     let f = Function::GetFMUstate;
     with::<M>(c, f, |inst| {
         if state.is_null() {
@@ -473,7 +476,7 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
     })
 }
 
-pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2StatusRaw {
     let f = Function::SetFMUstate;
     with::<M>(c, f, |inst| match unsafe { fmu_state::<M>(state) } {
         Some(st) => {
@@ -484,7 +487,10 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> 
     })
 }
 
-pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe fn free_fmu_state<M: Model>(
+    c: fmi2Component,
+    state: *mut fmi2FMUstate,
+) -> fmi2StatusRaw {
     let f = Function::FreeFMUstate;
     with::<M>(c, f, |inst| {
         if state.is_null() {
@@ -513,7 +519,7 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     c: fmi2Component,
     state: fmi2FMUstate,
     size: *mut usize,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::SerializedFMUstateSize;
     with::<M>(c, f, |inst| {
         if size.is_null() {
@@ -537,7 +543,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     state: fmi2FMUstate,
     serialized_state: *mut fmi2Byte,
     size: usize,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::SerializeFMUstate;
     with::<M>(c, f, |inst| {
         let Some(st) = (unsafe { fmu_state::<M>(state) }) else {
@@ -572,7 +578,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     serialized_state: *const fmi2Byte,
     size: usize,
     state: *mut fmi2FMUstate,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::DeSerializeFMUstate;
     with::<M>(c, f, |inst| {
         if state.is_null() {
@@ -601,7 +607,7 @@ pub unsafe fn get_directional_derivative<M: Model>(
     _n_known: usize,
     _dv_known: *const fmi2Real,
     _dv_unknown: *mut fmi2Real,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::GetDirectionalDerivative;
     with::<M>(c, f, |inst| {
         inst.fail(f, "not provided (providesDirectionalDerivative = false)")
@@ -614,7 +620,7 @@ pub unsafe fn set_real_input_derivatives<M: Model>(
     _nvr: usize,
     _order: *const fmi2Integer,
     _value: *const fmi2Real,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::SetRealInputDerivatives;
     // canInterpolateInputs = false: inputs are held constant over a step, and FMI 2.0 lets a
     // master call this function only when the flag is true. Accepting and ignoring derivatives
@@ -633,7 +639,7 @@ pub unsafe fn get_real_output_derivatives<M: Model>(
     _nvr: usize,
     _order: *const fmi2Integer,
     _value: *mut fmi2Real,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::GetRealOutputDerivatives;
     with::<M>(c, f, |inst| {
         inst.fail(f, "not supported (maxOutputDerivativeOrder = 0)")
@@ -647,13 +653,13 @@ pub unsafe fn do_step<M: Model>(
     current_communication_point: fmi2Real,
     communication_step_size: fmi2Real,
     _no_set_fmu_state_prior_to_current_point: fmi2Boolean,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     with::<M>(c, Function::DoStep, |inst| {
         inst.do_step(current_communication_point, communication_step_size)
     })
 }
 
-pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2StatusRaw {
     // Allowed only in stepInProgress, which this synchronous FMU never enters: the state check
     // of `with` refuses every call with a message.
     with::<M>(c, Function::CancelStep, |_| fmi2Status::fmi2OK)
@@ -668,30 +674,31 @@ fn discard<M: Model>(inst: &mut Instance<M>, f: Function, reason: &str) -> fmi2S
     fmi2Status::fmi2Discard
 }
 
-fn kind_name(kind: c_int) -> Option<fmi2StatusKind> {
-    Some(match kind {
-        0 => fmi2StatusKind::fmi2DoStepStatus,
-        1 => fmi2StatusKind::fmi2PendingStatus,
-        2 => fmi2StatusKind::fmi2LastSuccessfulTime,
-        3 => fmi2StatusKind::fmi2Terminated,
-        _ => return None,
-    })
+/// `kind` if it is one of the four kinds of FMI 2.0 section 4.2.3.
+fn known_kind(kind: fmi2StatusKind) -> Option<fmi2StatusKind> {
+    match kind {
+        fmi2StatusKind::fmi2DoStepStatus
+        | fmi2StatusKind::fmi2PendingStatus
+        | fmi2StatusKind::fmi2LastSuccessfulTime
+        | fmi2StatusKind::fmi2Terminated => Some(kind),
+        _ => None,
+    }
 }
 
 /// Shared start of the status functions: state check, kind and value pointer.
 unsafe fn status_query<M: Model, T>(
     c: fmi2Component,
     f: Function,
-    kind: c_int,
+    kind: fmi2StatusKind,
     value: *mut T,
     answer: impl FnOnce(&mut Instance<M>, fmi2StatusKind) -> Result<T, fmi2Status>,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     with::<M>(c, f, |inst| {
         if value.is_null() {
             return null_error(inst, f, "value");
         }
-        let Some(kind) = kind_name(kind) else {
-            return inst.fail(f, &format!("unknown fmi2StatusKind {kind}"));
+        let Some(kind) = known_kind(kind) else {
+            return inst.fail(f, &format!("unknown fmi2StatusKind {}", kind.0));
         };
         match answer(inst, kind) {
             Ok(v) => {
@@ -705,11 +712,11 @@ unsafe fn status_query<M: Model, T>(
 
 pub unsafe fn get_status<M: Model>(
     c: fmi2Component,
-    kind: c_int,
-    value: *mut fmi2Status,
-) -> fmi2Status {
+    kind: fmi2StatusKind,
+    value: *mut fmi2StatusRaw,
+) -> fmi2StatusRaw {
     let f = Function::GetStatus;
-    status_query::<M, fmi2Status>(c, f, kind, value, |inst, _| {
+    status_query::<M, fmi2StatusRaw>(c, f, kind, value, |inst, _| {
         Err(discard(
             inst,
             f,
@@ -720,9 +727,9 @@ pub unsafe fn get_status<M: Model>(
 
 pub unsafe fn get_real_status<M: Model>(
     c: fmi2Component,
-    kind: c_int,
+    kind: fmi2StatusKind,
     value: *mut fmi2Real,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::GetRealStatus;
     status_query::<M, fmi2Real>(c, f, kind, value, |inst, kind| match kind {
         fmi2StatusKind::fmi2LastSuccessfulTime => Ok(inst.last_successful_time()),
@@ -736,9 +743,9 @@ pub unsafe fn get_real_status<M: Model>(
 
 pub unsafe fn get_integer_status<M: Model>(
     c: fmi2Component,
-    kind: c_int,
+    kind: fmi2StatusKind,
     value: *mut fmi2Integer,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::GetIntegerStatus;
     status_query::<M, fmi2Integer>(c, f, kind, value, |inst, _| {
         Err(discard(inst, f, "FMI 2.0 defines no Integer status"))
@@ -747,9 +754,9 @@ pub unsafe fn get_integer_status<M: Model>(
 
 pub unsafe fn get_boolean_status<M: Model>(
     c: fmi2Component,
-    kind: c_int,
+    kind: fmi2StatusKind,
     value: *mut fmi2Boolean,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::GetBooleanStatus;
     status_query::<M, fmi2Boolean>(c, f, kind, value, |inst, kind| match kind {
         // The slave never asks to end the simulation.
@@ -764,9 +771,9 @@ pub unsafe fn get_boolean_status<M: Model>(
 
 pub unsafe fn get_string_status<M: Model>(
     c: fmi2Component,
-    kind: c_int,
+    kind: fmi2StatusKind,
     value: *mut fmi2String,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::GetStringStatus;
     status_query::<M, fmi2String>(c, f, kind, value, |inst, _| {
         Err(discard(

@@ -22,6 +22,8 @@
 pub mod description;
 pub mod ffi;
 pub mod instance;
+pub mod logging;
+pub mod machine;
 pub mod state;
 #[cfg(feature = "testing")]
 pub mod testing;

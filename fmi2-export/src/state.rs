@@ -14,7 +14,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::instance::MachineState;
+use crate::machine::MachineState;
 use crate::Model;
 
 /// First bytes of every serialized FMU state of this layer.

@@ -89,7 +89,7 @@ impl Recorder {
         let logger: unsafe extern "C" fn(
             fmi2ComponentEnvironment,
             fmi2String,
-            fmi2Status,
+            fmi2StatusRaw,
             fmi2String,
             fmi2String,
             ...
@@ -124,16 +124,6 @@ impl Recorder {
     }
 }
 
-pub type InstantiateFn = unsafe extern "C" fn(
-    fmi2String,
-    c_int,
-    fmi2String,
-    fmi2String,
-    *const fmi2CallbackFunctions,
-    fmi2Boolean,
-    fmi2Boolean,
-) -> fmi2Component;
-pub type StatusFn<T> = unsafe extern "C" fn(fmi2Component, c_int, *mut T) -> fmi2Status;
 pub type TextFn = unsafe extern "C" fn(*mut std::os::raw::c_char, usize) -> usize;
 
 /// Every function an FMU of this layer exports.
@@ -142,7 +132,7 @@ pub struct Api {
     pub get_types_platform: fmi2GetTypesPlatformTYPE,
     pub get_version: fmi2GetVersionTYPE,
     pub set_debug_logging: fmi2SetDebugLoggingTYPE,
-    pub instantiate: InstantiateFn,
+    pub instantiate: fmi2InstantiateTYPE,
     pub free_instance: fmi2FreeInstanceTYPE,
     pub setup_experiment: fmi2SetupExperimentTYPE,
     pub enter_initialization_mode: fmi2EnterInitializationModeTYPE,
@@ -168,11 +158,11 @@ pub struct Api {
     pub get_real_output_derivatives: fmi2GetRealOutputDerivativesTYPE,
     pub do_step: fmi2DoStepTYPE,
     pub cancel_step: fmi2CancelStepTYPE,
-    pub get_status: StatusFn<fmi2Status>,
-    pub get_real_status: StatusFn<fmi2Real>,
-    pub get_integer_status: StatusFn<fmi2Integer>,
-    pub get_boolean_status: StatusFn<fmi2Boolean>,
-    pub get_string_status: StatusFn<fmi2String>,
+    pub get_status: fmi2GetStatusTYPE,
+    pub get_real_status: fmi2GetRealStatusTYPE,
+    pub get_integer_status: fmi2GetIntegerStatusTYPE,
+    pub get_boolean_status: fmi2GetBooleanStatusTYPE,
+    pub get_string_status: fmi2GetStringStatusTYPE,
     pub model_description: TextFn,
 }
 
@@ -221,6 +211,13 @@ macro_rules! fmu_api {
     }};
 }
 
+/// A status returned by the FMU under test, which must be one of the six of FMI 2.0 section
+/// 2.1.3 (anything else fails the test).
+pub fn known(raw: fmi2StatusRaw) -> fmi2Status {
+    raw.known()
+        .unwrap_or_else(|| panic!("the FMU returned {}, not an fmi2Status", raw.0))
+}
+
 const OK: fmi2Status = fmi2Status::fmi2OK;
 const ERROR: fmi2Status = fmi2Status::fmi2Error;
 
@@ -245,7 +242,7 @@ impl<'a> Slave<'a> {
         let c = unsafe {
             (api.instantiate)(
                 name.as_ptr(),
-                fmi2Type::fmi2CoSimulation as c_int,
+                fmi2Type::fmi2CoSimulation,
                 guid.as_ptr(),
                 ptr::null(),
                 &cb,
@@ -258,13 +255,13 @@ impl<'a> Slave<'a> {
 
     /// `fmi2SetupExperiment(start)`, enter and exit initialization mode.
     pub fn setup(&self, start: f64) -> fmi2Status {
-        unsafe { (self.api.setup_experiment)(self.c, fmi2False, 0.0, start, fmi2False, 0.0) }
+        known(unsafe { (self.api.setup_experiment)(self.c, fmi2False, 0.0, start, fmi2False, 0.0) })
     }
     pub fn enter_init(&self) -> fmi2Status {
-        unsafe { (self.api.enter_initialization_mode)(self.c) }
+        known(unsafe { (self.api.enter_initialization_mode)(self.c) })
     }
     pub fn exit_init(&self) -> fmi2Status {
-        unsafe { (self.api.exit_initialization_mode)(self.c) }
+        known(unsafe { (self.api.exit_initialization_mode)(self.c) })
     }
     pub fn init(&self, start: f64) -> fmi2Status {
         for s in [self.setup(start), self.enter_init(), self.exit_init()] {
@@ -275,32 +272,34 @@ impl<'a> Slave<'a> {
         OK
     }
     pub fn reset(&self) -> fmi2Status {
-        unsafe { (self.api.reset)(self.c) }
+        known(unsafe { (self.api.reset)(self.c) })
     }
     pub fn terminate(&self) -> fmi2Status {
-        unsafe { (self.api.terminate)(self.c) }
+        known(unsafe { (self.api.terminate)(self.c) })
     }
     pub fn do_step(&self, t: f64, h: f64) -> fmi2Status {
-        unsafe { (self.api.do_step)(self.c, t, h, fmi2True) }
+        known(unsafe { (self.api.do_step)(self.c, t, h, fmi2True) })
     }
     pub fn set_real(&self, vr: u32, x: f64) -> fmi2Status {
-        unsafe { (self.api.set_real)(self.c, &vr, 1, &x) }
+        known(unsafe { (self.api.set_real)(self.c, &vr, 1, &x) })
     }
     pub fn set_integer(&self, vr: u32, x: i32) -> fmi2Status {
-        unsafe { (self.api.set_integer)(self.c, &vr, 1, &x) }
+        known(unsafe { (self.api.set_integer)(self.c, &vr, 1, &x) })
     }
     pub fn set_boolean(&self, vr: u32, x: bool) -> fmi2Status {
         let b = if x { fmi2True } else { fmi2False };
-        unsafe { (self.api.set_boolean)(self.c, &vr, 1, &b) }
+        known(unsafe { (self.api.set_boolean)(self.c, &vr, 1, &b) })
     }
     pub fn set_string(&self, vr: u32, x: &str) -> fmi2Status {
         let Ok(s) = CString::new(x) else { return ERROR };
         let p = s.as_ptr();
-        unsafe { (self.api.set_string)(self.c, &vr, 1, &p) }
+        known(unsafe { (self.api.set_string)(self.c, &vr, 1, &p) })
     }
     pub fn get_reals(&self, vrs: &[u32]) -> Result<Vec<f64>, fmi2Status> {
         let mut out = vec![f64::NAN; vrs.len()];
-        match unsafe { (self.api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) } {
+        match known(unsafe {
+            (self.api.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+        }) {
             OK => Ok(out),
             s => Err(s),
         }
@@ -310,21 +309,27 @@ impl<'a> Slave<'a> {
     }
     pub fn get_integers(&self, vrs: &[u32]) -> Result<Vec<i32>, fmi2Status> {
         let mut out = vec![i32::MIN; vrs.len()];
-        match unsafe { (self.api.get_integer)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) } {
+        match known(unsafe {
+            (self.api.get_integer)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+        }) {
             OK => Ok(out),
             s => Err(s),
         }
     }
     pub fn get_booleans(&self, vrs: &[u32]) -> Result<Vec<bool>, fmi2Status> {
         let mut out = vec![-1; vrs.len()];
-        match unsafe { (self.api.get_boolean)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) } {
+        match known(unsafe {
+            (self.api.get_boolean)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+        }) {
             OK => Ok(out.iter().map(|&b| b != fmi2False).collect()),
             s => Err(s),
         }
     }
     pub fn get_strings(&self, vrs: &[u32]) -> Result<Vec<String>, fmi2Status> {
         let mut out = vec![ptr::null(); vrs.len()];
-        match unsafe { (self.api.get_string)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) } {
+        match known(unsafe {
+            (self.api.get_string)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+        }) {
             OK => Ok(out
                 .iter()
                 .map(|&p| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
@@ -334,41 +339,41 @@ impl<'a> Slave<'a> {
     }
     pub fn get_state(&self) -> Result<fmi2FMUstate, fmi2Status> {
         let mut s: fmi2FMUstate = ptr::null_mut();
-        match unsafe { (self.api.get_fmu_state)(self.c, &mut s) } {
+        match known(unsafe { (self.api.get_fmu_state)(self.c, &mut s) }) {
             OK => Ok(s),
             e => Err(e),
         }
     }
     pub fn set_state(&self, s: fmi2FMUstate) -> fmi2Status {
-        unsafe { (self.api.set_fmu_state)(self.c, s) }
+        known(unsafe { (self.api.set_fmu_state)(self.c, s) })
     }
     pub fn free_state(&self, mut s: fmi2FMUstate) -> fmi2Status {
-        unsafe { (self.api.free_fmu_state)(self.c, &mut s) }
+        known(unsafe { (self.api.free_fmu_state)(self.c, &mut s) })
     }
     pub fn serialize(&self, s: fmi2FMUstate) -> Result<Vec<u8>, fmi2Status> {
         let mut n = 0usize;
-        let st = unsafe { (self.api.serialized_fmu_state_size)(self.c, s, &mut n) };
+        let st = known(unsafe { (self.api.serialized_fmu_state_size)(self.c, s, &mut n) });
         if st != OK {
             return Err(st);
         }
         let mut buf = vec![0u8; n];
-        match unsafe {
+        match known(unsafe {
             (self.api.serialize_fmu_state)(self.c, s, buf.as_mut_ptr() as *mut fmi2Byte, n)
-        } {
+        }) {
             OK => Ok(buf),
             e => Err(e),
         }
     }
     pub fn deserialize(&self, bytes: &[u8]) -> Result<fmi2FMUstate, fmi2Status> {
         let mut s: fmi2FMUstate = ptr::null_mut();
-        match unsafe {
+        match known(unsafe {
             (self.api.deserialize_fmu_state)(
                 self.c,
                 bytes.as_ptr() as *const fmi2Byte,
                 bytes.len(),
                 &mut s,
             )
-        } {
+        }) {
             OK => Ok(s),
             e => Err(e),
         }
@@ -379,14 +384,14 @@ impl<'a> Slave<'a> {
             .filter_map(|c| CString::new(*c).ok())
             .collect();
         let ptrs: Vec<fmi2String> = owned.iter().map(|c| c.as_ptr()).collect();
-        unsafe {
+        known(unsafe {
             (self.api.set_debug_logging)(
                 self.c,
                 if on { fmi2True } else { fmi2False },
                 ptrs.len(),
                 ptrs.as_ptr(),
             )
-        }
+        })
     }
 }
 
@@ -454,20 +459,47 @@ pub fn check_state_machine<M: Model>(api: &Api) {
     let name = CString::new("x").unwrap_or_default();
     let g = CString::new(guid.clone()).unwrap_or_default();
     let cb = rec.callbacks();
-    let me = unsafe { (api.instantiate)(name.as_ptr(), 0, g.as_ptr(), ptr::null(), &cb, 0, 0) };
+    let me = unsafe {
+        (api.instantiate)(
+            name.as_ptr(),
+            fmi2Type(0),
+            g.as_ptr(),
+            ptr::null(),
+            &cb,
+            0,
+            0,
+        )
+    };
     assert!(me.is_null());
     rec.expect_error(&["fmi2Instantiate", "Co-Simulation"]);
-    assert!(
-        unsafe { (api.instantiate)(ptr::null(), 1, g.as_ptr(), ptr::null(), &cb, 0, 0) }.is_null()
-    );
+    assert!(unsafe {
+        (api.instantiate)(ptr::null(), fmi2Type(1), g.as_ptr(), ptr::null(), &cb, 0, 0)
+    }
+    .is_null());
     rec.expect_error(&["fmi2Instantiate", "instanceName"]);
-    assert!(
-        unsafe { (api.instantiate)(name.as_ptr(), 1, ptr::null(), ptr::null(), &cb, 0, 0) }
-            .is_null()
-    );
+    assert!(unsafe {
+        (api.instantiate)(
+            name.as_ptr(),
+            fmi2Type(1),
+            ptr::null(),
+            ptr::null(),
+            &cb,
+            0,
+            0,
+        )
+    }
+    .is_null());
     rec.expect_error(&["fmi2Instantiate", "GUID"]);
     assert!(unsafe {
-        (api.instantiate)(name.as_ptr(), 1, g.as_ptr(), ptr::null(), ptr::null(), 0, 0)
+        (api.instantiate)(
+            name.as_ptr(),
+            fmi2Type(1),
+            g.as_ptr(),
+            ptr::null(),
+            ptr::null(),
+            0,
+            0,
+        )
     }
     .is_null());
 
@@ -524,7 +556,7 @@ pub fn check_state_machine<M: Model>(api: &Api) {
         &["fmi2GetReal", "illegal call sequence"],
     );
     refused(
-        unsafe { (api.cancel_step)(s.c) },
+        known(unsafe { (api.cancel_step)(s.c) }),
         &["fmi2CancelStep", "illegal call sequence"],
     );
     refused(
@@ -536,7 +568,7 @@ pub fn check_state_machine<M: Model>(api: &Api) {
         &["fmi2SetReal", "unknown Real value reference 60000"],
     );
     refused(
-        unsafe { (api.set_real)(s.c, ptr::null(), 1, &1.0) },
+        known(unsafe { (api.set_real)(s.c, ptr::null(), 1, &1.0) }),
         &["fmi2SetReal", "NULL"],
     );
     refused(
@@ -546,7 +578,7 @@ pub fn check_state_machine<M: Model>(api: &Api) {
     assert_eq!(s.set_debug_logging(false, &["logEvents"]), OK);
     assert_eq!(s.setup(0.0), OK);
     refused(
-        unsafe { (api.setup_experiment)(s.c, 0, 0.0, 1.0, 1, 0.5) },
+        known(unsafe { (api.setup_experiment)(s.c, 0, 0.0, 1.0, 1, 0.5) }),
         &["fmi2SetupExperiment", "stopTime"],
     );
 
@@ -595,13 +627,13 @@ pub fn check_state_machine<M: Model>(api: &Api) {
     }
     let mut v = 0.0;
     refused(
-        unsafe { (api.get_real)(s.c, &out.value_reference, 1, ptr::null_mut()) },
+        known(unsafe { (api.get_real)(s.c, &out.value_reference, 1, ptr::null_mut()) }),
         &["fmi2GetReal", "NULL"],
     );
     step(&s);
     let vr = out.value_reference;
     assert_eq!(
-        unsafe { (api.get_real)(s.c, ptr::null(), 0, ptr::null_mut()) },
+        known(unsafe { (api.get_real)(s.c, ptr::null(), 0, ptr::null_mut()) }),
         OK,
         "nvr = 0 with NULL arrays is fine"
     );
@@ -624,7 +656,7 @@ pub fn check_state_machine<M: Model>(api: &Api) {
     refused(s.do_step(f64::NAN, 1.0), &["fmi2DoStep", "not finite"]);
     step(&s);
     refused(
-        unsafe { (api.get_directional_derivative)(s.c, &vr, 1, &vr, 1, &1.0, &mut v) },
+        known(unsafe { (api.get_directional_derivative)(s.c, &vr, 1, &vr, 1, &1.0, &mut v) }),
         &[
             "fmi2GetDirectionalDerivative",
             "providesDirectionalDerivative",
@@ -632,17 +664,17 @@ pub fn check_state_machine<M: Model>(api: &Api) {
     );
     step(&s);
     refused(
-        unsafe { (api.set_real_input_derivatives)(s.c, &vr, 1, &1, &1.0) },
+        known(unsafe { (api.set_real_input_derivatives)(s.c, &vr, 1, &1, &1.0) }),
         &["fmi2SetRealInputDerivatives", "canInterpolateInputs"],
     );
     step(&s);
     refused(
-        unsafe { (api.get_real_output_derivatives)(s.c, &vr, 1, &1, &mut v) },
+        known(unsafe { (api.get_real_output_derivatives)(s.c, &vr, 1, &1, &mut v) }),
         &["fmi2GetRealOutputDerivatives", "maxOutputDerivativeOrder"],
     );
     step(&s);
     refused(
-        unsafe { (api.get_fmu_state)(s.c, ptr::null_mut()) },
+        known(unsafe { (api.get_fmu_state)(s.c, ptr::null_mut()) }),
         &["fmi2GetFMUstate", "NULL"],
     );
     step(&s);
@@ -670,29 +702,23 @@ pub fn check_state_machine<M: Model>(api: &Api) {
     let mut t_last = f64::NAN;
     assert_eq!(s.do_step(0.0, 0.25), OK);
     assert_eq!(
-        unsafe {
-            (api.get_real_status)(
-                s.c,
-                fmi2StatusKind::fmi2LastSuccessfulTime as c_int,
-                &mut t_last,
-            )
-        },
+        unsafe { (api.get_real_status)(s.c, fmi2StatusKind::fmi2LastSuccessfulTime, &mut t_last,) },
         OK
     );
     assert_eq!(t_last, 0.25);
-    let mut st = OK;
+    let mut st = fmi2StatusRaw::fmi2OK;
     assert_eq!(
-        unsafe { (api.get_status)(s.c, fmi2StatusKind::fmi2DoStepStatus as c_int, &mut st) },
+        known(unsafe { (api.get_status)(s.c, fmi2StatusKind::fmi2DoStepStatus, &mut st) }),
         fmi2Status::fmi2Discard
     );
     let mut b = -1;
     assert_eq!(
-        unsafe { (api.get_boolean_status)(s.c, fmi2StatusKind::fmi2Terminated as c_int, &mut b) },
+        known(unsafe { (api.get_boolean_status)(s.c, fmi2StatusKind::fmi2Terminated, &mut b) }),
         OK
     );
     assert_eq!(b, fmi2False);
     refused(
-        unsafe { (api.get_real_status)(s.c, 99, &mut t_last) },
+        known(unsafe { (api.get_real_status)(s.c, fmi2StatusKind(99), &mut t_last) }),
         &["fmi2GetRealStatus", "unknown fmi2StatusKind"],
     );
 
@@ -706,7 +732,7 @@ pub fn check_state_machine<M: Model>(api: &Api) {
     // A defined stopTime may be reached but not passed.
     let timed = Slave::instantiate(api, "timed", &guid, &rec, false).expect("instantiate");
     assert_eq!(
-        unsafe { (api.setup_experiment)(timed.c, 0, 0.0, 0.0, 1, 1.0) },
+        known(unsafe { (api.setup_experiment)(timed.c, 0, 0.0, 0.0, 1, 1.0) }),
         OK
     );
     assert_eq!(timed.enter_init(), OK);

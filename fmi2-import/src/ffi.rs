@@ -2,10 +2,12 @@
 //! functions, the callbacks handed to it, and the calls into it. Everything outside this
 //! module is safe Rust.
 //!
-//! Status codes are received as `c_int`, not as the `fmi2Status` enum of the `fmi2` crate: a
-//! foreign FMU that returns a value outside the six the standard defines would otherwise
-//! produce an invalid Rust enum, which is undefined behaviour. They are converted with
-//! `fmi2Status::from_raw`.
+//! Every C type, function-pointer type included, is the `fmi2` crate's: this module declares
+//! none of its own. Statuses arrive as `fmi2StatusRaw` (any `c_int`), so a foreign FMU that
+//! returns a value outside the six the standard defines is reported, not undefined behaviour.
+//!
+//! The four typed getters and setters are one generic pair over [`Scalar`]
+//! (`fmi2GetReal`/`Integer`/`Boolean`/`String` differ only in the element type and the symbol).
 
 use std::collections::VecDeque;
 use std::ffi::{CStr, CString};
@@ -15,57 +17,17 @@ use std::path::Path;
 use std::ptr;
 use std::sync::{Arc, Mutex};
 
-use fmi2::{
-    fmi2Boolean, fmi2CallbackFunctions, fmi2Component, fmi2ComponentEnvironment, fmi2FMUstate,
-    fmi2Integer, fmi2Real, fmi2Status, fmi2StatusKind, fmi2String, fmi2Type, fmi2ValueReference,
-};
+use fmi2::*;
 use libloading::Library;
 
 use crate::error::{FmuError, FmuFailure, ImportError};
-
-type Status = c_int;
-type Vr = *const fmi2ValueReference;
-
-type InstantiateFn = unsafe extern "C" fn(
-    fmi2String,
-    fmi2Type,
-    fmi2String,
-    fmi2String,
-    *const fmi2CallbackFunctions,
-    fmi2Boolean,
-    fmi2Boolean,
-) -> fmi2Component;
-type FreeInstanceFn = unsafe extern "C" fn(fmi2Component);
-type SetupExperimentFn = unsafe extern "C" fn(
-    fmi2Component,
-    fmi2Boolean,
-    fmi2Real,
-    fmi2Real,
-    fmi2Boolean,
-    fmi2Real,
-) -> Status;
-type ComponentFn = unsafe extern "C" fn(fmi2Component) -> Status;
-type GetRealFn = unsafe extern "C" fn(fmi2Component, Vr, usize, *mut fmi2Real) -> Status;
-type GetIntegerFn = unsafe extern "C" fn(fmi2Component, Vr, usize, *mut fmi2Integer) -> Status;
-type GetBooleanFn = unsafe extern "C" fn(fmi2Component, Vr, usize, *mut fmi2Boolean) -> Status;
-type GetStringFn = unsafe extern "C" fn(fmi2Component, Vr, usize, *mut fmi2String) -> Status;
-type SetRealFn = unsafe extern "C" fn(fmi2Component, Vr, usize, *const fmi2Real) -> Status;
-type SetIntegerFn = unsafe extern "C" fn(fmi2Component, Vr, usize, *const fmi2Integer) -> Status;
-type SetBooleanFn = unsafe extern "C" fn(fmi2Component, Vr, usize, *const fmi2Boolean) -> Status;
-type SetStringFn = unsafe extern "C" fn(fmi2Component, Vr, usize, *const fmi2String) -> Status;
-type DoStepFn = unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> Status;
-type GetStateFn = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> Status;
-type SetStateFn = unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> Status;
-type SerializedSizeFn = unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> Status;
-type SerializeFn = unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut c_char, usize) -> Status;
-type GetRealStatusFn = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Real) -> Status;
 
 extern "C" {
     /// csrc/logger.c: the variadic logger, which formats and calls `log_sink`.
     fn fmi2_import_logger(
         environment: fmi2ComponentEnvironment,
         instance_name: fmi2String,
-        status: fmi2Status,
+        status: fmi2StatusRaw,
         category: fmi2String,
         message: fmi2String,
         ...
@@ -77,28 +39,71 @@ extern "C" {
 /// The functions of one loaded binary. Required ones are plain pointers; those only some
 /// FMUs implement (`canGetAndSetFMUstate`, `canSerializeFMUstate`) are options.
 struct Functions {
-    instantiate: InstantiateFn,
-    free_instance: FreeInstanceFn,
-    setup_experiment: SetupExperimentFn,
-    enter_initialization_mode: ComponentFn,
-    exit_initialization_mode: ComponentFn,
-    terminate: ComponentFn,
-    get_real: GetRealFn,
-    get_integer: GetIntegerFn,
-    get_boolean: GetBooleanFn,
-    get_string: GetStringFn,
-    set_real: SetRealFn,
-    set_integer: SetIntegerFn,
-    set_boolean: SetBooleanFn,
-    set_string: SetStringFn,
-    do_step: DoStepFn,
-    get_fmu_state: Option<GetStateFn>,
-    set_fmu_state: Option<SetStateFn>,
-    free_fmu_state: Option<GetStateFn>,
-    serialized_fmu_state_size: Option<SerializedSizeFn>,
-    serialize_fmu_state: Option<SerializeFn>,
-    get_real_status: Option<GetRealStatusFn>,
+    instantiate: fmi2InstantiateTYPE,
+    free_instance: fmi2FreeInstanceTYPE,
+    setup_experiment: fmi2SetupExperimentTYPE,
+    enter_initialization_mode: fmi2EnterInitializationModeTYPE,
+    exit_initialization_mode: fmi2ExitInitializationModeTYPE,
+    terminate: fmi2TerminateTYPE,
+    get_real: fmi2GetRealTYPE,
+    get_integer: fmi2GetIntegerTYPE,
+    get_boolean: fmi2GetBooleanTYPE,
+    get_string: fmi2GetStringTYPE,
+    set_real: fmi2SetRealTYPE,
+    set_integer: fmi2SetIntegerTYPE,
+    set_boolean: fmi2SetBooleanTYPE,
+    set_string: fmi2SetStringTYPE,
+    do_step: fmi2DoStepTYPE,
+    get_fmu_state: Option<fmi2GetFMUstateTYPE>,
+    set_fmu_state: Option<fmi2SetFMUstateTYPE>,
+    free_fmu_state: Option<fmi2FreeFMUstateTYPE>,
+    serialized_fmu_state_size: Option<fmi2SerializedFMUstateSizeTYPE>,
+    serialize_fmu_state: Option<fmi2SerializeFMUstateTYPE>,
+    get_real_status: Option<fmi2GetRealStatusTYPE>,
 }
+
+/// `fmi2GetXxxTYPE` and `fmi2SetXxxTYPE` of `fmi2FunctionTypes.h` for element type `T` (the
+/// same types as the `fmi2` crate's, which differ only in `T`).
+type GetFn<T> =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut T) -> fmi2StatusRaw;
+type SetFn<T> = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *const T,
+) -> fmi2StatusRaw;
+
+/// An FMI 2.0 scalar type as the typed get/set functions move it (section 2.1.7): the C
+/// element type and which two functions of the binary move it.
+trait Scalar {
+    type C: Copy;
+    const GET: &'static str;
+    const SET: &'static str;
+    fn getter(functions: &Functions) -> GetFn<Self::C>;
+    fn setter(functions: &Functions) -> SetFn<Self::C>;
+}
+
+macro_rules! scalar {
+    ($kind:ident, $fmi:literal, $c:ty, $get:ident, $set:ident) => {
+        enum $kind {}
+        impl Scalar for $kind {
+            type C = $c;
+            const GET: &'static str = concat!("fmi2Get", $fmi);
+            const SET: &'static str = concat!("fmi2Set", $fmi);
+            fn getter(functions: &Functions) -> GetFn<$c> {
+                functions.$get
+            }
+            fn setter(functions: &Functions) -> SetFn<$c> {
+                functions.$set
+            }
+        }
+    };
+}
+
+scalar!(Real, "Real", fmi2Real, get_real, set_real);
+scalar!(Integer, "Integer", fmi2Integer, get_integer, set_integer);
+scalar!(Boolean, "Boolean", fmi2Boolean, get_boolean, set_boolean);
+scalar!(Text, "String", fmi2String, get_string, set_string);
 
 /// A loaded FMU binary. The library stays loaded as long as any instance of it lives.
 pub(crate) struct Binary {
@@ -454,10 +459,10 @@ impl Instance {
     fn check(
         &mut self,
         function: &'static str,
-        raw: c_int,
+        raw: fmi2StatusRaw,
         discard_ok: bool,
     ) -> Result<fmi2Status, FmuError> {
-        match fmi2Status::from_raw(raw) {
+        match raw.known() {
             Some(fmi2Status::fmi2OK) => Ok(fmi2Status::fmi2OK),
             Some(fmi2Status::fmi2Warning) => {
                 log::warn!(target: "fmu", "[{}] {function} returned fmi2Warning", self.name);
@@ -468,7 +473,7 @@ impl Instance {
                 if status == Some(fmi2Status::fmi2Fatal) {
                     self.fatal = true;
                 }
-                Err(self.error(function, Some(raw), None))
+                Err(self.error(function, Some(raw.0), None))
             }
         }
     }
@@ -535,72 +540,65 @@ impl Instance {
         self.check("fmi2Terminate", raw, false).map(drop)
     }
 
-    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmuError> {
-        self.usable("fmi2GetReal")?;
-        self.check_lengths("fmi2GetReal", vrs.len(), values.len())?;
-        // SAFETY: both slices have vrs.len() elements.
+    /// `fmi2GetReal`/`Integer`/`Boolean`/`String` into `values` (one element per value
+    /// reference).
+    fn get<K: Scalar>(&mut self, vrs: &[u32], values: &mut [K::C]) -> Result<(), FmuError> {
+        self.usable(K::GET)?;
+        self.check_lengths(K::GET, vrs.len(), values.len())?;
+        // SAFETY: a live component, and both arrays have vrs.len() elements, as the
+        // function's nvr argument says (FMI 2.0 section 2.1.7).
         let raw = unsafe {
-            (self.binary.functions.get_real)(
+            K::getter(&self.binary.functions)(
                 self.component,
                 vrs.as_ptr(),
                 vrs.len(),
                 values.as_mut_ptr(),
             )
         };
-        self.check("fmi2GetReal", raw, false).map(drop)
+        self.check(K::GET, raw, false).map(drop)
+    }
+
+    /// `fmi2SetReal`/`Integer`/`Boolean`/`String` from `values`.
+    fn set<K: Scalar>(&mut self, vrs: &[u32], values: &[K::C]) -> Result<(), FmuError> {
+        self.usable(K::SET)?;
+        self.check_lengths(K::SET, vrs.len(), values.len())?;
+        // SAFETY: a live component, and both arrays have vrs.len() elements, as the
+        // function's nvr argument says (FMI 2.0 section 2.1.7).
+        let raw = unsafe {
+            K::setter(&self.binary.functions)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_ptr(),
+            )
+        };
+        self.check(K::SET, raw, false).map(drop)
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmuError> {
+        self.get::<Real>(vrs, values)
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), FmuError> {
-        self.usable("fmi2GetInteger")?;
-        self.check_lengths("fmi2GetInteger", vrs.len(), values.len())?;
-        // SAFETY: both slices have vrs.len() elements.
-        let raw = unsafe {
-            (self.binary.functions.get_integer)(
-                self.component,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_mut_ptr(),
-            )
-        };
-        self.check("fmi2GetInteger", raw, false).map(drop)
+        self.get::<Integer>(vrs, values)
     }
 
     /// Booleans as FMI passes them: 0 is false, anything else true.
     pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), FmuError> {
-        self.usable("fmi2GetBoolean")?;
-        self.check_lengths("fmi2GetBoolean", vrs.len(), values.len())?;
-        // SAFETY: both slices have vrs.len() elements.
-        let raw = unsafe {
-            (self.binary.functions.get_boolean)(
-                self.component,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_mut_ptr(),
-            )
-        };
-        self.check("fmi2GetBoolean", raw, false).map(drop)
+        self.get::<Boolean>(vrs, values)
     }
 
     pub fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>, FmuError> {
-        self.usable("fmi2GetString")?;
         let mut pointers: Vec<fmi2String> = vec![ptr::null(); vrs.len()];
-        // SAFETY: both buffers have vrs.len() elements.
-        let raw = unsafe {
-            (self.binary.functions.get_string)(
-                self.component,
-                vrs.as_ptr(),
-                vrs.len(),
-                pointers.as_mut_ptr(),
-            )
-        };
-        self.check("fmi2GetString", raw, false)?;
+        self.get::<Text>(vrs, &mut pointers)?;
         Ok(pointers
             .into_iter()
             .map(|p| {
                 if p.is_null() {
                     String::new()
                 } else {
-                    // SAFETY: the FMU returns NUL-terminated strings valid until its next call.
+                    // SAFETY: non-null, and the FMU returns NUL-terminated strings that stay
+                    // valid until its next call (FMI 2.0 section 2.1.7); copied at once.
                     unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
                 }
             })
@@ -608,76 +606,34 @@ impl Instance {
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmuError> {
-        self.usable("fmi2SetReal")?;
-        self.check_lengths("fmi2SetReal", vrs.len(), values.len())?;
-        // SAFETY: both slices have vrs.len() elements.
-        let raw = unsafe {
-            (self.binary.functions.set_real)(
-                self.component,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_ptr(),
-            )
-        };
-        self.check("fmi2SetReal", raw, false).map(drop)
+        self.set::<Real>(vrs, values)
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmuError> {
-        self.usable("fmi2SetInteger")?;
-        self.check_lengths("fmi2SetInteger", vrs.len(), values.len())?;
-        // SAFETY: both slices have vrs.len() elements.
-        let raw = unsafe {
-            (self.binary.functions.set_integer)(
-                self.component,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_ptr(),
-            )
-        };
-        self.check("fmi2SetInteger", raw, false).map(drop)
+        self.set::<Integer>(vrs, values)
     }
 
     /// Booleans as FMI passes them: 0 is false, 1 true.
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmuError> {
-        self.usable("fmi2SetBoolean")?;
-        self.check_lengths("fmi2SetBoolean", vrs.len(), values.len())?;
-        // SAFETY: both slices have vrs.len() elements.
-        let raw = unsafe {
-            (self.binary.functions.set_boolean)(
-                self.component,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_ptr(),
-            )
-        };
-        self.check("fmi2SetBoolean", raw, false).map(drop)
+        self.set::<Boolean>(vrs, values)
     }
 
     pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), FmuError> {
-        self.usable("fmi2SetString")?;
-        self.check_lengths("fmi2SetString", vrs.len(), values.len())?;
+        self.check_lengths(Text::SET, vrs.len(), values.len())?;
         let owned = values
             .iter()
             .map(|v| CString::new(*v))
             .collect::<Result<Vec<_>, _>>()
             .map_err(|_| {
                 self.error(
-                    "fmi2SetString",
+                    Text::SET,
                     None,
                     Some("a value contains a NUL byte (not called)".into()),
                 )
             })?;
+        // The strings in `owned` outlive the call that reads these pointers.
         let pointers: Vec<fmi2String> = owned.iter().map(|s| s.as_ptr()).collect();
-        // SAFETY: both buffers have vrs.len() elements; the strings live across the call.
-        let raw = unsafe {
-            (self.binary.functions.set_string)(
-                self.component,
-                vrs.as_ptr(),
-                vrs.len(),
-                pointers.as_ptr(),
-            )
-        };
-        self.check("fmi2SetString", raw, false).map(drop)
+        self.set::<Text>(vrs, &pointers)
     }
 
     /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint)`.
@@ -713,7 +669,7 @@ impl Instance {
                 &mut time,
             )
         };
-        (raw == fmi2Status::fmi2OK as c_int && time.is_finite()).then_some(time)
+        (raw == fmi2Status::fmi2OK && time.is_finite()).then_some(time)
     }
 
     /// Whether the binary exports fmi2GetFMUstate, fmi2SetFMUstate and fmi2FreeFMUstate (the

@@ -1,10 +1,23 @@
-//! The C types of FMI 2.0 (`fmi2TypesPlatform.h`, `fmi2FunctionTypes.h`), declared by hand.
+//! The C types of FMI 2.0 (`fmi2TypesPlatform.h`, `fmi2FunctionTypes.h`), declared once for
+//! both sides of this project and checked against the official headers.
 //!
 //! Why by hand and not `fmi-sys`: `fmi-sys` runs bindgen at build time, which needs libclang on
-//! every machine that builds this project, and its FMI 2.0 layer is all we would take from it.
-//! The declarations below are few and fixed by the standard; the C test in `tests/` compiles a
-//! program against the official headers shipped in fmpy and loads our FMUs with it, so a wrong
-//! signature here is caught by a compiler, not by a reviewer.
+//! every machine that builds this project (DESIGN.md section 6), and its FMI 2.0 layer is all we
+//! would take from it. The declarations below are few and fixed by the standard, and they are
+//! not trusted: `tests/c_header.rs` generates a C header from this file with cbindgen
+//! (`tests/c/fmi2_rust.h`, kept in the repository and checked to be up to date), and
+//! `tests/c/signature_check.c` compiles it together with the official `fmi2Functions.h` (fmpy's
+//! `c-code/`), asserting that every `fmi2XxxTYPE` here is the very C type of the standard's. The
+//! export side then asserts at compile time that each exported symbol has exactly the type
+//! declared here (`export_fmu!`), and the import side resolves symbols into these types.
+//!
+//! Values that cross the C boundary from the other side are never Rust enums: a foreign FMU or
+//! host may pass any `int` where the header says `fmi2Status`, `fmi2Type` or `fmi2StatusKind`,
+//! and an out-of-range value in a Rust enum is undefined behaviour. So the function types use
+//! [`fmi2StatusRaw`], [`fmi2Type`] and [`fmi2StatusKind`], transparent wrappers of `c_int` with
+//! the standard's values as associated constants; [`fmi2Status`] is the Rust enum of the six
+//! values (FMI 2.0 section 2.1.3) that code on either side matches on after
+//! [`fmi2StatusRaw::known`].
 //!
 //! This crate is the bottom layer of both sides: `fmi2-export` (our FMUs) and `fmi2-import`
 //! (the master) depend on it and on nothing of each other.
@@ -31,7 +44,8 @@ pub const fmi2TypesPlatform: &str = "default";
 /// `fmi2Version` of the standard headers.
 pub const fmi2Version: &str = "2.0";
 
-/// `fmi2Status`: a C enum, so an `int` on every platform FMI supports.
+/// `fmi2Status` as Rust code matches on it: the six values of FMI 2.0 section 2.1.3. Never
+/// received from C as this type (see [`fmi2StatusRaw`]).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum fmi2Status {
@@ -70,20 +84,68 @@ impl fmi2Status {
     }
 }
 
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum fmi2Type {
-    fmi2ModelExchange = 0,
-    fmi2CoSimulation = 1,
+/// `fmi2Status` as it crosses the C boundary: any `int`, so that a foreign FMU returning a
+/// value outside the six of the standard is a value to report, not undefined behaviour. The
+/// C enum `fmi2Status` has the size and passing of an `int` on every platform FMI 2.0 supports
+/// (`tests/c/signature_check.c` asserts the size).
+#[repr(transparent)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct fmi2StatusRaw(pub c_int);
+
+impl fmi2StatusRaw {
+    pub const fmi2OK: Self = Self(fmi2Status::fmi2OK as c_int);
+    pub const fmi2Warning: Self = Self(fmi2Status::fmi2Warning as c_int);
+    pub const fmi2Discard: Self = Self(fmi2Status::fmi2Discard as c_int);
+    pub const fmi2Error: Self = Self(fmi2Status::fmi2Error as c_int);
+    pub const fmi2Fatal: Self = Self(fmi2Status::fmi2Fatal as c_int);
+    pub const fmi2Pending: Self = Self(fmi2Status::fmi2Pending as c_int);
+
+    /// The status as one of the six the standard defines, or `None` for any other value.
+    pub fn known(self) -> Option<fmi2Status> {
+        fmi2Status::from_raw(self.0)
+    }
 }
 
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum fmi2StatusKind {
-    fmi2DoStepStatus = 0,
-    fmi2PendingStatus = 1,
-    fmi2LastSuccessfulTime = 2,
-    fmi2Terminated = 3,
+impl From<fmi2Status> for fmi2StatusRaw {
+    fn from(status: fmi2Status) -> Self {
+        Self(status as c_int)
+    }
+}
+
+impl PartialEq<fmi2Status> for fmi2StatusRaw {
+    fn eq(&self, other: &fmi2Status) -> bool {
+        self.0 == *other as c_int
+    }
+}
+
+impl PartialEq<fmi2StatusRaw> for fmi2Status {
+    fn eq(&self, other: &fmi2StatusRaw) -> bool {
+        *self as c_int == other.0
+    }
+}
+
+/// `fmi2Type` (an `int` at the boundary, see the crate doc): what `fmi2Instantiate` is asked
+/// to instantiate (FMI 2.0 section 2.1.5).
+#[repr(transparent)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct fmi2Type(pub c_int);
+
+impl fmi2Type {
+    pub const fmi2ModelExchange: Self = Self(0);
+    pub const fmi2CoSimulation: Self = Self(1);
+}
+
+/// `fmi2StatusKind` (an `int` at the boundary, see the crate doc): the status a master asks
+/// for with `fmi2GetXxxStatus` (FMI 2.0 section 4.2.3).
+#[repr(transparent)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct fmi2StatusKind(pub c_int);
+
+impl fmi2StatusKind {
+    pub const fmi2DoStepStatus: Self = Self(0);
+    pub const fmi2PendingStatus: Self = Self(1);
+    pub const fmi2LastSuccessfulTime: Self = Self(2);
+    pub const fmi2Terminated: Self = Self(3);
 }
 
 /// The logger is variadic in C (`const char* message, ...`). Rust can call a variadic C
@@ -94,7 +156,7 @@ pub type fmi2CallbackLogger = Option<
     unsafe extern "C" fn(
         componentEnvironment: fmi2ComponentEnvironment,
         instanceName: fmi2String,
-        status: fmi2Status,
+        status: fmi2StatusRaw,
         category: fmi2String,
         message: fmi2String,
         ...
@@ -104,7 +166,7 @@ pub type fmi2CallbackAllocateMemory =
     Option<unsafe extern "C" fn(nobj: usize, size: usize) -> *mut c_void>;
 pub type fmi2CallbackFreeMemory = Option<unsafe extern "C" fn(obj: *mut c_void)>;
 pub type fmi2StepFinished = Option<
-    unsafe extern "C" fn(componentEnvironment: fmi2ComponentEnvironment, status: fmi2Status),
+    unsafe extern "C" fn(componentEnvironment: fmi2ComponentEnvironment, status: fmi2StatusRaw),
 >;
 
 #[repr(C)]
@@ -117,12 +179,13 @@ pub struct fmi2CallbackFunctions {
     pub componentEnvironment: fmi2ComponentEnvironment,
 }
 
-// Function pointer types of `fmi2FunctionTypes.h`, used by the import side to resolve symbols
-// and by the export side's compile-time signature checks.
+// Function pointer types of `fmi2FunctionTypes.h` (which declares function types; these are
+// pointers to them), used by the import side to resolve symbols and by the export side's
+// compile-time signature checks. tests/c/signature_check.c checks each against the header.
 pub type fmi2GetTypesPlatformTYPE = unsafe extern "C" fn() -> *const c_char;
 pub type fmi2GetVersionTYPE = unsafe extern "C" fn() -> *const c_char;
 pub type fmi2SetDebugLoggingTYPE =
-    unsafe extern "C" fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2Status;
+    unsafe extern "C" fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2StatusRaw;
 pub type fmi2InstantiateTYPE = unsafe extern "C" fn(
     instanceName: fmi2String,
     fmuType: fmi2Type,
@@ -140,69 +203,70 @@ pub type fmi2SetupExperimentTYPE = unsafe extern "C" fn(
     startTime: fmi2Real,
     stopTimeDefined: fmi2Boolean,
     stopTime: fmi2Real,
-) -> fmi2Status;
-pub type fmi2EnterInitializationModeTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
-pub type fmi2ExitInitializationModeTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
-pub type fmi2TerminateTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
-pub type fmi2ResetTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
+) -> fmi2StatusRaw;
+pub type fmi2EnterInitializationModeTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2StatusRaw;
+pub type fmi2ExitInitializationModeTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2StatusRaw;
+pub type fmi2TerminateTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2StatusRaw;
+pub type fmi2ResetTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2StatusRaw;
 pub type fmi2GetRealTYPE = unsafe extern "C" fn(
     fmi2Component,
     *const fmi2ValueReference,
     usize,
     *mut fmi2Real,
-) -> fmi2Status;
+) -> fmi2StatusRaw;
 pub type fmi2GetIntegerTYPE = unsafe extern "C" fn(
     fmi2Component,
     *const fmi2ValueReference,
     usize,
     *mut fmi2Integer,
-) -> fmi2Status;
+) -> fmi2StatusRaw;
 pub type fmi2GetBooleanTYPE = unsafe extern "C" fn(
     fmi2Component,
     *const fmi2ValueReference,
     usize,
     *mut fmi2Boolean,
-) -> fmi2Status;
+) -> fmi2StatusRaw;
 pub type fmi2GetStringTYPE = unsafe extern "C" fn(
     fmi2Component,
     *const fmi2ValueReference,
     usize,
     *mut fmi2String,
-) -> fmi2Status;
+) -> fmi2StatusRaw;
 pub type fmi2SetRealTYPE = unsafe extern "C" fn(
     fmi2Component,
     *const fmi2ValueReference,
     usize,
     *const fmi2Real,
-) -> fmi2Status;
+) -> fmi2StatusRaw;
 pub type fmi2SetIntegerTYPE = unsafe extern "C" fn(
     fmi2Component,
     *const fmi2ValueReference,
     usize,
     *const fmi2Integer,
-) -> fmi2Status;
+) -> fmi2StatusRaw;
 pub type fmi2SetBooleanTYPE = unsafe extern "C" fn(
     fmi2Component,
     *const fmi2ValueReference,
     usize,
     *const fmi2Boolean,
-) -> fmi2Status;
+) -> fmi2StatusRaw;
 pub type fmi2SetStringTYPE = unsafe extern "C" fn(
     fmi2Component,
     *const fmi2ValueReference,
     usize,
     *const fmi2String,
-) -> fmi2Status;
-pub type fmi2GetFMUstateTYPE = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
-pub type fmi2SetFMUstateTYPE = unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status;
+) -> fmi2StatusRaw;
+pub type fmi2GetFMUstateTYPE =
+    unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2StatusRaw;
+pub type fmi2SetFMUstateTYPE = unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2StatusRaw;
 pub type fmi2FreeFMUstateTYPE =
-    unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
+    unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2StatusRaw;
 pub type fmi2SerializedFMUstateSizeTYPE =
-    unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2Status;
+    unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2StatusRaw;
 pub type fmi2SerializeFMUstateTYPE =
-    unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status;
+    unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2StatusRaw;
 pub type fmi2DeSerializeFMUstateTYPE =
-    unsafe extern "C" fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2Status;
+    unsafe extern "C" fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2StatusRaw;
 pub type fmi2GetDirectionalDerivativeTYPE = unsafe extern "C" fn(
     fmi2Component,
     vUnknown_ref: *const fmi2ValueReference,
@@ -211,35 +275,35 @@ pub type fmi2GetDirectionalDerivativeTYPE = unsafe extern "C" fn(
     nKnown: usize,
     dvKnown: *const fmi2Real,
     dvUnknown: *mut fmi2Real,
-) -> fmi2Status;
+) -> fmi2StatusRaw;
 pub type fmi2SetRealInputDerivativesTYPE = unsafe extern "C" fn(
     fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
     order: *const fmi2Integer,
     value: *const fmi2Real,
-) -> fmi2Status;
+) -> fmi2StatusRaw;
 pub type fmi2GetRealOutputDerivativesTYPE = unsafe extern "C" fn(
     fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
     order: *const fmi2Integer,
     value: *mut fmi2Real,
-) -> fmi2Status;
+) -> fmi2StatusRaw;
 pub type fmi2DoStepTYPE = unsafe extern "C" fn(
     fmi2Component,
     currentCommunicationPoint: fmi2Real,
     communicationStepSize: fmi2Real,
     noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
-) -> fmi2Status;
-pub type fmi2CancelStepTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
+) -> fmi2StatusRaw;
+pub type fmi2CancelStepTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2StatusRaw;
 pub type fmi2GetStatusTYPE =
-    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Status) -> fmi2Status;
+    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2StatusRaw) -> fmi2StatusRaw;
 pub type fmi2GetRealStatusTYPE =
-    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Real) -> fmi2Status;
+    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Real) -> fmi2StatusRaw;
 pub type fmi2GetIntegerStatusTYPE =
-    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Integer) -> fmi2Status;
+    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Integer) -> fmi2StatusRaw;
 pub type fmi2GetBooleanStatusTYPE =
-    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Boolean) -> fmi2Status;
+    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Boolean) -> fmi2StatusRaw;
 pub type fmi2GetStringStatusTYPE =
-    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2String) -> fmi2Status;
+    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2String) -> fmi2StatusRaw;

@@ -1,0 +1,223 @@
+//! The FMI 2.0 Co-Simulation state machine as data: its states as bits and, for every
+//! function that takes an instance, the mask of states it may be called in (FMI 2.0.4 section
+//! 4.2.4). A leaf module: [`crate::instance`] checks calls against it and [`crate::state`]
+//! saves the current state with an FMU state.
+
+use serde::{Deserialize, Serialize};
+
+/// The states of the FMI 2.0 Co-Simulation state machine (FMI 2.0.4 section 4.2.4). The bit
+/// values are those of the Reference FMUs, so masks read the same.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum MachineState {
+    Instantiated = 1 << 1,
+    InitializationMode = 1 << 2,
+    StepComplete = 1 << 5,
+    StepInProgress = 1 << 6,
+    StepFailed = 1 << 7,
+    StepCanceled = 1 << 8,
+    Terminated = 1 << 9,
+    Error = 1 << 10,
+    Fatal = 1 << 11,
+}
+
+impl MachineState {
+    pub fn bit(self) -> u32 {
+        self as u32
+    }
+
+    /// The name the standard's state diagram uses.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Instantiated => "instantiated",
+            Self::InitializationMode => "initializationMode",
+            Self::StepComplete => "stepComplete",
+            Self::StepInProgress => "stepInProgress",
+            Self::StepFailed => "stepFailed",
+            Self::StepCanceled => "stepCanceled",
+            Self::Terminated => "terminated",
+            Self::Error => "error",
+            Self::Fatal => "fatal",
+        }
+    }
+
+    pub(crate) const ALL: [MachineState; 9] = [
+        Self::Instantiated,
+        Self::InitializationMode,
+        Self::StepComplete,
+        Self::StepInProgress,
+        Self::StepFailed,
+        Self::StepCanceled,
+        Self::Terminated,
+        Self::Error,
+        Self::Fatal,
+    ];
+}
+
+use MachineState as S;
+
+const fn bits(states: &[MachineState]) -> u32 {
+    let mut m = 0;
+    let mut i = 0;
+    while i < states.len() {
+        m |= states[i] as u32;
+        i += 1;
+    }
+    m
+}
+
+/// Every function that takes an instance, with the mask of states it may be called in
+/// (FMI 2.0.4 section 4.2.4 table; the same masks as the Reference FMUs' `MASK_fmi2*`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Function {
+    SetDebugLogging,
+    FreeInstance,
+    SetupExperiment,
+    EnterInitializationMode,
+    ExitInitializationMode,
+    Terminate,
+    Reset,
+    GetReal,
+    GetInteger,
+    GetBoolean,
+    GetString,
+    SetReal,
+    SetInteger,
+    SetBoolean,
+    SetString,
+    GetFMUstate,
+    SetFMUstate,
+    FreeFMUstate,
+    SerializedFMUstateSize,
+    SerializeFMUstate,
+    DeSerializeFMUstate,
+    GetDirectionalDerivative,
+    SetRealInputDerivatives,
+    GetRealOutputDerivatives,
+    DoStep,
+    CancelStep,
+    GetStatus,
+    GetRealStatus,
+    GetIntegerStatus,
+    GetBooleanStatus,
+    GetStringStatus,
+}
+
+impl Function {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::SetDebugLogging => "fmi2SetDebugLogging",
+            Self::FreeInstance => "fmi2FreeInstance",
+            Self::SetupExperiment => "fmi2SetupExperiment",
+            Self::EnterInitializationMode => "fmi2EnterInitializationMode",
+            Self::ExitInitializationMode => "fmi2ExitInitializationMode",
+            Self::Terminate => "fmi2Terminate",
+            Self::Reset => "fmi2Reset",
+            Self::GetReal => "fmi2GetReal",
+            Self::GetInteger => "fmi2GetInteger",
+            Self::GetBoolean => "fmi2GetBoolean",
+            Self::GetString => "fmi2GetString",
+            Self::SetReal => "fmi2SetReal",
+            Self::SetInteger => "fmi2SetInteger",
+            Self::SetBoolean => "fmi2SetBoolean",
+            Self::SetString => "fmi2SetString",
+            Self::GetFMUstate => "fmi2GetFMUstate",
+            Self::SetFMUstate => "fmi2SetFMUstate",
+            Self::FreeFMUstate => "fmi2FreeFMUstate",
+            Self::SerializedFMUstateSize => "fmi2SerializedFMUstateSize",
+            Self::SerializeFMUstate => "fmi2SerializeFMUstate",
+            Self::DeSerializeFMUstate => "fmi2DeSerializeFMUstate",
+            Self::GetDirectionalDerivative => "fmi2GetDirectionalDerivative",
+            Self::SetRealInputDerivatives => "fmi2SetRealInputDerivatives",
+            Self::GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives",
+            Self::DoStep => "fmi2DoStep",
+            Self::CancelStep => "fmi2CancelStep",
+            Self::GetStatus => "fmi2GetStatus",
+            Self::GetRealStatus => "fmi2GetRealStatus",
+            Self::GetIntegerStatus => "fmi2GetIntegerStatus",
+            Self::GetBooleanStatus => "fmi2GetBooleanStatus",
+            Self::GetStringStatus => "fmi2GetStringStatus",
+        }
+    }
+
+    /// The states in which the function may be called.
+    pub fn allowed(self) -> u32 {
+        const ANY_BUT_FATAL: u32 = bits(&[
+            S::Instantiated,
+            S::InitializationMode,
+            S::StepComplete,
+            S::StepInProgress,
+            S::StepFailed,
+            S::StepCanceled,
+            S::Terminated,
+            S::Error,
+        ]);
+        // FreeInstance and Reset: every state but stepInProgress. The standard forbids every
+        // call after fmi2Fatal; freeing is still accepted then so that a host can reclaim the
+        // memory (documented leniency, it cannot make anything worse).
+        const FREE: u32 = bits(&[
+            S::Instantiated,
+            S::InitializationMode,
+            S::StepComplete,
+            S::StepFailed,
+            S::StepCanceled,
+            S::Terminated,
+            S::Error,
+        ]);
+        const GET: u32 = bits(&[
+            S::InitializationMode,
+            S::StepComplete,
+            S::StepFailed,
+            S::StepCanceled,
+            S::Terminated,
+            S::Error,
+        ]);
+        const SET: u32 = bits(&[S::Instantiated, S::InitializationMode, S::StepComplete]);
+        const FMU_STATE: u32 = bits(&[
+            S::Instantiated,
+            S::InitializationMode,
+            S::StepComplete,
+            S::StepFailed,
+            S::StepCanceled,
+            S::Terminated,
+            S::Error,
+        ]);
+        const STATUS: u32 = bits(&[
+            S::StepComplete,
+            S::StepInProgress,
+            S::StepFailed,
+            S::Terminated,
+        ]);
+        match self {
+            Self::SetDebugLogging => ANY_BUT_FATAL,
+            Self::FreeInstance => FREE | S::Fatal.bit(),
+            Self::Reset => FREE,
+            Self::SetupExperiment | Self::EnterInitializationMode => S::Instantiated.bit(),
+            Self::ExitInitializationMode => S::InitializationMode.bit(),
+            Self::Terminate => bits(&[S::StepComplete, S::StepFailed]),
+            Self::GetReal | Self::GetInteger | Self::GetBoolean | Self::GetString => GET,
+            Self::SetReal | Self::SetInteger | Self::SetBoolean | Self::SetString => SET,
+            Self::GetFMUstate
+            | Self::SetFMUstate
+            | Self::FreeFMUstate
+            | Self::SerializedFMUstateSize
+            | Self::SerializeFMUstate
+            | Self::DeSerializeFMUstate => FMU_STATE,
+            Self::GetDirectionalDerivative => GET,
+            Self::SetRealInputDerivatives => SET,
+            Self::GetRealOutputDerivatives => bits(&[
+                S::StepComplete,
+                S::StepFailed,
+                S::StepCanceled,
+                S::Terminated,
+                S::Error,
+            ]),
+            Self::DoStep => S::StepComplete.bit(),
+            Self::CancelStep => S::StepInProgress.bit(),
+            Self::GetStatus
+            | Self::GetRealStatus
+            | Self::GetIntegerStatus
+            | Self::GetBooleanStatus
+            | Self::GetStringStatus => STATUS,
+        }
+    }
+}
