@@ -5,9 +5,10 @@
  * Each address is stored in a pointer of the header's fmi2XxxTYPE, so the header's declaration
  * and its function type agree as well (-Wall -Werror).
  *
- * C symbols carry no types, so the link cannot see a mismatch of the arguments themselves; the
- * calls of load_fmu.c through the typed pointers, and the Rust side's compile-time check
- * against fmi2FunctionTypes.h, cover that.
+ * C symbols carry no types, so the link cannot see a mismatch of the arguments themselves.
+ * That is checked by compilers, in two steps: signature_check.c asserts that each function
+ * type of the Rust `fmi2` crate (fmi2_rust.h, generated from it by cbindgen) is the official
+ * one, and export_fmu! asserts in Rust that each exported symbol has exactly that type.
  *
  * At run time it prints the number of functions and the FMU's fmi2GetVersion() / platform,
  * called through the directly linked symbols.

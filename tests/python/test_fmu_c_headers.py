@@ -5,7 +5,11 @@
   signatures), instantiates, initializes, steps 1 s and prints outputs; the outputs must equal
   those fmpy's simulate_fmu gets for the same start values and communication points;
 - tests/c/link_check.c takes the address of every function declared by fmi2Functions.h and is
-  linked against the .so: the linker resolves each header name against the exported symbols.
+  linked against the .so: the linker resolves each header name against the exported symbols;
+- tests/c/signature_check.c asserts at compile time that every type of the Rust `fmi2` crate
+  (tests/c/fmi2_rust.h, generated from it by cbindgen; fmi2/tests/c_header.rs keeps it up to
+  date) is the official type, so with export_fmu!'s Rust-side assertions a wrong parameter
+  type of an exported function is a compile error.
 """
 
 import os
@@ -118,6 +122,29 @@ def test_header_prototypes_link_against_the_shared_object(gcc, shared_objects, t
     run = subprocess.run([str(exe)], capture_output=True, text=True, timeout=30)
     assert run.returncode == 0, run.stdout + run.stderr
     assert run.stdout.splitlines() == ["linked 34", "version 2.0", "platform default"]
+
+
+def test_rust_declarations_are_the_official_types(gcc, tmp_path):
+    r = subprocess.run([gcc, *CFLAGS, "-std=c11", "-c", str(C_DIR / "signature_check.c"),
+                        "-o", str(tmp_path / "signature_check.o")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+
+
+def test_signature_check_fails_on_a_wrong_parameter_type(gcc, tmp_path):
+    # The check can fail: the generated header with one parameter of fmi2DoStepTYPE changed
+    # from fmi2Real to fmi2Integer no longer compiles, and the message names the type.
+    header = (C_DIR / "fmi2_rust.h").read_text()
+    wrong = header.replace("rs_fmi2Real communicationStepSize",
+                           "rs_fmi2Integer communicationStepSize")
+    assert wrong != header
+    (tmp_path / "fmi2_rust.h").write_text(wrong)
+    shutil.copy(C_DIR / "signature_check.c", tmp_path / "signature_check.c")
+    r = subprocess.run([gcc, *CFLAGS, "-std=c11", "-c", str(tmp_path / "signature_check.c"),
+                        "-o", str(tmp_path / "signature_check.o")],
+                       capture_output=True, text=True)
+    assert r.returncode != 0
+    assert "fmi2DoStepTYPE differs from the official header" in r.stderr, r.stderr
 
 
 def test_link_check_fails_against_a_library_without_the_functions(gcc, tmp_path):

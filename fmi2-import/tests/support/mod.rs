@@ -2,17 +2,24 @@
 //! with the system C compiler and packs FMU archives, including hostile ones.
 #![allow(dead_code)]
 
+#[path = "../../../fmi2/tests/support/headers.rs"]
+mod headers;
+
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// Compiles `tiny.c` into `out_dir/<name>.so` with extra `-D` defines.
+/// Compiles `tiny.c` into `out_dir/<name>.so` with extra `-D` defines, against the official
+/// FMI 2.0 headers (fmpy's copy: see fmi2/tests/support/headers.rs).
 pub fn build_tiny_so(out_dir: &Path, name: &str, defines: &[&str]) -> PathBuf {
     let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fmi2-import/tests/support/tiny.c");
     let out = out_dir.join(format!("{name}.so"));
     let compiler = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let include = headers::official_headers().unwrap_or_else(|why| panic!("{why}"));
     let mut command = Command::new(&compiler);
     command
+        .args(["-std=c99", "-Wall", "-Werror", "-Wno-unused-variable"])
+        .arg(format!("-I{}", include.display()))
         .args(["-shared", "-fPIC", "-O1", "-fvisibility=hidden", "-o"])
         .arg(&out)
         .arg(&source);

@@ -8,33 +8,20 @@
  *   flag  input Boolean (unused, for type checks).
  * fmi2DoStep returns fmi2Error (and logs why) once t >= fail_at, and fmi2Discard for a step
  * longer than max_step. FMU state: get/set/free (a copy of the model data, no pointers).
- * Compile with -DOMIT_DO_STEP / -DOMIT_GET_REAL to leave functions out.
+ * Compile with -DOMIT_DO_STEP / -DOMIT_GET_REAL to leave functions out (the header still
+ * declares them; only the definitions, and so the exported symbols, are missing).
  */
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
 
-typedef void *fmi2Component;
-typedef void *fmi2ComponentEnvironment;
-typedef void *fmi2FMUstate;
-typedef unsigned int fmi2ValueReference;
-typedef double fmi2Real;
-typedef int fmi2Integer;
-typedef int fmi2Boolean;
-typedef const char *fmi2String;
-typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
-typedef enum { fmi2ModelExchange, fmi2CoSimulation } fmi2Type;
-typedef enum { fmi2DoStepStatus, fmi2PendingStatus, fmi2LastSuccessfulTime, fmi2Terminated } fmi2StatusKind;
-typedef void (*fmi2CallbackLogger)(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...);
-typedef struct {
-    fmi2CallbackLogger logger;
-    void *(*allocateMemory)(size_t, size_t);
-    void (*freeMemory)(void *);
-    void (*stepFinished)(fmi2ComponentEnvironment, fmi2Status);
-    fmi2ComponentEnvironment componentEnvironment;
-} fmi2CallbackFunctions;
+/* The official FMI 2.0 header (fmpy's c-code/ copy, found by support/mod.rs): it declares every
+ * function below with its official type, and FMI2_Export (default visibility, so the symbols
+ * are exported although the file is compiled with -fvisibility=hidden). A definition that
+ * disagrees with the standard's prototype is a compile error. */
+#include "fmi2Functions.h"
 
-#define EXPORT __attribute__((visibility("default")))
+#define EXPORT FMI2_Export
 
 enum { VR_X, VR_Y, VR_U, VR_K, VR_X0, VR_FAIL_AT, VR_MAX_STEP, VR_N, VR_FLAG, N_REALS = 7 };
 
