@@ -11,7 +11,7 @@ use crate::logging::{emit, Category, Logger, LOG_CATEGORIES};
 use crate::machine::{Function, MachineState};
 use crate::state::{self, FmuState, Snapshot};
 use crate::variables::{SetPhase, SetResult, Value, VarType, Variable};
-use crate::{Model, StepReport};
+use crate::{Model, StepError, StepReport};
 
 /// Relative tolerance of the check that `currentCommunicationPoint` equals the time the
 /// instance has reached: `|t - t_expected| <= TIME_TOLERANCE * max(1, |t_expected|)`.
@@ -548,10 +548,26 @@ impl<M: Model> Instance<M> {
                 }
                 fmi2Status::fmi2OK
             }
-            Err(reason) => self.fail(
+            Err(StepError::Error(reason)) => self.fail(
                 f,
                 &format!("step from t = {t} by h = {h} refused: {reason}"),
             ),
+            // FMI 2.0 section 4.2.3: after fmi2Discard the slave is in stepFailed; the model
+            // is unchanged, so time and fmi2LastSuccessfulTime stay at t, and
+            // fmi2GetBooleanStatus(fmi2Terminated) says fmi2False (a shorter step may do).
+            Err(StepError::Discard(reason)) => {
+                self.snapshot.machine = MachineState::StepFailed;
+                self.log(
+                    fmi2Status::fmi2Discard,
+                    Category::StatusDiscard,
+                    &format!(
+                        "{}: step from t = {t} by h = {h} discarded: {reason} (the instance \
+                         stays at t = {t}; restore an FMU state to continue)",
+                        f.name()
+                    ),
+                );
+                fmi2Status::fmi2Discard
+            }
         }
     }
 

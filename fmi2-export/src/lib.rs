@@ -55,6 +55,33 @@ pub struct StepReport {
     pub events: u64,
 }
 
+/// Why [`Model::do_step`] did not complete a step: the two statuses FMI 2.0 section 4.2.3 lets
+/// `fmi2DoStep` return for a step that did not happen.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum StepError {
+    /// `fmi2Discard`: this step cannot be computed as asked, but the model is sound and a
+    /// shorter step from the same communication point may succeed (e.g. more events in the
+    /// interval than one call handles). The instance goes to `stepFailed`; the master reads
+    /// `fmi2LastSuccessfulTime` (the communication point `t`, where the model still is) and
+    /// restores a saved FMU state or terminates.
+    Discard(String),
+    /// `fmi2Error`: the step is refused (bad input, missing initialization); the instance
+    /// goes to the error state.
+    Error(String),
+}
+
+impl From<String> for StepError {
+    fn from(reason: String) -> Self {
+        Self::Error(reason)
+    }
+}
+
+impl From<&str> for StepError {
+    fn from(reason: &str) -> Self {
+        Self::Error(reason.to_string())
+    }
+}
+
 /// A model that the glue can run as an FMI 2.0 Co-Simulation slave.
 ///
 /// The whole model value is the FMU state: `fmi2GetFMUstate` clones it and
@@ -85,6 +112,7 @@ pub trait Model: Clone + Send + Serialize + DeserializeOwned + 'static {
     fn exit_initialization_mode(&mut self, start_time: f64) -> Result<(), String>;
 
     /// `fmi2DoStep`: advance from `t` to `t + h` (`h > 0`) with the inputs held. On `Err` the
-    /// model must be left exactly as it was before the call.
-    fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport, String>;
+    /// model must be left exactly as it was before the call ([`StepError`] says whether the
+    /// step is discarded or an error).
+    fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport, StepError>;
 }

@@ -1,9 +1,15 @@
 //! The glue on a toy model whose step can panic, and the table checks of the generator.
 
-use fmi2_export::fmi2::fmi2Status::{fmi2Error, fmi2Fatal, fmi2OK};
+use fmi2_export::fmi2::fmi2Status::{fmi2Discard, fmi2Error, fmi2Fatal, fmi2OK};
+use fmi2_export::fmi2::{fmi2False, fmi2StatusKind};
 use fmi2_export::testing::{self, Recorder, Slave};
-use fmi2_export::{boolean, description, fmu_api, real, Model, StepReport, Value, Variable};
+use fmi2_export::{
+    boolean, description, fmu_api, real, Model, StepError, StepReport, Value, Variable,
+};
 use serde::{Deserialize, Serialize};
+
+/// Steps this long are discarded (as the regulator discards a step with too many events).
+const TOY_MAX_STEP: f64 = 1e3;
 
 /// x' = -x with a trigger input that makes the step panic.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -47,9 +53,14 @@ impl Model for Toy {
     fn exit_initialization_mode(&mut self, _: f64) -> Result<(), String> {
         Ok(())
     }
-    fn do_step(&mut self, _t: f64, h: f64) -> Result<StepReport, String> {
+    fn do_step(&mut self, _t: f64, h: f64) -> Result<StepReport, StepError> {
         if self.trigger {
             panic!("the trigger was pulled");
+        }
+        if h >= TOY_MAX_STEP {
+            return Err(StepError::Discard(format!(
+                "h = {h} is too long for the toy"
+            )));
         }
         self.x *= (-h).exp();
         Ok(StepReport::default())
@@ -82,6 +93,42 @@ fn a_panic_becomes_fmi2_fatal_and_the_process_lives_on() {
     // The other instance is unaffected.
     assert_eq!(other.do_step(0.0, 0.1), fmi2OK);
     assert_eq!(other.get_real(0), Ok((-0.1f64).exp()));
+}
+
+#[test]
+fn a_discarded_step_leaves_the_instance_at_the_last_communication_point() {
+    // FMI 2.0 section 4.2.3: fmi2Discard, then fmi2LastSuccessfulTime is where the slave is,
+    // fmi2Terminated is false (a shorter step may do), and a redo goes through
+    // fmi2SetFMUstate (fmi2DoStep is not allowed in stepFailed, section 4.2.4).
+    let api = fmu_api!(crate);
+    let rec = Recorder::new();
+    let guid = description::guid::<Toy>().expect("guid");
+    let s = Slave::instantiate(&api, "toy", &guid, &rec, true).expect("instantiate");
+    assert_eq!(s.init(0.0), fmi2OK);
+    assert_eq!(s.do_step(0.0, 0.5), fmi2OK);
+    let saved = s.get_state().expect("state");
+    let x = s.get_real(0).expect("x");
+    assert_eq!(s.do_step(0.5, TOY_MAX_STEP), fmi2Discard);
+    assert!(rec.take().iter().any(|r| r.status == fmi2Discard as i32
+        && r.category == "logStatusDiscard"
+        && r.message.contains("too long for the toy")),);
+    let mut last = f64::NAN;
+    let status =
+        unsafe { (api.get_real_status)(s.c, fmi2StatusKind::fmi2LastSuccessfulTime, &mut last) };
+    assert_eq!(status, fmi2OK);
+    assert_eq!(last, 0.5);
+    let mut terminated = -1;
+    let status =
+        unsafe { (api.get_boolean_status)(s.c, fmi2StatusKind::fmi2Terminated, &mut terminated) };
+    assert_eq!(status, fmi2OK);
+    assert_eq!(terminated, fmi2False);
+    assert_eq!(s.get_real(0), Ok(x), "the model is unchanged");
+    assert_eq!(s.do_step(0.5, 0.5), fmi2Error, "stepFailed: restore first");
+    rec.expect_error(&["fmi2DoStep", "stepFailed"]);
+    assert_eq!(s.set_state(saved), fmi2OK);
+    assert_eq!(s.do_step(0.5, 0.5), fmi2OK);
+    assert_eq!(s.get_real(0), Ok(x * (-0.5f64).exp()));
+    assert_eq!(s.free_state(saved), fmi2OK);
 }
 
 #[test]
@@ -158,7 +205,7 @@ impl Model for Toy2 {
     fn exit_initialization_mode(&mut self, _: f64) -> Result<(), String> {
         Ok(())
     }
-    fn do_step(&mut self, _: f64, _: f64) -> Result<StepReport, String> {
+    fn do_step(&mut self, _: f64, _: f64) -> Result<StepReport, StepError> {
         Ok(StepReport::default())
     }
 }
@@ -178,7 +225,7 @@ macro_rules! bad_model {
             fn exit_initialization_mode(&mut self, _: f64) -> Result<(), String> {
                 Ok(())
             }
-            fn do_step(&mut self, _: f64, _: f64) -> Result<StepReport, String> {
+            fn do_step(&mut self, _: f64, _: f64) -> Result<StepReport, StepError> {
                 Ok(StepReport::default())
             }
         }

@@ -297,7 +297,7 @@ Parameters are checked at <code>fmi2ExitInitializationMode</code> (finite values
         Ok(())
     }
 
-    fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport, String> {
+    fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport, fmi2_export::StepError> {
         let Some(profile) = &self.profile else {
             return Err("the profile is missing (not initialized)".into());
         };

@@ -191,10 +191,10 @@ C_core / (alpha_amb + K_th) = 7.5 s low-passes the spike-quantization noise of t
         Ok(())
     }
 
-    fn do_step(&mut self, _t: f64, h: f64) -> Result<StepReport, String> {
+    fn do_step(&mut self, _t: f64, h: f64) -> Result<StepReport, fmi2_export::StepError> {
         for (name, value) in [("V_out", self.v_out), ("T_amb", self.t_amb)] {
             if !value.is_finite() {
-                return Err(format!("input `{name}` = {value} is not finite"));
+                return Err(format!("input `{name}` = {value} is not finite").into());
             }
         }
         let next = advance_exact(
@@ -208,7 +208,8 @@ C_core / (alpha_amb + K_th) = 7.5 s low-passes the spike-quantization noise of t
             return Err(format!(
                 "T, T_hs would become {}, {} (inputs too large for f64)",
                 next.t, next.t_hs
-            ));
+            )
+            .into());
         }
         self.state = Some(next);
         Ok(StepReport::default())

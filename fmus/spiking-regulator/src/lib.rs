@@ -300,15 +300,22 @@ impl Model for SpikingRegulator {
         Ok(())
     }
 
-    fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport, String> {
+    fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport, fmi2_export::StepError> {
         let Some(engine) = &mut self.engine else {
             return Err("the engine is missing (not initialized)".into());
         };
         // advance_to the master's communication point t + h, so that the engine's clock and
         // the master's cannot drift apart by rounding.
+        // More events in (t, t + h] than one call handles (the engine's event cap): a shorter
+        // step would succeed, which is what fmi2Discard says (FMI 2.0 section 4.2.3).
         let events = engine
             .advance_to(self.t_core, self.t_amb, t + h)
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| match e {
+                thermoreg::exact::EngineError::TooManyEvents { .. } => {
+                    fmi2_export::StepError::Discard(e.to_string())
+                }
+                _ => fmi2_export::StepError::Error(e.to_string()),
+            })?;
         Ok(StepReport { events })
     }
 }

@@ -111,16 +111,16 @@ With <code>V_out</code> and <code>T_amb</code> held over a step of length h the 
         Ok(())
     }
 
-    fn do_step(&mut self, _t: f64, h: f64) -> Result<StepReport, String> {
+    fn do_step(&mut self, _t: f64, h: f64) -> Result<StepReport, fmi2_export::StepError> {
         for (name, value) in [("V_out", self.v_out), ("T_amb", self.t_amb)] {
             if !value.is_finite() {
-                return Err(format!("input `{name}` = {value} is not finite"));
+                return Err(format!("input `{name}` = {value} is not finite").into());
             }
         }
         let t0 = self.temperature();
         let t1 = advance_exact(&self.params, t0, self.t_amb, self.v_out, h);
         if !t1.is_finite() {
-            return Err(format!("T would become {t1} (inputs too large for f64)"));
+            return Err(format!("T would become {t1} (inputs too large for f64)").into());
         }
         self.t = Some(t1);
         Ok(StepReport::default())
