@@ -14,6 +14,9 @@
 //! count says, and that a component or FMU-state pointer is not dangling. A live instance or
 //! state carries a tag that is checked, which catches a pointer of another kind or model.
 #![allow(clippy::missing_safety_doc)]
+// Every unsafe block says why it is sound; under clippy -D warnings a block without a SAFETY
+// comment is an error.
+#![warn(clippy::undocumented_unsafe_blocks)]
 
 use std::any::Any;
 use std::ffi::{CStr, CString};
@@ -154,11 +157,15 @@ pub unsafe fn set_debug_logging<M: Model>(
 ) -> fmi2StatusRaw {
     let f = Function::SetDebugLogging;
     with::<M>(c, f, |inst| {
+        // SAFETY: `categories` points to nCategories strings (FMI 2.0 section 2.1.5); `slice`
+        // refuses NULL and absurd counts.
         let Some(raw) = (unsafe { slice(categories, n_categories) }) else {
             return null_error(inst, f, "categories");
         };
         let mut names = Vec::with_capacity(raw.len());
         for &p in raw {
+            // SAFETY: each element is NULL (refused by `text`) or a NUL-terminated string the
+            // host owns for the duration of the call (FMI 2.0 section 2.1.5).
             match unsafe { text(p) } {
                 Some(t) => names.push(t.into_owned()),
                 None => return null_error(inst, f, "categories[i]"),
@@ -190,6 +197,8 @@ pub unsafe fn instantiate<M: Model>(
             callback: cb.logger,
             environment: cb.componentEnvironment,
         };
+        // SAFETY: NULL is refused by `text`; otherwise a NUL-terminated string the host owns
+        // during the call (FMI 2.0 section 2.1.5, fmi2Instantiate).
         let name = match unsafe { text(instance_name) } {
             Some(n) => CString::new(n.into_owned()).unwrap_or_default(),
             None => {
@@ -220,6 +229,8 @@ pub unsafe fn instantiate<M: Model>(
                 M::MODEL_IDENTIFIER
             ));
         }
+        // SAFETY: NULL is refused by `text`; otherwise a NUL-terminated string the host owns
+        // during the call (FMI 2.0 section 2.1.5, fmi2Instantiate).
         let Some(guid) = (unsafe { text(fmu_guid) }) else {
             return refuse("fmuGUID is NULL");
         };
@@ -233,6 +244,8 @@ pub unsafe fn instantiate<M: Model>(
 
 pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
     let _ = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: `c` is what the host got from fmi2Instantiate (FMI 2.0 section 2.1.5);
+        // `instance` refuses NULL and checks the tag.
         let Some(inst) = (unsafe { instance::<M>(c) }) else {
             return;
         };
@@ -294,6 +307,8 @@ pub unsafe fn get_real<M: Model>(
 ) -> fmi2StatusRaw {
     let f = Function::GetReal;
     with::<M>(c, f, |inst| {
+        // SAFETY: the host passes arrays of nvr elements (FMI 2.0 section 2.1.7); `slice`
+        // refuses NULL and absurd counts, the length itself is the host's promise (module doc).
         let (Some(vrs), Some(out)) = (unsafe { slice(vr, nvr) }, unsafe { slice_mut(value, nvr) })
         else {
             return null_error(inst, f, "vr or value");
@@ -310,6 +325,8 @@ pub unsafe fn get_integer<M: Model>(
 ) -> fmi2StatusRaw {
     let f = Function::GetInteger;
     with::<M>(c, f, |inst| {
+        // SAFETY: the host passes arrays of nvr elements (FMI 2.0 section 2.1.7); `slice`
+        // refuses NULL and absurd counts, the length itself is the host's promise (module doc).
         let (Some(vrs), Some(out)) = (unsafe { slice(vr, nvr) }, unsafe { slice_mut(value, nvr) })
         else {
             return null_error(inst, f, "vr or value");
@@ -326,6 +343,8 @@ pub unsafe fn get_boolean<M: Model>(
 ) -> fmi2StatusRaw {
     let f = Function::GetBoolean;
     with::<M>(c, f, |inst| {
+        // SAFETY: the host passes arrays of nvr elements (FMI 2.0 section 2.1.7); `slice`
+        // refuses NULL and absurd counts, the length itself is the host's promise (module doc).
         let (Some(vrs), Some(out)) = (unsafe { slice(vr, nvr) }, unsafe { slice_mut(value, nvr) })
         else {
             return null_error(inst, f, "vr or value");
@@ -349,6 +368,8 @@ pub unsafe fn get_string<M: Model>(
 ) -> fmi2StatusRaw {
     let f = Function::GetString;
     with::<M>(c, f, |inst| {
+        // SAFETY: the host passes arrays of nvr elements (FMI 2.0 section 2.1.7); `slice`
+        // refuses NULL and absurd counts, the length itself is the host's promise (module doc).
         let (Some(vrs), Some(out)) = (unsafe { slice(vr, nvr) }, unsafe { slice_mut(value, nvr) })
         else {
             return null_error(inst, f, "vr or value");
@@ -371,6 +392,8 @@ pub unsafe fn set_real<M: Model>(
 ) -> fmi2StatusRaw {
     let f = Function::SetReal;
     with::<M>(c, f, |inst| {
+        // SAFETY: the host passes arrays of nvr elements (FMI 2.0 section 2.1.7); `slice`
+        // refuses NULL and absurd counts, the length itself is the host's promise (module doc).
         let (Some(vrs), Some(values)) = (unsafe { slice(vr, nvr) }, unsafe { slice(value, nvr) })
         else {
             return null_error(inst, f, "vr or value");
@@ -387,6 +410,8 @@ pub unsafe fn set_integer<M: Model>(
 ) -> fmi2StatusRaw {
     let f = Function::SetInteger;
     with::<M>(c, f, |inst| {
+        // SAFETY: the host passes arrays of nvr elements (FMI 2.0 section 2.1.7); `slice`
+        // refuses NULL and absurd counts, the length itself is the host's promise (module doc).
         let (Some(vrs), Some(values)) = (unsafe { slice(vr, nvr) }, unsafe { slice(value, nvr) })
         else {
             return null_error(inst, f, "vr or value");
@@ -403,6 +428,8 @@ pub unsafe fn set_boolean<M: Model>(
 ) -> fmi2StatusRaw {
     let f = Function::SetBoolean;
     with::<M>(c, f, |inst| {
+        // SAFETY: the host passes arrays of nvr elements (FMI 2.0 section 2.1.7); `slice`
+        // refuses NULL and absurd counts, the length itself is the host's promise (module doc).
         let (Some(vrs), Some(values)) = (unsafe { slice(vr, nvr) }, unsafe { slice(value, nvr) })
         else {
             return null_error(inst, f, "vr or value");
@@ -420,12 +447,16 @@ pub unsafe fn set_string<M: Model>(
 ) -> fmi2StatusRaw {
     let f = Function::SetString;
     with::<M>(c, f, |inst| {
+        // SAFETY: the host passes arrays of nvr elements (FMI 2.0 section 2.1.7); `slice`
+        // refuses NULL and absurd counts, the length itself is the host's promise (module doc).
         let (Some(vrs), Some(raw)) = (unsafe { slice(vr, nvr) }, unsafe { slice(value, nvr) })
         else {
             return null_error(inst, f, "vr or value");
         };
         let mut owned = Vec::with_capacity(raw.len());
         for &p in raw {
+            // SAFETY: each element is NULL (refused by `text`) or a NUL-terminated string the
+            // host owns for the duration of the call (FMI 2.0 section 2.1.5).
             match unsafe { text(p) } {
                 Some(t) => owned.push(t.into_owned()),
                 None => return null_error(inst, f, "value[i]"),
@@ -459,10 +490,15 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
         let current = unsafe { *state };
         if current.is_null() {
             let boxed = Box::new(inst.save_state());
+            // SAFETY: `state` was checked non-null: it points to the host's fmi2FMUstate
+            // variable (FMI 2.0 section 2.1.8).
             unsafe { *state = Box::into_raw(boxed) as fmi2FMUstate };
             return fmi2Status::fmi2OK;
         }
         // FMI 2.0: a non-NULL *FMUstate is a state returned before; it is overwritten in place.
+        // SAFETY: a non-NULL FMU state comes from this library's fmi2GetFMUstate or
+        // fmi2DeSerializeFMUstate (FMI 2.0 section 2.1.8); `fmu_state` refuses NULL and checks
+        // the tag.
         match unsafe { fmu_state::<M>(current) } {
             Some(st) => {
                 inst.save_state_into(st);
@@ -478,6 +514,9 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
 
 pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2StatusRaw {
     let f = Function::SetFMUstate;
+    // SAFETY: a non-NULL FMU state comes from this library's fmi2GetFMUstate or
+    // fmi2DeSerializeFMUstate (FMI 2.0 section 2.1.8); `fmu_state` refuses NULL and checks the
+    // tag.
     with::<M>(c, f, |inst| match unsafe { fmu_state::<M>(state) } {
         Some(st) => {
             inst.restore_state(st);
@@ -496,17 +535,24 @@ pub unsafe fn free_fmu_state<M: Model>(
         if state.is_null() {
             return null_error(inst, f, "FMUstate");
         }
+        // SAFETY: `state` was checked non-null: it points to the host's fmi2FMUstate variable
+        // (FMI 2.0 section 2.1.8).
         let current = unsafe { *state };
         if current.is_null() {
             // FMI 2.0: freeing a NULL state is a no-op.
             return fmi2Status::fmi2OK;
         }
+        // SAFETY: a non-NULL FMU state comes from this library's fmi2GetFMUstate or
+        // fmi2DeSerializeFMUstate (FMI 2.0 section 2.1.8); `fmu_state` refuses NULL and checks
+        // the tag.
         match unsafe { fmu_state::<M>(current) } {
             Some(st) => {
                 st.tag = 0;
                 // SAFETY: allocated by Box::into_raw in get/deserialize; the host gives up its
                 // pointer here (set to NULL below).
                 drop(unsafe { Box::from_raw(current as *mut FmuState<M>) });
+                // SAFETY: `state` is the host's non-null fmi2FMUstate variable (checked above);
+                // cleared so that the state cannot be freed twice.
                 unsafe { *state = ptr::null_mut() };
                 fmi2Status::fmi2OK
             }
@@ -525,11 +571,16 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
         if size.is_null() {
             return null_error(inst, f, "size");
         }
+        // SAFETY: a non-NULL FMU state comes from this library's fmi2GetFMUstate or
+        // fmi2DeSerializeFMUstate (FMI 2.0 section 2.1.8); `fmu_state` refuses NULL and checks
+        // the tag.
         let Some(st) = (unsafe { fmu_state::<M>(state) }) else {
             return inst.fail(f, "FMUstate is NULL or not an FMU state of this model");
         };
         match inst.serialize_state(st) {
             Ok(bytes) => {
+                // SAFETY: `size` was checked non-null: the host's size_t variable (FMI 2.0
+                // section 2.1.8).
                 unsafe { *size = bytes.len() };
                 fmi2Status::fmi2OK
             }
@@ -546,6 +597,9 @@ pub unsafe fn serialize_fmu_state<M: Model>(
 ) -> fmi2StatusRaw {
     let f = Function::SerializeFMUstate;
     with::<M>(c, f, |inst| {
+        // SAFETY: a non-NULL FMU state comes from this library's fmi2GetFMUstate or
+        // fmi2DeSerializeFMUstate (FMI 2.0 section 2.1.8); `fmu_state` refuses NULL and checks
+        // the tag.
         let Some(st) = (unsafe { fmu_state::<M>(state) }) else {
             return inst.fail(f, "FMUstate is NULL or not an FMU state of this model");
         };
@@ -584,11 +638,15 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
         if state.is_null() {
             return null_error(inst, f, "FMUstate");
         }
+        // SAFETY: the host's buffer holds `size` bytes (FMI 2.0 section 2.1.8); `slice` refuses
+        // NULL and absurd sizes.
         let Some(bytes) = (unsafe { slice(serialized_state as *const u8, size) }) else {
             return null_error(inst, f, "serializedState");
         };
         match inst.deserialize_state(bytes) {
             Ok(st) => {
+                // SAFETY: `state` was checked non-null: it points to the host's fmi2FMUstate
+                // variable (FMI 2.0 section 2.1.8).
                 unsafe { *state = Box::into_raw(Box::new(st)) as fmi2FMUstate };
                 fmi2Status::fmi2OK
             }
@@ -702,6 +760,8 @@ unsafe fn status_query<M: Model, T>(
         };
         match answer(inst, kind) {
             Ok(v) => {
+                // SAFETY: `value` was checked non-null and points to the host's variable of the
+                // status's type (FMI 2.0 section 4.2.3).
                 unsafe { *value = v };
                 fmi2Status::fmi2OK
             }

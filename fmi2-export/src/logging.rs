@@ -3,6 +3,9 @@
 //! module (it needs only the `fmi2` types): [`crate::description`] lists the categories in the
 //! XML, [`crate::instance`] decides what reaches the logger.
 
+// The one unsafe block of this module (the call of the host's logger) says why it is sound.
+#![warn(clippy::undocumented_unsafe_blocks)]
+
 use std::ffi::{CStr, CString};
 
 use fmi2::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};

@@ -9,6 +9,10 @@
 //! The four typed getters and setters are one generic pair over [`Scalar`]
 //! (`fmi2GetReal`/`Integer`/`Boolean`/`String` differ only in the element type and the symbol).
 
+// Every unsafe block says why it is sound; under clippy -D warnings a block without a SAFETY
+// comment is an error.
+#![warn(clippy::undocumented_unsafe_blocks)]
+
 use std::collections::VecDeque;
 use std::ffi::{CStr, CString};
 use std::os::raw::{c_char, c_int, c_void};
@@ -130,29 +134,23 @@ impl Binary {
             reason: e.to_string(),
         })?;
         let mut missing = Vec::new();
-        // SAFETY (both macros): the symbol names are those of the FMI 2.0 standard and the
-        // pointer types match fmi2FunctionTypes.h (statuses as c_int, see the module doc).
+        // Each name is a function of FMI 2.0 and each field's type the `fmi2` crate's type of
+        // that function (the types `resolve` needs), checked against fmi2FunctionTypes.h by
+        // tests/c/signature_check.c.
         macro_rules! required {
-            ($name:literal) => {
-                match unsafe { library.get::<*const c_void>(concat!($name, "\0").as_bytes()) } {
-                    Ok(symbol) if !symbol.is_null() => {
-                        Some(unsafe { std::mem::transmute_copy(&*symbol) })
-                    }
-                    _ => {
-                        missing.push($name.to_string());
-                        None
-                    }
+            ($name:literal) => {{
+                // SAFETY: see above: the field's type is the standard's type of `$name`.
+                let function = unsafe { resolve(&library, $name) };
+                if function.is_none() {
+                    missing.push($name.to_string());
                 }
-            };
+                function
+            }};
         }
         macro_rules! optional {
             ($name:literal) => {
-                match unsafe { library.get::<*const c_void>(concat!($name, "\0").as_bytes()) } {
-                    Ok(symbol) if !symbol.is_null() => {
-                        Some(unsafe { std::mem::transmute_copy(&*symbol) })
-                    }
-                    _ => None,
-                }
+                // SAFETY: see above: the field's type is the standard's type of `$name`.
+                unsafe { resolve(&library, $name) }
             };
         }
         let instantiate = required!("fmi2Instantiate");
@@ -244,6 +242,29 @@ impl Binary {
         let f = &self.functions;
         f.get_fmu_state.is_some() && f.set_fmu_state.is_some() && f.free_fmu_state.is_some()
     }
+}
+
+/// Resolves the function `name` of `library` as a pointer of type `F`; `None` if the library
+/// does not export it (or exports NULL).
+///
+/// # Safety
+/// `F` must be the C function-pointer type of the function the library exports as `name`.
+unsafe fn resolve<F: Copy>(library: &Library, name: &str) -> Option<F> {
+    assert_eq!(
+        std::mem::size_of::<F>(),
+        std::mem::size_of::<*const c_void>()
+    );
+    let symbol = format!("{name}\0");
+    // SAFETY: reading a symbol's address has no precondition; it is typed as a plain pointer
+    // here and only turned into a function pointer below.
+    let address: *const c_void =
+        *unsafe { library.get::<*const c_void>(symbol.as_bytes()) }.ok()?;
+    if address.is_null() {
+        return None;
+    }
+    // SAFETY: `F` is pointer-sized (asserted) and, as the caller promises, the type of the
+    // function at `address`; a function pointer from a symbol address is how dlsym is used.
+    Some(unsafe { std::mem::transmute_copy::<*const c_void, F>(&address) })
 }
 
 /// The component environment given to `fmi2Instantiate`: the logger's sink (first, as
