@@ -17,7 +17,24 @@
 //! box behind its `fmi2Component`.
 //!
 //! Layering: `fmi2` (C types) <- this crate <- `fmus/*` (one model each). The unsafe code of the
-//! export side is all in [`ffi`]; [`instance`] is the safe state machine behind it.
+//! export side is all in [`ffi`] (and the one call of the host's logger in [`logging`]);
+//! [`instance`] is the safe state machine behind it.
+//!
+//! Modules, each using only those before it (no cycle; `grep -n "use crate::" src/*.rs`):
+//!
+//! 1. leaves: [`units`] (unit table), [`variables`] (the variable table types), [`machine`]
+//!    (the states and call masks of FMI 2.0.4 section 4.2.4), [`logging`] (the log categories
+//!    and the host's logger);
+//! 2. the crate root: [`Model`], [`StepReport`], [`StepError`] (uses `variables`);
+//! 3. [`description`]: `modelDescription.xml`, the GUID and `documentation/index.html` (uses
+//!    `logging`, `units`, `variables`, the root);
+//! 4. [`state`]: FMU states and their serialized form (uses `machine`, the root);
+//! 5. [`instance`]: one instance at work (uses `description`, `logging`, `machine`, `state`,
+//!    `variables`, the root);
+//! 6. [`ffi`]: the C edge (uses `instance`, `logging`, `machine`, `state`, the root), and
+//!    `export_fmu!`, which expands to calls of `ffi` and `description`;
+//! 7. `testing` (feature `testing`): drives an FMU through its C symbols (uses `description`,
+//!    `variables`, the root).
 
 pub mod description;
 pub mod ffi;

@@ -1,7 +1,7 @@
 //! Logging to the host: the log categories of FMI 2.0 section 2.2.4 that every FMU of this
 //! layer declares, and the one function that calls the host's `fmi2CallbackLogger`. A leaf
-//! module (it needs only the `fmi2` types): [`crate::description`] lists the categories in the
-//! XML, [`crate::instance`] decides what reaches the logger.
+//! module (it needs only the `fmi2` types): `description` lists the categories in the XML,
+//! `instance` decides what reaches the logger.
 
 // The one unsafe block of this module (the call of the host's logger) says why it is sound.
 #![warn(clippy::undocumented_unsafe_blocks)]

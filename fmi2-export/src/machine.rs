@@ -1,7 +1,7 @@
 //! The FMI 2.0 Co-Simulation state machine as data: its states as bits and, for every
 //! function that takes an instance, the mask of states it may be called in (FMI 2.0.4 section
-//! 4.2.4). A leaf module: [`crate::instance`] checks calls against it and [`crate::state`]
-//! saves the current state with an FMU state.
+//! 4.2.4). A leaf module: `instance` checks calls against it and `state` saves the current
+//! state with an FMU state.
 
 use serde::{Deserialize, Serialize};
 

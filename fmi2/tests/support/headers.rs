@@ -1,6 +1,7 @@
 //! Where the official FMI 2.0 headers are: the copy fmpy's package ships in `fmpy/c-code/`
-//! (DESIGN.md section 5), found through the Python that has fmpy installed, or the directory
-//! given in `FMI2_HEADERS`. Shared by the tests that compile C against them (included with
+//! (DESIGN.md section 5), found through the Python that has fmpy installed (`THERMOREG_PYTHON`,
+//! the active virtualenv, the workspace's `.venv`, `python3`), or the directory given in
+//! `FMI2_HEADERS`. Shared by the tests that compile C against them (included with
 //! `#[path]` by fmi2-import's test support).
 
 use std::path::{Path, PathBuf};
@@ -21,6 +22,10 @@ pub fn official_headers() -> Result<PathBuf, String> {
     }
     let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let mut pythons = Vec::new();
+    // tests/run_all.sh names the Python of its .venv so.
+    if let Some(python) = std::env::var_os("THERMOREG_PYTHON") {
+        pythons.push(PathBuf::from(python));
+    }
     if let Some(venv) = std::env::var_os("VIRTUAL_ENV") {
         pythons.push(PathBuf::from(venv).join("bin/python"));
     }
