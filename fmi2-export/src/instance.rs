@@ -552,9 +552,10 @@ impl<M: Model> Instance<M> {
                 f,
                 &format!("step from t = {t} by h = {h} refused: {reason}"),
             ),
-            // FMI 2.0 section 4.2.3: after fmi2Discard the slave is in stepFailed; the model
-            // is unchanged, so time and fmi2LastSuccessfulTime stay at t, and
-            // fmi2GetBooleanStatus(fmi2Terminated) says fmi2False (a shorter step may do).
+            // FMI 2.0 sections 4.2.2 and 4.2.4: after fmi2Discard the slave is in stepFailed.
+            // The model is unchanged, so time and fmi2LastSuccessfulTime stay at t, and
+            // fmi2GetBooleanStatus(fmi2Terminated) says fmi2False (a shorter step may do;
+            // section 4.2.3).
             Err(StepError::Discard(reason)) => {
                 self.snapshot.machine = MachineState::StepFailed;
                 self.log(

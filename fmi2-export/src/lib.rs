@@ -72,7 +72,7 @@ pub struct StepReport {
     pub events: u64,
 }
 
-/// Why [`Model::do_step`] did not complete a step: the two statuses FMI 2.0 section 4.2.3 lets
+/// Why [`Model::do_step`] did not complete a step: the two statuses FMI 2.0 section 4.2.2 lets
 /// `fmi2DoStep` return for a step that did not happen.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum StepError {

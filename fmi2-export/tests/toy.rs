@@ -97,7 +97,7 @@ fn a_panic_becomes_fmi2_fatal_and_the_process_lives_on() {
 
 #[test]
 fn a_discarded_step_leaves_the_instance_at_the_last_communication_point() {
-    // FMI 2.0 section 4.2.3: fmi2Discard, then fmi2LastSuccessfulTime is where the slave is,
+    // FMI 2.0 sections 4.2.2 to 4.2.4: fmi2Discard, then fmi2LastSuccessfulTime is where the slave is,
     // fmi2Terminated is false (a shorter step may do), and a redo goes through
     // fmi2SetFMUstate (fmi2DoStep is not allowed in stepFailed, section 4.2.4).
     let api = fmu_api!(crate);

@@ -307,7 +307,7 @@ impl Model for SpikingRegulator {
         // advance_to the master's communication point t + h, so that the engine's clock and
         // the master's cannot drift apart by rounding.
         // More events in (t, t + h] than one call handles (the engine's event cap): a shorter
-        // step would succeed, which is what fmi2Discard says (FMI 2.0 section 4.2.3).
+        // step would succeed, which is what fmi2Discard says (FMI 2.0 section 4.2.2).
         let events = engine
             .advance_to(self.t_core, self.t_amb, t + h)
             .map_err(|e| match e {
