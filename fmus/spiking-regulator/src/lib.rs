@@ -305,9 +305,9 @@ impl Model for SpikingRegulator {
             return Err("the engine is missing (not initialized)".into());
         };
         // advance_to the master's communication point t + h, so that the engine's clock and
-        // the master's cannot drift apart by rounding.
-        // More events in (t, t + h] than one call handles (the engine's event cap): a shorter
-        // step would succeed, which is what fmi2Discard says (FMI 2.0 section 4.2.2).
+        // the master's cannot drift apart by rounding. More events in (t, t + h] than one call
+        // handles (the engine's event cap) is a step a shorter one would manage: fmi2Discard
+        // (FMI 2.0 section 4.2.2); every other refusal is fmi2Error.
         let events = engine
             .advance_to(self.t_core, self.t_amb, t + h)
             .map_err(|e| match e {
