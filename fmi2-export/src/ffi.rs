@@ -14,16 +14,21 @@
 //! count says, and that a component or FMU-state pointer is not dangling. A live instance or
 //! state carries a tag that is checked, which catches a pointer of another kind or model.
 #![allow(clippy::missing_safety_doc)]
+// Every unsafe block says why it is sound; under clippy -D warnings a block without a SAFETY
+// comment is an error.
+#![warn(clippy::undocumented_unsafe_blocks)]
 
 use std::any::Any;
 use std::ffi::{CStr, CString};
-use std::os::raw::{c_char, c_int};
+use std::os::raw::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
 
 use fmi2::*;
 
-use crate::instance::{emit, Category, Function, Instance, Logger, INSTANCE_TAG};
+use crate::instance::{Instance, INSTANCE_TAG};
+use crate::logging::{emit, Category, Logger};
+use crate::machine::Function;
 use crate::state::FmuState;
 use crate::Model;
 
@@ -60,7 +65,7 @@ unsafe fn with<M: Model>(
     c: fmi2Component,
     f: Function,
     body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let p = c as *mut Instance<M>;
     let guarded = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: see `instance`.
@@ -74,7 +79,7 @@ unsafe fn with<M: Model>(
         body(inst)
     }));
     match guarded {
-        Ok(status) => status,
+        Ok(status) => status.into(),
         Err(payload) => {
             let reason = panic_text(payload.as_ref());
             // SAFETY: `p` was checked to be a live instance before `body` ran (a panic before
@@ -85,7 +90,7 @@ unsafe fn with<M: Model>(
                     None => fmi2Status::fmi2Fatal,
                 }
             }));
-            logged.unwrap_or(fmi2Status::fmi2Fatal)
+            logged.unwrap_or(fmi2Status::fmi2Fatal).into()
         }
     }
 }
@@ -149,14 +154,18 @@ pub unsafe fn set_debug_logging<M: Model>(
     logging_on: fmi2Boolean,
     n_categories: usize,
     categories: *const fmi2String,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::SetDebugLogging;
     with::<M>(c, f, |inst| {
+        // SAFETY: `categories` points to nCategories strings (FMI 2.0 section 2.1.5); `slice`
+        // refuses NULL and absurd counts.
         let Some(raw) = (unsafe { slice(categories, n_categories) }) else {
             return null_error(inst, f, "categories");
         };
         let mut names = Vec::with_capacity(raw.len());
         for &p in raw {
+            // SAFETY: each element is NULL (refused by `text`) or a NUL-terminated string the
+            // host owns for the duration of the call (FMI 2.0 section 2.1.5).
             match unsafe { text(p) } {
                 Some(t) => names.push(t.into_owned()),
                 None => return null_error(inst, f, "categories[i]"),
@@ -169,7 +178,7 @@ pub unsafe fn set_debug_logging<M: Model>(
 
 pub unsafe fn instantiate<M: Model>(
     instance_name: fmi2String,
-    fmu_type: c_int,
+    fmu_type: fmi2Type,
     fmu_guid: fmi2String,
     _fmu_resource_location: fmi2String,
     functions: *const fmi2CallbackFunctions,
@@ -188,6 +197,8 @@ pub unsafe fn instantiate<M: Model>(
             callback: cb.logger,
             environment: cb.componentEnvironment,
         };
+        // SAFETY: NULL is refused by `text`; otherwise a NUL-terminated string the host owns
+        // during the call (FMI 2.0 section 2.1.5, fmi2Instantiate).
         let name = match unsafe { text(instance_name) } {
             Some(n) => CString::new(n.into_owned()).unwrap_or_default(),
             None => {
@@ -211,12 +222,15 @@ pub unsafe fn instantiate<M: Model>(
             );
             ptr::null_mut()
         };
-        if fmu_type != fmi2Type::fmi2CoSimulation as c_int {
+        if fmu_type != fmi2Type::fmi2CoSimulation {
             return refuse(&format!(
-                "fmuType = {fmu_type}: {} is a Co-Simulation FMU only (fmi2CoSimulation = 1)",
+                "fmuType = {}: {} is a Co-Simulation FMU only (fmi2CoSimulation = 1)",
+                fmu_type.0,
                 M::MODEL_IDENTIFIER
             ));
         }
+        // SAFETY: NULL is refused by `text`; otherwise a NUL-terminated string the host owns
+        // during the call (FMI 2.0 section 2.1.5, fmi2Instantiate).
         let Some(guid) = (unsafe { text(fmu_guid) }) else {
             return refuse("fmuGUID is NULL");
         };
@@ -230,6 +244,8 @@ pub unsafe fn instantiate<M: Model>(
 
 pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
     let _ = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: `c` is what the host got from fmi2Instantiate (FMI 2.0 section 2.1.5);
+        // `instance` refuses NULL and checks the tag.
         let Some(inst) = (unsafe { instance::<M>(c) }) else {
             return;
         };
@@ -251,7 +267,7 @@ pub unsafe fn setup_experiment<M: Model>(
     start_time: fmi2Real,
     stop_time_defined: fmi2Boolean,
     stop_time: fmi2Real,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     with::<M>(c, Function::SetupExperiment, |inst| {
         inst.setup_experiment(
             (tolerance_defined != fmi2False).then_some(tolerance),
@@ -261,23 +277,23 @@ pub unsafe fn setup_experiment<M: Model>(
     })
 }
 
-pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2StatusRaw {
     with::<M>(c, Function::EnterInitializationMode, |inst| {
         inst.enter_initialization_mode()
     })
 }
 
-pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2StatusRaw {
     with::<M>(c, Function::ExitInitializationMode, |inst| {
         inst.exit_initialization_mode()
     })
 }
 
-pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2StatusRaw {
     with::<M>(c, Function::Terminate, |inst| inst.terminate())
 }
 
-pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2StatusRaw {
     with::<M>(c, Function::Reset, |inst| inst.reset())
 }
 
@@ -288,9 +304,11 @@ pub unsafe fn get_real<M: Model>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *mut fmi2Real,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::GetReal;
     with::<M>(c, f, |inst| {
+        // SAFETY: the host passes arrays of nvr elements (FMI 2.0 section 2.1.7); `slice`
+        // refuses NULL and absurd counts, the length itself is the host's promise (module doc).
         let (Some(vrs), Some(out)) = (unsafe { slice(vr, nvr) }, unsafe { slice_mut(value, nvr) })
         else {
             return null_error(inst, f, "vr or value");
@@ -304,9 +322,11 @@ pub unsafe fn get_integer<M: Model>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *mut fmi2Integer,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::GetInteger;
     with::<M>(c, f, |inst| {
+        // SAFETY: the host passes arrays of nvr elements (FMI 2.0 section 2.1.7); `slice`
+        // refuses NULL and absurd counts, the length itself is the host's promise (module doc).
         let (Some(vrs), Some(out)) = (unsafe { slice(vr, nvr) }, unsafe { slice_mut(value, nvr) })
         else {
             return null_error(inst, f, "vr or value");
@@ -320,9 +340,11 @@ pub unsafe fn get_boolean<M: Model>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *mut fmi2Boolean,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::GetBoolean;
     with::<M>(c, f, |inst| {
+        // SAFETY: the host passes arrays of nvr elements (FMI 2.0 section 2.1.7); `slice`
+        // refuses NULL and absurd counts, the length itself is the host's promise (module doc).
         let (Some(vrs), Some(out)) = (unsafe { slice(vr, nvr) }, unsafe { slice_mut(value, nvr) })
         else {
             return null_error(inst, f, "vr or value");
@@ -343,9 +365,11 @@ pub unsafe fn get_string<M: Model>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *mut fmi2String,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::GetString;
     with::<M>(c, f, |inst| {
+        // SAFETY: the host passes arrays of nvr elements (FMI 2.0 section 2.1.7); `slice`
+        // refuses NULL and absurd counts, the length itself is the host's promise (module doc).
         let (Some(vrs), Some(out)) = (unsafe { slice(vr, nvr) }, unsafe { slice_mut(value, nvr) })
         else {
             return null_error(inst, f, "vr or value");
@@ -365,9 +389,11 @@ pub unsafe fn set_real<M: Model>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *const fmi2Real,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::SetReal;
     with::<M>(c, f, |inst| {
+        // SAFETY: the host passes arrays of nvr elements (FMI 2.0 section 2.1.7); `slice`
+        // refuses NULL and absurd counts, the length itself is the host's promise (module doc).
         let (Some(vrs), Some(values)) = (unsafe { slice(vr, nvr) }, unsafe { slice(value, nvr) })
         else {
             return null_error(inst, f, "vr or value");
@@ -381,9 +407,11 @@ pub unsafe fn set_integer<M: Model>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *const fmi2Integer,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::SetInteger;
     with::<M>(c, f, |inst| {
+        // SAFETY: the host passes arrays of nvr elements (FMI 2.0 section 2.1.7); `slice`
+        // refuses NULL and absurd counts, the length itself is the host's promise (module doc).
         let (Some(vrs), Some(values)) = (unsafe { slice(vr, nvr) }, unsafe { slice(value, nvr) })
         else {
             return null_error(inst, f, "vr or value");
@@ -397,9 +425,11 @@ pub unsafe fn set_boolean<M: Model>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *const fmi2Boolean,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::SetBoolean;
     with::<M>(c, f, |inst| {
+        // SAFETY: the host passes arrays of nvr elements (FMI 2.0 section 2.1.7); `slice`
+        // refuses NULL and absurd counts, the length itself is the host's promise (module doc).
         let (Some(vrs), Some(values)) = (unsafe { slice(vr, nvr) }, unsafe { slice(value, nvr) })
         else {
             return null_error(inst, f, "vr or value");
@@ -414,15 +444,19 @@ pub unsafe fn set_string<M: Model>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *const fmi2String,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::SetString;
     with::<M>(c, f, |inst| {
+        // SAFETY: the host passes arrays of nvr elements (FMI 2.0 section 2.1.7); `slice`
+        // refuses NULL and absurd counts, the length itself is the host's promise (module doc).
         let (Some(vrs), Some(raw)) = (unsafe { slice(vr, nvr) }, unsafe { slice(value, nvr) })
         else {
             return null_error(inst, f, "vr or value");
         };
         let mut owned = Vec::with_capacity(raw.len());
         for &p in raw {
+            // SAFETY: each element is NULL (refused by `text`) or a NUL-terminated string the
+            // host owns for the duration of the call (FMI 2.0 section 2.1.5).
             match unsafe { text(p) } {
                 Some(t) => owned.push(t.into_owned()),
                 None => return null_error(inst, f, "value[i]"),
@@ -446,7 +480,7 @@ unsafe fn fmu_state<'a, M: Model>(s: fmi2FMUstate) -> Option<&'a mut FmuState<M>
     st.is_ours().then_some(st)
 }
 
-pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2StatusRaw {
     let f = Function::GetFMUstate;
     with::<M>(c, f, |inst| {
         if state.is_null() {
@@ -456,10 +490,15 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
         let current = unsafe { *state };
         if current.is_null() {
             let boxed = Box::new(inst.save_state());
+            // SAFETY: `state` was checked non-null: it points to the host's fmi2FMUstate
+            // variable (FMI 2.0 section 2.1.8).
             unsafe { *state = Box::into_raw(boxed) as fmi2FMUstate };
             return fmi2Status::fmi2OK;
         }
         // FMI 2.0: a non-NULL *FMUstate is a state returned before; it is overwritten in place.
+        // SAFETY: a non-NULL FMU state comes from this library's fmi2GetFMUstate or
+        // fmi2DeSerializeFMUstate (FMI 2.0 section 2.1.8); `fmu_state` refuses NULL and checks
+        // the tag.
         match unsafe { fmu_state::<M>(current) } {
             Some(st) => {
                 inst.save_state_into(st);
@@ -473,8 +512,11 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
     })
 }
 
-pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2StatusRaw {
     let f = Function::SetFMUstate;
+    // SAFETY: a non-NULL FMU state comes from this library's fmi2GetFMUstate or
+    // fmi2DeSerializeFMUstate (FMI 2.0 section 2.1.8); `fmu_state` refuses NULL and checks the
+    // tag.
     with::<M>(c, f, |inst| match unsafe { fmu_state::<M>(state) } {
         Some(st) => {
             inst.restore_state(st);
@@ -484,23 +526,33 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> 
     })
 }
 
-pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe fn free_fmu_state<M: Model>(
+    c: fmi2Component,
+    state: *mut fmi2FMUstate,
+) -> fmi2StatusRaw {
     let f = Function::FreeFMUstate;
     with::<M>(c, f, |inst| {
         if state.is_null() {
             return null_error(inst, f, "FMUstate");
         }
+        // SAFETY: `state` was checked non-null: it points to the host's fmi2FMUstate variable
+        // (FMI 2.0 section 2.1.8).
         let current = unsafe { *state };
         if current.is_null() {
             // FMI 2.0: freeing a NULL state is a no-op.
             return fmi2Status::fmi2OK;
         }
+        // SAFETY: a non-NULL FMU state comes from this library's fmi2GetFMUstate or
+        // fmi2DeSerializeFMUstate (FMI 2.0 section 2.1.8); `fmu_state` refuses NULL and checks
+        // the tag.
         match unsafe { fmu_state::<M>(current) } {
             Some(st) => {
                 st.tag = 0;
                 // SAFETY: allocated by Box::into_raw in get/deserialize; the host gives up its
                 // pointer here (set to NULL below).
                 drop(unsafe { Box::from_raw(current as *mut FmuState<M>) });
+                // SAFETY: `state` is the host's non-null fmi2FMUstate variable (checked above);
+                // cleared so that the state cannot be freed twice.
                 unsafe { *state = ptr::null_mut() };
                 fmi2Status::fmi2OK
             }
@@ -513,17 +565,22 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     c: fmi2Component,
     state: fmi2FMUstate,
     size: *mut usize,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::SerializedFMUstateSize;
     with::<M>(c, f, |inst| {
         if size.is_null() {
             return null_error(inst, f, "size");
         }
+        // SAFETY: a non-NULL FMU state comes from this library's fmi2GetFMUstate or
+        // fmi2DeSerializeFMUstate (FMI 2.0 section 2.1.8); `fmu_state` refuses NULL and checks
+        // the tag.
         let Some(st) = (unsafe { fmu_state::<M>(state) }) else {
             return inst.fail(f, "FMUstate is NULL or not an FMU state of this model");
         };
         match inst.serialize_state(st) {
             Ok(bytes) => {
+                // SAFETY: `size` was checked non-null: the host's size_t variable (FMI 2.0
+                // section 2.1.8).
                 unsafe { *size = bytes.len() };
                 fmi2Status::fmi2OK
             }
@@ -537,9 +594,12 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     state: fmi2FMUstate,
     serialized_state: *mut fmi2Byte,
     size: usize,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::SerializeFMUstate;
     with::<M>(c, f, |inst| {
+        // SAFETY: a non-NULL FMU state comes from this library's fmi2GetFMUstate or
+        // fmi2DeSerializeFMUstate (FMI 2.0 section 2.1.8); `fmu_state` refuses NULL and checks
+        // the tag.
         let Some(st) = (unsafe { fmu_state::<M>(state) }) else {
             return inst.fail(f, "FMUstate is NULL or not an FMU state of this model");
         };
@@ -572,17 +632,21 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     serialized_state: *const fmi2Byte,
     size: usize,
     state: *mut fmi2FMUstate,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::DeSerializeFMUstate;
     with::<M>(c, f, |inst| {
         if state.is_null() {
             return null_error(inst, f, "FMUstate");
         }
+        // SAFETY: the host's buffer holds `size` bytes (FMI 2.0 section 2.1.8); `slice` refuses
+        // NULL and absurd sizes.
         let Some(bytes) = (unsafe { slice(serialized_state as *const u8, size) }) else {
             return null_error(inst, f, "serializedState");
         };
         match inst.deserialize_state(bytes) {
             Ok(st) => {
+                // SAFETY: `state` was checked non-null: it points to the host's fmi2FMUstate
+                // variable (FMI 2.0 section 2.1.8).
                 unsafe { *state = Box::into_raw(Box::new(st)) as fmi2FMUstate };
                 fmi2Status::fmi2OK
             }
@@ -601,7 +665,7 @@ pub unsafe fn get_directional_derivative<M: Model>(
     _n_known: usize,
     _dv_known: *const fmi2Real,
     _dv_unknown: *mut fmi2Real,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::GetDirectionalDerivative;
     with::<M>(c, f, |inst| {
         inst.fail(f, "not provided (providesDirectionalDerivative = false)")
@@ -614,7 +678,7 @@ pub unsafe fn set_real_input_derivatives<M: Model>(
     _nvr: usize,
     _order: *const fmi2Integer,
     _value: *const fmi2Real,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::SetRealInputDerivatives;
     // canInterpolateInputs = false: inputs are held constant over a step, and FMI 2.0 lets a
     // master call this function only when the flag is true. Accepting and ignoring derivatives
@@ -633,7 +697,7 @@ pub unsafe fn get_real_output_derivatives<M: Model>(
     _nvr: usize,
     _order: *const fmi2Integer,
     _value: *mut fmi2Real,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::GetRealOutputDerivatives;
     with::<M>(c, f, |inst| {
         inst.fail(f, "not supported (maxOutputDerivativeOrder = 0)")
@@ -647,13 +711,13 @@ pub unsafe fn do_step<M: Model>(
     current_communication_point: fmi2Real,
     communication_step_size: fmi2Real,
     _no_set_fmu_state_prior_to_current_point: fmi2Boolean,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     with::<M>(c, Function::DoStep, |inst| {
         inst.do_step(current_communication_point, communication_step_size)
     })
 }
 
-pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2StatusRaw {
     // Allowed only in stepInProgress, which this synchronous FMU never enters: the state check
     // of `with` refuses every call with a message.
     with::<M>(c, Function::CancelStep, |_| fmi2Status::fmi2OK)
@@ -668,33 +732,36 @@ fn discard<M: Model>(inst: &mut Instance<M>, f: Function, reason: &str) -> fmi2S
     fmi2Status::fmi2Discard
 }
 
-fn kind_name(kind: c_int) -> Option<fmi2StatusKind> {
-    Some(match kind {
-        0 => fmi2StatusKind::fmi2DoStepStatus,
-        1 => fmi2StatusKind::fmi2PendingStatus,
-        2 => fmi2StatusKind::fmi2LastSuccessfulTime,
-        3 => fmi2StatusKind::fmi2Terminated,
-        _ => return None,
-    })
+/// `kind` if it is one of the four kinds of FMI 2.0 section 4.2.3.
+fn known_kind(kind: fmi2StatusKind) -> Option<fmi2StatusKind> {
+    match kind {
+        fmi2StatusKind::fmi2DoStepStatus
+        | fmi2StatusKind::fmi2PendingStatus
+        | fmi2StatusKind::fmi2LastSuccessfulTime
+        | fmi2StatusKind::fmi2Terminated => Some(kind),
+        _ => None,
+    }
 }
 
 /// Shared start of the status functions: state check, kind and value pointer.
 unsafe fn status_query<M: Model, T>(
     c: fmi2Component,
     f: Function,
-    kind: c_int,
+    kind: fmi2StatusKind,
     value: *mut T,
     answer: impl FnOnce(&mut Instance<M>, fmi2StatusKind) -> Result<T, fmi2Status>,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     with::<M>(c, f, |inst| {
         if value.is_null() {
             return null_error(inst, f, "value");
         }
-        let Some(kind) = kind_name(kind) else {
-            return inst.fail(f, &format!("unknown fmi2StatusKind {kind}"));
+        let Some(kind) = known_kind(kind) else {
+            return inst.fail(f, &format!("unknown fmi2StatusKind {}", kind.0));
         };
         match answer(inst, kind) {
             Ok(v) => {
+                // SAFETY: `value` was checked non-null and points to the host's variable of the
+                // status's type (FMI 2.0 section 4.2.3).
                 unsafe { *value = v };
                 fmi2Status::fmi2OK
             }
@@ -705,11 +772,11 @@ unsafe fn status_query<M: Model, T>(
 
 pub unsafe fn get_status<M: Model>(
     c: fmi2Component,
-    kind: c_int,
-    value: *mut fmi2Status,
-) -> fmi2Status {
+    kind: fmi2StatusKind,
+    value: *mut fmi2StatusRaw,
+) -> fmi2StatusRaw {
     let f = Function::GetStatus;
-    status_query::<M, fmi2Status>(c, f, kind, value, |inst, _| {
+    status_query::<M, fmi2StatusRaw>(c, f, kind, value, |inst, _| {
         Err(discard(
             inst,
             f,
@@ -720,9 +787,9 @@ pub unsafe fn get_status<M: Model>(
 
 pub unsafe fn get_real_status<M: Model>(
     c: fmi2Component,
-    kind: c_int,
+    kind: fmi2StatusKind,
     value: *mut fmi2Real,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::GetRealStatus;
     status_query::<M, fmi2Real>(c, f, kind, value, |inst, kind| match kind {
         fmi2StatusKind::fmi2LastSuccessfulTime => Ok(inst.last_successful_time()),
@@ -736,9 +803,9 @@ pub unsafe fn get_real_status<M: Model>(
 
 pub unsafe fn get_integer_status<M: Model>(
     c: fmi2Component,
-    kind: c_int,
+    kind: fmi2StatusKind,
     value: *mut fmi2Integer,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::GetIntegerStatus;
     status_query::<M, fmi2Integer>(c, f, kind, value, |inst, _| {
         Err(discard(inst, f, "FMI 2.0 defines no Integer status"))
@@ -747,9 +814,9 @@ pub unsafe fn get_integer_status<M: Model>(
 
 pub unsafe fn get_boolean_status<M: Model>(
     c: fmi2Component,
-    kind: c_int,
+    kind: fmi2StatusKind,
     value: *mut fmi2Boolean,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::GetBooleanStatus;
     status_query::<M, fmi2Boolean>(c, f, kind, value, |inst, kind| match kind {
         // The slave never asks to end the simulation.
@@ -764,9 +831,9 @@ pub unsafe fn get_boolean_status<M: Model>(
 
 pub unsafe fn get_string_status<M: Model>(
     c: fmi2Component,
-    kind: c_int,
+    kind: fmi2StatusKind,
     value: *mut fmi2String,
-) -> fmi2Status {
+) -> fmi2StatusRaw {
     let f = Function::GetStringStatus;
     status_query::<M, fmi2String>(c, f, kind, value, |inst, _| {
         Err(discard(

@@ -1,16 +1,17 @@
-//! One FMU instance: the FMI 2.0 Co-Simulation state machine, logging, value-reference
-//! dispatch and time keeping, in safe Rust. The unsafe edge (`ffi`) turns C pointers into the
-//! slices and strings these methods take.
+//! One FMU instance: the FMI 2.0 Co-Simulation state machine at work (the masks are in
+//! [`crate::machine`]), value-reference dispatch and time keeping, in safe Rust. The unsafe
+//! edge (`ffi`) turns C pointers into the slices and strings these methods take.
 
-use std::ffi::{CStr, CString};
+use std::ffi::CString;
 
-use fmi2::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
-use serde::{Deserialize, Serialize};
+use fmi2::fmi2Status;
 
-use crate::description::{self, LOG_CATEGORIES};
+use crate::description;
+use crate::logging::{emit, Category, Logger, LOG_CATEGORIES};
+use crate::machine::{Function, MachineState};
 use crate::state::{self, FmuState, Snapshot};
 use crate::variables::{SetPhase, SetResult, Value, VarType, Variable};
-use crate::{Model, StepReport};
+use crate::{Model, StepError, StepReport};
 
 /// Relative tolerance of the check that `currentCommunicationPoint` equals the time the
 /// instance has reached: `|t - t_expected| <= TIME_TOLERANCE * max(1, |t_expected|)`.
@@ -18,295 +19,6 @@ use crate::{Model, StepReport};
 /// per step (1e-16 relative); 1e-12 leaves room for ten thousand such ulps and still refuses
 /// any real mistake (a skipped or repeated step of 1 us at t = 1000 s is 1e-9 relative).
 pub const TIME_TOLERANCE: f64 = 1e-12;
-
-/// The states of the FMI 2.0 Co-Simulation state machine (FMI 2.0.4 section 4.2.4). The bit
-/// values are those of the Reference FMUs, so masks read the same.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum MachineState {
-    Instantiated = 1 << 1,
-    InitializationMode = 1 << 2,
-    StepComplete = 1 << 5,
-    StepInProgress = 1 << 6,
-    StepFailed = 1 << 7,
-    StepCanceled = 1 << 8,
-    Terminated = 1 << 9,
-    Error = 1 << 10,
-    Fatal = 1 << 11,
-}
-
-impl MachineState {
-    pub fn bit(self) -> u32 {
-        self as u32
-    }
-
-    /// The name the standard's state diagram uses.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Instantiated => "instantiated",
-            Self::InitializationMode => "initializationMode",
-            Self::StepComplete => "stepComplete",
-            Self::StepInProgress => "stepInProgress",
-            Self::StepFailed => "stepFailed",
-            Self::StepCanceled => "stepCanceled",
-            Self::Terminated => "terminated",
-            Self::Error => "error",
-            Self::Fatal => "fatal",
-        }
-    }
-
-    const ALL: [MachineState; 9] = [
-        Self::Instantiated,
-        Self::InitializationMode,
-        Self::StepComplete,
-        Self::StepInProgress,
-        Self::StepFailed,
-        Self::StepCanceled,
-        Self::Terminated,
-        Self::Error,
-        Self::Fatal,
-    ];
-}
-
-use MachineState as S;
-
-const fn bits(states: &[MachineState]) -> u32 {
-    let mut m = 0;
-    let mut i = 0;
-    while i < states.len() {
-        m |= states[i] as u32;
-        i += 1;
-    }
-    m
-}
-
-/// Every function that takes an instance, with the mask of states it may be called in
-/// (FMI 2.0.4 section 4.2.4 table; the same masks as the Reference FMUs' `MASK_fmi2*`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Function {
-    SetDebugLogging,
-    FreeInstance,
-    SetupExperiment,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    Terminate,
-    Reset,
-    GetReal,
-    GetInteger,
-    GetBoolean,
-    GetString,
-    SetReal,
-    SetInteger,
-    SetBoolean,
-    SetString,
-    GetFMUstate,
-    SetFMUstate,
-    FreeFMUstate,
-    SerializedFMUstateSize,
-    SerializeFMUstate,
-    DeSerializeFMUstate,
-    GetDirectionalDerivative,
-    SetRealInputDerivatives,
-    GetRealOutputDerivatives,
-    DoStep,
-    CancelStep,
-    GetStatus,
-    GetRealStatus,
-    GetIntegerStatus,
-    GetBooleanStatus,
-    GetStringStatus,
-}
-
-impl Function {
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::SetDebugLogging => "fmi2SetDebugLogging",
-            Self::FreeInstance => "fmi2FreeInstance",
-            Self::SetupExperiment => "fmi2SetupExperiment",
-            Self::EnterInitializationMode => "fmi2EnterInitializationMode",
-            Self::ExitInitializationMode => "fmi2ExitInitializationMode",
-            Self::Terminate => "fmi2Terminate",
-            Self::Reset => "fmi2Reset",
-            Self::GetReal => "fmi2GetReal",
-            Self::GetInteger => "fmi2GetInteger",
-            Self::GetBoolean => "fmi2GetBoolean",
-            Self::GetString => "fmi2GetString",
-            Self::SetReal => "fmi2SetReal",
-            Self::SetInteger => "fmi2SetInteger",
-            Self::SetBoolean => "fmi2SetBoolean",
-            Self::SetString => "fmi2SetString",
-            Self::GetFMUstate => "fmi2GetFMUstate",
-            Self::SetFMUstate => "fmi2SetFMUstate",
-            Self::FreeFMUstate => "fmi2FreeFMUstate",
-            Self::SerializedFMUstateSize => "fmi2SerializedFMUstateSize",
-            Self::SerializeFMUstate => "fmi2SerializeFMUstate",
-            Self::DeSerializeFMUstate => "fmi2DeSerializeFMUstate",
-            Self::GetDirectionalDerivative => "fmi2GetDirectionalDerivative",
-            Self::SetRealInputDerivatives => "fmi2SetRealInputDerivatives",
-            Self::GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives",
-            Self::DoStep => "fmi2DoStep",
-            Self::CancelStep => "fmi2CancelStep",
-            Self::GetStatus => "fmi2GetStatus",
-            Self::GetRealStatus => "fmi2GetRealStatus",
-            Self::GetIntegerStatus => "fmi2GetIntegerStatus",
-            Self::GetBooleanStatus => "fmi2GetBooleanStatus",
-            Self::GetStringStatus => "fmi2GetStringStatus",
-        }
-    }
-
-    /// The states in which the function may be called.
-    pub fn allowed(self) -> u32 {
-        const ANY_BUT_FATAL: u32 = bits(&[
-            S::Instantiated,
-            S::InitializationMode,
-            S::StepComplete,
-            S::StepInProgress,
-            S::StepFailed,
-            S::StepCanceled,
-            S::Terminated,
-            S::Error,
-        ]);
-        // FreeInstance and Reset: every state but stepInProgress. The standard forbids every
-        // call after fmi2Fatal; freeing is still accepted then so that a host can reclaim the
-        // memory (documented leniency, it cannot make anything worse).
-        const FREE: u32 = bits(&[
-            S::Instantiated,
-            S::InitializationMode,
-            S::StepComplete,
-            S::StepFailed,
-            S::StepCanceled,
-            S::Terminated,
-            S::Error,
-        ]);
-        const GET: u32 = bits(&[
-            S::InitializationMode,
-            S::StepComplete,
-            S::StepFailed,
-            S::StepCanceled,
-            S::Terminated,
-            S::Error,
-        ]);
-        const SET: u32 = bits(&[S::Instantiated, S::InitializationMode, S::StepComplete]);
-        const FMU_STATE: u32 = bits(&[
-            S::Instantiated,
-            S::InitializationMode,
-            S::StepComplete,
-            S::StepFailed,
-            S::StepCanceled,
-            S::Terminated,
-            S::Error,
-        ]);
-        const STATUS: u32 = bits(&[
-            S::StepComplete,
-            S::StepInProgress,
-            S::StepFailed,
-            S::Terminated,
-        ]);
-        match self {
-            Self::SetDebugLogging => ANY_BUT_FATAL,
-            Self::FreeInstance => FREE | S::Fatal.bit(),
-            Self::Reset => FREE,
-            Self::SetupExperiment | Self::EnterInitializationMode => S::Instantiated.bit(),
-            Self::ExitInitializationMode => S::InitializationMode.bit(),
-            Self::Terminate => bits(&[S::StepComplete, S::StepFailed]),
-            Self::GetReal | Self::GetInteger | Self::GetBoolean | Self::GetString => GET,
-            Self::SetReal | Self::SetInteger | Self::SetBoolean | Self::SetString => SET,
-            Self::GetFMUstate
-            | Self::SetFMUstate
-            | Self::FreeFMUstate
-            | Self::SerializedFMUstateSize
-            | Self::SerializeFMUstate
-            | Self::DeSerializeFMUstate => FMU_STATE,
-            Self::GetDirectionalDerivative => GET,
-            Self::SetRealInputDerivatives => SET,
-            Self::GetRealOutputDerivatives => bits(&[
-                S::StepComplete,
-                S::StepFailed,
-                S::StepCanceled,
-                S::Terminated,
-                S::Error,
-            ]),
-            Self::DoStep => S::StepComplete.bit(),
-            Self::CancelStep => S::StepInProgress.bit(),
-            Self::GetStatus
-            | Self::GetRealStatus
-            | Self::GetIntegerStatus
-            | Self::GetBooleanStatus
-            | Self::GetStringStatus => STATUS,
-        }
-    }
-}
-
-/// Index of a log category in [`LOG_CATEGORIES`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Category {
-    Events = 0,
-    StatusWarning = 1,
-    StatusDiscard = 2,
-    StatusError = 3,
-    StatusFatal = 4,
-    All = 5,
-}
-
-impl Category {
-    pub fn name(self) -> &'static str {
-        LOG_CATEGORIES[self as usize].0
-    }
-}
-
-/// Where the log messages go: the host's logger and its environment pointer.
-#[derive(Clone, Copy)]
-pub struct Logger {
-    pub callback: fmi2CallbackLogger,
-    pub environment: fmi2ComponentEnvironment,
-}
-
-/// Sends `message` to the host's logger, if it gave one.
-pub(crate) fn emit(
-    logger: &Logger,
-    instance_name: &CStr,
-    status: fmi2Status,
-    category: &str,
-    message: &str,
-) {
-    let Some(callback) = logger.callback else {
-        return;
-    };
-    // The logger's message is a printf format: double every '%' so the text comes through as
-    // written, and drop NULs, which would cut it short.
-    let text: String = message
-        .chars()
-        .filter(|&c| c != '\0')
-        .collect::<String>()
-        .replace('%', "%%");
-    let Ok(text) = CString::new(text) else { return };
-    let Ok(cat) = CString::new(category) else {
-        return;
-    };
-    // SAFETY: the host gave this callback at fmi2Instantiate for exactly this use; every
-    // pointer passed lives for the duration of the call, and the format has no conversion
-    // left, so no variadic argument is read.
-    unsafe {
-        callback(
-            logger.environment,
-            instance_name.as_ptr(),
-            status,
-            cat.as_ptr(),
-            text.as_ptr(),
-        )
-    };
-}
-
-/// The HTML section of `documentation/index.html` that describes this glue's behavior.
-pub const INTERFACE_NOTES_HTML: &str = r#"<h2>Behavior at the FMI interface</h2>
-<ul>
-<li>FMI 2.0 Co-Simulation. Capabilities: variable communication step size, get/set and serialize FMU state, any number of instances per process and on several threads (no global state). No directional derivatives, no input interpolation (<code>canInterpolateInputs=false</code>, <code>maxOutputDerivativeOrder=0</code>): <code>fmi2GetDirectionalDerivative</code>, <code>fmi2SetRealInputDerivatives</code> and <code>fmi2GetRealOutputDerivatives</code> return <code>fmi2Error</code> with a message.</li>
-<li>The state machine of FMI 2.0.4 section 4.2.4 is enforced: a call not allowed in the current state, a null pointer, an unknown value reference (or one of another type), a wrong GUID, or setting a variable that may not be set in the current state (a fixed parameter after initialization, an output ever) returns <code>fmi2Error</code> (<code>fmi2Instantiate</code>: NULL) and logs a message naming the function and the reason. As the standard says, after <code>fmi2Error</code> the instance is in the <em>error</em> state: only getters, FMU-state functions, <code>fmi2Reset</code> and <code>fmi2FreeInstance</code> remain; <code>fmi2SetFMUstate</code> with a state saved before brings it back.</li>
-<li>A panic inside the model never crosses the C boundary: it becomes <code>fmi2Fatal</code> with a log message; afterwards only <code>fmi2FreeInstance</code> is accepted.</li>
-<li><code>fmi2DoStep(t, h)</code> requires <code>h &gt; 0</code> (FMI 2.0: the step size must be larger than zero), <code>t</code> equal to the time reached so far within a relative tolerance of 1e-12, and, if <code>fmi2SetupExperiment</code> defined a stopTime, <code>t + h</code> not past it (same tolerance). Inputs are held constant over the step.</li>
-<li>Logging: errors (<code>logStatusError</code>, <code>logStatusFatal</code>) always reach the logger; the other categories (<code>logEvents</code>, <code>logStatusWarning</code>, <code>logStatusDiscard</code>, <code>logAll</code> = a trace of every call) only after <code>loggingOn</code> at <code>fmi2Instantiate</code> or <code>fmi2SetDebugLogging</code>. Messages are passed as the logger's format string with every <code>%</code> doubled.</li>
-<li>Serialized FMU states carry a magic, a format version and the GUID; a state of another model or build is refused.</li>
-</ul>
-"#;
 
 /// One instance of model `M` behind an `fmi2Component`.
 pub struct Instance<M: Model> {
@@ -836,10 +548,27 @@ impl<M: Model> Instance<M> {
                 }
                 fmi2Status::fmi2OK
             }
-            Err(reason) => self.fail(
+            Err(StepError::Error(reason)) => self.fail(
                 f,
                 &format!("step from t = {t} by h = {h} refused: {reason}"),
             ),
+            // FMI 2.0 sections 4.2.2 and 4.2.4: after fmi2Discard the slave is in stepFailed.
+            // The model is unchanged, so time and fmi2LastSuccessfulTime stay at t, and
+            // fmi2GetBooleanStatus(fmi2Terminated) says fmi2False (a shorter step may do;
+            // section 4.2.3).
+            Err(StepError::Discard(reason)) => {
+                self.snapshot.machine = MachineState::StepFailed;
+                self.log(
+                    fmi2Status::fmi2Discard,
+                    Category::StatusDiscard,
+                    &format!(
+                        "{}: step from t = {t} by h = {h} discarded: {reason} (the instance \
+                         stays at t = {t}; restore an FMU state to continue)",
+                        f.name()
+                    ),
+                );
+                fmi2Status::fmi2Discard
+            }
         }
     }
 

@@ -17,11 +17,30 @@
 //! box behind its `fmi2Component`.
 //!
 //! Layering: `fmi2` (C types) <- this crate <- `fmus/*` (one model each). The unsafe code of the
-//! export side is all in [`ffi`]; [`instance`] is the safe state machine behind it.
+//! export side is all in [`ffi`] (and the one call of the host's logger in [`logging`]);
+//! [`instance`] is the safe state machine behind it.
+//!
+//! Modules, each using only those before it (no cycle; `grep -n "use crate::" src/*.rs`):
+//!
+//! 1. leaves: [`units`] (unit table), [`variables`] (the variable table types), [`machine`]
+//!    (the states and call masks of FMI 2.0.4 section 4.2.4), [`logging`] (the log categories
+//!    and the host's logger);
+//! 2. the crate root: [`Model`], [`StepReport`], [`StepError`] (uses `variables`);
+//! 3. [`description`]: `modelDescription.xml`, the GUID and `documentation/index.html` (uses
+//!    `logging`, `units`, `variables`, the root);
+//! 4. [`state`]: FMU states and their serialized form (uses `machine`, the root);
+//! 5. [`instance`]: one instance at work (uses `description`, `logging`, `machine`, `state`,
+//!    `variables`, the root);
+//! 6. [`ffi`]: the C edge (uses `instance`, `logging`, `machine`, `state`, the root), and
+//!    `export_fmu!`, which expands to calls of `ffi` and `description`;
+//! 7. `testing` (feature `testing`): drives an FMU through its C symbols (uses `description`,
+//!    `variables`, the root).
 
 pub mod description;
 pub mod ffi;
 pub mod instance;
+pub mod logging;
+pub mod machine;
 pub mod state;
 #[cfg(feature = "testing")]
 pub mod testing;
@@ -51,6 +70,33 @@ pub struct DefaultExperiment {
 pub struct StepReport {
     /// Discrete events (spikes, switch toggles, profile breakpoints) handled inside the step.
     pub events: u64,
+}
+
+/// Why [`Model::do_step`] did not complete a step: the two statuses FMI 2.0 section 4.2.2 lets
+/// `fmi2DoStep` return for a step that did not happen.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum StepError {
+    /// `fmi2Discard`: this step cannot be computed as asked, but the model is sound and a
+    /// shorter step from the same communication point may succeed (e.g. more events in the
+    /// interval than one call handles). The instance goes to `stepFailed`; the master reads
+    /// `fmi2LastSuccessfulTime` (the communication point `t`, where the model still is) and
+    /// restores a saved FMU state or terminates.
+    Discard(String),
+    /// `fmi2Error`: the step is refused (bad input, missing initialization); the instance
+    /// goes to the error state.
+    Error(String),
+}
+
+impl From<String> for StepError {
+    fn from(reason: String) -> Self {
+        Self::Error(reason)
+    }
+}
+
+impl From<&str> for StepError {
+    fn from(reason: &str) -> Self {
+        Self::Error(reason.to_string())
+    }
 }
 
 /// A model that the glue can run as an FMI 2.0 Co-Simulation slave.
@@ -83,6 +129,7 @@ pub trait Model: Clone + Send + Serialize + DeserializeOwned + 'static {
     fn exit_initialization_mode(&mut self, start_time: f64) -> Result<(), String>;
 
     /// `fmi2DoStep`: advance from `t` to `t + h` (`h > 0`) with the inputs held. On `Err` the
-    /// model must be left exactly as it was before the call.
-    fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport, String>;
+    /// model must be left exactly as it was before the call ([`StepError`] says whether the
+    /// step is discarded or an error).
+    fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport, StepError>;
 }
