@@ -40,5 +40,8 @@ cargo build --release -q -p thermoreg-cli
 echo "== study outputs unchanged (tests/golden/outputs.json)"
 .venv/bin/python tests/golden/check_outputs.py --bin "$THERMOREG_BIN"
 
+echo "== fuzzing: the .ssd and modelDescription.xml parsers and the archive reader, 60 s each"
+bash fuzz/run.sh "${FUZZ_SECONDS:-60}"
+
 echo "== pytest"
 .venv/bin/python -m pytest tests/python -q -p no:cacheprovider
