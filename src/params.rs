@@ -8,13 +8,146 @@
 
 use serde::{Deserialize, Serialize};
 
-/// A parameter that breaks a rule: names the parameter and the rule.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("invalid parameter `{name}` = {value}: {rule}")]
+/// A parameter that breaks a rule: names the parameter, its value and the rule (for a range:
+/// the range, its unit and why it is there).
+#[derive(Debug, Clone, PartialEq)]
 pub struct ParamError {
     pub name: &'static str,
     pub value: f64,
     pub rule: String,
+}
+
+impl std::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "invalid parameter `{}` = {}: {}",
+            self.name,
+            show(self.value),
+            self.rule
+        )
+    }
+}
+
+impl std::error::Error for ParamError {}
+
+/// A value as a message shows it: plain decimal from 1e-4 to below 1e6, `1e155` style beyond
+/// (Rust's `{}` would print 1e155 with 156 digits).
+pub fn show(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e6).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// The documented physical range of one parameter or input (issue 8: outside it a model's
+/// results are not meaningful, or not computable in f64, so the value is refused rather than
+/// computed with). Every bound carries its reason in `why`, which the refusal message quotes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Range {
+    pub min: f64,
+    /// `min` itself excluded: a quantity that must be positive, a temperature above absolute
+    /// zero.
+    pub min_open: bool,
+    pub max: f64,
+    pub unit: &'static str,
+    pub why: &'static str,
+}
+
+impl Range {
+    /// `[min, max]`.
+    pub const fn closed(min: f64, max: f64, unit: &'static str, why: &'static str) -> Self {
+        Self {
+            min,
+            min_open: false,
+            max,
+            unit,
+            why,
+        }
+    }
+
+    /// `(min, max]`.
+    pub const fn above(min: f64, max: f64, unit: &'static str, why: &'static str) -> Self {
+        Self {
+            min,
+            min_open: true,
+            max,
+            unit,
+            why,
+        }
+    }
+
+    /// Whether `x` lies in the range (NaN and the infinities never do).
+    pub fn contains(&self, x: f64) -> bool {
+        let above_min = if self.min_open {
+            x > self.min
+        } else {
+            x >= self.min
+        };
+        x.is_finite() && above_min && x <= self.max
+    }
+
+    /// `"(0, 20] V"`.
+    pub fn describe(&self) -> String {
+        let open = if self.min_open { "(" } else { "[" };
+        let unit = if self.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", self.unit)
+        };
+        format!("{open}{}, {}]{unit}", show(self.min), show(self.max))
+    }
+
+    /// The rule a value outside the range breaks, for [`ParamError::rule`] and input messages.
+    pub fn violation(&self, x: f64) -> Option<String> {
+        if self.contains(x) {
+            None
+        } else if !x.is_finite() {
+            Some(format!(
+                "must be finite, in {} ({})",
+                self.describe(),
+                self.why
+            ))
+        } else {
+            Some(format!(
+                "outside its range {} ({})",
+                self.describe(),
+                self.why
+            ))
+        }
+    }
+
+    /// Checks parameter `name`.
+    pub fn check(&self, name: &'static str, value: f64) -> Result<(), ParamError> {
+        match self.violation(value) {
+            None => Ok(()),
+            Some(rule) => Err(ParamError { name, value, rule }),
+        }
+    }
+
+    /// Checks input `name` at a communication step: `input `T_core` = inf is not finite ...`
+    /// or `input `T_core` = 1e300 degC is outside its range ...`.
+    pub fn check_input(&self, name: &str, value: f64) -> Result<(), String> {
+        if self.contains(value) {
+            Ok(())
+        } else if !value.is_finite() {
+            Err(format!(
+                "input `{name}` = {} is not finite (range {}: {})",
+                show(value),
+                self.describe(),
+                self.why
+            ))
+        } else {
+            Err(format!(
+                "input `{name}` = {} {} is outside its range {} ({})",
+                show(value),
+                self.unit,
+                self.describe(),
+                self.why
+            ))
+        }
+    }
 }
 
 /// degC to kelvin. Temperatures are degC at every interface and kelvin only inside the
@@ -148,27 +281,137 @@ impl Default for PlantParams {
 const R_NAMES: [&str; 10] = ["R1", "R2", "R3", "R4", "R5", "R6", "R7", "R8", "R9", "R10"];
 const C_NAMES: [&str; 4] = ["C1", "C2", "C3", "C4"];
 
-fn finite(name: &'static str, value: f64) -> Result<(), ParamError> {
-    if value.is_finite() {
-        Ok(())
-    } else {
-        Err(ParamError {
-            name,
-            value,
-            rule: "must be finite".into(),
-        })
-    }
-}
+// The documented ranges (issue 8). Each is as wide as the physics allows and as narrow as
+// keeps every formula of the circuit meaningful and finite in f64; Table I and section V of the
+// paper, the systems in `systems/` and every test lie well inside.
 
-fn positive(name: &'static str, value: f64) -> Result<(), ParamError> {
-    finite(name, value)?;
-    if value > 0.0 {
+/// R1..R10 and the thermistor's R25 (Ohm).
+pub const RESISTANCE: Range = Range::closed(
+    1e-3,
+    1e12,
+    "Ohm",
+    "a discrete resistor, from a milliohm shunt to a teraohm part; Table I spans 1 Ohm (R8) to 10 MOhm (R10)",
+);
+/// C1..C4, C_fb, C_ff, C_LP (F).
+pub const CAPACITANCE: Range = Range::closed(
+    1e-15,
+    10.0,
+    "F",
+    "a discrete capacitor, from a femtofarad to a 10 F supercapacitor; Table I: 47 nF and 470 nF",
+);
+/// Vcc (V). Eq. ifet takes the MOSFET's source at V_S = Vcc (DESIGN.md 1) and the paper's
+/// MOSFET is the Si7137DP, a 20 V part: beyond its drain-source rating the square law is no
+/// model of it (and at Vcc >= 1e155 the square overflowed, issue 8).
+pub const SUPPLY_VOLTAGE: Range = Range::above(
+    0.0,
+    20.0,
+    "V",
+    "the supply of the Si7137DP MOSFET of eq. ifet, a 20 V part; Table I: 10 V",
+);
+/// V_A, V_on, V_off (V): node voltages of a circuit supplied with at most 20 V.
+pub const NODE_VOLTAGE: Range = Range::above(
+    0.0,
+    20.0,
+    "V",
+    "a node voltage of the circuit, whose supply is at most 20 V; Table I and section V: V_A = 2, V_on = 7.4, V_off = 1",
+);
+/// V_B, V_th (V): voltages of either sign within the supply's rating.
+pub const SIGNED_VOLTAGE: Range = Range::closed(
+    -20.0,
+    20.0,
+    "V",
+    "a voltage of the circuit, whose supply is at most 20 V; section V: V_th = 0.7, Table I: V_B = 1",
+);
+/// V_switch (V), and below V_off (DESIGN.md 3.3). Above 0 V because a neuron's output is 0 V
+/// while its output switch is off (paper section II): a threshold at or below 0 V would keep
+/// the buffer's input switch on between spikes, which the buffer equations exclude.
+pub const SWITCH_THRESHOLD: Range = Range::above(
+    0.0,
+    20.0,
+    "V",
+    "above the 0 V a neuron outputs between spikes, within the 20 V supply; default 0.7",
+);
+/// Kp (A/V^2). A discrete MOSFET's Kp is below about 100 A/V^2 (section V: 5e-6), but no
+/// physical bound is needed for a meaningful result: the exact engine refuses a spike rate it
+/// cannot resolve (`EngineError::EventRateTooHigh`, which `tests/exact_engine.rs` provokes with
+/// Kp = 1e30). The bound keeps `Kp (V_G - Vcc - V_th)^2 <= 1e30 * 60^2` finite.
+pub const TRANSCONDUCTANCE: Range = Range::above(
+    0.0,
+    1e30,
+    "A/V2",
+    "positive; the engine refuses spike rates it cannot resolve, the bound keeps I_FET finite; section V: 5e-6",
+);
+/// B (K). With T and T_ref in [`SENSED_TEMPERATURE`], `B |1/T - 1/T_ref| <= 1e5 * 2.2e-3 = 222`,
+/// so `R_NTC = R25 exp(...)` stays finite.
+pub const BETA: Range = Range::closed(
+    100.0,
+    1e5,
+    "K",
+    "NTC beta constants are a few thousand kelvin (NTCLE100E3 470 kOhm part: 4570 K, DESIGN.md 3.1)",
+);
+/// T_core, T_amb (the regulator's inputs) and T_ref (degC). The circuit's parts are rated for
+/// -55..150 degC (Si7137DP junction) and -40..125 degC (NTCLE100E3); the paper assumes the
+/// MOSFETs saturated for 0..100 degC (after eq. gate4). Beyond this the beta model and eq. ifet
+/// are extrapolations, and far beyond R_NTC no longer depends on T (issue 8: T_core = 1e300
+/// degC gave the outputs of 1000 degC).
+pub const SENSED_TEMPERATURE: Range = Range::closed(
+    -55.0,
+    150.0,
+    "degC",
+    "the rated range of the circuit's MOSFETs (-55..150 degC) and around the thermistor's (-40..125 degC)",
+);
+/// K (dimensionless, tunable).
+pub const FEEDFORWARD_GAIN: Range = Range::closed(
+    -100.0,
+    100.0,
+    "",
+    "the paper's tuned K is 0.9 (section V); |K| = 100 weighs the ambient neurons a hundredfold over the core's",
+);
+/// The plant's alpha (1/s), eq. 1.
+pub const HEAT_EXCHANGE_RATE: Range = Range::closed(
+    1e-6,
+    1e6,
+    "1/s",
+    "time constants 1/alpha from 1 us to 11.6 days; the paper: 2 1/s",
+);
+/// The plant's actuator gain (K/(s V)), A(V) = gain V, of either sign.
+pub const ACTUATOR_GAIN: Range = Range::closed(
+    -1e6,
+    1e6,
+    "K/(s.V)",
+    "A(V) = gain V of a cooler (> 0) or a heater (< 0), as many decades as alpha; the paper: 2",
+);
+/// The plant's temperatures T_start, T_amb (degC). Eq. 1 is linear and holds for any body
+/// above absolute zero; 1000 degC is far above any body the paper regulates (near 40 degC).
+pub const PLANT_TEMPERATURE: Range = Range::above(
+    -KELVIN_OFFSET,
+    1000.0,
+    "degC",
+    "above absolute zero; eq. 1 models a body regulated near 40 degC (paper section II)",
+);
+/// The plant's input V_out (V). The regulator's amplifier output `(1 + R4/R5) V_LP` (eq. vout)
+/// stays within some ten volts; 1000 V admits other controllers and refuses absurd values.
+pub const ACTUATOR_VOLTAGE: Range = Range::closed(
+    -1000.0,
+    1000.0,
+    "V",
+    "the regulator's amplifier output (eq. vout) stays within some ten volts",
+);
+
+fn below(
+    name: &'static str,
+    value: f64,
+    limit_name: &str,
+    limit: f64,
+    why: &str,
+) -> Result<(), ParamError> {
+    if value < limit {
         Ok(())
     } else {
         Err(ParamError {
             name,
             value,
-            rule: "must be positive".into(),
+            rule: format!("must be below {limit_name} = {}{why}", show(limit)),
         })
     }
 }
@@ -232,61 +475,59 @@ impl RegulatorParams {
 }
 
 impl RegulatorParams {
-    /// Checks every rule once; the engines assume a set that passed.
+    /// Checks every rule once, naming the first parameter that breaks its rule; the engines
+    /// assume a set that passed.
     pub fn validate(&self) -> Result<(), ParamError> {
         for (name, &value) in R_NAMES.iter().zip(&self.r) {
-            positive(name, value)?;
+            RESISTANCE.check(name, value)?;
         }
         for (name, &value) in C_NAMES.iter().zip(&self.c) {
-            positive(name, value)?;
+            CAPACITANCE.check(name, value)?;
         }
-        positive("C_fb", self.c_fb)?;
-        positive("C_ff", self.c_ff)?;
-        positive("C_LP", self.c_lp)?;
-        positive("Vcc", self.vcc)?;
-        positive("V_A", self.v_a)?;
-        finite("V_B", self.v_b)?;
-        finite("V_on", self.v_on)?;
-        positive("V_off", self.v_off)?;
-        if self.v_off >= self.v_on {
-            return Err(ParamError {
-                name: "V_off",
-                value: self.v_off,
-                rule: format!("must be below V_on = {}", self.v_on),
-            });
-        }
-        positive("Kp", self.kp)?;
-        finite("V_th", self.v_th)?;
-        finite("V_switch", self.v_switch)?;
-        if self.v_switch >= self.v_off {
-            return Err(ParamError {
-                name: "V_switch",
-                value: self.v_switch,
-                rule: format!(
-                    "the buffer input-switch threshold must lie below V_off = {} (DESIGN.md 3.3)",
-                    self.v_off
-                ),
-            });
-        }
-        positive("R25", self.thermistor.r25)?;
-        positive("B", self.thermistor.b)?;
-        finite("T_ref", self.thermistor.t_ref_c)?;
-        if !above_absolute_zero(self.thermistor.t_ref_c) {
-            return Err(ParamError {
-                name: "T_ref",
-                value: self.thermistor.t_ref_c,
-                rule: "must be above absolute zero (-273.15 degC)".into(),
-            });
-        }
-        finite("K", self.k)?;
+        CAPACITANCE.check("C_fb", self.c_fb)?;
+        CAPACITANCE.check("C_ff", self.c_ff)?;
+        CAPACITANCE.check("C_LP", self.c_lp)?;
+        SUPPLY_VOLTAGE.check("Vcc", self.vcc)?;
+        NODE_VOLTAGE.check("V_A", self.v_a)?;
+        SIGNED_VOLTAGE.check("V_B", self.v_b)?;
+        NODE_VOLTAGE.check("V_on", self.v_on)?;
+        NODE_VOLTAGE.check("V_off", self.v_off)?;
+        below("V_off", self.v_off, "V_on", self.v_on, "")?;
+        TRANSCONDUCTANCE.check("Kp", self.kp)?;
+        SIGNED_VOLTAGE.check("V_th", self.v_th)?;
+        SWITCH_THRESHOLD.check("V_switch", self.v_switch)?;
+        below(
+            "V_switch",
+            self.v_switch,
+            "V_off",
+            self.v_off,
+            " (DESIGN.md 3.3: model B's jump ratio needs the buffer's input switch on for the whole discharge)",
+        )?;
+        RESISTANCE.check("R25", self.thermistor.r25)?;
+        BETA.check("B", self.thermistor.b)?;
+        SENSED_TEMPERATURE.check("T_ref", self.thermistor.t_ref_c)?;
+        Self::check_k(self.k)?;
         Ok(())
+    }
+
+    /// The rule of the feedforward gain K alone: the FMU checks it also when K is tuned
+    /// between steps.
+    pub fn check_k(k: f64) -> Result<(), ParamError> {
+        FEEDFORWARD_GAIN.check("K", k)
+    }
+
+    /// The rule of the regulator's inputs `T_core`, `T_amb` at a step (degC): refused outside
+    /// [`SENSED_TEMPERATURE`], not clamped, because a clamped temperature would give the
+    /// silently wrong outputs of issue 8.
+    pub fn check_input_temperature(name: &str, t_c: f64) -> Result<(), String> {
+        SENSED_TEMPERATURE.check_input(name, t_c)
     }
 }
 
 impl PlantParams {
     pub fn validate(&self) -> Result<(), ParamError> {
-        positive("alpha", self.alpha)?;
-        finite("gain", self.gain)?;
+        HEAT_EXCHANGE_RATE.check("alpha", self.alpha)?;
+        ACTUATOR_GAIN.check("gain", self.gain)?;
         Ok(())
     }
 }

@@ -1,13 +1,11 @@
 //! Every validation rule of the parameter set ([`RegulatorParams::validate`],
 //! [`PlantParams::validate`]: Table I and DESIGN.md 3.1, 3.3) rejects a bad value with a
-//! message naming the parameter and the rule.
+//! message naming the parameter and the rule; every parameter has a documented range (issue
+//! 8) whose ends are admitted and whose outside, NaN and the infinities are refused, naming the
+//! value and the range.
 
+use thermoreg::params::{self, Range};
 use thermoreg::{PlantParams, RegulatorParams};
-
-/// A named change to a parameter set.
-type Edit = (&'static str, fn(&mut RegulatorParams));
-/// A named setter of one value.
-type Setter = (&'static str, fn(&mut RegulatorParams, f64));
 
 fn err(p: &RegulatorParams) -> String {
     match p.validate() {
@@ -28,34 +26,273 @@ fn defaults_are_valid() {
     PlantParams::default().validate().unwrap();
 }
 
-#[test]
-fn non_positive_resistances_are_rejected() {
+/// The next f64 above `x` (`f64::next_up` is newer than the crate's rust-version).
+fn next_up(x: f64) -> f64 {
+    if x == 0.0 {
+        f64::from_bits(1)
+    } else if x > 0.0 {
+        f64::from_bits(x.to_bits() + 1)
+    } else {
+        f64::from_bits(x.to_bits() - 1)
+    }
+}
+
+fn next_down(x: f64) -> f64 {
+    -next_up(-x)
+}
+
+/// Every ranged parameter of the regulator: its name, its range, and how to set it (keeping
+/// the cross rules V_switch < V_off < V_on satisfied, so that only the range is tested).
+fn ranged() -> Vec<(String, Range, Box<dyn Fn(&mut RegulatorParams, f64)>)> {
+    let mut v: Vec<(String, Range, Box<dyn Fn(&mut RegulatorParams, f64)>)> = Vec::new();
     for n in 1..=10 {
-        for bad in [0.0, -1.0] {
+        v.push((
+            format!("R{n}"),
+            params::RESISTANCE,
+            Box::new(move |p, x| *p.r_mut(n) = x),
+        ));
+    }
+    for i in 0..4 {
+        v.push((
+            format!("C{}", i + 1),
+            params::CAPACITANCE,
+            Box::new(move |p, x| p.c[i] = x),
+        ));
+    }
+    v.push((
+        "C_fb".into(),
+        params::CAPACITANCE,
+        Box::new(|p, x| p.c_fb = x),
+    ));
+    v.push((
+        "C_ff".into(),
+        params::CAPACITANCE,
+        Box::new(|p, x| p.c_ff = x),
+    ));
+    v.push((
+        "C_LP".into(),
+        params::CAPACITANCE,
+        Box::new(|p, x| p.c_lp = x),
+    ));
+    v.push((
+        "Vcc".into(),
+        params::SUPPLY_VOLTAGE,
+        Box::new(|p, x| p.vcc = x),
+    ));
+    v.push((
+        "V_A".into(),
+        params::NODE_VOLTAGE,
+        Box::new(|p, x| p.v_a = x),
+    ));
+    v.push((
+        "V_B".into(),
+        params::SIGNED_VOLTAGE,
+        Box::new(|p, x| p.v_b = x),
+    ));
+    v.push((
+        "V_on".into(),
+        params::NODE_VOLTAGE,
+        Box::new(|p, x| {
+            p.v_on = x;
+            if x.is_finite() && x > 0.0 && x <= p.v_off {
+                p.v_off = x / 2.0;
+                p.v_switch = p.v_switch.min(x / 4.0);
+            }
+        }),
+    ));
+    v.push((
+        "V_off".into(),
+        params::NODE_VOLTAGE,
+        Box::new(|p, x| {
+            p.v_off = x;
+            if x.is_finite() && x >= p.v_on && x < 20.0 {
+                p.v_on = 20.0;
+            }
+            if x.is_finite() && x > 0.0 {
+                p.v_switch = p.v_switch.min(x / 2.0);
+            }
+        }),
+    ));
+    v.push((
+        "Kp".into(),
+        params::TRANSCONDUCTANCE,
+        Box::new(|p, x| p.kp = x),
+    ));
+    v.push((
+        "V_th".into(),
+        params::SIGNED_VOLTAGE,
+        Box::new(|p, x| p.v_th = x),
+    ));
+    v.push((
+        "V_switch".into(),
+        params::SWITCH_THRESHOLD,
+        // Its upper end lies above V_off, so V_off and V_on move up with it.
+        Box::new(|p, x| {
+            p.v_switch = x;
+            if x.is_finite() && x >= p.v_off && x < 20.0 {
+                p.v_on = 20.0;
+                p.v_off = next_up(x);
+            }
+        }),
+    ));
+    v.push((
+        "R25".into(),
+        params::RESISTANCE,
+        Box::new(|p, x| p.thermistor.r25 = x),
+    ));
+    v.push((
+        "B".into(),
+        params::BETA,
+        Box::new(|p, x| p.thermistor.b = x),
+    ));
+    v.push((
+        "T_ref".into(),
+        params::SENSED_TEMPERATURE,
+        Box::new(|p, x| p.thermistor.t_ref_c = x),
+    ));
+    v.push((
+        "K".into(),
+        params::FEEDFORWARD_GAIN,
+        Box::new(|p, x| p.k = x),
+    ));
+    v
+}
+
+/// Values just inside a range (its ends, or the next f64 after an open end; after an open 0 the
+/// smallest normal f64, so that V_switch < V_off < V_on still fit below it) and just outside.
+fn edges(r: &Range) -> ([f64; 2], [f64; 2]) {
+    let low = match (r.min_open, r.min == 0.0) {
+        (false, _) => r.min,
+        (true, true) => f64::MIN_POSITIVE,
+        (true, false) => next_up(r.min),
+    };
+    let out_low = if r.min_open { r.min } else { next_down(r.min) };
+    ([low, r.max], [out_low, next_up(r.max)])
+}
+
+#[test]
+fn every_parameter_range_admits_its_ends_and_refuses_beyond_them() {
+    let rows = ranged();
+    // Every parameter of Table I, the thermistor and K has a range (V_switch lies in its own
+    // and below V_off; feedforward is a Boolean).
+    assert_eq!(rows.len(), 10 + 4 + 3 + 8 + 3 + 1);
+    for (name, range, set) in &rows {
+        let (mut inside, outside) = edges(range);
+        // V_off < V_on <= 20 V and V_switch < V_off: their largest admissible values lie one
+        // and two f64 below the range's upper end.
+        match name.as_str() {
+            "V_off" => inside[1] = next_down(range.max),
+            "V_switch" => inside[1] = next_down(next_down(range.max)),
+            _ => {}
+        }
+        for x in inside {
             let mut p = RegulatorParams::default();
-            *p.r_mut(n) = bad;
-            assert_msg(&err(&p), &[&format!("`R{n}`"), "must be positive"]);
+            set(&mut p, x);
+            assert_eq!(p.validate(), Ok(()), "{name} = {x:e} is inside {range:?}");
+        }
+        for x in outside {
+            let mut p = RegulatorParams::default();
+            set(&mut p, x);
+            let e = p.validate().expect_err(name);
+            assert_eq!(e.name, name.as_str(), "{e}");
+            assert_msg(
+                &e.to_string(),
+                &[
+                    &format!("`{name}` = {}", params::show(x)),
+                    "outside its range",
+                    &range.describe(),
+                ],
+            );
+        }
+        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut p = RegulatorParams::default();
+            set(&mut p, x);
+            let e = p.validate().expect_err(name);
+            assert_eq!(e.name, name.as_str(), "{e}");
+            assert_msg(
+                &e.to_string(),
+                &[
+                    &format!("`{name}` = {x}"),
+                    "must be finite",
+                    &range.describe(),
+                ],
+            );
         }
     }
 }
 
 #[test]
-fn non_positive_capacitances_are_rejected() {
-    for i in 0..4 {
-        let mut p = RegulatorParams::default();
-        p.c[i] = 0.0;
-        assert_msg(&err(&p), &[&format!("`C{}`", i + 1), "must be positive"]);
+fn ranges_contain_the_defaults_and_read_as_documented() {
+    // The message shows the range with its unit, and why.
+    assert_eq!(params::SUPPLY_VOLTAGE.describe(), "(0, 20] V");
+    assert_eq!(params::RESISTANCE.describe(), "[0.001, 1e12] Ohm");
+    assert_eq!(params::SENSED_TEMPERATURE.describe(), "[-55, 150] degC");
+    assert_eq!(params::FEEDFORWARD_GAIN.describe(), "[-100, 100]");
+    let p = RegulatorParams::default();
+    assert!(params::SENSED_TEMPERATURE.contains(p.thermistor.t_ref_c));
+    // The paper's ramp (0..80 degC, section V) and ubar (0..80 degC) temperatures are inside.
+    for t in [0.0, 39.84, 80.0] {
+        assert!(params::SENSED_TEMPERATURE.contains(t));
     }
-    let cases: [Edit; 3] = [
-        ("C_fb", |p| p.c_fb = -1e-9),
-        ("C_ff", |p| p.c_ff = 0.0),
-        ("C_LP", |p| p.c_lp = -0.47e-6),
-    ];
-    for (name, set) in cases {
+}
+
+/// Issue 8: Vcc >= 1e155 overflowed the MOSFET's square law and returned V_out = 0 with no
+/// spikes; now it is refused, naming the value in short form and the range.
+#[test]
+fn absurd_supply_voltage_is_refused() {
+    for vcc in [1e155, 1e300, 20.000001, -10.0, 0.0] {
         let mut p = RegulatorParams::default();
-        set(&mut p);
-        assert_msg(&err(&p), &[&format!("`{name}`"), "must be positive"]);
+        p.vcc = vcc;
+        let e = p.validate().unwrap_err();
+        assert_eq!(e.name, "Vcc");
+        assert_msg(
+            &e.to_string(),
+            &[
+                &format!("`Vcc` = {}", params::show(vcc)),
+                "(0, 20] V",
+                "Si7137DP",
+            ],
+        );
     }
+    let mut p = RegulatorParams::default();
+    p.vcc = 1e155;
+    assert!(p.validate().unwrap_err().to_string().contains("= 1e155:"));
+}
+
+#[test]
+fn input_temperatures_are_checked_against_the_sensed_range() {
+    for t in [-55.0, 25.0, 150.0] {
+        assert_eq!(
+            RegulatorParams::check_input_temperature("T_core", t),
+            Ok(())
+        );
+    }
+    // Issue 8: T_core = 1e300 degC gave the outputs of 1000 degC.
+    for t in [1e300, 1000.0, next_up(150.0), next_down(-55.0), -300.0] {
+        let e = RegulatorParams::check_input_temperature("T_core", t).unwrap_err();
+        assert_msg(
+            &e,
+            &[
+                &format!("input `T_core` = {} degC", params::show(t)),
+                "outside its range [-55, 150] degC",
+            ],
+        );
+    }
+    for t in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let e = RegulatorParams::check_input_temperature("T_amb", t).unwrap_err();
+        assert_msg(&e, &["input `T_amb`", "not finite", "[-55, 150] degC"]);
+    }
+}
+
+#[test]
+fn values_are_shown_in_short_form() {
+    assert_eq!(params::show(1e155), "1e155");
+    assert_eq!(params::show(5e-324), "5e-324");
+    assert_eq!(params::show(-1e300), "-1e300");
+    assert_eq!(params::show(7.4), "7.4");
+    assert_eq!(params::show(0.0), "0");
+    assert_eq!(params::show(470e3), "470000");
+    assert_eq!(params::show(f64::NAN), "NaN");
 }
 
 #[test]
@@ -80,59 +317,42 @@ fn switch_threshold_must_lie_below_v_off() {
 }
 
 #[test]
-fn thermistor_needs_positive_r25_and_b() {
-    let mut p = RegulatorParams::default();
-    p.thermistor.r25 = 0.0;
-    assert_msg(&err(&p), &["`R25`", "must be positive"]);
-    let mut p = RegulatorParams::default();
-    p.thermistor.b = -4570.0;
-    assert_msg(&err(&p), &["`B` = -4570", "must be positive"]);
-    let mut p = RegulatorParams::default();
-    p.thermistor.t_ref_c = -300.0;
-    assert_msg(&err(&p), &["`T_ref`", "absolute zero"]);
-}
-
-#[test]
-fn non_finite_values_are_rejected() {
-    let setters: [Setter; 8] = [
-        ("R3", |p, v| *p.r_mut(3) = v),
-        ("Vcc", |p, v| p.vcc = v),
-        ("V_on", |p, v| p.v_on = v),
-        ("Kp", |p, v| p.kp = v),
-        ("V_th", |p, v| p.v_th = v),
-        ("V_B", |p, v| p.v_b = v),
-        ("K", |p, v| p.k = v),
-        ("T_ref", |p, v| p.thermistor.t_ref_c = v),
+fn plant_rules() {
+    let cases: [(&str, Range, fn(&mut PlantParams, f64)); 2] = [
+        ("alpha", params::HEAT_EXCHANGE_RATE, |p, x| p.alpha = x),
+        ("gain", params::ACTUATOR_GAIN, |p, x| p.gain = x),
     ];
-    for (name, set) in setters {
-        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-            let mut p = RegulatorParams::default();
-            set(&mut p, bad);
-            assert_msg(&err(&p), &[&format!("`{name}`"), "must be finite"]);
+    for (name, range, set) in cases {
+        let (inside, outside) = edges(&range);
+        for x in inside {
+            let mut p = PlantParams::default();
+            set(&mut p, x);
+            assert_eq!(p.validate(), Ok(()), "{name} = {x:e}");
+        }
+        for x in outside
+            .into_iter()
+            .chain([f64::NAN, f64::INFINITY, f64::NEG_INFINITY])
+        {
+            let mut p = PlantParams::default();
+            set(&mut p, x);
+            let e = p.validate().unwrap_err().to_string();
+            assert_msg(
+                &e,
+                &[
+                    &format!("`{name}` = {}", params::show(x)),
+                    &range.describe(),
+                ],
+            );
         }
     }
-}
-
-#[test]
-fn plant_rules() {
     let p = PlantParams {
         alpha: 0.0,
         ..PlantParams::default()
     };
-    assert!(p
-        .validate()
-        .unwrap_err()
-        .to_string()
-        .contains("`alpha` = 0: must be positive"));
-    let p = PlantParams {
-        gain: f64::NAN,
-        ..PlantParams::default()
-    };
-    assert!(p
-        .validate()
-        .unwrap_err()
-        .to_string()
-        .contains("`gain` = NaN: must be finite"));
+    assert_msg(
+        &p.validate().unwrap_err().to_string(),
+        &["`alpha` = 0: outside its range [1e-6, 1e6] 1/s"],
+    );
 }
 
 #[test]
