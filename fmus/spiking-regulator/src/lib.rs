@@ -90,12 +90,26 @@ fn model_code(m: SpikeModel) -> i32 {
 }
 
 impl SpikingRegulator {
+    /// The parameters every output is computed with (issue 8, item 6: no output is computed
+    /// with parameters that failed validation). After initialization, the engine's, validated
+    /// when it was built (`K`, the one tunable, is checked when it is set). Before, and after a
+    /// refused `fmi2ExitInitializationMode` (FMI 2.0 allows getters in the error state), the
+    /// set as it stands if it passes [`RegulatorParams::validate`], otherwise the start values:
+    /// the outputs then read as those of a freshly instantiated regulator.
+    pub fn output_params(&self) -> RegulatorParams {
+        match &self.engine {
+            Some(e) => *e.params(),
+            None if self.params.validate().is_ok() => self.params,
+            None => RegulatorParams::default(),
+        }
+    }
+
     /// The regulator state: the engine's, or before initialization the initial state of
-    /// DESIGN.md 4 for the current parameters.
+    /// DESIGN.md 4 for [`Self::output_params`].
     pub fn state(&self) -> RegulatorState {
         match &self.engine {
             Some(e) => *e.state(),
-            None => RegulatorState::initial(&self.params),
+            None => RegulatorState::initial(&self.output_params()),
         }
     }
 
@@ -104,11 +118,10 @@ impl SpikingRegulator {
     }
 
     /// `(u_fb, u_ff, u)` from the buffer voltages, by the circuit's [`circuit::control`] (the
-    /// engine's outputs are the same function). `self.params` is the engine's parameter set:
-    /// the fixed ones cannot change after initialization, and `K` is set on both.
+    /// engine's outputs are the same function), with [`Self::output_params`].
     fn control(&self) -> (f64, f64, f64) {
         let s = self.state();
-        circuit::control(&self.params, s.v_fb, s.v_ff)
+        circuit::control(&self.output_params(), s.v_fb, s.v_ff)
     }
 
     /// `u_fb` (V): paper, `u_j = V_j - V_A/2`.
@@ -128,7 +141,7 @@ impl SpikingRegulator {
 
     /// `V_out = (1 + R4/R5) V_LP` (V), eq. vout.
     pub fn v_out(&self) -> f64 {
-        amplifier::v_out(&self.params, self.state().v_lp)
+        amplifier::v_out(&self.output_params(), self.state().v_lp)
     }
 
     fn v(&self, i: usize) -> f64 {
@@ -143,7 +156,10 @@ impl SpikingRegulator {
         i32::try_from(self.stats().count[i]).unwrap_or(i32::MAX)
     }
 
+    /// `K` is tunable: its range is checked here, between steps, by the rule
+    /// [`RegulatorParams::validate`] applies at initialization.
     fn set_k(&mut self, k: f64) -> Result<(), String> {
+        RegulatorParams::check_k(k).map_err(|e| e.to_string())?;
         if let Some(e) = &mut self.engine {
             e.set_k(k).map_err(|e| e.to_string())?;
         }
@@ -170,7 +186,7 @@ Initial state (the paper gives none): <code>V_i = V_off</code>, <code>V_fb = V_f
 <li>The paper's tuned K = 0.9 is not hard-coded: <code>K</code> defaults to 0 and is tunable between steps.</li>
 <li>Model B's jump map does not commute: exactly simultaneous spikes are taken in ascending neuron index.</li>
 </ul>
-<p>Parameters are validated at <code>fmi2ExitInitializationMode</code> with the rules of <code>RegulatorParams::validate</code> (positive resistances and capacitances, <code>V_off &lt; V_on</code>, <code>V_switch &lt; V_off</code>, ...); a violation is logged and returns <code>fmi2Error</code>. A non-finite input at <code>fmi2DoStep</code> returns <code>fmi2Error</code> with a message and leaves the state unchanged.</p>
+<p>Parameters are validated at <code>fmi2ExitInitializationMode</code> with the rules of <code>RegulatorParams::validate</code>: each lies in its documented physical range (given in its description: resistances in [1 mOhm, 1 TOhm], capacitances in [1 fF, 10 F], voltages within the 20 V rating of the Si7137DP MOSFET, B in [100, 100000] K, T_ref in [-55, 150] degC, K in [-100, 100]), <code>V_off &lt; V_on</code> and <code>V_switch &lt; V_off</code>; a violation is logged, naming the parameter, its value and the range, and returns <code>fmi2Error</code>. Until a parameter set has passed, the outputs read as those of the start values. The inputs <code>T_core</code>, <code>T_amb</code> must lie in [-55, 150] degC (the circuit's rated range): a non-finite or out-of-range input at <code>fmi2DoStep</code> returns <code>fmi2Error</code> with a message and leaves the state unchanged (refused, not clamped: a clamped temperature would be a silently wrong result).</p>
 "#;
 
 /// Writes the variable table with each indexed family declared once. Plain rows are
@@ -217,10 +233,10 @@ impl Model for SpikingRegulator {
         // Inputs.
         Variable::input("T_core", vr::T_CORE, real!(R, |m| m.t_core))
             .unit("degC")
-            .describe("Core temperature T sensed by neurons 1 (warm) and 2 (cold)"),
+            .describe("Core temperature T sensed by neurons 1 (warm) and 2 (cold); range [-55, 150] degC (the circuit's rated range), outside it fmi2DoStep returns fmi2Error"),
         Variable::input("T_amb", vr::T_AMB, real!(R, |m| m.t_amb))
             .unit("degC")
-            .describe("Ambient temperature T_amb sensed by neurons 3 (warm) and 4 (cold)"),
+            .describe("Ambient temperature T_amb sensed by neurons 3 (warm) and 4 (cold); range [-55, 150] degC (the circuit's rated range), outside it fmi2DoStep returns fmi2Error"),
         // Outputs: functions of the state only (no direct feedthrough from the inputs).
         Variable::output("V_out", vr::V_OUT, Value::real(R::v_out))
             .unit("V")
@@ -254,50 +270,50 @@ impl Model for SpikingRegulator {
         } => Variable::output(NAME, vr::SPIKES1 + I as u32, Value::integer(|m: &R| m.spikes(I))).describe(DESC),
         // Parameters: Table I of the paper. R_n is `params.r[n - 1]`, C_n is `params.c[n - 1]`.
         family "R" |I, NAME, DESC| {
-            1 => "R1 (Table I)",
-            2 => "R2 (Table I)",
-            3 => "R3 (Table I)",
-            4 => "R4 (Table I): buffers, amplifier gain 1 + R4/R5",
-            5 => "R5 (Table I): neuron discharge resistor",
-            6 => "R6 (Table I): used by no equation (DESIGN.md 3.4)",
-            7 => "R7 (Table I)",
-            8 => "R8 (Table I)",
-            9 => "R9 (Table I): low-pass input resistor",
-            10 => "R10 (Table I): low-pass leak resistor",
+            1 => "R1 (Table I); range [0.001, 1e12] Ohm",
+            2 => "R2 (Table I); range [0.001, 1e12] Ohm",
+            3 => "R3 (Table I); range [0.001, 1e12] Ohm",
+            4 => "R4 (Table I): buffers, amplifier gain 1 + R4/R5; range [0.001, 1e12] Ohm",
+            5 => "R5 (Table I): neuron discharge resistor; range [0.001, 1e12] Ohm",
+            6 => "R6 (Table I): used by no equation (DESIGN.md 3.4); range [0.001, 1e12] Ohm",
+            7 => "R7 (Table I); range [0.001, 1e12] Ohm",
+            8 => "R8 (Table I); range [0.001, 1e12] Ohm",
+            9 => "R9 (Table I): low-pass input resistor; range [0.001, 1e12] Ohm",
+            10 => "R10 (Table I): low-pass leak resistor; range [0.001, 1e12] Ohm",
         } => Variable::parameter(NAME, vr::R1 + I as u32, real!(R, |m| m.params.r[I])).unit("Ohm").describe(DESC),
         family "C" |I, NAME, DESC| {
-            1 => "Capacitance of neuron 1 (Table I)",
-            2 => "Capacitance of neuron 2 (Table I)",
-            3 => "Capacitance of neuron 3 (= C1, paper IV-B)",
-            4 => "Capacitance of neuron 4 (= C2, paper IV-B)",
+            1 => "Capacitance of neuron 1 (Table I); range [1e-15, 10] F",
+            2 => "Capacitance of neuron 2 (Table I); range [1e-15, 10] F",
+            3 => "Capacitance of neuron 3 (= C1, paper IV-B); range [1e-15, 10] F",
+            4 => "Capacitance of neuron 4 (= C2, paper IV-B); range [1e-15, 10] F",
         } => Variable::parameter(NAME, vr::C1 + I as u32, real!(R, |m| m.params.c[I])).unit("F").describe(DESC),
-        Variable::parameter("C_fb", vr::C_FB, real!(R, |m| m.params.c_fb)).unit("F").describe("Feedback buffer capacitance"),
-        Variable::parameter("C_ff", vr::C_FF, real!(R, |m| m.params.c_ff)).unit("F").describe("Feedforward buffer capacitance"),
-        Variable::parameter("C_LP", vr::C_LP, real!(R, |m| m.params.c_lp)).unit("F").describe("Low-pass filter capacitance"),
-        Variable::parameter("Vcc", vr::VCC, real!(R, |m| m.params.vcc)).unit("V").describe("Supply voltage, also the MOSFET source voltage V_S"),
-        Variable::parameter("V_A", vr::V_A, real!(R, |m| m.params.v_a)).unit("V").describe("Buffer upper limit; neutral position V_A/2"),
-        Variable::parameter("V_B", vr::V_B, real!(R, |m| m.params.v_b)).unit("V").describe("V_B of Table I: used by no equation (DESIGN.md 3.4)"),
-        Variable::parameter("V_on", vr::V_ON, real!(R, |m| m.params.v_on)).unit("V").describe("Neuron output switch turns on at V_i >= V_on"),
-        Variable::parameter("V_off", vr::V_OFF, real!(R, |m| m.params.v_off)).unit("V").describe("Neuron output switch turns off at V_i <= V_off"),
-        Variable::parameter("Kp", vr::KP, real!(R, |m| m.params.kp)).unit("A/V2").describe("MOSFET transconductance (eq. ifet)"),
-        Variable::parameter("V_th", vr::V_TH, real!(R, |m| m.params.v_th)).unit("V").describe("MOSFET threshold voltage (eq. ifet)"),
+        Variable::parameter("C_fb", vr::C_FB, real!(R, |m| m.params.c_fb)).unit("F").describe("Feedback buffer capacitance; range [1e-15, 10] F"),
+        Variable::parameter("C_ff", vr::C_FF, real!(R, |m| m.params.c_ff)).unit("F").describe("Feedforward buffer capacitance; range [1e-15, 10] F"),
+        Variable::parameter("C_LP", vr::C_LP, real!(R, |m| m.params.c_lp)).unit("F").describe("Low-pass filter capacitance; range [1e-15, 10] F"),
+        Variable::parameter("Vcc", vr::VCC, real!(R, |m| m.params.vcc)).unit("V").describe("Supply voltage, also the MOSFET source voltage V_S; range (0, 20] V (the Si7137DP is a 20 V part)"),
+        Variable::parameter("V_A", vr::V_A, real!(R, |m| m.params.v_a)).unit("V").describe("Buffer upper limit; neutral position V_A/2; range (0, 20] V"),
+        Variable::parameter("V_B", vr::V_B, real!(R, |m| m.params.v_b)).unit("V").describe("V_B of Table I: used by no equation (DESIGN.md 3.4); range [-20, 20] V"),
+        Variable::parameter("V_on", vr::V_ON, real!(R, |m| m.params.v_on)).unit("V").describe("Neuron output switch turns on at V_i >= V_on; range (0, 20] V"),
+        Variable::parameter("V_off", vr::V_OFF, real!(R, |m| m.params.v_off)).unit("V").describe("Neuron output switch turns off at V_i <= V_off; range (0, 20] V, below V_on"),
+        Variable::parameter("Kp", vr::KP, real!(R, |m| m.params.kp)).unit("A/V2").describe("MOSFET transconductance (eq. ifet); range (0, 1e30] A/V2"),
+        Variable::parameter("V_th", vr::V_TH, real!(R, |m| m.params.v_th)).unit("V").describe("MOSFET threshold voltage (eq. ifet); range [-20, 20] V"),
         Variable::parameter("V_switch", vr::V_SWITCH, real!(R, |m| m.params.v_switch))
             .unit("V")
-            .describe("Buffer input-switch threshold, below V_off (the paper's second V_th, DESIGN.md 3.3)"),
+            .describe("Buffer input-switch threshold, below V_off (the paper's second V_th, DESIGN.md 3.3); range (0, 20] V"),
         Variable::parameter("R25", vr::R25, real!(R, |m| m.params.thermistor.r25))
             .unit("Ohm")
-            .describe("Thermistor resistance at T_ref (NTCLE100E3 470 kOhm part, DESIGN.md 3.1)"),
-        Variable::parameter("B", vr::B, real!(R, |m| m.params.thermistor.b)).unit("K").describe("Thermistor beta constant B25/85"),
+            .describe("Thermistor resistance at T_ref (NTCLE100E3 470 kOhm part, DESIGN.md 3.1); range [0.001, 1e12] Ohm"),
+        Variable::parameter("B", vr::B, real!(R, |m| m.params.thermistor.b)).unit("K").describe("Thermistor beta constant B25/85; range [100, 100000] K"),
         Variable::parameter("T_ref", vr::T_REF, real!(R, |m| m.params.thermistor.t_ref_c))
             .unit("degC")
-            .describe("Thermistor reference temperature"),
+            .describe("Thermistor reference temperature; range [-55, 150] degC"),
         Variable::parameter(
             "K",
             vr::K,
             Value::Real { get: |m: &R| m.params.k, set: Some(|m: &mut R, k: f64| m.set_k(k)) },
         )
         .tunable()
-        .describe("Feedforward gain K in u = u_fb + K u_ff (tunable; the paper's tuned value is 0.9)"),
+        .describe("Feedforward gain K in u = u_fb + K u_ff (tunable; the paper's tuned value is 0.9); range [-100, 100]"),
         Variable::parameter("feedforward", vr::FEEDFORWARD, boolean!(R, |m| m.params.feedforward))
             .describe("Whether the ambient neurons 3, 4 and the feedforward buffer are present"),
         Variable::parameter(
@@ -337,6 +353,11 @@ impl Model for SpikingRegulator {
         let Some(engine) = &mut self.engine else {
             return Err("the engine is missing (not initialized)".into());
         };
+        // Refused, not clamped (issue 8): a sensed temperature outside the circuit's rated range
+        // is a master's mistake, and a clamped one would give the silently wrong outputs the
+        // issue found (T_core = 1e300 degC read as 1000 degC).
+        RegulatorParams::check_input_temperature("T_core", self.t_core)?;
+        RegulatorParams::check_input_temperature("T_amb", self.t_amb)?;
         // advance_to the master's communication point t + h, so that the engine's clock and
         // the master's cannot drift apart by rounding.
         let events = engine
