@@ -13,6 +13,7 @@
 use fmi2_export::{real, DefaultExperiment, Model, StepReport, Value, Variable};
 use serde::{Deserialize, Serialize};
 use thermoreg::circuit::plant::advance_exact;
+use thermoreg::params::{ACTUATOR_VOLTAGE, PLANT_TEMPERATURE};
 use thermoreg::PlantParams;
 
 /// The plant's parameters, inputs and state.
@@ -40,10 +41,20 @@ pub mod vr {
     pub const T_START: u32 = 5;
 }
 
+/// The start value of `T_start` (degC), what `T` reads while the set `T_start` is not valid.
+const DEFAULT_T_START: f64 = 25.0;
+
 impl ThermalPlant {
-    /// The output T (degC).
+    /// The output T (degC): the state once initialized; before, `T_start` if it lies in its
+    /// range, otherwise its start value, so that no getter reports a temperature that failed
+    /// validation (issue 8, item 6: getters are allowed after a refused
+    /// fmi2ExitInitializationMode).
     pub fn temperature(&self) -> f64 {
-        self.t.unwrap_or(self.t_start)
+        match self.t {
+            Some(t) => t,
+            None if PLANT_TEMPERATURE.contains(self.t_start) => self.t_start,
+            None => DEFAULT_T_START,
+        }
     }
 }
 
@@ -64,29 +75,31 @@ With <code>V_out</code> and <code>T_amb</code> held over a step of length h the 
 <h2>Errata applied</h2>
 <ul><li>Eq. simpleT of the paper writes <code>-alpha (T_amb - T)</code>; eq. 1 and the error dynamics use <code>+alpha (T_amb - T)</code>, which is what this FMU integrates.</li>
 <li>Temperatures are in degC at the interface.</li></ul>
-<p>Parameters are checked at <code>fmi2ExitInitializationMode</code>: alpha finite and positive, gain finite, T_start finite. A non-finite input at <code>fmi2DoStep</code> is refused with <code>fmi2Error</code> and the state is left unchanged.</p>
+<p>Every parameter and input has a documented physical range (in its description): alpha in [1e-6, 1e6] 1/s, gain in [-1e6, 1e6] K/(s.V), T_start and T_amb in (-273.15, 1000] degC (above absolute zero), V_out in [-1000, 1000] V.
+Parameters are checked at <code>fmi2ExitInitializationMode</code>, inputs at <code>fmi2DoStep</code>; a value outside its range (NaN and the infinities included) is refused with <code>fmi2Error</code> and a message naming the variable, its value and the range, and the state is left unchanged. Inputs are refused, not clamped: a clamped input would be a silently wrong result.
+Until the parameters have passed, <code>T</code> reads <code>T_start</code> if it is in its range, otherwise its start value 25 degC.</p>
 "#;
 
     const VARIABLES: &'static [Variable<Self>] = &[
         Variable::input("V_out", vr::V_OUT, real!(ThermalPlant, |m| m.v_out))
             .unit("V")
-            .describe("Amplifier output voltage V_out driving the actuator A(V_out) = gain V_out"),
+            .describe("Amplifier output voltage V_out driving the actuator A(V_out) = gain V_out; range [-1000, 1000] V"),
         Variable::input("T_amb", vr::T_AMB, real!(ThermalPlant, |m| m.t_amb))
             .unit("degC")
-            .describe("Ambient temperature T_amb"),
+            .describe("Ambient temperature T_amb; range (-273.15, 1000] degC"),
         Variable::output("T", vr::T, Value::real(ThermalPlant::temperature))
             .unit("degC")
             .describe("Plant (core) temperature T")
             .initially_depends_on(&["T_start"]),
         Variable::parameter("alpha", vr::ALPHA, real!(ThermalPlant, |m| m.params.alpha))
             .unit("1/s")
-            .describe("Heat exchange coefficient alpha with the surroundings"),
+            .describe("Heat exchange coefficient alpha with the surroundings; range [1e-6, 1e6] 1/s"),
         Variable::parameter("gain", vr::GAIN, real!(ThermalPlant, |m| m.params.gain))
             .unit("K/(s.V)")
-            .describe("Actuator gain: A(V_out) = gain V_out"),
+            .describe("Actuator gain: A(V_out) = gain V_out; range [-1e6, 1e6] K/(s.V)"),
         Variable::parameter("T_start", vr::T_START, real!(ThermalPlant, |m| m.t_start))
             .unit("degC")
-            .describe("Temperature T at the start time"),
+            .describe("Temperature T at the start time; range (-273.15, 1000] degC"),
     ];
 
     fn instantiate() -> Self {
@@ -101,22 +114,18 @@ With <code>V_out</code> and <code>T_amb</code> held over a step of length h the 
 
     fn exit_initialization_mode(&mut self, _start_time: f64) -> Result<(), String> {
         self.params.validate().map_err(|e| e.to_string())?;
-        if !self.t_start.is_finite() {
-            return Err(format!(
-                "invalid parameter `T_start` = {}: must be finite",
-                self.t_start
-            ));
-        }
+        PLANT_TEMPERATURE
+            .check("T_start", self.t_start)
+            .map_err(|e| e.to_string())?;
         self.t = Some(self.t_start);
         Ok(())
     }
 
     fn do_step(&mut self, _t: f64, h: f64) -> Result<StepReport, String> {
-        for (name, value) in [("V_out", self.v_out), ("T_amb", self.t_amb)] {
-            if !value.is_finite() {
-                return Err(format!("input `{name}` = {value} is not finite"));
-            }
-        }
+        // Refused, not clamped (issue 8): an input outside its range is a master's mistake, and
+        // computing with a clamped value would hide it behind a plausible result.
+        ACTUATOR_VOLTAGE.check_input("V_out", self.v_out)?;
+        PLANT_TEMPERATURE.check_input("T_amb", self.t_amb)?;
         let t0 = self.temperature();
         let t1 = advance_exact(&self.params, t0, self.t_amb, self.v_out, h);
         if !t1.is_finite() {

@@ -62,7 +62,7 @@ fn invalid_parameters_and_inputs_are_refused_with_a_message() {
     assert_eq!(s.setup(0.0), fmi2OK);
     assert_eq!(s.enter_init(), fmi2OK);
     assert_eq!(s.exit_init(), fmi2Error);
-    rec.expect_error(&["fmi2ExitInitializationMode", "alpha", "positive"]);
+    rec.expect_error(&["fmi2ExitInitializationMode", "alpha", "outside its range"]);
     assert_eq!(s.reset(), fmi2OK);
     assert_eq!(s.init(0.0), fmi2OK);
     assert_eq!(s.do_step(0.0, 0.5), fmi2OK);
