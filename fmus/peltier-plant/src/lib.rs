@@ -15,7 +15,7 @@
 pub mod physics;
 
 use fmi2_export::{real, DefaultExperiment, Model, StepReport, Value, Variable};
-use physics::{advance_exact, PeltierParams, PlantState};
+use physics::{advance_exact, PeltierParams, PlantState, TEMPERATURE, V_OUT};
 use serde::{Deserialize, Serialize};
 
 /// The plant's parameters, inputs and state.
@@ -55,11 +55,39 @@ pub mod vr {
 }
 
 impl PeltierPlant {
+    /// Every parameter rule, in one place: [`PeltierParams::validate`] and the start
+    /// temperatures' range.
+    pub fn validate(&self) -> Result<(), String> {
+        self.params.validate()?;
+        TEMPERATURE.check("T_start", self.t_start)?;
+        TEMPERATURE.check("T_hs_start", self.t_hs_start)
+    }
+
+    /// What the outputs are computed from (issue 8, item 6: never from parameters that failed
+    /// validation; FMI 2.0 allows getters after a refused fmi2ExitInitializationMode, where
+    /// `f64::clamp` panicked with V_max < 0). Once initialized, the validated parameters and
+    /// the state; before, the set as it stands if it passes [`Self::validate`], otherwise the
+    /// start values, so that the outputs read as those of a fresh instance.
+    fn output_basis(&self) -> (PeltierParams, PlantState) {
+        if let Some(state) = self.state {
+            return (self.params, state);
+        }
+        let m = if self.validate().is_ok() {
+            self.clone()
+        } else {
+            <Self as Model>::instantiate()
+        };
+        (
+            m.params,
+            PlantState {
+                t: m.t_start,
+                t_hs: m.t_hs_start,
+            },
+        )
+    }
+
     fn current_state(&self) -> PlantState {
-        self.state.unwrap_or(PlantState {
-            t: self.t_start,
-            t_hs: self.t_hs_start,
-        })
+        self.output_basis().1
     }
 
     /// Output T: core temperature (degC).
@@ -74,7 +102,7 @@ impl PeltierPlant {
 
     /// Output I: the module current the driver makes of the present V_out (A).
     pub fn current(&self) -> f64 {
-        self.params.current(self.v_out)
+        self.output_basis().0.current(self.v_out)
     }
 }
 
@@ -103,17 +131,20 @@ the FMU applies their exact solution (2x2 matrix exponential in closed form), so
 <p>A 127-couple module (S = 0.05 V/K, R_pe = 2 Ohm, K_th = 0.5 W/K) on a 12 V / 6 A driver (R_el = 2 Ohm). Holding T = 39.8 degC takes V_out = -2.4 V at T_amb = 20 degC
 and +3.0 V at 60 degC, inside the regulator's feedback range; the static gain is 7.6 K/V (the paper plant: 1 K/V). The core time constant
 C_core / (alpha_amb + K_th) = 7.5 s low-passes the spike-quantization noise of the regulator's V_out.</p>
-<p>Parameters are checked at <code>fmi2ExitInitializationMode</code>: all finite; S and K_th at least 0; the others positive; and the balances stable at the driver's current limit
-(otherwise the Seebeck term would make the model run away). A non-finite input at <code>fmi2DoStep</code> is refused with <code>fmi2Error</code> and the state is left unchanged.</p>
+<p>Every parameter and input has a documented physical range (in its description): S in [0, 1] V/K, R_pe in [1 mOhm, 1 kOhm], K_th in [0, 1000] W/K, R_el in [1 mOhm, 1 MOhm], V_max in (0, 1000] V,
+C_core and C_hs in [1 mJ/K, 1 GJ/K], alpha_amb and G_hs in [1 uW/K, 1 MW/K], the temperatures T_start, T_hs_start and T_amb in [-100, 200] degC (where a Bi2Te3 module's S, R_pe and K_th can be taken constant), V_out in [-1000, 1000] V.
+Parameters are checked at <code>fmi2ExitInitializationMode</code> (their ranges, then the balances must be stable at the driver's current limit, otherwise the Seebeck term would make the model run away), inputs at <code>fmi2DoStep</code>;
+a value outside its range (NaN and the infinities included) is refused with <code>fmi2Error</code> and a message naming the variable, its value and the range, and the state is left unchanged. Inputs are refused, not clamped (V_out beyond V_max but inside its range is limited by the driver, as modelled).
+Until the parameters have passed, the outputs read as those of the start values.</p>
 "#;
 
     const VARIABLES: &'static [Variable<Self>] = &[
         Variable::input("V_out", vr::V_OUT, real!(PeltierPlant, |m| m.v_out))
             .unit("V")
-            .describe("Regulator output V_out: the driver makes the module current I = clamp(V_out, -V_max, V_max) / R_el of it"),
+            .describe("Regulator output V_out: the driver makes the module current I = clamp(V_out, -V_max, V_max) / R_el of it; range [-1000, 1000] V"),
         Variable::input("T_amb", vr::T_AMB, real!(PeltierPlant, |m| m.t_amb))
             .unit("degC")
-            .describe("Ambient temperature T_amb"),
+            .describe("Ambient temperature T_amb; range [-100, 200] degC"),
         Variable::output("T", vr::T, Value::real(PeltierPlant::temperature))
             .unit("degC")
             .describe("Core temperature T (the module's cold side)")
@@ -122,37 +153,37 @@ C_core / (alpha_amb + K_th) = 7.5 s low-passes the spike-quantization noise of t
         // V/K, W/K and J/K are not among fmi2_export::units::UNITS.
         Variable::parameter("S", vr::S, real!(PeltierPlant, |m| m.params.seebeck))
             .unit("V/K")
-            .describe("Seebeck coefficient S of the module, all couples together"),
+            .describe("Seebeck coefficient S of the module, all couples together; range [0, 1] V/K"),
         Variable::parameter("R_pe", vr::R_PE, real!(PeltierPlant, |m| m.params.r_pe))
             .unit("Ohm")
-            .describe("Electrical resistance R_pe of the module (Joule term R_pe I^2 / 2 on each side)"),
+            .describe("Electrical resistance R_pe of the module (Joule term R_pe I^2 / 2 on each side); range [0.001, 1000] Ohm"),
         Variable::parameter("K_th", vr::K_TH, real!(PeltierPlant, |m| m.params.k_th))
             .unit("W/K")
-            .describe("Thermal conductance K_th of the module between its plates"),
+            .describe("Thermal conductance K_th of the module between its plates; range [0, 1000] W/K"),
         Variable::parameter("R_el", vr::R_EL, real!(PeltierPlant, |m| m.params.r_el))
             .unit("Ohm")
-            .describe("Transresistance R_el of the current driver: I = clamp(V_out, -V_max, V_max) / R_el"),
+            .describe("Transresistance R_el of the current driver: I = clamp(V_out, -V_max, V_max) / R_el; range [0.001, 1e6] Ohm"),
         Variable::parameter("V_max", vr::V_MAX, real!(PeltierPlant, |m| m.params.v_max))
             .unit("V")
-            .describe("Voltage limit V_max of the driver input"),
+            .describe("Voltage limit V_max of the driver input; range (0, 1000] V"),
         Variable::parameter("C_core", vr::C_CORE, real!(PeltierPlant, |m| m.params.c_core))
             .unit("J/K")
-            .describe("Heat capacity C_core of the core"),
+            .describe("Heat capacity C_core of the core; range [0.001, 1e9] J/K"),
         Variable::parameter("alpha_amb", vr::ALPHA_AMB, real!(PeltierPlant, |m| m.params.alpha_amb))
             .unit("W/K")
-            .describe("Thermal conductance alpha_amb between core and ambient"),
+            .describe("Thermal conductance alpha_amb between core and ambient; range [1e-6, 1e6] W/K"),
         Variable::parameter("C_hs", vr::C_HS, real!(PeltierPlant, |m| m.params.c_hs))
             .unit("J/K")
-            .describe("Heat capacity C_hs of the heat sink"),
+            .describe("Heat capacity C_hs of the heat sink; range [0.001, 1e9] J/K"),
         Variable::parameter("G_hs", vr::G_HS, real!(PeltierPlant, |m| m.params.g_hs))
             .unit("W/K")
-            .describe("Thermal conductance G_hs between heat sink and ambient"),
+            .describe("Thermal conductance G_hs between heat sink and ambient; range [1e-6, 1e6] W/K"),
         Variable::parameter("T_start", vr::T_START, real!(PeltierPlant, |m| m.t_start))
             .unit("degC")
-            .describe("Core temperature T at the start time"),
+            .describe("Core temperature T at the start time; range [-100, 200] degC"),
         Variable::parameter("T_hs_start", vr::T_HS_START, real!(PeltierPlant, |m| m.t_hs_start))
             .unit("degC")
-            .describe("Heat-sink temperature T_hs at the start time"),
+            .describe("Heat-sink temperature T_hs at the start time; range [-100, 200] degC"),
         Variable::output("T_hs", vr::T_HS, Value::real(PeltierPlant::sink_temperature))
             .unit("degC")
             .describe("Heat-sink temperature T_hs (the module's hot side)")
@@ -176,14 +207,7 @@ C_core / (alpha_amb + K_th) = 7.5 s low-passes the spike-quantization noise of t
     }
 
     fn exit_initialization_mode(&mut self, _start_time: f64) -> Result<(), String> {
-        self.params.validate()?;
-        for (name, value) in [("T_start", self.t_start), ("T_hs_start", self.t_hs_start)] {
-            if !value.is_finite() {
-                return Err(format!(
-                    "invalid parameter `{name}` = {value}: must be finite"
-                ));
-            }
-        }
+        self.validate()?;
         self.state = Some(PlantState {
             t: self.t_start,
             t_hs: self.t_hs_start,
@@ -192,11 +216,10 @@ C_core / (alpha_amb + K_th) = 7.5 s low-passes the spike-quantization noise of t
     }
 
     fn do_step(&mut self, _t: f64, h: f64) -> Result<StepReport, String> {
-        for (name, value) in [("V_out", self.v_out), ("T_amb", self.t_amb)] {
-            if !value.is_finite() {
-                return Err(format!("input `{name}` = {value} is not finite"));
-            }
-        }
+        // Refused, not clamped (issue 8): an input outside its range is a master's mistake.
+        // (V_out beyond +-V_max inside the range is not: the driver limits it, as modelled.)
+        V_OUT.check_input("V_out", self.v_out)?;
+        TEMPERATURE.check_input("T_amb", self.t_amb)?;
         let next = advance_exact(
             &self.params,
             self.current_state(),

@@ -40,6 +40,179 @@ use serde::{Deserialize, Serialize};
 /// degC to kelvin: `T[K] = T[degC] + KELVIN_OFFSET`.
 pub const KELVIN_OFFSET: f64 = 273.15;
 
+/// A value as a message shows it: plain decimal from 1e-4 to below 1e6, `1e155` style beyond
+/// (the same rule as `thermoreg::params::show`; this crate does not depend on `thermoreg`).
+pub fn show(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e6).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// The documented physical range of a parameter or input (issue 8), with its unit and why;
+/// the same shape and messages as `thermoreg::params::Range`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Range {
+    pub min: f64,
+    /// `min` itself excluded.
+    pub min_open: bool,
+    pub max: f64,
+    pub unit: &'static str,
+    pub why: &'static str,
+}
+
+impl Range {
+    const fn closed(min: f64, max: f64, unit: &'static str, why: &'static str) -> Self {
+        Self {
+            min,
+            min_open: false,
+            max,
+            unit,
+            why,
+        }
+    }
+
+    /// Whether `x` lies in the range (NaN and the infinities never do).
+    pub fn contains(&self, x: f64) -> bool {
+        let above_min = if self.min_open {
+            x > self.min
+        } else {
+            x >= self.min
+        };
+        x.is_finite() && above_min && x <= self.max
+    }
+
+    /// `"[0, 1] V/K"`.
+    pub fn describe(&self) -> String {
+        let open = if self.min_open { "(" } else { "[" };
+        format!(
+            "{open}{}, {}] {}",
+            show(self.min),
+            show(self.max),
+            self.unit
+        )
+    }
+
+    /// Checks parameter `name`: `invalid parameter `S` = 2: outside its range [0, 1] V/K (...)`.
+    pub fn check(&self, name: &str, value: f64) -> Result<(), String> {
+        if self.contains(value) {
+            Ok(())
+        } else if !value.is_finite() {
+            Err(format!(
+                "invalid parameter `{name}` = {}: must be finite, in {} ({})",
+                show(value),
+                self.describe(),
+                self.why
+            ))
+        } else {
+            Err(format!(
+                "invalid parameter `{name}` = {}: outside its range {} ({})",
+                show(value),
+                self.describe(),
+                self.why
+            ))
+        }
+    }
+
+    /// Checks input `name` at a step: `input `T_amb` = 1e300 degC is outside its range ...`.
+    pub fn check_input(&self, name: &str, value: f64) -> Result<(), String> {
+        if self.contains(value) {
+            Ok(())
+        } else if !value.is_finite() {
+            Err(format!(
+                "input `{name}` = {} is not finite (range {}: {})",
+                show(value),
+                self.describe(),
+                self.why
+            ))
+        } else {
+            Err(format!(
+                "input `{name}` = {} {} is outside its range {} ({})",
+                show(value),
+                self.unit,
+                self.describe(),
+                self.why
+            ))
+        }
+    }
+}
+
+// The documented ranges (issue 8): data-sheet orders of magnitude of thermoelectric modules,
+// drivers and heat sinks, widened by decades; the defaults (PeltierParams::default) and every
+// value the systems and tests use lie well inside.
+
+/// S (V/K), the whole module: Bi2Te3 gives about 0.4 mV/K per couple, so 0.05 V/K for the
+/// default 127 couples; 1 V/K would take some 2500. S >= 0 fixes the sign convention shared
+/// with ThermalPlant (V_out > 0 cools the core).
+pub const SEEBECK: Range = Range::closed(
+    0.0,
+    1.0,
+    "V/K",
+    "about 0.4 mV/K per couple, 0.05 V/K for 127 couples; >= 0: V_out > 0 cools",
+);
+/// R_pe (Ohm): modules of the data sheets have 0.5..10 Ohm.
+pub const MODULE_RESISTANCE: Range = Range::closed(
+    1e-3,
+    1e3,
+    "Ohm",
+    "modules have 0.5 to 10 Ohm; from one couple to the largest module",
+);
+/// K_th (W/K); 0 is the admissible idealization of no conduction through the module.
+pub const MODULE_CONDUCTANCE: Range = Range::closed(
+    0.0,
+    1e3,
+    "W/K",
+    "modules conduct some 0.1 to 2 W/K between their plates; 0 is the ideal module",
+);
+/// R_el (Ohm): `I = V / R_el`, from 1000 A/V to 1 uA/V.
+pub const TRANSRESISTANCE: Range = Range::closed(
+    1e-3,
+    1e6,
+    "Ohm",
+    "a current driver of 1000 A/V to 1 uA/V; default 2 Ohm (6 A at 12 V)",
+);
+/// V_max (V): positive (the limit is `[-V_max, V_max]`) and within the range of V_out.
+pub const VOLTAGE_LIMIT: Range = Range {
+    min: 0.0,
+    min_open: true,
+    max: 1000.0,
+    unit: "V",
+    why: "a driver input limit, positive and within V_out's range; default 12 V",
+};
+/// C_core, C_hs (J/K): from some milligrams of water (1 mJ/K) to a building's mass (1 GJ/K).
+pub const HEAT_CAPACITY: Range = Range::closed(
+    1e-3,
+    1e9,
+    "J/K",
+    "from a milligram-scale sample to a building; defaults 7.5 and 20 J/K",
+);
+/// alpha_amb, G_hs (W/K): from a vacuum-insulated part to a water-cooled block, and beyond.
+pub const CONDUCTANCE: Range = Range::closed(
+    1e-6,
+    1e6,
+    "W/K",
+    "a thermal conductance from 1 uW/K to 1 MW/K; defaults 0.5 and 10 W/K",
+);
+/// T_start, T_hs_start, T_amb (degC). The model takes S, R_pe and K_th constant, which holds
+/// for Bi2Te3 modules only within about -100..200 degC; high-temperature modules are rated to
+/// about 200 degC (their solder).
+pub const TEMPERATURE: Range = Range::closed(
+    -100.0,
+    200.0,
+    "degC",
+    "S, R_pe, K_th are taken constant, as for Bi2Te3 modules within about -100..200 degC",
+);
+/// V_out (V), the regulator's amplifier output (eq. vout of the paper): within some ten volts;
+/// 1000 V admits other controllers and refuses absurd values. Beyond +-V_max the driver
+/// limits it, as modelled (`current`): that is physics, not a range violation.
+pub const V_OUT: Range = Range::closed(
+    -1000.0,
+    1000.0,
+    "V",
+    "the regulator's amplifier output stays within some ten volts",
+);
+
 /// Parameters of the Peltier plant. Defaults: see [`PeltierParams::default`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PeltierParams {
@@ -118,49 +291,21 @@ struct LinearSystem {
 }
 
 impl PeltierParams {
-    /// Checks every parameter, naming the first that breaks its rule.
+    /// Checks every parameter, naming the first that breaks its rule: each lies in its
+    /// documented range (issue 8), then the balances must be stable at the driver's limit.
     pub fn validate(&self) -> Result<(), String> {
-        let fields = [
-            ("S", self.seebeck),
-            ("R_pe", self.r_pe),
-            ("K_th", self.k_th),
-            ("R_el", self.r_el),
-            ("V_max", self.v_max),
-            ("C_core", self.c_core),
-            ("alpha_amb", self.alpha_amb),
-            ("C_hs", self.c_hs),
-            ("G_hs", self.g_hs),
-        ];
-        for (name, value) in fields {
-            if !value.is_finite() {
-                return Err(format!(
-                    "invalid parameter `{name}` = {value}: must be finite"
-                ));
-            }
-        }
-        // S >= 0 fixes the sign convention shared with ThermalPlant: V_out > 0 cools the core.
-        // K_th = 0 (no conduction through the module) is an admissible idealization.
-        for (name, value) in [("S", self.seebeck), ("K_th", self.k_th)] {
-            if value < 0.0 {
-                return Err(format!(
-                    "invalid parameter `{name}` = {value}: must be >= 0"
-                ));
-            }
-        }
-        for (name, value) in [
-            ("R_pe", self.r_pe),
-            ("R_el", self.r_el),
-            ("V_max", self.v_max),
-            ("C_core", self.c_core),
-            ("alpha_amb", self.alpha_amb),
-            ("C_hs", self.c_hs),
-            ("G_hs", self.g_hs),
+        for (name, value, range) in [
+            ("S", self.seebeck, SEEBECK),
+            ("R_pe", self.r_pe, MODULE_RESISTANCE),
+            ("K_th", self.k_th, MODULE_CONDUCTANCE),
+            ("R_el", self.r_el, TRANSRESISTANCE),
+            ("V_max", self.v_max, VOLTAGE_LIMIT),
+            ("C_core", self.c_core, HEAT_CAPACITY),
+            ("alpha_amb", self.alpha_amb, CONDUCTANCE),
+            ("C_hs", self.c_hs, HEAT_CAPACITY),
+            ("G_hs", self.g_hs, CONDUCTANCE),
         ] {
-            if value <= 0.0 {
-                return Err(format!(
-                    "invalid parameter `{name}` = {value}: must be positive"
-                ));
-            }
+            range.check(name, value)?;
         }
         // The Seebeck term S I T of each balance is linear in its own temperature: at a large
         // current of either sign it feeds back positively (thermal runaway of the model). The
@@ -188,8 +333,19 @@ impl PeltierParams {
 
     /// The module current (A) that the driver makes of `v_out`: the voltage limit, then the
     /// transresistance.
+    ///
+    /// Written out rather than `f64::clamp`, which panics when `-V_max > V_max` or `V_max` is
+    /// NaN (issue 8, item 6: a getter after a refused initialization panicked there). For a
+    /// valid `V_max` the result is `clamp`'s, bit for bit (NaN stays NaN).
     pub fn current(&self, v_out: f64) -> f64 {
-        v_out.clamp(-self.v_max, self.v_max) / self.r_el
+        let limited = if v_out < -self.v_max {
+            -self.v_max
+        } else if v_out > self.v_max {
+            self.v_max
+        } else {
+            v_out
+        };
+        limited / self.r_el
     }
 
     /// Effective conductance (W/K) pulling the core towards its equilibrium at current `i`:
@@ -505,6 +661,26 @@ mod tests {
     }
 
     #[test]
+    fn current_never_panics_and_equals_clamp_where_clamp_is_defined() {
+        // Issue 8, item 6: f64::clamp panicked for V_max < 0 or NaN.
+        for v_max in [-1.0, f64::NAN, f64::NEG_INFINITY] {
+            let p = PeltierParams {
+                v_max,
+                ..PeltierParams::default()
+            };
+            let _ = p.current(3.0);
+        }
+        let p = PeltierParams::default();
+        for v in [-13.0, -12.0, -0.0, 0.0, 1.5, 12.0, 1e300, f64::NAN] {
+            assert_eq!(
+                p.current(v).to_bits(),
+                (v.clamp(-p.v_max, p.v_max) / p.r_el).to_bits(),
+                "{v}"
+            );
+        }
+    }
+
+    #[test]
     fn positive_voltage_cools_the_core_and_warms_the_sink() {
         let p = PeltierParams::default();
         let x0 = PlantState {
@@ -525,11 +701,21 @@ mod tests {
             let e = p.validate().expect_err(needle);
             assert!(e.contains(needle), "{e}");
         };
-        bad(|p| p.c_core = 0.0, "`C_core` = 0: must be positive");
+        bad(
+            |p| p.c_core = 0.0,
+            "`C_core` = 0: outside its range [0.001, 1e9] J/K",
+        );
         bad(|p| p.r_el = -1.0, "`R_el`");
-        bad(|p| p.seebeck = -0.01, "`S` = -0.01: must be >= 0");
+        bad(
+            |p| p.seebeck = -0.01,
+            "`S` = -0.01: outside its range [0, 1] V/K",
+        );
         bad(|p| p.k_th = f64::NAN, "`K_th` = NaN: must be finite");
         bad(|p| p.v_max = f64::INFINITY, "`V_max`");
+        bad(
+            |p| p.v_max = -1.0,
+            "`V_max` = -1: outside its range (0, 1000] V",
+        );
         // S I_max = 0.5 * 60 = 30 W/K > alpha_amb + K_th: the core would run away when heated.
         bad(
             |p| {

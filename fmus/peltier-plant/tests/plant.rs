@@ -114,7 +114,7 @@ fn invalid_parameters_and_inputs_are_refused_with_a_message() {
     assert_eq!(s.setup(0.0), fmi2OK);
     assert_eq!(s.enter_init(), fmi2OK);
     assert_eq!(s.exit_init(), fmi2Error);
-    rec.expect_error(&["fmi2ExitInitializationMode", "C_core", "positive"]);
+    rec.expect_error(&["fmi2ExitInitializationMode", "C_core", "outside its range"]);
 
     assert_eq!(s.reset(), fmi2OK);
     assert_eq!(s.set_real(vr::S, 0.5), fmi2OK);
