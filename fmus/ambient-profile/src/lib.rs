@@ -36,6 +36,107 @@ pub mod vr {
     pub const TABLE: u32 = 6;
 }
 
+/// A value as a message shows it: plain decimal from 1e-4 to below 1e6, `1e155` style beyond
+/// (the same rule as `thermoreg::params::show`; this crate does not depend on `thermoreg`).
+pub fn show(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e6).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// The documented physical range of a parameter or input (issue 8), with its unit and why;
+/// the same shape and messages as `thermoreg::params::Range`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Range {
+    pub min: f64,
+    /// `min` itself excluded.
+    pub min_open: bool,
+    pub max: f64,
+    pub unit: &'static str,
+    pub why: &'static str,
+}
+
+impl Range {
+    /// Where the value of a table entry breaks the range: `None` if it lies inside.
+    fn violation(&self, value: f64) -> Option<String> {
+        (!self.contains(value)).then(|| {
+            format!(
+                "{} is outside the range {} ({})",
+                show(value),
+                self.describe(),
+                self.why
+            )
+        })
+    }
+
+    /// Whether `x` lies in the range (NaN and the infinities never do).
+    pub fn contains(&self, x: f64) -> bool {
+        let above_min = if self.min_open {
+            x > self.min
+        } else {
+            x >= self.min
+        };
+        x.is_finite() && above_min && x <= self.max
+    }
+
+    /// `"(-273.15, 1000] degC"`.
+    pub fn describe(&self) -> String {
+        let open = if self.min_open { "(" } else { "[" };
+        format!(
+            "{open}{}, {}] {}",
+            show(self.min),
+            show(self.max),
+            self.unit
+        )
+    }
+
+    /// Checks parameter `name`: `invalid parameter `T_end` = 1e300: outside its range ...`.
+    pub fn check(&self, name: &str, value: f64) -> Result<(), String> {
+        if self.contains(value) {
+            Ok(())
+        } else if !value.is_finite() {
+            Err(format!(
+                "invalid parameter `{name}` = {}: must be finite, in {} ({})",
+                show(value),
+                self.describe(),
+                self.why
+            ))
+        } else {
+            Err(format!(
+                "invalid parameter `{name}` = {}: outside its range {} ({})",
+                show(value),
+                self.describe(),
+                self.why
+            ))
+        }
+    }
+}
+
+// The documented ranges (issue 8).
+
+/// `T_start`, `T_end` and the table's values (degC): an ambient temperature is above absolute
+/// zero, and 1000 degC is far beyond any ambient of the bodies the paper regulates (its ramp:
+/// 0..80 degC, section V); the plants take the same range (ThermalPlant) or a narrower one.
+pub const TEMPERATURE: Range = Range {
+    min: -273.15,
+    min_open: true,
+    max: 1000.0,
+    unit: "degC",
+    why: "above absolute zero; the paper's ramp spans 0..80 degC",
+};
+/// `t_start`, `t_end` and the table's times (s): +-1e12 s (31,700 years) holds any
+/// experiment's time axis and keeps `t_end - t_start` and the ramp's interpolation finite (at
+/// +-1e308 the difference overflowed and the ramp silently read `T_start` throughout).
+pub const TIME: Range = Range {
+    min: -1e12,
+    min_open: false,
+    max: 1e12,
+    unit: "s",
+    why: "any experiment's time axis; keeps the ramp's interpolation finite",
+};
+
 /// A validated profile: what `T_amb(t)` is.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Profile {
@@ -81,6 +182,11 @@ pub fn parse_table(text: &str) -> Result<Vec<(f64, f64)>, String> {
             }
         };
         let (t, v) = (number(t, "time")?, number(v, "value")?);
+        for (what, x, range) in [("time", t, TIME), ("value", v, TEMPERATURE)] {
+            if let Some(why) = range.violation(x) {
+                return Err(format!("table entry {} `{item}`: {what} {why}", k + 1));
+            }
+        }
         if let Some(&(t_prev, _)) = points.last() {
             if t <= t_prev {
                 return Err(format!(
@@ -167,21 +273,16 @@ pub struct AmbientProfile {
 impl AmbientProfile {
     /// Checks the parameters of the chosen mode and builds the profile.
     pub fn build_profile(&self) -> Result<Profile, String> {
-        let finite = |name: &str, x: f64| {
-            if x.is_finite() {
-                Ok(x)
-            } else {
-                Err(format!("invalid parameter `{name}` = {x}: must be finite"))
-            }
-        };
+        let temperature = |name: &str, x: f64| TEMPERATURE.check(name, x).map(|()| x);
+        let time = |name: &str, x: f64| TIME.check(name, x).map(|()| x);
         match self.mode {
-            MODE_CONSTANT => Ok(Profile::Constant(finite("T_start", self.v_start)?)),
+            MODE_CONSTANT => Ok(Profile::Constant(temperature("T_start", self.v_start)?)),
             MODE_RAMP => {
                 let p = Profile::Ramp {
-                    t_start: finite("t_start", self.t_start)?,
-                    t_end: finite("t_end", self.t_end)?,
-                    v_start: finite("T_start", self.v_start)?,
-                    v_end: finite("T_end", self.v_end)?,
+                    t_start: time("t_start", self.t_start)?,
+                    t_end: time("t_end", self.t_end)?,
+                    v_start: temperature("T_start", self.v_start)?,
+                    v_end: temperature("T_end", self.v_end)?,
                 };
                 if self.t_end <= self.t_start {
                     return Err(format!(
@@ -204,13 +305,18 @@ impl AmbientProfile {
     }
 
     /// The output `T_amb` (degC); during initialization the profile at the start time as the
-    /// parameters stand (NaN while they do not form a valid profile).
+    /// parameters stand. While they do not form a valid profile (also after a refused
+    /// fmi2ExitInitializationMode, where FMI 2.0 allows getters), the start value of a fresh
+    /// instance: no output is computed from parameters that failed validation (issue 8,
+    /// item 6).
     pub fn output(&self) -> f64 {
         match &self.profile {
             Some(_) => self.t_amb,
             None => self
                 .build_profile()
-                .map_or(f64::NAN, |p| p.value(self.start_time)),
+                .map_or(<Self as Model>::instantiate().t_amb, |p| {
+                    p.value(self.start_time)
+                }),
         }
     }
 }
@@ -237,7 +343,8 @@ impl Model for AmbientProfile {
 <p><code>table</code> is a String of <code>time:value</code> pairs separated by <code>;</code>, with strictly increasing times, e.g. <code>0:20; 100:30; 200:25</code>.
 After each <code>fmi2DoStep(t, h)</code> the output is the profile at <code>t + h</code>; during initialization, at the start time.
 The <code>ramp</code> scenario of the paper (section V: T_amb rising linearly from 0 to 80 degC over 800 s) is mode 1 with T_start = 0, T_end = 80, t_start = 0, t_end = 800.
-Parameters are checked at <code>fmi2ExitInitializationMode</code> (finite values, t_end &gt; t_start for a ramp, a table that parses); a violation is logged and returns <code>fmi2Error</code>.</p>
+Parameters are checked at <code>fmi2ExitInitializationMode</code>: temperatures (T_start, T_end, the table's values) in (-273.15, 1000] degC, times (t_start, t_end, the table's times) in [-1e12, 1e12] s, t_end &gt; t_start for a ramp, a table that parses; a violation is logged, naming the parameter (or table entry), its value and the range, and returns <code>fmi2Error</code>.
+Until the parameters form a valid profile, <code>T_amb</code> reads its start value, 20 degC.</p>
 "#;
 
     const VARIABLES: &'static [Variable<Self>] = &[
@@ -248,16 +355,16 @@ Parameters are checked at <code>fmi2ExitInitializationMode</code> (finite values
             .describe("Profile: 0 constant, 1 ramp, 2 steps, 3 table"),
         Variable::parameter("T_start", vr::T_START, real!(A, |m| m.v_start))
             .unit("degC")
-            .describe("Constant value (mode 0); ramp value up to t_start (mode 1)"),
+            .describe("Constant value (mode 0); ramp value up to t_start (mode 1); range (-273.15, 1000] degC"),
         Variable::parameter("T_end", vr::T_END, real!(A, |m| m.v_end))
             .unit("degC")
-            .describe("Ramp value from t_end on (mode 1)"),
+            .describe("Ramp value from t_end on (mode 1); range (-273.15, 1000] degC"),
         Variable::parameter("t_start", vr::TIME_START, real!(A, |m| m.t_start))
             .unit("s")
-            .describe("Ramp start time (mode 1)"),
+            .describe("Ramp start time (mode 1); range [-1e12, 1e12] s"),
         Variable::parameter("t_end", vr::TIME_END, real!(A, |m| m.t_end))
             .unit("s")
-            .describe("Ramp end time (mode 1)"),
+            .describe("Ramp end time (mode 1); range [-1e12, 1e12] s"),
         Variable::parameter(
             "table",
             vr::TABLE,
@@ -269,7 +376,7 @@ Parameters are checked at <code>fmi2ExitInitializationMode</code> (finite values
                 }),
             },
         )
-        .describe("Points `time:value; time:value; ...` for modes 2 (steps) and 3 (table)"),
+        .describe("Points `time:value; time:value; ...` for modes 2 (steps) and 3 (table); times in [-1e12, 1e12] s, values in (-273.15, 1000] degC"),
     ];
 
     fn instantiate() -> Self {
