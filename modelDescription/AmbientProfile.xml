@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="AmbientProfile" guid="{f83aaaa0-6c18-b4a6-8b92-d91799f75ace}" description="Ambient temperature profile T_amb(t): constant, ramp, steps or table, set by parameters" generationTool="thermoreg fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="AmbientProfile" guid="{b306e084-3399-3f0b-fca8-32c9a0df3b99}" description="Ambient temperature profile T_amb(t): constant, ramp, steps or table, set by parameters" generationTool="thermoreg fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="AmbientProfile" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="degC"><BaseUnit K="1" offset="273.15"/></Unit>
@@ -24,23 +24,23 @@
       <Integer start="0"/>
     </ScalarVariable>
     <!-- index 3 -->
-    <ScalarVariable name="T_start" valueReference="2" causality="parameter" variability="fixed" initial="exact" description="Constant value (mode 0); ramp value up to t_start (mode 1)">
+    <ScalarVariable name="T_start" valueReference="2" causality="parameter" variability="fixed" initial="exact" description="Constant value (mode 0); ramp value up to t_start (mode 1); range (-273.15, 1000] degC">
       <Real start="20" unit="degC"/>
     </ScalarVariable>
     <!-- index 4 -->
-    <ScalarVariable name="T_end" valueReference="3" causality="parameter" variability="fixed" initial="exact" description="Ramp value from t_end on (mode 1)">
+    <ScalarVariable name="T_end" valueReference="3" causality="parameter" variability="fixed" initial="exact" description="Ramp value from t_end on (mode 1); range (-273.15, 1000] degC">
       <Real start="80" unit="degC"/>
     </ScalarVariable>
     <!-- index 5 -->
-    <ScalarVariable name="t_start" valueReference="4" causality="parameter" variability="fixed" initial="exact" description="Ramp start time (mode 1)">
+    <ScalarVariable name="t_start" valueReference="4" causality="parameter" variability="fixed" initial="exact" description="Ramp start time (mode 1); range [-1e12, 1e12] s">
       <Real start="0" unit="s"/>
     </ScalarVariable>
     <!-- index 6 -->
-    <ScalarVariable name="t_end" valueReference="5" causality="parameter" variability="fixed" initial="exact" description="Ramp end time (mode 1)">
+    <ScalarVariable name="t_end" valueReference="5" causality="parameter" variability="fixed" initial="exact" description="Ramp end time (mode 1); range [-1e12, 1e12] s">
       <Real start="800" unit="s"/>
     </ScalarVariable>
     <!-- index 7 -->
-    <ScalarVariable name="table" valueReference="6" causality="parameter" variability="fixed" initial="exact" description="Points `time:value; time:value; ...` for modes 2 (steps) and 3 (table)">
+    <ScalarVariable name="table" valueReference="6" causality="parameter" variability="fixed" initial="exact" description="Points `time:value; time:value; ...` for modes 2 (steps) and 3 (table); times in [-1e12, 1e12] s, values in (-273.15, 1000] degC">
       <String start="0:20"/>
     </ScalarVariable>
   </ModelVariables>

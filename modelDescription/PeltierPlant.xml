@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="PeltierPlant" guid="{85b31ad2-8274-2f30-7867-1f00d112660b}" description="Core mass with a Peltier module and a heat sink (Seebeck, Joule and conduction terms, current driver with a voltage limit), a drop-in replacement for ThermalPlant; integrated exactly over each step" generationTool="thermoreg fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="PeltierPlant" guid="{617e18d8-ed7c-4bc2-a7cb-dcb5d2f578d2}" description="Core mass with a Peltier module and a heat sink (Seebeck, Joule and conduction terms, current driver with a voltage limit), a drop-in replacement for ThermalPlant; integrated exactly over each step" generationTool="thermoreg fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="PeltierPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="degC"><BaseUnit K="1" offset="273.15"/></Unit>
@@ -21,11 +21,11 @@
   <DefaultExperiment startTime="0" stopTime="20" stepSize="0.001"/>
   <ModelVariables>
     <!-- index 1 -->
-    <ScalarVariable name="V_out" valueReference="0" causality="input" variability="continuous" description="Regulator output V_out: the driver makes the module current I = clamp(V_out, -V_max, V_max) / R_el of it">
+    <ScalarVariable name="V_out" valueReference="0" causality="input" variability="continuous" description="Regulator output V_out: the driver makes the module current I = clamp(V_out, -V_max, V_max) / R_el of it; range [-1000, 1000] V">
       <Real start="0" unit="V"/>
     </ScalarVariable>
     <!-- index 2 -->
-    <ScalarVariable name="T_amb" valueReference="1" causality="input" variability="continuous" description="Ambient temperature T_amb">
+    <ScalarVariable name="T_amb" valueReference="1" causality="input" variability="continuous" description="Ambient temperature T_amb; range [-100, 200] degC">
       <Real start="20" unit="degC"/>
     </ScalarVariable>
     <!-- index 3 -->
@@ -33,47 +33,47 @@
       <Real unit="degC"/>
     </ScalarVariable>
     <!-- index 4 -->
-    <ScalarVariable name="S" valueReference="3" causality="parameter" variability="fixed" initial="exact" description="Seebeck coefficient S of the module, all couples together">
+    <ScalarVariable name="S" valueReference="3" causality="parameter" variability="fixed" initial="exact" description="Seebeck coefficient S of the module, all couples together; range [0, 1] V/K">
       <Real start="0.05" unit="V/K"/>
     </ScalarVariable>
     <!-- index 5 -->
-    <ScalarVariable name="R_pe" valueReference="4" causality="parameter" variability="fixed" initial="exact" description="Electrical resistance R_pe of the module (Joule term R_pe I^2 / 2 on each side)">
+    <ScalarVariable name="R_pe" valueReference="4" causality="parameter" variability="fixed" initial="exact" description="Electrical resistance R_pe of the module (Joule term R_pe I^2 / 2 on each side); range [0.001, 1000] Ohm">
       <Real start="2" unit="Ohm"/>
     </ScalarVariable>
     <!-- index 6 -->
-    <ScalarVariable name="K_th" valueReference="5" causality="parameter" variability="fixed" initial="exact" description="Thermal conductance K_th of the module between its plates">
+    <ScalarVariable name="K_th" valueReference="5" causality="parameter" variability="fixed" initial="exact" description="Thermal conductance K_th of the module between its plates; range [0, 1000] W/K">
       <Real start="0.5" unit="W/K"/>
     </ScalarVariable>
     <!-- index 7 -->
-    <ScalarVariable name="R_el" valueReference="6" causality="parameter" variability="fixed" initial="exact" description="Transresistance R_el of the current driver: I = clamp(V_out, -V_max, V_max) / R_el">
+    <ScalarVariable name="R_el" valueReference="6" causality="parameter" variability="fixed" initial="exact" description="Transresistance R_el of the current driver: I = clamp(V_out, -V_max, V_max) / R_el; range [0.001, 1e6] Ohm">
       <Real start="2" unit="Ohm"/>
     </ScalarVariable>
     <!-- index 8 -->
-    <ScalarVariable name="V_max" valueReference="7" causality="parameter" variability="fixed" initial="exact" description="Voltage limit V_max of the driver input">
+    <ScalarVariable name="V_max" valueReference="7" causality="parameter" variability="fixed" initial="exact" description="Voltage limit V_max of the driver input; range (0, 1000] V">
       <Real start="12" unit="V"/>
     </ScalarVariable>
     <!-- index 9 -->
-    <ScalarVariable name="C_core" valueReference="8" causality="parameter" variability="fixed" initial="exact" description="Heat capacity C_core of the core">
+    <ScalarVariable name="C_core" valueReference="8" causality="parameter" variability="fixed" initial="exact" description="Heat capacity C_core of the core; range [0.001, 1e9] J/K">
       <Real start="7.5" unit="J/K"/>
     </ScalarVariable>
     <!-- index 10 -->
-    <ScalarVariable name="alpha_amb" valueReference="9" causality="parameter" variability="fixed" initial="exact" description="Thermal conductance alpha_amb between core and ambient">
+    <ScalarVariable name="alpha_amb" valueReference="9" causality="parameter" variability="fixed" initial="exact" description="Thermal conductance alpha_amb between core and ambient; range [1e-6, 1e6] W/K">
       <Real start="0.5" unit="W/K"/>
     </ScalarVariable>
     <!-- index 11 -->
-    <ScalarVariable name="C_hs" valueReference="10" causality="parameter" variability="fixed" initial="exact" description="Heat capacity C_hs of the heat sink">
+    <ScalarVariable name="C_hs" valueReference="10" causality="parameter" variability="fixed" initial="exact" description="Heat capacity C_hs of the heat sink; range [0.001, 1e9] J/K">
       <Real start="20" unit="J/K"/>
     </ScalarVariable>
     <!-- index 12 -->
-    <ScalarVariable name="G_hs" valueReference="11" causality="parameter" variability="fixed" initial="exact" description="Thermal conductance G_hs between heat sink and ambient">
+    <ScalarVariable name="G_hs" valueReference="11" causality="parameter" variability="fixed" initial="exact" description="Thermal conductance G_hs between heat sink and ambient; range [1e-6, 1e6] W/K">
       <Real start="10" unit="W/K"/>
     </ScalarVariable>
     <!-- index 13 -->
-    <ScalarVariable name="T_start" valueReference="12" causality="parameter" variability="fixed" initial="exact" description="Core temperature T at the start time">
+    <ScalarVariable name="T_start" valueReference="12" causality="parameter" variability="fixed" initial="exact" description="Core temperature T at the start time; range [-100, 200] degC">
       <Real start="25" unit="degC"/>
     </ScalarVariable>
     <!-- index 14 -->
-    <ScalarVariable name="T_hs_start" valueReference="13" causality="parameter" variability="fixed" initial="exact" description="Heat-sink temperature T_hs at the start time">
+    <ScalarVariable name="T_hs_start" valueReference="13" causality="parameter" variability="fixed" initial="exact" description="Heat-sink temperature T_hs at the start time; range [-100, 200] degC">
       <Real start="25" unit="degC"/>
     </ScalarVariable>
     <!-- index 15 -->

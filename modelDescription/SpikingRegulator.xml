@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="SpikingRegulator" guid="{5b3b3f43-a028-3e97-e4bd-d825dcf5f5e4}" description="Bio-inspired spiking temperature regulator (Rosito et al.): neurons, buffers, low-pass filter and amplifier, hybrid model A or B, spikes located exactly inside each step" generationTool="thermoreg fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="SpikingRegulator" guid="{b1a9b917-186c-08de-ce4a-f1bc29ac49ad}" description="Bio-inspired spiking temperature regulator (Rosito et al.): neurons, buffers, low-pass filter and amplifier, hybrid model A or B, spikes located exactly inside each step" generationTool="thermoreg fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="SpikingRegulator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="degC"><BaseUnit K="1" offset="273.15"/></Unit>
@@ -21,11 +21,11 @@
   <DefaultExperiment startTime="0" stopTime="20" stepSize="0.001"/>
   <ModelVariables>
     <!-- index 1 -->
-    <ScalarVariable name="T_core" valueReference="0" causality="input" variability="continuous" description="Core temperature T sensed by neurons 1 (warm) and 2 (cold)">
+    <ScalarVariable name="T_core" valueReference="0" causality="input" variability="continuous" description="Core temperature T sensed by neurons 1 (warm) and 2 (cold); range [-55, 150] degC (the circuit&apos;s rated range), outside it fmi2DoStep returns fmi2Error">
       <Real start="25" unit="degC"/>
     </ScalarVariable>
     <!-- index 2 -->
-    <ScalarVariable name="T_amb" valueReference="1" causality="input" variability="continuous" description="Ambient temperature T_amb sensed by neurons 3 (warm) and 4 (cold)">
+    <ScalarVariable name="T_amb" valueReference="1" causality="input" variability="continuous" description="Ambient temperature T_amb sensed by neurons 3 (warm) and 4 (cold); range [-55, 150] degC (the circuit&apos;s rated range), outside it fmi2DoStep returns fmi2Error">
       <Real start="20" unit="degC"/>
     </ScalarVariable>
     <!-- index 3 -->
@@ -105,119 +105,119 @@
       <Integer/>
     </ScalarVariable>
     <!-- index 22 -->
-    <ScalarVariable name="R1" valueReference="100" causality="parameter" variability="fixed" initial="exact" description="R1 (Table I)">
+    <ScalarVariable name="R1" valueReference="100" causality="parameter" variability="fixed" initial="exact" description="R1 (Table I); range [0.001, 1e12] Ohm">
       <Real start="39000" unit="Ohm"/>
     </ScalarVariable>
     <!-- index 23 -->
-    <ScalarVariable name="R2" valueReference="101" causality="parameter" variability="fixed" initial="exact" description="R2 (Table I)">
+    <ScalarVariable name="R2" valueReference="101" causality="parameter" variability="fixed" initial="exact" description="R2 (Table I); range [0.001, 1e12] Ohm">
       <Real start="100000" unit="Ohm"/>
     </ScalarVariable>
     <!-- index 24 -->
-    <ScalarVariable name="R3" valueReference="102" causality="parameter" variability="fixed" initial="exact" description="R3 (Table I)">
+    <ScalarVariable name="R3" valueReference="102" causality="parameter" variability="fixed" initial="exact" description="R3 (Table I); range [0.001, 1e12] Ohm">
       <Real start="470000" unit="Ohm"/>
     </ScalarVariable>
     <!-- index 25 -->
-    <ScalarVariable name="R4" valueReference="103" causality="parameter" variability="fixed" initial="exact" description="R4 (Table I): buffers, amplifier gain 1 + R4/R5">
+    <ScalarVariable name="R4" valueReference="103" causality="parameter" variability="fixed" initial="exact" description="R4 (Table I): buffers, amplifier gain 1 + R4/R5; range [0.001, 1e12] Ohm">
       <Real start="10000" unit="Ohm"/>
     </ScalarVariable>
     <!-- index 26 -->
-    <ScalarVariable name="R5" valueReference="104" causality="parameter" variability="fixed" initial="exact" description="R5 (Table I): neuron discharge resistor">
+    <ScalarVariable name="R5" valueReference="104" causality="parameter" variability="fixed" initial="exact" description="R5 (Table I): neuron discharge resistor; range [0.001, 1e12] Ohm">
       <Real start="1000" unit="Ohm"/>
     </ScalarVariable>
     <!-- index 27 -->
-    <ScalarVariable name="R6" valueReference="105" causality="parameter" variability="fixed" initial="exact" description="R6 (Table I): used by no equation (DESIGN.md 3.4)">
+    <ScalarVariable name="R6" valueReference="105" causality="parameter" variability="fixed" initial="exact" description="R6 (Table I): used by no equation (DESIGN.md 3.4); range [0.001, 1e12] Ohm">
       <Real start="200000" unit="Ohm"/>
     </ScalarVariable>
     <!-- index 28 -->
-    <ScalarVariable name="R7" valueReference="106" causality="parameter" variability="fixed" initial="exact" description="R7 (Table I)">
+    <ScalarVariable name="R7" valueReference="106" causality="parameter" variability="fixed" initial="exact" description="R7 (Table I); range [0.001, 1e12] Ohm">
       <Real start="82000" unit="Ohm"/>
     </ScalarVariable>
     <!-- index 29 -->
-    <ScalarVariable name="R8" valueReference="107" causality="parameter" variability="fixed" initial="exact" description="R8 (Table I)">
+    <ScalarVariable name="R8" valueReference="107" causality="parameter" variability="fixed" initial="exact" description="R8 (Table I); range [0.001, 1e12] Ohm">
       <Real start="1" unit="Ohm"/>
     </ScalarVariable>
     <!-- index 30 -->
-    <ScalarVariable name="R9" valueReference="108" causality="parameter" variability="fixed" initial="exact" description="R9 (Table I): low-pass input resistor">
+    <ScalarVariable name="R9" valueReference="108" causality="parameter" variability="fixed" initial="exact" description="R9 (Table I): low-pass input resistor; range [0.001, 1e12] Ohm">
       <Real start="1000000" unit="Ohm"/>
     </ScalarVariable>
     <!-- index 31 -->
-    <ScalarVariable name="R10" valueReference="109" causality="parameter" variability="fixed" initial="exact" description="R10 (Table I): low-pass leak resistor">
+    <ScalarVariable name="R10" valueReference="109" causality="parameter" variability="fixed" initial="exact" description="R10 (Table I): low-pass leak resistor; range [0.001, 1e12] Ohm">
       <Real start="10000000" unit="Ohm"/>
     </ScalarVariable>
     <!-- index 32 -->
-    <ScalarVariable name="C1" valueReference="110" causality="parameter" variability="fixed" initial="exact" description="Capacitance of neuron 1 (Table I)">
+    <ScalarVariable name="C1" valueReference="110" causality="parameter" variability="fixed" initial="exact" description="Capacitance of neuron 1 (Table I); range [1e-15, 10] F">
       <Real start="4.7e-8" unit="F"/>
     </ScalarVariable>
     <!-- index 33 -->
-    <ScalarVariable name="C2" valueReference="111" causality="parameter" variability="fixed" initial="exact" description="Capacitance of neuron 2 (Table I)">
+    <ScalarVariable name="C2" valueReference="111" causality="parameter" variability="fixed" initial="exact" description="Capacitance of neuron 2 (Table I); range [1e-15, 10] F">
       <Real start="4.7e-8" unit="F"/>
     </ScalarVariable>
     <!-- index 34 -->
-    <ScalarVariable name="C3" valueReference="112" causality="parameter" variability="fixed" initial="exact" description="Capacitance of neuron 3 (= C1, paper IV-B)">
+    <ScalarVariable name="C3" valueReference="112" causality="parameter" variability="fixed" initial="exact" description="Capacitance of neuron 3 (= C1, paper IV-B); range [1e-15, 10] F">
       <Real start="4.7e-8" unit="F"/>
     </ScalarVariable>
     <!-- index 35 -->
-    <ScalarVariable name="C4" valueReference="113" causality="parameter" variability="fixed" initial="exact" description="Capacitance of neuron 4 (= C2, paper IV-B)">
+    <ScalarVariable name="C4" valueReference="113" causality="parameter" variability="fixed" initial="exact" description="Capacitance of neuron 4 (= C2, paper IV-B); range [1e-15, 10] F">
       <Real start="4.7e-8" unit="F"/>
     </ScalarVariable>
     <!-- index 36 -->
-    <ScalarVariable name="C_fb" valueReference="114" causality="parameter" variability="fixed" initial="exact" description="Feedback buffer capacitance">
+    <ScalarVariable name="C_fb" valueReference="114" causality="parameter" variability="fixed" initial="exact" description="Feedback buffer capacitance; range [1e-15, 10] F">
       <Real start="4.7e-8" unit="F"/>
     </ScalarVariable>
     <!-- index 37 -->
-    <ScalarVariable name="C_ff" valueReference="115" causality="parameter" variability="fixed" initial="exact" description="Feedforward buffer capacitance">
+    <ScalarVariable name="C_ff" valueReference="115" causality="parameter" variability="fixed" initial="exact" description="Feedforward buffer capacitance; range [1e-15, 10] F">
       <Real start="4.7e-8" unit="F"/>
     </ScalarVariable>
     <!-- index 38 -->
-    <ScalarVariable name="C_LP" valueReference="116" causality="parameter" variability="fixed" initial="exact" description="Low-pass filter capacitance">
+    <ScalarVariable name="C_LP" valueReference="116" causality="parameter" variability="fixed" initial="exact" description="Low-pass filter capacitance; range [1e-15, 10] F">
       <Real start="4.7e-7" unit="F"/>
     </ScalarVariable>
     <!-- index 39 -->
-    <ScalarVariable name="Vcc" valueReference="117" causality="parameter" variability="fixed" initial="exact" description="Supply voltage, also the MOSFET source voltage V_S">
+    <ScalarVariable name="Vcc" valueReference="117" causality="parameter" variability="fixed" initial="exact" description="Supply voltage, also the MOSFET source voltage V_S; range (0, 20] V (the Si7137DP is a 20 V part)">
       <Real start="10" unit="V"/>
     </ScalarVariable>
     <!-- index 40 -->
-    <ScalarVariable name="V_A" valueReference="118" causality="parameter" variability="fixed" initial="exact" description="Buffer upper limit; neutral position V_A/2">
+    <ScalarVariable name="V_A" valueReference="118" causality="parameter" variability="fixed" initial="exact" description="Buffer upper limit; neutral position V_A/2; range (0, 20] V">
       <Real start="2" unit="V"/>
     </ScalarVariable>
     <!-- index 41 -->
-    <ScalarVariable name="V_B" valueReference="119" causality="parameter" variability="fixed" initial="exact" description="V_B of Table I: used by no equation (DESIGN.md 3.4)">
+    <ScalarVariable name="V_B" valueReference="119" causality="parameter" variability="fixed" initial="exact" description="V_B of Table I: used by no equation (DESIGN.md 3.4); range [-20, 20] V">
       <Real start="1" unit="V"/>
     </ScalarVariable>
     <!-- index 42 -->
-    <ScalarVariable name="V_on" valueReference="120" causality="parameter" variability="fixed" initial="exact" description="Neuron output switch turns on at V_i &gt;= V_on">
+    <ScalarVariable name="V_on" valueReference="120" causality="parameter" variability="fixed" initial="exact" description="Neuron output switch turns on at V_i &gt;= V_on; range (0, 20] V">
       <Real start="7.4" unit="V"/>
     </ScalarVariable>
     <!-- index 43 -->
-    <ScalarVariable name="V_off" valueReference="121" causality="parameter" variability="fixed" initial="exact" description="Neuron output switch turns off at V_i &lt;= V_off">
+    <ScalarVariable name="V_off" valueReference="121" causality="parameter" variability="fixed" initial="exact" description="Neuron output switch turns off at V_i &lt;= V_off; range (0, 20] V, below V_on">
       <Real start="1" unit="V"/>
     </ScalarVariable>
     <!-- index 44 -->
-    <ScalarVariable name="Kp" valueReference="122" causality="parameter" variability="fixed" initial="exact" description="MOSFET transconductance (eq. ifet)">
+    <ScalarVariable name="Kp" valueReference="122" causality="parameter" variability="fixed" initial="exact" description="MOSFET transconductance (eq. ifet); range (0, 1e30] A/V2">
       <Real start="5e-6" unit="A/V2"/>
     </ScalarVariable>
     <!-- index 45 -->
-    <ScalarVariable name="V_th" valueReference="123" causality="parameter" variability="fixed" initial="exact" description="MOSFET threshold voltage (eq. ifet)">
+    <ScalarVariable name="V_th" valueReference="123" causality="parameter" variability="fixed" initial="exact" description="MOSFET threshold voltage (eq. ifet); range [-20, 20] V">
       <Real start="0.7" unit="V"/>
     </ScalarVariable>
     <!-- index 46 -->
-    <ScalarVariable name="V_switch" valueReference="124" causality="parameter" variability="fixed" initial="exact" description="Buffer input-switch threshold, below V_off (the paper&apos;s second V_th, DESIGN.md 3.3)">
+    <ScalarVariable name="V_switch" valueReference="124" causality="parameter" variability="fixed" initial="exact" description="Buffer input-switch threshold, below V_off (the paper&apos;s second V_th, DESIGN.md 3.3); range (0, 20] V">
       <Real start="0.7" unit="V"/>
     </ScalarVariable>
     <!-- index 47 -->
-    <ScalarVariable name="R25" valueReference="125" causality="parameter" variability="fixed" initial="exact" description="Thermistor resistance at T_ref (NTCLE100E3 470 kOhm part, DESIGN.md 3.1)">
+    <ScalarVariable name="R25" valueReference="125" causality="parameter" variability="fixed" initial="exact" description="Thermistor resistance at T_ref (NTCLE100E3 470 kOhm part, DESIGN.md 3.1); range [0.001, 1e12] Ohm">
       <Real start="470000" unit="Ohm"/>
     </ScalarVariable>
     <!-- index 48 -->
-    <ScalarVariable name="B" valueReference="126" causality="parameter" variability="fixed" initial="exact" description="Thermistor beta constant B25/85">
+    <ScalarVariable name="B" valueReference="126" causality="parameter" variability="fixed" initial="exact" description="Thermistor beta constant B25/85; range [100, 100000] K">
       <Real start="4570" unit="K"/>
     </ScalarVariable>
     <!-- index 49 -->
-    <ScalarVariable name="T_ref" valueReference="127" causality="parameter" variability="fixed" initial="exact" description="Thermistor reference temperature">
+    <ScalarVariable name="T_ref" valueReference="127" causality="parameter" variability="fixed" initial="exact" description="Thermistor reference temperature; range [-55, 150] degC">
       <Real start="25" unit="degC"/>
     </ScalarVariable>
     <!-- index 50 -->
-    <ScalarVariable name="K" valueReference="128" causality="parameter" variability="tunable" initial="exact" description="Feedforward gain K in u = u_fb + K u_ff (tunable; the paper&apos;s tuned value is 0.9)">
+    <ScalarVariable name="K" valueReference="128" causality="parameter" variability="tunable" initial="exact" description="Feedforward gain K in u = u_fb + K u_ff (tunable; the paper&apos;s tuned value is 0.9); range [-100, 100]">
       <Real start="0"/>
     </ScalarVariable>
     <!-- index 51 -->

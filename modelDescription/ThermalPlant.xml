@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="ThermalPlant" guid="{555338d2-730e-e593-81e8-8c0e22501041}" description="Thermal plant of the spiking temperature regulator (Rosito et al., eq. 1): dT/dt = alpha (T_amb - T) - gain V_out, integrated exactly over each step" generationTool="thermoreg fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="ThermalPlant" guid="{fc9905ee-afae-d06c-248d-a18ece0ffc6b}" description="Thermal plant of the spiking temperature regulator (Rosito et al., eq. 1): dT/dt = alpha (T_amb - T) - gain V_out, integrated exactly over each step" generationTool="thermoreg fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="ThermalPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="degC"><BaseUnit K="1" offset="273.15"/></Unit>
@@ -18,11 +18,11 @@
   <DefaultExperiment startTime="0" stopTime="20" stepSize="0.001"/>
   <ModelVariables>
     <!-- index 1 -->
-    <ScalarVariable name="V_out" valueReference="0" causality="input" variability="continuous" description="Amplifier output voltage V_out driving the actuator A(V_out) = gain V_out">
+    <ScalarVariable name="V_out" valueReference="0" causality="input" variability="continuous" description="Amplifier output voltage V_out driving the actuator A(V_out) = gain V_out; range [-1000, 1000] V">
       <Real start="0" unit="V"/>
     </ScalarVariable>
     <!-- index 2 -->
-    <ScalarVariable name="T_amb" valueReference="1" causality="input" variability="continuous" description="Ambient temperature T_amb">
+    <ScalarVariable name="T_amb" valueReference="1" causality="input" variability="continuous" description="Ambient temperature T_amb; range (-273.15, 1000] degC">
       <Real start="20" unit="degC"/>
     </ScalarVariable>
     <!-- index 3 -->
@@ -30,15 +30,15 @@
       <Real unit="degC"/>
     </ScalarVariable>
     <!-- index 4 -->
-    <ScalarVariable name="alpha" valueReference="3" causality="parameter" variability="fixed" initial="exact" description="Heat exchange coefficient alpha with the surroundings">
+    <ScalarVariable name="alpha" valueReference="3" causality="parameter" variability="fixed" initial="exact" description="Heat exchange coefficient alpha with the surroundings; range [1e-6, 1e6] 1/s">
       <Real start="2" unit="1/s"/>
     </ScalarVariable>
     <!-- index 5 -->
-    <ScalarVariable name="gain" valueReference="4" causality="parameter" variability="fixed" initial="exact" description="Actuator gain: A(V_out) = gain V_out">
+    <ScalarVariable name="gain" valueReference="4" causality="parameter" variability="fixed" initial="exact" description="Actuator gain: A(V_out) = gain V_out; range [-1e6, 1e6] K/(s.V)">
       <Real start="2" unit="K/(s.V)"/>
     </ScalarVariable>
     <!-- index 6 -->
-    <ScalarVariable name="T_start" valueReference="5" causality="parameter" variability="fixed" initial="exact" description="Temperature T at the start time">
+    <ScalarVariable name="T_start" valueReference="5" causality="parameter" variability="fixed" initial="exact" description="Temperature T at the start time; range (-273.15, 1000] degC">
       <Real start="25" unit="degC"/>
     </ScalarVariable>
   </ModelVariables>
