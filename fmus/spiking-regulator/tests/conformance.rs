@@ -106,7 +106,7 @@ fn parameters_are_validated_at_exit_initialization_mode() {
     assert_eq!(s.setup(0.0), fmi2OK);
     assert_eq!(s.enter_init(), fmi2OK);
     assert_eq!(s.exit_init(), fmi2Error);
-    rec.expect_error(&["C1", "positive"]);
+    rec.expect_error(&["C1", "outside its range", "[1e-15, 10] F"]);
     assert_eq!(s.reset(), fmi2OK);
     // The model code is checked as it is set.
     assert_eq!(s.set_integer(vr::MODEL, 2), fmi2Error);
