@@ -43,8 +43,11 @@ fn next_down(x: f64) -> f64 {
 
 /// Every ranged parameter of the regulator: its name, its range, and how to set it (keeping
 /// the cross rules V_switch < V_off < V_on satisfied, so that only the range is tested).
-fn ranged() -> Vec<(String, Range, Box<dyn Fn(&mut RegulatorParams, f64)>)> {
-    let mut v: Vec<(String, Range, Box<dyn Fn(&mut RegulatorParams, f64)>)> = Vec::new();
+/// A parameter's name, range and setter.
+type Ranged = (String, Range, Box<dyn Fn(&mut RegulatorParams, f64)>);
+
+fn ranged() -> Vec<Ranged> {
+    let mut v: Vec<Ranged> = Vec::new();
     for n in 1..=10 {
         v.push((
             format!("R{n}"),
@@ -241,8 +244,10 @@ fn ranges_contain_the_defaults_and_read_as_documented() {
 #[test]
 fn absurd_supply_voltage_is_refused() {
     for vcc in [1e155, 1e300, 20.000001, -10.0, 0.0] {
-        let mut p = RegulatorParams::default();
-        p.vcc = vcc;
+        let p = RegulatorParams {
+            vcc,
+            ..RegulatorParams::default()
+        };
         let e = p.validate().unwrap_err();
         assert_eq!(e.name, "Vcc");
         assert_msg(
@@ -254,8 +259,10 @@ fn absurd_supply_voltage_is_refused() {
             ],
         );
     }
-    let mut p = RegulatorParams::default();
-    p.vcc = 1e155;
+    let p = RegulatorParams {
+        vcc: 1e155,
+        ..RegulatorParams::default()
+    };
     assert!(p.validate().unwrap_err().to_string().contains("= 1e155:"));
 }
 
@@ -318,7 +325,8 @@ fn switch_threshold_must_lie_below_v_off() {
 
 #[test]
 fn plant_rules() {
-    let cases: [(&str, Range, fn(&mut PlantParams, f64)); 2] = [
+    type Case = (&'static str, Range, fn(&mut PlantParams, f64));
+    let cases: [Case; 2] = [
         ("alpha", params::HEAT_EXCHANGE_RATE, |p, x| p.alpha = x),
         ("gain", params::ACTUATOR_GAIN, |p, x| p.gain = x),
     ];
