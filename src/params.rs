@@ -41,7 +41,7 @@ pub fn show(x: f64) -> String {
     }
 }
 
-/// The documented physical range of one parameter or input (issue 8: outside it a model's
+/// The documented physical range of one parameter or input (outside it a model's
 /// results are not meaningful, or not computable in f64, so the value is refused rather than
 /// computed with). Every bound carries its reason in `why`, which the refusal message quotes.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -281,7 +281,7 @@ impl Default for PlantParams {
 const R_NAMES: [&str; 10] = ["R1", "R2", "R3", "R4", "R5", "R6", "R7", "R8", "R9", "R10"];
 const C_NAMES: [&str; 4] = ["C1", "C2", "C3", "C4"];
 
-// The documented ranges (issue 8). Each is as wide as the physics allows and as narrow as
+// The documented ranges. Each is as wide as the physics allows and as narrow as
 // keeps every formula of the circuit meaningful and finite in f64; Table I and section V of the
 // paper, the systems in `systems/` and every test lie well inside.
 
@@ -301,7 +301,7 @@ pub const CAPACITANCE: Range = Range::closed(
 );
 /// Vcc (V). Eq. ifet takes the MOSFET's source at V_S = Vcc (DESIGN.md 1) and the paper's
 /// MOSFET is the Si7137DP, a 20 V part: beyond its drain-source rating the square law is no
-/// model of it (and at Vcc >= 1e155 the square overflowed, issue 8).
+/// model of it (and at Vcc >= 1e155 the square overflowed to a silent V_out = 0).
 pub const SUPPLY_VOLTAGE: Range = Range::above(
     0.0,
     20.0,
@@ -352,8 +352,8 @@ pub const BETA: Range = Range::closed(
 /// T_core, T_amb (the regulator's inputs) and T_ref (degC). The circuit's parts are rated for
 /// -55..150 degC (Si7137DP junction) and -40..125 degC (NTCLE100E3); the paper assumes the
 /// MOSFETs saturated for 0..100 degC (after eq. gate4). Beyond this the beta model and eq. ifet
-/// are extrapolations, and far beyond R_NTC no longer depends on T (issue 8: T_core = 1e300
-/// degC gave the outputs of 1000 degC).
+/// are extrapolations, and far beyond R_NTC no longer depends on T (T_core = 1e300 degC
+/// gave the outputs of 1000 degC).
 pub const SENSED_TEMPERATURE: Range = Range::closed(
     -55.0,
     150.0,
@@ -517,8 +517,8 @@ impl RegulatorParams {
     }
 
     /// The rule of the regulator's inputs `T_core`, `T_amb` at a step (degC): refused outside
-    /// [`SENSED_TEMPERATURE`], not clamped, because a clamped temperature would give the
-    /// silently wrong outputs of issue 8.
+    /// [`SENSED_TEMPERATURE`], not clamped, because a clamped temperature would give
+    /// silently wrong outputs.
     pub fn check_input_temperature(name: &str, t_c: f64) -> Result<(), String> {
         SENSED_TEMPERATURE.check_input(name, t_c)
     }
