@@ -223,14 +223,18 @@ def set_point(
     params: Optional[Mapping[str, float]] = None,
     *,
     dwell: float = 20.0,
-    sample_dt: float = 1e-4,
+    sample_dt: float = 1e-3,
     model: str = "B",
     fit_half_width: float = 10.0,
 ) -> dict:
     """The averaged model's T_set, c and K = alpha/c for one part combination, at a
     fraction of :func:`tune`'s cost: u~ is measured only on the 1 degC levels (the paper's
     grid) within :data:`SET_POINT_HALF_WIDTH` of the analytic gate crossing, which is all the
-    fits of T_set and c use. Same keys as :func:`tune`. Raises :class:`AveragedModelError`
+    fits of T_set and c use. u~ is sampled every 1 ms rather than tune()'s 0.1 ms: the
+    sampling error of a level's mean is of order jump * sample_dt / dwell per spike
+    (src/averaged.rs), and at Table I the two give T_set within 3e-4 degC of each other (and
+    of tune()'s 39.838 within 0.006 degC, the scatter of the levels near T_set) for a tenth of
+    the cost (about 30 ms). Same keys as :func:`tune`. Raises :class:`AveragedModelError`
     for an invalid part (e.g. a negative resistance) or when u~ has no zero."""
     crossing = gate_crossing(params)
     if crossing is None:
