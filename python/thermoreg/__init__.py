@@ -213,12 +213,6 @@ def gate_crossing(params: Optional[Mapping[str, float]] = None) -> Optional[floa
     return _native.gate_crossing(_items(params))
 
 
-#: Levels on each side of the gate crossing that :func:`set_point` measures: T_set's line fit
-#: uses +-3 levels (src/averaged.rs, T_SET_FIT_HALF_WIDTH) and the slope c the paper's linear
-#: region of +-10 degC; 11 covers both with one level to spare.
-SET_POINT_HALF_WIDTH = 11
-
-
 def set_point(
     params: Optional[Mapping[str, float]] = None,
     *,
@@ -227,28 +221,17 @@ def set_point(
     model: str = "B",
     fit_half_width: float = 10.0,
 ) -> dict:
-    """The averaged model's T_set, c and K = alpha/c for one part combination, at a
-    fraction of :func:`tune`'s cost: u~ is measured only on the 1 degC levels (the paper's
-    grid) within :data:`SET_POINT_HALF_WIDTH` of the analytic gate crossing, which is all the
-    fits of T_set and c use. u~ is sampled every 1 ms rather than tune()'s 0.1 ms: the
-    sampling error of a level's mean is of order jump * sample_dt / dwell per spike
-    (src/averaged.rs), and at Table I the two give T_set within 3e-4 degC of each other (and
-    of tune()'s 39.838 within 0.006 degC, the scatter of the levels near T_set) for a tenth of
-    the cost (about 30 ms). Same keys as :func:`tune`. Raises :class:`AveragedModelError`
-    for an invalid part (e.g. a negative resistance) or when u~ has no zero."""
-    crossing = gate_crossing(params)
-    if crossing is None:
-        # No crossing: fall back to the paper's whole range; tune() then names the failure.
-        return tune(params, dwell=dwell, sample_dt=sample_dt, model=model,
-                    fit_half_width=fit_half_width)
-    centre = math.floor(crossing)
-    return tune(
-        params,
-        t_min=centre - SET_POINT_HALF_WIDTH,
-        t_max=centre + SET_POINT_HALF_WIDTH,
-        t_step=1.0,
-        dwell=dwell,
-        sample_dt=sample_dt,
-        model=model,
-        fit_half_width=fit_half_width,
-    )
+    """The averaged model's T_set, c and K = alpha/c for one part combination (same keys as
+    :func:`tune`), at a seventh of its cost (about 0.2 s): the same levels 0..80 degC in the
+    same order, with u sampled every 1 ms instead of 0.1 ms. The engine is exact, so the
+    trajectory is the same; only the trapezoidal mean of each level changes, by order
+    jump * sample_dt / dwell per spike (src/averaged.rs): measured, T_set moves by 5e-5 degC at
+    Table I and 2e-3 degC with R25 + 1 %.
+
+    The levels are not shortened to a window around T_set: a level's mean depends on the
+    state carried over from the levels before it (near T_set the warm and cold neurons' phase
+    wanders, DESIGN.md 3.9), and starting at 28 degC instead of 0 moved T_set by 0.18 degC for
+    C1 + 5 %. Raises :class:`AveragedModelError` for an invalid part (e.g. a negative
+    resistance) or when u~ has no zero."""
+    return tune(params, dwell=dwell, sample_dt=sample_dt, model=model,
+                fit_half_width=fit_half_width)
