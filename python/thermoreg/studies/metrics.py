@@ -99,13 +99,15 @@ def run_one(spec: Spec, run_id: int, values: dict) -> dict:
             t_core = result[spec.t_core]
             t_amb = result[spec.t_amb]
             window = (t_amb >= WINDOW[0]) & (t_amb <= WINDOW[1])
-            error = np.abs(t_core[window] - reference) if window.any() else np.array([math.nan])
             if not np.all(np.isfinite(t_core)):
                 raise FloatingPointError(f"{spec.t_core} is not finite")
-            if "error_mean_30_50" in spec.metrics:
-                row["error_mean_30_50"] = float(np.mean(error))
-            if "error_max_30_50" in spec.metrics:
-                row["error_max_30_50"] = float(np.max(error))
+            if {"error_mean_30_50", "error_max_30_50"} & set(spec.metrics):
+                # NaN when the run never reaches the window (a short stop time).
+                error = np.abs(t_core[window] - reference) if window.any() else np.array([math.nan])
+                if "error_mean_30_50" in spec.metrics:
+                    row["error_mean_30_50"] = float(np.mean(error))
+                if "error_max_30_50" in spec.metrics:
+                    row["error_max_30_50"] = float(np.max(error))
             if "T_end" in spec.metrics:
                 row["T_end"] = float(t_core[-1])
             if "spikes" in spec.metrics:
