@@ -263,6 +263,10 @@ def load_spec(path, fmu_dir=None) -> Spec:
         check_variable(f"run.set.'{k}'", k)
         if isinstance(v, bool):
             fixed_set[k] = v
+        elif v == "K_tuned":
+            # The gain K = alpha/c the averaged model tunes for the nominal parts (paper IV-B);
+            # derived when the spec is loaded, never written into a spec (DESIGN.md 3.6).
+            fixed_set[k] = v
         else:
             fixed_set[k] = _number(file, f"run.set.'{k}'", v)
 
@@ -370,6 +374,13 @@ def load_spec(path, fmu_dir=None) -> Spec:
     for k, v in fixed_set.items():
         if k in averaged_nominal:
             averaged_nominal[k] = float(v)
+    nominal_point = None
+    if any(v == "K_tuned" for v in fixed_set.values()):
+        if regulator is None:
+            _fail(file, "run.set", "\"K_tuned\" needs a SpikingRegulator component")
+        nominal_point = thermoreg.set_point({k.split(".", 1)[1]: v
+                                             for k, v in averaged_nominal.items()})
+        fixed_set = {k: (nominal_point["K"] if v == "K_tuned" else v) for k, v in fixed_set.items()}
 
     needs_t_set = "t_set" in metrics or reference != "nominal" or any(
         m in ("error_mean_30_50", "error_max_30_50") for m in metrics)
@@ -385,7 +396,8 @@ def load_spec(path, fmu_dir=None) -> Spec:
         types={k: types[k] for k in list(fixed_set) + [p.name for p in parameters]},
     )
     if reference == "nominal" and needs_t_set:
-        spec.t_set_nominal = thermoreg.set_point(averaged_parameters(spec, {}))["t_set"]
+        point = nominal_point or thermoreg.set_point(averaged_parameters(spec, {}))
+        spec.t_set_nominal = point["t_set"]
     return spec
 
 
