@@ -50,6 +50,10 @@ def _schema(spec: Spec) -> pa.Schema:
 def read_parts(out: Path, spec: Spec) -> pd.DataFrame:
     """Every row written so far (the first copy of a run id, should a run be in two parts)."""
     parts = sorted((out / "runs").glob("part-*.parquet"))
+    # The merged table of an earlier call counts too (the parts may have been deleted, or
+    # not copied with it).
+    if (out / "results.parquet").exists():
+        parts.insert(0, out / "results.parquet")
     if not parts:
         return _schema(spec).empty_table().to_pandas()
     table = pd.concat([pq.read_table(p, schema=_schema(spec)).to_pandas() for p in parts],

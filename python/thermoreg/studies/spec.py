@@ -102,6 +102,9 @@ class Spec:
         """Identifies the runs: a table written under another digest is not resumed."""
         d = asdict(self)
         d.pop("file")
+        # The system by its content, not its path: the same study in another checkout (or
+        # with the package installed elsewhere) is the same study.
+        d["system"] = hashlib.sha256(Path(self.system).read_bytes()).hexdigest()
         return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
