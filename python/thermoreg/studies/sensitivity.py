@@ -57,16 +57,23 @@ def regression(spec: Spec, table: pd.DataFrame, column: str = "t_set") -> pd.Dat
     return out
 
 
-def finite_differences(spec: Spec, names=None, rel_step=None) -> pd.DataFrame:
+#: Step of the averaged model's finite differences (relative). The averaged T_set of a part
+#: combination scatters about the smooth trend by 0.067 degC (sd; the residual of the
+#: regression over the 2,000 samples of studies/tolerance): near T_set the warm and cold
+#: neurons' relative phase sets each level's mean (DESIGN.md 3.9), and any change of a part
+#: reshuffles it. A central difference over +-5 % carries 0.067 sqrt(2) / 10 = 0.0095 degC per
+#: % of that; over +-1 % it would be 0.047, the size of the smaller sensitivities.
+AVERAGED_STEP = 0.05
+
+
+def finite_differences(spec: Spec, names=None, rel_step=AVERAGED_STEP) -> pd.DataFrame:
     """Central differences of the averaged model's T_set about the nominal parts, in degC per
-    +1 %. The step is each part's own tolerance (at least 1 %) unless `rel_step` is given: the
-    averaged T_set scatters by about 0.006 degC between evaluations (tests/test_binding.py),
-    so a wider step makes a smaller relative error."""
+    +1 %, over +-`rel_step` (see AVERAGED_STEP)."""
     rows = []
     for p in _random_parts(spec):
         if names is not None and p.name not in names:
             continue
-        h = rel_step if rel_step is not None else max(p.tolerance or 0.01, 0.01)
+        h = rel_step
         t = {}
         for sign in (+1, -1):
             values = {p.name: p.nominal * (1 + sign * h)}
@@ -90,27 +97,43 @@ def closed_loop_t(values: dict, t_amb: float, settle: float = 20.0, average: flo
     return float(np.mean(r["plant.T"][r.time >= settle]))
 
 
-def closed_loop_set_point(values: dict, t_start: float, iterations: int = 3, **kwargs) -> dict:
+def closed_loop_set_point(values: dict, t_start: float, tolerance: float = 1e-3,
+                          evaluations: int = 8, **kwargs) -> dict:
     """The set point of one part combination as the closed loop shows it: the ambient
     temperature at which the loop holds the core at the ambient itself. There the plant
     needs no heating or cooling (alpha (T_amb - T) = A(V_out) = 0 on average), so the
-    regulator's mean output is zero: the zero of u~ the averaged model calls T_set, found
-    here without the averaged model. Fixed-point iteration T_amb <- mean T: at equilibrium
-    T = T_set' + alpha/(alpha + c)(T_amb - T_set'), so each iteration shrinks the distance to
-    T_set' by alpha/(alpha + c) or less (with c the slope of B(u~) near T_set'); it does not
-    rest on a value of c, which near T_set has fine structure (DESIGN.md 3.9). Returns the last
-    iterate and the last step (its convergence)."""
-    t = t_start
-    change = math.nan
-    for _ in range(iterations):
-        nxt = closed_loop_t(values, t, **kwargs)
-        change, t = nxt - t, nxt
-    return {"t_set": t, "last_step": change}
+    regulator's mean output is zero: the zero of u~ that the averaged model calls T_set, found
+    here without the averaged model. It is the root of g(T_amb) = T(T_amb) - T_amb, with
+    T(T_amb) the loop's mean core temperature (closed_loop_t); at equilibrium
+    T = T_set' + alpha/(alpha + c)(T_amb - T_set'), so g is close to linear with slope
+    -c/(alpha + c). The first step is a fixed-point step (T_amb <- T), then secant steps, until
+    a step is below `tolerance` degC. Returns the root and the last step."""
+    x0, g0 = t_start, closed_loop_t(values, t_start, **kwargs) - t_start
+    x1 = x0 + g0
+    step = g0
+    for _ in range(evaluations - 1):
+        if abs(step) < tolerance:
+            break
+        g1 = closed_loop_t(values, x1, **kwargs) - x1
+        if g1 == g0:
+            break
+        step = -g1 * (x1 - x0) / (g1 - g0)
+        x0, g0, x1 = x1, g1, x1 + step
+    return {"t_set": x1, "last_step": step}
 
 
-def closed_loop_differences(spec: Spec, names, rel_step=None, **kwargs) -> pd.DataFrame:
+#: Step of the closed-loop differences (relative). Within about 0.3 degC of T_set the loop's
+#: mean T does not follow T_amb smoothly (measured: T_amb = T_set + 0.3 gives T = T_set + 0.33;
+#: R1 + 1 % moved the loop's set point up, R1 + 5 % down, as the gate crossing does): the
+#: fine structure of u~ where the warm and cold neurons beat (DESIGN.md 3.9). A +-5 % step
+#: moves the largest parts' set point by about 1.2 degC, well beyond it.
+CLOSED_LOOP_STEP = 0.05
+
+
+def closed_loop_differences(spec: Spec, names, rel_step=CLOSED_LOOP_STEP,
+                            **kwargs) -> pd.DataFrame:
     """Central differences of :func:`closed_loop_set_point`, degC per +1 %, each part moved by
-    +-its tolerance (at least 1 %), the iterations started at the nominal T_set."""
+    +-`rel_step`, the root search started at the nominal T_set."""
     t_set = spec.t_set_nominal
     if t_set is None:
         t_set = thermoreg.set_point(averaged_parameters(spec, {}))["t_set"]
@@ -118,7 +141,7 @@ def closed_loop_differences(spec: Spec, names, rel_step=None, **kwargs) -> pd.Da
     by_name = {p.name: p for p in spec.parameters}
     for name in names:
         p = by_name[name]
-        h = rel_step if rel_step is not None else max(p.tolerance or 0.01, 0.01)
+        h = rel_step
         lo = closed_loop_set_point({name: p.nominal * (1 - h)}, t_set, **kwargs)
         hi = closed_loop_set_point({name: p.nominal * (1 + h)}, t_set, **kwargs)
         rows.append({"part": name, "step_pct": 100 * h,
