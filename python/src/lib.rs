@@ -101,8 +101,8 @@ fn run_system(
         fmu_logging: false,
     };
     let mut observer = FlatObserver::default();
-    let summary = ::cosim::simulate(&structure, None, options, &mut observer)
-        .map_err(|e| e.to_string())?;
+    let summary =
+        ::cosim::simulate(&structure, None, options, &mut observer).map_err(|e| e.to_string())?;
     Ok(RunResult {
         columns: observer.columns,
         times: observer.times,
@@ -318,7 +318,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(tune, m)?)?;
     m.add_function(wrap_pyfunction!(gate_crossing, m)?)?;
     m.add("CosimError", m.py().get_type::<CosimError>())?;
-    m.add("AveragedModelError", m.py().get_type::<AveragedModelError>())?;
+    m.add(
+        "AveragedModelError",
+        m.py().get_type::<AveragedModelError>(),
+    )?;
     m.add("PARAMETER_NAMES", PARAMETER_NAMES.to_vec())?;
     Ok(())
 }

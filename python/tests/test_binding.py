@@ -22,7 +22,7 @@ def read_cli_csv(text):
     return rows[0], np.array([[float(x) for x in r] for r in rows[1:]])
 
 
-@pytest.mark.parametrize("algorithm", ["jacobi", "gauss-seidel"])
+@pytest.mark.parametrize("algorithm", ["jacobi", "gauss-seidel", "adaptive"])
 def test_cosim_equals_the_cli_bit_for_bit(cli, tmp_path, algorithm):
     settings = dict(stop=30.0, step=0.001, output_interval=0.01)
     variables = ["ambient.T_amb", "plant.T", "regulator.u", "regulator.V_out", "regulator.spikes1"]
