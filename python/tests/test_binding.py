@@ -171,3 +171,19 @@ def test_set_point_refuses_bad_parts():
         thermoreg.set_point({"R1": -5.0})
     with pytest.raises(KeyError, match="unknown parameter 'R11'"):
         thermoreg.set_point({"R11": 1.0})
+
+
+def test_the_fmpy_benchmark_loop_runs_the_same_system_as_the_master():
+    # bench_studies.py compares the binding with an fmpy loop: it must be the same run (same
+    # parameters, same Jacobi order of get/set/doStep), or the speed ratio means nothing.
+    import importlib.util
+
+    path = REPO / "python" / "benchmarks" / "bench_studies.py"
+    loaded = importlib.util.spec_from_file_location("bench_studies", path)
+    bench = importlib.util.module_from_spec(loaded)
+    loaded.loader.exec_module(bench)
+    t_fmpy = bench.fmpy_ramp(6.0, 2.0)
+    r = thermoreg.cosim("thermoregulator", 2.0, 0.001,
+                        set={"regulator.K": 6.0, "regulator.model": 1}, vars=["plant.T"])
+    assert t_fmpy == r["plant.T"][-1]
+    assert t_fmpy != 20.0
