@@ -45,3 +45,6 @@ bash fuzz/run.sh "${FUZZ_SECONDS:-60}"
 
 echo "== pytest"
 .venv/bin/python -m pytest tests/python -q -p no:cacheprovider
+
+echo "== the Python package (python/): pip install ./python in its own venv, then its pytest suite"
+bash python/run_tests.sh
