@@ -5,7 +5,7 @@
 mod cosim;
 mod coupling;
 mod paper;
-mod plot;
+use thermoreg_cli::{figures, plot};
 mod progress;
 mod reproduce;
 

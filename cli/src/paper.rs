@@ -8,9 +8,9 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 use serde_json::json;
 
-use super::plot::{self, Panel, BLUE, GREEN, ORANGE};
 use super::reproduce::{self, ReproduceArgs};
 use super::CliResult;
+use super::{figures, plot};
 use thermoreg::scenarios::RampRun;
 use thermoreg_studies::paper::{self as study, CosimRamp, PaperOptions};
 
@@ -91,54 +91,27 @@ pub fn paper(args: PaperArgs) -> CliResult {
             }),
         );
     }
-    let mut panels = Vec::new();
-    for run in &runs {
-        let label = if run.which == RampRun::KTuned {
-            format!("with feedforward, K = {:.3}", reproduction.tuning.k_tuned)
-        } else {
-            "no feedforward".to_string()
-        };
-        panels.push(
-            Panel::new(&label, "t [s]", "T [degC]")
-                .series("monolithic model B", &run.t_mono, &run.core_mono, BLUE)
-                .series(
-                    &format!("FMUs + master, Gauss-Seidel, h = {} ms", args.step * 1e3),
-                    &run.t_cosim,
-                    &run.core_cosim,
-                    ORANGE,
-                )
-                .hline(t_set, "T_set"),
-        );
-    }
-    // The difference panel: co-simulation minus monolithic, on the common output grid.
-    let diffs: Vec<(Vec<f64>, Vec<f64>)> = runs
-        .iter()
-        .map(|run| {
-            let (y_c, y_m) = (&run.core_cosim, &run.core_mono);
-            let n = y_c.len().min(y_m.len());
-            (
-                run.t_cosim[..n].to_vec(),
-                (0..n).map(|i| y_c[i] - y_m[i]).collect(),
-            )
-        })
-        .collect();
-    let mut diff_panel = Panel::new("Co-simulation minus monolithic", "t [s]", "dT [degC]");
-    for ((t, d), (color, name)) in diffs
-        .iter()
-        .zip([(GREEN, "with feedforward"), (BLUE, "no feedforward")])
-    {
-        diff_panel = diff_panel.series(name, t, d, color);
-    }
-    panels.push(diff_panel);
-    plot::draw(
-        &out("cosim.png"),
-        "Ramp experiment: FMUs through the master against the monolithic model",
-        &panels,
-        1,
-        (1100, 1100),
-    )?;
+    let data = figures::CosimData {
+        runs: runs
+            .iter()
+            .map(|run| figures::CosimCurves {
+                title: if run.which == RampRun::KTuned {
+                    format!("with feedforward, K = {:.3}", reproduction.tuning.k_tuned)
+                } else {
+                    "no feedforward".to_string()
+                },
+                t_mono: &run.t_mono,
+                core_mono: &run.core_mono,
+                t_cosim: &run.t_cosim,
+                core_cosim: &run.core_cosim,
+            })
+            .collect(),
+        step: args.step,
+        t_set,
+    };
+    plot::save(&args.reproduce.out, "cosim", &figures::cosim(&data))?;
     summary["cosim"] = serde_json::Value::Object(cosim_json);
     reproduce::write_summary(&args.reproduce.out, &summary)?;
-    eprintln!("wrote cosim_k_tuned.csv cosim_no_ff.csv cosim.png; summary.json updated");
+    eprintln!("wrote cosim_k_tuned.csv cosim_no_ff.csv cosim.png cosim.svg; summary.json updated");
     Ok(())
 }

@@ -1,16 +1,26 @@
-//! PNG figures laid out like the paper's: a grid of panels, each with titled axes and units.
+//! Figures laid out like the paper's: a grid of panels, each with titled axes and units,
+//! written as PNG and as SVG beside it (for papers and slides).
+//!
+//! A figure is described by a [`Figure`] (data and labels), laid out by the pure function
+//! [`layout::layout`](crate::layout::layout) (every pixel position: panel and plot rectangles,
+//! ticks, tick labels, legend box, the plotted polylines) and then only painted here. The
+//! tests check the layout that is painted (cli/tests/figures.rs).
 //!
 //! Text is drawn with a bundled DejaVu Sans (plotters' `ab_glyph` backend), so a machine
-//! without system fonts still renders the labels (DESIGN.md 7).
+//! without system fonts still renders the labels (DESIGN.md 7); the SVG names `sans-serif`.
 
+use std::borrow::Cow;
 use std::path::Path;
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::{register_font, FontStyle};
+use plotters::style::{register_font, FontStyle, FontTransform};
+
+use crate::layout::{self, FigureLayout, LineStyle, TextBox};
 
 static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
-fn ensure_font() {
+pub(crate) fn ensure_font() {
     use std::sync::Once;
     static REGISTER: Once = Once::new();
     REGISTER.call_once(|| {
@@ -22,9 +32,11 @@ fn ensure_font() {
 /// One curve of a panel.
 pub struct Series<'a> {
     pub label: String,
-    pub x: &'a [f64],
-    pub y: &'a [f64],
+    pub x: Cow<'a, [f64]>,
+    pub y: Cow<'a, [f64]>,
     pub color: RGBColor,
+    /// Drawn pale, behind the other curves (the raw signal behind its mean).
+    pub faint: bool,
 }
 
 /// One panel: axes with labels (units in the label, as in the paper's figures).
@@ -53,13 +65,34 @@ impl<'a> Panel<'a> {
             y_range: None,
         }
     }
-    pub fn series(mut self, label: &str, x: &'a [f64], y: &'a [f64], color: RGBColor) -> Self {
+    pub fn series(
+        mut self,
+        label: &str,
+        x: impl Into<Cow<'a, [f64]>>,
+        y: impl Into<Cow<'a, [f64]>>,
+        color: RGBColor,
+    ) -> Self {
         self.series.push(Series {
             label: label.into(),
-            x,
-            y,
+            x: x.into(),
+            y: y.into(),
             color,
+            faint: false,
         });
+        self
+    }
+    /// A pale curve behind the others.
+    pub fn faint(
+        mut self,
+        label: &str,
+        x: impl Into<Cow<'a, [f64]>>,
+        y: impl Into<Cow<'a, [f64]>>,
+        color: RGBColor,
+    ) -> Self {
+        self = self.series(label, x, y, color);
+        if let Some(s) = self.series.last_mut() {
+            s.faint = true;
+        }
         self
     }
     pub fn hline(mut self, value: f64, label: &str) -> Self {
@@ -72,105 +105,154 @@ impl<'a> Panel<'a> {
     }
 }
 
+/// A figure: a title over a grid of panels, `columns` wide, `size` pixels.
+pub struct Figure<'a> {
+    pub title: String,
+    pub panels: Vec<Panel<'a>>,
+    pub columns: usize,
+    pub size: (u32, u32),
+}
+
 /// The paper's two colours: blue for the first run, orange for the second.
 pub const BLUE: RGBColor = RGBColor(0, 114, 189);
 pub const ORANGE: RGBColor = RGBColor(217, 83, 25);
 pub const GREEN: RGBColor = RGBColor(119, 172, 48);
 pub const GREY: RGBColor = RGBColor(90, 90, 90);
+const GRID: RGBColor = RGBColor(228, 228, 228);
+const FRAME: RGBColor = RGBColor(60, 60, 60);
+const LEGEND_BORDER: RGBColor = RGBColor(190, 190, 190);
 
-fn finite_range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
-    values
-        .filter(|v| v.is_finite())
-        .fold(None, |acc, v| match acc {
-            None => Some((v, v)),
-            Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
-        })
+/// Lays `figure` out and writes `<stem>.png` and `<stem>.svg` into `dir`.
+pub fn save(dir: &Path, stem: &str, figure: &Figure) -> Result<(), Box<dyn std::error::Error>> {
+    let layout = layout::layout(figure);
+    let png = dir.join(format!("{stem}.png"));
+    render(
+        BitMapBackend::new(&png, figure.size).into_drawing_area(),
+        &layout,
+    )
+    .map_err(|e| format!("{}: {e}", png.display()))?;
+    let svg = dir.join(format!("{stem}.svg"));
+    render(
+        SVGBackend::new(&svg, figure.size).into_drawing_area(),
+        &layout,
+    )
+    .map_err(|e| format!("{}: {e}", svg.display()))?;
+    Ok(())
 }
 
-/// Draws `panels` in a grid of `columns` into a PNG of `width` x `height` pixels.
-pub fn draw(
-    path: &Path,
-    title: &str,
-    panels: &[Panel],
-    columns: usize,
-    (width, height): (u32, u32),
-) -> Result<(), Box<dyn std::error::Error>> {
+fn px((x, y): (f64, f64)) -> (i32, i32) {
+    (x.round() as i32, y.round() as i32)
+}
+
+fn text<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    t: &TextBox,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let (pos, font) = if t.rotated {
+        // Rotate270 turns the text's (x, y) into (y, -x): it runs upwards from its anchor.
+        let pos = (t.rect.x0 + layout::ASCENT * t.size, t.rect.y1);
+        let font = ("sans-serif", t.size)
+            .into_font()
+            .transform(FontTransform::Rotate270);
+        (pos, font)
+    } else {
+        let pos = (t.rect.x0, t.rect.y0 + layout::ASCENT * t.size);
+        (pos, ("sans-serif", t.size).into_font())
+    };
+    root.draw(&Text::new(t.text.as_str(), px(pos), font.color(&BLACK)))
+}
+
+/// Paints a laid-out figure (every position comes from the layout).
+pub fn render<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    layout: &FigureLayout,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     ensure_font();
-    let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
     root.fill(&WHITE)?;
-    let root = root.titled(title, ("sans-serif", 22))?;
-    let rows = panels.len().div_ceil(columns.max(1));
-    let areas = root.split_evenly((rows, columns.max(1)));
-    for (panel, area) in panels.iter().zip(areas.iter()) {
-        let (x0, x1) = panel
-            .x_range
-            .or_else(|| finite_range(panel.series.iter().flat_map(|s| s.x.iter().copied())))
-            .unwrap_or((0.0, 1.0));
-        let inside = |x: f64| x >= x0 && x <= x1;
-        let (y0, y1) = panel.y_range.unwrap_or_else(|| {
-            let (lo, hi) = finite_range(
-                panel
-                    .series
-                    .iter()
-                    .flat_map(|s| {
-                        s.x.iter()
-                            .zip(s.y)
-                            .filter(|(x, _)| inside(**x))
-                            .map(|(_, y)| *y)
-                    })
-                    .chain(panel.hlines.iter().map(|h| h.0)),
-            )
-            .unwrap_or((0.0, 1.0));
-            let pad = ((hi - lo) * 0.05).max(1e-9);
-            (lo - pad, hi + pad)
-        });
-        let mut chart = ChartBuilder::on(area)
-            .caption(&panel.title, ("sans-serif", 17))
-            .margin(8)
-            .x_label_area_size(40)
-            .y_label_area_size(62)
-            .build_cartesian_2d(x0..x1.max(x0 + 1e-12), y0..y1.max(y0 + 1e-12))?;
-        chart
-            .configure_mesh()
-            .x_desc(panel.x_label.as_str())
-            .y_desc(panel.y_label.as_str())
-            .label_style(("sans-serif", 13))
-            .axis_desc_style(("sans-serif", 14))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()?;
-        for (value, label) in &panel.hlines {
-            chart
-                .draw_series(LineSeries::new(
-                    [(x0, *value), (x1, *value)],
-                    GREY.stroke_width(1),
-                ))?
-                .label(label.as_str())
-                .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], GREY));
+    text(&root, &layout.title)?;
+    for p in &layout.panels {
+        let r = p.plot;
+        text(&root, &p.title)?;
+        for t in &p.x.ticks {
+            root.draw(&PathElement::new(
+                [px((t.pixel, r.y0)), px((t.pixel, r.y1))],
+                GRID,
+            ))?;
         }
-        for s in &panel.series {
-            let color = s.color;
-            // Width 1: plotters draws wider lines as polygons with miter joins, which spike far
-            // outside the axes on the zig-zags of a spiking signal.
-            chart
-                .draw_series(LineSeries::new(
-                    s.x.iter()
-                        .copied()
-                        .zip(s.y.iter().copied())
-                        .filter(|(x, y)| y.is_finite() && inside(*x) && *y >= y0 && *y <= y1),
-                    color.stroke_width(1),
-                ))?
-                .label(s.label.as_str())
-                .legend(move |(x, y)| {
-                    PathElement::new([(x, y), (x + 16, y)], color.stroke_width(2))
+        for t in &p.y.ticks {
+            root.draw(&PathElement::new(
+                [px((r.x0, t.pixel)), px((r.x1, t.pixel))],
+                GRID,
+            ))?;
+        }
+        for trace in &p.traces {
+            let width = match trace.style {
+                LineStyle::Dashed => 2,
+                _ => 1,
+            };
+            let style = trace.color.stroke_width(width);
+            for piece in &trace.pieces {
+                if trace.style == LineStyle::Dashed {
+                    // Each dash on its own: a wide polyline is a polygon with miter joins.
+                    for w in piece.windows(2) {
+                        root.draw(&PathElement::new([px(w[0]), px(w[1])], style))?;
+                    }
+                } else {
+                    // Width 1: plotters draws wider lines as polygons with miter joins, which
+                    // spike far outside the axes on the zig-zags of a spiking signal.
+                    root.draw(&PathElement::new(
+                        piece.iter().copied().map(px).collect::<Vec<_>>(),
+                        style,
+                    ))?;
+                }
+            }
+        }
+        root.draw(&Rectangle::new(
+            [px((r.x0, r.y0)), px((r.x1, r.y1))],
+            FRAME.stroke_width(1),
+        ))?;
+        for t in &p.x.ticks {
+            root.draw(&PathElement::new(
+                [px((t.pixel, r.y1)), px((t.pixel, r.y1 + layout::TICK_LEN))],
+                FRAME,
+            ))?;
+            text(&root, &t.label)?;
+        }
+        for t in &p.y.ticks {
+            root.draw(&PathElement::new(
+                [px((r.x0 - layout::TICK_LEN, t.pixel)), px((r.x0, t.pixel))],
+                FRAME,
+            ))?;
+            text(&root, &t.label)?;
+        }
+        text(&root, &p.x_desc)?;
+        text(&root, &p.y_desc)?;
+        if let Some(legend) = &p.legend {
+            let b = legend.rect;
+            root.draw(&Rectangle::new(
+                [px((b.x0, b.y0)), px((b.x1, b.y1))],
+                WHITE.filled(),
+            ))?;
+            root.draw(&Rectangle::new(
+                [px((b.x0, b.y0)), px((b.x1, b.y1))],
+                LEGEND_BORDER,
+            ))?;
+            for e in &legend.entries {
+                let ((x0, y), x1) = (e.sample.0, e.sample.1 .0);
+                let style = e.color.stroke_width(match e.style {
+                    LineStyle::Reference => 1,
+                    _ => 2,
                 });
-        }
-        if panel.series.len() + panel.hlines.len() > 1 {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(200, 200, 200))
-                .label_font(("sans-serif", 13))
-                .draw()?;
+                if e.style == LineStyle::Dashed {
+                    let third = (x1 - x0) / 3.0;
+                    for (a, b) in [(x0, x0 + third), (x1 - third, x1)] {
+                        root.draw(&PathElement::new([px((a, y)), px((b, y))], style))?;
+                    }
+                } else {
+                    root.draw(&PathElement::new([px((x0, y)), px((x1, y))], style))?;
+                }
+                text(&root, &e.text)?;
+            }
         }
     }
     root.present()?;

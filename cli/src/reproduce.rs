@@ -8,14 +8,13 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 use serde_json::json;
 
-use super::plot::{self, Panel, BLUE, GREEN, ORANGE};
 use super::progress::Bars;
 use super::CliResult;
+use super::{figures, plot};
 use thermoreg::averaged;
 use thermoreg::models::Sample;
 use thermoreg::scenarios::{self, RampRun, Run};
 use thermoreg::{PlantParams, RegulatorParams};
-use thermoreg_studies::analysis;
 use thermoreg_studies::reproduce::{self as study, ReproduceOptions, Reproduction};
 
 /// Options shared by `reproduce` and `tune`.
@@ -191,11 +190,11 @@ pub fn run_study(
         &mut Bars::default(),
     )?;
     write_ubar(&args.out, &r)?;
-    write_models(&args.out, &r)?;
+    write_models(&args.out, &r, &regulator)?;
     write_ramp(&args.out, &r, args.ramp_dt)?;
     let summary = summary(&r);
     eprintln!(
-        "wrote {}: models.csv ubar.csv ramp.csv models.png ubar.png ramp.png summary.json",
+        "wrote {}: models.csv ubar.csv ramp.csv models.png ubar.png ramp.png (and .svg) summary.json",
         args.out.display()
     );
     let mean = |w: RampRun| {
@@ -222,24 +221,16 @@ fn write_ubar(dir: &Path, r: &Reproduction) -> CliResult {
         &["T".into(), "u_mean".into()],
         &[&curve.t, &curve.u_mean],
     )?;
-    plot::draw(
-        &dir.join("ubar.png"),
-        "Averaged input u~(T) (model B, 20 s per 1 degC level)",
-        &[Panel::new(
-            &format!("T_set = {:.2} degC", tuning.t_set_c),
-            "T [degC]",
-            "u~ [V]",
-        )
-        .series("u~(T)", &curve.t, &curve.u_mean, BLUE)
-        .hline(0.0, "u = 0")],
-        1,
-        (900, 600),
+    plot::save(
+        dir,
+        "ubar",
+        &figures::ubar(&curve.t, &curve.u_mean, tuning.t_set_c),
     )?;
     Ok(())
 }
 
 /// Scenario `models`: `models.csv` and `models.png`.
-fn write_models(dir: &Path, r: &Reproduction) -> CliResult {
+fn write_models(dir: &Path, r: &Reproduction, regulator: &RegulatorParams) -> CliResult {
     let (a, b) = (&r.models.a, &r.models.b);
     let t: Vec<f64> = column(a, |s| s.t);
     let cols: Vec<Vec<f64>> = vec![
@@ -264,25 +255,19 @@ fn write_models(dir: &Path, r: &Reproduction) -> CliResult {
         &header,
         &cols.iter().map(|c| c.as_slice()).collect::<Vec<_>>(),
     )?;
-    plot::draw(
-        &dir.join("models.png"),
-        "Hybrid model A (blue) and hybrid model B (orange), no feedforward, T_amb = 20 degC",
-        &[
-            Panel::new("Core temperature", "t [s]", "T [degC]")
-                .series("model A", &t, &cols[1], BLUE)
-                .series("model B", &t, &cols[2], ORANGE),
-            Panel::new("Input signal", "t [s]", "u [V]")
-                .series("model A", &t, &cols[3], BLUE)
-                .series("model B", &t, &cols[4], ORANGE),
-            Panel::new("Warm neuron", "t [s]", "f1 [Hz]")
-                .series("model A", &t, &cols[5], BLUE)
-                .series("model B", &t, &cols[6], ORANGE),
-            Panel::new("Cold neuron", "t [s]", "f2 [Hz]")
-                .series("model A", &t, &cols[7], BLUE)
-                .series("model B", &t, &cols[8], ORANGE),
-        ],
-        2,
-        (1200, 850),
+    // The low-pass filter's time constant: dV_LP/dt = (u - V_LP)/(C_LP R9) - V_LP/(C_LP R10).
+    let tau_lp = regulator.c_lp / (1.0 / regulator.r9() + 1.0 / regulator.r10());
+    plot::save(
+        dir,
+        "models",
+        &figures::models(&figures::ModelsData {
+            t: &t,
+            t_core: [&cols[1], &cols[2]],
+            u: [&cols[3], &cols[4]],
+            f1: [&cols[5], &cols[6]],
+            f2: [&cols[7], &cols[8]],
+            tau_lp,
+        }),
     )?;
     Ok(())
 }
@@ -310,36 +295,23 @@ fn write_ramp(dir: &Path, r: &Reproduction, ramp_dt: f64) -> CliResult {
         RampRun::KPaper => format!("K = {k} (paper)"),
         RampRun::KTuned => format!("K = {k:.3} (tuned)"),
     };
-    let labels: Vec<String> = runs.iter().map(|x| label(x.which, x.metrics.k)).collect();
-    let colors = [BLUE, ORANGE, GREEN];
-    let t_set = r.tuning.t_set_c;
-    let mut p_t = Panel::new("Core temperature", "t [s]", "T [degC]").hline(t_set, "T_set");
-    let mut p_zoom = Panel::new("Zoom: 30 <= T_amb <= 50 degC", "T_amb [degC]", "T [degC]")
-        .hline(t_set, "T_set")
-        .x_range(30.0, 50.0);
-    // The buffers jump at every spike (tens of Hz); sampled raw they fill the panel. The
-    // panels show their 1 s moving mean, the CSV keeps the raw samples.
-    let smooth: Vec<Vec<f64>> = cols
-        .iter()
-        .map(|c| analysis::moving_mean(c, (1.0 / ramp_dt).round() as usize))
-        .collect();
-    let mut p_fb = Panel::new("Feedback control signal (1 s mean)", "t [s]", "u_fb [V]");
-    let mut p_ff = Panel::new("Feedforward control signal (1 s mean)", "t [s]", "u_ff [V]");
-    for (i, l) in labels.iter().enumerate() {
-        p_t = p_t.series(l, &t_r, &cols[2 + 3 * i], colors[i]);
-        p_zoom = p_zoom.series(l, &t_amb, &cols[2 + 3 * i], colors[i]);
-        p_fb = p_fb.series(l, &t_r, &smooth[3 + 3 * i], colors[i]);
-        if i > 0 {
-            p_ff = p_ff.series(l, &t_r, &smooth[4 + 3 * i], colors[i]);
-        }
-    }
-    plot::draw(
-        &dir.join("ramp.png"),
-        "Ramp of T_amb 0 -> 80 degC over 800 s (model B)",
-        &[p_t, p_zoom, p_fb, p_ff],
-        2,
-        (1200, 850),
-    )?;
+    let data = figures::RampData {
+        t: &t_r,
+        t_amb: &t_amb,
+        runs: runs
+            .iter()
+            .enumerate()
+            .map(|(i, x)| figures::RampCurves {
+                label: label(x.which, x.metrics.k),
+                t_core: &cols[2 + 3 * i],
+                u_fb: &cols[3 + 3 * i],
+                u_ff: (x.which != RampRun::NoFeedforward).then(|| cols[4 + 3 * i].as_slice()),
+            })
+            .collect(),
+        t_set: r.tuning.t_set_c,
+        dt: ramp_dt,
+    };
+    plot::save(dir, "ramp", &figures::ramp(&data))?;
     Ok(())
 }
 
