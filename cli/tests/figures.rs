@@ -413,3 +413,94 @@ fn a_curve_hidden_under_another_is_drawn_dashed_and_said_to_coincide() {
     );
     assert!(dashed(&figs[3].1, 0).is_empty());
 }
+
+/// The columns of a CSV written by `thermoreg`, by header name.
+fn read_csv(path: &Path) -> std::collections::HashMap<String, Vec<f64>> {
+    let mut r = csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let names: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    let mut cols = vec![Vec::new(); names.len()];
+    for rec in r.records() {
+        for (c, v) in cols.iter_mut().zip(rec.unwrap().iter()) {
+            c.push(v.parse::<f64>().unwrap_or(f64::NAN));
+        }
+    }
+    names.into_iter().zip(cols).collect()
+}
+
+/// The figures rebuilt from the CSVs of a `thermoreg paper --out DIR` run, checked like the
+/// synthetic ones: `THERMOREG_FIGURES_FROM=DIR cargo test --release -p thermoreg-cli --test
+/// figures`. Without the variable this test checks nothing.
+#[test]
+fn the_figures_of_a_paper_run_pass_the_same_checks() {
+    let Some(dir) = std::env::var_os("THERMOREG_FIGURES_FROM").map(PathBuf::from) else {
+        return;
+    };
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let t_set = summary["t_set_c"].as_f64().unwrap();
+    let k = |run: &str| summary["ramp"][run]["k"].as_f64().unwrap();
+    let ubar = read_csv(&dir.join("ubar.csv"));
+    let m = read_csv(&dir.join("models.csv"));
+    let r = read_csv(&dir.join("ramp.csv"));
+    let c = [
+        read_csv(&dir.join("cosim_k_tuned.csv")),
+        read_csv(&dir.join("cosim_no_ff.csv")),
+    ];
+    let ramp_run = |key: &str, label: String, ff: bool| RampCurves {
+        label,
+        t_core: &r[&format!("T_{key}")],
+        u_fb: &r[&format!("u_fb_{key}")],
+        u_ff: ff.then(|| r[&format!("u_ff_{key}")].as_slice()),
+    };
+    let cosim_run = |i: usize, key: &str, title: String| CosimCurves {
+        title,
+        t_mono: &r["t"],
+        core_mono: &r[&format!("T_{key}")],
+        t_cosim: &c[i]["time"],
+        core_cosim: &c[i]["plant.T"],
+    };
+    let figs = vec![
+        ("ubar", figures::ubar(&ubar["T"], &ubar["u_mean"], t_set)),
+        (
+            "models",
+            figures::models(&ModelsData {
+                t: &m["t"],
+                t_core: [&m["T_A"], &m["T_B"]],
+                u: [&m["u_A"], &m["u_B"]],
+                f1: [&m["f1_A"], &m["f1_B"]],
+                f2: [&m["f2_A"], &m["f2_B"]],
+                tau_lp: 0.47e-6 / (1.0 / 1e6 + 1.0 / 10e6),
+            }),
+        ),
+        (
+            "ramp",
+            figures::ramp(&RampData {
+                t: &r["t"],
+                t_amb: &r["T_amb"],
+                runs: vec![
+                    ramp_run("no_ff", "no feedforward".into(), false),
+                    ramp_run("k_paper", format!("K = {} (paper)", k("k_paper")), true),
+                    ramp_run("k_tuned", format!("K = {:.3} (tuned)", k("k_tuned")), true),
+                ],
+                t_set,
+                dt: r["t"][1] - r["t"][0],
+            }),
+        ),
+        (
+            "cosim",
+            figures::cosim(&CosimData {
+                runs: vec![
+                    cosim_run(
+                        0,
+                        "k_tuned",
+                        format!("with feedforward, K = {:.3}", k("k_tuned")),
+                    ),
+                    cosim_run(1, "no_ff", "no feedforward".into()),
+                ],
+                step: 1e-3,
+                t_set,
+            }),
+        ),
+    ];
+    check_and_render(&figs, &out_dir("figures-paper-run"));
+}
