@@ -716,7 +716,13 @@ fn dashes(lines: &[Vec<(f64, f64)>]) -> Vec<Vec<(f64, f64)>> {
 }
 
 /// Legend entries relative to the box's top left corner, and the box's size.
-fn legend_entries(panel: &Panel, styles: &[LineStyle]) -> (Vec<LegendEntry>, (f64, f64)) {
+/// Legend entries relative to the box's top left corner, in `columns` (filled row by row),
+/// and the box's size.
+fn legend_entries(
+    panel: &Panel,
+    styles: &[LineStyle],
+    columns: usize,
+) -> (Vec<LegendEntry>, (f64, f64)) {
     let mut items: Vec<(String, RGBColor, LineStyle)> = panel
         .hlines
         .iter()
@@ -730,26 +736,36 @@ fn legend_entries(panel: &Panel, styles: &[LineStyle]) -> (Vec<LegendEntry>, (f6
         };
         items.push((label, color, *style));
     }
+    let columns = columns.clamp(1, items.len().max(1));
     let (_, row_h) = text_size("Ag", LEGEND_SIZE);
     let row = row_h + 4.0;
-    let mut width: f64 = 0.0;
+    // Each column as wide as its widest entry (sample, gap, text), 16 px between columns.
+    let mut col_w = vec![0.0f64; columns];
+    for (i, (label, _, _)) in items.iter().enumerate() {
+        let w = SAMPLE + 6.0 + text_size(label, LEGEND_SIZE).0;
+        col_w[i % columns] = col_w[i % columns].max(w);
+    }
+    let col_x: Vec<f64> = (0..columns)
+        .map(|c| PAD + col_w[..c].iter().map(|w| w + 16.0).sum::<f64>())
+        .collect();
     let entries: Vec<LegendEntry> = items
         .into_iter()
         .enumerate()
         .map(|(i, (label, color, style))| {
-            let y = PAD + i as f64 * row;
-            let text = text_at(&label, LEGEND_SIZE, (PAD + SAMPLE + 6.0, y));
-            width = width.max(text.rect.x1 + PAD);
+            let (x, y) = (col_x[i % columns], PAD + (i / columns) as f64 * row);
+            let text = text_at(&label, LEGEND_SIZE, (x + SAMPLE + 6.0, y));
             let yc = y + row_h / 2.0;
             LegendEntry {
-                sample: ((PAD, yc), (PAD + SAMPLE, yc)),
+                sample: ((x, yc), (x + SAMPLE, yc)),
                 color,
                 style,
                 text,
             }
         })
         .collect();
-    let height = 2.0 * PAD + entries.len() as f64 * row - 4.0;
+    let rows = entries.len().div_ceil(columns);
+    let width = col_x[columns - 1] + col_w[columns - 1] + PAD;
+    let height = 2.0 * PAD + rows as f64 * row - 4.0;
     (entries, (width, height))
 }
 
@@ -809,8 +825,7 @@ fn layout_panel(panel: &Panel, outer: Rect) -> PanelLayout {
         traces,
         legend,
     };
-    let mut headroom = 0.0;
-    let mut legend_size = (0.0, 0.0);
+    let (mut headroom, mut columns) = (0.0, 1);
     for _ in 0..2 {
         let y = (yr.0, yr.1 + (yr.1 - yr.0) * headroom / (1.0 - headroom));
         let a = axes(panel, outer, xr, y, 0.0);
@@ -818,8 +833,7 @@ fn layout_panel(panel: &Panel, outer: Rect) -> PanelLayout {
         if n_entries <= 1 {
             return finish(a, traces, None);
         }
-        let (entries, size) = legend_entries(panel, &styles);
-        legend_size = size;
+        let (entries, size) = legend_entries(panel, &styles, columns);
         let mut raster = Raster::new(&a.plot);
         for t in &traces {
             raster.trace(&t.pieces);
@@ -835,17 +849,25 @@ fn layout_panel(panel: &Panel, outer: Rect) -> PanelLayout {
         if let (true, Some((0, p, at))) = (fits, best) {
             return finish(a, traces, Some(place(&entries, at, size, p)));
         }
-        // Room at the top for the legend and its margins, plus a few pixels.
+        // Room at the top for the legend and its margins, plus a few pixels; the legend in
+        // two columns if they fit, so that the headroom is low.
+        if n_entries >= 3 {
+            let (_, (w2, _)) = legend_entries(panel, &styles, 2);
+            columns = if w2 + 2.0 * INSET <= a.plot.w() { 2 } else { 1 };
+        }
+        let (_, size) = legend_entries(panel, &styles, columns);
         headroom = (size.1 + 2.0 * INSET + CLEARANCE + 4.0) / a.plot.h();
         if headroom > 0.4 {
             break;
         }
     }
-    // Outside, right of the plot area.
-    let reserve = legend_size.0 + 10.0;
+    // Outside, right of the plot area, in one column.
+    let (_, styles) = traces(panel, &axes(panel, outer, xr, yr, 0.0));
+    let (_, (w1, _)) = legend_entries(panel, &styles, 1);
+    let reserve = w1 + 10.0;
     let a = axes(panel, outer, xr, yr, reserve);
     let (traces, styles) = traces(panel, &a);
-    let (entries, size) = legend_entries(panel, &styles);
+    let (entries, size) = legend_entries(panel, &styles, 1);
     let at = (a.plot.x1 + 10.0, a.plot.y0);
     let legend = place(&entries, at, size, Placement::Outside);
     finish(a, traces, Some(legend))
