@@ -3,8 +3,9 @@
 //! the legend box and the plotted polylines, all in pixels (origin top left, y down).
 //!
 //! - Ticks: a step of 1, 2 or 5 times a power of ten giving about one tick per 90 px (x) or
-//!   45 px (y), widened until the x labels do not touch; labels carry the fewest decimals that
-//!   write every tick exactly ("0", "100", not "100.0"; "0.05" where the step is 0.05). The
+//!   50 px (y) (or down to 70 % of that), widened until the x labels keep 12 px apart;
+//!   labels carry the fewest decimals that write every tick exactly ("0", "100", not
+//!   "100.0"; "0.05" where the step is 0.05), with a true minus sign and never "-0". The
 //!   plot area leaves room on the right for half the last x label, so it is never clipped.
 //! - Legend: tried in the four corners of the plot area; the corner whose box (plus a margin)
 //!   covers the fewest pixels of the plotted polylines wins, if that is none. Otherwise the y
@@ -345,10 +346,11 @@ pub fn format_ticks(values: &[f64]) -> Vec<String> {
 
 /// The ticks of an axis spanning `length` pixels; `horizontal` for the x axis.
 fn axis(lo: f64, hi: f64, length: f64, horizontal: bool) -> (f64, Vec<f64>, Vec<String>) {
-    let per_tick = if horizontal { 90.0 } else { 45.0 };
+    let per_tick = if horizontal { 90.0 } else { 50.0 };
     let target = (length / per_tick).floor().max(2.0);
     for bigger in 0..12 {
-        let step = nice_step((hi - lo) / target, bigger);
+        // A nice step down to 70 % of the target spacing is taken (10 rather than 20 for 12.5).
+        let step = nice_step(0.7 * (hi - lo) / target, bigger);
         let values = tick_values(lo, hi, step);
         let labels = format_ticks(&values);
         if !horizontal {
@@ -730,7 +732,7 @@ fn legend_entries(
         .collect();
     for (s, style) in panel.series.iter().zip(styles) {
         let (label, color) = match style {
-            LineStyle::Dashed => (format!("{} (dashed: coincides)", s.label), s.color),
+            LineStyle::Dashed => (format!("{}, dashed: coincides", s.label), s.color),
             LineStyle::Faint => (s.label.clone(), pale(s.color)),
             _ => (s.label.clone(), s.color),
         };

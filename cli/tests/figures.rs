@@ -405,11 +405,11 @@ fn a_curve_hidden_under_another_is_drawn_dashed_and_said_to_coincide() {
     };
     assert_eq!(
         dashed(&figs[2].1, 3),
-        ["K = 0.9 (paper) (dashed: coincides)"]
+        ["K = 0.9 (paper), dashed: coincides"]
     );
     assert_eq!(
         dashed(&figs[3].1, 1),
-        ["monolithic model B (dashed: coincides)"]
+        ["monolithic model B, dashed: coincides"]
     );
     assert!(dashed(&figs[3].1, 0).is_empty());
 }
