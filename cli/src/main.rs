@@ -5,9 +5,11 @@
 mod cosim;
 mod coupling;
 mod paper;
-use thermoreg_cli::{figures, plot};
 mod progress;
 mod reproduce;
+
+// The figures are in the library (src/lib.rs), where cli/tests/figures.rs checks them.
+use thermoreg_cli::{figures, plot};
 
 use clap::{Parser, Subcommand};
 

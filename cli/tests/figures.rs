@@ -469,7 +469,10 @@ fn the_figures_of_a_paper_run_pass_the_same_checks() {
                 u: [&m["u_A"], &m["u_B"]],
                 f1: [&m["f1_A"], &m["f1_B"]],
                 f2: [&m["f2_A"], &m["f2_B"]],
-                tau_lp: 0.47e-6 / (1.0 / 1e6 + 1.0 / 10e6),
+                tau_lp: {
+                    let p = thermoreg::RegulatorParams::default();
+                    p.c_lp / (1.0 / p.r9() + 1.0 / p.r10())
+                },
             }),
         ),
         (
