@@ -585,6 +585,15 @@ impl Raster {
         }
     }
     fn count(&self, r: &Rect) -> usize {
+        let area = Rect::new(
+            self.x0,
+            self.y0,
+            self.x0 + self.w as f64,
+            self.y0 + self.h as f64,
+        );
+        if !r.intersects(&area) {
+            return 0;
+        }
         let mut n = 0;
         let (i0, i1) = (
             (r.x0 - self.x0).floor().max(0.0) as usize,
