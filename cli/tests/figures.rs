@@ -507,3 +507,29 @@ fn the_figures_of_a_paper_run_pass_the_same_checks() {
     ];
     check_and_render(&figs, &out_dir("figures-paper-run"));
 }
+
+/// A panel filled with data in every corner, whose legend is too tall for headroom, gets the
+/// legend outside, right of the plot area, and still passes the checks.
+#[test]
+fn a_legend_with_no_room_inside_goes_outside() {
+    let t = grid(0.0, 10.0, 1e-3);
+    let noise: Vec<Vec<f64>> = (0..8)
+        .map(|k| (0..t.len()).map(|i| jitter(i, k)).collect())
+        .collect();
+    let mut panel = plot::Panel::new("Noise", "t [s]", "y [1]");
+    for (k, y) in noise.iter().enumerate() {
+        panel = panel.series(&format!("noise {k}"), &t, y, plot::BLUE);
+    }
+    let fig = Figure {
+        title: "Legend outside".into(),
+        panels: vec![panel],
+        columns: 1,
+        size: (700, 300),
+    };
+    let l = layout::layout(&fig);
+    assert_eq!(
+        l.panels[0].legend.as_ref().unwrap().placement,
+        Placement::Outside
+    );
+    check_and_render(&[("outside", fig)], &out_dir("figures-outside"));
+}
