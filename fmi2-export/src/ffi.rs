@@ -10,6 +10,14 @@
 //! all inside `catch_unwind`, so that a panic anywhere becomes `fmi2Fatal` and a log message,
 //! never an unwind into the host.
 //!
+//! A caught panic still runs the process's panic hook, whose default prints the message and a
+//! backtrace on the host's stderr. So the first call installs, once per process, a hook that
+//! keeps quiet about panics inside an FMU call (a thread-local depth that [`guarded`] sets):
+//! it stores the message and its location for the wrapper, which sends them to the logger of
+//! the instance with `fmi2Fatal`. Panics outside an FMU call (the host's own, when the FMU is
+//! linked into a Rust host) go to the hook that was installed before, unchanged. Everything is
+//! per thread, so instances on many threads do not see each other's panics.
+//!
 //! Not checkable and so not checked: that a non-null pointer points to as many elements as the
 //! count says, and that a component or FMU-state pointer is not dangling. A live instance or
 //! state carries a tag that is checked, which catches a pointer of another kind or model.
@@ -19,10 +27,12 @@
 #![warn(clippy::undocumented_unsafe_blocks)]
 
 use std::any::Any;
+use std::cell::{Cell, RefCell};
 use std::ffi::{CStr, CString};
 use std::os::raw::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
+use std::sync::Once;
 
 use fmi2::*;
 
@@ -46,6 +56,58 @@ fn panic_text(payload: &(dyn Any + Send)) -> String {
     }
 }
 
+thread_local! {
+    /// How many FMU calls this thread is inside (an FMU call may reach another through the
+    /// host's logger).
+    static FMU_CALL_DEPTH: Cell<u32> = const { Cell::new(0) };
+    /// The message and location of the last panic inside an FMU call on this thread, stored
+    /// by the panic hook for [`guarded`] to return.
+    static PANIC_MESSAGE: RefCell<Option<String>> = const { RefCell::new(None) };
+}
+
+static PANIC_HOOK: Once = Once::new();
+
+/// Installs the panic hook of the module documentation (once per process).
+fn install_panic_hook() {
+    PANIC_HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            let inside = FMU_CALL_DEPTH.try_with(|d| d.get() > 0).unwrap_or(false);
+            if !inside {
+                return previous(info);
+            }
+            let mut text = panic_text(info.payload());
+            if let Some(at) = info.location() {
+                text = format!("{text} (at {}:{}:{})", at.file(), at.line(), at.column());
+            }
+            let _ = PANIC_MESSAGE.try_with(|m| {
+                if let Ok(mut slot) = m.try_borrow_mut() {
+                    *slot = Some(text);
+                }
+            });
+        }));
+    });
+}
+
+/// Runs `body` as (part of) an FMU call: a panic is caught, kept off stderr by the panic hook,
+/// and returned as its message with its location.
+fn guarded<T>(body: impl FnOnce() -> T) -> Result<T, String> {
+    install_panic_hook();
+    let _ = FMU_CALL_DEPTH.try_with(|d| d.set(d.get() + 1));
+    let result = catch_unwind(AssertUnwindSafe(body));
+    let _ = FMU_CALL_DEPTH.try_with(|d| d.set(d.get().saturating_sub(1)));
+    result.map_err(|payload| {
+        let stored = PANIC_MESSAGE
+            .try_with(|m| m.try_borrow_mut().ok().and_then(|mut slot| slot.take()))
+            .ok()
+            .flatten();
+        let text = stored.unwrap_or_else(|| panic_text(payload.as_ref()));
+        // Dropping a payload can itself panic (a payload with a panicking Drop): keep that in.
+        let _ = catch_unwind(AssertUnwindSafe(move || drop(payload)));
+        text
+    })
+}
+
 /// The live instance behind `c`, if it is one of model `M`.
 unsafe fn instance<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
     let p = c as *mut Instance<M>;
@@ -67,7 +129,7 @@ unsafe fn with<M: Model>(
     body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
 ) -> fmi2StatusRaw {
     let p = c as *mut Instance<M>;
-    let guarded = catch_unwind(AssertUnwindSafe(|| {
+    let outcome = guarded(|| {
         // SAFETY: see `instance`.
         let Some(inst) = (unsafe { instance::<M>(c) }) else {
             // No instance, so no logger to tell: the status is all the host gets.
@@ -77,19 +139,18 @@ unsafe fn with<M: Model>(
             return s;
         }
         body(inst)
-    }));
-    match guarded {
+    });
+    match outcome {
         Ok(status) => status.into(),
-        Err(payload) => {
-            let reason = panic_text(payload.as_ref());
+        Err(reason) => {
             // SAFETY: `p` was checked to be a live instance before `body` ran (a panic before
             // that check cannot happen: it only reads the tag).
-            let logged = catch_unwind(AssertUnwindSafe(|| unsafe {
+            let logged = guarded(|| unsafe {
                 match instance::<M>(p as fmi2Component) {
                     Some(inst) => inst.fatal(f, &reason),
                     None => fmi2Status::fmi2Fatal,
                 }
-            }));
+            });
             logged.unwrap_or(fmi2Status::fmi2Fatal).into()
         }
     }
@@ -185,7 +246,7 @@ pub unsafe fn instantiate<M: Model>(
     _visible: fmi2Boolean,
     logging_on: fmi2Boolean,
 ) -> fmi2Component {
-    let made = catch_unwind(AssertUnwindSafe(|| {
+    let made = guarded(|| {
         if functions.is_null() {
             // Without the callback functions there is no logger to say why.
             return ptr::null_mut();
@@ -238,12 +299,32 @@ pub unsafe fn instantiate<M: Model>(
             Ok(inst) => Box::into_raw(Box::new(inst)) as fmi2Component,
             Err(reason) => refuse(reason.trim_start_matches("fmi2Instantiate: ")),
         }
-    }));
-    made.unwrap_or(ptr::null_mut())
+    });
+    made.unwrap_or_else(|reason| {
+        // No instance to log through, but the host's logger, if it gave one, hears why.
+        let _ = guarded(|| {
+            if !functions.is_null() {
+                // SAFETY: non-null; the host owns the struct for the duration of the call.
+                let cb = unsafe { &*functions };
+                let logger = Logger {
+                    callback: cb.logger,
+                    environment: cb.componentEnvironment,
+                };
+                emit(
+                    &logger,
+                    c"",
+                    fmi2Status::fmi2Fatal,
+                    Category::StatusFatal.name(),
+                    &format!("fmi2Instantiate: internal error (panic): {reason}"),
+                );
+            }
+        });
+        ptr::null_mut()
+    })
 }
 
 pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
-    let _ = catch_unwind(AssertUnwindSafe(|| {
+    let _ = guarded(|| {
         // SAFETY: `c` is what the host got from fmi2Instantiate (FMI 2.0 section 2.1.5);
         // `instance` refuses NULL and checks the tag.
         let Some(inst) = (unsafe { instance::<M>(c) }) else {
@@ -257,7 +338,7 @@ pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
         // cleared first, so a second free of the same pointer is refused while the memory is
         // still mapped).
         drop(unsafe { Box::from_raw(c as *mut Instance<M>) });
-    }));
+    });
 }
 
 pub unsafe fn setup_experiment<M: Model>(

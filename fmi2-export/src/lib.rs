@@ -128,6 +128,17 @@ pub trait Model: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// `start_time`. An `Err` is logged and returned as `fmi2Error`.
     fn exit_initialization_mode(&mut self, start_time: f64) -> Result<(), String>;
 
+    /// Checks a model value restored by `fmi2DeSerializeFMUstate` in a state past
+    /// initialization (stepComplete, stepFailed, stepCanceled, terminated) with the rules of
+    /// [`Self::exit_initialization_mode`]; an `Err` refuses the state with `fmi2Error`.
+    ///
+    /// The default runs `exit_initialization_mode(start_time)` on a copy (so it follows that
+    /// function's rules as they change). A model that keeps derived data the default does not
+    /// look at (an engine with its own copy of the parameters) overrides it.
+    fn validate(&self, start_time: f64) -> Result<(), String> {
+        self.clone().exit_initialization_mode(start_time)
+    }
+
     /// `fmi2DoStep`: advance from `t` to `t + h` (`h > 0`) with the inputs held. On `Err` the
     /// model must be left exactly as it was before the call ([`StepError`] says whether the
     /// step is discarded or an error).

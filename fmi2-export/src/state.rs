@@ -5,14 +5,24 @@
 //! [`crate::Model`]). It is serialized as
 //!
 //! ```text
-//! magic "THRMFMU\0" | format version u32 LE | GUID length u8 | GUID bytes | payload length u64 LE | CBOR payload
+//! magic "THRMFMU\0" | format version u32 LE | GUID length u8 | GUID bytes
+//!   | payload length u64 LE | CBOR payload | SHA-256 of every byte before it (32 bytes)
 //! ```
 //!
 //! The GUID ties a byte string to one model description: a state of another model, or of an
 //! older build of this one, is refused with a message instead of being misread. CBOR is binary,
-//! so every f64 comes back bit for bit.
+//! so every f64 comes back bit for bit. The digest covers the header (so the lengths are
+//! authenticated) and the payload, and the byte string must end exactly after it: a corrupted,
+//! truncated or extended byte string is refused before anything is decoded. A state that
+//! passes these checks is then checked like a fresh one ([`Snapshot::validate`]): the machine
+//! state is one a state can be saved in, the times are finite and ordered, and a model past
+//! initialization passes [`Model::validate`], the rules of `fmi2ExitInitializationMode`.
+//!
+//! Format versions: 1 had no digest (a corrupted state could be accepted); 2 adds it. A
+//! version-1 byte string is refused with a message saying so.
 
 use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 
 use crate::machine::MachineState;
 use crate::Model;
@@ -20,7 +30,9 @@ use crate::Model;
 /// First bytes of every serialized FMU state of this layer.
 pub const MAGIC: &[u8; 8] = b"THRMFMU\0";
 /// Version of the serialized layout; bump it when [`Snapshot`] changes shape.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
+/// Length of the SHA-256 digest that ends a serialized state.
+pub const DIGEST_LEN: usize = 32;
 
 /// Tag of a live [`FmuState`] allocation, checked before a pointer from the host is trusted.
 pub(crate) const STATE_TAG: u64 = 0x5448_524d_5354_4154; // "THRMSTAT"
@@ -67,13 +79,15 @@ pub fn serialize<M: Model>(snapshot: &Snapshot<M>, guid: &str) -> Result<Vec<u8>
         .map_err(|e| format!("cannot encode the FMU state: {e}"))?;
     let guid_len =
         u8::try_from(guid.len()).map_err(|_| "GUID longer than 255 bytes".to_string())?;
-    let mut out = Vec::with_capacity(8 + 4 + 1 + guid.len() + 8 + payload.len());
+    let mut out = Vec::with_capacity(8 + 4 + 1 + guid.len() + 8 + payload.len() + DIGEST_LEN);
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
     out.push(guid_len);
     out.extend_from_slice(guid.as_bytes());
     out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
     out.extend_from_slice(&payload);
+    let digest = Sha256::digest(&out);
+    out.extend_from_slice(&digest);
     Ok(out)
 }
 
@@ -86,14 +100,24 @@ fn take<'a>(bytes: &mut &'a [u8], n: usize, what: &str) -> Result<&'a [u8], Stri
     Ok(head)
 }
 
-/// Reads a byte string written by [`serialize`] for the model with `guid`.
-pub fn deserialize<M: Model>(mut bytes: &[u8], guid: &str) -> Result<Snapshot<M>, String> {
+/// Reads a byte string written by [`serialize`] for the model with `guid`, and checks it
+/// (module documentation): every refusal says why.
+pub fn deserialize<M: Model>(bytes: &[u8], guid: &str) -> Result<Snapshot<M>, String> {
+    let whole = bytes;
+    let mut bytes = bytes;
     let b = &mut bytes;
     if take(b, 8, "magic")? != MAGIC {
         return Err("not a serialized FMU state of this FMU family (bad magic)".into());
     }
     let version = take(b, 4, "version")?;
     let version = u32::from_le_bytes([version[0], version[1], version[2], version[3]]);
+    if version == 1 {
+        return Err(format!(
+            "serialized FMU state has format version 1 (written by an older build, without \
+             an integrity check); this FMU reads only version {FORMAT_VERSION}: save the \
+             state again with this build"
+        ));
+    }
     if version != FORMAT_VERSION {
         return Err(format!(
             "serialized FMU state has format version {version}, this FMU reads {FORMAT_VERSION}"
@@ -101,18 +125,113 @@ pub fn deserialize<M: Model>(mut bytes: &[u8], guid: &str) -> Result<Snapshot<M>
     }
     let n = take(b, 1, "GUID length")?[0] as usize;
     let their_guid = take(b, n, "GUID")?;
+    let len = take(b, 8, "payload length")?;
+    let len = u64::from_le_bytes(
+        len.try_into()
+            .map_err(|_| "bad payload length".to_string())?,
+    );
+    let header = whole.len() - b.len();
+    // The expected total length, from the (not yet authenticated) header: a byte string of
+    // another length is refused whatever it holds.
+    let total = usize::try_from(len)
+        .ok()
+        .and_then(|len| header.checked_add(len))
+        .and_then(|n| n.checked_add(DIGEST_LEN));
+    let Some(total) = total else {
+        return Err(format!(
+            "serialized FMU state truncated or corrupted: its payload length {len} is absurd"
+        ));
+    };
+    if whole.len() < total {
+        return Err(format!(
+            "serialized FMU state truncated: {} bytes where its header announces {total}",
+            whole.len()
+        ));
+    }
+    if whole.len() > total {
+        return Err(format!(
+            "serialized FMU state has {} trailing bytes after its {total} (extended or \
+             corrupted)",
+            whole.len() - total
+        ));
+    }
+    let (signed, digest) = whole.split_at(total - DIGEST_LEN);
+    if Sha256::digest(signed).as_slice() != digest {
+        return Err(
+            "serialized FMU state is corrupted: its SHA-256 digest does not match its bytes".into(),
+        );
+    }
     if their_guid != guid.as_bytes() {
         return Err(format!(
             "serialized FMU state belongs to GUID {}, this FMU is {guid}",
             String::from_utf8_lossy(their_guid)
         ));
     }
-    let len = take(b, 8, "payload length")?;
-    let len = u64::from_le_bytes(
-        len.try_into()
-            .map_err(|_| "bad payload length".to_string())?,
-    );
-    let len = usize::try_from(len).map_err(|_| "payload length too large".to_string())?;
-    let payload = take(b, len, "payload")?;
-    ciborium::from_reader(payload).map_err(|e| format!("cannot decode the FMU state: {e}"))
+    let mut payload = &signed[header..];
+    let snapshot: Snapshot<M> = ciborium::from_reader(&mut payload)
+        .map_err(|e| format!("cannot decode the FMU state: {e}"))?;
+    if !payload.is_empty() {
+        return Err(format!(
+            "cannot decode the FMU state: {} bytes left after its payload",
+            payload.len()
+        ));
+    }
+    snapshot.validate()?;
+    Ok(snapshot)
+}
+
+impl<M: Model> Snapshot<M> {
+    /// The checks of a restored state (module documentation); the reason if it fails.
+    pub fn validate(&self) -> Result<(), String> {
+        let machine = self.machine;
+        let bad = |what: String| Err(format!("restored FMU state refused: {what}"));
+        if matches!(machine, MachineState::StepInProgress | MachineState::Fatal) {
+            return bad(format!(
+                "it is in state {}, in which no FMU state can be saved",
+                machine.name()
+            ));
+        }
+        for (name, t) in [
+            ("time", self.time),
+            ("startTime", self.start_time),
+            ("lastSuccessfulTime", self.last_successful_time),
+        ] {
+            if !t.is_finite() {
+                return bad(format!("{name} = {t} is not finite"));
+            }
+        }
+        if let Some(stop) = self.stop_time {
+            if stop.is_nan() || stop < self.start_time {
+                return bad(format!(
+                    "stopTime = {stop} is before startTime = {}",
+                    self.start_time
+                ));
+            }
+        }
+        if self.time < self.start_time || self.last_successful_time > self.time {
+            return bad(format!(
+                "times out of order: startTime = {}, lastSuccessfulTime = {}, time = {}",
+                self.start_time, self.last_successful_time, self.time
+            ));
+        }
+        // Past fmi2ExitInitializationMode the parameters were validated: they must still be.
+        // Before it (and in the error state, which a refused initialization leads to) they may
+        // be anything the setters accepted; fmi2ExitInitializationMode will judge them.
+        let initialized = matches!(
+            machine,
+            MachineState::StepComplete
+                | MachineState::StepFailed
+                | MachineState::StepCanceled
+                | MachineState::Terminated
+        );
+        if initialized {
+            if let Err(reason) = self.model.validate(self.start_time) {
+                return bad(format!(
+                    "its model fails validation (state {}): {reason}",
+                    machine.name()
+                ));
+            }
+        }
+        Ok(())
+    }
 }

@@ -804,17 +804,103 @@ pub fn check_state_round_trip<M: Model>(
     );
     // The serialized form is stable: serializing the restored state gives the same bytes.
     assert_eq!(other.serialize(restored).expect("serialize"), bytes);
-    // A truncated byte string or one with a flipped GUID byte is refused with a message.
+    // A truncated byte string or one with a flipped GUID byte is refused with a message; so is
+    // every other corruption.
     assert!(other.deserialize(&bytes[..bytes.len() - 1]).is_err());
     rec.expect_error(&["fmi2DeSerializeFMUstate", "truncated"]);
     let mut flipped = bytes.clone();
     flipped[14] ^= 1;
     assert!(s.deserialize(&flipped).is_err());
-    rec.expect_error(&["fmi2DeSerializeFMUstate", "GUID"]);
+    rec.expect_error(&["fmi2DeSerializeFMUstate", "corrupted"]);
+    // The same GUID change with a digest that matches: a state of another model.
+    assert!(s.deserialize(&resign(&flipped)).is_err());
+    rec.expect_error(&["fmi2DeSerializeFMUstate", "belongs to GUID"]);
+    // A version-1 state (no digest) is refused, saying so.
+    let mut old = bytes.clone();
+    old[8..12].copy_from_slice(&1u32.to_le_bytes());
+    assert!(s.deserialize(&old).is_err());
+    rec.expect_error(&["fmi2DeSerializeFMUstate", "format version 1", "older build"]);
+    check_state_integrity(&other, &rec, &bytes);
     for st in [saved, restored] {
         let owner = if st == saved { &s } else { &other };
         assert_eq!(owner.free_state(st), OK);
     }
+}
+
+/// `bytes` (a serialized state) with its SHA-256 digest recomputed over its modified content:
+/// what a forger (not a corruption) would produce, for the checks after the digest.
+pub fn resign(bytes: &[u8]) -> Vec<u8> {
+    use sha2::{Digest, Sha256};
+    let n = bytes.len() - crate::state::DIGEST_LEN;
+    let mut out = bytes[..n].to_vec();
+    let digest = Sha256::digest(&out);
+    out.extend_from_slice(&digest);
+    out
+}
+
+/// How many of the corruptions of [`check_state_integrity`] `s` accepted, per kind: every
+/// single-byte corruption (each position, each of the 255 other values), every truncation,
+/// and extensions by 1 to 64 bytes (zeros and pseudo-random bytes). A refusal must be logged,
+/// naming fmi2DeSerializeFMUstate.
+pub fn state_corruptions_accepted(s: &Slave, rec: &Recorder, bytes: &[u8]) -> [(usize, usize); 3] {
+    let mut tally = [(0, 0); 3];
+    let mut try_one = |kind: usize, bad: &[u8]| {
+        tally[kind].1 += 1;
+        match s.deserialize(bad) {
+            Ok(st) => {
+                tally[kind].0 += 1;
+                assert_eq!(s.free_state(st), OK);
+            }
+            Err(status) => {
+                assert_eq!(status, ERROR);
+                let logged = rec.take();
+                assert!(
+                    logged.iter().any(|r| r.status == ERROR as c_int
+                        && r.message.starts_with("fmi2DeSerializeFMUstate: ")),
+                    "refused without a message: {logged:?}"
+                );
+            }
+        }
+    };
+    let mut bad = bytes.to_vec();
+    for (k, &original) in bytes.iter().enumerate() {
+        for v in (0..=255u8).filter(|&v| v != original) {
+            bad[k] = v;
+            try_one(0, &bad);
+        }
+        bad[k] = original;
+    }
+    for n in 0..bytes.len() {
+        try_one(1, &bytes[..n]);
+    }
+    let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+    for n in 1..=64 {
+        let mut longer = bytes.to_vec();
+        longer.resize(bytes.len() + n, 0);
+        try_one(2, &longer);
+        for b in &mut longer[bytes.len()..] {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            *b = x as u8;
+        }
+        try_one(2, &longer);
+    }
+    tally
+}
+
+/// Every corruption of [`state_corruptions_accepted`] is refused, and `bytes` itself is still
+/// accepted afterwards.
+pub fn check_state_integrity(s: &Slave, rec: &Recorder, bytes: &[u8]) {
+    let tally = state_corruptions_accepted(s, rec, bytes);
+    assert_eq!(
+        tally.map(|(accepted, _)| accepted),
+        [0; 3],
+        "accepted / tried (byte, truncation, extension): {tally:?}"
+    );
+    assert_eq!(tally[0].1, 255 * bytes.len());
+    let st = s.deserialize(bytes).expect("the intact state");
+    assert_eq!(s.free_state(st), OK);
 }
 
 /// `threads` instances on as many threads, each driven like `drive`, give exactly the outputs

@@ -315,3 +315,108 @@ fn reals_are_written_so_that_they_parse_back_bit_for_bit() {
         assert_eq!(back.to_bits(), v.to_bits(), "{v:e} written as {text}");
     }
 }
+
+/// Set in the child process that [`no_panic_text_reaches_stderr`] starts.
+const PANIC_CHILD: &str = "FMI2_EXPORT_TOY_PANIC_CHILD";
+
+/// The child of [`no_panic_text_reaches_stderr`] (a no-op when run as an ordinary test):
+/// four threads, each with an instance whose step panics and one that steps normally, and one
+/// panic outside any FMU call. Prints what each logger received.
+#[test]
+fn panic_child() {
+    if std::env::var_os(PANIC_CHILD).is_none() {
+        return;
+    }
+    let api = fmu_api!(crate);
+    let guid = description::guid::<Toy>().expect("guid");
+    let logged: Vec<Vec<String>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..4)
+            .map(|k| {
+                let (api, guid) = (&api, &guid);
+                scope.spawn(move || {
+                    let rec = Recorder::new();
+                    let name = format!("toy{k}");
+                    let s = Slave::instantiate(api, &name, guid, &rec, false).expect("instantiate");
+                    let calm = Slave::instantiate(api, "calm", guid, &rec, false).expect("calm");
+                    assert_eq!(s.init(0.0), fmi2OK);
+                    assert_eq!(calm.init(0.0), fmi2OK);
+                    assert_eq!(s.set_boolean(1, true), fmi2OK);
+                    for _ in 0..50 {
+                        assert_eq!(calm.do_step(calm_time(&calm), 0.01), fmi2OK);
+                    }
+                    assert_eq!(s.do_step(0.0, 0.1), fmi2Fatal);
+                    assert_eq!(calm.do_step(calm_time(&calm), 0.01), fmi2OK);
+                    rec.take()
+                        .into_iter()
+                        .map(|r| format!("{} {} {}", r.instance, r.status, r.message))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("thread"))
+            .collect()
+    });
+    for (k, lines) in logged.iter().enumerate() {
+        for line in lines {
+            println!("LOGGED thread {k}: {line}");
+        }
+    }
+    // Not inside an FMU call: the hook that was there before reports it as usual.
+    let outside = std::panic::catch_unwind(|| panic!("a panic outside any FMU call"));
+    assert!(outside.is_err());
+}
+
+fn calm_time(s: &Slave) -> f64 {
+    let mut t = f64::NAN;
+    let api = s.api;
+    let status =
+        unsafe { (api.get_real_status)(s.c, fmi2StatusKind::fmi2LastSuccessfulTime, &mut t) };
+    assert_eq!(status, fmi2OK);
+    t
+}
+
+#[test]
+fn no_panic_text_reaches_stderr() {
+    // FMI hosts are C programs: a panic caught inside an FMU call goes to the instance's logger
+    // (fmi2Fatal), not to the host's stderr. Run in a child process, whose stderr is the one
+    // the panic hook would print to (--nocapture: no test-harness capture in between).
+    let out = std::process::Command::new(std::env::current_exe().expect("test binary"))
+        .args(["--exact", "panic_child", "--nocapture", "--test-threads=1"])
+        .env(PANIC_CHILD, "1")
+        .env("RUST_BACKTRACE", "1")
+        .output()
+        .expect("run the child");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "child failed:\n{stdout}\n{stderr}");
+    assert!(
+        !stderr.contains("trigger") && !stderr.contains("fmi2DoStep"),
+        "panic text on stderr:\n{stderr}"
+    );
+    assert_eq!(
+        stderr.matches("panicked").count(),
+        1,
+        "only the panic outside any FMU call is reported on stderr:\n{stderr}"
+    );
+    assert!(stderr.contains("a panic outside any FMU call"), "{stderr}");
+    for k in 0..4 {
+        let mine: Vec<&str> = stdout
+            .lines()
+            // (libtest's "test panic_child ... " may precede the first line)
+            .filter(|l| l.contains(&format!("LOGGED thread {k}: ")))
+            .collect();
+        // Exactly one message per thread: its own instance's panic, with status fmi2Fatal, the
+        // function, the panic message and where it happened.
+        assert_eq!(mine.len(), 1, "{stdout}");
+        let line = mine[0];
+        assert!(
+            line.contains(&format!(
+                "toy{k} {} fmi2DoStep: internal error (panic): the trigger was pulled (at ",
+                fmi2Fatal as i32
+            )) && line.contains("toy.rs:"),
+            "{line}"
+        );
+    }
+}

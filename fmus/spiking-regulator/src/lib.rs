@@ -333,6 +333,20 @@ impl Model for SpikingRegulator {
         Ok(())
     }
 
+    /// A restored state: the rules of exit_initialization_mode, for the parameters and for the
+    /// engine's own copy of them.
+    fn validate(&self, _start_time: f64) -> Result<(), String> {
+        spike_model(self.model)?;
+        self.params.validate().map_err(|e| e.to_string())?;
+        if let Some(engine) = &self.engine {
+            engine
+                .params()
+                .validate()
+                .map_err(|e| format!("engine: {e}"))?;
+        }
+        Ok(())
+    }
+
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport, fmi2_export::StepError> {
         let Some(engine) = &mut self.engine else {
             return Err("the engine is missing (not initialized)".into());
