@@ -13,8 +13,9 @@
 //! The glue enforces the FMI 2.0 state machine (a mask of allowed states per function, as the
 //! Reference FMUs do), checks every pointer and value reference, logs every refusal through
 //! the host's logger naming the function and the reason, catches every panic (a panic becomes
-//! `fmi2Fatal`, never an unwind into C), and keeps no global state: each instance is one heap
-//! box behind its `fmi2Component`.
+//! `fmi2Fatal` and a message to the instance's logger, never an unwind into C nor text on the
+//! host's stderr), and keeps no global state but the panic hook ([`ffi`]): each instance is
+//! one heap box behind its `fmi2Component`.
 //!
 //! Layering: `fmi2` (C types) <- this crate <- `fmus/*` (one model each). The unsafe code of the
 //! export side is all in [`ffi`] (and the one call of the host's logger in [`logging`]);
