@@ -10,8 +10,13 @@ reported with the sequence that caused it.
   pipe. A child that dies (signal, abort, exit without a report) or stalls is a crash: the
   parent reruns its chunk one sequence per child and reports exactly the sequences that
   crash. Two children run at a time (the machine's two cores).
+- Four kinds of sequence: anything from a fresh instance; anything after a normal start;
+  mostly legal stepping with FMU-state traffic; (often absurd) parameters, initialization and
+  a read of every output, then mostly legal calls.
 - Checked for every call: the status is OK, Warning, Discard or Error (never Fatal: this glue
-  returns Fatal only for a caught panic, a bug); every fmi2Error of an instance that has a
+  returns Fatal only for a caught panic, a bug; a Fatal's message must reach the logger, and
+  the open bugs listed in KNOWN_FATALS are counted, not failed); every fmi2Error of an
+  instance that has a
   logger came with a logged error message naming an fmi2 function; an instance in the error
   state keeps refusing until reset or given a state; a serialized state that was modified
   (flipped, truncated, extended, garbage) is refused; NULL arrays with a count are refused;
@@ -121,6 +126,8 @@ class Fmu:
              if v.causality == "parameter"]
         self.outputs = [(v.valueReference, v.type) for v in md.modelVariables
                         if v.causality == "output"]
+        self.parameters = [(v.valueReference, v.type) for v in md.modelVariables
+                           if v.causality == "parameter"]
         # (value reference, start) of the Real inputs, for prepared states.
         self.real_inputs = [(v.valueReference, float(v.start or 0.0)) for v in md.modelVariables
                             if v.causality == "input" and v.type == "Real"]
@@ -144,6 +151,18 @@ CATEGORIES = ["logEvents", "logStatusWarning", "logStatusDiscard", "logStatusErr
 TEXTS = ["", "0:20", "0:20; 1:25", "0:20;1:25;2:30", "%s%n%x", "1:nan", "0:1e308; 1:-1e308",
          ";;;", "0:20; 0:25", "x", "\u00e9\u4e2d\U0001f600", "9" * 400]
 ALPHABET = "0123456789:;.,-+eE naif%s\t\n\u00e9"
+# Fatal statuses that are known, open bugs of another part of issue 8, tolerated (and counted)
+# so that the fuzzing keeps watching everything else: (FMU, the start of the logged message).
+# Issue 8 item 6: PeltierPlant's getters clamp with V_max that failed validation (a refused
+# fmi2ExitInitializationMode leaves the instance readable in the error state); the fix (no
+# model computes with parameters that failed validation) is on its way in fmus/peltier-plant.
+# Without a logger the message is not known: the call (a Real get after a refused
+# fmi2ExitInitializationMode) identifies the case. THERMOREG_FUZZ_STRICT=1 tolerates none;
+# remove the entry with the fix.
+KNOWN_FATALS = [] if os.environ.get("THERMOREG_FUZZ_STRICT") == "1" else [
+    ("PeltierPlant", ("get", "Real"),
+     b"fmi2GetReal: internal error (panic): min > max, or either was NaN"),
+]
 REFUSED_IN_ERROR = {"setupExperiment", "enterInitializationMode", "exitInitializationMode",
                     "terminate", "doStep", "setReal", "setInteger", "setBoolean", "setString",
                     "cancelStep"}
@@ -295,8 +314,19 @@ def generate(fmu, seed):
     inst = {"logger": rng.random() < 0.9, "logging_on": rng.random() < 0.3, "bad": None}
     if rng.random() < 0.03:
         inst["bad"] = rng.choice(["guid", "me", "name", "null guid", "callbacks"])
-    kind = rng.randrange(3)
-    if kind == 0:
+    kind = rng.randrange(4)
+    if kind == 3:
+        # Parameters first (often absurd), then initialization, reads of every output (also in
+        # the error state a refused initialization leads to), steps and state traffic.
+        ops = [("setupExperiment", False, 0.0, 0.0, False, 0.0)]
+        for _ in range(rng.randint(1, 3)):
+            vr, typ = rng.choice(fmu.parameters)
+            ops.append(("set", typ, [vr], values_for(rng, typ, 1)))
+        ops += [("enterInitializationMode",), ("exitInitializationMode",)]
+        ops += [("get", typ, [vr]) for vr, typ in fmu.outputs]
+        ops += [any_op(rng, fmu) if rng.random() < 0.2 else legal_op(rng, fmu)
+                for _ in range(rng.randint(0, 30))]
+    elif kind == 0:
         ops = [any_op(rng, fmu) for _ in range(rng.randint(0, 40))]
     elif kind == 1:
         prefix = [("setupExperiment", False, 0.0, 0.0, rng.random() < 0.5, 5.0),
@@ -324,6 +354,7 @@ class Stats:
         self.errors_with_logger = 0
         self.errors_explained = 0
         self.corrupted_refused = 0
+        self.known_fatals = 0
 
     def as_dict(self):
         return dict(vars(self))
@@ -350,6 +381,7 @@ class Driver:
         self.blobs = []  # [bytes, time]
         self.valid_blobs = set()
         self.time = 0.0
+        self.init_refused = False  # the last fmi2ExitInitializationMode returned fmi2Error
 
     def instantiate(self, bad=None):
         a = self.a
@@ -379,7 +411,10 @@ class Driver:
             return s
         if name in ("enterInitializationMode", "exitInitializationMode", "terminate",
                     "cancelStep"):
-            return self.call(getattr(a, name[0].upper() + name[1:]), c)
+            s = self.call(getattr(a, name[0].upper() + name[1:]), c)
+            if name == "exitInitializationMode":
+                self.init_refused = s == ERROR
+            return s
         if name == "reset":
             s = self.call(a.Reset, c)
             if s == OK:
@@ -548,6 +583,16 @@ def check_sequence(fmu, seed, stats):
             status = d.run(op)
             if status is None:
                 continue
+            if status == FATAL:
+                fatal = [m for st, m in d.messages[n_before:] if st == FATAL]
+                if d.with_logger:
+                    # A caught panic: its message must have reached the logger (not stderr).
+                    assert fatal and b"internal error (panic): " in fatal[-1], (op, fatal)
+                if any(fmu.name == n and op[:2] == call and d.init_refused
+                       and (not d.with_logger or fatal[-1].startswith(m))
+                       for n, call, m in KNOWN_FATALS):
+                    stats.known_fatals += 1
+                    return  # after fmi2Fatal only fmi2FreeInstance is allowed
             assert status in (OK, WARNING, DISCARD, ERROR), (op, STATUS_NAMES[status]
                                                              if 0 <= status < 6 else status)
             stats.statuses[status] += 1
@@ -733,7 +778,8 @@ def test_random_call_sequences_never_crash(fmus, name):
     print(f"\n{name}: {total['sequences']} sequences, {total['calls']} calls in "
           f"{elapsed:.1f} s; statuses {dict(zip(STATUS_NAMES, total['statuses']))}; "
           f"{total['errors_explained']}/{total['errors_with_logger']} errors with a logger "
-          f"explained; {total['corrupted_refused']} modified states refused")
+          f"explained; {total['corrupted_refused']} modified states refused; "
+          f"{total['known_fatals']} known fatals (KNOWN_FATALS)")
     assert not crashes, "\n\n".join(describe_crash(fmu, c) for c in crashes)
     assert not failures, "\n".join(f"{name} seed {f['seed']}: {f['reason']}" for f in failures)
     assert total["sequences"] == SEQUENCES_PER_FMU
@@ -752,7 +798,8 @@ def test_replay_one_sequence(fmus):
 
 def test_the_harness_names_exactly_the_crashing_sequences(fmus):
     """The crash path of the harness itself: sequences that segfault or abort in a chunk are
-    found and named, the others are not, a stall is caught, and the run goes on."""
+    found and named, the others are not, a stall is caught, panic text on a child's stderr is
+    noticed, and the run goes on."""
     fmu = fmus["ThermalPlant"]
 
     def check(fmu_, seed, stats):
@@ -763,6 +810,8 @@ def test_the_harness_names_exactly_the_crashing_sequences(fmus):
             os.abort()
         if seed == 21:
             time.sleep(60)
+        if seed == 15:
+            os.write(2, b"thread 'main' panicked at src/lib.rs:1:1:\n")
         assert seed != 3, "an assertion failure is a failure, not a crash"
 
     total, failures, crashes = fuzz(fmu, list(range(25)), check=check, chunk=10,
@@ -770,7 +819,9 @@ def test_the_harness_names_exactly_the_crashing_sequences(fmus):
     named = {c.get("seed"): c["how"] for c in crashes}
     assert set(named) == {7, 12, 21}, crashes
     assert "SIGSEGV" in named[7] and "SIGABRT" in named[12] and "stalled" in named[21]
-    assert [f["seed"] for f in failures] == [3]
+    assert sorted(f["seed"] for f in failures if f["seed"] is not None) == [3]
+    # Panic text on a child's stderr is a failure too (of the chunk that printed it).
+    assert [f for f in failures if f["seed"] is None and "panic text" in f["reason"]], failures
     assert total["sequences"] == 22  # all but the three that crashed, counted once
     assert "sequence 7" in describe_crash(fmu, crashes[0])
 
