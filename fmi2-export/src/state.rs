@@ -102,10 +102,9 @@ fn take<'a>(bytes: &mut &'a [u8], n: usize, what: &str) -> Result<&'a [u8], Stri
 
 /// Reads a byte string written by [`serialize`] for the model with `guid`, and checks it
 /// (module documentation): every refusal says why.
-pub fn deserialize<M: Model>(bytes: &[u8], guid: &str) -> Result<Snapshot<M>, String> {
-    let whole = bytes;
-    let mut bytes = bytes;
-    let b = &mut bytes;
+pub fn deserialize<M: Model>(whole: &[u8], guid: &str) -> Result<Snapshot<M>, String> {
+    let mut rest = whole;
+    let b = &mut rest;
     if take(b, 8, "magic")? != MAGIC {
         return Err("not a serialized FMU state of this FMU family (bad magic)".into());
     }

@@ -333,11 +333,10 @@ impl Model for SpikingRegulator {
         Ok(())
     }
 
-    /// A restored state: the rules of exit_initialization_mode, for the parameters and for the
-    /// engine's own copy of them.
-    fn validate(&self, _start_time: f64) -> Result<(), String> {
-        spike_model(self.model)?;
-        self.params.validate().map_err(|e| e.to_string())?;
+    /// A restored state: the rules of exit_initialization_mode (run on a copy), and those of
+    /// the parameters for the engine's own copy of them.
+    fn validate(&self, start_time: f64) -> Result<(), String> {
+        self.clone().exit_initialization_mode(start_time)?;
         if let Some(engine) = &self.engine {
             engine
                 .params()
