@@ -13,8 +13,9 @@
 //! The glue enforces the FMI 2.0 state machine (a mask of allowed states per function, as the
 //! Reference FMUs do), checks every pointer and value reference, logs every refusal through
 //! the host's logger naming the function and the reason, catches every panic (a panic becomes
-//! `fmi2Fatal`, never an unwind into C), and keeps no global state: each instance is one heap
-//! box behind its `fmi2Component`.
+//! `fmi2Fatal` and a message to the instance's logger, never an unwind into C nor text on the
+//! host's stderr), and keeps no global state but the panic hook ([`ffi`]): each instance is
+//! one heap box behind its `fmi2Component`.
 //!
 //! Layering: `fmi2` (C types) <- this crate <- `fmus/*` (one model each). The unsafe code of the
 //! export side is all in [`ffi`] (and the one call of the host's logger in [`logging`]);
@@ -127,6 +128,17 @@ pub trait Model: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// `fmi2ExitInitializationMode`: validate the parameters and set up the state at
     /// `start_time`. An `Err` is logged and returned as `fmi2Error`.
     fn exit_initialization_mode(&mut self, start_time: f64) -> Result<(), String>;
+
+    /// Checks a model value restored by `fmi2DeSerializeFMUstate` in a state past
+    /// initialization (stepComplete, stepFailed, stepCanceled, terminated) with the rules of
+    /// [`Self::exit_initialization_mode`]; an `Err` refuses the state with `fmi2Error`.
+    ///
+    /// The default runs `exit_initialization_mode(start_time)` on a copy (so it follows that
+    /// function's rules as they change). A model that keeps derived data the default does not
+    /// look at (an engine with its own copy of the parameters) overrides it.
+    fn validate(&self, start_time: f64) -> Result<(), String> {
+        self.clone().exit_initialization_mode(start_time)
+    }
 
     /// `fmi2DoStep`: advance from `t` to `t + h` (`h > 0`) with the inputs held. On `Err` the
     /// model must be left exactly as it was before the call ([`StepError`] says whether the

@@ -349,6 +349,19 @@ impl Model for SpikingRegulator {
         Ok(())
     }
 
+    /// A restored state: the rules of exit_initialization_mode (run on a copy), and those of
+    /// the parameters for the engine's own copy of them.
+    fn validate(&self, start_time: f64) -> Result<(), String> {
+        self.clone().exit_initialization_mode(start_time)?;
+        if let Some(engine) = &self.engine {
+            engine
+                .params()
+                .validate()
+                .map_err(|e| format!("engine: {e}"))?;
+        }
+        Ok(())
+    }
+
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport, fmi2_export::StepError> {
         let Some(engine) = &mut self.engine else {
             return Err("the engine is missing (not initialized)".into());
