@@ -159,9 +159,9 @@ ALPHABET = "0123456789:;.,-+eE naif%s\t\n\u00e9"
 # Without a logger the message is not known: the call (a Real get after a refused
 # fmi2ExitInitializationMode) identifies the case. THERMOREG_FUZZ_STRICT=1 tolerates none;
 # remove the entry with the fix.
+# Open bugs the fuzzer finds, as (FMU, call, message) to be counted instead of failed while a
+# fix is pending; THERMOREG_FUZZ_STRICT=1 fails on them anyway. Empty: none is open.
 KNOWN_FATALS = [] if os.environ.get("THERMOREG_FUZZ_STRICT") == "1" else [
-    ("PeltierPlant", ("get", "Real"),
-     b"fmi2GetReal: internal error (panic): min > max, or either was NaN"),
 ]
 REFUSED_IN_ERROR = {"setupExperiment", "enterInitializationMode", "exitInitializationMode",
                     "terminate", "doStep", "setReal", "setInteger", "setBoolean", "setString",
