@@ -8,6 +8,7 @@ mod paper;
 mod plot;
 mod progress;
 mod reproduce;
+mod tune;
 
 use clap::{Parser, Subcommand};
 
@@ -30,7 +31,7 @@ enum Command {
     /// CSV files, PNG figures and summary.json into --out.
     Reproduce(reproduce::ReproduceArgs),
     /// Measure u~(T) and derive T_set, the slope c and the tuned feedforward gain K = alpha/c.
-    Tune(reproduce::TuneArgs),
+    Tune(tune::TuneArgs),
     /// Measure the coupling error of the master: the ramp experiment through the FMUs for
     /// several communication steps against the monolithic models (docs/coupling.md).
     Coupling(coupling::CouplingArgs),
@@ -44,7 +45,7 @@ fn run(cli: Cli) -> CliResult {
     match cli.command {
         Command::Paper(args) => paper::paper(args),
         Command::Reproduce(args) => reproduce::reproduce(args),
-        Command::Tune(args) => reproduce::tune(args),
+        Command::Tune(args) => tune::run(args),
         Command::Coupling(args) => coupling::run(args),
         Command::Cosim(args) => cosim::run(args),
     }
