@@ -1,5 +1,6 @@
-//! The feedforward gain shipped in `systems/thermoregulator.ssd` is the one `thermoreg tune`
-//! derives (DESIGN.md 3.6), and the file is exactly what `thermoreg tune --write-system` writes;
+//! The feedforward gain shipped in `systems/thermoregulator.ssd` (and `thermoregulator-day.ssd`)
+//! is the one `thermoreg tune` derives (DESIGN.md 3.6), and the file is exactly what
+//! `thermoreg tune --write-system` writes;
 //! the paper's K = 0.9 lives on in `systems/thermoregulator-k-paper.ssd`, which differs from
 //! it only in that value and the system's name.
 
@@ -45,6 +46,9 @@ fn the_shipped_k_is_the_tuned_k_and_the_paper_variant_keeps_0_9() {
         k_tuned,
         "rerun `thermoreg tune --write-system systems/thermoregulator.ssd`"
     );
+
+    let day = std::fs::read_to_string(systems().join("thermoregulator-day.ssd")).unwrap();
+    assert_eq!(bound_k(&day), k_tuned, "thermoregulator-day.ssd");
 
     let paper = std::fs::read_to_string(systems().join("thermoregulator-k-paper.ssd")).unwrap();
     assert_eq!(bound_k(&paper), json["k_paper"].as_f64().unwrap());

@@ -41,6 +41,18 @@ SYSTEMS = REPO / "systems"
 RAMP = SYSTEMS / "thermoregulator.ssd"
 FEEDBACK = SYSTEMS / "thermoregulator-feedback.ssd"
 
+
+def _bound_k(ssd):
+    """The regulator's K as the file binds it (the tuned K that `thermoreg tune --write-system`
+    writes into RAMP; cli/tests/system_k.rs checks it against `thermoreg tune`)."""
+    from lxml import etree
+
+    ns = {"ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}
+    (value,) = etree.parse(str(ssd)).xpath("//ssv:Parameter[@name='K']/ssv:Real/@value",
+                                           namespaces=ns)
+    return float(value)
+
+
 #: Every Real output of the regulator and the plant, the ambient temperature and the Integer
 #: spike counters: a difference anywhere in the loop shows up in one of them.
 REGULATOR_OUTPUTS = [
@@ -203,7 +215,7 @@ def test_simulate_ssp_ignores_parameter_bindings(packed_ssp, model_descriptions)
         "ambient.t_start": 0.0,
         "ambient.t_end": 800.0,
         "regulator.feedforward": True,
-        "regulator.K": 0.9,
+        "regulator.K": _bound_k(RAMP),
         "plant.T_start": 20.0,
     }
 

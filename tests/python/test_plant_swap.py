@@ -2,12 +2,15 @@
 only the system file changes.
 
 - PeltierPlant (fmus/peltier-plant, a Rust FMU of a different structure: two states, Seebeck,
-  Joule and conduction terms, a voltage limit) through systems/thermoregulator-peltier.ssd;
+  Joule and conduction terms, a voltage limit) through systems/thermoregulator-peltier.ssd,
+  which is systems/thermoregulator-k-paper.ssd (the paper's K = 0.9) with another plant;
 - PythonThermalPlant (tests/python/plants, written with pythonfmu, built here into a tmp dir),
   through a copy of systems/thermoregulator.ssd whose plant points at it.
 
 Each system runs through the project's Rust master, `thermoreg cosim`, on the paper's ramp
-experiment (T_amb 0 -> 80 degC in 800 s, with feedforward, K = 0.9).
+experiment (T_amb 0 -> 80 degC in 800 s, with feedforward: the Peltier system and its
+ThermalPlant reference with the paper's K = 0.9, the pythonfmu plant and its reference with
+the tuned K of systems/thermoregulator.ssd).
 """
 
 import zipfile
@@ -59,11 +62,17 @@ def _ramp(system, out, fmus, *args):
     return helpers.read_csv(out)
 
 
+#: The system that thermoregulator-peltier.ssd differs from only in its plant: both keep the
+#: paper's K = 0.9, because the tuned K of thermoregulator.ssd is derived for ThermalPlant and
+#: over-compensates the Peltier plant (systems/thermoregulator-peltier.ssd says by how much).
+PELTIER_BASE = SYSTEMS / "thermoregulator-k-paper.ssd"
+
+
 @pytest.fixture(scope="module")
 def thermal_ramp(tmp_path_factory, fmus):
-    """The reference: the ramp with ThermalPlant at 1 ms, a row every 0.1 s."""
+    """The reference: the ramp with ThermalPlant (K = 0.9) at 1 ms, a row every 0.1 s."""
     out = tmp_path_factory.mktemp("thermal") / "thermal.csv"
-    return _ramp(SYSTEMS / "thermoregulator.ssd", out, fmus, "--step", 1e-3, "--output-interval", 0.1)
+    return _ramp(PELTIER_BASE, out, fmus, "--step", 1e-3, "--output-interval", 0.1)
 
 
 @pytest.fixture(scope="module")
@@ -79,10 +88,10 @@ def _canonical(element):
 
 
 def test_peltier_system_changes_only_the_plant():
-    """thermoregulator-peltier.ssd is thermoregulator.ssd with another plant: the ambient
-    profile, the regulator (and its parameters), the plant's connectors and every connection
-    are the same elements; the plant's source and parameters differ."""
-    base = etree.parse(str(SYSTEMS / "thermoregulator.ssd"))
+    """thermoregulator-peltier.ssd is thermoregulator-k-paper.ssd with another plant: the
+    ambient profile, the regulator (and its parameters), the plant's connectors and every
+    connection are the same elements; the plant's source and parameters differ."""
+    base = etree.parse(str(PELTIER_BASE))
     peltier = etree.parse(str(SYSTEMS / "thermoregulator-peltier.ssd"))
     for name in ("ambient", "regulator"):
         assert _canonical(helpers.component(base, name)) == _canonical(
