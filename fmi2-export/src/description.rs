@@ -19,6 +19,30 @@ pub const MAX_VALUE_REFERENCE: u32 = 65_535;
 /// `generationTool` of the model description.
 pub const GENERATION_TOOL: &str = concat!("thermoreg fmi2-export ", env!("CARGO_PKG_VERSION"));
 
+/// `version` of every model description: the workspace's version (root Cargo.toml).
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+/// `license`: the workspace's SPDX expression (LICENSE-MIT, LICENSE-APACHE).
+pub const LICENSE: &str = env!("CARGO_PKG_LICENSE");
+
+/// `generationDateAndTime` (xs:dateTime): fixed in the source, not read from the build's
+/// clock, so that the same sources give the same model description, GUID and FMU bytes. Move
+/// it to the release date with each release (CHANGELOG.md); it changes every GUID.
+pub const GENERATION_DATE_AND_TIME: &str = "2026-12-15T00:00:00Z";
+
+/// `author`: the workspace's authors (Cargo joins several with `:`).
+pub fn author() -> String {
+    env!("CARGO_PKG_AUTHORS").replace(':', ", ")
+}
+
+/// `copyright`: the year of [`GENERATION_DATE_AND_TIME`] and the authors.
+pub fn copyright() -> String {
+    format!(
+        "Copyright (c) {} {}",
+        &GENERATION_DATE_AND_TIME[..4],
+        author()
+    )
+}
+
 /// Checks the variable table: unique names, unique value references per type, known units,
 /// legal causality/variability/initial combinations (FMI 2.0 section 2.2.7), setters where a
 /// master may set, and dependencies that name allowed variables.
@@ -178,9 +202,14 @@ fn render<M: Model>(guid: &str) -> Result<String, String> {
     let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         x,
-        r#"<fmiModelDescription fmiVersion="2.0" modelName="{id}" guid="{guid}" description="{}" generationTool="{}" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{id}" guid="{guid}" description="{}" author="{}" version="{}" copyright="{}" license="{}" generationTool="{}" generationDateAndTime="{}" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
         escape(M::DESCRIPTION),
-        escape(GENERATION_TOOL)
+        escape(&author()),
+        escape(VERSION),
+        escape(&copyright()),
+        escape(LICENSE),
+        escape(GENERATION_TOOL),
+        GENERATION_DATE_AND_TIME
     );
     let _ = writeln!(
         x,
