@@ -94,3 +94,24 @@ fn write_system_refuses_params() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot be combined with --params"));
 }
+
+/// XML forbids `--` inside a comment; the master's parser lets it pass, lxml and Ecos do not.
+/// (The comments name command-line options without their dashes for that reason.)
+#[test]
+fn no_system_comment_holds_a_double_hyphen() {
+    for entry in std::fs::read_dir(systems()).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension() != Some(std::ffi::OsStr::new("ssd")) {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        for comment in text.split("<!--").skip(1) {
+            let body = &comment[..comment.find("-->").expect("closed comment")];
+            assert!(
+                !body.contains("--"),
+                "{}: `--` in a comment",
+                path.display()
+            );
+        }
+    }
+}
