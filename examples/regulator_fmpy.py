@@ -48,6 +48,8 @@ ax[2].set_xlabel("time (s)")
 for a in ax:
     a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
 fig.savefig("regulator.png", dpi=100)
-rates = np.argmax((r["f1"] > r["f2"]) & (t > 1.0))  # after the first spikes
-print(f"f1 = f2 at T_core = {r['T_core'][rates]:.2f} degC (T_set = {T_SET} degC); the 1 s mean "
-      f"of u turns positive at T_core = {r['T_core'][np.argmax((u_mean > 0) & (t > 1.0))]:.2f} degC")
+after = t > 1.0  # after the first spikes
+rates = r["T_core"][np.argmax((r["f1"] > r["f2"]) & after)]
+sign = r["T_core"][np.argmax((u_mean > 0) & after)]
+print(f"f1 = f2 at T_core = {rates:.2f} degC (T_set = {T_SET} degC); "
+      f"the 1 s mean of u turns positive at T_core = {sign:.2f} degC")
