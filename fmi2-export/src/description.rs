@@ -204,9 +204,9 @@ fn render<M: Model>(guid: &str) -> Result<String, String> {
         x,
         r#"<fmiModelDescription fmiVersion="2.0" modelName="{id}" guid="{guid}" description="{}" author="{}" version="{}" copyright="{}" license="{}" generationTool="{}" generationDateAndTime="{}" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
         escape(M::DESCRIPTION),
-        escape(&author()),
+        escape(author()),
         escape(VERSION),
-        escape(&copyright()),
+        escape(copyright()),
         escape(LICENSE),
         escape(GENERATION_TOOL),
         GENERATION_DATE_AND_TIME
