@@ -95,7 +95,8 @@ fn write_system_refuses_params() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot be combined with --params"));
 }
 
-/// XML forbids `--` inside a comment; the master's parser lets it pass, lxml and Ecos do not.
+/// XML forbids `--` inside a comment: the master's parser lets it pass, lxml (the Python tests,
+/// fmpy's SSP reader) refuses the file.
 /// (The comments name command-line options without their dashes for that reason.)
 #[test]
 fn no_system_comment_holds_a_double_hyphen() {
