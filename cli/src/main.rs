@@ -7,6 +7,7 @@ mod coupling;
 mod paper;
 mod progress;
 mod reproduce;
+mod tune;
 
 // The figures are in the library (src/lib.rs), where cli/tests/figures.rs checks them.
 use thermoreg_cli::{figures, plot};
@@ -32,7 +33,7 @@ enum Command {
     /// CSV files, PNG figures and summary.json into --out.
     Reproduce(reproduce::ReproduceArgs),
     /// Measure u~(T) and derive T_set, the slope c and the tuned feedforward gain K = alpha/c.
-    Tune(reproduce::TuneArgs),
+    Tune(tune::TuneArgs),
     /// Measure the coupling error of the master: the ramp experiment through the FMUs for
     /// several communication steps against the monolithic models (docs/coupling.md).
     Coupling(coupling::CouplingArgs),
@@ -46,7 +47,7 @@ fn run(cli: Cli) -> CliResult {
     match cli.command {
         Command::Paper(args) => paper::paper(args),
         Command::Reproduce(args) => reproduce::reproduce(args),
-        Command::Tune(args) => reproduce::tune(args),
+        Command::Tune(args) => tune::run(args),
         Command::Coupling(args) => coupling::run(args),
         Command::Cosim(args) => cosim::run(args),
     }
