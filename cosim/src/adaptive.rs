@@ -11,6 +11,7 @@
 use crate::algorithm::{Grid, Steps, PROGRESS_EVERY};
 use crate::coupling::Coupling;
 use crate::error::RunError;
+use crate::number::number;
 use crate::observer::Recorder;
 use crate::slave::{Batch, Slave};
 use crate::step_size::{self, Attempt, Decision, LEVELS};
@@ -53,6 +54,9 @@ pub(crate) fn run<S: Slave>(
         }
         if attempts % PROGRESS_EVERY == 0 {
             recorder.progress(t);
+        }
+        if recorder.interrupted(quanta.time(n)) {
+            break;
         }
     }
     Ok(steps)
@@ -172,7 +176,9 @@ fn too_small(t: f64, smallest: f64, tolerance: f64, attempt: Attempt) -> RunErro
     RunError::Step {
         time: t,
         message: format!(
-            "the adaptive step fell below its smallest size {smallest} s ({why}); tolerance {tolerance} cannot be met"
+            "the adaptive step fell below its smallest size {} s ({why}); tolerance {} cannot be met",
+            number(smallest),
+            number(tolerance)
         ),
         rows: 0,
     }

@@ -26,6 +26,7 @@
 pub use crate::connections::gauss_seidel_order;
 use crate::coupling::Coupling;
 pub use crate::error::RunError;
+use crate::number::number;
 use crate::observer::Recorder;
 pub use crate::options::{Algorithm, Options};
 use crate::slave::Slave;
@@ -112,6 +113,14 @@ pub(crate) fn fixed_step<S: Slave>(
         if n % PROGRESS_EVERY == 0 {
             recorder.progress(t);
         }
+        if recorder.interrupted(grid.time(n + 1)) {
+            return Ok(Steps {
+                accepted: n + 1,
+                rejected: 0,
+                smallest: grid.h,
+                largest: grid.h,
+            });
+        }
     }
     Ok(Steps {
         accepted: grid.steps,
@@ -142,8 +151,9 @@ fn cannot_shorten<S: Slave>(
     RunError::Step {
         time: t,
         message: format!(
-            "component '{}' discarded the step of {h} s (fmi2Discard); the fixed-step {} algorithm cannot shorten a step: use --algorithm adaptive or a smaller --step{log}",
+            "component '{}' discarded the step of {} s (fmi2Discard); the fixed-step {} algorithm cannot shorten a step: use --algorithm adaptive or a smaller --step{log}",
             slave.name(),
+            number(h),
             algorithm.name()
         ),
         rows: 0,

@@ -155,10 +155,11 @@ impl<'a, S: Slave> Coupling<'a, S> {
         if discarded.is_some() {
             return Ok(discarded);
         }
+        // The outputs are those at the end of the step: a failure to read them is at t + h.
         for Simulator { slave, outputs, .. } in &mut self.simulators {
             slave
                 .get_values(outputs)
-                .map_err(|e| failure(slave, t, e))?;
+                .map_err(|e| failure(slave, t + h, e))?;
         }
         Ok(None)
     }
@@ -186,7 +187,7 @@ impl<'a, S: Slave> Coupling<'a, S> {
             }
             slave
                 .get_values(outputs)
-                .map_err(|e| failure(slave, t, e))?;
+                .map_err(|e| failure(slave, t + h, e))?;
         }
         Ok(None)
     }

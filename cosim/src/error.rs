@@ -3,10 +3,12 @@
 
 use fmi2_import::FmuError;
 
+use crate::number::number;
+
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
     /// An FMI call failed.
-    #[error("at t = {time} s, component '{component}' failed: {error}\n({rows} output rows up to the failure were written)")]
+    #[error("at t = {} s, component '{component}' failed: {error}{}", number(*time), written(*rows))]
     Fmu {
         time: f64,
         component: String,
@@ -15,7 +17,7 @@ pub enum RunError {
     },
     /// A step was discarded where the algorithm cannot shorten it, or the adaptive step
     /// fell below its smallest size.
-    #[error("at t = {time} s: {message}\n({rows} output rows up to the failure were written)")]
+    #[error("at t = {} s: {message}{}", number(*time), written(*rows))]
     Step {
         time: f64,
         message: String,
@@ -25,7 +27,7 @@ pub enum RunError {
     #[error("{0}")]
     Setup(String),
     /// An observer could not write.
-    #[error("at t = {time} s: cannot write the output ({error}); {rows} rows written")]
+    #[error("at t = {} s: cannot write the output ({error}); {rows} rows written", number(*time))]
     Output {
         time: f64,
         error: std::io::Error,
@@ -45,5 +47,15 @@ impl RunError {
             RunError::Setup(_) => {}
         }
         self
+    }
+}
+
+/// What a failure says about the output: the rows written before it, nothing when there were
+/// none (a failure at instantiation or initialization, before any output was opened).
+fn written(rows: u64) -> String {
+    match rows {
+        0 => String::new(),
+        1 => "\n(1 output row, the one at the start, was written)".into(),
+        n => format!("\n({n} output rows up to the failure were written)"),
     }
 }

@@ -14,6 +14,8 @@
 //!    for every FMU in declaration order, get every FMU's coupled outputs;
 //! 6. at the end: `fmi2Terminate`, `fmi2FreeInstance`.
 
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use fmi2_import::{FmuError, Value};
@@ -24,7 +26,7 @@ use crate::connections::{gauss_seidel_order, Layout, Probe};
 use crate::coupling::{Coupling, Simulator};
 use crate::error::RunError;
 use crate::input::InputTable;
-use crate::observer::{Observer, Recorder};
+use crate::observer::{Observer, Recorder, TimeGrid};
 use crate::options::{self, Algorithm, Options};
 use crate::slave::{FmuSlave, Slave};
 use crate::system_structure::SystemStructure;
@@ -42,6 +44,8 @@ pub struct Summary {
     pub largest_step: f64,
     pub simulated_time: f64,
     pub wall_time: Duration,
+    /// The time the run reached when it was interrupted ([`Execution::stop_on`]), if it was.
+    pub interrupted_at: Option<f64>,
 }
 
 impl Summary {
@@ -62,6 +66,7 @@ pub struct Execution<'a> {
     row: Vec<f64>,
     /// The stepping order: the Gauss–Seidel order for Gauss–Seidel, else declaration order.
     order: Vec<usize>,
+    stop: Option<Arc<AtomicBool>>,
 }
 
 impl<'a> Execution<'a> {
@@ -96,6 +101,7 @@ impl<'a> Execution<'a> {
             probes: layout.probes,
             columns: layout.columns,
             order,
+            stop: None,
         };
         execution.initialize()?;
         Ok(execution)
@@ -158,6 +164,13 @@ impl<'a> Execution<'a> {
             .collect()
     }
 
+    /// Ends the run after the step during which `stop` becomes true (e.g. set by a SIGINT
+    /// handler): the rows so far are flushed, the FMUs terminated, and the summary says where
+    /// the run stopped ([`Summary::interrupted_at`]).
+    pub fn stop_on(&mut self, stop: Arc<AtomicBool>) {
+        self.stop = Some(stop);
+    }
+
     /// The system this execution runs.
     pub fn system(&self) -> &SystemStructure {
         self.system
@@ -170,6 +183,7 @@ impl<'a> Execution<'a> {
     pub fn run(&mut self, observer: &mut dyn Observer) -> Result<Summary, RunError> {
         let wall = Instant::now();
         let mut recorder = Recorder::new(observer, &self.probes, &mut self.row);
+        recorder.stop_on(self.stop.as_deref());
         let result = step(
             &mut self.coupling,
             &mut recorder,
@@ -177,6 +191,7 @@ impl<'a> Execution<'a> {
             &self.options,
         );
         let rows = recorder.rows;
+        let interrupted_at = recorder.interrupted_at;
         let finished = observer.finish();
         let steps = result?;
         finished.map_err(|error| RunError::Output {
@@ -184,7 +199,7 @@ impl<'a> Execution<'a> {
             error,
             rows,
         })?;
-        let t = self.options.stop;
+        let t = interrupted_at.unwrap_or(self.options.stop);
         for s in 0..self.coupling.simulators.len() {
             self.coupling.simulators[s]
                 .slave
@@ -200,8 +215,9 @@ impl<'a> Execution<'a> {
             rows,
             smallest_step: steps.smallest,
             largest_step: steps.largest,
-            simulated_time: self.options.stop - self.options.start,
+            simulated_time: t - self.options.start,
             wall_time: wall.elapsed(),
+            interrupted_at,
         })
     }
 }
@@ -224,6 +240,22 @@ fn start_and_step<S: Slave>(
     columns: &[String],
     options: &Options,
 ) -> Result<Steps, RunError> {
+    // Rows lie on t0 + n*h, and on t0 + n*q for the adaptive algorithm without an output
+    // interval, which writes a row at every accepted step (q: its quantum).
+    let grid_step = match options.algorithm {
+        Algorithm::Adaptive { .. } if options.output_interval.is_none() => {
+            options.step / (1u64 << crate::step_size::LEVELS) as f64
+        }
+        _ => options.step,
+    };
+    let types = recorder.types();
+    recorder.observer.layout(
+        &types,
+        TimeGrid {
+            start: options.start,
+            step: grid_step,
+        },
+    );
     recorder
         .observer
         .start(columns)

@@ -16,6 +16,7 @@
 //! - [`observer`]: recording (CSV, memory);
 //! - [`error`]: why a run stopped;
 //! - [`input`]: top-level inputs from a CSV file in fmpy's format;
+//! - [`number`]: the one way every message prints an f64;
 //! - [`logging`]: a small stderr backend for the `log` messages (FMU logs arrive there).
 //!
 //! ```no_run
@@ -47,6 +48,7 @@ pub mod execution;
 pub mod input;
 pub mod loading;
 pub mod logging;
+pub mod number;
 pub mod observer;
 pub mod options;
 mod problem;
@@ -64,7 +66,8 @@ pub use execution::{simulate, Execution, Summary};
 pub use fmi2_import::preload_global;
 pub use input::InputTable;
 pub use logging::log_to_stderr;
-pub use observer::{CsvObserver, MemoryObserver, Observer};
+pub use number::number;
+pub use observer::{CsvObserver, MemoryObserver, Observer, TimeGrid};
 pub use options::{Algorithm, Options};
 pub use problem::{Problem, SystemError};
 pub use ssd::{pack_ssp, SystemDescription};

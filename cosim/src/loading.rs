@@ -62,6 +62,12 @@ pub fn load_system(
         error,
         missing_fmus: Vec::new(),
     })?;
+    if let Some(dir) = fmu_dir {
+        check_fmu_dir(&description, dir).map_err(|message| LoadError {
+            error: SystemError::one(&dir.display().to_string(), None, message),
+            missing_fmus: Vec::new(),
+        })?;
+    }
     SystemStructure::load(&description, fmu_dir, overrides).map_err(|error| LoadError {
         error,
         missing_fmus: description
@@ -71,6 +77,38 @@ pub fn load_system(
             .filter(|p| !p.exists())
             .collect(),
     })
+}
+
+/// An FMU folder that was asked for explicitly (`--fmu-dir` or `$THERMOREG_FMU_DIR`) must
+/// exist and hold at least one of the system's FMUs: otherwise it is a mistake (a typo, a
+/// build that went elsewhere), and falling back silently to the paths of the system file
+/// would run other FMUs than the user meant. A folder that holds some of the FMUs is used
+/// for those; the others come from the system file's paths (a foreign FMU beside the
+/// project's), and `-v` names the file of each component.
+fn check_fmu_dir(description: &SystemDescription, dir: &Path) -> Result<(), String> {
+    let origin = format!("(--fmu-dir or ${FMU_DIR_VAR})");
+    if !dir.is_dir() {
+        return Err(format!(
+            "the FMU folder {origin} does not exist or is not a folder"
+        ));
+    }
+    let names: Vec<String> = description
+        .components
+        .iter()
+        .filter_map(|c| {
+            let source = c.source.strip_prefix("file://").unwrap_or(&c.source);
+            Path::new(source)
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+        })
+        .collect();
+    if !names.is_empty() && !names.iter().any(|n| dir.join(n).is_file()) {
+        return Err(format!(
+            "the FMU folder {origin} holds none of the system's FMUs ({}); build them with `cargo run --release -p fmu-build` or point it at the folder that has them",
+            names.join(", ")
+        ));
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -91,13 +129,38 @@ mod tests {
             &ssd,
         )
         .unwrap();
-        let empty = dir.path().join("fmu");
-        std::fs::create_dir(&empty).unwrap();
-        let e = load_system(&ssd, Some(&empty), &[]).unwrap_err();
+        let e = load_system(&ssd, None, &[]).unwrap_err();
         assert_eq!(e.missing_fmus.len(), 3, "{e}");
         let text = e.to_string();
         assert!(text.contains("cargo run --release -p fmu-build"), "{text}");
         assert!(text.contains(FMU_DIR_VAR), "{text}");
+        // The message names the file each component was looked for at.
+        assert!(text.contains("opened as /"), "{text}");
+    }
+
+    /// Issue 8.9: an explicit FMU folder that does not exist, or holds none of the system's
+    /// FMUs, is an error naming it; it is not silently replaced by the system file's paths.
+    #[test]
+    fn an_explicit_fmu_folder_must_exist_and_hold_the_fmus() {
+        let dir = tempfile::tempdir().unwrap();
+        let ssd = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../systems/thermoregulator.ssd"
+        );
+        let nowhere = dir.path().join("nowhere");
+        let e = load_system(ssd.as_ref(), Some(&nowhere), &[])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(&nowhere.display().to_string()), "{e}");
+        assert!(e.contains("does not exist"), "{e}");
+        let empty = dir.path().join("empty");
+        std::fs::create_dir(&empty).unwrap();
+        let e = load_system(ssd.as_ref(), Some(&empty), &[])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(&empty.display().to_string()), "{e}");
+        assert!(e.contains("holds none of the system's FMUs"), "{e}");
+        assert!(e.contains("ThermalPlant.fmu"), "{e}");
     }
 
     #[test]

@@ -3,7 +3,10 @@
 
 use std::fmt::Write as _;
 use std::io::{self, Write};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
+
+use fmi2_import::VariableType;
 
 use crate::connections::Probe;
 use crate::coupling::Coupling;
@@ -15,29 +18,140 @@ pub trait Observer {
     fn start(&mut self, columns: &[String]) -> io::Result<()>;
     /// One row: the values of the observed variables at `time`.
     fn record(&mut self, time: f64, values: &[f64]) -> io::Result<()>;
+    /// Called once before [`Observer::start`]: the type of each column (Real, Integer or
+    /// Boolean; the values of `record` are f64 whatever the type) and the grid the row times
+    /// lie on.
+    fn layout(&mut self, _types: &[VariableType], _grid: TimeGrid) {}
     /// Called now and then with the simulated time, for progress displays.
     fn progress(&mut self, _time: f64) {}
     /// Called at the end of a run, also after a failure, so buffered rows reach the disk.
     fn finish(&mut self) -> io::Result<()>;
 }
 
-/// Writes rows as CSV (`time` first). Rows are buffered and flushed at least every 50 ms of
-/// wall time and at `finish`, which the master calls on failure too: every row computed
-/// before an FMU fails is on disk, without a system call per row.
+/// Writes rows as CSV (`time` first).
+///
+/// Rows are buffered, and the buffer is written out (one `write` system call):
+/// - when a row is recorded at least [`FLUSH_EVERY`] (50 ms) of wall time after the last
+///   write;
+/// - when a row is recorded at least [`SLOW_ROW`] (1 ms) after the row before it: the run is
+///   slow, a system call per row costs little beside it, and the row is on disk before the
+///   next (possibly long, possibly fatal) step begins;
+/// - at `finish`, which the master calls on failure and on interruption too.
+///
+/// So if an FMU crashes the process, the file holds every row recorded up to 50 ms of wall
+/// time before the last row, and after a step slower than 1 ms the last row too
+/// (docs/master.md, "Output"). The clock is read once per row (`clock_gettime` of the vDSO,
+/// no system call); rows are not steps: with an output interval the clock is read once per
+/// interval.
 pub struct CsvObserver<W: Write> {
     out: io::BufWriter<W>,
     line: String,
     last_flush: Instant,
+    last_row: Instant,
+    types: Vec<VariableType>,
+    time: Option<DecimalGrid>,
 }
 
-const FLUSH_EVERY: Duration = Duration::from_millis(50);
+/// The grid of a run's row times: t0 + n*h.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimeGrid {
+    pub start: f64,
+    pub step: f64,
+}
+
+/// A [`TimeGrid`] in exact decimals: t0 = `start` / 10^`decimals`, h = `step` / 10^`decimals`,
+/// the shortest decimals of the f64 values (what a user writes: `--step 0.1`).
+#[derive(Debug, Clone, Copy)]
+struct DecimalGrid {
+    grid: TimeGrid,
+    start: i128,
+    step: i128,
+    decimals: u32,
+}
+
+/// The shortest decimal of `x` as digits and a power of ten: `x = digits * 10^exponent`.
+fn shortest_decimal(x: f64) -> Option<(i128, i32)> {
+    let text = format!("{x:e}");
+    let (mantissa, exponent) = text.split_once('e')?;
+    let exponent: i32 = exponent.parse().ok()?;
+    let fraction = mantissa.split_once('.').map_or(0, |(_, f)| f.len()) as i32;
+    let digits: i128 = mantissa.replace('.', "").parse().ok()?;
+    Some((digits, exponent - fraction))
+}
+
+impl DecimalGrid {
+    fn new(grid: TimeGrid) -> Option<DecimalGrid> {
+        let (start, start_exp) = shortest_decimal(grid.start)?;
+        let (step, step_exp) = shortest_decimal(grid.step)?;
+        let decimals = (-start_exp.min(step_exp).min(0)) as u32;
+        // 30 decimals keep 10^decimals and the products below in an i128 for any run of at
+        // most MAX_STEPS steps with 17-digit values.
+        if decimals > 30 || !(grid.step > 0.0) {
+            return None;
+        }
+        let scale = |digits: i128, exp: i32| {
+            digits.checked_mul(10i128.checked_pow((exp + decimals as i32) as u32)?)
+        };
+        Some(DecimalGrid {
+            grid,
+            start: scale(start, start_exp)?,
+            step: scale(step, step_exp)?,
+            decimals,
+        })
+    }
+
+    /// Writes `t` as the decimal grid point t0 + n*h it lies on (within a millionth of a
+    /// step: the f64 arithmetic of the master is a few ulps off the decimal grid), e.g. `0.7`
+    /// for 7 * 0.1 = 0.7000000000000001; the text reads back as the f64 nearest to the grid
+    /// point. False if `t` is not on the grid.
+    fn write(&self, line: &mut String, t: f64) -> bool {
+        let n = ((t - self.grid.start) / self.grid.step).round();
+        if !(n.abs() < 9e15) {
+            return false;
+        }
+        let Some(units) = (n as i128)
+            .checked_mul(self.step)
+            .and_then(|u| u.checked_add(self.start))
+        else {
+            return false;
+        };
+        let on_grid = self.grid.start + n * self.grid.step;
+        if (on_grid - t).abs() > 1e-6 * self.grid.step {
+            return false;
+        }
+        let scale = 10i128.pow(self.decimals);
+        let magnitude = units.unsigned_abs();
+        let (whole, mut fraction) = (magnitude / scale as u128, magnitude % scale as u128);
+        if units < 0 {
+            line.push('-');
+        }
+        let _ = write!(line, "{whole}.");
+        // At least one decimal ("1.0", as `{:?}` prints a whole f64), no trailing zeros.
+        let mut digits = self.decimals.max(1);
+        while digits > 1 && fraction % 10 == 0 {
+            fraction /= 10;
+            digits -= 1;
+        }
+        let _ = write!(line, "{fraction:0width$}", width = digits as usize);
+        true
+    }
+}
+
+/// Wall time after which buffered rows are written out at the next row.
+pub const FLUSH_EVERY: Duration = Duration::from_millis(50);
+/// Wall time between two rows above which each row is written out at once.
+pub const SLOW_ROW: Duration = Duration::from_millis(1);
 
 impl<W: Write> CsvObserver<W> {
     pub fn new(out: W) -> Self {
+        let now = Instant::now();
         CsvObserver {
             out: io::BufWriter::with_capacity(1 << 16, out),
             line: String::with_capacity(256),
-            last_flush: Instant::now(),
+            last_flush: now,
+            last_row: now,
+            types: Vec::new(),
+            time: None,
         }
     }
 }
@@ -63,20 +177,45 @@ impl<W: Write> Observer for CsvObserver<W> {
         self.out.flush()
     }
 
+    fn layout(&mut self, types: &[VariableType], grid: TimeGrid) {
+        self.types = types.to_vec();
+        self.time = DecimalGrid::new(grid);
+    }
+
     fn record(&mut self, time: f64, values: &[f64]) -> io::Result<()> {
-        // `{:?}` prints the shortest text that reads back to the same f64 (exponent for very
-        // large or small values), so a CSV round trip loses nothing.
+        // Time as the decimal grid point (`0.7`, not `0.7000000000000001`). Reals with `{:?}`:
+        // the shortest text that reads back to the same f64 (exponent for very large or small
+        // values), so a CSV round trip loses nothing. Integers as integers, Booleans as 0/1,
+        // so that readers (pandas, fmpy) give their columns an integer type.
         self.line.clear();
-        let _ = write!(self.line, "{time:?}");
-        for v in values {
-            let _ = write!(self.line, ",{v:?}");
+        let on_grid = self
+            .time
+            .as_ref()
+            .is_some_and(|grid| grid.write(&mut self.line, time));
+        if !on_grid {
+            let _ = write!(self.line, "{time:?}");
+        }
+        for (i, v) in values.iter().enumerate() {
+            match self.types.get(i) {
+                Some(VariableType::Integer | VariableType::Enumeration) => {
+                    let _ = write!(self.line, ",{}", *v as i64);
+                }
+                Some(VariableType::Boolean) => {
+                    let _ = write!(self.line, ",{}", u8::from(*v != 0.0));
+                }
+                _ => {
+                    let _ = write!(self.line, ",{v:?}");
+                }
+            }
         }
         self.line.push('\n');
         self.out.write_all(self.line.as_bytes())?;
-        if self.last_flush.elapsed() >= FLUSH_EVERY {
+        let now = Instant::now();
+        if now - self.last_flush >= FLUSH_EVERY || now - self.last_row >= SLOW_ROW {
             self.out.flush()?;
-            self.last_flush = Instant::now();
+            self.last_flush = now;
         }
+        self.last_row = now;
         Ok(())
     }
 
@@ -120,6 +259,9 @@ impl Observer for MemoryObserver {
 pub struct Observers<'a>(pub Vec<&'a mut dyn Observer>);
 
 impl Observer for Observers<'_> {
+    fn layout(&mut self, types: &[VariableType], grid: TimeGrid) {
+        self.0.iter_mut().for_each(|o| o.layout(types, grid))
+    }
     fn start(&mut self, columns: &[String]) -> io::Result<()> {
         self.0.iter_mut().try_for_each(|o| o.start(columns))
     }
@@ -147,6 +289,10 @@ pub(crate) struct Recorder<'o> {
     probes: &'o [Probe],
     row: &'o mut [f64],
     pub(crate) rows: u64,
+    /// Set (by a signal handler) to end the run after the current step.
+    stop: Option<&'o AtomicBool>,
+    /// Where the run was stopped, if it was.
+    pub(crate) interrupted_at: Option<f64>,
 }
 
 impl<'o> Recorder<'o> {
@@ -160,6 +306,26 @@ impl<'o> Recorder<'o> {
             probes,
             row,
             rows: 0,
+            stop: None,
+            interrupted_at: None,
+        }
+    }
+
+    /// The run ends after the step during which `stop` became true.
+    pub(crate) fn stop_on(&mut self, stop: Option<&'o AtomicBool>) {
+        self.stop = stop;
+    }
+
+    /// Whether the run is to end now, the last step having reached `t` (then remembered).
+    /// One relaxed load per step: no system call, no fence.
+    #[inline(always)]
+    pub(crate) fn interrupted(&mut self, t: f64) -> bool {
+        match self.stop {
+            Some(flag) if flag.load(Ordering::Relaxed) => {
+                self.interrupted_at = Some(t);
+                true
+            }
+            _ => false,
         }
     }
 
@@ -195,8 +361,95 @@ impl<'o> Recorder<'o> {
         Ok(())
     }
 
+    /// The type of each column.
+    pub(crate) fn types(&self) -> Vec<VariableType> {
+        self.probes.iter().map(|p| p.ty).collect()
+    }
+
     /// Tells the observer how far the run is (the algorithms call it now and then).
     pub(crate) fn progress(&mut self, t: f64) {
         self.observer.progress(t);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn csv(types: &[VariableType], grid: TimeGrid, rows: &[(f64, Vec<f64>)]) -> String {
+        let mut out = Vec::new();
+        {
+            let mut csv = CsvObserver::new(&mut out);
+            let names: Vec<String> = (0..types.len()).map(|i| format!("c{i}")).collect();
+            csv.layout(types, grid);
+            csv.start(&names).unwrap();
+            for (t, values) in rows {
+                csv.record(*t, values).unwrap();
+            }
+            csv.finish().unwrap();
+        }
+        String::from_utf8(out).unwrap()
+    }
+
+    /// Issue 12 (CSVs): the time column reads as the grid the user asked for, Integers as
+    /// integers, Booleans as 0/1, Reals in full precision.
+    #[test]
+    fn times_print_as_the_grid_and_integers_as_integers() {
+        let grid = TimeGrid {
+            start: 0.0,
+            step: 0.1,
+        };
+        let types = [
+            VariableType::Real,
+            VariableType::Integer,
+            VariableType::Boolean,
+        ];
+        let rows: Vec<(f64, Vec<f64>)> = (0..=10)
+            .map(|n| (n as f64 * 0.1, vec![0.1 * 3.0, 2.0, 1.0]))
+            .collect();
+        assert_eq!(rows[7].0, 0.7000000000000001);
+        let text = csv(&types, grid, &rows);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], "time,c0,c1,c2");
+        assert_eq!(lines[1], "0.0,0.30000000000000004,2,1");
+        assert_eq!(lines[8], "0.7,0.30000000000000004,2,1");
+        assert_eq!(lines[11], "1.0,0.30000000000000004,2,1");
+        // Each printed time reads back as the f64 nearest the decimal grid point.
+        for (n, line) in lines[1..].iter().enumerate() {
+            let t: f64 = line.split(',').next().unwrap().parse().unwrap();
+            assert_eq!(t, format!("{}", n as f64 / 10.0).parse::<f64>().unwrap());
+        }
+    }
+
+    #[test]
+    fn odd_grids_print_exactly_or_fall_back_to_the_f64() {
+        let grid = TimeGrid {
+            start: -5.0,
+            step: 1e-3,
+        };
+        let text = csv(
+            &[],
+            grid,
+            &[
+                (-5.0, vec![]),
+                (-5.0 + 4999.0 * 1e-3, vec![]),
+                (1e-3 * 5003.0 - 5.0, vec![]),
+                (0.12345678, vec![]),
+            ],
+        );
+        let times: Vec<&str> = text.lines().skip(1).collect();
+        assert_eq!(times, ["-5.0", "-0.001", "0.003", "0.12345678"]);
+        // A quantum of the adaptive algorithm: many decimals, still exact.
+        let q = 0.001 / 65536.0;
+        let text = csv(
+            &[],
+            TimeGrid {
+                start: 0.0,
+                step: q,
+            },
+            &[(3.0 * q, vec![])],
+        );
+        let t = text.lines().nth(1).unwrap();
+        assert_eq!(t.parse::<f64>().unwrap(), 3.0 * q, "{t}");
     }
 }

@@ -2,6 +2,7 @@
 //! instantiated.
 
 use crate::error::RunError;
+use crate::number::number;
 use crate::system_structure::SystemStructure;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,6 +48,19 @@ impl Options {
         self.output_interval
             .map_or(1, |dt| (dt / self.step).round() as u64)
     }
+
+    /// The number of output rows a run writes, the row at the start included: exact for the
+    /// fixed-step algorithms and for the adaptive one with an output interval; without one
+    /// the adaptive algorithm writes a row at each accepted step, at least one per `step`
+    /// (the largest step), which this counts. Infinite or NaN for options that fail
+    /// [`check`]'s time checks.
+    pub fn expected_rows(&self) -> f64 {
+        let steps = (self.stop - self.start) / self.step;
+        let every = self
+            .output_interval
+            .map_or(1.0, |dt| (dt / self.step).round());
+        (steps / every).ceil() + 1.0
+    }
 }
 
 /// The most communication steps one run takes (about ten hours at this master's speed).
@@ -62,33 +76,44 @@ pub(crate) fn check(system: &SystemStructure, options: &Options) -> Result<(), R
 }
 
 fn check_times(options: &Options) -> Result<(), RunError> {
+    let (start, stop, step) = (
+        number(options.start),
+        number(options.stop),
+        number(options.step),
+    );
     if !(options.step > 0.0 && options.step.is_finite()) {
         return Err(RunError::Setup(format!(
-            "the step must be positive, not {}",
-            options.step
+            "the step must be positive and finite, not {step}"
         )));
     }
     if !(options.stop.is_finite() && options.start.is_finite()) || options.stop <= options.start {
         return Err(RunError::Setup(format!(
-            "the start and stop times must be finite, stop after start (start {}, stop {})",
-            options.start, options.stop
+            "the start and stop times must be finite, stop after start (start {start}, stop {stop})"
         )));
     }
-    let steps = (options.stop - options.start) / options.step;
+    let duration = options.stop - options.start;
+    if options.step > duration {
+        return Err(RunError::Setup(format!(
+            "the step {step} s is longer than the run ({start} to {stop} s, {} s): choose a step of at most {} s",
+            number(duration),
+            number(duration)
+        )));
+    }
+    let steps = duration / options.step;
     // The step counter is an integer and every communication point is start + n * step: more
     // steps than a float counts exactly would neither end in reasonable time nor be exact.
-    if steps > MAX_STEPS {
+    if !(steps <= MAX_STEPS) {
         return Err(RunError::Setup(format!(
-            "{steps:.3e} steps of {} s from {} to {}: more than {MAX_STEPS:.0e}",
-            options.step, options.start, options.stop
+            "a step of {step} s from {start} to {stop} s makes {} steps, more than the {} this master takes in one run",
+            number(steps),
+            number(MAX_STEPS)
         )));
     }
     // A whole number of steps up to the rounding of (stop - start) / step, a few ulps of
     // `steps`, so that the last communication point is the stop time itself.
     if (steps - steps.round()).abs() > 4.0 * f64::EPSILON * steps + 1e-9 {
         return Err(RunError::Setup(format!(
-            "the stop time {} is not a whole number of steps {} from the start {}",
-            options.stop, options.step, options.start
+            "the stop time {stop} is not a whole number of steps {step} from the start {start}"
         )));
     }
     if let Some(dt) = options.output_interval {
@@ -99,8 +124,8 @@ fn check_times(options: &Options) -> Result<(), RunError> {
             || (ratio - ratio.round()).abs() > 1e-6 * ratio.max(1.0)
         {
             return Err(RunError::Setup(format!(
-                "the output interval {dt} is not a whole multiple of the step {}",
-                options.step
+                "the output interval {} is not a whole multiple of the step {step}",
+                number(dt)
             )));
         }
     }
@@ -112,7 +137,8 @@ fn check_times(options: &Options) -> Result<(), RunError> {
 fn check_adaptive(system: &SystemStructure, tolerance: f64) -> Result<(), RunError> {
     if tolerance.is_nan() || tolerance <= 0.0 {
         return Err(RunError::Setup(format!(
-            "the tolerance must be positive, not {tolerance}"
+            "the tolerance must be positive, not {}",
+            number(tolerance)
         )));
     }
     let lacking = |can: &dyn Fn(&fmi2_import::Fmu) -> bool| -> Vec<String> {

@@ -107,6 +107,7 @@ impl SystemStructure {
         let mut problems = Vec::new();
         for c in &description.components {
             let path = description.fmu_path(c, fmu_dir);
+            log::info!("component '{}': FMU {}", c.name, path.display());
             match Fmu::open(&path) {
                 Ok(fmu) => components.push(Component {
                     name: c.name.clone(),
@@ -115,7 +116,12 @@ impl SystemStructure {
                 Err(e) => problems.push(Problem {
                     file: description.file.clone(),
                     line: Some(c.line),
-                    message: format!("component '{}' (source \"{}\"): {e}", c.name, c.source),
+                    message: format!(
+                        "component '{}' (source \"{}\", opened as {}): {e}",
+                        c.name,
+                        c.source,
+                        path.display()
+                    ),
                 }),
             }
         }
