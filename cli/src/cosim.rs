@@ -5,7 +5,10 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
-use cosim::{Algorithm, CsvObserver, InputTable, Observer, Options, Override};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+use cosim::{number, Algorithm, CsvObserver, InputTable, Observer, Options, Override, RunError};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum AlgorithmArg {
@@ -34,9 +37,10 @@ pub struct CosimArgs {
     pub start: Option<f64>,
     #[arg(long, value_enum, default_value = "jacobi")]
     pub algorithm: AlgorithmArg,
-    /// Tolerance of the adaptive algorithm's error estimate (mixed absolute/relative).
-    #[arg(long, default_value_t = 1e-4)]
-    pub tolerance: f64,
+    /// Tolerance of the adaptive algorithm's error estimate (mixed absolute/relative)
+    /// [default: 1e-4]; only for --algorithm adaptive.
+    #[arg(long)]
+    pub tolerance: Option<f64>,
     /// Top-level inputs: a CSV in fmpy's format (time, then columns named like the inputs).
     #[arg(long)]
     pub input: Option<PathBuf>,
@@ -49,6 +53,9 @@ pub struct CosimArgs {
     /// Variables to record, comma separated, as COMPONENT.VARIABLE [default: every output].
     #[arg(long, value_delimiter = ',')]
     pub vars: Vec<String>,
+    /// Run even when the run would write more than 10 million output rows.
+    #[arg(long)]
+    pub force: bool,
     /// Set a parameter or input before initialization (repeatable; wins over the system file).
     #[arg(long = "set", value_name = "COMPONENT.VARIABLE=VALUE")]
     pub set: Vec<Override>,
@@ -61,7 +68,8 @@ pub struct CosimArgs {
     /// `LIBDIR` of `python3 -m sysconfig` of the Python that built them).
     #[arg(long, value_name = "LIB")]
     pub preload: Vec<PathBuf>,
-    /// Write the system as a self-contained .ssp archive (FMUs inside) and exit.
+    /// Write the system (an .ssd) as a self-contained .ssp archive (FMUs inside) and exit;
+    /// the FMUs and settings are those of the system file (--fmu-dir chooses the FMUs).
     #[arg(long, value_name = "SSP")]
     pub pack: Option<PathBuf>,
     /// Turn the FMUs' own logging on (fmi2Instantiate loggingOn); see them with -v.
@@ -97,17 +105,83 @@ impl Observer for Progress {
     }
 }
 
+/// Above this many output rows a run needs `--force` (issue 8.9: `--step 1e-9 --stop 1`
+/// would write a billion rows and fill the disk).
+pub const MAX_ROWS: f64 = 1e7;
+
+/// Bytes of one CSV value as `{:?}` prints an f64 of full precision, with its comma.
+const BYTES_PER_VALUE: f64 = 20.0;
+
+/// The options that `--pack` cannot honour: it writes the system file as it stands.
+fn refuse_with_pack(args: &CosimArgs) -> Result<(), String> {
+    let given: Vec<&str> = [
+        ("--set", !args.set.is_empty()),
+        ("--step", args.step.is_some()),
+        ("--stop", args.stop.is_some()),
+        ("--start", args.start.is_some()),
+        ("--output", args.output.is_some()),
+        ("--output-interval", args.output_interval.is_some()),
+        ("--vars", !args.vars.is_empty()),
+        ("--input", args.input.is_some()),
+        ("--tolerance", args.tolerance.is_some()),
+    ]
+    .into_iter()
+    .filter_map(|(name, given)| given.then_some(name))
+    .collect();
+    if !given.is_empty() {
+        return Err(format!(
+            "--pack writes the system file as it stands (its parameters and DefaultExperiment) and runs nothing, so {} would be lost: give them when running the .ssp (`thermoreg cosim FILE.ssp --step ...`), or write them into the .ssd",
+            given.join(", ")
+        ));
+    }
+    if args
+        .system
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("ssp"))
+    {
+        return Err(format!(
+            "{} is already an .ssp archive; --pack packs a SystemStructure.ssd and the FMUs it names",
+            args.system.display()
+        ));
+    }
+    Ok(())
+}
+
+/// SIGINT and SIGTERM set `stop`: the run ends after the current step, writes what it has
+/// and reports where it stopped (exit status 130). A second signal ends the process at once
+/// (status 130): the handler registered first exits when the flag is already set.
+fn stop_on_signals() -> std::io::Result<Arc<AtomicBool>> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let stop = Arc::new(AtomicBool::new(false));
+    for signal in [SIGINT, SIGTERM] {
+        signal_hook::flag::register_conditional_shutdown(signal, 130, Arc::clone(&stop))?;
+        signal_hook::flag::register(signal, Arc::clone(&stop))?;
+    }
+    Ok(stop)
+}
+
 pub fn run(args: CosimArgs) -> super::CliResult {
     cosim::log_to_stderr(args.verbose);
     let fmu_dir = cosim::loading::fmu_dir_or_env(args.fmu_dir.as_deref());
     let fmu_dir = fmu_dir.as_deref();
     if let Some(out) = &args.pack {
+        refuse_with_pack(&args)?;
         cosim::pack_ssp(&args.system, fmu_dir, out)?;
         if !args.quiet {
             eprintln!("wrote {}", out.display());
         }
         return Ok(());
     }
+    if args.tolerance.is_some() && args.algorithm != AlgorithmArg::Adaptive {
+        return Err(format!(
+            "--tolerance is the error tolerance of --algorithm adaptive; the {} algorithm takes fixed steps and has none",
+            args.algorithm
+                .to_possible_value()
+                .map_or("fixed-step".into(), |v| v.get_name().to_string())
+        )
+        .into());
+    }
+    let stop_flag = stop_on_signals()?;
     for library in &args.preload {
         cosim::preload_global(library)?;
     }
@@ -119,12 +193,29 @@ pub fn run(args: CosimArgs) -> super::CliResult {
         .stop
         .or(system.stop_time)
         .ok_or("no --stop given and the system has no DefaultExperiment stopTime")?;
+    // Times taken from the system file: a message about them names it.
+    let from_system: Vec<String> = [
+        (
+            "startTime",
+            args.start.is_none() && system.start_time.is_some(),
+            start,
+        ),
+        (
+            "stopTime",
+            args.stop.is_none() && system.stop_time.is_some(),
+            stop,
+        ),
+    ]
+    .into_iter()
+    .filter(|(_, taken, _)| *taken)
+    .map(|(name, _, value)| format!("{name}=\"{}\"", number(value)))
+    .collect();
     let inputs = args.input.as_deref().map(InputTable::read).transpose()?;
     let algorithm = match args.algorithm {
         AlgorithmArg::Jacobi => Algorithm::Jacobi,
         AlgorithmArg::GaussSeidel => Algorithm::GaussSeidel,
         AlgorithmArg::Adaptive => Algorithm::Adaptive {
-            tolerance: args.tolerance,
+            tolerance: args.tolerance.unwrap_or(1e-4),
         },
     };
     let options = Options {
@@ -136,8 +227,34 @@ pub fn run(args: CosimArgs) -> super::CliResult {
         variables: args.vars.clone(),
         fmu_logging: args.fmu_logging,
     };
+    match cosim::options::check_times(&options) {
+        Err(RunError::Setup(message)) if !from_system.is_empty() => {
+            return Err(format!(
+                "{message}\n(from {}: <ssd:DefaultExperiment> {})",
+                system.file,
+                from_system.join(" ")
+            )
+            .into())
+        }
+        result => result?,
+    }
+    let rows = options.expected_rows();
     let mut execution = cosim::Execution::new(&system, inputs.as_ref(), options)?;
     let setup = loading.elapsed();
+    if rows > MAX_ROWS && !args.force {
+        let bytes = rows * (execution.columns().len() + 1) as f64 * BYTES_PER_VALUE;
+        return Err(format!(
+            "this run would write {} output rows of {} columns (about {}) to {}: more than the {} a run writes without --force. Write fewer rows with --output-interval (e.g. --output-interval {}), or give --force",
+            number(rows.round()),
+            execution.columns().len() + 1,
+            human_bytes(bytes),
+            args.output.as_ref().map_or("standard output".into(), |p| p.display().to_string()),
+            number(MAX_ROWS),
+            number(suggested_interval(start, stop, step))
+        )
+        .into());
+    }
+    execution.stop_on(stop_flag);
 
     let sink: Box<dyn std::io::Write> = match &args.output {
         Some(path) => Box::new(
@@ -156,7 +273,7 @@ pub fn run(args: CosimArgs) -> super::CliResult {
             {
                 bar.set_style(style);
             }
-            bar.set_message(format!("{} to t = {stop} s", system.name));
+            bar.set_message(format!("{} to t = {} s", system.name, number(stop)));
             bar
         } else {
             indicatif::ProgressBar::hidden()
@@ -165,11 +282,13 @@ pub fn run(args: CosimArgs) -> super::CliResult {
     };
     let mut observers = cosim::observer::Observers(vec![&mut csv, &mut progress]);
     let summary = execution.run(&mut observers)?;
+    drop(observers);
+    drop(csv);
+    let output = args
+        .output
+        .as_ref()
+        .map_or("standard output".to_string(), |p| p.display().to_string());
     if !args.quiet {
-        let output = args
-            .output
-            .as_ref()
-            .map_or("standard output".to_string(), |p| p.display().to_string());
         eprintln!(
             "{}: {} steps ({}, order {}), {} rejected, step {}..{} s; {} rows to {output}",
             system.name,
@@ -177,19 +296,52 @@ pub fn run(args: CosimArgs) -> super::CliResult {
             summary.algorithm,
             summary.order.join(" -> "),
             summary.rejected_steps,
-            summary.smallest_step,
-            summary.largest_step,
+            number(summary.smallest_step),
+            number(summary.largest_step),
             summary.rows,
         );
         eprintln!(
             "simulated {} s in {:.3} s wall time: {:.0} times faster than real time (stepping loop; loading and initializing the FMUs took {:.3} s)",
-            summary.simulated_time,
+            number(summary.simulated_time),
             summary.wall_time.as_secs_f64(),
             summary.real_time_factor(),
             setup.as_secs_f64()
         );
     }
+    if let Some(t) = summary.interrupted_at {
+        // The FMUs are terminated; they are freed and their directories removed when the
+        // execution and the system are dropped, before the process exits.
+        drop(execution);
+        drop(system);
+        return Err(super::Interrupted(format!(
+            "interrupted at t = {} s, {} rows in {output}",
+            number(t),
+            summary.rows
+        ))
+        .into());
+    }
     Ok(())
+}
+
+/// An output interval that keeps a run under [`MAX_ROWS`]: a power of ten times the step.
+fn suggested_interval(start: f64, stop: f64, step: f64) -> f64 {
+    let mut interval = step;
+    while (stop - start) / interval > MAX_ROWS / 10.0 && interval < stop - start {
+        interval *= 10.0;
+    }
+    // The decimal the user would write (1e-9 * 10^6 = 0.0010000000000000002 reads as 0.001).
+    format!("{interval:.12e}").parse().unwrap_or(interval)
+}
+
+fn human_bytes(bytes: f64) -> String {
+    const UNITS: [&str; 5] = ["bytes", "kB", "MB", "GB", "TB"];
+    let mut value = bytes;
+    let mut unit = 0;
+    while value >= 1000.0 && unit + 1 < UNITS.len() {
+        value /= 1000.0;
+        unit += 1;
+    }
+    format!("{} {}", number((value * 10.0).round() / 10.0), UNITS[unit])
 }
 
 #[cfg(test)]

@@ -40,6 +40,23 @@ enum Command {
 
 pub type CliResult = Result<(), Box<dyn std::error::Error>>;
 
+/// A run ended by SIGINT or SIGTERM after writing what it had: the message says where
+/// ("interrupted at t = ..., N rows in FILE"); the status is 130, as shells report a command
+/// ended by Ctrl-C.
+#[derive(Debug)]
+pub struct Interrupted(pub String);
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Interrupted {}
+
+/// Every error of the program and of clap starts with this.
+const ERROR_PREFIX: &str = "thermoreg: error:";
+
 fn run(cli: Cli) -> CliResult {
     match cli.command {
         Command::Paper(args) => paper::paper(args),
@@ -50,13 +67,49 @@ fn run(cli: Cli) -> CliResult {
     }
 }
 
+/// Whether `error` is a write to a closed pipe (`thermoreg cosim ... | head`): then the
+/// reader has all it wants, and the program ends quietly with status 0, as Unix tools do.
+fn is_closed_pipe(error: &(dyn std::error::Error + 'static)) -> bool {
+    let mut source = Some(error);
+    while let Some(e) = source {
+        let io = e
+            .downcast_ref::<std::io::Error>()
+            .or(match e.downcast_ref() {
+                Some(::cosim::RunError::Output { error, .. }) => Some(error),
+                _ => None,
+            });
+        if io.is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe) {
+            return true;
+        }
+        source = e.source();
+    }
+    false
+}
+
 fn main() -> std::process::ExitCode {
-    let args = Cli::parse();
+    let args = match Cli::try_parse() {
+        Ok(args) => args,
+        Err(e) if !e.use_stderr() => e.exit(), // --help, --version: standard output, status 0
+        Err(e) => {
+            // clap's message starts with "error:"; one prefix for all errors.
+            let text = e.render().to_string();
+            let text = text.strip_prefix("error:").unwrap_or(&text);
+            eprint!("{ERROR_PREFIX}{text}");
+            return std::process::ExitCode::from(2);
+        }
+    };
     match run(args) {
         Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("thermoreg: error: {e:#}");
-            std::process::ExitCode::FAILURE
-        }
+        Err(e) if is_closed_pipe(e.as_ref()) => std::process::ExitCode::SUCCESS,
+        Err(e) => match e.downcast_ref::<Interrupted>() {
+            Some(interrupted) => {
+                eprintln!("thermoreg: {interrupted}");
+                std::process::ExitCode::from(130)
+            }
+            None => {
+                eprintln!("{ERROR_PREFIX} {e:#}");
+                std::process::ExitCode::FAILURE
+            }
+        },
     }
 }

@@ -246,10 +246,33 @@ impl Layout {
         } else {
             options.variables.clone()
         };
-        for name in &wanted {
-            let (s, v) = system
-                .find_variable(name)
-                .map_err(|e| RunError::Setup(format!("--vars {e}")))?;
+        // Every unknown or repeated name at once (a CSV with a repeated column cannot be
+        // read back by fmpy); names are trimmed (`--vars "a.x, b.y"`).
+        let wanted: Vec<String> = wanted.iter().map(|n| n.trim().to_string()).collect();
+        let mut problems = Vec::new();
+        let mut found = Vec::with_capacity(wanted.len());
+        for (i, name) in wanted.iter().enumerate() {
+            if wanted[..i].contains(name) {
+                if !problems
+                    .iter()
+                    .any(|p: &String| p.starts_with(&format!("'{name}' is")))
+                {
+                    problems.push(format!("'{name}' is given more than once"));
+                }
+                continue;
+            }
+            match system.find_variable(name) {
+                Ok(found_variable) => found.push((name, found_variable)),
+                Err(e) => problems.push(e),
+            }
+        }
+        if !problems.is_empty() {
+            return Err(RunError::Setup(format!(
+                "--vars {}",
+                problems.join("\n--vars ")
+            )));
+        }
+        for (name, (s, v)) in found {
             // Outputs that feed a connection are read every step anyway; the others only
             // when a row is written (every 100th step of the ramp at 1 ms and 0.1 s).
             let (index, coupled) = match self.outputs[s].position(v.ty, v.value_reference) {

@@ -75,7 +75,9 @@ pub(crate) fn check(system: &SystemStructure, options: &Options) -> Result<(), R
     Ok(())
 }
 
-fn check_times(options: &Options) -> Result<(), RunError> {
+/// The checks of start, stop, step and output interval against each other (also run by
+/// [`Execution::new`](crate::Execution::new)), for callers that name where the times came from.
+pub fn check_times(options: &Options) -> Result<(), RunError> {
     let (start, stop, step) = (
         number(options.start),
         number(options.stop),
@@ -103,10 +105,13 @@ fn check_times(options: &Options) -> Result<(), RunError> {
     // The step counter is an integer and every communication point is start + n * step: more
     // steps than a float counts exactly would neither end in reasonable time nor be exact.
     if !(steps <= MAX_STEPS) {
+        let steps = if steps.is_finite() {
+            format!("{} steps", number(steps.round()))
+        } else {
+            "too many steps to count".into()
+        };
         return Err(RunError::Setup(format!(
-            "a step of {step} s from {start} to {stop} s makes {} steps, more than the {} this master takes in one run",
-            number(steps),
-            number(MAX_STEPS)
+            "a step of {step} s from {start} to {stop} s makes {steps}, more than the {MAX_STEPS:e} this master takes in one run"
         )));
     }
     // A whole number of steps up to the rounding of (stop - start) / step, a few ulps of

@@ -420,12 +420,16 @@ fn suggestion(fmu: &Fmu, wanted: &str) -> String {
             } else {
                 edit_distance(&v.name, wanted)
             };
-            (distance, &v.name)
+            // Ties: a name that is a prefix of the other (`K` for `Kff`), then the closer
+            // length, then the name.
+            let prefix = !(v.name.starts_with(wanted) || wanted.starts_with(v.name.as_str()));
+            let length = v.name.len().abs_diff(wanted.len());
+            (distance, prefix, length, &v.name)
         })
-        .filter(|(d, _)| *d <= 2)
+        .filter(|(d, ..)| *d <= 2)
         .min();
     close
-        .map(|(_, n)| format!(" (did you mean '{n}'?)"))
+        .map(|(.., n)| format!(" (did you mean '{n}'?)"))
         .unwrap_or_default()
 }
 

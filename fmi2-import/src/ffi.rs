@@ -125,6 +125,17 @@ impl Binary {
                 binary: binary.into(),
             });
         }
+        let bytes = std::fs::read(path).map_err(|e| ImportError::Load {
+            fmu: fmu.into(),
+            binary: binary.into(),
+            reason: format!("cannot be read ({e})"),
+        })?;
+        crate::elf::check(&bytes).map_err(|problem| ImportError::Load {
+            fmu: fmu.into(),
+            binary: binary.into(),
+            reason: format!("it {problem}"),
+        })?;
+        drop(bytes);
         // SAFETY: loading a library runs its initialisers; that is the contract of importing
         // an FMU. The library is loaded with RTLD_LOCAL (libloading's default), so the fmi2*
         // symbols of several FMUs do not clash.

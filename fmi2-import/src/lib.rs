@@ -22,6 +22,7 @@
 //! by the `cc` crate, formats the message and passes it to Rust (see that file).
 
 pub mod archive;
+mod elf;
 mod error;
 mod ffi;
 pub mod model_description;
@@ -68,8 +69,9 @@ impl Fmu {
     /// Extracts `path` into a private temporary directory and loads it.
     pub fn open_with_limits(path: &Path, limits: Limits) -> Result<Fmu, ImportError> {
         let label = file_label(path);
+        remove_leftovers_once();
         let dir = tempfile::Builder::new()
-            .prefix("fmi2-import-")
+            .prefix(&format!("{TEMP_PREFIX}{}-", std::process::id()))
             .tempdir()
             .map_err(|source| ImportError::Io {
                 path: std::env::temp_dir(),
@@ -165,6 +167,39 @@ impl Fmu {
     }
 }
 
+/// Extraction directories are `$TMPDIR/fmi2-import-<pid>-<random>`: the process that made
+/// one removes it when its `Fmu` is dropped, and a process that died first (a crash, a
+/// SIGKILL, a second Ctrl-C) leaves it behind for the next one to remove.
+const TEMP_PREFIX: &str = "fmi2-import-";
+
+/// Removes, once per process, the extraction directories of processes that no longer run
+/// (their pid has no `/proc/<pid>`). Directories of live processes, and any other name, are
+/// left alone; failures are ignored (another process may be removing the same directory).
+fn remove_leftovers_once() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let Ok(entries) = std::fs::read_dir(std::env::temp_dir()) else {
+            return;
+        };
+        for entry in entries.flatten() {
+            let name = entry.file_name();
+            let Some(pid) = leftover_pid(&name.to_string_lossy()) else {
+                continue;
+            };
+            if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+                log::debug!("removing {} of ended process {pid}", entry.path().display());
+                let _ = std::fs::remove_dir_all(entry.path());
+            }
+        }
+    });
+}
+
+/// The pid in an extraction directory's name `fmi2-import-<pid>-<random>`.
+fn leftover_pid(name: &str) -> Option<u32> {
+    let (pid, _random) = name.strip_prefix(TEMP_PREFIX)?.split_once('-')?;
+    pid.parse().ok()
+}
+
 fn file_label(path: &Path) -> String {
     path.file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -189,6 +224,13 @@ pub fn file_uri(path: &Path) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn leftover_names_carry_the_pid() {
+        assert_eq!(leftover_pid("fmi2-import-1234-aBc9"), Some(1234));
+        assert_eq!(leftover_pid("fmi2-import-aBc9xy"), None);
+        assert_eq!(leftover_pid("other-1234-x"), None);
+    }
 
     #[test]
     fn file_uri_percent_encodes_spaces_and_non_ascii() {
