@@ -7,13 +7,22 @@ struct StderrLogger {
     level: LevelFilter,
 }
 
+impl StderrLogger {
+    /// An FMU's error messages come back in the report of the call that failed (its last
+    /// log lines), so at the default verbosity they are not printed as they arrive too
+    /// (issue 12: the log line printed twice); `-v` prints every message as it arrives.
+    fn shown_in_the_report(&self, record: &Record) -> bool {
+        self.level < LevelFilter::Info && record.target() == "fmu" && record.level() == Level::Error
+    }
+}
+
 impl Log for StderrLogger {
     fn enabled(&self, metadata: &Metadata) -> bool {
         metadata.level() <= self.level
     }
 
     fn log(&self, record: &Record) {
-        if self.enabled(record.metadata()) {
+        if self.enabled(record.metadata()) && !self.shown_in_the_report(record) {
             let level = match record.level() {
                 Level::Error => "error",
                 Level::Warn => "warning",

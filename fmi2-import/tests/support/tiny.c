@@ -10,10 +10,15 @@
  * longer than max_step. FMU state: get/set/free (a copy of the model data, no pointers).
  * Compile with -DOMIT_DO_STEP / -DOMIT_GET_REAL to leave functions out (the header still
  * declares them; only the definitions, and so the exported symbols, are missing).
+ * -DCRASH_AT_FAIL: at t >= fail_at fmi2DoStep raises SIGSEGV instead of returning fmi2Error
+ * (a crashing FMU, for the master's tests that rows reach the disk); -DSTEP_SLEEP_US=N: each
+ * step sleeps N microseconds (a slow FMU).
  */
+#define _POSIX_C_SOURCE 199309L
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 /* The official FMI 2.0 header (fmpy's c-code/ copy, found by support/mod.rs): it declares every
  * function below with its official type, and FMI2_Export (default visibility, so the symbols
@@ -143,7 +148,18 @@ EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t0, fmi2Real h, fmi2Boole
 {
     Tiny *t = c;
     Data *d = &t->data;
+#ifdef STEP_SLEEP_US
+    {
+        struct timespec pause = {0, (long)STEP_SLEEP_US * 1000L};
+        nanosleep(&pause, NULL);
+    }
+#endif
     if (t0 >= d->r[VR_FAIL_AT]) {
+#ifdef CRASH_AT_FAIL
+        /* A real fault, not raise(): the Rust runtime's SIGSEGV handler (stack overflow
+         * detection) returns from a raised signal, and re-executing this store crashes. */
+        *(volatile int *)(size_t)d->n = 0;
+#endif
         t->cb.logger(t->cb.componentEnvironment, t->name, fmi2Error, "error",
                      "%s fails on purpose at t=%g (fail_at=%g), 100%% sure", t->name, t0, d->r[VR_FAIL_AT]);
         return fmi2Error;
