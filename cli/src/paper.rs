@@ -30,18 +30,13 @@ pub struct PaperArgs {
     pub step: f64,
 }
 
+/// The rows of a co-simulated ramp as `thermoreg cosim -o` writes them (time on the grid,
+/// Integers as integers: cosim's CsvObserver).
 fn write_cosim_csv(path: &Path, run: &CosimRamp) -> CliResult {
-    let observer = &run.observer;
-    let mut w = csv::Writer::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut header = vec!["time".to_string()];
-    header.extend(observer.columns.iter().cloned());
-    w.write_record(&header)?;
-    for (t, row) in observer.times.iter().zip(&observer.rows) {
-        let mut rec = vec![format!("{t}")];
-        rec.extend(row.iter().map(|v| format!("{v}")));
-        w.write_record(&rec)?;
-    }
-    w.flush()?;
+    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    run.observer
+        .write_csv(file)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(())
 }
 
@@ -52,6 +47,14 @@ pub fn paper(args: PaperArgs) -> CliResult {
         step: args.step,
         output_interval: args.reproduce.ramp_dt,
     };
+    reproduce::check_out_dir(&args.reproduce.out)?;
+    if !args.systems.join("thermoregulator.ssd").is_file() {
+        return Err(format!(
+            "{} holds no thermoregulator.ssd: run `thermoreg paper` from the repository's root, or give --systems DIR (the repository's systems/ folder)",
+            args.systems.display()
+        )
+        .into());
+    }
     // Check the systems and their FMUs before the study's minutes of work.
     study::check_systems(&options)?;
     let (reproduction, mut summary) = reproduce::run_study(&args.reproduce)?;

@@ -21,8 +21,10 @@ use thermoreg_studies::reproduce::{self as study, ReproduceOptions, Reproduction
 /// Options shared by `reproduce` and `tune`.
 #[derive(Debug, Args, Clone)]
 pub struct StudyOptions {
-    /// Parameters as JSON (`{"regulator": {...}, "plant": {...}}`, any field may be left out;
-    /// defaults are Table I of the paper). Validated before anything runs.
+    /// Parameters as JSON: `{"regulator": {...}, "plant": {...}}`, with the FMUs' names
+    /// (`"R1"`..`"R10"`, `"C1"`..`"C4"`, `"C_fb"`, `"Vcc"`, `"K"`, `"R25"`, ...) or the
+    /// library's (`"r": [10 values]`, `"thermistor": {"r25": ...}`); any field may be left
+    /// out (defaults: Table I of the paper). Validated before anything runs (docs/master.md).
     #[arg(long, value_name = "FILE")]
     pub params: Option<PathBuf>,
     /// Sampling interval of u when averaging u~(T) over each 20 s level (s).
@@ -72,7 +74,13 @@ fn load_params(
         None => ParamsFile::default(),
         Some(p) => {
             let text = fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
-            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))?
+            let mut value: serde_json::Value =
+                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))?;
+            if let Some(regulator) = value.get_mut("regulator") {
+                *regulator = regulator_with_fmu_names(regulator)
+                    .map_err(|e| format!("{}: regulator: {e}", p.display()))?;
+            }
+            serde_json::from_value(value).map_err(|e| format!("{}: {e}", p.display()))?
         }
     };
     let name = path.map_or("default parameters".to_string(), |p| {
@@ -83,6 +91,67 @@ fn load_params(
         .map_err(|e| format!("{name}: {e}"))?;
     file.plant.validate().map_err(|e| format!("{name}: {e}"))?;
     Ok((file.regulator, file.plant))
+}
+
+/// Where the SpikingRegulator FMU's parameter names live in [`RegulatorParams`] (its JSON
+/// form): `R3` is `r[2]`, `R25` is `thermistor.r25`.
+fn regulator_field(name: &str) -> Option<(&'static str, Option<&'static str>, Option<usize>)> {
+    let indexed = |prefix: char, count: usize, field: &'static str| {
+        let n: usize = name.strip_prefix(prefix)?.parse().ok()?;
+        (1..=count)
+            .contains(&n)
+            .then_some((field, None, Some(n - 1)))
+    };
+    if let Some(found) = indexed('R', 10, "r").or_else(|| indexed('C', 4, "c")) {
+        return Some(found);
+    }
+    let plain = |field| Some((field, None, None));
+    match name {
+        "C_fb" => plain("c_fb"),
+        "C_ff" => plain("c_ff"),
+        "C_LP" => plain("c_lp"),
+        "Vcc" => plain("vcc"),
+        "V_A" => plain("v_a"),
+        "V_B" => plain("v_b"),
+        "V_on" => plain("v_on"),
+        "V_off" => plain("v_off"),
+        "Kp" => plain("kp"),
+        "V_th" => plain("v_th"),
+        "V_switch" => plain("v_switch"),
+        "K" => plain("k"),
+        "R25" => Some(("thermistor", Some("r25"), None)),
+        "B" => Some(("thermistor", Some("b"), None)),
+        "T_ref" => Some(("thermistor", Some("t_ref_c"), None)),
+        _ => None,
+    }
+}
+
+/// The `regulator` object of a `--params` file with the FMU's names turned into the
+/// library's, over the defaults (so `{"R1": 1e3}` changes R1 only). The library's own names
+/// are applied first, the FMU's after them; unknown names are left for serde to refuse.
+fn regulator_with_fmu_names(given: &serde_json::Value) -> Result<serde_json::Value, String> {
+    let Some(object) = given.as_object() else {
+        return Ok(given.clone());
+    };
+    if !object.keys().any(|k| regulator_field(k).is_some()) {
+        return Ok(given.clone());
+    }
+    let mut merged = serde_json::to_value(RegulatorParams::default()).map_err(|e| e.to_string())?;
+    for (key, value) in object.iter().filter(|(k, _)| regulator_field(k).is_none()) {
+        merged[key.as_str()] = value.clone();
+    }
+    for (key, value) in object {
+        let Some((field, inner, index)) = regulator_field(key) else {
+            continue;
+        };
+        let slot = match (inner, index) {
+            (Some(inner), _) => &mut merged[field][inner],
+            (None, Some(i)) => &mut merged[field][i],
+            (None, None) => &mut merged[field],
+        };
+        *slot = value.clone();
+    }
+    Ok(merged)
 }
 
 pub fn tune(args: TuneArgs) -> CliResult {
@@ -140,7 +209,20 @@ fn write_csv(
     Ok(())
 }
 
+/// `--out` names a directory (created if missing), not a file.
+pub fn check_out_dir(out: &Path) -> CliResult {
+    if out.exists() && !out.is_dir() {
+        return Err(format!(
+            "--out {} is a file; --out takes a directory (created if missing) for the CSV files, figures and summary.json",
+            out.display()
+        )
+        .into());
+    }
+    Ok(())
+}
+
 pub fn reproduce(args: ReproduceArgs) -> CliResult {
+    check_out_dir(&args.out)?;
     let (_, summary) = run_study(&args)?;
     write_summary(&args.out, &summary)?;
     Ok(())

@@ -230,6 +230,9 @@ pub struct MemoryObserver {
     pub columns: Vec<String>,
     pub times: Vec<f64>,
     pub rows: Vec<Vec<f64>>,
+    /// The type of each column and the time grid, as the master told them.
+    pub types: Vec<VariableType>,
+    pub grid: Option<TimeGrid>,
 }
 
 impl MemoryObserver {
@@ -240,7 +243,26 @@ impl MemoryObserver {
     }
 }
 
+impl MemoryObserver {
+    /// Writes the rows kept as a CSV file, exactly as a [`CsvObserver`] would have.
+    pub fn write_csv<W: Write>(&self, out: W) -> io::Result<()> {
+        let mut csv = CsvObserver::new(out);
+        if let Some(grid) = self.grid {
+            csv.layout(&self.types, grid);
+        }
+        csv.start(&self.columns)?;
+        for (t, row) in self.times.iter().zip(&self.rows) {
+            csv.record(*t, row)?;
+        }
+        csv.finish()
+    }
+}
+
 impl Observer for MemoryObserver {
+    fn layout(&mut self, types: &[VariableType], grid: TimeGrid) {
+        self.types = types.to_vec();
+        self.grid = Some(grid);
+    }
     fn start(&mut self, columns: &[String]) -> io::Result<()> {
         self.columns = columns.to_vec();
         Ok(())

@@ -488,7 +488,7 @@ fn fmu_dir_is_searched_first() {
         .unwrap()
         .to_string();
     assert!(
-        e.contains("component 'integrator' (source \"../nowhere/Tiny.fmu\"): "),
+        e.contains("component 'integrator' (source \"../nowhere/Tiny.fmu\", opened as "),
         "{e}"
     );
     assert!(SystemStructure::load(&d, Some(f.dir.path()), &[]).is_ok());
@@ -568,7 +568,12 @@ fn impossible_stop_times_are_refused() {
             0.1,
             "must be finite, stop after start (start 0, stop inf)",
         ),
-        (1e300, 0.1, "steps of 0.1 s from 0 to"),
+        // Issue 8.11: 1e300, not 301 digits.
+        (
+            1e300,
+            0.1,
+            "a step of 0.1 s from 0 to 1e300 s makes 1e301 steps",
+        ),
         (1000.0004, 0.001, "is not a whole number of steps 0.001"),
     ];
     for (stop, step, expected) in cases {

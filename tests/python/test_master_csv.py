@@ -1,0 +1,70 @@
+"""A CSV written by the Rust master (`thermoreg cosim -o`) reads back in fmpy and pandas with
+the right types (issue 12, "CSVs"): the time column prints as the grid t0 + n h (`0.7`, not
+`0.7000000000000001`), the regulator's spike counters (FMI Integer outputs) are integer
+columns, and the Real columns are floats equal to the values the master computed.
+
+The master is `$THERMOREG_BIN` (else `release/thermoreg` under the cargo target directory),
+the FMUs are in `$THERMOREG_FMU_DIR` (else `fmu/` there): see plants/helpers.py.
+"""
+
+import subprocess
+
+import numpy as np
+import pytest
+from fmpy.util import read_csv
+
+from plants import helpers
+from plants.helpers import SYSTEMS
+
+PROJECT_FMUS = ("AmbientProfile", "SpikingRegulator", "ThermalPlant")
+SPIKES = [f"regulator.spikes{i}" for i in range(1, 5)]
+
+
+@pytest.fixture(scope="module")
+def master_csv(tmp_path_factory):
+    """20 s of the ramp at a 1 ms step, a row every 0.1 s, every output recorded."""
+    out = tmp_path_factory.mktemp("csv") / "ramp.csv"
+    fmus = helpers.fmu_dir(PROJECT_FMUS)
+    cmd = [
+        str(helpers.thermoreg_bin()), "cosim", str(SYSTEMS / "thermoregulator.ssd"),
+        "--fmu-dir", str(fmus), "--stop", "20", "--step", "0.001",
+        "--output-interval", "0.1", "-q", "-o", str(out),
+    ]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    return out
+
+
+def test_time_column_prints_as_the_grid(master_csv):
+    lines = master_csv.read_text().splitlines()
+    times = [line.split(",", 1)[0] for line in lines[1:]]
+    assert len(times) == 201
+    # Exactly the decimals a user writes: 0.0, 0.1, ..., 20.0.
+    assert times == [repr(round(n * 0.1, 10)) for n in range(201)]
+    assert "0.7" in times and "0.7000000000000001" not in times
+
+
+def test_fmpy_reads_integers_as_integers(master_csv):
+    data = read_csv(str(master_csv))
+    assert data.dtype.names[0] == "time"
+    assert data["time"].dtype == np.float64
+    np.testing.assert_array_equal(data["time"], [float(repr(round(n * 0.1, 10))) for n in range(201)])
+    for name in SPIKES:
+        assert np.issubdtype(data[name].dtype, np.integer), (name, data[name].dtype)
+    assert data["regulator.spikes1"][-1] > 0, "the neurons spiked"
+    for name in ("plant.T", "regulator.u", "ambient.T_amb"):
+        assert data[name].dtype == np.float64, (name, data[name].dtype)
+
+
+def test_pandas_reads_the_same_types_and_values(master_csv):
+    pd = pytest.importorskip("pandas")
+    frame = pd.read_csv(master_csv, float_precision="round_trip")
+    data = read_csv(str(master_csv))
+    assert list(frame.columns) == list(data.dtype.names)
+    assert len(set(frame.columns)) == len(frame.columns), "no repeated column"
+    for name in SPIKES:
+        assert pd.api.types.is_integer_dtype(frame[name]), (name, frame[name].dtype)
+    for name in frame.columns:
+        # Full precision: pandas' round-trip parser and fmpy's give the same f64s.
+        np.testing.assert_array_equal(frame[name].to_numpy(), data[name], err_msg=name)
+    assert pd.api.types.is_float_dtype(frame["plant.T"])
