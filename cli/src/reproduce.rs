@@ -472,3 +472,47 @@ fn summary(r: &Reproduction) -> serde_json::Value {
         "predicted_equilibrium_errors": r.predicted_equilibrium_errors,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 12: a `--params` file may use the FMU's names; they land where the library's
+    /// names do, over the defaults.
+    #[test]
+    fn params_accept_the_fmu_names() {
+        let dir = std::env::temp_dir().join(format!("thermoreg-params-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let fmu_names = dir.join("fmu.json");
+        fs::write(
+            &fmu_names,
+            r#"{"regulator": {"R1": 123000, "R10": 2e6, "C_fb": 1e-6, "K": 2.5, "R25": 4.7e5, "Vcc": 12}}"#,
+        )
+        .unwrap();
+        let (regulator, _) = load_params(Some(&fmu_names)).unwrap();
+        let default = RegulatorParams::default();
+        assert_eq!(regulator.r[0], 123000.0);
+        assert_eq!(regulator.r[9], 2e6);
+        assert_eq!(regulator.r[1..9], default.r[1..9]);
+        assert_eq!((regulator.c_fb, regulator.k), (1e-6, 2.5));
+        assert_eq!((regulator.thermistor.r25, regulator.vcc), (4.7e5, 12.0));
+        assert_eq!(regulator.c, default.c);
+        let library_names = dir.join("library.json");
+        let mut r = default.r;
+        r[0] = 123000.0;
+        fs::write(
+            &library_names,
+            format!(
+                r#"{{"regulator": {{"r": {}}}}}"#,
+                serde_json::to_string(&r).unwrap()
+            ),
+        )
+        .unwrap();
+        assert_eq!(load_params(Some(&library_names)).unwrap().0.r, r);
+        let unknown = dir.join("unknown.json");
+        fs::write(&unknown, r#"{"regulator": {"R11": 1, "R1": 1000}}"#).unwrap();
+        let e = load_params(Some(&unknown)).unwrap_err().to_string();
+        assert!(e.contains("R11"), "{e}");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+}

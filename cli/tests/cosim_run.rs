@@ -420,3 +420,26 @@ fn a_closed_pipe_ends_quietly() {
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     assert!(out.stderr.is_empty(), "{}", stderr(&out));
 }
+
+/// Issue 12: `reproduce --out FILE` and `paper` away from the repository say what is wrong
+/// before any work.
+#[test]
+fn study_commands_name_a_wrong_out_or_systems_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("results.txt");
+    std::fs::write(&file, "x").unwrap();
+    let e = error_of(&["reproduce", "--out", file.to_str().unwrap()]);
+    assert!(e.contains("is a file; --out takes a directory"), "{e}");
+    let out = dir.path().join("out");
+    let e = error_of(&[
+        "paper",
+        "--out",
+        out.to_str().unwrap(),
+        "--systems",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(
+        e.contains("holds no thermoregulator.ssd") && e.contains("--systems"),
+        "{e}"
+    );
+}

@@ -86,7 +86,7 @@ impl DecimalGrid {
         let decimals = (-start_exp.min(step_exp).min(0)) as u32;
         // 30 decimals keep 10^decimals and the products below in an i128 for any run of at
         // most MAX_STEPS steps with 17-digit values.
-        if decimals > 30 || !(grid.step > 0.0) {
+        if decimals > 30 || grid.step.is_nan() || grid.step <= 0.0 {
             return None;
         }
         let scale = |digits: i128, exp: i32| {
@@ -106,7 +106,7 @@ impl DecimalGrid {
     /// point. False if `t` is not on the grid.
     fn write(&self, line: &mut String, t: f64) -> bool {
         let n = ((t - self.grid.start) / self.grid.step).round();
-        if !(n.abs() < 9e15) {
+        if n.is_nan() || n.abs() >= 9e15 {
             return false;
         }
         let Some(units) = (n as i128)

@@ -104,7 +104,7 @@ pub fn check_times(options: &Options) -> Result<(), RunError> {
     let steps = duration / options.step;
     // The step counter is an integer and every communication point is start + n * step: more
     // steps than a float counts exactly would neither end in reasonable time nor be exact.
-    if !(steps <= MAX_STEPS) {
+    if steps.is_nan() || steps > MAX_STEPS {
         let steps = if steps.is_finite() {
             format!("{} steps", number(steps.round()))
         } else {
