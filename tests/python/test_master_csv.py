@@ -1,7 +1,8 @@
 """A CSV written by the Rust master (`thermoreg cosim -o`) reads back in fmpy and pandas with
 the right types (issue 12, "CSVs"): the time column prints as the grid t0 + n h (`0.7`, not
-`0.7000000000000001`), the regulator's spike counters (FMI Integer outputs) are integer
-columns, and the Real columns are floats equal to the values the master computed.
+`0.7000000000000001`), the regulator's spike counters (FMI Integer outputs) are written as
+integers (pandas gives them int64 columns; fmpy 0.3's read_csv reads every column as float64),
+and the Real columns are floats, the same in both readers.
 
 The master is `$THERMOREG_BIN` (else `release/thermoreg` under the cargo target directory),
 the FMUs are in `$THERMOREG_FMU_DIR` (else `fmu/` there): see plants/helpers.py.
@@ -44,21 +45,32 @@ def test_time_column_prints_as_the_grid(master_csv):
     assert "0.7" in times and "0.7000000000000001" not in times
 
 
-def test_fmpy_reads_integers_as_integers(master_csv):
+def test_integer_outputs_are_written_as_integers(master_csv):
+    lines = master_csv.read_text().splitlines()
+    header = lines[0].split(",")
+    for name in SPIKES:
+        i = header.index(name)
+        literals = [line.split(",")[i] for line in lines[1:]]
+        assert all(text.isdigit() for text in literals), (name, literals[:5])
+    assert int(lines[-1].split(",")[header.index("regulator.spikes1")]) > 0, "the neurons spiked"
+
+
+def test_fmpy_reads_the_csv(master_csv):
+    """fmpy 0.3's read_csv (the FMI cross-check format) reads every column as float64; the
+    integer columns come back as whole numbers."""
     data = read_csv(str(master_csv))
     assert data.dtype.names[0] == "time"
-    assert data["time"].dtype == np.float64
     np.testing.assert_array_equal(data["time"], [float(repr(round(n * 0.1, 10))) for n in range(201)])
     for name in SPIKES:
-        assert np.issubdtype(data[name].dtype, np.integer), (name, data[name].dtype)
-    assert data["regulator.spikes1"][-1] > 0, "the neurons spiked"
+        np.testing.assert_array_equal(data[name], np.round(data[name]), err_msg=name)
     for name in ("plant.T", "regulator.u", "ambient.T_amb"):
         assert data[name].dtype == np.float64, (name, data[name].dtype)
 
 
 def test_pandas_reads_the_same_types_and_values(master_csv):
     pd = pytest.importorskip("pandas")
-    frame = pd.read_csv(master_csv, float_precision="round_trip")
+    # The python engine parses each number with float(): exact, as fmpy does.
+    frame = pd.read_csv(master_csv, engine="python")
     data = read_csv(str(master_csv))
     assert list(frame.columns) == list(data.dtype.names)
     assert len(set(frame.columns)) == len(frame.columns), "no repeated column"
