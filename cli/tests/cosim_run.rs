@@ -443,3 +443,130 @@ fn study_commands_name_a_wrong_out_or_systems_folder() {
         "{e}"
     );
 }
+
+/// Issue 8.5: a second signal ends the process at once, without waiting for the step. Each
+/// step of this FMU takes 3 s: the first SIGINT waits for it, the second does not.
+#[test]
+fn a_second_sigint_exits_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let ssd = tiny_system(dir.path(), &["STEP_SLEEP_US=3000000"], 1e300);
+    let mut child = thermoreg(
+        &[
+            "cosim",
+            ssd.to_str().unwrap(),
+            "--stop",
+            "100",
+            "--step",
+            "1",
+            "-o",
+            dir.path().join("out.csv").to_str().unwrap(),
+            "--fmu-dir",
+            dir.path().to_str().unwrap(),
+        ],
+        dir.path(),
+    )
+    .stderr(Stdio::piped())
+    .spawn()
+    .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while extraction_dirs(dir.path()).is_empty() {
+        assert!(Instant::now() < deadline);
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    let pid = child.id().to_string();
+    let signal = || {
+        assert!(Command::new("kill")
+            .args(["-INT", &pid])
+            .status()
+            .unwrap()
+            .success());
+    };
+    signal();
+    std::thread::sleep(Duration::from_millis(100));
+    let second = Instant::now();
+    signal();
+    let status = child.wait().unwrap();
+    let waited = second.elapsed();
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    assert_eq!(status.code(), Some(130), "{err}");
+    assert!(waited < Duration::from_millis(1500), "{waited:?}");
+    assert!(!err.contains("interrupted at"), "{err}");
+}
+
+/// Issue 8.11: an fmi2GetReal that fails after the step to t = 1 is reported at t = 1, not at
+/// the start of that step; the FMU's log line appears once.
+#[test]
+fn a_failing_get_after_a_step_is_reported_at_its_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let ssd = tiny_system(dir.path(), &["GET_REAL_FAILS_FROM=0.95"], 1e300);
+    let out = run(
+        &[
+            "cosim",
+            ssd.to_str().unwrap(),
+            "--stop",
+            "2",
+            "--step",
+            "0.1",
+            "-o",
+            dir.path().join("out.csv").to_str().unwrap(),
+            "--fmu-dir",
+            dir.path().to_str().unwrap(),
+        ],
+        dir.path(),
+    );
+    let err = stderr(&out);
+    assert!(
+        err.starts_with("thermoreg: error: at t = 1 s, component 'tiny' failed"),
+        "{err}"
+    );
+    assert!(err.contains("fmi2GetReal returned fmi2Error"), "{err}");
+    assert_eq!(
+        err.matches("fmi2GetReal fails on purpose").count(),
+        1,
+        "{err}"
+    );
+    assert!(
+        err.contains("(10 output rows up to the failure were written)"),
+        "{err}"
+    );
+}
+
+/// Issue 12: a failure at initialization prints the FMU's log line once and claims no rows
+/// (no output file was created).
+#[test]
+fn a_failure_at_initialization_claims_no_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("out.csv");
+    let out = run(
+        &[
+            "cosim",
+            "systems/thermoregulator.ssd",
+            "--step",
+            "0.1",
+            "--set",
+            "regulator.R5=-1",
+            "-o",
+            csv.to_str().unwrap(),
+        ],
+        dir.path(),
+    );
+    let err = stderr(&out);
+    assert!(
+        err.starts_with("thermoreg: error: at t = 0 s, component 'regulator'"),
+        "{err}"
+    );
+    assert!(
+        err.contains("fmi2ExitInitializationMode returned fmi2Error"),
+        "{err}"
+    );
+    assert_eq!(err.matches("invalid parameter `R5`").count(), 1, "{err}");
+    assert!(!err.contains("rows"), "{err}");
+    assert!(!csv.exists());
+}

@@ -12,7 +12,8 @@
  * declares them; only the definitions, and so the exported symbols, are missing).
  * -DCRASH_AT_FAIL: at t >= fail_at fmi2DoStep raises SIGSEGV instead of returning fmi2Error
  * (a crashing FMU, for the master's tests that rows reach the disk); -DSTEP_SLEEP_US=N: each
- * step sleeps N microseconds (a slow FMU).
+ * step sleeps N microseconds (a slow FMU); -DGET_REAL_FAILS_FROM=T: fmi2GetReal returns
+ * fmi2Error once the FMU's time is T or later.
  */
 #define _POSIX_C_SOURCE 199309L
 #include <stdarg.h>
@@ -94,6 +95,12 @@ EXPORT fmi2Status fmi2Reset(fmi2Component c) { return fmi2OK; }
 EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[])
 {
     Tiny *t = c;
+#ifdef GET_REAL_FAILS_FROM
+    if (t->data.time >= GET_REAL_FAILS_FROM) {
+        t->cb.logger(t->cb.componentEnvironment, t->name, fmi2Error, "error", "fmi2GetReal fails on purpose at t=%g", t->data.time);
+        return fmi2Error;
+    }
+#endif
     for (size_t i = 0; i < n; i++) {
         if (vr[i] >= N_REALS) return fmi2Error;
         v[i] = t->data.r[vr[i]];
@@ -150,8 +157,8 @@ EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t0, fmi2Real h, fmi2Boole
     Data *d = &t->data;
 #ifdef STEP_SLEEP_US
     {
-        struct timespec pause = {0, (long)STEP_SLEEP_US * 1000L};
-        nanosleep(&pause, NULL);
+        struct timespec pause = {(long)STEP_SLEEP_US / 1000000L, ((long)STEP_SLEEP_US % 1000000L) * 1000L};
+        while (nanosleep(&pause, &pause) != 0) {} /* resumed after a signal (EINTR) */
     }
 #endif
     if (t0 >= d->r[VR_FAIL_AT]) {
