@@ -121,15 +121,15 @@ fn rows_up_to_a_segfault_are_in_the_file() {
     assert!(text.ends_with('\n'));
 }
 
-/// Issue 8.4, fast steps: rows are written out at least every 50 ms of wall time, so a crash
-/// 0.3 s into a fast run finds most of them on disk (without it a 64 KiB buffer held them).
+/// Issue 8.4, fast steps: rows are written out at least every 50 ms of wall time. Each step
+/// sleeps 50 us, so at most 50 ms / 50 us = 1000 rows are recorded in any 50 ms: a crash
+/// after 10000 rows finds all but at most the last 1001 on disk (a 64 KiB buffer alone
+/// would hold some 2200 of these rows back).
 #[test]
 fn rows_of_a_fast_run_reach_the_disk_every_50_ms() {
     let dir = tempfile::tempdir().unwrap();
-    // 20 us a step: 5000 steps take 0.1 s or more; the crash comes after 15000.
-    let ssd = tiny_system(dir.path(), &["CRASH_AT_FAIL", "STEP_SLEEP_US=20"], 15.0);
+    let ssd = tiny_system(dir.path(), &["CRASH_AT_FAIL", "STEP_SLEEP_US=50"], 10.0);
     let csv = dir.path().join("out.csv");
-    let started = Instant::now();
     let out = run(
         &[
             "cosim",
@@ -147,19 +147,15 @@ fn rows_of_a_fast_run_reach_the_disk_every_50_ms() {
         ],
         dir.path(),
     );
-    let wall = started.elapsed();
     assert_eq!(out.status.signal(), Some(11), "{}", stderr(&out));
     let text = std::fs::read_to_string(&csv).unwrap();
     let rows = text.lines().count() - 1;
-    // 15001 rows were recorded; those of the last 50 ms may be lost: at most 50 ms of a run
-    // that took `wall` (process start and loading included, so this bound is loose).
-    let lost_at_most = (15001.0 * 0.05 / wall.as_secs_f64().min(10.0)).ceil() as usize + 1;
+    // Rows t = 0 .. 10 were recorded (the step from t = 10 crashed).
     assert!(
-        rows + lost_at_most >= 15001 && rows <= 15001,
-        "{rows} rows in the file after {wall:?}"
+        (10001 - 1001..=10002).contains(&rows),
+        "{rows} rows in the file"
     );
-    // Whole lines only.
-    assert!(text.ends_with('\n'));
+    assert!(text.ends_with('\n'), "whole lines only");
 }
 
 /// Issue 8.5: SIGINT ends the run after the current step: the CSV is complete up to there,
