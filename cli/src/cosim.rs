@@ -53,6 +53,10 @@ pub struct CosimArgs {
     /// Variables to record, comma separated, as COMPONENT.VARIABLE [default: every output].
     #[arg(long, value_delimiter = ',')]
     pub vars: Vec<String>,
+    /// Write a second header line with each column's unit (from the model descriptions);
+    /// off by default, as readers that expect one header line would read it as a row.
+    #[arg(long)]
+    pub units: bool,
     /// Run even when the run would write more than 10 million output rows.
     #[arg(long)]
     pub force: bool,
@@ -264,6 +268,20 @@ pub fn run(args: CosimArgs) -> super::CliResult {
         None => Box::new(std::io::stdout().lock()),
     };
     let mut csv = CsvObserver::new(sink);
+    if args.units {
+        let units = execution
+            .columns()
+            .iter()
+            .map(|c| {
+                system
+                    .find_variable(c)
+                    .ok()
+                    .and_then(|(_, v)| v.unit.clone())
+                    .unwrap_or_default()
+            })
+            .collect();
+        csv = csv.with_units(units);
+    }
     let show_bar = !args.quiet && std::io::stderr().is_terminal();
     let mut progress = Progress {
         bar: if show_bar {

@@ -566,3 +566,36 @@ fn a_failure_at_initialization_claims_no_rows() {
     assert!(!err.contains("rows"), "{err}");
     assert!(!csv.exists());
 }
+
+/// Issue 12 (optional item): `--units` adds a second header line with the units.
+#[test]
+fn units_header_behind_an_option() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("units.csv");
+    let args = [
+        "cosim",
+        "systems/thermoregulator.ssd",
+        "--step",
+        "0.1",
+        "--stop",
+        "1",
+        "--vars",
+        "plant.T,regulator.spikes1",
+        "-q",
+        "-o",
+        csv.to_str().unwrap(),
+    ];
+    let out = run(&[&args[..], &["--units"]].concat(), dir.path());
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "time,plant.T,regulator.spikes1");
+    assert_eq!(lines[1], "s,degC,");
+    assert_eq!(lines.len(), 13);
+    assert!(run(&args, dir.path()).status.success());
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(
+        text.lines().nth(1).unwrap().starts_with("0.0,20.0,0"),
+        "{text}"
+    );
+}

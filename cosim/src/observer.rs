@@ -50,6 +50,7 @@ pub struct CsvObserver<W: Write> {
     last_row: Instant,
     types: Vec<VariableType>,
     time: Option<DecimalGrid>,
+    units: Option<Vec<String>>,
 }
 
 /// The grid of a run's row times: t0 + n*h.
@@ -152,7 +153,16 @@ impl<W: Write> CsvObserver<W> {
             last_row: now,
             types: Vec::new(),
             time: None,
+            units: None,
         }
+    }
+
+    /// Writes a second header line with the unit of each column (`s` for time, empty where
+    /// the model description gives none). Off by default: readers that take the first line
+    /// as the header (pandas, fmpy) would read the units as a row.
+    pub fn with_units(mut self, units: Vec<String>) -> Self {
+        self.units = Some(units);
+        self
     }
 }
 
@@ -173,6 +183,14 @@ impl<W: Write> Observer for CsvObserver<W> {
             header.push_str(&csv_field(c));
         }
         header.push('\n');
+        if let Some(units) = &self.units {
+            header.push('s');
+            for u in units {
+                header.push(',');
+                header.push_str(&csv_field(u));
+            }
+            header.push('\n');
+        }
         self.out.write_all(header.as_bytes())?;
         self.out.flush()
     }
