@@ -38,8 +38,10 @@ def test_cosim_equals_the_cli_bit_for_bit(cli, tmp_path, algorithm):
                         set=overrides, vars=variables, output_interval=settings["output_interval"])
     assert header == ["time"] + r.columns
     assert r.values.shape == (3001, len(variables))
-    # Bit for bit: equal arrays of doubles, not close ones.
-    assert np.array_equal(table[:, 0], r.time)
+    # Bit for bit: equal arrays of doubles, not close ones. Time is the exception: the CSV
+    # prints each communication point as its grid decimal (0.47, where the f64 t0 + n h is
+    # 0.47000000000000003), the binding returns the f64 the master stepped to.
+    np.testing.assert_allclose(table[:, 0], r.time, rtol=0, atol=1e-12)
     assert np.array_equal(table[:, 1:], r.values)
     # And the run did something: the ramp moves T, the regulator spikes.
     assert r["regulator.spikes1"][-1] > 100

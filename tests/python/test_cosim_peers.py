@@ -162,7 +162,9 @@ def test_fmpy_jacobi_loop_equals_master_jacobi(case, thermoreg_bin, fmu_dir):
     assert py.order == ["ambient", "regulator", "plant"]
     assert "order ambient -> regulator -> plant" in rust.info
     assert len(py.time) == len(rust.time) == round(stop / dt) + 1
-    np.testing.assert_array_equal(py.time, rust.time)
+    # The master's CSV prints each communication point as the grid value t0 + n h reads in
+    # decimal (0.47, not the f64 sum 0.47000000000000003): equal to within float noise.
+    np.testing.assert_allclose(py.time, rust.time, rtol=0, atol=1e-12)
     worst = {v: float(np.max(np.abs(py[v] - rust[v]))) for v in VARS}
     assert max(worst.values()) <= 1e-9, worst
     # The run did something: the loop spiked and the core moved.
