@@ -323,6 +323,8 @@ def parse_outputs(stdout):
 #: the same LLVM for the same x86-64 instruction set; what differs is the math library behind
 #: exp/ln/powf (glibc's libm on Linux, mingw-w64's on Windows), whose results may differ in the
 #: last bit, and a last-bit difference grows by at most a few ulps through the steps.
+#: Measured (1 s at 1 ms, and 10 s): the DLL under Wine and the .so differ in at most 2 of the
+#: regulator's 15 Reals, by at most 2.2e-16 relative (one ulp); the plants agree to the bit.
 REAL_TOLERANCE = 1e-12
 
 
