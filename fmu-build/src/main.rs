@@ -1,4 +1,5 @@
-//! `cargo run --release -p fmu-build [-- --platform linux64|win64|all] [--write-model-descriptions]`
+//! `cargo run --release -p fmu-build [-- [--platform linux64|win64|all]
+//! [--write-model-descriptions]]`
 //!
 //! Builds the release `cdylib` of every FMU crate listed in [`FMUS`] (one `cargo build
 //! --release` subprocess per platform, honoring `CARGO_TARGET_DIR` through `cargo metadata`),

@@ -11,12 +11,13 @@ same outputs (load_fmu checks that itself).
 Accepted: "still reachable" blocks, memory a live pointer still reaches at exit. What is found
 is one block of 104 bytes per FMU, of 120,000 to 400,000 allocations: glibc's dynamic TLS
 block for the .so's thread-locals, allocated by ld.so (`allocate_dtv_entry`) at the library's
-first thread-local access and kept by the loader; no FMU allocation is left. They are not a leak as long as they do not grow with the number of
-instances, which is checked: the same bytes after 1 cycle as after 1,000.
+first thread-local access and kept by the loader; no FMU allocation is left. Such blocks are
+not a leak as long as they do not grow with the number of instances, which is checked: the
+same bytes after 1 cycle as after 1,000.
 
-Run time: valgrind runs the code ~30 times slower; 1,000 cycles of 100 steps take 4 to 10 s per
-FMU here (about 30 s for the file). The test skips with a message where valgrind is missing (`bash .ci/install_cross.sh`
-installs it).
+Run time: valgrind runs the code ~30 times slower; 1,000 cycles of 100 steps take 4 to 10 s
+per FMU here (about 30 s for the file). The test skips with a message where valgrind is
+missing (`bash .ci/install_cross.sh` installs it).
 """
 
 import re

@@ -347,7 +347,7 @@ def compare(win, linux, md):
 
 
 @pytest.mark.parametrize("run", WIN_RUNS)
-def test_wine_runs_each_dll_like_the_linux64_build(wine, load_fmu_exe, load_fmu_linux, dlls,
+def test_wine_runs_each_dll_like_the_linux64_build(load_fmu_exe, wine, load_fmu_linux, dlls,
                                                    shared_objects, model_descriptions, run):
     name, start = WIN_RUNS[run]
     md = model_descriptions[name]
@@ -366,7 +366,7 @@ def test_wine_runs_each_dll_like_the_linux64_build(wine, load_fmu_exe, load_fmu_
     compare(w_values, l_values, md)
 
 
-def test_spike_counts_on_windows_do_not_depend_on_the_step(wine, load_fmu_exe, dlls,
+def test_spike_counts_on_windows_do_not_depend_on_the_step(load_fmu_exe, wine, dlls,
                                                            model_descriptions):
     # The exact engine places every spike at its own time, whatever the communication step:
     # the counters after 1 s are the same at h = 1 ms and h = 10 ms, in the DLL as in the .so.
@@ -383,7 +383,7 @@ def test_spike_counts_on_windows_do_not_depend_on_the_step(wine, load_fmu_exe, d
     assert counts[0] == counts[1]
 
 
-def test_wine_needs_the_shim_for_rusts_processprng(wine, load_fmu_exe, dlls, model_descriptions,
+def test_wine_needs_the_shim_for_rusts_processprng(load_fmu_exe, wine, dlls, model_descriptions,
                                                    tmp_path):
     # Why the shim is there: without a bcryptprimitives.dll beside the program (or in the
     # working directory), Wine 8.0 cannot resolve the DLL's imports: LoadLibrary fails with
