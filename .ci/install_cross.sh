@@ -26,6 +26,14 @@ if [ ${#need[@]} -gt 0 ]; then
     rm -f "$log"
 fi
 
+if ! command -v rustup >/dev/null 2>&1; then
+    echo "install_cross.sh: rustup not found: add the Rust target x86_64-pc-windows-gnu" \
+        "to this toolchain by hand" >&2
+    exit 1
+fi
 if ! rustup target list --installed | grep -qx x86_64-pc-windows-gnu; then
-    rustup target add x86_64-pc-windows-gnu >/dev/null 2>&1
+    if ! out=$(rustup target add x86_64-pc-windows-gnu 2>&1); then
+        echo "$out" >&2
+        exit 1
+    fi
 fi
