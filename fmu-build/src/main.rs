@@ -326,9 +326,9 @@ fn read_texts(so: &Path) -> Result<Texts> {
 }
 
 /// One binary of an archive: its platform and its bytes.
-struct Binary<'a> {
+struct Binary {
     platform: Platform,
-    bytes: &'a [u8],
+    bytes: Vec<u8>,
 }
 
 fn write_fmu(
@@ -351,7 +351,7 @@ fn write_fmu(
             format!("binaries/{folder}/{model_identifier}.{}", b.platform.ext),
             options.unix_permissions(0o755),
         )?;
-        zip.write_all(b.bytes)?;
+        zip.write_all(&b.bytes)?;
     }
     zip.add_directory("documentation/", options)?;
     zip.start_file("documentation/index.html", options)?;
@@ -442,21 +442,16 @@ fn run() -> Result<()> {
             )
             .into());
         }
-        let bytes = outs
+        let binaries = outs
             .iter()
-            .map(|(p, dir)| {
-                let path = lib_file(*p, dir);
-                fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))
+            .map(|&(platform, ref dir)| {
+                let path = lib_file(platform, dir);
+                match fs::read(&path) {
+                    Ok(bytes) => Ok(Binary { platform, bytes }),
+                    Err(e) => Err(format!("{}: {e}", path.display())),
+                }
             })
             .collect::<std::result::Result<Vec<_>, _>>()?;
-        let binaries: Vec<Binary> = outs
-            .iter()
-            .zip(&bytes)
-            .map(|((p, _), b)| Binary {
-                platform: *p,
-                bytes: b,
-            })
-            .collect();
         let fmu_path = out_dir.join(format!("{}.fmu", f.model_identifier));
         write_fmu(&fmu_path, f.model_identifier, &binaries, &texts)?;
         let folders: Vec<&str> = selected.iter().map(|p| p.folder).collect();
