@@ -15,6 +15,13 @@ cargo fmt --all -- --check
 echo "== cargo clippy"
 cargo clippy --workspace --all-targets --release -q -- -D warnings
 
+echo "== cross toolchain for the win64 and valgrind tests (.ci/install_cross.sh)"
+if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    bash .ci/install_cross.sh
+else
+    echo "(not root or no apt-get: the win64 and valgrind tests skip unless mingw-w64, wine64 and valgrind are installed)"
+fi
+
 echo "== fmu-build (the FMUs are needed by the master's tests and the Python suite)"
 cargo run --release -q -p fmu-build
 target_dir=$(cargo metadata --format-version 1 --no-deps | python3 -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')
