@@ -31,6 +31,13 @@ impl std::fmt::Display for ParamError {
 
 impl std::error::Error for ParamError {}
 
+/// The message, for the FMU crates whose rules return `Result<_, String>` (`?` converts).
+impl From<ParamError> for String {
+    fn from(e: ParamError) -> Self {
+        e.to_string()
+    }
+}
+
 /// A value as a message shows it: plain decimal from 1e-4 to below 1e6, `1e155` style beyond
 /// (Rust's `{}` would print 1e155 with 156 digits).
 pub fn show(x: f64) -> String {
@@ -39,6 +46,23 @@ pub fn show(x: f64) -> String {
     } else {
         format!("{x:e}")
     }
+}
+
+/// The next f64 above `x` (`f64::next_up` is newer than the workspace's rust-version), for the
+/// edges of a [`Range`].
+pub fn next_up(x: f64) -> f64 {
+    if x == 0.0 {
+        f64::from_bits(1)
+    } else if x > 0.0 {
+        f64::from_bits(x.to_bits() + 1)
+    } else {
+        f64::from_bits(x.to_bits() - 1)
+    }
+}
+
+/// The next f64 below `x`.
+pub fn next_down(x: f64) -> f64 {
+    -next_up(-x)
 }
 
 /// The documented physical range of one parameter or input (outside it a model's
@@ -86,6 +110,27 @@ impl Range {
             x >= self.min
         };
         x.is_finite() && above_min && x <= self.max
+    }
+
+    /// The smallest and the largest value the range admits: its ends, or after an open `min`
+    /// the next f64.
+    pub fn ends(&self) -> [f64; 2] {
+        let low = if self.min_open {
+            next_up(self.min)
+        } else {
+            self.min
+        };
+        [low, self.max]
+    }
+
+    /// The f64s next to the ends outside the range, which it refuses.
+    pub fn beyond(&self) -> [f64; 2] {
+        let low = if self.min_open {
+            self.min
+        } else {
+            next_down(self.min)
+        };
+        [low, next_up(self.max)]
     }
 
     /// `"(0, 20] V"`.

@@ -11,8 +11,21 @@ use std::process::Command;
 
 /// Packages that only the studies and the command line may link.
 const FORBIDDEN: [&str; 3] = ["cosim", "clap", "plotters"];
+/// The FMU crates: each links the physics crate (the plants and the profile for its `Range`).
+const FMU_CRATES: [&str; 4] = [
+    "spiking-regulator",
+    "thermal-plant",
+    "peltier-plant",
+    "ambient-profile",
+];
 /// The physics crate and the FMU crates built on it.
-const PHYSICS_SIDE: [&str; 3] = ["thermoreg", "spiking-regulator", "thermal-plant"];
+const PHYSICS_SIDE: [&str; 5] = [
+    "thermoreg",
+    "spiking-regulator",
+    "thermal-plant",
+    "peltier-plant",
+    "ambient-profile",
+];
 
 /// `cargo tree` on this workspace with `--prefix depth` (each line: depth, then `name vX.Y.Z`).
 fn cargo_tree(args: &[&str]) -> Vec<(usize, String)> {
@@ -54,7 +67,7 @@ fn assert_clean(root: &str, tree: &[(usize, String)], context: &str) {
 #[test]
 fn fmu_crates_link_neither_the_master_nor_clap_nor_plotters() {
     // Each FMU crate built on its own.
-    for root in ["spiking-regulator", "thermal-plant"] {
+    for root in FMU_CRATES {
         let tree = cargo_tree(&["-p", root]);
         assert!(
             tree.first().is_some_and(|(d, n)| *d == 0 && n == root),
@@ -65,7 +78,7 @@ fn fmu_crates_link_neither_the_master_nor_clap_nor_plotters() {
     // The whole workspace, features unified: each member's subtree is printed after a line
     // of depth 0 naming it.
     let workspace = cargo_tree(&["--workspace"]);
-    for root in ["spiking-regulator", "thermal-plant"] {
+    for root in FMU_CRATES {
         let start = workspace
             .iter()
             .position(|(d, n)| *d == 0 && n == root)

@@ -1,6 +1,7 @@
 //! `AmbientProfile`: the ambient temperature of a co-simulated system, as a small FMI 2.0
 //! Co-Simulation FMU with one output `T_amb` (degC), so that the systems in `systems/` are
-//! self-contained and run in any SSP tool (issue 4).
+//! self-contained and run in any SSP tool: the ambient temperature is a component of the
+//! system, not a top-level input that each tool would have to supply in its own way.
 //!
 //! The profile is chosen by the Integer parameter `mode`:
 //!
@@ -19,6 +20,7 @@
 
 use fmi2_export::{integer, real, DefaultExperiment, Model, StepReport, Value, Variable};
 use serde::{Deserialize, Serialize};
+use thermoreg::params::{show, Range};
 
 pub const MODE_CONSTANT: i32 = 0;
 pub const MODE_RAMP: i32 = 1;
@@ -36,106 +38,26 @@ pub mod vr {
     pub const TABLE: u32 = 6;
 }
 
-/// A value as a message shows it: plain decimal from 1e-4 to below 1e6, `1e155` style beyond
-/// (the same rule as `thermoreg::params::show`; this crate does not depend on `thermoreg`).
-pub fn show(x: f64) -> String {
-    if x == 0.0 || !x.is_finite() || (1e-4..1e6).contains(&x.abs()) {
-        format!("{x}")
-    } else {
-        format!("{x:e}")
-    }
-}
-
-/// The documented physical range of a parameter or input (issue 8), with its unit and why;
-/// the same shape and messages as `thermoreg::params::Range`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Range {
-    pub min: f64,
-    /// `min` itself excluded.
-    pub min_open: bool,
-    pub max: f64,
-    pub unit: &'static str,
-    pub why: &'static str,
-}
-
-impl Range {
-    /// Where the value of a table entry breaks the range: `None` if it lies inside.
-    fn violation(&self, value: f64) -> Option<String> {
-        (!self.contains(value)).then(|| {
-            format!(
-                "{} is outside the range {} ({})",
-                show(value),
-                self.describe(),
-                self.why
-            )
-        })
-    }
-
-    /// Whether `x` lies in the range (NaN and the infinities never do).
-    pub fn contains(&self, x: f64) -> bool {
-        let above_min = if self.min_open {
-            x > self.min
-        } else {
-            x >= self.min
-        };
-        x.is_finite() && above_min && x <= self.max
-    }
-
-    /// `"(-273.15, 1000] degC"`.
-    pub fn describe(&self) -> String {
-        let open = if self.min_open { "(" } else { "[" };
-        format!(
-            "{open}{}, {}] {}",
-            show(self.min),
-            show(self.max),
-            self.unit
-        )
-    }
-
-    /// Checks parameter `name`: `invalid parameter `T_end` = 1e300: outside its range ...`.
-    pub fn check(&self, name: &str, value: f64) -> Result<(), String> {
-        if self.contains(value) {
-            Ok(())
-        } else if !value.is_finite() {
-            Err(format!(
-                "invalid parameter `{name}` = {}: must be finite, in {} ({})",
-                show(value),
-                self.describe(),
-                self.why
-            ))
-        } else {
-            Err(format!(
-                "invalid parameter `{name}` = {}: outside its range {} ({})",
-                show(value),
-                self.describe(),
-                self.why
-            ))
-        }
-    }
-}
-
-// The documented ranges (issue 8).
+// The documented ranges, with the physics crate's `Range` (its messages and their wording).
 
 /// `T_start`, `T_end` and the table's values (degC): an ambient temperature is above absolute
 /// zero, and 1000 degC is far beyond any ambient of the bodies the paper regulates (its ramp:
 /// 0..80 degC, section V); the plants take the same range (ThermalPlant) or a narrower one.
-pub const TEMPERATURE: Range = Range {
-    min: -273.15,
-    min_open: true,
-    max: 1000.0,
-    unit: "degC",
-    why: "above absolute zero; the paper's ramp spans 0..80 degC",
-};
+pub const TEMPERATURE: Range = Range::above(
+    -273.15,
+    1000.0,
+    "degC",
+    "above absolute zero; the paper's ramp spans 0..80 degC",
+);
 /// `t_start`, `t_end` and the table's times (s): +-1e12 s (31,700 years) holds any
 /// experiment's time axis and keeps `t_end - t_start` and the ramp's interpolation finite (at
 /// +-1e308 the difference overflowed and the ramp silently read `T_start` throughout).
-pub const TIME: Range = Range {
-    min: -1e12,
-    min_open: false,
-    max: 1e12,
-    unit: "s",
-    why: "any experiment's time axis; keeps the ramp's interpolation finite",
-};
+pub const TIME: Range = Range::closed(
+    -1e12,
+    1e12,
+    "s",
+    "any experiment's time axis; keeps the ramp's interpolation finite",
+);
 
 /// A validated profile: what `T_amb(t)` is.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -183,8 +105,14 @@ pub fn parse_table(text: &str) -> Result<Vec<(f64, f64)>, String> {
         };
         let (t, v) = (number(t, "time")?, number(v, "value")?);
         for (what, x, range) in [("time", t, TIME), ("value", v, TEMPERATURE)] {
-            if let Some(why) = range.violation(x) {
-                return Err(format!("table entry {} `{item}`: {what} {why}", k + 1));
+            if !range.contains(x) {
+                return Err(format!(
+                    "table entry {} `{item}`: {what} {} is outside the range {} ({})",
+                    k + 1,
+                    show(x),
+                    range.describe(),
+                    range.why
+                ));
             }
         }
         if let Some(&(t_prev, _)) = points.last() {
@@ -273,8 +201,8 @@ pub struct AmbientProfile {
 impl AmbientProfile {
     /// Checks the parameters of the chosen mode and builds the profile.
     pub fn build_profile(&self) -> Result<Profile, String> {
-        let temperature = |name: &str, x: f64| TEMPERATURE.check(name, x).map(|()| x);
-        let time = |name: &str, x: f64| TIME.check(name, x).map(|()| x);
+        let temperature = |name, x| TEMPERATURE.check(name, x).map(|()| x);
+        let time = |name, x| TIME.check(name, x).map(|()| x);
         match self.mode {
             MODE_CONSTANT => Ok(Profile::Constant(temperature("T_start", self.v_start)?)),
             MODE_RAMP => {
@@ -307,8 +235,8 @@ impl AmbientProfile {
     /// The output `T_amb` (degC); during initialization the profile at the start time as the
     /// parameters stand. While they do not form a valid profile (also after a refused
     /// fmi2ExitInitializationMode, where FMI 2.0 allows getters), the start value of a fresh
-    /// instance: no output is computed from parameters that failed validation (issue 8,
-    /// item 6).
+    /// instance: no output is computed from parameters that failed validation (T_amb read NaN
+    /// there).
     pub fn output(&self) -> f64 {
         match &self.profile {
             Some(_) => self.t_amb,

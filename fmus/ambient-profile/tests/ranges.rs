@@ -5,10 +5,11 @@
 
 use std::os::raw::c_int;
 
-use ambient_profile::{show, vr, AmbientProfile, Range, MODE_RAMP, MODE_TABLE, TEMPERATURE, TIME};
+use ambient_profile::{vr, AmbientProfile, MODE_RAMP, MODE_TABLE, TEMPERATURE, TIME};
 use fmi2_export::fmi2::fmi2Status::{self, fmi2Error, fmi2Fatal, fmi2OK};
 use fmi2_export::testing::{Api, Recorder, Slave};
 use fmi2_export::{description, fmu_api, Model, VarType};
+use thermoreg::params::{show, Range};
 
 fn slave<'a>(api: &'a Api, rec: &Recorder) -> Slave<'a> {
     let guid = description::guid::<AmbientProfile>().expect("guid");

@@ -60,10 +60,11 @@ impl PeltierPlant {
     pub fn validate(&self) -> Result<(), String> {
         self.params.validate()?;
         TEMPERATURE.check("T_start", self.t_start)?;
-        TEMPERATURE.check("T_hs_start", self.t_hs_start)
+        TEMPERATURE.check("T_hs_start", self.t_hs_start)?;
+        Ok(())
     }
 
-    /// What the outputs are computed from (issue 8, item 6: never from parameters that failed
+    /// What the outputs are computed from (never from parameters that failed
     /// validation; FMI 2.0 allows getters after a refused fmi2ExitInitializationMode, where
     /// `f64::clamp` panicked with V_max < 0). Once initialized, the validated parameters and
     /// the state; before, the set as it stands if it passes [`Self::validate`], otherwise the

@@ -36,111 +36,14 @@
 //! (its off-diagonal entries have the same sign), `x_eq` exists, and the closed form applies.
 
 use serde::{Deserialize, Serialize};
-
+use thermoreg::params::Range;
 /// degC to kelvin: `T[K] = T[degC] + KELVIN_OFFSET`.
-pub const KELVIN_OFFSET: f64 = 273.15;
+pub use thermoreg::params::KELVIN_OFFSET;
 
-/// A value as a message shows it: plain decimal from 1e-4 to below 1e6, `1e155` style beyond
-/// (the same rule as `thermoreg::params::show`; this crate does not depend on `thermoreg`).
-pub fn show(x: f64) -> String {
-    if x == 0.0 || !x.is_finite() || (1e-4..1e6).contains(&x.abs()) {
-        format!("{x}")
-    } else {
-        format!("{x:e}")
-    }
-}
-
-/// The documented physical range of a parameter or input (issue 8), with its unit and why;
-/// the same shape and messages as `thermoreg::params::Range`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Range {
-    pub min: f64,
-    /// `min` itself excluded.
-    pub min_open: bool,
-    pub max: f64,
-    pub unit: &'static str,
-    pub why: &'static str,
-}
-
-impl Range {
-    const fn closed(min: f64, max: f64, unit: &'static str, why: &'static str) -> Self {
-        Self {
-            min,
-            min_open: false,
-            max,
-            unit,
-            why,
-        }
-    }
-
-    /// Whether `x` lies in the range (NaN and the infinities never do).
-    pub fn contains(&self, x: f64) -> bool {
-        let above_min = if self.min_open {
-            x > self.min
-        } else {
-            x >= self.min
-        };
-        x.is_finite() && above_min && x <= self.max
-    }
-
-    /// `"[0, 1] V/K"`.
-    pub fn describe(&self) -> String {
-        let open = if self.min_open { "(" } else { "[" };
-        format!(
-            "{open}{}, {}] {}",
-            show(self.min),
-            show(self.max),
-            self.unit
-        )
-    }
-
-    /// Checks parameter `name`: `invalid parameter `S` = 2: outside its range [0, 1] V/K (...)`.
-    pub fn check(&self, name: &str, value: f64) -> Result<(), String> {
-        if self.contains(value) {
-            Ok(())
-        } else if !value.is_finite() {
-            Err(format!(
-                "invalid parameter `{name}` = {}: must be finite, in {} ({})",
-                show(value),
-                self.describe(),
-                self.why
-            ))
-        } else {
-            Err(format!(
-                "invalid parameter `{name}` = {}: outside its range {} ({})",
-                show(value),
-                self.describe(),
-                self.why
-            ))
-        }
-    }
-
-    /// Checks input `name` at a step: `input `T_amb` = 1e300 degC is outside its range ...`.
-    pub fn check_input(&self, name: &str, value: f64) -> Result<(), String> {
-        if self.contains(value) {
-            Ok(())
-        } else if !value.is_finite() {
-            Err(format!(
-                "input `{name}` = {} is not finite (range {}: {})",
-                show(value),
-                self.describe(),
-                self.why
-            ))
-        } else {
-            Err(format!(
-                "input `{name}` = {} {} is outside its range {} ({})",
-                show(value),
-                self.unit,
-                self.describe(),
-                self.why
-            ))
-        }
-    }
-}
-
-// The documented ranges (issue 8): data-sheet orders of magnitude of thermoelectric modules,
-// drivers and heat sinks, widened by decades; the defaults (PeltierParams::default) and every
-// value the systems and tests use lie well inside.
+// The documented ranges, with the physics crate's `Range` (its messages and their wording):
+// data-sheet orders of magnitude of thermoelectric modules, drivers and heat sinks, widened by
+// decades; the defaults (PeltierParams::default) and every value the systems and tests use lie
+// well inside.
 
 /// S (V/K), the whole module: Bi2Te3 gives about 0.4 mV/K per couple, so 0.05 V/K for the
 /// default 127 couples; 1 V/K would take some 2500. S >= 0 fixes the sign convention shared
@@ -173,13 +76,12 @@ pub const TRANSRESISTANCE: Range = Range::closed(
     "a current driver of 1000 A/V to 1 uA/V; default 2 Ohm (6 A at 12 V)",
 );
 /// V_max (V): positive (the limit is `[-V_max, V_max]`) and within the range of V_out.
-pub const VOLTAGE_LIMIT: Range = Range {
-    min: 0.0,
-    min_open: true,
-    max: 1000.0,
-    unit: "V",
-    why: "a driver input limit, positive and within V_out's range; default 12 V",
-};
+pub const VOLTAGE_LIMIT: Range = Range::above(
+    0.0,
+    1000.0,
+    "V",
+    "a driver input limit, positive and within V_out's range; default 12 V",
+);
 /// C_core, C_hs (J/K): from some milligrams of water (1 mJ/K) to a building's mass (1 GJ/K).
 pub const HEAT_CAPACITY: Range = Range::closed(
     1e-3,
@@ -292,7 +194,7 @@ struct LinearSystem {
 
 impl PeltierParams {
     /// Checks every parameter, naming the first that breaks its rule: each lies in its
-    /// documented range (issue 8), then the balances must be stable at the driver's limit.
+    /// documented range, then the balances must be stable at the driver's limit.
     pub fn validate(&self) -> Result<(), String> {
         for (name, value, range) in [
             ("S", self.seebeck, SEEBECK),
@@ -335,7 +237,7 @@ impl PeltierParams {
     /// transresistance.
     ///
     /// Written out rather than `f64::clamp`, which panics when `-V_max > V_max` or `V_max` is
-    /// NaN (issue 8, item 6: a getter after a refused initialization panicked there). For a
+    /// NaN (the current getter after a refused initialization panicked there). For a
     /// valid `V_max` the result is `clamp`'s, bit for bit (NaN stays NaN).
     pub fn current(&self, v_out: f64) -> f64 {
         let limited = if v_out < -self.v_max {
@@ -662,7 +564,8 @@ mod tests {
 
     #[test]
     fn current_never_panics_and_equals_clamp_where_clamp_is_defined() {
-        // Issue 8, item 6: f64::clamp panicked for V_max < 0 or NaN.
+        // f64::clamp panicked for V_max < 0 or NaN (the getter of I after a refused
+        // initialization).
         for v_max in [-1.0, f64::NAN, f64::NEG_INFINITY] {
             let p = PeltierParams {
                 v_max,

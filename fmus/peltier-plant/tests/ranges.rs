@@ -9,8 +9,9 @@ use std::os::raw::c_int;
 use fmi2_export::fmi2::fmi2Status::{self, fmi2Error, fmi2Fatal, fmi2OK};
 use fmi2_export::testing::{self, Api, Recorder, Slave};
 use fmi2_export::{description, fmu_api, Model, VarType};
-use peltier_plant::physics::{self as params, Range};
+use peltier_plant::physics as params;
 use peltier_plant::{vr, PeltierPlant};
+use thermoreg::params::{show, Range};
 
 fn slave<'a>(api: &'a Api, rec: &Recorder) -> Slave<'a> {
     let guid = description::guid::<PeltierPlant>().expect("guid");
@@ -114,7 +115,7 @@ fn each_parameter_range_admits_its_ends_and_refuses_beyond_with_a_message() {
             );
             rec.expect_error(&[
                 "fmi2ExitInitializationMode",
-                &format!("`{name}` = {}", params::show(x)),
+                &format!("`{name}` = {}", show(x)),
                 "outside its range",
                 &r.describe(),
             ]);
@@ -158,7 +159,7 @@ fn each_input_range_admits_its_ends_and_refuses_beyond_with_a_message() {
             assert_eq!(s.do_step(t, 0.1), fmi2Error, "{name} = {x:e}");
             rec.expect_error(&[
                 "fmi2DoStep",
-                &format!("input `{name}` = {} {}", params::show(x), r.unit),
+                &format!("input `{name}` = {} {}", show(x), r.unit),
                 "outside its range",
                 &r.describe(),
             ]);
