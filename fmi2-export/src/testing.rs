@@ -1060,3 +1060,183 @@ pub fn check_no_leak<M: Model>(api: &Api, live_bytes: fn() -> isize, prepare: im
         after - before
     );
 }
+
+// The range tests of the FMU crates: a documented range of a Real parameter or input, refused
+// outside with the model's own message. The ranges themselves (`thermoreg::params::Range`) are
+// the physics crate's, which this layer does not know: the tests pass the values and the
+// messages.
+
+/// NaN and the infinities: every documented range refuses them.
+pub const NOT_FINITE: [f64; 3] = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
+
+/// A fresh instance of `M`, named after the model, logging into `rec`.
+pub fn instance<'a, M: Model>(api: &'a Api, rec: &Recorder) -> Slave<'a> {
+    let guid = crate::description::guid::<M>().expect("guid");
+    Slave::instantiate(api, M::MODEL_IDENTIFIER, &guid, rec, false).expect("instantiate")
+}
+
+/// Sets the Real parameter `vr` to `x` in initialization mode, after `prepare` (what the value
+/// needs around it), and returns what fmi2ExitInitializationMode returns.
+pub fn exit_init_with<M: Model>(
+    api: &Api,
+    rec: &Recorder,
+    prepare: impl Fn(&Slave),
+    vr: u32,
+    x: f64,
+) -> fmi2Status {
+    let s = instance::<M>(api, rec);
+    assert_eq!(s.setup(0.0), OK);
+    assert_eq!(s.enter_init(), OK);
+    prepare(&s);
+    assert_eq!(s.set_real(vr, x), OK);
+    s.exit_init()
+}
+
+/// The description of the variable `name` of `M` contains `text` (its range, as the messages
+/// quote it).
+pub fn check_description_states<M: Model>(name: &str, text: &str) {
+    let v = M::VARIABLES
+        .iter()
+        .find(|v| v.name == name)
+        .unwrap_or_else(|| panic!("no variable `{name}`"));
+    assert!(
+        v.description.contains(text),
+        "`{name}`: {:?} lacks {text}",
+        v.description
+    );
+}
+
+/// The range of the Real parameter `vr`, checked at fmi2ExitInitializationMode (after
+/// `prepare`): each of `inside` passes; each of `refused`, and NaN and the infinities, returns
+/// fmi2Error and logs an error of that function containing `message(x)`, the refusal of the
+/// model's own range (which names the parameter, the value and the range).
+pub fn check_parameter_range<M: Model>(
+    api: &Api,
+    prepare: impl Fn(&Slave),
+    vr: u32,
+    inside: &[f64],
+    refused: &[f64],
+    message: impl Fn(f64) -> String,
+) {
+    let rec = Recorder::new();
+    for &x in inside {
+        assert_eq!(
+            exit_init_with::<M>(api, &rec, &prepare, vr, x),
+            OK,
+            "{x:e} is inside: {:#?}",
+            rec.take()
+        );
+    }
+    for &x in refused.iter().chain(&NOT_FINITE) {
+        let expected = message(x);
+        assert_eq!(
+            exit_init_with::<M>(api, &rec, &prepare, vr, x),
+            ERROR,
+            "{expected}"
+        );
+        rec.expect_error(&["fmi2ExitInitializationMode", &expected]);
+    }
+}
+
+/// The range of the Real input `vr`, checked at fmi2DoStep on an instance initialized after
+/// `prepare`: each of `inside` steps; each of `refused`, and NaN and the infinities, fails the
+/// step with fmi2Error, logs an error of fmi2DoStep containing `message(x)` (the refusal of the
+/// model's own range), and leaves `state(slave)` as it was.
+pub fn check_input_range<M: Model>(
+    api: &Api,
+    prepare: impl Fn(&Slave),
+    vr: u32,
+    inside: &[f64],
+    refused: &[f64],
+    message: impl Fn(f64) -> String,
+    state: impl Fn(&Slave) -> Vec<u64>,
+) {
+    let rec = Recorder::new();
+    let s = instance::<M>(api, &rec);
+    prepare(&s);
+    assert_eq!(s.init(0.0), OK);
+    let h = 0.1;
+    let mut t = 0.0;
+    for &x in inside {
+        assert_eq!(s.set_real(vr, x), OK);
+        assert_eq!(s.do_step(t, h), OK, "{x:e} is inside: {:#?}", rec.take());
+        t += h;
+    }
+    let saved = s.get_state().expect("fmi2GetFMUstate");
+    let before = state(&s);
+    for &x in refused.iter().chain(&NOT_FINITE) {
+        let expected = message(x);
+        assert_eq!(s.set_real(vr, x), OK);
+        assert_eq!(s.do_step(t, h), ERROR, "{expected}");
+        rec.expect_error(&["fmi2DoStep", &expected]);
+        assert_eq!(state(&s), before, "the state changed: {expected}");
+        assert_eq!(s.set_state(saved), OK);
+    }
+    assert_eq!(s.free_state(saved), OK);
+}
+
+/// Every getter of every variable of `M`, one value reference at a time, each answering fmi2OK:
+/// `name = value` (Reals as their bits).
+pub fn read_everything<M: Model>(s: &Slave) -> Vec<String> {
+    M::VARIABLES
+        .iter()
+        .map(|v| {
+            let vrs = [v.value_reference];
+            let value = match v.var_type() {
+                VarType::Real => s.get_reals(&vrs).map(|x| format!("{:?}", x[0].to_bits())),
+                VarType::Integer => s.get_integers(&vrs).map(|x| format!("{}", x[0])),
+                VarType::Boolean => s.get_booleans(&vrs).map(|x| format!("{}", x[0])),
+                VarType::String => s.get_strings(&vrs).map(|x| x[0].clone()),
+            };
+            match value {
+                Ok(text) => format!("{} = {text}", v.name),
+                Err(status) => panic!("getter of `{}` returned {status:?}", v.name),
+            }
+        })
+        .collect()
+}
+
+/// The Real parameter `vr` (named `name`) set to the refused `x` after `prepare`: neither
+/// before nor after the refused fmi2ExitInitializationMode are the outputs computed from it
+/// (they are those of a fresh instance, and every getter answers), the refusal names the
+/// parameter, nothing is logged as fatal, the parameter reads back as set, and after
+/// fmi2Reset the instance initializes and steps again.
+pub fn check_refused_init_keeps_start_outputs<M: Model>(
+    api: &Api,
+    prepare: impl Fn(&Slave),
+    name: &str,
+    vr: u32,
+    x: f64,
+) {
+    let rec = Recorder::new();
+    let fresh = instance::<M>(api, &rec);
+    assert_eq!(fresh.setup(0.0), OK);
+    assert_eq!(fresh.enter_init(), OK);
+    let start = output_bits::<M>(&fresh);
+    let s = instance::<M>(api, &rec);
+    assert_eq!(s.setup(0.0), OK);
+    assert_eq!(s.enter_init(), OK);
+    prepare(&s);
+    assert_eq!(s.set_real(vr, x), OK);
+    read_everything::<M>(&s);
+    assert_eq!(
+        output_bits::<M>(&s),
+        start,
+        "`{name}` = {x} before the exit"
+    );
+    assert_eq!(s.exit_init(), ERROR, "`{name}` = {x}");
+    rec.expect_error(&["fmi2ExitInitializationMode", &format!("`{name}`")]);
+    let values = read_everything::<M>(&s);
+    assert_eq!(output_bits::<M>(&s), start, "`{name}` = {x}: {values:#?}");
+    assert_eq!(s.get_real(vr).map(f64::to_bits), Ok(x.to_bits()));
+    let records = rec.take();
+    assert!(
+        records
+            .iter()
+            .all(|r| r.status != fmi2Status::fmi2Fatal as c_int),
+        "{records:#?}"
+    );
+    assert_eq!(s.reset(), OK);
+    assert_eq!(s.init(0.0), OK);
+    assert_eq!(s.do_step(0.0, 0.1), OK);
+}
