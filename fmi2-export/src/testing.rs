@@ -1069,10 +1069,22 @@ pub fn check_no_leak<M: Model>(api: &Api, live_bytes: fn() -> isize, prepare: im
 /// NaN and the infinities: every documented range refuses them.
 pub const NOT_FINITE: [f64; 3] = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
 
+/// Values far outside every documented range (the ranges span at most 1e30), refused along
+/// with [`NOT_FINITE`] by [`check_parameter_range`] and [`check_input_range`].
+pub const FAR_OUTSIDE: [f64; 2] = [1e300, -1e300];
+
 /// A fresh instance of `M`, named after the model, logging into `rec`.
 pub fn instance<'a, M: Model>(api: &'a Api, rec: &Recorder) -> Slave<'a> {
     let guid = crate::description::guid::<M>().expect("guid");
     Slave::instantiate(api, M::MODEL_IDENTIFIER, &guid, rec, false).expect("instantiate")
+}
+
+/// A fresh instance of `M` in initialization mode (start time 0).
+pub fn in_initialization_mode<'a, M: Model>(api: &'a Api, rec: &Recorder) -> Slave<'a> {
+    let s = instance::<M>(api, rec);
+    assert_eq!(s.setup(0.0), OK);
+    assert_eq!(s.enter_init(), OK);
+    s
 }
 
 /// Sets the Real parameter `vr` to `x` in initialization mode, after `prepare` (what the value
@@ -1084,9 +1096,7 @@ pub fn exit_init_with<M: Model>(
     vr: u32,
     x: f64,
 ) -> fmi2Status {
-    let s = instance::<M>(api, rec);
-    assert_eq!(s.setup(0.0), OK);
-    assert_eq!(s.enter_init(), OK);
+    let s = in_initialization_mode::<M>(api, rec);
     prepare(&s);
     assert_eq!(s.set_real(vr, x), OK);
     s.exit_init()
@@ -1107,9 +1117,9 @@ pub fn check_description_states<M: Model>(name: &str, text: &str) {
 }
 
 /// The range of the Real parameter `vr`, checked at fmi2ExitInitializationMode (after
-/// `prepare`): each of `inside` passes; each of `refused`, and NaN and the infinities, returns
-/// fmi2Error and logs an error of that function containing `message(x)`, the refusal of the
-/// model's own range (which names the parameter, the value and the range).
+/// `prepare`): each of `inside` passes; each of `refused`, [`FAR_OUTSIDE`] and [`NOT_FINITE`]
+/// returns fmi2Error and logs an error of that function containing `message(x)`, the refusal
+/// of the model's own range (which names the parameter, the value and the range).
 pub fn check_parameter_range<M: Model>(
     api: &Api,
     prepare: impl Fn(&Slave),
@@ -1127,7 +1137,7 @@ pub fn check_parameter_range<M: Model>(
             rec.take()
         );
     }
-    for &x in refused.iter().chain(&NOT_FINITE) {
+    for &x in refused.iter().chain(&FAR_OUTSIDE).chain(&NOT_FINITE) {
         let expected = message(x);
         assert_eq!(
             exit_init_with::<M>(api, &rec, &prepare, vr, x),
@@ -1139,9 +1149,9 @@ pub fn check_parameter_range<M: Model>(
 }
 
 /// The range of the Real input `vr`, checked at fmi2DoStep on an instance initialized after
-/// `prepare`: each of `inside` steps; each of `refused`, and NaN and the infinities, fails the
-/// step with fmi2Error, logs an error of fmi2DoStep containing `message(x)` (the refusal of the
-/// model's own range), and leaves `state(slave)` as it was.
+/// `prepare`: each of `inside` steps; each of `refused`, [`FAR_OUTSIDE`] and [`NOT_FINITE`]
+/// fails the step with fmi2Error, logs an error of fmi2DoStep containing `message(x)` (the
+/// refusal of the model's own range), and leaves `state(slave)` as it was.
 pub fn check_input_range<M: Model>(
     api: &Api,
     prepare: impl Fn(&Slave),
@@ -1164,7 +1174,7 @@ pub fn check_input_range<M: Model>(
     }
     let saved = s.get_state().expect("fmi2GetFMUstate");
     let before = state(&s);
-    for &x in refused.iter().chain(&NOT_FINITE) {
+    for &x in refused.iter().chain(&FAR_OUTSIDE).chain(&NOT_FINITE) {
         let expected = message(x);
         assert_eq!(s.set_real(vr, x), OK);
         assert_eq!(s.do_step(t, h), ERROR, "{expected}");
@@ -1209,13 +1219,8 @@ pub fn check_refused_init_keeps_start_outputs<M: Model>(
     x: f64,
 ) {
     let rec = Recorder::new();
-    let fresh = instance::<M>(api, &rec);
-    assert_eq!(fresh.setup(0.0), OK);
-    assert_eq!(fresh.enter_init(), OK);
-    let start = output_bits::<M>(&fresh);
-    let s = instance::<M>(api, &rec);
-    assert_eq!(s.setup(0.0), OK);
-    assert_eq!(s.enter_init(), OK);
+    let start = output_bits::<M>(&in_initialization_mode::<M>(api, &rec));
+    let s = in_initialization_mode::<M>(api, &rec);
     prepare(&s);
     assert_eq!(s.set_real(vr, x), OK);
     read_everything::<M>(&s);

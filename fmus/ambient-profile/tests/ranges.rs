@@ -51,7 +51,7 @@ fn each_parameter_range_admits_its_ends_and_refuses_beyond_with_a_message() {
             "t_end" => inside[0] = next_up(r.min),
             _ => {}
         }
-        let refused = [r.beyond()[0], r.beyond()[1], 1e300, -1e308];
+        let refused = [r.beyond()[0], r.beyond()[1], -1e308];
         let prepare = |s: &Slave| ramp_around(s, vr);
         let message = |x| r.check(name, x).unwrap_err().to_string();
         testing::check_parameter_range::<AmbientProfile>(
@@ -66,9 +66,7 @@ fn table_entries_outside_their_ranges_are_refused() {
     let api = fmu_api!(ambient_profile);
     let rec = Recorder::new();
     let table = |text: &str| {
-        let s = testing::instance::<AmbientProfile>(&api, &rec);
-        assert_eq!(s.setup(0.0), fmi2OK);
-        assert_eq!(s.enter_init(), fmi2OK);
+        let s = testing::in_initialization_mode::<AmbientProfile>(&api, &rec);
         assert_eq!(s.set_integer(vr::MODE, MODE_TABLE), fmi2OK);
         assert_eq!(s.set_string(vr::TABLE, text), fmi2OK);
         s.exit_init()

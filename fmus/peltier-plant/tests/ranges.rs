@@ -6,7 +6,7 @@
 
 use fmi2_export::fmi2::fmi2Status::fmi2OK;
 use fmi2_export::fmu_api;
-use fmi2_export::testing::{self, Slave};
+use fmi2_export::testing::{self, check_input_range, check_parameter_range, Slave};
 use peltier_plant::physics as params;
 use peltier_plant::{vr, PeltierPlant};
 use thermoreg::params::Range;
@@ -53,14 +53,7 @@ fn each_parameter_range_admits_its_ends_and_refuses_beyond_with_a_message() {
     for (name, vr, r) in PARAMETERS {
         let prepare = |s: &Slave| inside_ok(s, name);
         let message = |x| r.check(name, x).unwrap_err().to_string();
-        testing::check_parameter_range::<PeltierPlant>(
-            &api,
-            prepare,
-            vr,
-            &r.ends(),
-            &r.beyond(),
-            message,
-        );
+        check_parameter_range::<PeltierPlant>(&api, prepare, vr, &r.ends(), &r.beyond(), message);
     }
 }
 
@@ -73,17 +66,8 @@ fn each_input_range_admits_its_ends_and_refuses_beyond_with_a_message() {
         x.iter().map(|x| x.to_bits()).collect()
     };
     for (name, vr, r) in INPUTS {
-        let refused = [r.beyond()[0], r.beyond()[1], 1e300, -1e300];
         let message = |x| r.check_input(name, x).unwrap_err();
-        testing::check_input_range::<PeltierPlant>(
-            &api,
-            |_| {},
-            vr,
-            &r.ends(),
-            &refused,
-            message,
-            state,
-        );
+        check_input_range::<PeltierPlant>(&api, |_| {}, vr, &r.ends(), &r.beyond(), message, state);
     }
 }
 

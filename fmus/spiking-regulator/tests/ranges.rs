@@ -91,7 +91,7 @@ fn vcc_1e155_is_refused() {
         |_| {},
         vr::VCC,
         &[],
-        &[1e155, 1e300],
+        &[1e155],
         message,
     );
 }
@@ -105,7 +105,7 @@ fn input_temperatures_outside_their_range_fail_the_step() {
     let r = params::SENSED_TEMPERATURE;
     let feedforward = |s: &Slave| assert_eq!(s.set_boolean(vr::FEEDFORWARD, true), fmi2OK);
     let inside = [r.min, r.max, 39.0];
-    let refused = [1e300, 1000.0, r.beyond()[1], r.beyond()[0], -1e300];
+    let refused = [1000.0, r.beyond()[1], r.beyond()[0]];
     for (name, input) in [("T_core", vr::T_CORE), ("T_amb", vr::T_AMB)] {
         let message = |x| r.check_input(name, x).unwrap_err();
         let state = output_bits::<SpikingRegulator>;
@@ -134,9 +134,7 @@ fn tuned_k_outside_its_range_is_refused() {
         );
     }
     for k in r.beyond().into_iter().chain(testing::NOT_FINITE) {
-        let s = testing::instance::<SpikingRegulator>(&api, &rec);
-        assert_eq!(s.setup(0.0), fmi2OK);
-        assert_eq!(s.enter_init(), fmi2OK);
+        let s = testing::in_initialization_mode::<SpikingRegulator>(&api, &rec);
         assert_eq!(s.set_real(vr::K, k), fmi2Error);
         rec.expect_error(&[
             "fmi2SetReal",

@@ -4,7 +4,7 @@
 //! `fmi2ExitInitializationMode` every getter answers without a panic, from the start values.
 
 use fmi2_export::fmu_api;
-use fmi2_export::testing::{self, output_bits};
+use fmi2_export::testing::{self, check_input_range, check_parameter_range, output_bits};
 use thermal_plant::{vr, ThermalPlant};
 use thermoreg::params::{self, Range};
 
@@ -30,14 +30,7 @@ fn each_parameter_range_admits_its_ends_and_refuses_beyond_with_a_message() {
     let api = fmu_api!(thermal_plant);
     for (name, vr, r) in PARAMETERS {
         let message = |x| r.check(name, x).unwrap_err().to_string();
-        testing::check_parameter_range::<ThermalPlant>(
-            &api,
-            |_| {},
-            vr,
-            &r.ends(),
-            &r.beyond(),
-            message,
-        );
+        check_parameter_range::<ThermalPlant>(&api, |_| {}, vr, &r.ends(), &r.beyond(), message);
     }
 }
 
@@ -45,18 +38,9 @@ fn each_parameter_range_admits_its_ends_and_refuses_beyond_with_a_message() {
 fn each_input_range_admits_its_ends_and_refuses_beyond_with_a_message() {
     let api = fmu_api!(thermal_plant);
     for (name, vr, r) in INPUTS {
-        let refused = [r.beyond()[0], r.beyond()[1], 1e300, -1e300];
         let message = |x| r.check_input(name, x).unwrap_err();
         let state = output_bits::<ThermalPlant>;
-        testing::check_input_range::<ThermalPlant>(
-            &api,
-            |_| {},
-            vr,
-            &r.ends(),
-            &refused,
-            message,
-            state,
-        );
+        check_input_range::<ThermalPlant>(&api, |_| {}, vr, &r.ends(), &r.beyond(), message, state);
     }
 }
 
