@@ -1,10 +1,10 @@
 //! Every validation rule of the parameter set ([`RegulatorParams::validate`],
 //! [`PlantParams::validate`]: Table I and DESIGN.md 3.1, 3.3) rejects a bad value with a
-//! message naming the parameter and the rule; every parameter has a documented range (issue
-//! 8) whose ends are admitted and whose outside, NaN and the infinities are refused, naming the
-//! value and the range.
+//! message naming the parameter and the rule; every parameter has a documented range whose
+//! ends are admitted and whose outside, NaN and the infinities are refused, naming the value and
+//! the range.
 
-use thermoreg::params::{self, Range};
+use thermoreg::params::{self, next_down, next_up, Range};
 use thermoreg::{PlantParams, RegulatorParams};
 
 fn err(p: &RegulatorParams) -> String {
@@ -26,26 +26,12 @@ fn defaults_are_valid() {
     PlantParams::default().validate().unwrap();
 }
 
-/// The next f64 above `x` (`f64::next_up` is newer than the crate's rust-version).
-fn next_up(x: f64) -> f64 {
-    if x == 0.0 {
-        f64::from_bits(1)
-    } else if x > 0.0 {
-        f64::from_bits(x.to_bits() + 1)
-    } else {
-        f64::from_bits(x.to_bits() - 1)
-    }
-}
-
-fn next_down(x: f64) -> f64 {
-    -next_up(-x)
-}
+/// A parameter's name, range and setter.
+type Ranged = (String, Range, Box<dyn Fn(&mut RegulatorParams, f64)>);
+type Setter = fn(&mut RegulatorParams, f64);
 
 /// Every ranged parameter of the regulator: its name, its range, and how to set it (keeping
 /// the cross rules V_switch < V_off < V_on satisfied, so that only the range is tested).
-/// A parameter's name, range and setter.
-type Ranged = (String, Range, Box<dyn Fn(&mut RegulatorParams, f64)>);
-
 fn ranged() -> Vec<Ranged> {
     let mut v: Vec<Ranged> = Vec::new();
     for n in 1..=10 {
@@ -62,51 +48,21 @@ fn ranged() -> Vec<Ranged> {
             Box::new(move |p, x| p.c[i] = x),
         ));
     }
-    v.push((
-        "C_fb".into(),
-        params::CAPACITANCE,
-        Box::new(|p, x| p.c_fb = x),
-    ));
-    v.push((
-        "C_ff".into(),
-        params::CAPACITANCE,
-        Box::new(|p, x| p.c_ff = x),
-    ));
-    v.push((
-        "C_LP".into(),
-        params::CAPACITANCE,
-        Box::new(|p, x| p.c_lp = x),
-    ));
-    v.push((
-        "Vcc".into(),
-        params::SUPPLY_VOLTAGE,
-        Box::new(|p, x| p.vcc = x),
-    ));
-    v.push((
-        "V_A".into(),
-        params::NODE_VOLTAGE,
-        Box::new(|p, x| p.v_a = x),
-    ));
-    v.push((
-        "V_B".into(),
-        params::SIGNED_VOLTAGE,
-        Box::new(|p, x| p.v_b = x),
-    ));
-    v.push((
-        "V_on".into(),
-        params::NODE_VOLTAGE,
-        Box::new(|p, x| {
+    let fields: [(&str, Range, Setter); 14] = [
+        ("C_fb", params::CAPACITANCE, |p, x| p.c_fb = x),
+        ("C_ff", params::CAPACITANCE, |p, x| p.c_ff = x),
+        ("C_LP", params::CAPACITANCE, |p, x| p.c_lp = x),
+        ("Vcc", params::SUPPLY_VOLTAGE, |p, x| p.vcc = x),
+        ("V_A", params::NODE_VOLTAGE, |p, x| p.v_a = x),
+        ("V_B", params::SIGNED_VOLTAGE, |p, x| p.v_b = x),
+        ("V_on", params::NODE_VOLTAGE, |p, x| {
             p.v_on = x;
             if x.is_finite() && x > 0.0 && x <= p.v_off {
                 p.v_off = x / 2.0;
                 p.v_switch = p.v_switch.min(x / 4.0);
             }
         }),
-    ));
-    v.push((
-        "V_off".into(),
-        params::NODE_VOLTAGE,
-        Box::new(|p, x| {
+        ("V_off", params::NODE_VOLTAGE, |p, x| {
             p.v_off = x;
             if x.is_finite() && x >= p.v_on && x < 20.0 {
                 p.v_on = 20.0;
@@ -115,44 +71,25 @@ fn ranged() -> Vec<Ranged> {
                 p.v_switch = p.v_switch.min(x / 2.0);
             }
         }),
-    ));
-    v.push((
-        "Kp".into(),
-        params::TRANSCONDUCTANCE,
-        Box::new(|p, x| p.kp = x),
-    ));
-    v.push((
-        "V_th".into(),
-        params::SIGNED_VOLTAGE,
-        Box::new(|p, x| p.v_th = x),
-    ));
-    v.push((
-        "V_switch".into(),
-        params::SWITCH_THRESHOLD,
+        ("Kp", params::TRANSCONDUCTANCE, |p, x| p.kp = x),
+        ("V_th", params::SIGNED_VOLTAGE, |p, x| p.v_th = x),
         // Its upper end lies above V_off, so V_off and V_on move up with it.
-        Box::new(|p, x| {
+        ("V_switch", params::SWITCH_THRESHOLD, |p, x| {
             p.v_switch = x;
             if x.is_finite() && x >= p.v_off && x < 20.0 {
                 p.v_on = 20.0;
                 p.v_off = next_up(x);
             }
         }),
-    ));
-    v.push((
-        "R25".into(),
-        params::RESISTANCE,
-        Box::new(|p, x| p.thermistor.r25 = x),
-    ));
-    v.push((
-        "B".into(),
-        params::BETA,
-        Box::new(|p, x| p.thermistor.b = x),
-    ));
-    v.push((
-        "T_ref".into(),
-        params::SENSED_TEMPERATURE,
-        Box::new(|p, x| p.thermistor.t_ref_c = x),
-    ));
+        ("R25", params::RESISTANCE, |p, x| p.thermistor.r25 = x),
+        ("B", params::BETA, |p, x| p.thermistor.b = x),
+        ("T_ref", params::SENSED_TEMPERATURE, |p, x| {
+            p.thermistor.t_ref_c = x
+        }),
+    ];
+    for (name, range, set) in fields {
+        v.push((name.into(), range, Box::new(set)));
+    }
     v.push((
         "K".into(),
         params::FEEDFORWARD_GAIN,
@@ -164,13 +101,11 @@ fn ranged() -> Vec<Ranged> {
 /// Values just inside a range (its ends, or the next f64 after an open end; after an open 0 the
 /// smallest normal f64, so that V_switch < V_off < V_on still fit below it) and just outside.
 fn edges(r: &Range) -> ([f64; 2], [f64; 2]) {
-    let low = match (r.min_open, r.min == 0.0) {
-        (false, _) => r.min,
-        (true, true) => f64::MIN_POSITIVE,
-        (true, false) => next_up(r.min),
-    };
-    let out_low = if r.min_open { r.min } else { next_down(r.min) };
-    ([low, r.max], [out_low, next_up(r.max)])
+    let mut inside = r.ends();
+    if r.min_open && r.min == 0.0 {
+        inside[0] = f64::MIN_POSITIVE;
+    }
+    (inside, r.beyond())
 }
 
 #[test]
@@ -193,30 +128,25 @@ fn every_parameter_range_admits_its_ends_and_refuses_beyond_them() {
             set(&mut p, x);
             assert_eq!(p.validate(), Ok(()), "{name} = {x:e} is inside {range:?}");
         }
-        for x in outside {
+        for x in outside
+            .into_iter()
+            .chain([f64::NAN, f64::INFINITY, f64::NEG_INFINITY])
+        {
             let mut p = RegulatorParams::default();
             set(&mut p, x);
             let e = p.validate().expect_err(name);
             assert_eq!(e.name, name.as_str(), "{e}");
+            // `show` writes NaN and the infinities as `{}` does.
+            let rule = if x.is_finite() {
+                "outside its range"
+            } else {
+                "must be finite"
+            };
             assert_msg(
                 &e.to_string(),
                 &[
                     &format!("`{name}` = {}", params::show(x)),
-                    "outside its range",
-                    &range.describe(),
-                ],
-            );
-        }
-        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-            let mut p = RegulatorParams::default();
-            set(&mut p, x);
-            let e = p.validate().expect_err(name);
-            assert_eq!(e.name, name.as_str(), "{e}");
-            assert_msg(
-                &e.to_string(),
-                &[
-                    &format!("`{name}` = {x}"),
-                    "must be finite",
+                    rule,
                     &range.describe(),
                 ],
             );
@@ -239,7 +169,7 @@ fn ranges_contain_the_defaults_and_read_as_documented() {
     }
 }
 
-/// Issue 8: Vcc >= 1e155 overflowed the MOSFET's square law and returned V_out = 0 with no
+/// Vcc >= 1e155 overflowed the MOSFET's square law and returned V_out = 0 with no
 /// spikes; now it is refused, naming the value in short form and the range.
 #[test]
 fn absurd_supply_voltage_is_refused() {
@@ -274,7 +204,7 @@ fn input_temperatures_are_checked_against_the_sensed_range() {
             Ok(())
         );
     }
-    // Issue 8: T_core = 1e300 degC gave the outputs of 1000 degC.
+    // T_core = 1e300 degC gave the outputs of 1000 degC before the inputs had a range.
     for t in [1e300, 1000.0, next_up(150.0), next_down(-55.0), -300.0] {
         let e = RegulatorParams::check_input_temperature("T_core", t).unwrap_err();
         assert_msg(
