@@ -169,7 +169,7 @@ def test_set_point_moves_with_the_parts():
 
 
 def test_set_point_refuses_bad_parts():
-    with pytest.raises(thermoreg.AveragedModelError, match="`R1` = -5: must be positive"):
+    with pytest.raises(thermoreg.AveragedModelError, match=r"`R1` = -5: outside its range \[0.001, 1e12\] Ohm"):
         thermoreg.set_point({"R1": -5.0})
     with pytest.raises(KeyError, match="unknown parameter 'R11'"):
         thermoreg.set_point({"R11": 1.0})

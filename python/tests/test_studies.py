@@ -128,7 +128,7 @@ compute = ["T_end", "spikes"]
     result = studies.run_study(spec, tmp_path / "out", in_process=True, progress=False)
     t = result.table
     assert list(t["status"]) == ["ok", "failed", "ok"]
-    assert "invalid parameter `R1` = -1: must be positive" in t["error"][1]
+    assert "invalid parameter `R1` = -1: outside its range [0.001, 1e12] Ohm" in t["error"][1]
     assert np.isnan(t["T_end"][1]) and np.isfinite(t["T_end"][[0, 2]]).all()
     assert result.failed == 1
 
