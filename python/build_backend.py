@@ -1,6 +1,6 @@
 """PEP 517 backend: maturin's, after one step of its own.
 
-The wheel ships the four FMUs and the system files (issue 9), but they are not Python
+The wheel ships the four FMUs and the system files, but they are not Python
 sources: they are built by the repository's `fmu-build` (`cargo run --release -p fmu-build`
 writes `<target>/fmu/*.fmu`). Before maturin packs, this backend runs that build and copies
 `target/fmu/*.fmu` and `systems/*.ssd` into `thermoreg/_data/`, which maturin's `include`

@@ -449,7 +449,7 @@ fn summary(r: &Reproduction) -> serde_json::Value {
 mod tests {
     use super::*;
 
-    /// Issue 12: a `--params` file may use the FMU's names; they land where the library's
+    /// A `--params` file may use the FMU's names; they land where the library's
     /// names do, over the defaults.
     #[test]
     fn params_accept_the_fmu_names() {

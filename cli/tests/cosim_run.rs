@@ -1,5 +1,5 @@
-//! `thermoreg cosim` as a process: a crashing FMU, signals, absurd runs, the CSV it writes
-//! (issues 8.4, 8.5, 8.9, 8.11 and 12). The project's FMUs come from `$THERMOREG_FMU_DIR`
+//! `thermoreg cosim` as a process: a crashing FMU, signals, absurd runs, the CSV it writes.
+//! The project's FMUs come from `$THERMOREG_FMU_DIR`
 //! (else `target/fmu`: `cargo run --release -p fmu-build`); the tiny C FMU of fmi2-import's
 //! test support is compiled here.
 
@@ -81,7 +81,7 @@ fn extraction_dirs(tmp: &Path) -> Vec<String> {
         .collect()
 }
 
-/// Issue 8.4: an FMU that segfaults mid-run. Its steps take 2 ms, so each row is written out
+/// An FMU that segfaults mid-run. Its steps take 2 ms, so each row is written out
 /// as it is recorded (docs/master.md, "Output"): every row up to the crash is in the file.
 #[test]
 fn rows_up_to_a_segfault_are_in_the_file() {
@@ -158,7 +158,7 @@ fn rows_of_a_fast_run_reach_the_disk_every_50_ms() {
     assert!(text.ends_with('\n'), "whole lines only");
 }
 
-/// Issue 8.5: SIGINT ends the run after the current step: the CSV is complete up to there,
+/// SIGINT ends the run after the current step: the CSV is complete up to there,
 /// the FMUs' directories are removed, the summary says where the run stopped, status 130.
 #[test]
 fn sigint_ends_the_run_with_a_summary_and_status_130() {
@@ -238,7 +238,7 @@ fn sigint_ends_the_run_with_a_summary_and_status_130() {
     );
 }
 
-/// Issue 8.5: the directories a killed run left behind are removed by the next run.
+/// The directories a killed run left behind are removed by the next run.
 #[test]
 fn a_killed_runs_directories_are_removed_by_the_next_run() {
     let dir = tempfile::tempdir().unwrap();
@@ -296,7 +296,7 @@ fn error_of(args: &[&str]) -> String {
     err
 }
 
-/// Issue 8.9: runs that cannot be meant are refused before they write anything.
+/// Runs that cannot be meant are refused before they write anything.
 #[test]
 fn absurd_runs_are_refused() {
     let e = error_of(&[
@@ -327,7 +327,7 @@ fn absurd_runs_are_refused() {
     assert!(e.contains("/nonexistent/fmus: the FMU folder"), "{e}");
 }
 
-/// Issue 8.11: numbers in messages print in their shortest form.
+/// Numbers in messages print in their shortest form.
 #[test]
 fn numbers_in_messages_are_short() {
     let e = error_of(&["cosim", "systems/thermoregulator.ssd", "--step", "5e-324"]);
@@ -346,7 +346,7 @@ fn numbers_in_messages_are_short() {
     assert!(e.contains("1e300") && !e.contains("000000000000"), "{e}");
 }
 
-/// Issue 12: one prefix for clap's errors and the program's; --pack refuses what it would
+/// One prefix for clap's errors and the program's; --pack refuses what it would
 /// drop; --tolerance belongs to the adaptive algorithm; --vars reports every problem.
 #[test]
 fn command_line_mistakes_get_one_clear_message() {
@@ -396,7 +396,7 @@ fn command_line_mistakes_get_one_clear_message() {
     assert!(e.contains("'plant.Tx'"), "{e}");
 }
 
-/// Issue 12: `| head` closes the pipe; the master ends quietly with status 0.
+/// `| head` closes the pipe; the master ends quietly with status 0.
 #[test]
 fn a_closed_pipe_ends_quietly() {
     let dir = tempfile::tempdir().unwrap();
@@ -417,7 +417,7 @@ fn a_closed_pipe_ends_quietly() {
     assert!(out.stderr.is_empty(), "{}", stderr(&out));
 }
 
-/// Issue 12: `reproduce --out FILE` and `paper` away from the repository say what is wrong
+/// `reproduce --out FILE` and `paper` away from the repository say what is wrong
 /// before any work.
 #[test]
 fn study_commands_name_a_wrong_out_or_systems_folder() {
@@ -440,7 +440,7 @@ fn study_commands_name_a_wrong_out_or_systems_folder() {
     );
 }
 
-/// Issue 8.5: a second signal ends the process at once, without waiting for the step. Each
+/// A second signal ends the process at once, without waiting for the step. Each
 /// step of this FMU takes 3 s: the first SIGINT waits for it, the second does not.
 #[test]
 fn a_second_sigint_exits_at_once() {
@@ -496,7 +496,7 @@ fn a_second_sigint_exits_at_once() {
     assert!(!err.contains("interrupted at"), "{err}");
 }
 
-/// Issue 8.11: an fmi2GetReal that fails after the step to t = 1 is reported at t = 1, not at
+/// An fmi2GetReal that fails after the step to t = 1 is reported at t = 1, not at
 /// the start of that step; the FMU's log line appears once.
 #[test]
 fn a_failing_get_after_a_step_is_reported_at_its_end() {
@@ -534,7 +534,7 @@ fn a_failing_get_after_a_step_is_reported_at_its_end() {
     );
 }
 
-/// Issue 12: a failure at initialization prints the FMU's log line once and claims no rows
+/// A failure at initialization prints the FMU's log line once and claims no rows
 /// (no output file was created).
 #[test]
 fn a_failure_at_initialization_claims_no_rows() {
@@ -567,7 +567,7 @@ fn a_failure_at_initialization_claims_no_rows() {
     assert!(!csv.exists());
 }
 
-/// Issue 12 (optional item): `--units` adds a second header line with the units.
+/// `--units` adds a second header line with the units.
 #[test]
 fn units_header_behind_an_option() {
     let dir = tempfile::tempdir().unwrap();

@@ -168,7 +168,7 @@ fn a_signed_state_is_still_validated_like_a_fresh_one() {
 
 #[test]
 fn a_restored_invalid_state_is_never_stepped() {
-    // The attack of issue 8 item 7, with a forged digest: a stepping state whose parameter
+    // The corrupted-state attack, with a forged digest: a stepping state whose parameter
     // fails validation is refused, so no call computes with it.
     let api = fmu_api!(crate);
     let rec = Recorder::new();

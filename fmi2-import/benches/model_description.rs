@@ -1,6 +1,6 @@
 //! `cargo bench -p fmi2-import --bench model_description`: parsing a model description of
 //! 10^5 variables (about 19 MB, the size of large real FMUs'), generated here from the
-//! shipped ThermalPlant.xml. The target of issue 8 is below 1 s; the benchmark fails above
+//! shipped ThermalPlant.xml. The target is below 1 s; the benchmark fails above
 //! it. Best and median of five parses, in wall time and in the CPU time of the process
 //! (from /proc/self/stat, 10 ms resolution): on a shared, loaded machine the wall time
 //! measures the neighbours too, so the limit is checked on the CPU time where Linux gives

@@ -1,4 +1,4 @@
-//! Large and deep model descriptions (issue 8, items 1 and 2): parsing is linear in the size
+//! Large and deep model descriptions: parsing is linear in the size
 //! and does not recurse on the nesting depth.
 
 use std::time::{Duration, Instant};

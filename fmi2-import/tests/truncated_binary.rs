@@ -1,4 +1,4 @@
-//! Issue 8.3 and 8.5: an FMU whose binary is cut to half its size is refused with a message
+//! An FMU whose binary is cut to half its size is refused with a message
 //! (it used to kill the host with SIGBUS inside dlopen), leaves no extraction directory
 //! behind, and the extraction directories of ended processes are removed by the next one.
 //! One test in its own process: it points TMPDIR at a private directory.

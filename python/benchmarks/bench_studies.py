@@ -1,4 +1,4 @@
-"""Speed of a K sweep of the 800 s ramp (issue 9), one measurement:
+"""Speed of a K sweep of the 800 s ramp, one measurement:
 
 1. the in-process binding, one run after another on one core (thermoreg.studies.run_one);
 2. the same runs on a Dask LocalCluster of 2 worker processes (thermoreg.studies.run_study);

@@ -74,7 +74,7 @@ def test_fmu_layout(fmu_paths, model_descriptions, name):
 
 @pytest.mark.parametrize("name", FMU_NAMES)
 def test_capability_flags(model_descriptions, name):
-    # Issue 3: variable communication step size, get/set and serialize FMU state, more than
+    # Variable communication step size, get/set and serialize FMU state, more than
     # one instance per process; Co-Simulation only.
     md = model_descriptions[name]
     assert md.fmiVersion == "2.0"

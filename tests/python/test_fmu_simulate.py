@@ -166,7 +166,7 @@ REAL_OUTPUTS = ["V_out", "u", "u_fb", "u_ff", "V_fb", "V_ff", "V_LP", "V1", "V2"
                 "f1", "f2", "f3", "f4"]
 COUNTERS = ["spikes1", "spikes2", "spikes3", "spikes4"]
 
-# Step-size invariance (issue 3): the engine locates every spike exactly inside a step, so the
+# Step-size invariance: the engine locates every spike exactly inside a step, so the
 # communication grid only changes rounding. The buffers and filter are carried across step
 # boundaries with contracting flows, so the rounding does not grow; 1e-9 (relative to
 # max(1, |x|)) is the issue's bound.

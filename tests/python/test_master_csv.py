@@ -1,5 +1,5 @@
 """A CSV written by the Rust master (`thermoreg cosim -o`) reads back in fmpy and pandas with
-the right types (issue 12, "CSVs"): the time column prints as the grid t0 + n h (`0.7`, not
+the right types: the time column prints as the grid t0 + n h (`0.7`, not
 `0.7000000000000001`), the regulator's spike counters (FMI Integer outputs) are written as
 integers (pandas gives them int64 columns; fmpy 0.3's read_csv reads every column as float64),
 and the Real columns are floats, the same in both readers.

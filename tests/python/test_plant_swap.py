@@ -1,4 +1,4 @@
-"""Swapping the plant (issue 4, item 6): the unchanged regulator FMU drives another plant when
+"""Swapping the plant: the unchanged regulator FMU drives another plant when
 only the system file changes.
 
 - PeltierPlant (fmus/peltier-plant, a Rust FMU of a different structure: two states, Seebeck,

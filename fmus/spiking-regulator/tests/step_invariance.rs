@@ -1,4 +1,4 @@
-//! DESIGN.md 3.9 / issue 3: with the inputs held, the regulator's outputs and spike counters
+//! DESIGN.md 3.9: with the inputs held, the regulator's outputs and spike counters
 //! at t = 10 s are the same whether reached in steps of 1e-4, 1e-3 or 0.1 s or in one step of
 //! 10 s, and equal those of the core exact engine run alone.
 //!

@@ -1,5 +1,5 @@
 //! Cost of one `fmi2DoStep` of 1 ms at T = T_set (39.83 degC), called through the exported C
-//! function with every check the glue makes. Issue 3 target: under 50 ns per step.
+//! function with every check the glue makes. Target: under 50 ns per step.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use fmi2_export::fmi2::{fmi2Status, fmi2True};

@@ -2,7 +2,7 @@
 
 :func:`run_one` is what a Dask worker executes. It never raises: a failing run (a part with a
 non-physical value, an FMU error) is returned as a row with status "failed" and the error's
-message, so one bad sample does not stop a 2,000-sample study (issue 9).
+message, so one bad sample does not stop a 2,000-sample study.
 """
 
 from __future__ import annotations
