@@ -121,7 +121,7 @@ fn rows_up_to_a_segfault_are_in_the_file() {
     assert!(text.ends_with('\n'));
 }
 
-/// Issue 8.4, fast steps: rows are written out at least every 50 ms of wall time. Each step
+/// Fast steps: rows are written out at least every 50 ms of wall time. Each step
 /// sleeps 50 us, so at most 50 ms / 50 us = 1000 rows are recorded in any 50 ms: a crash
 /// after 10000 rows finds all but at most the last 1001 on disk (a 64 KiB buffer alone
 /// would hold some 2200 of these rows back).

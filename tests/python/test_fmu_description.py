@@ -121,7 +121,7 @@ def test_plant_interface_of_design_5(model_descriptions):
 
 @pytest.mark.parametrize("name", FMU_NAMES)
 def test_documentation_describes_every_variable(fmu_paths, model_descriptions, name):
-    # Issue 3 item 5: documentation/index.html describes the variables, the paper and the
+    # documentation/index.html describes the variables, the paper and the
     # errata. Its variable table must list exactly the model description's variables.
     with zipfile.ZipFile(fmu_paths[name]) as z:
         html = z.read("documentation/index.html")

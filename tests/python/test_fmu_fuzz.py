@@ -151,14 +151,6 @@ CATEGORIES = ["logEvents", "logStatusWarning", "logStatusDiscard", "logStatusErr
 TEXTS = ["", "0:20", "0:20; 1:25", "0:20;1:25;2:30", "%s%n%x", "1:nan", "0:1e308; 1:-1e308",
          ";;;", "0:20; 0:25", "x", "\u00e9\u4e2d\U0001f600", "9" * 400]
 ALPHABET = "0123456789:;.,-+eE naif%s\t\n\u00e9"
-# Fatal statuses that are known, open bugs of another part of issue 8, tolerated (and counted)
-# so that the fuzzing keeps watching everything else: (FMU, the start of the logged message).
-# Issue 8 item 6: PeltierPlant's getters clamp with V_max that failed validation (a refused
-# fmi2ExitInitializationMode leaves the instance readable in the error state); the fix (no
-# model computes with parameters that failed validation) is on its way in fmus/peltier-plant.
-# Without a logger the message is not known: the call (a Real get after a refused
-# fmi2ExitInitializationMode) identifies the case. THERMOREG_FUZZ_STRICT=1 tolerates none;
-# remove the entry with the fix.
 # Open bugs the fuzzer finds, as (FMU, call, message) to be counted instead of failed while a
 # fix is pending; THERMOREG_FUZZ_STRICT=1 fails on them anyway. Empty: none is open.
 KNOWN_FATALS = [] if os.environ.get("THERMOREG_FUZZ_STRICT") == "1" else [
@@ -960,7 +952,7 @@ def forge_r5(blob, occurrence, value):
 
 @pytest.mark.parametrize("occurrence,needle", [(0, b"R5"), (1, b"engine: ")])
 def test_a_forged_regulator_state_with_r5_nan_is_refused(fmus, occurrence, needle):
-    # Issue 8 item 7: a corrupted state once gave a regulator with R5 = NaN whose calls returned
+    # A corrupted state once gave a regulator with R5 = NaN whose calls returned
     # OK with V_out = NaN. The digest stops corruption; a forged digest meets the validation
     # of the restored state (the parameters' rules), so no call computes with R5 = NaN.
     fmu = fmus["SpikingRegulator"]
