@@ -56,6 +56,7 @@ pub struct Derived {
 impl Derived {
     pub fn new(
         p: &RegulatorParams,
+        model: SpikeModel,
         inputs: HeldInputs,
         phases: &[NeuronPhase; 4],
         state: &RegulatorState,
@@ -68,7 +69,12 @@ impl Derived {
             } else {
                 core
             };
-            NeuronRates::new(p, i, if circuit::WARM[i] { pair[0] } else { pair[1] })
+            NeuronRates::for_model(
+                p,
+                model,
+                i,
+                if circuit::WARM[i] { pair[0] } else { pair[1] },
+            )
         });
         let t_event = std::array::from_fn(|i| phase_end(&phases[i], &rates[i], p.v_on, p.v_off));
         let jump_ratio = std::array::from_fn(|i| buffer::jump_ratio(p, i, buffer_of(i)));
@@ -97,29 +103,56 @@ impl Derived {
         d
     }
 
-    /// The same quantities for new inputs, recomputing only the neurons marked `changed`
-    /// (whose phases were re-anchored in `phases`): one thermistor evaluation per changed
-    /// temperature instead of the whole set.
-    pub fn with_inputs(
+    /// The neuron rates for new inputs (DESIGN.md 1: eqs. gate1..gate4, ifet, neuron): the
+    /// thermistor, gates and MOSFET are evaluated once per temperature that changed
+    /// (`changed_core`: T, neurons 1, 2; `changed_amb`: T_amb, neurons 3, 4, if present), and
+    /// only those neurons' rates are recomputed; nothing else of `self` (coefficient tables,
+    /// filter) depends on the inputs, so nothing else is touched or copied. The operations per
+    /// rate are those of [`Self::new`], so the bits are the same. The caller checks the result
+    /// before it [`commit`](Self::commit_inputs)s it, which keeps a refused advance free of
+    /// side effects.
+    #[inline]
+    pub fn rates_for(
         &self,
         p: &RegulatorParams,
+        model: SpikeModel,
         inputs: HeldInputs,
+        changed_core: bool,
+        changed_amb: bool,
+    ) -> [NeuronRates; 4] {
+        let mut rates = self.rates;
+        if changed_core {
+            let [warm, cold] = sensor_currents(p, inputs.t_core);
+            rates[0] = NeuronRates::for_model(p, model, 0, warm);
+            rates[1] = NeuronRates::for_model(p, model, 1, cold);
+        }
+        if changed_amb {
+            let [warm, cold] = sensor_currents(p, inputs.t_amb);
+            rates[2] = NeuronRates::for_model(p, model, 2, warm);
+            rates[3] = NeuronRates::for_model(p, model, 3, cold);
+        }
+        rates
+    }
+
+    /// Takes `rates` (from [`Self::rates_for`]) for `inputs`; the neurons sensing a changed
+    /// temperature were re-anchored in `phases`, so their next event instants are recomputed
+    /// from the new anchors.
+    #[inline]
+    pub fn commit_inputs(
+        &mut self,
+        p: &RegulatorParams,
+        inputs: HeldInputs,
+        rates: &[NeuronRates; 4],
         phases: &[NeuronPhase; 4],
         changed: &[bool; 4],
-    ) -> Self {
-        let mut d = self.clone();
-        d.inputs = inputs;
-        for ambient in [false, true] {
-            let neurons = (0..4).filter(|&i| changed[i] && circuit::SENSES_AMBIENT[i] == ambient);
-            let mut pair = None;
-            for i in neurons {
-                let [warm, cold] =
-                    *pair.get_or_insert_with(|| sensor_currents(p, inputs.sensed(i)));
-                d.rates[i] = NeuronRates::new(p, i, if circuit::WARM[i] { warm } else { cold });
-                d.t_event[i] = phase_end(&phases[i], &d.rates[i], p.v_on, p.v_off);
+    ) {
+        self.inputs = inputs;
+        self.rates = *rates;
+        for i in 0..4 {
+            if changed[i] {
+                self.t_event[i] = phase_end(&phases[i], &rates[i], p.v_on, p.v_off);
             }
         }
-        d
     }
 
     /// Advances the buffers `v` and the filter `v_lp` by `t` under the current switches
@@ -141,15 +174,6 @@ impl Derived {
     /// Re-reads buffer j's coefficients from the switches S_b of its warm and cold neuron.
     pub fn update_coef(&mut self, state: &RegulatorState, j: usize) {
         self.coef[j] = self.table[j][switch_index(state.s_b[2 * j], state.s_b[2 * j + 1])];
-    }
-
-    /// Shortest time between two events of neuron `i` under these inputs.
-    pub fn min_cycle(&self, model: SpikeModel, i: usize) -> f64 {
-        let r = &self.rates[i];
-        match model {
-            SpikeModel::B => r.charge_from_off,
-            SpikeModel::A => r.charge_from_off.min(r.discharge_from_on),
-        }
     }
 }
 

@@ -41,7 +41,7 @@ pub mod neuron;
 
 pub use derived::HeldInputs;
 use derived::{phase_from_state, Derived};
-pub use neuron::{NeuronMode, NeuronPhase};
+pub use neuron::{NeuronMode, NeuronPhase, NeuronRates};
 
 /// Outputs derived from the state (paper: u_j = V_j - V_A/2, u = u_fb + K u_ff, eq. vout).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -237,13 +237,16 @@ impl ExactEngine {
             Some(old) => {
                 let d: &Derived = match &mut self.derived {
                     Some(d) if d.inputs == old => d,
-                    slot => slot.insert(Derived::new(&p, old, &self.phases, &self.state)),
+                    slot => {
+                        slot.insert(Derived::new(&p, self.model, old, &self.phases, &self.state))
+                    }
                 };
-                // Re-anchor only the neurons whose sensed input changed (bitwise).
-                let changed: [bool; 4] = std::array::from_fn(|i| {
-                    neuron_present(&p, i) && old.sensed(i).to_bits() != inputs.sensed(i).to_bits()
-                });
-                if changed.iter().any(|&c| c) {
+                // Re-anchor only the neurons whose sensed input changed (bitwise): T for
+                // neurons 1, 2, T_amb for neurons 3, 4 (if present).
+                let changed_core = old.t_core.to_bits() != inputs.t_core.to_bits();
+                let changed_amb = p.feedforward && old.t_amb.to_bits() != inputs.t_amb.to_bits();
+                if changed_core || changed_amb {
+                    let changed = [changed_core, changed_core, changed_amb, changed_amb];
                     let mut phases = self.phases;
                     for i in 0..4 {
                         if changed[i] {
@@ -255,13 +258,15 @@ impl ExactEngine {
                             };
                         }
                     }
-                    let cand = d.with_inputs(&p, inputs, &phases, &changed);
-                    check_event_rate(&p, self.model, self.time, &cand, t_end)?;
+                    let rates = d.rates_for(&p, self.model, inputs, changed_core, changed_amb);
+                    check_event_rate(&p, self.model, self.time, &rates, t_end)?;
+                    if let Some(d) = self.derived.as_mut() {
+                        d.commit_inputs(&p, inputs, &rates, &phases, &changed);
+                    }
                     self.phases = phases;
-                    self.derived = Some(cand);
                     self.phase_inputs = Some(inputs);
                 } else {
-                    check_event_rate(&p, self.model, self.time, d, t_end)?;
+                    check_event_rate(&p, self.model, self.time, &d.rates, t_end)?;
                 }
             }
             None => {
@@ -283,8 +288,8 @@ impl ExactEngine {
                 }
                 let phases =
                     std::array::from_fn(|i| phase_from_state(&p, self.model, &state, i, self.time));
-                let cand = Derived::new(&p, inputs, &phases, &state);
-                check_event_rate(&p, self.model, self.time, &cand, t_end)?;
+                let cand = Derived::new(&p, self.model, inputs, &phases, &state);
+                check_event_rate(&p, self.model, self.time, &cand.rates, t_end)?;
                 self.state = state;
                 self.jumps += fixups;
                 self.phases = phases;
@@ -419,13 +424,18 @@ fn check_event_rate(
     p: &RegulatorParams,
     model: SpikeModel,
     time: f64,
-    d: &Derived,
+    rates: &[NeuronRates; 4],
     t_end: f64,
 ) -> Result<(), EngineError> {
     let m = time.abs().max(t_end.abs());
     let mut expected = 0.0;
     for i in (0..4).filter(|&i| neuron_present(p, i)) {
-        let interval = d.min_cycle(model, i);
+        let r = &rates[i];
+        // Shortest time between two events of neuron i under these inputs.
+        let interval = match model {
+            SpikeModel::B => r.charge_from_off,
+            SpikeModel::A => r.charge_from_off.min(r.discharge_from_on),
+        };
         if (m + interval).partial_cmp(&m) != Some(std::cmp::Ordering::Greater) {
             return Err(EngineError::EventRateTooHigh {
                 neuron: i + 1,
@@ -434,7 +444,6 @@ fn check_event_rate(
         }
         // A full cycle: model B charges V_off -> V_on and jumps once; model A also discharges
         // and takes four jumps (S_out and S_b, on and off).
-        let r = &d.rates[i];
         let (cycle, jumps) = match model {
             SpikeModel::B => (r.charge_from_off, 1.0),
             SpikeModel::A => (r.charge_from_off + r.discharge_from_on, 4.0),

@@ -42,12 +42,31 @@ pub struct NeuronRates {
     pub v_inf: f64,
     /// Discharge time constant `R5 C_i` (s).
     pub tau: f64,
-    /// Discharge time from V_on to V_off (s), infinite if the discharge never ends.
+    /// Discharge time from V_on to V_off (s), infinite if the discharge never ends. Model A
+    /// only: model B never discharges (its spikes are instantaneous), so [`Self::new_b`] leaves
+    /// it infinite and saves the logarithm on every change of input.
     pub discharge_from_on: f64,
 }
 
 impl NeuronRates {
-    pub fn new(p: &crate::params::RegulatorParams, i: usize, i_fet: f64) -> Self {
+    /// The rates for `model`: [`Self::new`] for model A, [`Self::new_b`] for model B.
+    #[inline]
+    pub fn for_model(
+        p: &crate::params::RegulatorParams,
+        model: crate::params::SpikeModel,
+        i: usize,
+        i_fet: f64,
+    ) -> Self {
+        match model {
+            crate::params::SpikeModel::A => Self::new(p, i, i_fet),
+            crate::params::SpikeModel::B => Self::new_b(p, i, i_fet),
+        }
+    }
+
+    /// Model B's rates: those of [`Self::new`] (the same operations, so the same bits) except
+    /// `discharge_from_on`, which model B never reads and which stays infinite.
+    #[inline]
+    pub fn new_b(p: &crate::params::RegulatorParams, i: usize, i_fet: f64) -> Self {
         let slope = crate::circuit::neuron::charge_slope(p, i, i_fet);
         let (v_inf, tau) = crate::circuit::neuron::discharge_target(p, i, i_fet);
         let mut rates = Self {
@@ -58,6 +77,12 @@ impl NeuronRates {
             discharge_from_on: f64::INFINITY,
         };
         rates.charge_from_off = charge_duration(&rates, p.v_off, p.v_on);
+        rates
+    }
+
+    /// Every rate, for model A (and for readers that want them all).
+    pub fn new(p: &crate::params::RegulatorParams, i: usize, i_fet: f64) -> Self {
+        let mut rates = Self::new_b(p, i, i_fet);
         rates.discharge_from_on = discharge_duration(&rates, p.v_on, p.v_off);
         rates
     }
