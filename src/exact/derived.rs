@@ -32,6 +32,14 @@ pub fn switch_index(s_warm: bool, s_cold: bool) -> usize {
     usize::from(s_warm) | (usize::from(s_cold) << 1)
 }
 
+/// The rates of the neurons whose sensed temperature changed, `[warm, cold]` of T (neurons 1,
+/// 2) and of T_amb (neurons 3, 4); `None` where it did not change.
+#[derive(Debug, Clone, Copy)]
+pub struct NewRates {
+    pub core: Option<[NeuronRates; 2]>,
+    pub amb: Option<[NeuronRates; 2]>,
+}
+
 #[derive(Debug, Clone)]
 pub struct Derived {
     /// The inputs `rates` were computed for.
@@ -106,11 +114,11 @@ impl Derived {
     /// The neuron rates for new inputs (DESIGN.md 1: eqs. gate1..gate4, ifet, neuron): the
     /// thermistor, gates and MOSFET are evaluated once per temperature that changed
     /// (`changed_core`: T, neurons 1, 2; `changed_amb`: T_amb, neurons 3, 4, if present), and
-    /// only those neurons' rates are recomputed; nothing else of `self` (coefficient tables,
-    /// filter) depends on the inputs, so nothing else is touched or copied. The operations per
-    /// rate are those of [`Self::new`], so the bits are the same. The caller checks the result
-    /// before it [`commit`](Self::commit_inputs)s it, which keeps a refused advance free of
-    /// side effects.
+    /// only those neurons' rates are computed; nothing else of `self` (coefficient tables,
+    /// filter) depends on the inputs, so nothing else is recomputed or copied. The operations
+    /// per rate are those of [`Self::new`], so the bits are the same. The caller checks the
+    /// result (through [`Self::rates_with`]) before it [`commit`](Self::commit_inputs)s it,
+    /// which keeps a refused advance free of side effects.
     #[inline]
     pub fn rates_for(
         &self,
@@ -119,22 +127,32 @@ impl Derived {
         inputs: HeldInputs,
         changed_core: bool,
         changed_amb: bool,
-    ) -> [NeuronRates; 4] {
-        let mut rates = self.rates;
-        if changed_core {
-            let [warm, cold] = sensor_currents(p, inputs.t_core);
-            rates[0] = NeuronRates::for_model(p, model, 0, warm);
-            rates[1] = NeuronRates::for_model(p, model, 1, cold);
+    ) -> NewRates {
+        let pair = |t: f64, first: usize| {
+            let [warm, cold] = sensor_currents(p, t);
+            [
+                NeuronRates::for_model(p, model, first, warm),
+                NeuronRates::for_model(p, model, first + 1, cold),
+            ]
+        };
+        NewRates {
+            core: changed_core.then(|| pair(inputs.t_core, 0)),
+            amb: changed_amb.then(|| pair(inputs.t_amb, 2)),
         }
-        if changed_amb {
-            let [warm, cold] = sensor_currents(p, inputs.t_amb);
-            rates[2] = NeuronRates::for_model(p, model, 2, warm);
-            rates[3] = NeuronRates::for_model(p, model, 3, cold);
-        }
-        rates
     }
 
-    /// Takes `rates` (from [`Self::rates_for`]) for `inputs`; the neurons sensing a changed
+    /// Each neuron's rates with `new` taken in: the new ones where a temperature changed,
+    /// the current ones elsewhere (references, so nothing is copied).
+    #[inline]
+    pub fn rates_with<'a>(&'a self, new: &'a NewRates) -> [&'a NeuronRates; 4] {
+        std::array::from_fn(|i| match (i, &new.core, &new.amb) {
+            (0 | 1, Some(r), _) => &r[i],
+            (2 | 3, _, Some(r)) => &r[i - 2],
+            _ => &self.rates[i],
+        })
+    }
+
+    /// Takes `new` (from [`Self::rates_for`]) for `inputs`; the neurons sensing a changed
     /// temperature were re-anchored in `phases`, so their next event instants are recomputed
     /// from the new anchors.
     #[inline]
@@ -142,15 +160,17 @@ impl Derived {
         &mut self,
         p: &RegulatorParams,
         inputs: HeldInputs,
-        rates: &[NeuronRates; 4],
+        new: &NewRates,
         phases: &[NeuronPhase; 4],
-        changed: &[bool; 4],
     ) {
         self.inputs = inputs;
-        self.rates = *rates;
-        for i in 0..4 {
-            if changed[i] {
-                self.t_event[i] = phase_end(&phases[i], &rates[i], p.v_on, p.v_off);
+        for (first, pair) in [(0, &new.core), (2, &new.amb)] {
+            if let Some(pair) = pair {
+                for (k, r) in pair.iter().enumerate() {
+                    let i = first + k;
+                    self.rates[i] = *r;
+                    self.t_event[i] = phase_end(&phases[i], r, p.v_on, p.v_off);
+                }
             }
         }
     }

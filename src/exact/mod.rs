@@ -232,7 +232,8 @@ impl ExactEngine {
     /// reach `t_end`. On error nothing observable has changed (at most `derived` was rebuilt
     /// for the old inputs, which gives the same bits).
     fn prepare(&mut self, inputs: HeldInputs, t_end: f64) -> Result<(), EngineError> {
-        let p = self.params;
+        // Borrowed, not copied: the fields below are disjoint from `params`.
+        let p = &self.params;
         match self.phase_inputs {
             Some(old) => {
                 let d: &Derived = match &mut self.derived {
@@ -258,15 +259,15 @@ impl ExactEngine {
                             };
                         }
                     }
-                    let rates = d.rates_for(&p, self.model, inputs, changed_core, changed_amb);
-                    check_event_rate(&p, self.model, self.time, &rates, t_end)?;
+                    let new = d.rates_for(p, self.model, inputs, changed_core, changed_amb);
+                    check_event_rate(p, self.model, self.time, d.rates_with(&new), t_end)?;
                     if let Some(d) = self.derived.as_mut() {
-                        d.commit_inputs(&p, inputs, &rates, &phases, &changed);
+                        d.commit_inputs(p, inputs, &new, &phases);
                     }
                     self.phases = phases;
                     self.phase_inputs = Some(inputs);
                 } else {
-                    check_event_rate(&p, self.model, self.time, &d.rates, t_end)?;
+                    check_event_rate(p, self.model, self.time, d.rates.each_ref(), t_end)?;
                 }
             }
             None => {
@@ -289,7 +290,7 @@ impl ExactEngine {
                 let phases =
                     std::array::from_fn(|i| phase_from_state(&p, self.model, &state, i, self.time));
                 let cand = Derived::new(&p, self.model, inputs, &phases, &state);
-                check_event_rate(&p, self.model, self.time, &cand.rates, t_end)?;
+                check_event_rate(p, self.model, self.time, cand.rates.each_ref(), t_end)?;
                 self.state = state;
                 self.jumps += fixups;
                 self.phases = phases;
@@ -424,13 +425,13 @@ fn check_event_rate(
     p: &RegulatorParams,
     model: SpikeModel,
     time: f64,
-    rates: &[NeuronRates; 4],
+    rates: [&NeuronRates; 4],
     t_end: f64,
 ) -> Result<(), EngineError> {
     let m = time.abs().max(t_end.abs());
     let mut expected = 0.0;
     for i in (0..4).filter(|&i| neuron_present(p, i)) {
-        let r = &rates[i];
+        let r = rates[i];
         // Shortest time between two events of neuron i under these inputs.
         let interval = match model {
             SpikeModel::B => r.charge_from_off,

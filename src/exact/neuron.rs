@@ -90,9 +90,12 @@ impl NeuronRates {
 
 /// Time to charge from `v` to `v_on` (0 if already there; infinite without a charge current).
 fn charge_duration(r: &NeuronRates, v: f64, v_on: f64) -> f64 {
+    // `0 < slope < inf` is `slope > 0 && slope.is_finite()` for every f64 (NaN fails both);
+    // written as two comparisons, LLVM does not turn it into an integer classification of
+    // the bits (about 20 instructions more per call, four calls per change of input).
     if v >= v_on {
         0.0
-    } else if r.slope > 0.0 && r.slope.is_finite() {
+    } else if r.slope > 0.0 && r.slope < f64::INFINITY {
         (v_on - v) / r.slope
     } else {
         f64::INFINITY
