@@ -11,6 +11,7 @@ use fmi2_export::{boolean, real, DefaultExperiment, Model, StepReport, Value, Va
 use serde::{Deserialize, Serialize};
 use thermoreg::circuit::{self, amplifier};
 use thermoreg::exact::ExactEngine;
+use thermoreg::params::SENSED_TEMPERATURE;
 use thermoreg::state::{RegulatorState, SpikeStats};
 use thermoreg::{RegulatorParams, SpikeModel};
 
@@ -117,11 +118,24 @@ impl SpikingRegulator {
         self.engine.as_ref().map(|e| *e.stats()).unwrap_or_default()
     }
 
+    /// `f(params, state)` with [`Self::output_params`] and [`Self::state`], borrowed from the
+    /// engine once it exists: a getter on the stepping path (V_out, every step) then copies
+    /// neither the parameter set nor the state.
+    #[inline]
+    fn view<T>(&self, f: impl FnOnce(&RegulatorParams, &RegulatorState) -> T) -> T {
+        match &self.engine {
+            Some(e) => f(e.params(), e.state()),
+            None => {
+                let p = self.output_params();
+                f(&p, &RegulatorState::initial(&p))
+            }
+        }
+    }
+
     /// `(u_fb, u_ff, u)` from the buffer voltages, by the circuit's [`circuit::control`] (the
     /// engine's outputs are the same function), with [`Self::output_params`].
     fn control(&self) -> (f64, f64, f64) {
-        let s = self.state();
-        circuit::control(&self.output_params(), s.v_fb, s.v_ff)
+        self.view(|p, s| circuit::control(p, s.v_fb, s.v_ff))
     }
 
     /// `u_fb` (V): paper, `u_j = V_j - V_A/2`.
@@ -141,11 +155,11 @@ impl SpikingRegulator {
 
     /// `V_out = (1 + R4/R5) V_LP` (V), eq. vout.
     pub fn v_out(&self) -> f64 {
-        amplifier::v_out(&self.output_params(), self.state().v_lp)
+        self.view(|p, s| amplifier::v_out(p, s.v_lp))
     }
 
     fn v(&self, i: usize) -> f64 {
-        self.state().v[i]
+        self.view(|_, s| s.v[i])
     }
 
     fn f(&self, i: usize) -> f64 {
@@ -246,9 +260,9 @@ impl Model for SpikingRegulator {
         Variable::output("u_ff", vr::U_FF, Value::real(R::u_ff))
             .unit("V")
             .describe("Feedforward control u_ff = V_ff - V_A/2 (0 without feedforward)"),
-        Variable::output("V_fb", vr::V_FB, Value::real(|m: &R| m.state().v_fb)).unit("V").describe("Feedback buffer voltage V_fb"),
-        Variable::output("V_ff", vr::V_FF, Value::real(|m: &R| m.state().v_ff)).unit("V").describe("Feedforward buffer voltage V_ff"),
-        Variable::output("V_LP", vr::V_LP, Value::real(|m: &R| m.state().v_lp)).unit("V").describe("Low-pass filter voltage V_LP"),
+        Variable::output("V_fb", vr::V_FB, Value::real(|m: &R| m.view(|_, s| s.v_fb))).unit("V").describe("Feedback buffer voltage V_fb"),
+        Variable::output("V_ff", vr::V_FF, Value::real(|m: &R| m.view(|_, s| s.v_ff))).unit("V").describe("Feedforward buffer voltage V_ff"),
+        Variable::output("V_LP", vr::V_LP, Value::real(|m: &R| m.view(|_, s| s.v_lp))).unit("V").describe("Low-pass filter voltage V_LP"),
         // One row per neuron: V1..V4, f1..f4, spikes1..spikes4.
         family "V" |I, NAME, DESC| {
             1 => "Capacitor voltage of neuron 1 (warm, core)",
@@ -356,8 +370,13 @@ impl Model for SpikingRegulator {
         // Refused, not clamped (issue 8): a sensed temperature outside the circuit's rated range
         // is a master's mistake, and a clamped one would give the silently wrong outputs the
         // issue found (T_core = 1e300 degC read as 1000 degC).
-        RegulatorParams::check_input_temperature("T_core", self.t_core)?;
-        RegulatorParams::check_input_temperature("T_amb", self.t_amb)?;
+        // The range test first, the message only for a refused input: check_input_temperature
+        // is the same test plus a Result<(), String> built through two calls per input.
+        let rated = |t: f64| SENSED_TEMPERATURE.contains(t);
+        if !(rated(self.t_core) && rated(self.t_amb)) {
+            RegulatorParams::check_input_temperature("T_core", self.t_core)?;
+            RegulatorParams::check_input_temperature("T_amb", self.t_amb)?;
+        }
         // advance_to the master's communication point t + h, so that the engine's clock and
         // the master's cannot drift apart by rounding. More events in (t, t + h] than one call
         // handles (the engine's event cap) is a step a shorter one would manage: fmi2Discard
