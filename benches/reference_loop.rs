@@ -61,9 +61,11 @@ struct Row {
 /// Runs the closed loop to `stop` and fills `rows` (cleared first; its capacity is enough,
 /// so nothing is allocated inside the loop).
 fn run(k: f64, stop: f64, rows: &mut Vec<Row>) -> u64 {
-    let mut p = RegulatorParams::default();
-    p.feedforward = true;
-    p.k = k;
+    let p = RegulatorParams {
+        feedforward: true,
+        k,
+        ..RegulatorParams::default()
+    };
     let plant_params = PlantParams::default();
     let mut engine = ExactEngine::new(p, SpikeModel::B).expect("default parameters are valid");
     // The outputs at t_0 after initialization: T_start, the ramp at 0, V_out = 0 (V_LP = 0).

@@ -239,7 +239,7 @@ impl ExactEngine {
                 let d: &Derived = match &mut self.derived {
                     Some(d) if d.inputs == old => d,
                     slot => {
-                        slot.insert(Derived::new(&p, self.model, old, &self.phases, &self.state))
+                        slot.insert(Derived::new(p, self.model, old, &self.phases, &self.state))
                     }
                 };
                 // Re-anchor only the neurons whose sensed input changed (bitwise): T for
@@ -279,7 +279,7 @@ impl ExactEngine {
                         state.s_b = [false; 4];
                     }
                     SpikeModel::A => {
-                        for i in (0..4).filter(|&i| neuron_present(&p, i)) {
+                        for i in (0..4).filter(|&i| neuron_present(p, i)) {
                             let v_out = if state.s_out[i] { state.v[i] } else { 0.0 };
                             if toggle_buffer_switch(&mut state.s_b[i], v_out, p.v_switch) {
                                 fixups += 1;
@@ -288,8 +288,8 @@ impl ExactEngine {
                     }
                 }
                 let phases =
-                    std::array::from_fn(|i| phase_from_state(&p, self.model, &state, i, self.time));
-                let cand = Derived::new(&p, self.model, inputs, &phases, &state);
+                    std::array::from_fn(|i| phase_from_state(p, self.model, &state, i, self.time));
+                let cand = Derived::new(p, self.model, inputs, &phases, &state);
                 check_event_rate(p, self.model, self.time, cand.rates.each_ref(), t_end)?;
                 self.state = state;
                 self.jumps += fixups;
