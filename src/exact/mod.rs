@@ -251,7 +251,11 @@ impl ExactEngine {
                     let mut phases = self.phases;
                     for i in 0..4 {
                         if changed[i] {
-                            let v = neuron::voltage(&phases[i], &d.rates[i], self.time);
+                            // The voltage at `time` is `state.v[i]`: `finish` evaluated it
+                            // there, from this phase and these rates, at the end of the last
+                            // advance (the only way into this branch), so it is the same bits
+                            // without a second evaluation.
+                            let v = self.state.v[i];
                             phases[i] = NeuronPhase {
                                 t_anchor: self.time,
                                 v_anchor: v,
