@@ -12,6 +12,8 @@
 #
 #   benches/instructions.sh [--split]     (--split: also the split by function of each)
 #
+# INSTRUCTIONS_KEEP=DIR keeps the four callgrind profiles there.
+#
 # Needs valgrind. Builds what it measures (release FMUs, the thermoreg binary, the bench).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -55,6 +57,14 @@ print(f"reference loop (no FMI):        {ref:8.1f} instructions per step")
 print(f"master + 3 FMUs (Jacobi, 1 ms): {master:8.1f} instructions per step")
 print(f"ratio master / reference:       {master / ref:8.2f}")
 EOF
+
+# The regulator's fmi2DoStep alone: its inclusive cost in SpikingRegulator.so.
+python3 benches/cg_split.py "$work/master.50" "$work/master.150" "$steps" --inclusive |
+    awk '$2 == "fmi2DoStep" && $3 == "[SpikingRegulator.so]" {
+        printf "regulator fmi2DoStep (inclusive): %8.1f instructions per step\n", $1 }'
+if [ -n "${INSTRUCTIONS_KEEP:-}" ]; then
+    mkdir -p "$INSTRUCTIONS_KEEP" && cp "$work"/ref.* "$work"/master.* "$INSTRUCTIONS_KEEP"/
+fi
 
 if [ "$split" = "--split" ]; then
     echo
