@@ -32,6 +32,14 @@ pub fn switch_index(s_warm: bool, s_cold: bool) -> usize {
     usize::from(s_warm) | (usize::from(s_cold) << 1)
 }
 
+/// The rates of the neurons whose sensed temperature changed, `[warm, cold]` of T (neurons 1,
+/// 2) and of T_amb (neurons 3, 4); `None` where it did not change.
+#[derive(Debug, Clone, Copy)]
+pub struct NewRates {
+    pub core: Option<[NeuronRates; 2]>,
+    pub amb: Option<[NeuronRates; 2]>,
+}
+
 #[derive(Debug, Clone)]
 pub struct Derived {
     /// The inputs `rates` were computed for.
@@ -56,6 +64,7 @@ pub struct Derived {
 impl Derived {
     pub fn new(
         p: &RegulatorParams,
+        model: SpikeModel,
         inputs: HeldInputs,
         phases: &[NeuronPhase; 4],
         state: &RegulatorState,
@@ -68,7 +77,12 @@ impl Derived {
             } else {
                 core
             };
-            NeuronRates::new(p, i, if circuit::WARM[i] { pair[0] } else { pair[1] })
+            NeuronRates::for_model(
+                p,
+                model,
+                i,
+                if circuit::WARM[i] { pair[0] } else { pair[1] },
+            )
         });
         let t_event = std::array::from_fn(|i| phase_end(&phases[i], &rates[i], p.v_on, p.v_off));
         let jump_ratio = std::array::from_fn(|i| buffer::jump_ratio(p, i, buffer_of(i)));
@@ -97,29 +111,68 @@ impl Derived {
         d
     }
 
-    /// The same quantities for new inputs, recomputing only the neurons marked `changed`
-    /// (whose phases were re-anchored in `phases`): one thermistor evaluation per changed
-    /// temperature instead of the whole set.
-    pub fn with_inputs(
+    /// The neuron rates for new inputs (DESIGN.md 1: eqs. gate1..gate4, ifet, neuron): the
+    /// thermistor, gates and MOSFET are evaluated once per temperature that changed
+    /// (`changed_core`: T, neurons 1, 2; `changed_amb`: T_amb, neurons 3, 4, if present), and
+    /// only those neurons' rates are computed; nothing else of `self` (coefficient tables,
+    /// filter) depends on the inputs, so nothing else is recomputed or copied. The operations
+    /// per rate are those of [`Self::new`], so the bits are the same. The caller checks the
+    /// result (through [`Self::rates_with`]) before it [`commit`](Self::commit_inputs)s it,
+    /// which keeps a refused advance free of side effects.
+    #[inline]
+    pub fn rates_for(
         &self,
         p: &RegulatorParams,
+        model: SpikeModel,
         inputs: HeldInputs,
+        changed_core: bool,
+        changed_amb: bool,
+    ) -> NewRates {
+        let pair = |t: f64, first: usize| {
+            let [warm, cold] = sensor_currents(p, t);
+            [
+                NeuronRates::for_model(p, model, first, warm),
+                NeuronRates::for_model(p, model, first + 1, cold),
+            ]
+        };
+        NewRates {
+            core: changed_core.then(|| pair(inputs.t_core, 0)),
+            amb: changed_amb.then(|| pair(inputs.t_amb, 2)),
+        }
+    }
+
+    /// Each neuron's rates with `new` taken in: the new ones where a temperature changed,
+    /// the current ones elsewhere (references, so nothing is copied).
+    #[inline]
+    pub fn rates_with<'a>(&'a self, new: &'a NewRates) -> [&'a NeuronRates; 4] {
+        std::array::from_fn(|i| match (i, &new.core, &new.amb) {
+            (0 | 1, Some(r), _) => &r[i],
+            (2 | 3, _, Some(r)) => &r[i - 2],
+            _ => &self.rates[i],
+        })
+    }
+
+    /// Takes `new` (from [`Self::rates_for`]) for `inputs`; the neurons sensing a changed
+    /// temperature were re-anchored in `phases`, so their next event instants are recomputed
+    /// from the new anchors.
+    #[inline]
+    pub fn commit_inputs(
+        &mut self,
+        p: &RegulatorParams,
+        inputs: HeldInputs,
+        new: &NewRates,
         phases: &[NeuronPhase; 4],
-        changed: &[bool; 4],
-    ) -> Self {
-        let mut d = self.clone();
-        d.inputs = inputs;
-        for ambient in [false, true] {
-            let neurons = (0..4).filter(|&i| changed[i] && circuit::SENSES_AMBIENT[i] == ambient);
-            let mut pair = None;
-            for i in neurons {
-                let [warm, cold] =
-                    *pair.get_or_insert_with(|| sensor_currents(p, inputs.sensed(i)));
-                d.rates[i] = NeuronRates::new(p, i, if circuit::WARM[i] { warm } else { cold });
-                d.t_event[i] = phase_end(&phases[i], &d.rates[i], p.v_on, p.v_off);
+    ) {
+        self.inputs = inputs;
+        for (first, pair) in [(0, &new.core), (2, &new.amb)] {
+            if let Some(pair) = pair {
+                for (k, r) in pair.iter().enumerate() {
+                    let i = first + k;
+                    self.rates[i] = *r;
+                    self.t_event[i] = phase_end(&phases[i], r, p.v_on, p.v_off);
+                }
             }
         }
-        d
     }
 
     /// Advances the buffers `v` and the filter `v_lp` by `t` under the current switches
@@ -141,15 +194,6 @@ impl Derived {
     /// Re-reads buffer j's coefficients from the switches S_b of its warm and cold neuron.
     pub fn update_coef(&mut self, state: &RegulatorState, j: usize) {
         self.coef[j] = self.table[j][switch_index(state.s_b[2 * j], state.s_b[2 * j + 1])];
-    }
-
-    /// Shortest time between two events of neuron `i` under these inputs.
-    pub fn min_cycle(&self, model: SpikeModel, i: usize) -> f64 {
-        let r = &self.rates[i];
-        match model {
-            SpikeModel::B => r.charge_from_off,
-            SpikeModel::A => r.charge_from_off.min(r.discharge_from_on),
-        }
     }
 }
 
