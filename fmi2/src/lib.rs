@@ -307,3 +307,44 @@ pub type fmi2GetBooleanStatusTYPE =
     unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Boolean) -> fmi2StatusRaw;
 pub type fmi2GetStringStatusTYPE =
     unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2String) -> fmi2StatusRaw;
+
+// Model Exchange (FMI 2.0 section 3.2): the event information `fmi2NewDiscreteStates` fills
+// in, and the function types of the Model Exchange functions.
+
+/// `fmi2EventInfo` of `fmi2FunctionTypes.h` (FMI 2.0 section 3.2.2): six fields, the Booleans
+/// as `int`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct fmi2EventInfo {
+    pub newDiscreteStatesNeeded: fmi2Boolean,
+    pub terminateSimulation: fmi2Boolean,
+    pub nominalsOfContinuousStatesChanged: fmi2Boolean,
+    pub valuesOfContinuousStatesChanged: fmi2Boolean,
+    pub nextEventTimeDefined: fmi2Boolean,
+    pub nextEventTime: fmi2Real,
+}
+
+pub type fmi2EnterEventModeTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2StatusRaw;
+pub type fmi2NewDiscreteStatesTYPE =
+    unsafe extern "C" fn(fmi2Component, fmi2eventInfo: *mut fmi2EventInfo) -> fmi2StatusRaw;
+pub type fmi2EnterContinuousTimeModeTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2StatusRaw;
+pub type fmi2CompletedIntegratorStepTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+    enterEventMode: *mut fmi2Boolean,
+    terminateSimulation: *mut fmi2Boolean,
+) -> fmi2StatusRaw;
+pub type fmi2SetTimeTYPE = unsafe extern "C" fn(fmi2Component, time: fmi2Real) -> fmi2StatusRaw;
+pub type fmi2SetContinuousStatesTYPE =
+    unsafe extern "C" fn(fmi2Component, x: *const fmi2Real, nx: usize) -> fmi2StatusRaw;
+pub type fmi2GetDerivativesTYPE =
+    unsafe extern "C" fn(fmi2Component, derivatives: *mut fmi2Real, nx: usize) -> fmi2StatusRaw;
+pub type fmi2GetEventIndicatorsTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    eventIndicators: *mut fmi2Real,
+    ni: usize,
+) -> fmi2StatusRaw;
+pub type fmi2GetContinuousStatesTYPE =
+    unsafe extern "C" fn(fmi2Component, x: *mut fmi2Real, nx: usize) -> fmi2StatusRaw;
+pub type fmi2GetNominalsOfContinuousStatesTYPE =
+    unsafe extern "C" fn(fmi2Component, x_nominal: *mut fmi2Real, nx: usize) -> fmi2StatusRaw;

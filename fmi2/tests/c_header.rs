@@ -41,11 +41,12 @@ fn declared(source: &str) -> Vec<String> {
 }
 
 /// Spelled as the official header's own types in the generated header (see the module doc).
-const AS_OFFICIAL: [(&str, &str); 4] = [
+const AS_OFFICIAL: [(&str, &str); 5] = [
     ("fmi2StatusRaw", "fmi2Status"),
     ("fmi2Type", "fmi2Type"),
     ("fmi2StatusKind", "fmi2StatusKind"),
     ("fmi2CallbackFunctions", "fmi2CallbackFunctions"),
+    ("fmi2EventInfo", "fmi2EventInfo"),
 ];
 
 fn generate() -> String {
@@ -146,6 +147,35 @@ fn generate() -> String {
         ),
     ] {
         extra += &format!("#define rs_offsetof_fmi2CallbackFunctions_{field} {offset}\n");
+    }
+    extra += &format!(
+        "#define rs_sizeof_fmi2EventInfo {}\n",
+        size_of::<fmi2EventInfo>()
+    );
+    for (field, offset) in [
+        (
+            "newDiscreteStatesNeeded",
+            offset_of!(fmi2EventInfo, newDiscreteStatesNeeded),
+        ),
+        (
+            "terminateSimulation",
+            offset_of!(fmi2EventInfo, terminateSimulation),
+        ),
+        (
+            "nominalsOfContinuousStatesChanged",
+            offset_of!(fmi2EventInfo, nominalsOfContinuousStatesChanged),
+        ),
+        (
+            "valuesOfContinuousStatesChanged",
+            offset_of!(fmi2EventInfo, valuesOfContinuousStatesChanged),
+        ),
+        (
+            "nextEventTimeDefined",
+            offset_of!(fmi2EventInfo, nextEventTimeDefined),
+        ),
+        ("nextEventTime", offset_of!(fmi2EventInfo, nextEventTime)),
+    ] {
+        extra += &format!("#define rs_offsetof_fmi2EventInfo_{field} {offset}\n");
     }
     text.insert_str(guard_end, &format!("{extra}\n"));
     text

@@ -169,6 +169,37 @@ typedef fmi2Status (*rs_fmi2GetBooleanStatusTYPE)(rs_fmi2Component, fmi2StatusKi
 
 typedef fmi2Status (*rs_fmi2GetStringStatusTYPE)(rs_fmi2Component, fmi2StatusKind, rs_fmi2String*);
 
+typedef fmi2Status (*rs_fmi2EnterEventModeTYPE)(rs_fmi2Component);
+
+typedef fmi2Status (*rs_fmi2NewDiscreteStatesTYPE)(rs_fmi2Component, fmi2EventInfo *fmi2eventInfo);
+
+typedef fmi2Status (*rs_fmi2EnterContinuousTimeModeTYPE)(rs_fmi2Component);
+
+typedef fmi2Status (*rs_fmi2CompletedIntegratorStepTYPE)(rs_fmi2Component,
+                                                         rs_fmi2Boolean noSetFMUStatePriorToCurrentPoint,
+                                                         rs_fmi2Boolean *enterEventMode,
+                                                         rs_fmi2Boolean *terminateSimulation);
+
+typedef fmi2Status (*rs_fmi2SetTimeTYPE)(rs_fmi2Component, rs_fmi2Real time);
+
+typedef fmi2Status (*rs_fmi2SetContinuousStatesTYPE)(rs_fmi2Component,
+                                                     const rs_fmi2Real *x,
+                                                     size_t nx);
+
+typedef fmi2Status (*rs_fmi2GetDerivativesTYPE)(rs_fmi2Component,
+                                                rs_fmi2Real *derivatives,
+                                                size_t nx);
+
+typedef fmi2Status (*rs_fmi2GetEventIndicatorsTYPE)(rs_fmi2Component,
+                                                    rs_fmi2Real *eventIndicators,
+                                                    size_t ni);
+
+typedef fmi2Status (*rs_fmi2GetContinuousStatesTYPE)(rs_fmi2Component, rs_fmi2Real *x, size_t nx);
+
+typedef fmi2Status (*rs_fmi2GetNominalsOfContinuousStatesTYPE)(rs_fmi2Component,
+                                                               rs_fmi2Real *x_nominal,
+                                                               size_t nx);
+
 #define rs_fmi2True 1
 
 #define rs_fmi2False 0
@@ -193,5 +224,12 @@ typedef fmi2Status (*rs_fmi2GetStringStatusTYPE)(rs_fmi2Component, fmi2StatusKin
 #define rs_offsetof_fmi2CallbackFunctions_freeMemory 16
 #define rs_offsetof_fmi2CallbackFunctions_stepFinished 24
 #define rs_offsetof_fmi2CallbackFunctions_componentEnvironment 32
+#define rs_sizeof_fmi2EventInfo 32
+#define rs_offsetof_fmi2EventInfo_newDiscreteStatesNeeded 0
+#define rs_offsetof_fmi2EventInfo_terminateSimulation 4
+#define rs_offsetof_fmi2EventInfo_nominalsOfContinuousStatesChanged 8
+#define rs_offsetof_fmi2EventInfo_valuesOfContinuousStatesChanged 12
+#define rs_offsetof_fmi2EventInfo_nextEventTimeDefined 16
+#define rs_offsetof_fmi2EventInfo_nextEventTime 24
 
 #endif  /* THERMOREG_FMI2_RUST_H */

@@ -94,6 +94,19 @@ FIELD(componentEnvironment);
 _Static_assert(sizeof(fmi2CallbackFunctions) == rs_sizeof_fmi2CallbackFunctions,
                "fmi2 crate: the size of fmi2CallbackFunctions differs");
 
+/* fmi2EventInfo (Model Exchange): written as the official struct; size and field offsets. */
+_Static_assert(sizeof(fmi2EventInfo) == rs_sizeof_fmi2EventInfo,
+               "fmi2 crate: the size of fmi2EventInfo differs");
+#define EVENT_FIELD(name)                                                                  \
+    _Static_assert(offsetof(fmi2EventInfo, name) == rs_offsetof_fmi2EventInfo_##name,      \
+                   "fmi2 crate: the offset of fmi2EventInfo." #name " differs")
+EVENT_FIELD(newDiscreteStatesNeeded);
+EVENT_FIELD(terminateSimulation);
+EVENT_FIELD(nominalsOfContinuousStatesChanged);
+EVENT_FIELD(valuesOfContinuousStatesChanged);
+EVENT_FIELD(nextEventTimeDefined);
+EVENT_FIELD(nextEventTime);
+
 /* Every function of a Co-Simulation FMU (common functions and section 4.2). */
 SAME_FUNCTION(fmi2GetTypesPlatformTYPE);
 SAME_FUNCTION(fmi2GetVersionTYPE);
@@ -129,3 +142,14 @@ SAME_FUNCTION(fmi2GetRealStatusTYPE);
 SAME_FUNCTION(fmi2GetIntegerStatusTYPE);
 SAME_FUNCTION(fmi2GetBooleanStatusTYPE);
 SAME_FUNCTION(fmi2GetStringStatusTYPE);
+/* Model Exchange (section 3.2). */
+SAME_FUNCTION(fmi2EnterEventModeTYPE);
+SAME_FUNCTION(fmi2NewDiscreteStatesTYPE);
+SAME_FUNCTION(fmi2EnterContinuousTimeModeTYPE);
+SAME_FUNCTION(fmi2CompletedIntegratorStepTYPE);
+SAME_FUNCTION(fmi2SetTimeTYPE);
+SAME_FUNCTION(fmi2SetContinuousStatesTYPE);
+SAME_FUNCTION(fmi2GetDerivativesTYPE);
+SAME_FUNCTION(fmi2GetEventIndicatorsTYPE);
+SAME_FUNCTION(fmi2GetContinuousStatesTYPE);
+SAME_FUNCTION(fmi2GetNominalsOfContinuousStatesTYPE);
