@@ -4,6 +4,11 @@
 /// function of `fmi2Functions.h` (Co-Simulation and common) as an unmangled C symbol of the
 /// crate, each forwarding to [`ffi`](crate::ffi). Invoke it once, in the model's `cdylib` crate.
 ///
+/// `export_fmu!(M, ModelExchange)` exports the Model Exchange functions too (section 3.2), for
+/// a model that implements [`ModelExchange`](crate::ModelExchange) and sets
+/// [`Model::MODEL_EXCHANGE`](crate::Model::MODEL_EXCHANGE); each form checks at compile time
+/// that `MODEL_EXCHANGE` agrees with it, so the XML never declares functions the binary lacks.
+///
 /// Two extra symbols let `fmu-build` read the model description and documentation from the
 /// built library itself (so the packaged XML and the GUID the binary checks come from one
 /// build): `thermoregModelDescription(buf, len)` and `thermoregDocumentation(buf, len)`, both
@@ -18,6 +23,110 @@
 #[macro_export]
 macro_rules! export_fmu {
     ($model:ty) => {
+        $crate::export_fmu!(@module $model, {
+            // A model that declares Model Exchange must be exported with its functions.
+            const _: () = assert!(
+                <M as $crate::Model>::MODEL_EXCHANGE.is_none(),
+                "Model::MODEL_EXCHANGE is Some: export the model with export_fmu!(M, ModelExchange)"
+            );
+        });
+    };
+    ($model:ty, ModelExchange) => {
+        $crate::export_fmu!(@module $model, {
+            const _: () = assert!(
+                <M as $crate::Model>::MODEL_EXCHANGE.is_some(),
+                "export_fmu!(M, ModelExchange) needs Model::MODEL_EXCHANGE = Some(..)"
+            );
+
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2StatusRaw {
+                ffi::set_time::<M>(c, time)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetContinuousStates(
+                c: fmi2Component,
+                x: *const fmi2Real,
+                nx: usize,
+            ) -> fmi2StatusRaw {
+                ffi::set_continuous_states::<M>(c, x, nx)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetDerivatives(
+                c: fmi2Component,
+                derivatives: *mut fmi2Real,
+                nx: usize,
+            ) -> fmi2StatusRaw {
+                ffi::get_derivatives::<M>(c, derivatives, nx)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetEventIndicators(
+                c: fmi2Component,
+                event_indicators: *mut fmi2Real,
+                ni: usize,
+            ) -> fmi2StatusRaw {
+                ffi::get_event_indicators::<M>(c, event_indicators, ni)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetContinuousStates(
+                c: fmi2Component,
+                x: *mut fmi2Real,
+                nx: usize,
+            ) -> fmi2StatusRaw {
+                ffi::get_continuous_states::<M>(c, x, nx)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+                c: fmi2Component,
+                x_nominal: *mut fmi2Real,
+                nx: usize,
+            ) -> fmi2StatusRaw {
+                ffi::get_nominals_of_continuous_states::<M>(c, x_nominal, nx)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2StatusRaw {
+                ffi::enter_event_mode::<M>(c)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2NewDiscreteStates(
+                c: fmi2Component,
+                event_info: *mut fmi2EventInfo,
+            ) -> fmi2StatusRaw {
+                ffi::new_discrete_states::<M>(c, event_info)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(
+                c: fmi2Component,
+            ) -> fmi2StatusRaw {
+                ffi::enter_continuous_time_mode::<M>(c)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+                c: fmi2Component,
+                no_set_fmu_state_prior_to_current_point: fmi2Boolean,
+                enter_event_mode: *mut fmi2Boolean,
+                terminate_simulation: *mut fmi2Boolean,
+            ) -> fmi2StatusRaw {
+                ffi::completed_integrator_step::<M>(
+                    c,
+                    no_set_fmu_state_prior_to_current_point,
+                    enter_event_mode,
+                    terminate_simulation,
+                )
+            }
+
+            const _: fmi2SetTimeTYPE = fmi2SetTime;
+            const _: fmi2SetContinuousStatesTYPE = fmi2SetContinuousStates;
+            const _: fmi2GetDerivativesTYPE = fmi2GetDerivatives;
+            const _: fmi2GetEventIndicatorsTYPE = fmi2GetEventIndicators;
+            const _: fmi2GetContinuousStatesTYPE = fmi2GetContinuousStates;
+            const _: fmi2GetNominalsOfContinuousStatesTYPE = fmi2GetNominalsOfContinuousStates;
+            const _: fmi2EnterEventModeTYPE = fmi2EnterEventMode;
+            const _: fmi2NewDiscreteStatesTYPE = fmi2NewDiscreteStates;
+            const _: fmi2EnterContinuousTimeModeTYPE = fmi2EnterContinuousTimeMode;
+            const _: fmi2CompletedIntegratorStepTYPE = fmi2CompletedIntegratorStep;
+        });
+    };
+    (@module $model:ty, { $($extra:tt)* }) => {
         #[doc(hidden)]
         pub type __Fmi2ExportedModel = $model;
 
@@ -377,6 +486,8 @@ macro_rules! export_fmu {
             const _: fmi2GetIntegerStatusTYPE = fmi2GetIntegerStatus;
             const _: fmi2GetBooleanStatusTYPE = fmi2GetBooleanStatus;
             const _: fmi2GetStringStatusTYPE = fmi2GetStringStatus;
+
+            $($extra)*
         }
     };
 }

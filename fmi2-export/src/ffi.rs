@@ -1,4 +1,5 @@
-//! The unsafe edge of the export side: every FMI 2.0 Co-Simulation function as a generic Rust
+//! The unsafe edge of the export side: every FMI 2.0 Co-Simulation and Model Exchange function
+//! as a generic Rust
 //! function with the C signature, called by the `#[no_mangle]` symbols that [`crate::export_fmu!`]
 //! generates. Each one
 //!
@@ -40,7 +41,7 @@ use crate::instance::{Instance, INSTANCE_TAG};
 use crate::logging::{emit, Category, Logger};
 use crate::machine::Function;
 use crate::state::FmuState;
-use crate::Model;
+use crate::{Model, ModelExchange};
 
 /// Longest array a get/set call accepts. Larger counts are certainly wrong (a table has at
 /// most 65536 variables of a type) and would make a slice over memory the host does not own.
@@ -283,19 +284,35 @@ pub unsafe fn instantiate<M: Model>(
             );
             ptr::null_mut()
         };
-        if fmu_type != fmi2Type::fmi2CoSimulation {
-            return refuse(&format!(
-                "fmuType = {}: {} is a Co-Simulation FMU only (fmi2CoSimulation = 1)",
-                fmu_type.0,
-                M::MODEL_IDENTIFIER
-            ));
-        }
+        let model_exchange = match fmu_type {
+            fmi2Type::fmi2CoSimulation => false,
+            fmi2Type::fmi2ModelExchange if M::MODEL_EXCHANGE.is_some() => true,
+            _ => {
+                let offered = if M::MODEL_EXCHANGE.is_some() {
+                    "fmi2ModelExchange = 0 or fmi2CoSimulation = 1"
+                } else {
+                    "it is a Co-Simulation FMU only, fmi2CoSimulation = 1"
+                };
+                return refuse(&format!(
+                    "fmuType = {}: {} offers {offered}",
+                    fmu_type.0,
+                    M::MODEL_IDENTIFIER
+                ));
+            }
+        };
         // SAFETY: NULL is refused by `text`; otherwise a NUL-terminated string the host owns
         // during the call (FMI 2.0 section 2.1.5, fmi2Instantiate).
         let Some(guid) = (unsafe { text(fmu_guid) }) else {
             return refuse("fmuGUID is NULL");
         };
-        match Instance::<M>::new(name.clone(), &guid, logger, logging_on != fmi2False) {
+        let made = Instance::<M>::new(
+            name.clone(),
+            &guid,
+            logger,
+            logging_on != fmi2False,
+            model_exchange,
+        );
+        match made {
             Ok(inst) => Box::into_raw(Box::new(inst)) as fmi2Component,
             Err(reason) => refuse(reason.trim_start_matches("fmi2Instantiate: ")),
         }
@@ -600,6 +617,9 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> 
     // tag.
     with::<M>(c, f, |inst| match unsafe { fmu_state::<M>(state) } {
         Some(st) => {
+            if let Err(reason) = inst.check_interface(&st.snapshot) {
+                return inst.fail(f, &reason);
+            }
             inst.restore_state(st);
             fmi2Status::fmi2OK
         }
@@ -724,7 +744,10 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
         let Some(bytes) = (unsafe { slice(serialized_state as *const u8, size) }) else {
             return null_error(inst, f, "serializedState");
         };
-        match inst.deserialize_state(bytes) {
+        let restored = inst
+            .deserialize_state(bytes)
+            .and_then(|st| inst.check_interface(&st.snapshot).map(|()| st));
+        match restored {
             Ok(st) => {
                 // SAFETY: `state` was checked non-null: it points to the host's fmi2FMUstate
                 // variable (FMI 2.0 section 2.1.8).
@@ -922,6 +945,152 @@ pub unsafe fn get_string_status<M: Model>(
             f,
             "no asynchronous fmi2DoStep is pending, so there is no fmi2PendingStatus",
         ))
+    })
+}
+
+// ------------------------------------------------------------------------- Model Exchange
+
+pub unsafe fn set_time<M: ModelExchange>(c: fmi2Component, time: fmi2Real) -> fmi2StatusRaw {
+    with::<M>(c, Function::SetTime, |inst| inst.set_time(time))
+}
+
+pub unsafe fn set_continuous_states<M: ModelExchange>(
+    c: fmi2Component,
+    x: *const fmi2Real,
+    nx: usize,
+) -> fmi2StatusRaw {
+    let f = Function::SetContinuousStates;
+    with::<M>(c, f, |inst| {
+        // SAFETY: the host passes an array of nx states (FMI 2.0 section 3.2.2); `slice`
+        // refuses NULL and absurd counts.
+        let Some(x) = (unsafe { slice(x, nx) }) else {
+            return null_error(inst, f, "x");
+        };
+        inst.set_continuous_states(x)
+    })
+}
+
+/// The four functions that fill an array of Reals of a length the model fixes.
+unsafe fn fill_reals<M: ModelExchange>(
+    c: fmi2Component,
+    f: Function,
+    what: &str,
+    out: *mut fmi2Real,
+    n: usize,
+    body: impl FnOnce(&mut Instance<M>, &mut [f64]) -> fmi2Status,
+) -> fmi2StatusRaw {
+    with::<M>(c, f, |inst| {
+        // SAFETY: the host passes an array of n elements to fill (FMI 2.0 section 3.2.2);
+        // `slice_mut` refuses NULL and absurd counts.
+        let Some(out) = (unsafe { slice_mut(out, n) }) else {
+            return null_error(inst, f, what);
+        };
+        body(inst, out)
+    })
+}
+
+pub unsafe fn get_derivatives<M: ModelExchange>(
+    c: fmi2Component,
+    derivatives: *mut fmi2Real,
+    nx: usize,
+) -> fmi2StatusRaw {
+    let f = Function::GetDerivatives;
+    fill_reals::<M>(c, f, "derivatives", derivatives, nx, |inst, dx| {
+        inst.get_derivatives(dx)
+    })
+}
+
+pub unsafe fn get_event_indicators<M: ModelExchange>(
+    c: fmi2Component,
+    event_indicators: *mut fmi2Real,
+    ni: usize,
+) -> fmi2StatusRaw {
+    let f = Function::GetEventIndicators;
+    fill_reals::<M>(c, f, "eventIndicators", event_indicators, ni, |inst, z| {
+        inst.get_event_indicators(z)
+    })
+}
+
+pub unsafe fn get_continuous_states<M: ModelExchange>(
+    c: fmi2Component,
+    x: *mut fmi2Real,
+    nx: usize,
+) -> fmi2StatusRaw {
+    let f = Function::GetContinuousStates;
+    fill_reals::<M>(c, f, "x", x, nx, |inst, x| inst.get_continuous_states(x))
+}
+
+pub unsafe fn get_nominals_of_continuous_states<M: ModelExchange>(
+    c: fmi2Component,
+    x_nominal: *mut fmi2Real,
+    nx: usize,
+) -> fmi2StatusRaw {
+    let f = Function::GetNominalsOfContinuousStates;
+    fill_reals::<M>(c, f, "x_nominal", x_nominal, nx, |inst, n| {
+        inst.get_nominals(n)
+    })
+}
+
+pub unsafe fn enter_event_mode<M: ModelExchange>(c: fmi2Component) -> fmi2StatusRaw {
+    with::<M>(c, Function::EnterEventMode, |inst| inst.enter_event_mode())
+}
+
+pub unsafe fn enter_continuous_time_mode<M: ModelExchange>(c: fmi2Component) -> fmi2StatusRaw {
+    with::<M>(c, Function::EnterContinuousTimeMode, |inst| {
+        inst.enter_continuous_time_mode()
+    })
+}
+
+pub unsafe fn new_discrete_states<M: ModelExchange>(
+    c: fmi2Component,
+    event_info: *mut fmi2EventInfo,
+) -> fmi2StatusRaw {
+    let f = Function::NewDiscreteStates;
+    with::<M>(c, f, |inst| {
+        if event_info.is_null() {
+            return null_error(inst, f, "fmi2eventInfo");
+        }
+        match inst.new_discrete_states() {
+            Ok(update) => {
+                let b = |x: bool| if x { fmi2True } else { fmi2False };
+                let info = fmi2EventInfo {
+                    newDiscreteStatesNeeded: b(update.new_discrete_states_needed),
+                    terminateSimulation: b(update.terminate_simulation),
+                    nominalsOfContinuousStatesChanged: fmi2False,
+                    valuesOfContinuousStatesChanged: b(update.values_of_continuous_states_changed),
+                    nextEventTimeDefined: b(update.next_event_time.is_some()),
+                    nextEventTime: update.next_event_time.unwrap_or(0.0),
+                };
+                // SAFETY: `event_info` was checked non-null: the host's fmi2EventInfo struct
+                // (FMI 2.0 section 3.2.2).
+                unsafe { *event_info = info };
+                fmi2Status::fmi2OK
+            }
+            Err(status) => status,
+        }
+    })
+}
+
+pub unsafe fn completed_integrator_step<M: ModelExchange>(
+    c: fmi2Component,
+    _no_set_fmu_state_prior_to_current_point: fmi2Boolean,
+    enter_event_mode: *mut fmi2Boolean,
+    terminate_simulation: *mut fmi2Boolean,
+) -> fmi2StatusRaw {
+    let f = Function::CompletedIntegratorStep;
+    with::<M>(c, f, |inst| {
+        if enter_event_mode.is_null() || terminate_simulation.is_null() {
+            return null_error(inst, f, "enterEventMode or terminateSimulation");
+        }
+        // Every event of these models is a state or time event the importer locates: a
+        // completed step never asks for event mode (completedIntegratorStepNotNeeded).
+        // SAFETY: both pointers were checked non-null: the host's fmi2Boolean variables (FMI
+        // 2.0 section 3.2.2).
+        unsafe {
+            *enter_event_mode = fmi2False;
+            *terminate_simulation = fmi2False;
+        }
+        fmi2Status::fmi2OK
     })
 }
 

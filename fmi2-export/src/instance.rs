@@ -1,5 +1,6 @@
-//! One FMU instance: the FMI 2.0 Co-Simulation state machine at work (the masks are in
-//! [`crate::machine`]), value-reference dispatch and time keeping, in safe Rust. The unsafe
+//! One FMU instance: the FMI 2.0 state machine of its interface at work (the masks are in
+//! [`crate::machine`]; the Model Exchange functions are in [`crate::exchange`]),
+//! value-reference dispatch and time keeping, in safe Rust. The unsafe
 //! edge (`ffi`) turns C pointers into the slices and strings these methods take.
 
 use std::ffi::CString;
@@ -10,7 +11,7 @@ use crate::description;
 use crate::logging::{emit, Category, Logger, LOG_CATEGORIES};
 use crate::machine::{Function, MachineState};
 use crate::state::{self, FmuState, Snapshot};
-use crate::variables::{SetPhase, SetResult, Value, VarType, Variable};
+use crate::variables::{self, SetPhase, SetResult, Value, VarType, Variable};
 use crate::{Model, StepError, StepReport};
 
 /// Relative tolerance of the check that `currentCommunicationPoint` equals the time the
@@ -33,6 +34,10 @@ pub struct Instance<M: Model> {
     /// Strings handed out by the last `fmi2GetString`; valid until the next call (FMI 2.0).
     pub(crate) string_buffer: Vec<CString>,
     pub(crate) snapshot: Snapshot<M>,
+    /// Instantiated as `fmi2ModelExchange` (else `fmi2CoSimulation`).
+    pub(crate) model_exchange: bool,
+    /// The continuous states: `(state, derivative)` indices into `M::VARIABLES`.
+    pub(crate) states: Vec<(usize, usize)>,
 }
 
 /// Tag of a live [`Instance`], checked before a component pointer from the host is trusted.
@@ -121,8 +126,17 @@ impl<M: Model> Instance<M> {
         guid_given: &str,
         logger: Logger,
         logging_on: bool,
+        model_exchange: bool,
     ) -> Result<Self, String> {
         let guid = description::guid::<M>()?;
+        if model_exchange && M::MODEL_EXCHANGE.is_none() {
+            return Err(format!(
+                "fmi2Instantiate: fmuType = fmi2ModelExchange, but {} is a Co-Simulation FMU \
+                 only (fmi2CoSimulation = 1)",
+                M::MODEL_IDENTIFIER
+            ));
+        }
+        let states = variables::continuous_states(M::VARIABLES)?;
         if guid_given != guid {
             return Err(format!(
                 "fmi2Instantiate: GUID {guid_given} does not match this binary's {guid} \
@@ -148,7 +162,36 @@ impl<M: Model> Instance<M> {
             lookup,
             string_buffer: Vec::new(),
             snapshot: fresh_snapshot(),
+            model_exchange,
+            states,
         })
+    }
+
+    /// Whether the instance runs the Model Exchange interface.
+    pub fn is_model_exchange(&self) -> bool {
+        self.model_exchange
+    }
+
+    /// Refuses a saved state of the other interface (an FMU state saved in eventMode cannot
+    /// be continued by fmi2DoStep, nor one saved in stepComplete by an integrator).
+    pub fn check_interface(&self, snapshot: &Snapshot<M>) -> Result<(), String> {
+        match snapshot.machine.model_exchange_only() {
+            Some(me) if me != self.model_exchange => Err(format!(
+                "the FMU state was saved in state {} of the other interface (this instance \
+                 runs {})",
+                snapshot.machine.name(),
+                self.interface_name()
+            )),
+            _ => Ok(()),
+        }
+    }
+
+    fn interface_name(&self) -> &'static str {
+        if self.model_exchange {
+            "Model Exchange"
+        } else {
+            "Co-Simulation"
+        }
     }
 
     pub fn guid(&self) -> &str {
@@ -218,6 +261,19 @@ impl<M: Model> Instance<M> {
                     self.snapshot.machine.name()
                 ),
             );
+        }
+        let other_interface = if self.model_exchange {
+            function.co_simulation_only()
+        } else {
+            function.model_exchange_only()
+        };
+        if other_interface {
+            let why = format!(
+                "illegal call sequence: a function of the other interface (this instance was \
+                 instantiated for {})",
+                self.interface_name()
+            );
+            return Err(self.fail(function, &why));
         }
         let state = self.snapshot.machine;
         if function.allowed() & state.bit() == 0 {
@@ -307,7 +363,13 @@ impl<M: Model> Instance<M> {
         let t0 = self.snapshot.start_time;
         match self.snapshot.model.exit_initialization_mode(t0) {
             Ok(()) => {
-                self.snapshot.machine = MachineState::StepComplete;
+                // FMI 2.0 sections 3.2.3 and 4.2.4: Model Exchange continues in eventMode,
+                // Co-Simulation in stepComplete.
+                self.snapshot.machine = if self.model_exchange {
+                    MachineState::EventMode
+                } else {
+                    MachineState::StepComplete
+                };
                 fmi2Status::fmi2OK
             }
             Err(reason) => self.fail(f, &reason),
@@ -396,7 +458,8 @@ impl<M: Model> Instance<M> {
         match self.snapshot.machine {
             MachineState::Instantiated => Some(SetPhase::Instantiated),
             MachineState::InitializationMode => Some(SetPhase::Initialization),
-            MachineState::StepComplete => Some(SetPhase::Stepping),
+            MachineState::StepComplete | MachineState::EventMode => Some(SetPhase::Stepping),
+            MachineState::ContinuousTimeMode => Some(SetPhase::ContinuousTime),
             _ => None,
         }
     }

@@ -1,8 +1,10 @@
-//! The FMI 2.0 Co-Simulation export layer of this project.
+//! The FMI 2.0 Co-Simulation and Model Exchange export layer of this project.
 //!
 //! A model is written in safe Rust: it implements [`Model`] (start values, initialization,
-//! one communication step) and lists its variables once in [`Model::VARIABLES`]. This crate
-//! derives the rest from that one table:
+//! one communication step) and lists its variables once in [`Model::VARIABLES`]. A model that
+//! also implements [`ModelExchange`] (continuous states, event indicators, the update at an
+//! event) and sets [`Model::MODEL_EXCHANGE`] is exported with both interfaces in one binary,
+//! `export_fmu!(M, ModelExchange)`. This crate derives the rest from that one table:
 //!
 //! - [`description::model_description`]: the `modelDescription.xml` text, with a GUID that is
 //!   the SHA-256 of the text itself (guid left blank) — [`description::guid`];
@@ -31,13 +33,15 @@
 //!    `logging`, `units`, `variables`, the root);
 //! 4. [`state`]: FMU states and their serialized form (uses `machine`, the root);
 //! 5. [`instance`]: one instance at work (uses `description`, `logging`, `machine`, `state`,
-//!    `variables`, the root);
-//! 6. [`ffi`]: the C edge (uses `instance`, `logging`, `machine`, `state`, the root), and
+//!    `variables`, the root); [`exchange`]: its Model Exchange methods (uses `instance`,
+//!    `machine`, `variables`, the root);
+//! 6. [`ffi`]: the C edge (uses `instance`, `exchange`, `logging`, `machine`, `state`, the root), and
 //!    `export_fmu!`, which expands to calls of `ffi` and `description`;
 //! 7. `testing` (feature `testing`): drives an FMU through its C symbols (uses `description`,
 //!    `variables`, the root).
 
 pub mod description;
+pub mod exchange;
 pub mod ffi;
 pub mod instance;
 pub mod logging;
@@ -45,6 +49,8 @@ pub mod machine;
 pub mod state;
 #[cfg(feature = "testing")]
 pub mod testing;
+#[cfg(feature = "testing")]
+pub mod testing_me;
 pub mod units;
 pub mod variables;
 
@@ -144,4 +150,78 @@ pub trait Model: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// model must be left exactly as it was before the call ([`StepError`] says whether the
     /// step is discarded or an error).
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport, StepError>;
+
+    /// `Some` for a model that implements [`ModelExchange`] too (and is exported with
+    /// `export_fmu!(M, ModelExchange)`, which checks that the two agree): the model
+    /// description then declares `<ModelExchange>` next to `<CoSimulation>`.
+    const MODEL_EXCHANGE: Option<ModelExchangeInfo> = None;
+}
+
+/// What the model description says about a model's Model Exchange interface beyond its
+/// variable table (the continuous states are the variables that a table entry declares the
+/// derivative of, [`Variable::derivative_of`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ModelExchangeInfo {
+    /// `numberOfEventIndicators`: the length of [`ModelExchange::event_indicators`]' slice.
+    pub number_of_event_indicators: usize,
+}
+
+/// What one event iteration (`fmi2NewDiscreteStates`) reports, FMI 2.0 section 3.2.2
+/// `fmi2EventInfo` (`nominalsOfContinuousStatesChanged` is always false here: nominals are
+/// constant).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EventUpdate {
+    /// Another iteration is needed at the same time instant.
+    pub new_discrete_states_needed: bool,
+    /// The model asks to stop the simulation.
+    pub terminate_simulation: bool,
+    /// The jump map changed a continuous state (the importer must read them again).
+    pub values_of_continuous_states_changed: bool,
+    /// The next time event (a time at which the model must be in event mode), if any.
+    pub next_event_time: Option<f64>,
+}
+
+/// The Model Exchange part of a model (FMI 2.0 chapter 3): the importer integrates the
+/// continuous states, locates the zero crossings of the event indicators and calls the jump
+/// map at each event.
+///
+/// The continuous states are the variables a derivative variable of [`Model::VARIABLES`]
+/// names ([`Variable::derivative_of`]), in the order of the derivative variables in the
+/// table; the glue reads the states and the derivatives through those variables' getters, so
+/// they are declared once. The model only has to accept new state values
+/// ([`Self::set_continuous_states`]), in that order.
+///
+/// The inputs are whatever the importer set last; the time is what [`Self::set_time`] said
+/// last (the glue calls it at `fmi2SetTime` and with the start time at
+/// `fmi2ExitInitializationMode`).
+pub trait ModelExchange: Model {
+    /// `fmi2SetContinuousStates`: `x` has one value per state, in table order. On `Err` the
+    /// model must be unchanged (the glue logs the reason and returns `fmi2Error`).
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String>;
+
+    /// `fmi2SetTime`: the independent variable (a model whose flow map does not depend on
+    /// time ignores it).
+    fn set_time(&mut self, t: f64) {
+        let _ = t;
+    }
+
+    /// `fmi2GetNominalsOfContinuousStates`: a typical magnitude of each state (1 by default).
+    fn nominals(&self, nominal: &mut [f64]) {
+        nominal.fill(1.0);
+    }
+
+    /// `fmi2GetEventIndicators`: `z` has [`ModelExchangeInfo::number_of_event_indicators`]
+    /// values; an event happens where one changes sign (FMI 2.0 section 3.1: the domain
+    /// `z > 0` and `z <= 0` are distinct).
+    fn event_indicators(&self, z: &mut [f64]) {
+        let _ = z;
+    }
+
+    /// `fmi2NewDiscreteStates`: one iteration of the jump map at time `t` (the glue calls it
+    /// once after initialization and once per event iteration). The default: nothing jumps
+    /// and no time event is pending.
+    fn update_discrete_states(&mut self, t: f64) -> Result<EventUpdate, String> {
+        let _ = t;
+        Ok(EventUpdate::default())
+    }
 }

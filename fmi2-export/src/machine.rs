@@ -1,16 +1,21 @@
-//! The FMI 2.0 Co-Simulation state machine as data: its states as bits and, for every
-//! function that takes an instance, the mask of states it may be called in (FMI 2.0.4 section
-//! 4.2.4). A leaf module: `instance` checks calls against it and `state` saves the current
+//! The FMI 2.0 state machines as data: their states as bits and, for every function that takes
+//! an instance, the mask of states it may be called in (Co-Simulation: FMI 2.0.4 section
+//! 4.2.4; Model Exchange: section 3.2.3, whose eventMode and continuousTimeMode are the two
+//! states Co-Simulation lacks). A leaf module: `instance` checks calls against it and `state` saves the current
 //! state with an FMU state.
 
 use serde::{Deserialize, Serialize};
 
-/// The states of the FMI 2.0 Co-Simulation state machine (FMI 2.0.4 section 4.2.4). The bit
-/// values are those of the Reference FMUs, so masks read the same.
+/// The states of the FMI 2.0 state machines (Co-Simulation: FMI 2.0.4 section 4.2.4; Model
+/// Exchange: section 3.2.3). The bit values are those of the Reference FMUs, so masks read the
+/// same. instantiated, initializationMode, terminated, error and fatal are common to both;
+/// eventMode and continuousTimeMode are Model Exchange's, the step states Co-Simulation's.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum MachineState {
     Instantiated = 1 << 1,
     InitializationMode = 1 << 2,
+    EventMode = 1 << 3,
+    ContinuousTimeMode = 1 << 4,
     StepComplete = 1 << 5,
     StepInProgress = 1 << 6,
     StepFailed = 1 << 7,
@@ -30,6 +35,8 @@ impl MachineState {
         match self {
             Self::Instantiated => "instantiated",
             Self::InitializationMode => "initializationMode",
+            Self::EventMode => "eventMode",
+            Self::ContinuousTimeMode => "continuousTimeMode",
             Self::StepComplete => "stepComplete",
             Self::StepInProgress => "stepInProgress",
             Self::StepFailed => "stepFailed",
@@ -40,9 +47,24 @@ impl MachineState {
         }
     }
 
-    pub(crate) const ALL: [MachineState; 9] = [
+    /// Whether the state belongs to one interface only: `Some(true)` for Model Exchange's
+    /// eventMode and continuousTimeMode, `Some(false)` for Co-Simulation's step states, `None`
+    /// for the common ones.
+    pub fn model_exchange_only(self) -> Option<bool> {
+        match self {
+            Self::EventMode | Self::ContinuousTimeMode => Some(true),
+            Self::StepComplete | Self::StepInProgress | Self::StepFailed | Self::StepCanceled => {
+                Some(false)
+            }
+            _ => None,
+        }
+    }
+
+    pub(crate) const ALL: [MachineState; 11] = [
         Self::Instantiated,
         Self::InitializationMode,
+        Self::EventMode,
+        Self::ContinuousTimeMode,
         Self::StepComplete,
         Self::StepInProgress,
         Self::StepFailed,
@@ -100,6 +122,17 @@ pub enum Function {
     GetIntegerStatus,
     GetBooleanStatus,
     GetStringStatus,
+    // Model Exchange (section 3.2.2)
+    EnterEventMode,
+    NewDiscreteStates,
+    EnterContinuousTimeMode,
+    CompletedIntegratorStep,
+    SetTime,
+    SetContinuousStates,
+    GetDerivatives,
+    GetEventIndicators,
+    GetContinuousStates,
+    GetNominalsOfContinuousStates,
 }
 
 impl Function {
@@ -136,14 +169,62 @@ impl Function {
             Self::GetIntegerStatus => "fmi2GetIntegerStatus",
             Self::GetBooleanStatus => "fmi2GetBooleanStatus",
             Self::GetStringStatus => "fmi2GetStringStatus",
+            Self::EnterEventMode => "fmi2EnterEventMode",
+            Self::NewDiscreteStates => "fmi2NewDiscreteStates",
+            Self::EnterContinuousTimeMode => "fmi2EnterContinuousTimeMode",
+            Self::CompletedIntegratorStep => "fmi2CompletedIntegratorStep",
+            Self::SetTime => "fmi2SetTime",
+            Self::SetContinuousStates => "fmi2SetContinuousStates",
+            Self::GetDerivatives => "fmi2GetDerivatives",
+            Self::GetEventIndicators => "fmi2GetEventIndicators",
+            Self::GetContinuousStates => "fmi2GetContinuousStates",
+            Self::GetNominalsOfContinuousStates => "fmi2GetNominalsOfContinuousStates",
         }
     }
 
-    /// The states in which the function may be called.
+    /// Whether the function is one of Model Exchange's own (an instance of the Co-Simulation
+    /// interface refuses them whatever its state).
+    pub fn model_exchange_only(self) -> bool {
+        matches!(
+            self,
+            Self::EnterEventMode
+                | Self::NewDiscreteStates
+                | Self::EnterContinuousTimeMode
+                | Self::CompletedIntegratorStep
+                | Self::SetTime
+                | Self::SetContinuousStates
+                | Self::GetDerivatives
+                | Self::GetEventIndicators
+                | Self::GetContinuousStates
+                | Self::GetNominalsOfContinuousStates
+        )
+    }
+
+    /// Whether the function is one of Co-Simulation's own (section 4.2).
+    pub fn co_simulation_only(self) -> bool {
+        matches!(
+            self,
+            Self::SetRealInputDerivatives
+                | Self::GetRealOutputDerivatives
+                | Self::DoStep
+                | Self::CancelStep
+                | Self::GetStatus
+                | Self::GetRealStatus
+                | Self::GetIntegerStatus
+                | Self::GetBooleanStatus
+                | Self::GetStringStatus
+        )
+    }
+
+    /// The states in which the function may be called. The common functions' masks are the
+    /// union of the two interfaces' (an instance only ever reaches the states of its own); the
+    /// Model Exchange masks are the Reference FMUs' `MASK_fmi2*` of section 3.2.3.
     pub fn allowed(self) -> u32 {
         const ANY_BUT_FATAL: u32 = bits(&[
             S::Instantiated,
             S::InitializationMode,
+            S::EventMode,
+            S::ContinuousTimeMode,
             S::StepComplete,
             S::StepInProgress,
             S::StepFailed,
@@ -157,6 +238,8 @@ impl Function {
         const FREE: u32 = bits(&[
             S::Instantiated,
             S::InitializationMode,
+            S::EventMode,
+            S::ContinuousTimeMode,
             S::StepComplete,
             S::StepFailed,
             S::StepCanceled,
@@ -165,16 +248,26 @@ impl Function {
         ]);
         const GET: u32 = bits(&[
             S::InitializationMode,
+            S::EventMode,
+            S::ContinuousTimeMode,
             S::StepComplete,
             S::StepFailed,
             S::StepCanceled,
             S::Terminated,
             S::Error,
         ]);
-        const SET: u32 = bits(&[S::Instantiated, S::InitializationMode, S::StepComplete]);
+        const SET: u32 = bits(&[
+            S::Instantiated,
+            S::InitializationMode,
+            S::EventMode,
+            S::ContinuousTimeMode,
+            S::StepComplete,
+        ]);
         const FMU_STATE: u32 = bits(&[
             S::Instantiated,
             S::InitializationMode,
+            S::EventMode,
+            S::ContinuousTimeMode,
             S::StepComplete,
             S::StepFailed,
             S::StepCanceled,
@@ -193,7 +286,12 @@ impl Function {
             Self::Reset => FREE,
             Self::SetupExperiment | Self::EnterInitializationMode => S::Instantiated.bit(),
             Self::ExitInitializationMode => S::InitializationMode.bit(),
-            Self::Terminate => bits(&[S::StepComplete, S::StepFailed]),
+            Self::Terminate => bits(&[
+                S::EventMode,
+                S::ContinuousTimeMode,
+                S::StepComplete,
+                S::StepFailed,
+            ]),
             Self::GetReal | Self::GetInteger | Self::GetBoolean | Self::GetString => GET,
             Self::SetReal | Self::SetInteger | Self::SetBoolean | Self::SetString => SET,
             Self::GetFMUstate
@@ -218,6 +316,21 @@ impl Function {
             | Self::GetIntegerStatus
             | Self::GetBooleanStatus
             | Self::GetStringStatus => STATUS,
+            Self::SetTime | Self::EnterEventMode => bits(&[S::EventMode, S::ContinuousTimeMode]),
+            Self::NewDiscreteStates | Self::EnterContinuousTimeMode => S::EventMode.bit(),
+            Self::SetContinuousStates | Self::CompletedIntegratorStep => {
+                S::ContinuousTimeMode.bit()
+            }
+            Self::GetDerivatives | Self::GetEventIndicators | Self::GetContinuousStates => {
+                bits(&[S::EventMode, S::ContinuousTimeMode, S::Terminated, S::Error])
+            }
+            Self::GetNominalsOfContinuousStates => bits(&[
+                S::Instantiated,
+                S::EventMode,
+                S::ContinuousTimeMode,
+                S::Terminated,
+                S::Error,
+            ]),
         }
     }
 }

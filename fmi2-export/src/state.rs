@@ -219,6 +219,8 @@ impl<M: Model> Snapshot<M> {
         let initialized = matches!(
             machine,
             MachineState::StepComplete
+                | MachineState::EventMode
+                | MachineState::ContinuousTimeMode
                 | MachineState::StepFailed
                 | MachineState::StepCanceled
                 | MachineState::Terminated

@@ -470,8 +470,32 @@ pub fn check_state_machine<M: Model>(api: &Api) {
             0,
         )
     };
-    assert!(me.is_null());
-    rec.expect_error(&["fmi2Instantiate", "Co-Simulation"]);
+    if M::MODEL_EXCHANGE.is_some() {
+        // Both interfaces: fmi2ModelExchange is accepted (crate::testing_me checks its state
+        // machine), an unknown type is refused.
+        assert!(
+            !me.is_null(),
+            "{} offers Model Exchange",
+            M::MODEL_IDENTIFIER
+        );
+        unsafe { (api.free_instance)(me) };
+        let other = unsafe {
+            (api.instantiate)(
+                name.as_ptr(),
+                fmi2Type(2),
+                g.as_ptr(),
+                ptr::null(),
+                &cb,
+                0,
+                0,
+            )
+        };
+        assert!(other.is_null());
+        rec.expect_error(&["fmi2Instantiate", "fmuType = 2"]);
+    } else {
+        assert!(me.is_null());
+        rec.expect_error(&["fmi2Instantiate", "Co-Simulation"]);
+    }
     assert!(unsafe {
         (api.instantiate)(ptr::null(), fmi2Type(1), g.as_ptr(), ptr::null(), &cb, 0, 0)
     }

@@ -174,6 +174,11 @@ pub struct Variable<M> {
     pub dependencies: Dependencies,
     /// For initial unknowns: which inputs and exact-initial variables they depend on.
     pub initial_dependencies: Dependencies,
+    /// For the derivative of a continuous state (Model Exchange): the state's name. The
+    /// model description writes `derivative="<index of the state>"` and lists the variable in
+    /// `<ModelStructure><Derivatives>`; the states are the variables named here, in the order
+    /// of their derivatives in the table.
+    pub derivative_of: Option<&'static str>,
 }
 
 impl<M> Variable<M> {
@@ -202,7 +207,23 @@ impl<M> Variable<M> {
             description: "",
             dependencies: Dependencies::On(&[]),
             initial_dependencies: Dependencies::All,
+            derivative_of: None,
         }
+    }
+
+    /// A local variable (`initial="calculated"`; continuous if Real, discrete otherwise):
+    /// visible to the importer, no input or output of the model.
+    pub const fn local(name: &'static str, value_reference: u32, value: Value<M>) -> Self {
+        Self::new(name, value_reference, value, Causality::Local)
+    }
+
+    /// Declares this (continuous, Real, read-only) variable the time derivative of the
+    /// continuous state `state` (Model Exchange). Its getter computes the flow map at the
+    /// current states, inputs and time; it depends on every known (no `dependencies` list).
+    pub const fn derivative_of(mut self, state: &'static str) -> Self {
+        self.derivative_of = Some(state);
+        self.dependencies = Dependencies::All;
+        self
     }
 
     /// A fixed parameter (`initial="exact"`): set before or during initialization only.
@@ -264,6 +285,9 @@ impl<M> Variable<M> {
             return false;
         }
         match (self.causality, phase) {
+            (Causality::Input, SetPhase::ContinuousTime) => {
+                self.variability == Variability::Continuous
+            }
             (Causality::Input, _) => true,
             (Causality::Parameter, SetPhase::Instantiated | SetPhase::Initialization) => {
                 self.variability != Variability::Constant
@@ -274,12 +298,15 @@ impl<M> Variable<M> {
     }
 }
 
-/// The three states in which `fmi2SetXXX` may be called at all.
+/// The states in which `fmi2SetXXX` may be called at all (`Stepping`: Co-Simulation's
+/// stepComplete and Model Exchange's eventMode; `ContinuousTime`: Model Exchange's
+/// continuousTimeMode, where only continuous inputs may change, FMI 2.0 section 3.2.3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SetPhase {
     Instantiated,
     Initialization,
     Stepping,
+    ContinuousTime,
 }
 
 /// `real!(Model, |m| m.place)`: a Real read from and written to a place of the model.
@@ -323,4 +350,43 @@ macro_rules! boolean {
             }),
         }
     };
+}
+
+/// The continuous states of a table (Model Exchange): `(state, derivative)` index pairs into
+/// `vars`, in the order of the derivative variables, which is the order of the state vector.
+/// Refuses a derivative that names no variable, a state named twice, and derivatives or
+/// states that are not continuous Real variables, or a derivative that can be set.
+pub fn continuous_states<M>(vars: &[Variable<M>]) -> Result<Vec<(usize, usize)>, String> {
+    let mut pairs: Vec<(usize, usize)> = Vec::new();
+    for (j, d) in vars.iter().enumerate() {
+        let Some(state) = d.derivative_of else {
+            continue;
+        };
+        let what = format!("derivative `{}` of `{state}`", d.name);
+        let i = vars
+            .iter()
+            .position(|v| v.name == state)
+            .ok_or_else(|| format!("{what}: `{state}` is not a variable"))?;
+        if pairs.iter().any(|&(s, _)| s == i) {
+            return Err(format!("{what}: `{state}` has a derivative already"));
+        }
+        let continuous_real = |v: &Variable<M>| {
+            v.var_type() == VarType::Real && v.variability == Variability::Continuous
+        };
+        if !continuous_real(d) || !continuous_real(&vars[i]) {
+            return Err(format!(
+                "{what}: a state and its derivative are continuous Real variables"
+            ));
+        }
+        if d.value.has_setter()
+            || !matches!(d.causality, Causality::Local | Causality::Output)
+            || d.initial != Some(Initial::Calculated)
+        {
+            return Err(format!(
+                "{what}: a derivative is a calculated local or output without a setter"
+            ));
+        }
+        pairs.push((i, j));
+    }
+    Ok(pairs)
 }

@@ -339,11 +339,8 @@ pub type fmi2SetContinuousStatesTYPE =
     unsafe extern "C" fn(fmi2Component, x: *const fmi2Real, nx: usize) -> fmi2StatusRaw;
 pub type fmi2GetDerivativesTYPE =
     unsafe extern "C" fn(fmi2Component, derivatives: *mut fmi2Real, nx: usize) -> fmi2StatusRaw;
-pub type fmi2GetEventIndicatorsTYPE = unsafe extern "C" fn(
-    fmi2Component,
-    eventIndicators: *mut fmi2Real,
-    ni: usize,
-) -> fmi2StatusRaw;
+pub type fmi2GetEventIndicatorsTYPE =
+    unsafe extern "C" fn(fmi2Component, eventIndicators: *mut fmi2Real, ni: usize) -> fmi2StatusRaw;
 pub type fmi2GetContinuousStatesTYPE =
     unsafe extern "C" fn(fmi2Component, x: *mut fmi2Real, nx: usize) -> fmi2StatusRaw;
 pub type fmi2GetNominalsOfContinuousStatesTYPE =
