@@ -1,11 +1,13 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="ThermalPlant" guid="{fc9905ee-afae-d06c-248d-a18ece0ffc6b}" description="Thermal plant of the spiking temperature regulator (Rosito et al., eq. 1): dT/dt = alpha (T_amb - T) - gain V_out, integrated exactly over each step" generationTool="thermoreg fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="ThermalPlant" guid="{cdc50ea9-a411-ec0f-05c4-e265132930ca}" description="Thermal plant of the spiking temperature regulator (Rosito et al., eq. 1): dT/dt = alpha (T_amb - T) - gain V_out, integrated exactly over each step" generationTool="thermoreg fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <ModelExchange modelIdentifier="ThermalPlant" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <CoSimulation modelIdentifier="ThermalPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="degC"><BaseUnit K="1" offset="273.15"/></Unit>
     <Unit name="1/s"><BaseUnit s="-1"/></Unit>
     <Unit name="V"><BaseUnit kg="1" m="2" s="-3" A="-1"/></Unit>
     <Unit name="K/(s.V)"><BaseUnit kg="-1" m="-2" s="2" A="1" K="1"/></Unit>
+    <Unit name="K/s"><BaseUnit s="-1" K="1"/></Unit>
   </UnitDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Events handled inside fmi2DoStep (spikes, switchings, profile breakpoints)"/>
@@ -41,13 +43,21 @@
     <ScalarVariable name="T_start" valueReference="5" causality="parameter" variability="fixed" initial="exact" description="Temperature T at the start time; range (-273.15, 1000] degC">
       <Real start="25" unit="degC"/>
     </ScalarVariable>
+    <!-- index 7 -->
+    <ScalarVariable name="der(T)" valueReference="6" causality="local" variability="continuous" initial="calculated" description="Model Exchange: dT/dt = alpha (T_amb - T) - gain V_out (eq. 1)">
+      <Real unit="K/s" derivative="3"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
       <Unknown index="3" dependencies=""/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="7"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="3" dependencies="6"/>
+      <Unknown index="7"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,4 +1,4 @@
-//! `ThermalPlant`: the plant of the paper as an FMI 2.0 Co-Simulation FMU.
+//! `ThermalPlant`: the plant of the paper as an FMI 2.0 Co-Simulation and Model Exchange FMU.
 //!
 //! Eq. 1 of the paper, `dT/dt = alpha (T_amb - T) - A(V_out)` with `A(V) = gain V` (the sign of
 //! eq. simpleT is a typo, DESIGN.md 3.2). With the inputs `V_out` and `T_amb` held over a
@@ -9,8 +9,13 @@
 //! Interface (DESIGN.md 5): inputs `V_out` (V), `T_amb` (degC); output `T` (degC); parameters
 //! `alpha` (1/s), `gain` (K/(s V)), `T_start` (degC). Any other plant FMU with these names can
 //! take its place.
+//!
+//! Model Exchange ([`me`]): the continuous state `T` with its derivative `der(T)`, declared in
+//! the same variable table.
 
-use fmi2_export::{real, DefaultExperiment, Model, StepReport, Value, Variable};
+mod me;
+
+use fmi2_export::{real, DefaultExperiment, Model, ModelExchangeInfo, StepReport, Value, Variable};
 use serde::{Deserialize, Serialize};
 use thermoreg::circuit::plant::advance_exact;
 use thermoreg::params::{ACTUATOR_VOLTAGE, PLANT_TEMPERATURE};
@@ -39,6 +44,7 @@ pub mod vr {
     pub const ALPHA: u32 = 3;
     pub const GAIN: u32 = 4;
     pub const T_START: u32 = 5;
+    pub const DER_T: u32 = 6;
 }
 
 /// The start value of `T_start` (degC), what `T` reads while the set `T_start` is not valid.
@@ -72,6 +78,8 @@ impl Model for ThermalPlant {
 <code>dT/dt = alpha (T_amb - T) - A(V_out)</code>, <code>A(V) = gain V</code> (paper: alpha = 2 1/s, A(V) = 2 V).
 With <code>V_out</code> and <code>T_amb</code> held over a step of length h the FMU applies the exact solution
 <code>T(h) = T_eq + (T(0) - T_eq) exp(-alpha h)</code>, <code>T_eq = T_amb - gain V_out / alpha</code>, so results do not depend on the step size.</p>
+<h2>Model Exchange</h2>
+<p>The same binary is a Model Exchange FMU: one continuous state <code>T</code> with the derivative <code>der(T)</code> = <code>alpha (T_amb - T) - gain V_out</code>, evaluated at the states and inputs the importer sets; no event indicators, no time events. The importer's integrator replaces the exact step, so its tolerance sets the accuracy. A state outside (-273.15, 1000] degC is refused by <code>fmi2SetContinuousStates</code>; the nominal of <code>T</code> is 10 degC.</p>
 <h2>Errata applied</h2>
 <ul><li>Eq. simpleT of the paper writes <code>-alpha (T_amb - T)</code>; eq. 1 and the error dynamics use <code>+alpha (T_amb - T)</code>, which is what this FMU integrates.</li>
 <li>Temperatures are in degC at the interface.</li></ul>
@@ -100,7 +108,15 @@ Until the parameters have passed, <code>T</code> reads <code>T_start</code> if i
         Variable::parameter("T_start", vr::T_START, real!(ThermalPlant, |m| m.t_start))
             .unit("degC")
             .describe("Temperature T at the start time; range (-273.15, 1000] degC"),
+        Variable::local("der(T)", vr::DER_T, Value::real(ThermalPlant::derivative))
+            .unit("K/s")
+            .describe("Model Exchange: dT/dt = alpha (T_amb - T) - gain V_out (eq. 1)")
+            .derivative_of("T"),
     ];
+
+    const MODEL_EXCHANGE: Option<ModelExchangeInfo> = Some(ModelExchangeInfo {
+        number_of_event_indicators: 0,
+    });
 
     fn instantiate() -> Self {
         Self {
@@ -136,4 +152,4 @@ Until the parameters have passed, <code>T</code> reads <code>T_start</code> if i
     }
 }
 
-fmi2_export::export_fmu!(ThermalPlant);
+fmi2_export::export_fmu!(ThermalPlant, ModelExchange);
