@@ -51,7 +51,8 @@ def all_outputs_bits(slave):
 
 
 @pytest.mark.parametrize("name", FMU_NAMES)
-def test_shared_object_exports_exactly_the_fmi2_cs_functions(shared_objects, name):
+def test_shared_object_exports_exactly_the_fmi2_functions_of_its_interfaces(
+        shared_objects, model_descriptions, name):
     nm = shutil.which("nm")
     assert nm, "nm (binutils) is needed for this check"
     out = subprocess.run(
@@ -61,10 +62,16 @@ def test_shared_object_exports_exactly_the_fmi2_cs_functions(shared_objects, nam
     functions = {line.split()[2] for line in out.splitlines()
                  if len(line.split()) == 3 and line.split()[1] in "TtWi"}
     fmi = {f for f in functions if f.startswith("fmi2")}
-    missing = FMI2_CS_FUNCTIONS - fmi
-    assert not missing, f"missing FMI 2.0 CS functions: {sorted(missing)}"
-    assert not (fmi & FMI2_ME_ONLY_FUNCTIONS), "Model Exchange functions in a CS-only FMU"
-    assert fmi == FMI2_CS_FUNCTIONS, sorted(fmi - FMI2_CS_FUNCTIONS)
+    # An FMU that declares <ModelExchange> exports its functions too (FMI 2.0.4 section 3.2);
+    # a CS-only FMU must not.
+    expected = FMI2_CS_FUNCTIONS
+    if model_descriptions[name].modelExchange is not None:
+        expected = FMI2_CS_FUNCTIONS | FMI2_ME_ONLY_FUNCTIONS
+    else:
+        assert not (fmi & FMI2_ME_ONLY_FUNCTIONS), "Model Exchange functions in a CS-only FMU"
+    missing = expected - fmi
+    assert not missing, f"missing FMI 2.0 functions: {sorted(missing)}"
+    assert fmi == expected, sorted(fmi - expected)
     assert functions - fmi <= EXTRA_SYMBOLS, sorted(functions - fmi - EXTRA_SYMBOLS)
 
 

@@ -75,10 +75,16 @@ def test_fmu_layout(fmu_paths, model_descriptions, name):
 @pytest.mark.parametrize("name", FMU_NAMES)
 def test_capability_flags(model_descriptions, name):
     # Issue 3: variable communication step size, get/set and serialize FMU state, more than
-    # one instance per process; Co-Simulation only.
+    # one instance per process. Issue 13: Model Exchange too where a model implements it, with
+    # the same identifier and FMU-state flags (test_model_exchange.py checks the rest).
     md = model_descriptions[name]
     assert md.fmiVersion == "2.0"
-    assert md.modelExchange is None
+    me = md.modelExchange
+    if me is not None:
+        assert me.modelIdentifier == md.coSimulation.modelIdentifier
+        assert me.canGetAndSetFMUstate and me.canSerializeFMUstate
+        assert not me.canBeInstantiatedOnlyOncePerProcess
+        assert not me.providesDirectionalDerivative
     cs = md.coSimulation
     assert cs.canHandleVariableCommunicationStepSize
     assert cs.canGetAndSetFMUstate

@@ -1,0 +1,230 @@
+"""The FMUs' Model Exchange interface (issue 13, items 1 and 2) as fmpy, an ODE-based importer,
+drives it: the model description's ME parts, `simulate_fmu(..., fmi_type='ModelExchange')`
+with CVode and with fmpy's explicit Euler against closed-form solutions, and the ME state
+machine seen through fmpy's `FMU2Model`.
+
+Tolerances are derived from the integrator, not fitted:
+
+- CVode (fmpy: BDF, `CVodeSVtolerances` with `reltol = rtol` and `abstol = rtol * nominal`)
+  accepts a step only when its local error estimate is within `rtol |x| + abstol` in each
+  component. The global error is at most the sum of the local errors, each carried forward by
+  the flow map; eq. 1 contracts (rate alpha), so carrying forward only shrinks them. Every step
+  costs at least one right-hand-side evaluation, so with `n` calls of fmi2GetDerivatives the
+  global error is at most `n (rtol max|T| + rtol nominal)`. That bound is loose (hundreds of
+  local tolerances); the check that the error also shrinks with rtol shows it is the
+  integrator's, not a model error.
+- Explicit Euler with step h on y' = -alpha (y - y_eq): the global error is
+  (alpha h / 2) |y0 - y_eq| alpha t exp(-alpha t) + O(h^2), whose maximum over t is at
+  t = 1/alpha: (alpha h / 2) |y0 - y_eq| / e.
+"""
+
+import ctypes
+import math
+import zipfile
+
+import fmpy
+import numpy as np
+import pytest
+from fmpy import fmi2
+from fmpy.fmi1 import FMICallException
+from lxml import etree
+
+from conftest import FMU_NAMES
+
+# The FMUs that declare <ModelExchange> (the others are Co-Simulation only, for now).
+ME_FMUS = ("ThermalPlant",)
+
+ALPHA, GAIN = 2.0, 2.0  # ThermalPlant's defaults (DESIGN.md 1)
+NOMINAL_T = 10.0  # fmi2GetNominalsOfContinuousStates of ThermalPlant (fmus/thermal-plant/src/me.rs)
+
+
+def xml_of(fmu_paths, name):
+    with zipfile.ZipFile(fmu_paths[name]) as z:
+        return etree.fromstring(z.read("modelDescription.xml"))
+
+
+# ---------------------------------------------------------------- the model description
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_model_exchange_is_declared_where_it_is_implemented(fmu_paths, model_descriptions, name):
+    md = model_descriptions[name]
+    assert md.coSimulation is not None
+    if name in ME_FMUS:
+        assert md.modelExchange is not None
+        assert md.modelExchange.modelIdentifier == md.coSimulation.modelIdentifier == name
+        # fmpy does not read these flags of FMI 2.0 ME: read the XML.
+        me = xml_of(fmu_paths, name).find("ModelExchange")
+        assert me.get("completedIntegratorStepNotNeeded") == "true"
+        assert me.get("canGetAndSetFMUstate") == me.get("canSerializeFMUstate") == "true"
+    else:
+        assert md.modelExchange is None
+        assert not md.derivatives
+
+
+@pytest.mark.parametrize("name", ME_FMUS)
+def test_each_state_and_its_derivative_are_declared_once(fmu_paths, model_descriptions, name):
+    md = model_descriptions[name]
+    doc = xml_of(fmu_paths, name)
+    variables = doc.findall("ModelVariables/ScalarVariable")
+    with_derivative = [(i + 1, v) for i, v in enumerate(variables)
+                       if v.find("Real") is not None and v.find("Real").get("derivative")]
+    derivatives = doc.findall("ModelStructure/Derivatives/Unknown")
+    # ModelStructure/Derivatives lists exactly the variables with a derivative attribute, in
+    # the order of the table, and each names a distinct continuous state.
+    assert [int(u.get("index")) for u in derivatives] == [i for i, _ in with_derivative]
+    states = [int(v.find("Real").get("derivative")) for _, v in with_derivative]
+    assert len(set(states)) == len(states)
+    for s in states:
+        assert variables[s - 1].get("variability") == "continuous"
+    # FMI 2.0 section 2.2.8: the derivatives (initial calculated) are initial unknowns.
+    initial = {int(u.get("index")) for u in doc.findall("ModelStructure/InitialUnknowns/Unknown")}
+    assert {i for i, _ in with_derivative} <= initial
+    # fmpy reads the same structure.
+    assert [d.variable.name for d in md.derivatives] == [v.get("name") for _, v in with_derivative]
+
+
+def test_thermal_plant_has_the_one_state_T(model_descriptions):
+    md = model_descriptions["ThermalPlant"]
+    assert [d.variable.name for d in md.derivatives] == ["der(T)"]
+    assert md.derivatives[0].variable.derivative.name == "T"
+    assert md.numberOfEventIndicators == 0
+
+
+# ---------------------------------------------------------------- ThermalPlant under fmpy
+
+
+def exact_T(t, t_start, t_amb, v_out):
+    """Eq. 1 with the inputs held: T_eq + (T0 - T_eq) exp(-alpha t)."""
+    t_eq = t_amb - GAIN * v_out / ALPHA
+    return t_eq + (t_start - t_eq) * np.exp(-ALPHA * t)
+
+
+def simulate_plant(fmu_paths, solver, output_interval=0.01, **kw):
+    start = dict(T_start=30.0, T_amb=20.0, V_out=1.5)
+    calls = []
+    result = fmpy.simulate_fmu(
+        str(fmu_paths["ThermalPlant"]), fmi_type="ModelExchange", solver=solver,
+        stop_time=5.0, output_interval=output_interval, start_values=start,
+        output=["T", "der(T)"], fmi_call_logger=calls.append, **kw)
+    return result, start, calls
+
+
+@pytest.mark.parametrize("rtol", [1e-6, 1e-8, 1e-10])
+def test_thermal_plant_matches_the_closed_form_under_cvode(fmu_paths, rtol):
+    r, start, calls = simulate_plant(fmu_paths, "CVode", relative_tolerance=rtol)
+    t, T = r["time"], r["T"]
+    error = np.max(np.abs(T - exact_T(t, start["T_start"], start["T_amb"], start["V_out"])))
+    n_rhs = sum(1 for c in calls if c.startswith("fmi2GetDerivatives"))
+    local = rtol * max(abs(start["T_start"]), np.max(np.abs(T))) + rtol * NOMINAL_T
+    bound = n_rhs * local
+    print(f"rtol {rtol:g}: max |T - exact| = {error:.3e}, {n_rhs} RHS evaluations, bound {bound:.3e}")
+    assert 0 < error <= bound
+    # der(T) read by name is the derivative at the output point.
+    der = ALPHA * (start["T_amb"] - T) - GAIN * start["V_out"]
+    assert np.max(np.abs(r["der(T)"] - der)) <= 1e-12 * np.max(np.abs(der)) + 1e-12
+
+
+def test_cvode_error_shrinks_with_its_tolerance(fmu_paths):
+    errors = []
+    for rtol in (1e-5, 1e-7, 1e-9):
+        r, start, _ = simulate_plant(fmu_paths, "CVode", relative_tolerance=rtol)
+        exact = exact_T(r["time"], start["T_start"], start["T_amb"], start["V_out"])
+        errors.append(np.max(np.abs(r["T"] - exact)))
+    print("CVode errors at rtol 1e-5, 1e-7, 1e-9:", errors)
+    # Two decades of rtol buy at least one decade of accuracy each time.
+    assert errors[1] < errors[0] / 10 and errors[2] < errors[1] / 10
+
+
+def test_thermal_plant_under_euler_has_the_first_order_error(fmu_paths):
+    h = 1e-3
+    # fmpy's Euler steps from output point to output point: both are h.
+    r, start, _ = simulate_plant(fmu_paths, "Euler", output_interval=h, step_size=h)
+    exact = exact_T(r["time"], start["T_start"], start["T_amb"], start["V_out"])
+    error = np.max(np.abs(r["T"] - exact))
+    t_eq = start["T_amb"] - GAIN * start["V_out"] / ALPHA
+    predicted = ALPHA * h / 2 * abs(start["T_start"] - t_eq) / math.e
+    print(f"Euler h = {h}: max error {error:.4e}, first-order prediction {predicted:.4e}")
+    # The O(h^2) remainder is (alpha h) = 0.2 % of the prediction; allow 2 %.
+    assert abs(error - predicted) <= 0.02 * predicted
+
+
+# ---------------------------------------------------------------- the ME state machine via fmpy
+
+
+@pytest.mark.parametrize("name", ME_FMUS)
+def test_fmpy_fmu2model_walks_the_me_state_machine(unzipped, model_descriptions, name):
+    md = model_descriptions[name]
+    fmu = fmi2.FMU2Model(guid=md.guid, unzipDirectory=str(unzipped[name]),
+                         modelIdentifier=md.modelExchange.modelIdentifier, instanceName="me")
+    # Our own logger, kept alive for the whole test: fmpy's native logger proxy keeps a
+    # process-wide pointer to the callbacks it was last given (those of an earlier test's
+    # instance would be freed by now).
+    messages = []
+
+    def log(env, inst, status, category, message):
+        messages.append((status, (message or b"").decode(errors="replace")))
+
+    logger = fmi2.fmi2CallbackLoggerTYPE(log)
+    callbacks = fmi2.fmi2CallbackFunctions()
+    callbacks.logger = logger
+    callbacks.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+    callbacks.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmpy.free)
+    from fmpy.logging import addLoggerProxy
+
+    addLoggerProxy(ctypes.byref(callbacks))
+    fmu.instantiate(callbacks=callbacks)
+    nx, ni = len(md.derivatives), md.numberOfEventIndicators
+    try:
+        # Illegal before initialization: fmi2Error and a message naming the call and state.
+        with pytest.raises(FMICallException) as e:
+            fmu.setTime(0.0)
+        assert e.value.status == fmi2.fmi2Error
+        assert "fmi2SetTime" in messages[-1][1] and "instantiated" in messages[-1][1]
+        fmu.reset()
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        # Event mode: the event iteration, then continuous-time mode.
+        info = fmu.newDiscreteStates()
+        assert info[0] == fmi2.fmi2False  # newDiscreteStatesNeeded
+        fmu.enterContinuousTimeMode()
+        x = np.zeros(nx)
+        fmu.getContinuousStates(x.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), nx)
+        fmu.setTime(0.25)
+        ptr = lambda a: a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))  # noqa: E731
+        fmu.setContinuousStates(ptr(x), nx)
+        back, dx, z = np.zeros(nx), np.full(nx, np.nan), np.full(ni, np.nan)
+        fmu.getContinuousStates(ptr(back), nx)
+        assert list(back) == list(x)
+        fmu.getDerivatives(ptr(dx), nx)
+        assert np.all(np.isfinite(dx))
+        fmu.getEventIndicators(ptr(z), ni)
+        assert np.all(np.isfinite(z))
+        # A wrong length is refused.
+        with pytest.raises(FMICallException):
+            fmu.getDerivatives(ptr(np.zeros(nx + 1)), nx + 1)
+        fmu.reset()
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        fmu.newDiscreteStates()
+        fmu.enterContinuousTimeMode()
+        step_event, terminate = fmu.completedIntegratorStep()
+        assert not step_event and not terminate
+        # fmi2DoStep belongs to the other interface.
+        do_step = getattr(fmu.dll, "fmi2DoStep")
+        do_step.argtypes = [fmi2.fmi2Component, fmi2.fmi2Real, fmi2.fmi2Real, fmi2.fmi2Boolean]
+        do_step.restype = fmi2.fmi2Status
+        assert do_step(fmu.component, 0.25, 0.1, fmi2.fmi2True) == fmi2.fmi2Error
+        assert "other interface" in messages[-1][1]
+        fmu.reset()
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        fmu.newDiscreteStates()
+        fmu.enterContinuousTimeMode()
+        fmu.enterEventMode()
+        fmu.terminate()
+    finally:
+        fmu.freeInstance()
