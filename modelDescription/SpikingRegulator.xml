@@ -1,5 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="SpikingRegulator" guid="{b1a9b917-186c-08de-ce4a-f1bc29ac49ad}" description="Bio-inspired spiking temperature regulator (Rosito et al.): neurons, buffers, low-pass filter and amplifier, hybrid model A or B, spikes located exactly inside each step" generationTool="thermoreg fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="SpikingRegulator" guid="{f6fe0127-e7b0-573e-f8d8-7e60fbeb7ef2}" description="Bio-inspired spiking temperature regulator (Rosito et al.): neurons, buffers, low-pass filter and amplifier, hybrid model A or B, spikes located exactly inside each step" generationTool="thermoreg fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="4">
+  <ModelExchange modelIdentifier="SpikingRegulator" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <CoSimulation modelIdentifier="SpikingRegulator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="degC"><BaseUnit K="1" offset="273.15"/></Unit>
@@ -9,6 +10,7 @@
     <Unit name="Ohm"><BaseUnit kg="1" m="2" s="-3" A="-2"/></Unit>
     <Unit name="F"><BaseUnit kg="-1" m="-2" s="4" A="2"/></Unit>
     <Unit name="A/V2"><BaseUnit kg="-2" m="-4" s="6" A="3"/></Unit>
+    <Unit name="V/s"><BaseUnit kg="1" m="2" s="-4" A="-1"/></Unit>
   </UnitDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Events handled inside fmi2DoStep (spikes, switchings, profile breakpoints)"/>
@@ -228,6 +230,34 @@
     <ScalarVariable name="model" valueReference="130" causality="parameter" variability="fixed" initial="exact" description="Hybrid model: 0 = model A (continuous discharges), 1 = model B (instantaneous spikes)">
       <Integer start="1"/>
     </ScalarVariable>
+    <!-- index 53 -->
+    <ScalarVariable name="der(V1)" valueReference="200" causality="local" variability="continuous" initial="calculated" description="dV1/dt (eq. neuron)">
+      <Real unit="V/s" derivative="10"/>
+    </ScalarVariable>
+    <!-- index 54 -->
+    <ScalarVariable name="der(V2)" valueReference="201" causality="local" variability="continuous" initial="calculated" description="dV2/dt (eq. neuron)">
+      <Real unit="V/s" derivative="11"/>
+    </ScalarVariable>
+    <!-- index 55 -->
+    <ScalarVariable name="der(V3)" valueReference="202" causality="local" variability="continuous" initial="calculated" description="dV3/dt (eq. neuron)">
+      <Real unit="V/s" derivative="12"/>
+    </ScalarVariable>
+    <!-- index 56 -->
+    <ScalarVariable name="der(V4)" valueReference="203" causality="local" variability="continuous" initial="calculated" description="dV4/dt (eq. neuron)">
+      <Real unit="V/s" derivative="13"/>
+    </ScalarVariable>
+    <!-- index 57 -->
+    <ScalarVariable name="der(V_fb)" valueReference="204" causality="local" variability="continuous" initial="calculated" description="dV_fb/dt (eq. bufferfb)">
+      <Real unit="V/s" derivative="7"/>
+    </ScalarVariable>
+    <!-- index 58 -->
+    <ScalarVariable name="der(V_ff)" valueReference="205" causality="local" variability="continuous" initial="calculated" description="dV_ff/dt (eq. bufferff)">
+      <Real unit="V/s" derivative="8"/>
+    </ScalarVariable>
+    <!-- index 59 -->
+    <ScalarVariable name="der(V_LP)" valueReference="206" causality="local" variability="continuous" initial="calculated" description="dV_LP/dt = (u - V_LP)/(C_LP R9) - V_LP/(C_LP R10)">
+      <Real unit="V/s" derivative="9"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -251,6 +281,15 @@
       <Unknown index="20" dependencies=""/>
       <Unknown index="21" dependencies=""/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="53"/>
+      <Unknown index="54"/>
+      <Unknown index="55"/>
+      <Unknown index="56"/>
+      <Unknown index="57"/>
+      <Unknown index="58"/>
+      <Unknown index="59"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="3"/>
       <Unknown index="4"/>
@@ -271,6 +310,13 @@
       <Unknown index="19"/>
       <Unknown index="20"/>
       <Unknown index="21"/>
+      <Unknown index="53"/>
+      <Unknown index="54"/>
+      <Unknown index="55"/>
+      <Unknown index="56"/>
+      <Unknown index="57"/>
+      <Unknown index="58"/>
+      <Unknown index="59"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -190,9 +190,10 @@ fn render<M: Model>(guid: &str) -> Result<String, String> {
     let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         x,
-        r#"<fmiModelDescription fmiVersion="2.0" modelName="{id}" guid="{guid}" description="{}" generationTool="{}" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{id}" guid="{guid}" description="{}" generationTool="{}" variableNamingConvention="flat" numberOfEventIndicators="{}">"#,
         escape(M::DESCRIPTION),
-        escape(GENERATION_TOOL)
+        escape(GENERATION_TOOL),
+        M::MODEL_EXCHANGE.map_or(0, |me| me.number_of_event_indicators)
     );
     // FMI 2.0 section 3.3: the Model Exchange capabilities. The importer integrates, so no
     // step to complete (completedIntegratorStepNotNeeded); the FMU-state flags are the

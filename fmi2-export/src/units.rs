@@ -52,6 +52,8 @@ pub const UNITS: &[UnitDef] = &[
     unit("K/(s.V)", -1, -2, 2, 1, 1),
     // A temperature rate, for ramps: K/s.
     unit("K/s", 0, 0, -1, 0, 1),
+    // A voltage rate, the derivatives of the regulator's states (Model Exchange): V/s.
+    unit("V/s", 1, 2, -4, -1, 0),
     // The Peltier plant's Seebeck coefficient, conductances and heat capacities.
     unit("V/K", 1, 2, -3, -1, -1),
     unit("W/K", 1, 2, -3, 0, -1),

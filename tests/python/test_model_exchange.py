@@ -32,7 +32,7 @@ from lxml import etree
 from conftest import FMU_NAMES
 
 # The FMUs that declare <ModelExchange> (the others are Co-Simulation only, for now).
-ME_FMUS = ("ThermalPlant",)
+ME_FMUS = ("SpikingRegulator", "ThermalPlant")
 
 ALPHA, GAIN = 2.0, 2.0  # ThermalPlant's defaults (DESIGN.md 1)
 NOMINAL_T = 10.0  # fmi2GetNominalsOfContinuousStates of ThermalPlant (fmus/thermal-plant/src/me.rs)
@@ -228,3 +228,81 @@ def test_fmpy_fmu2model_walks_the_me_state_machine(unzipped, model_descriptions,
         fmu.terminate()
     finally:
         fmu.freeInstance()
+
+
+# ---------------------------------------------------------------- SpikingRegulator (model B)
+
+REGULATOR_OUT = ["V_out", "V_LP", "V_fb", "V_ff"] + [f"V{i}" for i in range(1, 5)] \
+    + [f"spikes{i}" for i in range(1, 5)] + [f"f{i}" for i in range(1, 5)]
+
+
+def regulator_runs(fmu_paths, start, rtol=1e-8, stop=2.0, dt=1e-3):
+    """The regulator with held inputs: fmpy ME + CVode, and the CS FMU (the exact engine)."""
+    path = str(fmu_paths["SpikingRegulator"])
+    calls = []
+    me = fmpy.simulate_fmu(path, fmi_type="ModelExchange", solver="CVode",
+                           relative_tolerance=rtol, stop_time=stop, output_interval=dt,
+                           start_values=start, output=REGULATOR_OUT,
+                           fmi_call_logger=calls.append)
+    cs = fmpy.simulate_fmu(path, fmi_type="CoSimulation", stop_time=stop, output_interval=dt,
+                           start_values=start, output=REGULATOR_OUT)
+    n_rhs = sum(1 for c in calls if c.startswith("fmi2GetDerivatives"))
+    return me, cs, n_rhs
+
+
+def on_grid(me, cs):
+    """The ME rows at the CS output times (fmpy adds two rows at each event: take the grid
+    rows, the last one where an event fell on a grid point)."""
+    index = {}
+    for k, t in enumerate(me["time"]):
+        index[round(t, 9)] = k
+    rows = [index[round(t, 9)] for t in cs["time"]]
+    return me[rows]
+
+
+@pytest.mark.parametrize("feedforward", [False, True])
+def test_regulator_model_b_under_cvode_matches_the_exact_engine(fmu_paths, feedforward):
+    rtol = 1e-8
+    start = dict(T_core=38.0, T_amb=20.0, model=1, feedforward=feedforward, K=0.9)
+    me, cs, n_rhs = regulator_runs(fmu_paths, start, rtol)
+    grid = on_grid(me, cs)
+    neurons = 4 if feedforward else 2
+    for i in range(1, neurons + 1):
+        assert cs[f"spikes{i}"][-1] > 40, "enough spikes to compare"
+        # The same spike count at the end, and at every output point: every spike of the ME
+        # run falls in the same output interval as the exact engine's.
+        assert list(grid[f"spikes{i}"]) == list(cs[f"spikes{i}"]), f"spikes{i}"
+    for i in range(neurons + 1, 5):
+        assert cs[f"spikes{i}"][-1] == me[f"spikes{i}"][-1] == 0
+    # Spike times: f_i = 1 / (last inter-spike interval). In model B the output switch is off
+    # between spikes, so V_i charges from exactly V_off (the jump map resets it) at the constant
+    # rate I_FET/C_i: the interval is (V_on - V_off) / rate, and an error dV of V_i at the
+    # crossing moves it by dV / rate, i.e. by dV / (V_on - V_off) relative. CVode keeps each
+    # step's local error below rtol (V_on + 1 V nominal), over fewer steps than RHS evaluations
+    # n: relative error below n rtol (7.4 + 1) / (7.4 - 1) < 2 n rtol.
+    for i in range(1, neurons + 1):
+        f_me, f_cs = me[f"f{i}"][-1], cs[f"f{i}"][-1]
+        rel = abs(f_me - f_cs) / f_cs
+        print(f"f{i}: ME {f_me:.12g} Hz, CS {f_cs:.12g} Hz, relative difference {rel:.2e}")
+        assert rel <= 2 * n_rhs * rtol
+    # V_out: V_LP integrates u; CVode holds each step's local error to rtol (|V_LP| + 1), so
+    # the global error is below n_rhs such tolerances, times the amplifier gain 1 + R4/R5.
+    gain = cs["V_out"][-1] / cs["V_LP"][-1] if cs["V_LP"][-1] != 0 else 1.0
+    bound = abs(gain) * n_rhs * rtol * (np.max(np.abs(cs["V_LP"])) + 1.0)
+    error = np.max(np.abs(grid["V_out"] - cs["V_out"]))
+    print(f"feedforward={feedforward}: {n_rhs} RHS evaluations, max |V_out ME - CS| = "
+          f"{error:.3e} V, bound {bound:.3e} V")
+    assert error <= bound
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
+def test_regulator_model_a_is_refused_through_model_exchange(fmu_paths):
+    # Model A is not offered through Model Exchange yet: the first event update refuses it
+    # with a message that says so (fmpy then fails on its next call).
+    messages = []
+    with pytest.raises(Exception):
+        fmpy.simulate_fmu(str(fmu_paths["SpikingRegulator"]), fmi_type="ModelExchange",
+                          solver="CVode", stop_time=0.1, start_values=dict(model=0),
+                          logger=lambda *args: messages.append(args))
+    text = " ".join(str(a) for m in messages for a in m)
+    assert "fmi2NewDiscreteStates" in text and "model B" in text, text

@@ -7,7 +7,11 @@
 //! by the Integer parameter `model` (0 = A, 1 = B), the feedforward path by the Boolean
 //! `feedforward`, its gain by the tunable `K` (DESIGN.md 5).
 
-use fmi2_export::{boolean, real, DefaultExperiment, Model, StepReport, Value, Variable};
+mod me;
+
+use fmi2_export::{
+    boolean, real, DefaultExperiment, Model, ModelExchangeInfo, StepReport, Value, Variable,
+};
 use serde::{Deserialize, Serialize};
 use thermoreg::circuit::{self, amplifier};
 use thermoreg::exact::ExactEngine;
@@ -26,6 +30,9 @@ pub struct SpikingRegulator {
     pub t_amb: f64,
     /// The exact engine, built at fmi2ExitInitializationMode from the validated parameters.
     pub engine: Option<ExactEngine>,
+    /// Model Exchange only ([`me`]): the importer's time and the spikes its events located.
+    #[serde(default)]
+    pub me: Option<me::MeRecord>,
 }
 
 /// Value references, fixed here once: inputs 0-1, outputs 2-20, parameters from 100.
@@ -66,6 +73,8 @@ pub mod vr {
     pub const K: u32 = 128;
     pub const FEEDFORWARD: u32 = 129;
     pub const MODEL: u32 = 130;
+    /// Model Exchange: der(V1)..der(V4), der(V_fb), der(V_ff), der(V_LP) are `DER + k`.
+    pub const DER: u32 = 200;
 }
 
 /// The `model` parameter's values.
@@ -113,7 +122,12 @@ impl SpikingRegulator {
         }
     }
 
+    /// The spike statistics: under Model Exchange those of the importer's events, otherwise
+    /// the engine's.
     fn stats(&self) -> SpikeStats {
+        if let Some(stats) = self.me_stats() {
+            return stats;
+        }
         self.engine.as_ref().map(|e| *e.stats()).unwrap_or_default()
     }
 
@@ -329,7 +343,41 @@ impl Model for SpikingRegulator {
             },
         )
         .describe("Hybrid model: 0 = model A (continuous discharges), 1 = model B (instantaneous spikes)"),
+        // Model Exchange: the derivatives of the continuous states (the flow map, me.rs).
+        Variable::local("der(V1)", vr::DER, Value::real(|m: &R| m.derivative(0)))
+            .unit("V/s")
+            .describe("dV1/dt (eq. neuron)")
+            .derivative_of("V1"),
+        Variable::local("der(V2)", vr::DER + 1, Value::real(|m: &R| m.derivative(1)))
+            .unit("V/s")
+            .describe("dV2/dt (eq. neuron)")
+            .derivative_of("V2"),
+        Variable::local("der(V3)", vr::DER + 2, Value::real(|m: &R| m.derivative(2)))
+            .unit("V/s")
+            .describe("dV3/dt (eq. neuron)")
+            .derivative_of("V3"),
+        Variable::local("der(V4)", vr::DER + 3, Value::real(|m: &R| m.derivative(3)))
+            .unit("V/s")
+            .describe("dV4/dt (eq. neuron)")
+            .derivative_of("V4"),
+        Variable::local("der(V_fb)", vr::DER + 4, Value::real(|m: &R| m.derivative(4)))
+            .unit("V/s")
+            .describe("dV_fb/dt (eq. bufferfb)")
+            .derivative_of("V_fb"),
+        Variable::local("der(V_ff)", vr::DER + 5, Value::real(|m: &R| m.derivative(5)))
+            .unit("V/s")
+            .describe("dV_ff/dt (eq. bufferff)")
+            .derivative_of("V_ff"),
+        Variable::local("der(V_LP)", vr::DER + 6, Value::real(|m: &R| m.derivative(6)))
+            .unit("V/s")
+            .describe("dV_LP/dt = (u - V_LP)/(C_LP R9) - V_LP/(C_LP R10)")
+            .derivative_of("V_LP"),
     ];
+
+    /// Model B's jump set: one event indicator `V_on - V_i` per neuron (me.rs).
+    const MODEL_EXCHANGE: Option<ModelExchangeInfo> = Some(ModelExchangeInfo {
+        number_of_event_indicators: 4,
+    });
 
     fn instantiate() -> Self {
         Self {
@@ -338,6 +386,7 @@ impl Model for SpikingRegulator {
             t_core: 25.0,
             t_amb: 20.0,
             engine: None,
+            me: None,
         }
     }
 
@@ -346,6 +395,7 @@ impl Model for SpikingRegulator {
         let engine = ExactEngine::new(self.params, model).map_err(|e| e.to_string())?;
         let state = RegulatorState::initial(&self.params);
         self.engine = Some(engine.with_state(start_time, state));
+        self.me = None;
         Ok(())
     }
 
@@ -387,4 +437,4 @@ impl Model for SpikingRegulator {
     }
 }
 
-fmi2_export::export_fmu!(SpikingRegulator);
+fmi2_export::export_fmu!(SpikingRegulator, ModelExchange);

@@ -194,3 +194,11 @@ fn spikes_are_logged_under_log_events_only_when_asked() {
     assert_eq!(s.do_step(1.5, 0.5), fmi2OK);
     assert!(rec.take().is_empty());
 }
+
+#[test]
+fn model_exchange_state_machine_refuses_every_illegal_call() {
+    fmi2_export::testing_me::check_state_machine::<SpikingRegulator>(
+        &fmu_api!(spiking_regulator),
+        &fmi2_export::fmu_me_api!(spiking_regulator),
+    );
+}
