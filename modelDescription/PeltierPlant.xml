@@ -1,11 +1,13 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="PeltierPlant" guid="{617e18d8-ed7c-4bc2-a7cb-dcb5d2f578d2}" description="Core mass with a Peltier module and a heat sink (Seebeck, Joule and conduction terms, current driver with a voltage limit), a drop-in replacement for ThermalPlant; integrated exactly over each step" generationTool="thermoreg fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="PeltierPlant" guid="{8753b99a-56e4-243f-14a1-300a86fff234}" description="Core mass with a Peltier module and a heat sink (Seebeck, Joule and conduction terms, current driver with a voltage limit), a drop-in replacement for ThermalPlant; integrated exactly over each step" generationTool="thermoreg fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <ModelExchange modelIdentifier="PeltierPlant" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <CoSimulation modelIdentifier="PeltierPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="degC"><BaseUnit K="1" offset="273.15"/></Unit>
     <Unit name="V"><BaseUnit kg="1" m="2" s="-3" A="-1"/></Unit>
     <Unit name="A"><BaseUnit A="1"/></Unit>
     <Unit name="Ohm"><BaseUnit kg="1" m="2" s="-3" A="-2"/></Unit>
+    <Unit name="K/s"><BaseUnit s="-1" K="1"/></Unit>
     <Unit name="V/K"><BaseUnit kg="1" m="2" s="-3" A="-1" K="-1"/></Unit>
     <Unit name="W/K"><BaseUnit kg="1" m="2" s="-3" K="-1"/></Unit>
     <Unit name="J/K"><BaseUnit kg="1" m="2" s="-2" K="-1"/></Unit>
@@ -84,6 +86,14 @@
     <ScalarVariable name="I" valueReference="15" causality="output" variability="continuous" initial="calculated" description="Module current I = clamp(V_out, -V_max, V_max) / R_el (direct feedthrough of V_out)">
       <Real unit="A"/>
     </ScalarVariable>
+    <!-- index 17 -->
+    <ScalarVariable name="der(T)" valueReference="16" causality="local" variability="continuous" initial="calculated" description="Model Exchange: dT/dt, the core&apos;s energy balance">
+      <Real unit="K/s" derivative="3"/>
+    </ScalarVariable>
+    <!-- index 18 -->
+    <ScalarVariable name="der(T_hs)" valueReference="17" causality="local" variability="continuous" initial="calculated" description="Model Exchange: dT_hs/dt, the heat sink&apos;s energy balance">
+      <Real unit="K/s" derivative="15"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -91,10 +101,16 @@
       <Unknown index="15" dependencies=""/>
       <Unknown index="16" dependencies="1"/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="17"/>
+      <Unknown index="18"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="3" dependencies="13"/>
       <Unknown index="15" dependencies="14"/>
       <Unknown index="16" dependencies="1 7 8"/>
+      <Unknown index="17"/>
+      <Unknown index="18"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

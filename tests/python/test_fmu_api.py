@@ -510,7 +510,7 @@ def test_instances_on_several_threads(make_slave):
 def test_instantiate_refuses_model_exchange_and_null_arguments(make_slave):
     # A Co-Simulation-only FMU: fmuType = fmi2ModelExchange gets NULL and a message; a NULL
     # instance name or GUID too (FMI 2.0: fmi2Instantiate returns NULL on failure).
-    # (Issue 13: SpikingRegulator and ThermalPlant also offer Model Exchange; AmbientProfile
+    # (Issue 13: SpikingRegulator, ThermalPlant and PeltierPlant also offer Model Exchange; AmbientProfile
     # is still Co-Simulation only.)
     s = make_slave("AmbientProfile", instantiate=False)
     assert s.md.modelExchange is None

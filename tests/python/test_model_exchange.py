@@ -32,7 +32,7 @@ from lxml import etree
 from conftest import FMU_NAMES
 
 # The FMUs that declare <ModelExchange> (the others are Co-Simulation only, for now).
-ME_FMUS = ("SpikingRegulator", "ThermalPlant")
+ME_FMUS = ("SpikingRegulator", "ThermalPlant", "PeltierPlant")
 
 ALPHA, GAIN = 2.0, 2.0  # ThermalPlant's defaults (DESIGN.md 1)
 NOMINAL_T = 10.0  # fmi2GetNominalsOfContinuousStates of ThermalPlant (fmus/thermal-plant/src/me.rs)
@@ -306,3 +306,29 @@ def test_regulator_model_a_is_refused_through_model_exchange(fmu_paths):
                           logger=lambda *args: messages.append(args))
     text = " ".join(str(a) for m in messages for a in m)
     assert "fmi2NewDiscreteStates" in text and "model B" in text, text
+
+
+# ---------------------------------------------------------------- PeltierPlant
+
+
+@pytest.mark.parametrize("rtol", [1e-6, 1e-8, 1e-10])
+def test_peltier_plant_under_cvode_matches_the_exact_steps(fmu_paths, rtol):
+    # The CS FMU applies the exact solution of the (linear, inputs held) balances at every
+    # step, so it is the closed form at the output points. Bound as for ThermalPlant: n RHS
+    # evaluations times one local tolerance rtol (max|x| + nominal 10 degC) per component.
+    path = str(fmu_paths["PeltierPlant"])
+    start = dict(V_out=1.0, T_amb=20.0)
+    calls = []
+    me = fmpy.simulate_fmu(path, fmi_type="ModelExchange", solver="CVode",
+                           relative_tolerance=rtol, stop_time=200.0, output_interval=0.5,
+                           start_values=start, output=["T", "T_hs"],
+                           fmi_call_logger=calls.append)
+    cs = fmpy.simulate_fmu(path, fmi_type="CoSimulation", stop_time=200.0, output_interval=0.5,
+                           start_values=start, output=["T", "T_hs"])
+    n_rhs = sum(1 for c in calls if c.startswith("fmi2GetDerivatives"))
+    assert abs(cs["T"][-1] - cs["T"][0]) > 5, "the plant moves"
+    for name in ("T", "T_hs"):
+        error = np.max(np.abs(me[name] - cs[name]))
+        bound = n_rhs * rtol * (np.max(np.abs(cs[name])) + 10.0)
+        print(f"rtol {rtol:g} {name}: max |ME - CS| = {error:.3e}, bound {bound:.3e}")
+        assert error <= bound

@@ -12,9 +12,13 @@
 //! applies their exact solution ([`physics::advance_exact`]): results do not depend on the
 //! communication step size beyond rounding.
 
+//!
+//! Model Exchange ([`me`]): the states `T`, `T_hs` with their derivatives `der(T)`, `der(T_hs)`.
+
+mod me;
 pub mod physics;
 
-use fmi2_export::{real, DefaultExperiment, Model, StepReport, Value, Variable};
+use fmi2_export::{real, DefaultExperiment, Model, ModelExchangeInfo, StepReport, Value, Variable};
 use physics::{advance_exact, PeltierParams, PlantState, TEMPERATURE, V_OUT};
 use serde::{Deserialize, Serialize};
 
@@ -52,6 +56,8 @@ pub mod vr {
     pub const T_HS_START: u32 = 13;
     pub const T_HS: u32 = 14;
     pub const I: u32 = 15;
+    pub const DER_T: u32 = 16;
+    pub const DER_T_HS: u32 = 17;
 }
 
 impl PeltierPlant {
@@ -193,7 +199,19 @@ Until the parameters have passed, the outputs read as those of the start values.
             .describe("Module current I = clamp(V_out, -V_max, V_max) / R_el (direct feedthrough of V_out)")
             .depends_on(&["V_out"])
             .initially_depends_on(&["V_out", "R_el", "V_max"]),
+        Variable::local("der(T)", vr::DER_T, Value::real(PeltierPlant::der_t))
+            .unit("K/s")
+            .describe("Model Exchange: dT/dt, the core's energy balance")
+            .derivative_of("T"),
+        Variable::local("der(T_hs)", vr::DER_T_HS, Value::real(PeltierPlant::der_t_hs))
+            .unit("K/s")
+            .describe("Model Exchange: dT_hs/dt, the heat sink's energy balance")
+            .derivative_of("T_hs"),
     ];
+
+    const MODEL_EXCHANGE: Option<ModelExchangeInfo> = Some(ModelExchangeInfo {
+        number_of_event_indicators: 0,
+    });
 
     fn instantiate() -> Self {
         Self {
@@ -239,4 +257,4 @@ Until the parameters have passed, the outputs read as those of the start values.
     }
 }
 
-fmi2_export::export_fmu!(PeltierPlant);
+fmi2_export::export_fmu!(PeltierPlant, ModelExchange);

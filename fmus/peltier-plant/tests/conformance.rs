@@ -89,3 +89,11 @@ fn interface_matches_thermal_plant() {
         Some(fmi2_export::Dependencies::On(&[]))
     );
 }
+
+#[test]
+fn model_exchange_state_machine_refuses_every_illegal_call() {
+    fmi2_export::testing_me::check_state_machine::<peltier_plant::PeltierPlant>(
+        &fmi2_export::fmu_api!(peltier_plant),
+        &fmi2_export::fmu_me_api!(peltier_plant),
+    );
+}
