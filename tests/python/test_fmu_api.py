@@ -507,18 +507,20 @@ def test_instances_on_several_threads(make_slave):
     assert all(o == alone for o in outs)
 
 
-def test_instantiate_refuses_model_exchange_and_null_arguments(make_slave):
-    # A Co-Simulation-only FMU: fmuType = fmi2ModelExchange gets NULL and a message; a NULL
-    # instance name or GUID too (FMI 2.0: fmi2Instantiate returns NULL on failure).
-    # (Issue 13: SpikingRegulator, ThermalPlant and PeltierPlant also offer Model Exchange; AmbientProfile
-    # is still Co-Simulation only.)
+def test_instantiate_refuses_an_unknown_fmu_type_and_null_arguments(make_slave):
+    # Every FMU offers both interfaces since issue 13: fmuType = fmi2ModelExchange is accepted,
+    # an fmuType that is neither gets NULL and a message; a NULL instance name or GUID too
+    # (FMI 2.0: fmi2Instantiate returns NULL on failure).
     s = make_slave("AmbientProfile", instantiate=False)
-    assert s.md.modelExchange is None
+    assert s.md.modelExchange is not None
     f = s.fmu
     callbacks = ctypes.byref(s.callbacks)
     guid = s.md.guid.encode()
-    assert f.fmi2Instantiate(b"me", fmi2.fmi2ModelExchange, guid, b"", callbacks, 0, 0) is None
-    assert "fmuType = 0" in last_error(s)
+    c = f.fmi2Instantiate(b"me", fmi2.fmi2ModelExchange, guid, b"", callbacks, 0, 0)
+    assert c is not None
+    f.fmi2FreeInstance(c)
+    assert f.fmi2Instantiate(b"bad", 2, guid, b"", callbacks, 0, 0) is None
+    assert "fmuType = 2" in last_error(s)
     assert f.fmi2Instantiate(None, fmi2.fmi2CoSimulation, guid, b"", callbacks, 0, 0) is None
     assert "instanceName is NULL" in last_error(s)
     assert f.fmi2Instantiate(b"x", fmi2.fmi2CoSimulation, None, b"", callbacks, 0, 0) is None

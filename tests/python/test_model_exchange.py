@@ -31,8 +31,8 @@ from lxml import etree
 
 from conftest import FMU_NAMES
 
-# The FMUs that declare <ModelExchange> (the others are Co-Simulation only, for now).
-ME_FMUS = ("SpikingRegulator", "ThermalPlant", "PeltierPlant")
+# The FMUs that declare <ModelExchange> (all four).
+ME_FMUS = ("SpikingRegulator", "ThermalPlant", "PeltierPlant", "AmbientProfile")
 
 ALPHA, GAIN = 2.0, 2.0  # ThermalPlant's defaults (DESIGN.md 1)
 NOMINAL_T = 10.0  # fmi2GetNominalsOfContinuousStates of ThermalPlant (fmus/thermal-plant/src/me.rs)
@@ -332,3 +332,28 @@ def test_peltier_plant_under_cvode_matches_the_exact_steps(fmu_paths, rtol):
         bound = n_rhs * rtol * (np.max(np.abs(cs[name])) + 10.0)
         print(f"rtol {rtol:g} {name}: max |ME - CS| = {error:.3e}, bound {bound:.3e}")
         assert error <= bound
+
+
+# ---------------------------------------------------------------- AmbientProfile: time events
+
+
+@pytest.mark.parametrize("start, breakpoints", [
+    (dict(mode=2, table="0:20; 1.234:30; 2.5:25"), [1.234, 2.5]),
+    (dict(mode=3, table="0:20; 1.234:30; 2.5:25"), [1.234, 2.5]),
+    (dict(mode=1, T_start=0.0, T_end=80.0, t_start=0.35, t_end=2.65), [0.35, 2.65]),
+])
+def test_ambient_profile_breakpoints_are_time_events(fmu_paths, start, breakpoints):
+    path = str(fmu_paths["AmbientProfile"])
+    me = fmpy.simulate_fmu(path, fmi_type="ModelExchange", solver="CVode", stop_time=3.0,
+                           output_interval=0.1, start_values=start, output=["T_amb"],
+                           record_events=True)
+    cs = fmpy.simulate_fmu(path, fmi_type="CoSimulation", stop_time=3.0, output_interval=0.1,
+                           start_values=start, output=["T_amb"])
+    # The importer stopped exactly at every breakpoint off the output grid (nextEventTime):
+    # fmpy records a row there.
+    off_grid = sorted({round(t, 12) for t in me["time"] if abs(t * 10 - round(t * 10)) > 1e-9})
+    assert off_grid == [b for b in breakpoints if abs(b * 10 - round(b * 10)) > 1e-9]
+    # On the output grid the value is the CS FMU's (the same profile function) exactly.
+    index = {round(t, 9): k for k, t in enumerate(me["time"])}
+    grid = me[[index[round(t, 9)] for t in cs["time"]]]
+    assert list(grid["T_amb"]) == list(cs["T_amb"])

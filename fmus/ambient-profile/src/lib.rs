@@ -16,8 +16,15 @@
 //! `t + h`; during initialization it is the profile at the start time. The paper's `ramp`
 //! scenario (section V) is `mode = 1`, `T_start = 0`, `T_end = 80`, `t_start = 0`,
 //! `t_end = 800`.
+//!
+//! Model Exchange ([`me`]): no continuous state; the output is the profile at the importer's
+//! time, and the profile's steps and breakpoints are time events (`nextEventTime`).
 
-use fmi2_export::{integer, real, DefaultExperiment, Model, StepReport, Value, Variable};
+mod me;
+
+use fmi2_export::{
+    integer, real, DefaultExperiment, Model, ModelExchangeInfo, StepReport, Value, Variable,
+};
 use serde::{Deserialize, Serialize};
 
 pub const MODE_CONSTANT: i32 = 0;
@@ -379,6 +386,11 @@ Until the parameters form a valid profile, <code>T_amb</code> reads its start va
         .describe("Points `time:value; time:value; ...` for modes 2 (steps) and 3 (table); times in [-1e12, 1e12] s, values in (-273.15, 1000] degC"),
     ];
 
+    /// No continuous state and no state event: the breakpoints are time events.
+    const MODEL_EXCHANGE: Option<ModelExchangeInfo> = Some(ModelExchangeInfo {
+        number_of_event_indicators: 0,
+    });
+
     fn instantiate() -> Self {
         Self {
             mode: MODE_CONSTANT,
@@ -415,4 +427,4 @@ Until the parameters form a valid profile, <code>T_amb</code> reads its start va
     }
 }
 
-fmi2_export::export_fmu!(AmbientProfile);
+fmi2_export::export_fmu!(AmbientProfile, ModelExchange);
