@@ -426,9 +426,22 @@ pub fn documentation_html<M: Model>() -> Result<String, String> {
     }
     let _ = writeln!(h, "</table>");
     let _ = writeln!(h, "{}", INTERFACE_NOTES_HTML);
+    if M::MODEL_EXCHANGE.is_some() {
+        let _ = writeln!(h, "{}", MODEL_EXCHANGE_NOTES_HTML);
+    }
     let _ = writeln!(h, "</body>\n</html>");
     Ok(h)
 }
+
+/// The HTML section of `documentation/index.html` on the Model Exchange interface (for models
+/// that offer it).
+pub const MODEL_EXCHANGE_NOTES_HTML: &str = r#"<h2>Model Exchange</h2>
+<ul>
+<li>The same binary is an FMI 2.0 Model Exchange FMU (<code>fmuType = fmi2ModelExchange</code>): the continuous states are the variables a <code>der(...)</code> variable names (<code>derivative</code> attribute, <code>ModelStructure/Derivatives</code> in state order); <code>fmi2GetDerivatives</code> returns those variables' values at the time, states and inputs set last.</li>
+<li>The state machine of FMI 2.0.4 section 3.2.3 (instantiated, initializationMode, eventMode, continuousTimeMode, terminated, error) is enforced with the Reference FMUs' masks; an illegal call, a wrong array length (<code>nx</code>, <code>ni</code>), a NULL pointer, a non-finite time or state, a Co-Simulation function on a Model Exchange instance (and the reverse), or an FMU state saved under the other interface returns <code>fmi2Error</code> with a logged message.</li>
+<li><code>completedIntegratorStepNotNeeded</code>: every event is a state event (event indicators) or a time event (<code>nextEventTime</code> from <code>fmi2NewDiscreteStates</code>); <code>fmi2CompletedIntegratorStep</code> never asks for event mode. Nominals are constant.</li>
+</ul>
+"#;
 
 /// The HTML section of `documentation/index.html` that describes this glue's behavior.
 pub const INTERFACE_NOTES_HTML: &str = r#"<h2>Behavior at the FMI interface</h2>

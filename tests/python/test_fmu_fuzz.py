@@ -313,7 +313,7 @@ def generate(fmu, seed):
     rng = random.Random(f"{fmu.name}:{seed}")
     inst = {"logger": rng.random() < 0.9, "logging_on": rng.random() < 0.3, "bad": None}
     if rng.random() < 0.03:
-        inst["bad"] = rng.choice(["guid", "me", "name", "null guid", "callbacks"])
+        inst["bad"] = rng.choice(["guid", "fmu type", "name", "null guid", "callbacks"])
     kind = rng.randrange(4)
     if kind == 3:
         # Parameters first (often absurd), then initialization, reads of every output (also in
@@ -388,7 +388,8 @@ class Driver:
         name = None if bad == "name" else b"fuzz"
         guid = {"guid": b"{00000000-0000-0000-0000-000000000000}", "null guid": None}.get(
             bad, self.fmu.guid)
-        fmu_type = 0 if bad == "me" else 1
+        # Every FMU offers both interfaces (issue 13): the bad type is one that is neither.
+        fmu_type = 2 if bad == "fmu type" else 1
         cb = None if bad == "callbacks" else ctypes.byref(self.callbacks)
         self.c = a.Instantiate(name, fmu_type, guid, self.fmu.resource_uri, cb, 0,
                                int(self.logging_on))
@@ -572,7 +573,7 @@ def check_sequence(fmu, seed, stats):
     c = d.instantiate(inst["bad"])
     if inst["bad"]:
         assert not c, f"fmi2Instantiate accepted a bad call ({inst['bad']})"
-        if inst["logger"] and inst["bad"] in ("guid", "me", "null guid"):
+        if inst["logger"] and inst["bad"] in ("guid", "fmu type", "null guid"):
             assert any(st == ERROR for st, _ in d.messages), "refusal not logged"
         return
     assert c, "fmi2Instantiate failed"
