@@ -9,7 +9,9 @@ use sha2::{Digest, Sha256};
 
 use crate::logging::LOG_CATEGORIES;
 use crate::units;
-use crate::variables::{Causality, Dependencies, Initial, Value, VarType, Variability, Variable};
+use crate::variables::{
+    continuous_states, Causality, Dependencies, Initial, Value, VarType, Variability, Variable,
+};
 use crate::Model;
 
 /// Largest value reference a table may use: the glue dispatches through dense per-type
@@ -115,6 +117,14 @@ pub fn validate_table<M: Model>() -> Result<(), String> {
             ));
         }
     }
+    let states = continuous_states(vars).map_err(|e| format!("{}: {e}", M::MODEL_IDENTIFIER))?;
+    if M::MODEL_EXCHANGE.is_none() && !states.is_empty() {
+        return Err(format!(
+            "{}: derivatives are declared but the model has no Model Exchange interface \
+             (Model::MODEL_EXCHANGE is None)",
+            M::MODEL_IDENTIFIER
+        ));
+    }
     for v in vars {
         let what = format!("{}: variable `{}`", M::MODEL_IDENTIFIER, v.name);
         if let Dependencies::On(deps) = v.dependencies {
@@ -196,21 +206,39 @@ fn render<M: Model>(guid: &str) -> Result<String, String> {
     let fresh = M::instantiate();
     let vars = M::VARIABLES;
     let names: HashMap<&str, usize> = vars.iter().enumerate().map(|(i, v)| (v.name, i)).collect();
+    // validate_table checked the derivatives.
+    let states = continuous_states(vars)?;
     let id = M::MODEL_IDENTIFIER;
     let mut x = String::new();
     // `write!` into a String cannot fail; the results are ignored on purpose.
     let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         x,
-        r#"<fmiModelDescription fmiVersion="2.0" modelName="{id}" guid="{guid}" description="{}" author="{}" version="{}" copyright="{}" license="{}" generationTool="{}" generationDateAndTime="{}" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{id}" guid="{guid}" description="{}" author="{}" version="{}" copyright="{}" license="{}" generationTool="{}" generationDateAndTime="{}" variableNamingConvention="flat" numberOfEventIndicators="{}">"#,
         escape(M::DESCRIPTION),
         escape(author()),
         escape(VERSION),
         escape(copyright()),
         escape(LICENSE),
         escape(GENERATION_TOOL),
-        GENERATION_DATE_AND_TIME
+        GENERATION_DATE_AND_TIME,
+        M::MODEL_EXCHANGE.map_or(0, |me| me.number_of_event_indicators)
     );
+    // FMI 2.0 section 3.3: the Model Exchange capabilities. The importer integrates, so no
+    // step to complete (completedIntegratorStepNotNeeded); the FMU-state flags are the
+    // Co-Simulation ones (the same glue saves and restores both).
+    if M::MODEL_EXCHANGE.is_some() {
+        let _ = writeln!(
+            x,
+            concat!(
+                r#"  <ModelExchange modelIdentifier="{}" needsExecutionTool="false" "#,
+                r#"completedIntegratorStepNotNeeded="true" "#,
+                r#"canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" "#,
+                r#"canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#
+            ),
+            id
+        );
+    }
     let _ = writeln!(
         x,
         concat!(
@@ -296,6 +324,9 @@ fn render<M: Model>(guid: &str) -> Result<String, String> {
         if let Some(u) = v.unit {
             let _ = write!(x, r#" unit="{}""#, escape(u));
         }
+        if let Some(&(state, _)) = states.iter().find(|&&(_, d)| d == i) {
+            let _ = write!(x, r#" derivative="{}""#, state + 1);
+        }
         let _ = writeln!(x, "/>\n    </ScalarVariable>");
     }
     let _ = writeln!(x, "  </ModelVariables>");
@@ -324,12 +355,24 @@ fn render<M: Model>(guid: &str) -> Result<String, String> {
         }
         let _ = writeln!(x, "    </Outputs>");
     }
-    // FMI 2.0 section 2.2.8: for Co-Simulation the initial unknowns are the outputs with
-    // initial approx or calculated and the calculated parameters, in index order.
+    // FMI 2.0 section 2.2.8: the derivatives of the continuous states, in state order (the
+    // order that defines the state vector of Model Exchange).
+    if !states.is_empty() {
+        let _ = writeln!(x, "    <Derivatives>");
+        for &(_, d) in &states {
+            unknown(&mut x, d, vars[d].dependencies);
+        }
+        let _ = writeln!(x, "    </Derivatives>");
+    }
+    // FMI 2.0 section 2.2.8: the initial unknowns are the outputs with initial approx or
+    // calculated, the calculated parameters, and the continuous states and state derivatives
+    // with initial approx or calculated, in index order.
     let initial_unknowns: Vec<usize> = (0..vars.len())
         .filter(|&i| {
             let v = &vars[i];
-            (v.causality == Causality::Output && v.initial != Some(Initial::Exact))
+            let state_or_derivative = states.iter().any(|&(s, d)| s == i || d == i);
+            ((v.causality == Causality::Output || state_or_derivative)
+                && v.initial != Some(Initial::Exact))
                 || v.causality == Causality::CalculatedParameter
         })
         .collect();
@@ -383,7 +426,12 @@ pub fn documentation_html<M: Model>() -> Result<String, String> {
         h,
         "<style>body{{font-family:sans-serif;max-width:60em;margin:auto}}table{{border-collapse:collapse}}td,th{{border:1px solid #999;padding:2px 6px;text-align:left}}code{{background:#eee}}</style></head><body>"
     );
-    let _ = writeln!(h, "<h1>{id}</h1>\n<p>{}</p>\n<p>FMI 2.0 Co-Simulation, GUID <code>{guid}</code>, generated by {}.</p>", escape(M::DESCRIPTION), escape(GENERATION_TOOL));
+    let interfaces = if M::MODEL_EXCHANGE.is_some() {
+        "Co-Simulation and Model Exchange"
+    } else {
+        "Co-Simulation"
+    };
+    let _ = writeln!(h, "<h1>{id}</h1>\n<p>{}</p>\n<p>FMI 2.0 {interfaces}, GUID <code>{guid}</code>, generated by {}.</p>", escape(M::DESCRIPTION), escape(GENERATION_TOOL));
     let _ = writeln!(h, "{}", M::DOCUMENTATION_HTML);
     let _ = writeln!(h, "<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>value reference</th><th>type</th><th>causality</th><th>variability</th><th>start</th><th>unit</th><th>description</th></tr>");
     for v in M::VARIABLES {
@@ -407,9 +455,22 @@ pub fn documentation_html<M: Model>() -> Result<String, String> {
     }
     let _ = writeln!(h, "</table>");
     let _ = writeln!(h, "{}", INTERFACE_NOTES_HTML);
+    if M::MODEL_EXCHANGE.is_some() {
+        let _ = writeln!(h, "{}", MODEL_EXCHANGE_NOTES_HTML);
+    }
     let _ = writeln!(h, "</body>\n</html>");
     Ok(h)
 }
+
+/// The HTML section of `documentation/index.html` on the Model Exchange interface (for models
+/// that offer it).
+pub const MODEL_EXCHANGE_NOTES_HTML: &str = r#"<h2>Model Exchange</h2>
+<ul>
+<li>The same binary is an FMI 2.0 Model Exchange FMU (<code>fmuType = fmi2ModelExchange</code>): the continuous states are the variables a <code>der(...)</code> variable names (<code>derivative</code> attribute, <code>ModelStructure/Derivatives</code> in state order); <code>fmi2GetDerivatives</code> returns those variables' values at the time, states and inputs set last.</li>
+<li>The state machine of FMI 2.0.4 section 3.2.3 (instantiated, initializationMode, eventMode, continuousTimeMode, terminated, error) is enforced with the Reference FMUs' masks; an illegal call, a wrong array length (<code>nx</code>, <code>ni</code>), a NULL pointer, a non-finite time or state, a Co-Simulation function on a Model Exchange instance (and the reverse), or an FMU state saved under the other interface returns <code>fmi2Error</code> with a logged message.</li>
+<li><code>completedIntegratorStepNotNeeded</code>: every event is a state event (event indicators) or a time event (<code>nextEventTime</code> from <code>fmi2NewDiscreteStates</code>); <code>fmi2CompletedIntegratorStep</code> never asks for event mode. Nominals are constant.</li>
+</ul>
+"#;
 
 /// The HTML section of `documentation/index.html` that describes this glue's behavior.
 pub const INTERFACE_NOTES_HTML: &str = r#"<h2>Behavior at the FMI interface</h2>

@@ -51,7 +51,8 @@ def all_outputs_bits(slave):
 
 
 @pytest.mark.parametrize("name", FMU_NAMES)
-def test_shared_object_exports_exactly_the_fmi2_cs_functions(shared_objects, name):
+def test_shared_object_exports_exactly_the_fmi2_functions_of_its_interfaces(
+        shared_objects, model_descriptions, name):
     nm = shutil.which("nm")
     assert nm, "nm (binutils) is needed for this check"
     out = subprocess.run(
@@ -61,10 +62,16 @@ def test_shared_object_exports_exactly_the_fmi2_cs_functions(shared_objects, nam
     functions = {line.split()[2] for line in out.splitlines()
                  if len(line.split()) == 3 and line.split()[1] in "TtWi"}
     fmi = {f for f in functions if f.startswith("fmi2")}
-    missing = FMI2_CS_FUNCTIONS - fmi
-    assert not missing, f"missing FMI 2.0 CS functions: {sorted(missing)}"
-    assert not (fmi & FMI2_ME_ONLY_FUNCTIONS), "Model Exchange functions in a CS-only FMU"
-    assert fmi == FMI2_CS_FUNCTIONS, sorted(fmi - FMI2_CS_FUNCTIONS)
+    # An FMU that declares <ModelExchange> exports its functions too (FMI 2.0.4 section 3.2);
+    # a CS-only FMU must not.
+    expected = FMI2_CS_FUNCTIONS
+    if model_descriptions[name].modelExchange is not None:
+        expected = FMI2_CS_FUNCTIONS | FMI2_ME_ONLY_FUNCTIONS
+    else:
+        assert not (fmi & FMI2_ME_ONLY_FUNCTIONS), "Model Exchange functions in a CS-only FMU"
+    missing = expected - fmi
+    assert not missing, f"missing FMI 2.0 functions: {sorted(missing)}"
+    assert fmi == expected, sorted(fmi - expected)
     assert functions - fmi <= EXTRA_SYMBOLS, sorted(functions - fmi - EXTRA_SYMBOLS)
 
 
@@ -500,15 +507,20 @@ def test_instances_on_several_threads(make_slave):
     assert all(o == alone for o in outs)
 
 
-def test_instantiate_refuses_model_exchange_and_null_arguments(make_slave):
-    # A Co-Simulation-only FMU: fmuType = fmi2ModelExchange gets NULL and a message; a NULL
-    # instance name or GUID too (FMI 2.0: fmi2Instantiate returns NULL on failure).
-    s = make_slave("SpikingRegulator", instantiate=False)
+def test_instantiate_refuses_an_unknown_fmu_type_and_null_arguments(make_slave):
+    # Every FMU offers both interfaces since issue 13: fmuType = fmi2ModelExchange is accepted,
+    # an fmuType that is neither gets NULL and a message; a NULL instance name or GUID too
+    # (FMI 2.0: fmi2Instantiate returns NULL on failure).
+    s = make_slave("AmbientProfile", instantiate=False)
+    assert s.md.modelExchange is not None
     f = s.fmu
     callbacks = ctypes.byref(s.callbacks)
     guid = s.md.guid.encode()
-    assert f.fmi2Instantiate(b"me", fmi2.fmi2ModelExchange, guid, b"", callbacks, 0, 0) is None
-    assert "fmuType = 0" in last_error(s)
+    c = f.fmi2Instantiate(b"me", fmi2.fmi2ModelExchange, guid, b"", callbacks, 0, 0)
+    assert c is not None
+    f.fmi2FreeInstance(c)
+    assert f.fmi2Instantiate(b"bad", 2, guid, b"", callbacks, 0, 0) is None
+    assert "fmuType = 2" in last_error(s)
     assert f.fmi2Instantiate(None, fmi2.fmi2CoSimulation, guid, b"", callbacks, 0, 0) is None
     assert "instanceName is NULL" in last_error(s)
     assert f.fmi2Instantiate(b"x", fmi2.fmi2CoSimulation, None, b"", callbacks, 0, 0) is None
