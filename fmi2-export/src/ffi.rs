@@ -68,14 +68,25 @@ thread_local! {
 
 static PANIC_HOOK: Once = Once::new();
 
+/// The hook that was installed before ours, for panics outside an FMU call. In a static, not
+/// captured by our hook's closure: a capturing closure is a 16-byte heap block (the boxed
+/// previous hook's fat pointer) that no one frees, and once the host unloads the library
+/// (dlclose) memcheck reports it as definitely lost. The default hook and our non-capturing
+/// closure are zero-sized, so installing the hook allocates nothing.
+type PanicHook = Box<dyn Fn(&std::panic::PanicHookInfo<'_>) + Sync + Send + 'static>;
+static PREVIOUS_HOOK: std::sync::OnceLock<PanicHook> = std::sync::OnceLock::new();
+
 /// Installs the panic hook of the module documentation (once per process).
 fn install_panic_hook() {
     PANIC_HOOK.call_once(|| {
-        let previous = std::panic::take_hook();
-        std::panic::set_hook(Box::new(move |info| {
+        let _ = PREVIOUS_HOOK.set(std::panic::take_hook());
+        std::panic::set_hook(Box::new(|info| {
             let inside = FMU_CALL_DEPTH.try_with(|d| d.get() > 0).unwrap_or(false);
             if !inside {
-                return previous(info);
+                if let Some(previous) = PREVIOUS_HOOK.get() {
+                    previous(info);
+                }
+                return;
             }
             let mut text = panic_text(info.payload());
             if let Some(at) = info.location() {
