@@ -1,5 +1,8 @@
 //! `thermoreg cosim`: runs an SSP system of FMI 2.0 Co-Simulation FMUs through the master of
-//! the `cosim` crate and writes a CSV of the chosen variables.
+//! the `cosim` crate and writes a CSV of the chosen variables. A single `.fmu` runs as a
+//! system of one component, as fmusim and fmpy run it: its variables are named without a
+//! component (`--set h=2`, `--vars h,v`, input and output columns `h`), and its
+//! DefaultExperiment gives the times and the step that the options leave out.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -24,12 +27,13 @@ pub enum AlgorithmArg {
 // FMI start and stop times may be negative: `--start -5` is a value, not an option.
 #[command(allow_negative_numbers = true)]
 pub struct CosimArgs {
-    /// The system: a SystemStructure.ssd file or an .ssp archive.
+    /// The system: a SystemStructure.ssd file, an .ssp archive, or a single FMU (.fmu).
     pub system: PathBuf,
     /// Stop time in s [default: the system's DefaultExperiment stopTime].
     #[arg(long)]
     pub stop: Option<f64>,
-    /// Communication step in s (for --algorithm adaptive: the largest step); needed to run.
+    /// Communication step in s (for --algorithm adaptive: the largest step); needed to run a
+    /// system [default for a single FMU: its DefaultExperiment stepSize].
     #[arg(long)]
     pub step: Option<f64>,
     /// Start time in s [default: the system's DefaultExperiment startTime, or 0].
@@ -50,7 +54,8 @@ pub struct CosimArgs {
     /// Time between output rows, a whole multiple of the step [default: every step].
     #[arg(long)]
     pub output_interval: Option<f64>,
-    /// Variables to record, comma separated, as COMPONENT.VARIABLE [default: every output].
+    /// Variables to record, comma separated, as COMPONENT.VARIABLE (for a single FMU:
+    /// VARIABLE) [default: every output].
     #[arg(long, value_delimiter = ',')]
     pub vars: Vec<String>,
     /// Write a second header line with each column's unit (from the model descriptions);
@@ -60,9 +65,10 @@ pub struct CosimArgs {
     /// Run even when the run would write more than 10 million output rows.
     #[arg(long)]
     pub force: bool,
-    /// Set a parameter or input before initialization (repeatable; wins over the system file).
-    #[arg(long = "set", value_name = "COMPONENT.VARIABLE=VALUE")]
-    pub set: Vec<Override>,
+    /// Set a parameter or input before initialization (repeatable; wins over the system file);
+    /// for a single FMU: VARIABLE=VALUE.
+    #[arg(long = "set", value_name = "COMPONENT.VARIABLE=VALUE", value_parser = parse_set)]
+    pub set: Vec<String>,
     /// Look for each FMU here first, by its file name, before the path in the system file
     /// [default: $THERMOREG_FMU_DIR if set].
     #[arg(long)]
@@ -85,6 +91,61 @@ pub struct CosimArgs {
     /// No progress bar and no summary.
     #[arg(short, long)]
     pub quiet: bool,
+}
+
+/// `--set` needs a `=`; what stands before it is checked once the system is known (a single
+/// FMU's variables have no component, and their names may hold dots).
+fn parse_set(text: &str) -> Result<String, String> {
+    if text.contains('=') {
+        Ok(text.to_string())
+    } else {
+        Err(format!(
+            "'{text}' is not COMPONENT.VARIABLE=VALUE (or VARIABLE=VALUE for a single FMU)"
+        ))
+    }
+}
+
+/// The `--set` values for a system: COMPONENT.VARIABLE=VALUE.
+fn system_overrides(set: &[String]) -> Result<Vec<Override>, String> {
+    set.iter().map(|s| s.parse()).collect()
+}
+
+/// The `--set` values for a single FMU: VARIABLE=VALUE, the whole text before the first `=`
+/// being the variable's name.
+fn fmu_settings(set: &[String]) -> Vec<(String, String)> {
+    set.iter()
+        .filter_map(|s| s.split_once('='))
+        .map(|(variable, value)| (variable.to_string(), value.to_string()))
+        .collect()
+}
+
+/// The CSV of a single FMU names its columns as fmpy does, by the variable alone: the
+/// component's prefix is removed on the way to the CSV.
+struct Unprefixed<'a> {
+    inner: &'a mut dyn Observer,
+    prefix: String,
+}
+
+impl Observer for Unprefixed<'_> {
+    fn start(&mut self, columns: &[String]) -> std::io::Result<()> {
+        let names: Vec<String> = columns
+            .iter()
+            .map(|c| c.strip_prefix(&self.prefix).unwrap_or(c).to_string())
+            .collect();
+        self.inner.start(&names)
+    }
+    fn record(&mut self, time: f64, values: &[f64]) -> std::io::Result<()> {
+        self.inner.record(time, values)
+    }
+    fn layout(&mut self, types: &[cosim::VariableType], grid: cosim::TimeGrid) {
+        self.inner.layout(types, grid)
+    }
+    fn progress(&mut self, time: f64) {
+        self.inner.progress(time)
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        self.inner.finish()
+    }
 }
 
 /// Shows the simulated time on a progress bar (only on a terminal).
@@ -138,17 +199,20 @@ fn refuse_with_pack(args: &CosimArgs) -> Result<(), String> {
             given.join(", ")
         ));
     }
-    if args
-        .system
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("ssp"))
-    {
-        return Err(format!(
-            "{} is already an .ssp archive; --pack packs a SystemStructure.ssd and the FMUs it names",
-            args.system.display()
-        ));
+    for (extension, what) in [("ssp", "already an .ssp archive"), ("fmu", "a single FMU")] {
+        if has_extension(&args.system, extension) {
+            return Err(format!(
+                "{} is {what}; --pack packs a SystemStructure.ssd and the FMUs it names",
+                args.system.display()
+            ));
+        }
     }
     Ok(())
+}
+
+fn has_extension(path: &std::path::Path, extension: &str) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case(extension))
 }
 
 /// SIGINT and SIGTERM set `stop`: the run ends after the current step, writes what it has
@@ -189,14 +253,50 @@ pub fn run(args: CosimArgs) -> super::CliResult {
     for library in &args.preload {
         cosim::preload_global(library)?;
     }
-    let step = args.step.ok_or("--step is needed to run a system")?;
+    let single_fmu = has_extension(&args.system, "fmu");
     let loading = std::time::Instant::now();
-    let system = cosim::loading::load_system(&args.system, fmu_dir, &args.set)?;
+    let (system, step) = if single_fmu {
+        if args.fmu_dir.is_some() {
+            return Err(format!(
+                "--fmu-dir tells where a system's FMUs are; {} is a single FMU, run as it is",
+                args.system.display()
+            )
+            .into());
+        }
+        let system = cosim::loading::load_fmu(&args.system, &fmu_settings(&args.set))?;
+        let experiment = system.components[0]
+            .fmu
+            .model_description()
+            .default_experiment
+            .as_ref()
+            .and_then(|e| e.step_size);
+        let step = args.step.or(experiment).ok_or_else(|| {
+            format!(
+                "no --step given and {} has no <DefaultExperiment stepSize> in its modelDescription.xml",
+                args.system.display()
+            )
+        })?;
+        (system, step)
+    } else {
+        let step = args.step.ok_or("--step is needed to run a system")?;
+        let overrides = system_overrides(&args.set)?;
+        (
+            cosim::loading::load_system(&args.system, fmu_dir, &overrides)?,
+            step,
+        )
+    };
+    // A single FMU's variables are named without their component (fmpy's names).
+    let prefix = if single_fmu {
+        format!("{}.", system.components[0].name)
+    } else {
+        String::new()
+    };
     let start = args.start.or(system.start_time).unwrap_or(0.0);
-    let stop = args
-        .stop
-        .or(system.stop_time)
-        .ok_or("no --stop given and the system has no DefaultExperiment stopTime")?;
+    let stop = args.stop.or(system.stop_time).ok_or(if single_fmu {
+        "no --stop given and the FMU has no DefaultExperiment stopTime"
+    } else {
+        "no --stop given and the system has no DefaultExperiment stopTime"
+    })?;
     // Times taken from the system file: a message about them names it.
     let from_system: Vec<String> = [
         (
@@ -214,7 +314,12 @@ pub fn run(args: CosimArgs) -> super::CliResult {
     .filter(|(_, taken, _)| *taken)
     .map(|(name, _, value)| format!("{name}=\"{}\"", number(value)))
     .collect();
-    let inputs = args.input.as_deref().map(InputTable::read).transpose()?;
+    let mut inputs = args.input.as_deref().map(InputTable::read).transpose()?;
+    if let Some(table) = inputs.as_mut() {
+        for name in &mut table.names {
+            name.insert_str(0, &prefix);
+        }
+    }
     let algorithm = match args.algorithm {
         AlgorithmArg::Jacobi => Algorithm::Jacobi,
         AlgorithmArg::GaussSeidel => Algorithm::GaussSeidel,
@@ -228,17 +333,26 @@ pub fn run(args: CosimArgs) -> super::CliResult {
         step,
         algorithm,
         output_interval: args.output_interval,
-        variables: args.vars.clone(),
+        variables: args
+            .vars
+            .iter()
+            .map(|v| format!("{prefix}{}", v.trim()))
+            .collect(),
         fmu_logging: args.fmu_logging,
     };
     match cosim::options::check_times(&options) {
         Err(RunError::Setup(message)) if !from_system.is_empty() => {
+            let element = if single_fmu {
+                "modelDescription.xml <DefaultExperiment>"
+            } else {
+                "<ssd:DefaultExperiment>"
+            };
             return Err(format!(
-                "{message}\n(from {}: <ssd:DefaultExperiment> {})",
+                "{message}\n(from {}: {element} {})",
                 system.file,
                 from_system.join(" ")
             )
-            .into())
+            .into());
         }
         result => result?,
     }
@@ -298,9 +412,14 @@ pub fn run(args: CosimArgs) -> super::CliResult {
         },
         start,
     };
-    let mut observers = cosim::observer::Observers(vec![&mut csv, &mut progress]);
+    let mut named = Unprefixed {
+        inner: &mut csv,
+        prefix: prefix.clone(),
+    };
+    let mut observers = cosim::observer::Observers(vec![&mut named, &mut progress]);
     let summary = execution.run(&mut observers)?;
     drop(observers);
+    drop(named);
     drop(csv);
     let output = args
         .output
@@ -325,6 +444,18 @@ pub fn run(args: CosimArgs) -> super::CliResult {
             summary.real_time_factor(),
             setup.as_secs_f64()
         );
+    }
+    if let Some(ended) = &summary.ended {
+        // Not a failure: FMI 2.0 section 4.2.3 lets an FMU end the simulation this way.
+        if !args.quiet {
+            eprintln!(
+                "note: component '{}' ended the simulation at t = {} s (fmi2Discard with fmi2Terminated), before the stop time {} s; {} rows in {output}",
+                ended.component,
+                number(ended.time),
+                number(stop),
+                summary.rows
+            );
+        }
     }
     if let Some(t) = summary.interrupted_at {
         // The FMUs are terminated; they are freed and their directories removed when the
@@ -401,7 +532,8 @@ mod tests {
             (Some(800.0), Some(0.001), Some(0.1))
         );
         assert_eq!(a.vars, ["plant.T", "regulator.u"]);
-        let first = &a.set[0];
+        let overrides = system_overrides(&a.set).unwrap();
+        let first = &overrides[0];
         assert_eq!(
             (
                 first.component.as_str(),
@@ -415,9 +547,27 @@ mod tests {
 
     #[test]
     fn refuses_a_malformed_set() {
-        let e = Command::try_parse_from(["cosim", "x.ssd", "--set", "K=1"])
+        let e = Command::try_parse_from(["cosim", "x.ssd", "--set", "K"])
             .unwrap_err()
             .to_string();
+        assert!(e.contains("'K' is not COMPONENT.VARIABLE=VALUE"), "{e}");
+        // VARIABLE=VALUE is a single FMU's form; a system needs the component.
+        let a = Command::try_parse_from(["cosim", "x.ssd", "--set", "K=1"])
+            .unwrap()
+            .args;
+        let e = system_overrides(&a.set).unwrap_err();
         assert!(e.contains("'K' is not COMPONENT.VARIABLE"), "{e}");
+    }
+
+    #[test]
+    fn a_single_fmus_set_takes_the_whole_name_before_the_first_equals_sign() {
+        let set = ["der(x)=1".to_string(), "a.b=c=d".to_string()];
+        assert_eq!(
+            fmu_settings(&set),
+            [
+                ("der(x)".to_string(), "1".to_string()),
+                ("a.b".to_string(), "c=d".to_string())
+            ]
+        );
     }
 }

@@ -20,6 +20,11 @@
 //! algorithm that saved the states before it: the adaptive one treats the discard as a
 //! rejection and retries with half the step. The fixed-step algorithms, which save no state
 //! (that would cost every step), stop with a message naming the FMU and its last log line.
+//! A discard is not always a failure: an FMU that answers `fmi2GetBooleanStatus(
+//! fmi2Terminated)` with true wants the simulation to end (FMI 2.0 section 4.2.3; the
+//! Reference FMUs' Stair does so at its end time). Then the run ends there without an error,
+//! as in fmpy and fmusim: a lone FMU gets a last row at its `fmi2LastSuccessfulTime` (as fmpy
+//! writes one); in a system the rows end at the last point every component completed.
 //!
 //! Inputs from an input file are sampled at the start of each step (t_n) and held.
 
@@ -29,7 +34,7 @@ pub use crate::error::RunError;
 use crate::number::number;
 use crate::observer::Recorder;
 pub use crate::options::{Algorithm, Options};
-use crate::slave::Slave;
+use crate::slave::{DiscardStatus, Slave};
 
 /// The communication grid of a run: t_n = t0 + n*h for n = 0..=steps, a row every `every`
 /// steps and at the stop.
@@ -105,7 +110,17 @@ pub(crate) fn fixed_step<S: Slave>(
             coupling.jacobi_step(t, grid.h, true)?
         };
         if let Some(s) = discarded {
-            return Err(cannot_shorten(coupling, s, t, grid.h, gauss_seidel));
+            let status = coupling.simulators[s].slave.after_discard();
+            if !status.terminated {
+                return Err(cannot_shorten(coupling, s, t, grid.h, gauss_seidel, status));
+            }
+            end_here(coupling, recorder, s, t, status)?;
+            return Ok(Steps {
+                accepted: n,
+                rejected: 0,
+                smallest: grid.h,
+                largest: grid.h,
+            });
         }
         if (n + 1) % grid.every == 0 || n + 1 == grid.steps {
             recorder.record(coupling, grid.time(n + 1))?;
@@ -130,13 +145,42 @@ pub(crate) fn fixed_step<S: Slave>(
     })
 }
 
-/// A fixed-step algorithm saved no state, so a discarded step ends the run (module doc).
+/// Slave `s` discarded the step from `t` and said it terminated: the run ends (module doc).
+fn end_here<S: Slave>(
+    coupling: &mut Coupling<'_, S>,
+    recorder: &mut Recorder<'_>,
+    s: usize,
+    t: f64,
+    status: DiscardStatus,
+) -> Result<(), RunError> {
+    let mut time = t;
+    if let (1, Some(last)) = (coupling.simulators.len(), status.last_successful_time) {
+        if last > t {
+            // FMI 2.0 allows fmi2Get* after a discard; fmpy records these values as the
+            // last row, so a lone FMU's run ends the same way.
+            coupling.get_outputs(s, last)?;
+            recorder.record(coupling, last)?;
+            time = last;
+        }
+    }
+    let component = coupling.simulators[s].slave.name().to_string();
+    log::info!(
+        "component '{component}' ended the simulation (fmi2Terminated) at t = {} s",
+        number(time)
+    );
+    recorder.ended = Some(crate::execution::Ended { component, time });
+    Ok(())
+}
+
+/// A fixed-step algorithm saved no state, so a discarded step ends the run (module doc). The
+/// advice names what can help: the adaptive algorithm only for an FMU it can roll back.
 fn cannot_shorten<S: Slave>(
     coupling: &Coupling<'_, S>,
     s: usize,
     t: f64,
     h: f64,
     gauss_seidel: bool,
+    status: DiscardStatus,
 ) -> RunError {
     let slave = &coupling.simulators[s].slave;
     let algorithm = if gauss_seidel {
@@ -148,10 +192,20 @@ fn cannot_shorten<S: Slave>(
         .last_log()
         .map(|l| format!(" (its last log message: {l})"))
         .unwrap_or_default();
+    let reached = status
+        .last_successful_time
+        .filter(|&last| last > t)
+        .map(|last| format!(", having completed it up to t = {} s", number(last)))
+        .unwrap_or_default();
+    let advice = if slave.can_roll_back() {
+        "use --algorithm adaptive or a smaller --step"
+    } else {
+        "use a smaller --step (--algorithm adaptive needs fmi2GetFMUstate/fmi2SetFMUstate, which this FMU does not offer)"
+    };
     RunError::Step {
         time: t,
         message: format!(
-            "component '{}' discarded the step of {} s (fmi2Discard); the fixed-step {} algorithm cannot shorten a step: use --algorithm adaptive or a smaller --step{log}",
+            "component '{}' discarded the step of {} s (fmi2Discard{reached}); the fixed-step {} algorithm cannot shorten a step: {advice}{log}",
             slave.name(),
             number(h),
             algorithm.name()

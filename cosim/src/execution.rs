@@ -46,6 +46,19 @@ pub struct Summary {
     pub wall_time: Duration,
     /// The time the run reached when it was interrupted ([`Execution::stop_on`]), if it was.
     pub interrupted_at: Option<f64>,
+    /// The FMU that ended the simulation before the stop time, if one did.
+    pub ended: Option<Ended>,
+}
+
+/// An FMU ended the simulation: it discarded a step and answered
+/// `fmi2GetBooleanStatus(fmi2Terminated)` with true (FMI 2.0 section 4.2.3). The run stops
+/// there without an error, as fmpy's and fmusim's do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ended {
+    pub component: String,
+    /// The time of the last row: the FMU's `fmi2LastSuccessfulTime` when it is the only
+    /// component, else the last communication point every component completed.
+    pub time: f64,
 }
 
 impl Summary {
@@ -91,7 +104,9 @@ impl<'a> Execution<'a> {
                 .fmu
                 .instantiate(&c.name, options.fmu_logging)
                 .map_err(|e| setup_failure(&options, &c.name, e))?;
-            slaves.push(FmuSlave::new(c.name.clone(), instance));
+            let mut slave = FmuSlave::new(c.name.clone(), instance);
+            slave.can_roll_back = c.fmu.can_get_and_set_state();
+            slaves.push(slave);
         }
         let mut execution = Execution {
             coupling: Coupling::new(slaves, &mut layout, inputs, sweep_order),
@@ -192,6 +207,7 @@ impl<'a> Execution<'a> {
         );
         let rows = recorder.rows;
         let interrupted_at = recorder.interrupted_at;
+        let ended = recorder.ended.take();
         let finished = observer.finish();
         let steps = result?;
         finished.map_err(|error| RunError::Output {
@@ -199,7 +215,9 @@ impl<'a> Execution<'a> {
             error,
             rows,
         })?;
-        let t = interrupted_at.unwrap_or(self.options.stop);
+        let t = interrupted_at
+            .or(ended.as_ref().map(|e| e.time))
+            .unwrap_or(self.options.stop);
         for s in 0..self.coupling.simulators.len() {
             self.coupling.simulators[s]
                 .slave
@@ -218,6 +236,7 @@ impl<'a> Execution<'a> {
             simulated_time: t - self.options.start,
             wall_time: wall.elapsed(),
             interrupted_at,
+            ended,
         })
     }
 }

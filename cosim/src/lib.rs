@@ -61,9 +61,11 @@ mod testing;
 mod xml;
 
 pub use error::RunError;
-pub use execution::{simulate, Execution, Summary};
+pub use execution::{simulate, Ended, Execution, Summary};
 /// Re-exported for tools that run FMUs needing a host library (e.g. pythonfmu: libpython).
 pub use fmi2_import::preload_global;
+/// The types of the values [`Observer::layout`] is told.
+pub use fmi2_import::VariableType;
 pub use input::InputTable;
 pub use logging::log_to_stderr;
 pub use number::number;

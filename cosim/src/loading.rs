@@ -79,6 +79,39 @@ pub fn load_system(
     })
 }
 
+/// Opens a single `.fmu` as a system of one component, named after its modelIdentifier (the
+/// instance name fmpy gives it too). `settings` are (variable, value) pairs of that
+/// component; the DefaultExperiment's start and stop times become the system's.
+pub fn load_fmu(path: &Path, settings: &[(String, String)]) -> Result<SystemStructure, LoadError> {
+    let label = path.display().to_string();
+    let fmu = fmi2_import::Fmu::open(path).map_err(|e| LoadError {
+        error: SystemError::one(&label, None, e.to_string()),
+        missing_fmus: Vec::new(),
+    })?;
+    let md = fmu.model_description();
+    let name = md.co_simulation.model_identifier.clone();
+    let experiment = md.default_experiment.as_ref();
+    let description = SystemDescription::single_fmu(
+        path,
+        &name,
+        experiment.and_then(|e| e.start_time),
+        experiment.and_then(|e| e.stop_time),
+    );
+    let overrides: Vec<Override> = settings
+        .iter()
+        .map(|(variable, value)| Override {
+            component: name.clone(),
+            variable: variable.clone(),
+            value: value.clone(),
+        })
+        .collect();
+    let component = crate::system_structure::Component { name, fmu };
+    SystemStructure::check(&description, vec![component], &overrides).map_err(|error| LoadError {
+        error,
+        missing_fmus: Vec::new(),
+    })
+}
+
 /// An FMU folder that was asked for explicitly (`--fmu-dir` or `$THERMOREG_FMU_DIR`) must
 /// exist and hold at least one of the system's FMUs: otherwise it is a mistake (a typo, a
 /// build that went elsewhere), and falling back silently to the paths of the system file

@@ -333,6 +333,8 @@ pub(crate) struct Recorder<'o> {
     stop: Option<&'o AtomicBool>,
     /// Where the run was stopped, if it was.
     pub(crate) interrupted_at: Option<f64>,
+    /// Set when an FMU ended the simulation (fmi2Terminated after fmi2Discard).
+    pub(crate) ended: Option<crate::execution::Ended>,
 }
 
 impl<'o> Recorder<'o> {
@@ -348,6 +350,7 @@ impl<'o> Recorder<'o> {
             rows: 0,
             stop: None,
             interrupted_at: None,
+            ended: None,
         }
     }
 

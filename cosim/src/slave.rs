@@ -110,6 +110,26 @@ pub trait Slave {
     fn restore_state(&mut self) -> Result<(), FmuError>;
     /// The slave's last log message, so that a report carries its own words.
     fn last_log(&self) -> Option<String>;
+    /// What the slave says after it discarded a step: FMI 2.0 section 4.2.3 lets a master ask
+    /// `fmi2GetBooleanStatus(fmi2Terminated)` (the slave wants the simulation to end) and
+    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`. A slave that cannot say: neither.
+    fn after_discard(&mut self) -> DiscardStatus {
+        DiscardStatus::default()
+    }
+    /// Whether the slave's state can be saved and restored, so that the adaptive algorithm
+    /// could retry a discarded step with a shorter one.
+    fn can_roll_back(&self) -> bool {
+        true
+    }
+}
+
+/// The answers of a slave's status functions after fmi2Discard.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct DiscardStatus {
+    /// `fmi2Terminated` was true: the discard ends the simulation, it is not a failure.
+    pub terminated: bool,
+    /// `fmi2LastSuccessfulTime`, when the slave answered it.
+    pub last_successful_time: Option<f64>,
 }
 
 /// An FMU instance as a slave.
@@ -120,6 +140,9 @@ pub struct FmuSlave {
     /// The saved state for rollback (adaptive algorithm): allocated at the first save and
     /// updated in place after, so rollback allocates nothing per step.
     pub state: Option<FmuState>,
+    /// The FMU declares canGetAndSetFMUstate and exports the functions
+    /// ([`fmi2_import::Fmu::can_get_and_set_state`]); false until the master says so.
+    pub can_roll_back: bool,
 }
 
 impl FmuSlave {
@@ -128,6 +151,7 @@ impl FmuSlave {
             name,
             instance,
             state: None,
+            can_roll_back: false,
         }
     }
 }
@@ -195,5 +219,16 @@ impl Slave for FmuSlave {
 
     fn last_log(&self) -> Option<String> {
         self.instance.last_log().pop()
+    }
+
+    fn after_discard(&mut self) -> DiscardStatus {
+        DiscardStatus {
+            terminated: self.instance.terminated() == Some(true),
+            last_successful_time: self.instance.last_successful_time(),
+        }
+    }
+
+    fn can_roll_back(&self) -> bool {
+        self.can_roll_back
     }
 }

@@ -291,6 +291,42 @@ impl SystemDescription {
         })
     }
 
+    /// The system of one FMU and nothing else, as `thermoreg cosim Model.fmu` runs it (the
+    /// way fmusim and fmpy run a single FMU): one component called `name`, no connections,
+    /// no parameters; its times are the FMU's DefaultExperiment (FMI 2.0 section 2.2.5),
+    /// given by the caller, which has read the model description.
+    pub fn single_fmu(
+        path: &Path,
+        name: &str,
+        start_time: Option<f64>,
+        stop_time: Option<f64>,
+    ) -> SystemDescription {
+        let file = path.display().to_string();
+        SystemDescription {
+            dir: path
+                .parent()
+                .filter(|d| !d.as_os_str().is_empty())
+                .map_or_else(|| PathBuf::from("."), Path::to_path_buf),
+            name: name.to_string(),
+            components: vec![ComponentDescription {
+                name: name.to_string(),
+                source: path
+                    .file_name()
+                    .map_or(file.clone(), |n| n.to_string_lossy().into_owned()),
+                connectors: Vec::new(),
+                parameters: Vec::new(),
+                line: 0,
+            }],
+            connectors: Vec::new(),
+            connections: Vec::new(),
+            parameters: Vec::new(),
+            start_time,
+            stop_time,
+            file,
+            _extracted: None,
+        }
+    }
+
     /// Where the FMU of `component` is: `fmu_dir/<file name>` when that exists, otherwise
     /// the source relative to the system file.
     pub fn fmu_path(&self, component: &ComponentDescription, fmu_dir: Option<&Path>) -> PathBuf {

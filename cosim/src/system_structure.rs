@@ -6,7 +6,7 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use fmi2_import::{Causality, Fmu, ScalarVariable, Value, Variability, VariableType};
+use fmi2_import::{Causality, Fmu, Initial, ScalarVariable, Value, Variability, VariableType};
 
 use crate::problem::{Problem, SystemError};
 use crate::ssd::{ComponentDescription, SystemDescription};
@@ -600,8 +600,13 @@ impl<'a> Checker<'a> {
                 suggestion(fmu, variable)
             ));
         };
-        let settable = matches!(v.causality, Causality::Parameter | Causality::Input)
-            && v.variability != Variability::Constant;
+        // FMI 2.0 section 2.2.7 (table of fmi2SetXXX calls): before initialization a master
+        // may set a non-constant variable that is a parameter or an input, or that has
+        // initial="exact" or "approx" (a state's start value, e.g. BouncingBall's h; fmpy's
+        // start_values set those too).
+        let settable = v.variability != Variability::Constant
+            && (matches!(v.causality, Causality::Parameter | Causality::Input)
+                || matches!(v.initial, Some(Initial::Exact | Initial::Approx)));
         if !settable {
             return fail(format!(
                 "parameter {}.{variable}: the variable is {}, which cannot be set",

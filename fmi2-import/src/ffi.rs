@@ -64,6 +64,7 @@ struct Functions {
     serialized_fmu_state_size: Option<fmi2SerializedFMUstateSizeTYPE>,
     serialize_fmu_state: Option<fmi2SerializeFMUstateTYPE>,
     get_real_status: Option<fmi2GetRealStatusTYPE>,
+    get_boolean_status: Option<fmi2GetBooleanStatusTYPE>,
 }
 
 /// `fmi2GetXxxTYPE` and `fmi2SetXxxTYPE` of `fmi2FunctionTypes.h` for element type `T` (the
@@ -234,6 +235,7 @@ impl Binary {
                 serialized_fmu_state_size: optional!("fmi2SerializedFMUstateSize"),
                 serialize_fmu_state: optional!("fmi2SerializeFMUstate"),
                 get_real_status: optional!("fmi2GetRealStatus"),
+                get_boolean_status: optional!("fmi2GetBooleanStatus"),
             },
             _ => {
                 return Err(ImportError::MissingSymbol {
@@ -702,6 +704,21 @@ impl Instance {
             )
         };
         (raw == fmi2Status::fmi2OK && time.is_finite()).then_some(time)
+    }
+
+    /// `fmi2GetBooleanStatus(fmi2Terminated)` after a discarded step: whether the FMU wants
+    /// the simulation to end (FMI 2.0 section 4.2.3: the slave "wants to terminate the
+    /// simulation", e.g. its model reached an end condition). `None` when the FMU does not
+    /// export the function or does not answer with fmi2OK (it need not support the query).
+    pub fn terminated(&mut self) -> Option<bool> {
+        let function = self.binary.functions.get_boolean_status?;
+        if self.fatal {
+            return None;
+        }
+        let mut value: fmi2Boolean = 0;
+        // SAFETY: a live component and a valid out pointer.
+        let raw = unsafe { function(self.component, fmi2StatusKind::fmi2Terminated, &mut value) };
+        (raw == fmi2Status::fmi2OK).then_some(value != 0)
     }
 
     /// Whether the binary exports fmi2GetFMUstate, fmi2SetFMUstate and fmi2FreeFMUstate (the

@@ -1,0 +1,130 @@
+"""Other tools' FMUs through `thermoreg cosim X.fmu`, against fmpy's `simulate_fmu`.
+
+The Modelica Reference FMUs (FMI 2.0 builds, ../shared/peers/reference-fmus-fmi2 from the
+project root; see that folder's README) run through the master as single FMUs, as fmusim and
+fmpy run them, at the step of their DefaultExperiment and at a step given on the command line.
+fmpy's Co-Simulation loop (simulate_fmu with step_size = output_interval = h) is the reference:
+it makes the same calls (fmi2SetupExperiment with the stop time, start values, initialization,
+then fmi2DoStep(t0 + n*h, h) and fmi2GetReal of the outputs), so the values must be the same
+f64s; 1e-12 leaves room only for the CSV round trip, which is exact with `{:?}` anyway.
+
+Stair ends its simulation itself (fmi2Discard, then fmi2GetBooleanStatus(fmi2Terminated) is
+true; FMI 2.0 section 4.2.3): the run must end cleanly, exit 0, at the same last row as fmpy's.
+
+The tests skip with a message naming the folder where it is absent (a fresh clone has no
+../shared).
+"""
+
+import os
+import pathlib
+import subprocess
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+_CANDIDATES = (REPO.parent / "shared" / "peers", pathlib.Path("/work/shared/peers"))
+PEERS = next((p for p in _CANDIDATES if p.is_dir()), _CANDIDATES[0])
+REFERENCE = PEERS / "reference-fmus-fmi2"
+
+#: Outputs equal to fmpy's to this (absolute; every value is O(1) or smaller).
+TOLERANCE = 1e-12
+
+pytestmark = pytest.mark.skipif(
+    not REFERENCE.is_dir(),
+    reason=f"{REFERENCE} is absent (the Reference FMUs are test inputs outside the project)",
+)
+
+
+def fmu(name):
+    path = REFERENCE / f"{name}.fmu"
+    if not path.is_file():
+        pytest.skip(f"{path} is absent")
+    return path
+
+
+def run_master(thermoreg_bin, path, tmp_path, *options):
+    out = tmp_path / f"{path.stem}.csv"
+    done = subprocess.run(
+        [str(thermoreg_bin), "cosim", str(path), "-o", str(out), *options],
+        capture_output=True,
+        text=True,
+        env={k: v for k, v in os.environ.items() if k != "THERMOREG_FMU_DIR"},
+    )
+    assert done.returncode == 0, done.stderr
+    return np.genfromtxt(out, delimiter=",", names=True), done.stderr
+
+
+def run_fmpy(path, step, stop=None):
+    kwargs = {} if stop is None else {"stop_time": stop}
+    return simulate_fmu(
+        str(path), fmi_type="CoSimulation", step_size=step, output_interval=step, **kwargs
+    )
+
+
+def default_step(path):
+    return read_model_description(str(path)).defaultExperiment.stepSize
+
+
+def assert_same(ours, theirs):
+    assert ours.dtype.names == theirs.dtype.names
+    assert len(ours) == len(theirs), (len(ours), len(theirs))
+    for column in theirs.dtype.names:
+        worst = np.max(np.abs(ours[column].astype(float) - theirs[column].astype(float)))
+        assert worst <= TOLERANCE, f"{column}: {worst:.3e} from fmpy"
+
+
+@pytest.mark.parametrize("name", ["BouncingBall", "Dahlquist", "VanDerPol", "Stair"])
+def test_default_experiment_run_equals_fmpy(thermoreg_bin, tmp_path, name):
+    """No option: times and step from the FMU's DefaultExperiment, as fmpy takes them."""
+    path = fmu(name)
+    ours, _ = run_master(thermoreg_bin, path, tmp_path, "-q")
+    assert_same(ours, run_fmpy(path, float(default_step(path))))
+
+
+@pytest.mark.parametrize(
+    "name, step, stop",
+    [("BouncingBall", 0.005, 2.5), ("Dahlquist", 0.05, 3.0), ("VanDerPol", 0.002, 5.0)],
+)
+def test_given_step_and_stop_equal_fmpy(thermoreg_bin, tmp_path, name, step, stop):
+    path = fmu(name)
+    ours, _ = run_master(
+        thermoreg_bin, path, tmp_path, "-q", "--step", repr(step), "--stop", repr(stop)
+    )
+    assert_same(ours, run_fmpy(path, step, stop))
+
+
+def test_a_set_start_value_equals_fmpy(thermoreg_bin, tmp_path):
+    """`--set VARIABLE=VALUE` names the variable alone, like fmpy's start_values."""
+    path = fmu("BouncingBall")
+    ours, _ = run_master(thermoreg_bin, path, tmp_path, "-q", "--set", "h=2.5", "--set", "e=0.5")
+    theirs = simulate_fmu(
+        str(path), fmi_type="CoSimulation", step_size=0.01, output_interval=0.01,
+        start_values={"h": 2.5, "e": 0.5},
+    )
+    assert ours["h"][0] == 2.5
+    assert_same(ours, theirs)
+
+
+def test_stair_ends_cleanly_at_its_end_time(thermoreg_bin, tmp_path):
+    """Stair ends the simulation at 9 s of its 10 s DefaultExperiment: exit status 0, every
+    row kept, the last at 9 s as fmpy's, and a note rather than the Discard advice."""
+    path = fmu("Stair")
+    ours, stderr = run_master(thermoreg_bin, path, tmp_path)
+    assert ours["time"][-1] == 9.0
+    assert "ended the simulation at t = 9 s" in stderr, stderr
+    assert "smaller --step" not in stderr, stderr
+    assert_same(ours, run_fmpy(path, float(default_step(path))))
+
+
+def test_no_step_anywhere_is_a_clear_error(thermoreg_bin, tmp_path):
+    """Resource has no DefaultExperiment stepSize: without --step nothing runs."""
+    path = fmu("Resource")
+    done = subprocess.run(
+        [str(thermoreg_bin), "cosim", str(path), "-o", str(tmp_path / "r.csv")],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode != 0
+    assert "no --step given" in done.stderr and "DefaultExperiment stepSize" in done.stderr
