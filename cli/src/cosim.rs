@@ -82,6 +82,11 @@ pub struct CosimArgs {
     /// the FMUs and settings are those of the system file (--fmu-dir chooses the FMUs).
     #[arg(long, value_name = "SSP")]
     pub pack: Option<PathBuf>,
+    /// Run FMUs whose model description breaks a rule of FMI 2.0 (a combination of
+    /// causality, variability and initial it forbids, a ModelStructure that misses outputs,
+    /// an fmi2GetVersion other than "2.0"), with a warning for each instead of an error.
+    #[arg(long)]
+    pub lenient: bool,
     /// Turn the FMUs' own logging on (fmi2Instantiate loggingOn); see them with -v.
     #[arg(long)]
     pub fmu_logging: bool,
@@ -285,6 +290,7 @@ pub fn run(args: CosimArgs) -> super::CliResult {
             step,
         )
     };
+    cosim::loading::check_model_descriptions(&system, args.lenient)?;
     // A single FMU's variables are named without their component (fmpy's names).
     let prefix = if single_fmu {
         format!("{}.", system.components[0].name)

@@ -112,6 +112,44 @@ pub fn load_fmu(path: &Path, settings: &[(String, String)]) -> Result<SystemStru
     })
 }
 
+/// The rules of FMI 2.0 that each component's FMU breaks ([`fmi2_import::Fmu::violations`]:
+/// its model description as fmpy validates it, and `fmi2GetVersion`), all at once, each
+/// naming the FMU's modelDescription.xml and the line. Strict by default, as the standard
+/// says "must"; `lenient` turns them into warnings (logged) and runs anyway.
+pub fn check_model_descriptions(
+    system: &SystemStructure,
+    lenient: bool,
+) -> Result<(), SystemError> {
+    let mut problems = Vec::new();
+    for c in &system.components {
+        for v in c.fmu.violations() {
+            problems.push(crate::Problem {
+                file: format!("{}: modelDescription.xml", c.fmu.label()),
+                line: v.line,
+                message: format!("component '{}': {}", c.name, v.message),
+            });
+        }
+    }
+    if problems.is_empty() {
+        return Ok(());
+    }
+    if lenient {
+        for p in &problems {
+            log::warn!("{p} (run anyway: --lenient)");
+        }
+        return Ok(());
+    }
+    let count = problems.len();
+    problems.push(crate::Problem {
+        file: "command line".into(),
+        line: None,
+        message: format!(
+            "{count} violation(s) of FMI 2.0 above; --lenient runs the FMU anyway, with warnings"
+        ),
+    });
+    Err(SystemError { problems })
+}
+
 /// An FMU folder that was asked for explicitly (`--fmu-dir` or `$THERMOREG_FMU_DIR`) must
 /// exist and hold at least one of the system's FMUs: otherwise it is a mistake (a typo, a
 /// build that went elsewhere), and falling back silently to the paths of the system file

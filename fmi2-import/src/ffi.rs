@@ -65,6 +65,7 @@ struct Functions {
     serialize_fmu_state: Option<fmi2SerializeFMUstateTYPE>,
     get_real_status: Option<fmi2GetRealStatusTYPE>,
     get_boolean_status: Option<fmi2GetBooleanStatusTYPE>,
+    get_version: Option<fmi2GetVersionTYPE>,
 }
 
 /// `fmi2GetXxxTYPE` and `fmi2SetXxxTYPE` of `fmi2FunctionTypes.h` for element type `T` (the
@@ -143,7 +144,7 @@ impl Binary {
         let library = unsafe { Library::new(path) }.map_err(|e| ImportError::Load {
             fmu: fmu.into(),
             binary: binary.into(),
-            reason: e.to_string(),
+            reason: with_preload_hint(e.to_string()),
         })?;
         let mut missing = Vec::new();
         // Each name is a function of FMI 2.0 and each field's type the `fmi2` crate's type of
@@ -236,6 +237,7 @@ impl Binary {
                 serialize_fmu_state: optional!("fmi2SerializeFMUstate"),
                 get_real_status: optional!("fmi2GetRealStatus"),
                 get_boolean_status: optional!("fmi2GetBooleanStatus"),
+                get_version: optional!("fmi2GetVersion"),
             },
             _ => {
                 return Err(ImportError::MissingSymbol {
@@ -254,6 +256,24 @@ impl Binary {
     pub(crate) fn has_fmu_state_functions(&self) -> bool {
         let f = &self.functions;
         f.get_fmu_state.is_some() && f.set_fmu_state.is_some() && f.free_fmu_state.is_some()
+    }
+
+    /// What `fmi2GetVersion()` returns (FMI 2.0 section 2.1.4: "2.0" for this standard), or
+    /// `None` when the binary does not export it or returns NULL.
+    pub(crate) fn version(&self) -> Option<String> {
+        let function = self.functions.get_version?;
+        // SAFETY: the function takes nothing and returns a static NUL-terminated string
+        // (or NULL, checked).
+        let text = unsafe { function() };
+        if text.is_null() {
+            return None;
+        }
+        // SAFETY: non-null, NUL-terminated, owned by the library, which stays loaded.
+        Some(
+            unsafe { CStr::from_ptr(text) }
+                .to_string_lossy()
+                .into_owned(),
+        )
     }
 }
 
@@ -854,6 +874,24 @@ impl Drop for Instance {
     }
 }
 
+/// `reason` with a hint when the loader found an undefined Python symbol (`undefined symbol:
+/// PyFloat_Type`): the binary expects its host to be Python, as pythonfmu's binaries do, and
+/// `--preload` of libpython provides the symbols ([`preload_global`]).
+fn with_preload_hint(reason: String) -> String {
+    let python = reason
+        .split("undefined symbol: ")
+        .nth(1)
+        .is_some_and(|symbol| symbol.starts_with("Py") || symbol.starts_with("_Py"));
+    if !python {
+        return reason;
+    }
+    format!(
+        "{reason} (hint: the binary expects its host to provide Python, as pythonfmu FMUs do: \
+         give --preload with the libpython of the Python that built it, the LDLIBRARY in the \
+         LIBDIR of `python3 -m sysconfig`)"
+    )
+}
+
 /// Loads a shared library into the global symbol namespace (`RTLD_GLOBAL`) for the rest of
 /// the process, for FMUs whose binary expects its host to provide symbols: pythonfmu's
 /// binaries are not linked against libpython and need it loaded first (what a Python host
@@ -872,4 +910,17 @@ pub fn preload_global(path: &Path) -> Result<(), ImportError> {
     // Never unloaded: FMUs loaded later may hold pointers into it until the process ends.
     std::mem::forget(library);
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn an_undefined_python_symbol_gets_the_preload_hint() {
+        let hinted = super::with_preload_hint(
+            "/tmp/x/binaries/linux64/Plant.so: undefined symbol: PyFloat_Type".into(),
+        );
+        assert!(hinted.contains("--preload"), "{hinted}");
+        let plain = super::with_preload_hint("x.so: undefined symbol: cblas_dgemm".into());
+        assert!(!plain.contains("--preload"), "{plain}");
+    }
 }

@@ -152,6 +152,25 @@ impl Fmu {
             && self.binary.has_fmu_state_functions()
     }
 
+    /// What FMI 2.0 forbids in this FMU but a master can run anyway: the model description's
+    /// [`ModelDescription::violations`], then an `fmi2GetVersion` other than "2.0" (section
+    /// 2.1.4), named with line 0 (it is the binary's, not the file's).
+    pub fn violations(&self) -> Vec<model_description::Violation> {
+        let mut all = self.model_description.violations.clone();
+        match self.binary.version() {
+            Some(v) if v == "2.0" => {}
+            Some(v) => all.push(model_description::Violation {
+                line: None,
+                message: format!("fmi2GetVersion() returns \"{v}\", not \"2.0\" (FMI 2.0 section 2.1.4)"),
+            }),
+            None => all.push(model_description::Violation {
+                line: None,
+                message: "the binary does not export fmi2GetVersion, or it returns NULL (FMI 2.0 section 2.1.4)".into(),
+            }),
+        }
+        all
+    }
+
     /// Instantiates a Co-Simulation instance named `name` (not visible).
     pub fn instantiate(&self, name: &str, logging_on: bool) -> Result<Instance, FmuError> {
         Instance::instantiate(

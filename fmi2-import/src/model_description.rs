@@ -145,7 +145,17 @@ pub struct ModelDescription {
     pub co_simulation: CoSimulation,
     pub default_experiment: Option<DefaultExperiment>,
     pub variables: Vec<ScalarVariable>,
+    /// What FMI 2.0 forbids in this file but does not stop a master from running it
+    /// ([`validate`]): a master refuses these unless asked to be lenient.
+    pub violations: Vec<Violation>,
     by_name: HashMap<String, usize>,
+}
+
+/// A rule of FMI 2.0 that a model description breaks, with the line of the element.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Violation {
+    pub line: Option<usize>,
+    pub message: String,
 }
 
 impl ModelDescription {
@@ -322,7 +332,15 @@ impl ModelDescription {
             by_name.insert(variable.name.clone(), variables.len());
             variables.push(variable);
         }
+        let outputs = raw.model_structure.as_ref().map(|m| {
+            m.outputs
+                .as_ref()
+                .map(|o| o.unknowns.iter().map(|u| u.index.clone()).collect())
+                .unwrap_or_default()
+        });
+        let violations = validate(&variables, outputs, &index);
         Ok(ModelDescription {
+            violations,
             fmi_version,
             model_name,
             guid,
@@ -436,6 +454,194 @@ fn convert_variable(
     })
 }
 
+/// The rules of FMI 2.0 that the parser does not need to read the file but a master must not
+/// ignore, checked as fmpy's validation checks them (its messages name the same rules):
+/// - section 2.2.7, the table of causality and variability: which combinations are allowed
+///   (only a Real may be continuous; a parameter is fixed or tunable; an input is discrete or
+///   continuous; the independent variable is continuous);
+/// - the same section's table of `initial` for each combination, and the start value that an
+///   `initial` asks for (exact and approx need one, calculated must have none; an input needs
+///   one);
+/// - section 2.2.8: `<ModelStructure>` is required, and its `<Outputs>` lists every output
+///   exactly once, by its 1-based index in `<ModelVariables>`.
+///
+/// `InitialUnknowns` are not checked: exporters (pythonfmu) write them imperfectly and a
+/// co-simulation master does not use them.
+fn validate(
+    variables: &[ScalarVariable],
+    outputs: Option<Vec<Option<String>>>,
+    index: &Index,
+) -> Vec<Violation> {
+    use Causality as C;
+    use Variability as V;
+    let mut found = Vec::new();
+    for v in variables {
+        let mut say = |message: String| {
+            found.push(Violation {
+                line: Some(v.line),
+                message: format!("variable \"{}\": {message}", v.name),
+            })
+        };
+        if v.variability == V::Continuous && v.ty != VariableType::Real {
+            say(format!(
+                "{} variables cannot be continuous; only Real ones can (FMI 2.0 section 2.2.7)",
+                v.ty.name()
+            ));
+        }
+        let allowed = match (v.causality, v.variability) {
+            (C::Parameter | C::CalculatedParameter, V::Fixed | V::Tunable) => true,
+            (C::Parameter | C::CalculatedParameter, _) => false,
+            (C::Input, V::Discrete | V::Continuous) => true,
+            (C::Input, _) => false,
+            (C::Output, V::Constant | V::Discrete | V::Continuous) => true,
+            (C::Output, _) => false,
+            (C::Local, _) => true,
+            (C::Independent, V::Continuous) => true,
+            (C::Independent, _) => false,
+        };
+        if !allowed {
+            say(format!(
+                "causality=\"{}\" with variability=\"{}\" is not allowed (FMI 2.0 section 2.2.7)",
+                causality_text(v.causality),
+                variability_text(v.variability)
+            ));
+            continue;
+        }
+        // The initial values allowed for the combination, and the default (FMI 2.0 section
+        // 2.2.7, second table); empty: initial must not be given.
+        let (permitted, default): (&[Initial], Option<Initial>) = match (v.causality, v.variability)
+        {
+            // FMI 2.0 gives an input no initial; fmpy takes it as "exact" and accepts that.
+            (C::Input, _) => (&[Initial::Exact], Some(Initial::Exact)),
+            (C::Independent, _) => (&[], None),
+            (_, V::Constant) | (C::Parameter, _) => (&[Initial::Exact], Some(Initial::Exact)),
+            (C::CalculatedParameter, _) | (C::Local, V::Fixed | V::Tunable) => (
+                &[Initial::Calculated, Initial::Approx],
+                Some(Initial::Calculated),
+            ),
+            _ => (
+                &[Initial::Exact, Initial::Approx, Initial::Calculated],
+                Some(Initial::Calculated),
+            ),
+        };
+        match v.initial {
+            Some(i) if !permitted.contains(&i) => {
+                say(format!(
+                    "initial=\"{}\" is not allowed with causality=\"{}\" and variability=\"{}\" (FMI 2.0 section 2.2.7)",
+                    initial_text(i),
+                    causality_text(v.causality),
+                    variability_text(v.variability)
+                ));
+                continue;
+            }
+            _ => {}
+        }
+        match (v.causality, v.initial.or(default), v.start.is_some()) {
+            (C::Input, _, false) => {
+                say("an input needs a start value (FMI 2.0 section 2.2.7)".into())
+            }
+            (C::Independent, _, true) => say(
+                "the independent variable must not have a start value (FMI 2.0 section 2.2.7)"
+                    .into(),
+            ),
+            (_, Some(i @ (Initial::Exact | Initial::Approx)), false) => say(format!(
+                "initial=\"{}\" needs a start value (FMI 2.0 section 2.2.7)",
+                initial_text(i)
+            )),
+            (_, Some(Initial::Calculated), true) => say(
+                "initial=\"calculated\" must not have a start value (FMI 2.0 section 2.2.7)".into(),
+            ),
+            _ => {}
+        }
+    }
+    let Some(outputs) = outputs else {
+        found.push(Violation {
+            line: Some(index.root_line),
+            message: "has no <ModelStructure>, which FMI 2.0 section 2.2.8 requires".into(),
+        });
+        return found;
+    };
+    let mut listed = vec![false; variables.len()];
+    for (k, text) in outputs.iter().enumerate() {
+        let line = index
+            .output_lines
+            .get(k)
+            .copied()
+            .or(index.model_structure_line);
+        let mut say = |message: String| found.push(Violation { line, message });
+        let Some(text) = text else {
+            say(
+                "<ModelStructure><Outputs><Unknown> lacks its index (FMI 2.0 section 2.2.8)".into(),
+            );
+            continue;
+        };
+        let i = match text.trim().parse::<usize>() {
+            Ok(i) if (1..=variables.len()).contains(&i) => i - 1,
+            _ => {
+                say(format!(
+                    "<ModelStructure><Outputs><Unknown index=\"{text}\">: not the 1-based index of one of the {} ScalarVariables (FMI 2.0 section 2.2.8)",
+                    variables.len()
+                ));
+                continue;
+            }
+        };
+        let v = &variables[i];
+        if v.causality != C::Output {
+            say(format!(
+                "<ModelStructure><Outputs><Unknown index=\"{text}\">: variable \"{}\" is not an output (FMI 2.0 section 2.2.8)",
+                v.name
+            ));
+        } else if std::mem::replace(&mut listed[i], true) {
+            say(format!(
+                "<ModelStructure><Outputs>: output \"{}\" (index {text}) is listed twice (FMI 2.0 section 2.2.8)",
+                v.name
+            ));
+        }
+    }
+    for (i, v) in variables.iter().enumerate() {
+        if v.causality == C::Output && !listed[i] {
+            found.push(Violation {
+                line: index.model_structure_line,
+                message: format!(
+                    "<ModelStructure><Outputs> does not list the output \"{}\" (index {}; FMI 2.0 section 2.2.8)",
+                    v.name,
+                    i + 1
+                ),
+            });
+        }
+    }
+    found
+}
+
+fn causality_text(c: Causality) -> &'static str {
+    match c {
+        Causality::Parameter => "parameter",
+        Causality::CalculatedParameter => "calculatedParameter",
+        Causality::Input => "input",
+        Causality::Output => "output",
+        Causality::Local => "local",
+        Causality::Independent => "independent",
+    }
+}
+
+fn variability_text(v: Variability) -> &'static str {
+    match v {
+        Variability::Constant => "constant",
+        Variability::Fixed => "fixed",
+        Variability::Tunable => "tunable",
+        Variability::Discrete => "discrete",
+        Variability::Continuous => "continuous",
+    }
+}
+
+fn initial_text(i: Initial) -> &'static str {
+    match i {
+        Initial::Exact => "exact",
+        Initial::Approx => "approx",
+        Initial::Calculated => "calculated",
+    }
+}
+
 /// What the event pass learns: lines of the elements the checks report on.
 struct Index {
     root_name: String,
@@ -443,6 +649,9 @@ struct Index {
     co_simulation_line: Option<usize>,
     default_experiment_line: Option<usize>,
     variable_lines: Vec<usize>,
+    model_structure_line: Option<usize>,
+    /// Lines of the `<Unknown>` elements of `<ModelStructure><Outputs>`.
+    output_lines: Vec<usize>,
 }
 
 /// 1-based lines of byte offsets in a text, for offsets met in increasing order (as a parser
@@ -498,6 +707,8 @@ fn scan(xml: &str) -> Result<Index, (usize, String)> {
         co_simulation_line: None,
         default_experiment_line: None,
         variable_lines: Vec::new(),
+        model_structure_line: None,
+        output_lines: Vec::new(),
     };
     let mut open: Vec<(String, usize)> = Vec::new();
     let mut lines = Lines::new(xml);
@@ -542,6 +753,12 @@ fn scan(xml: &str) -> Result<Index, (usize, String)> {
             "ScalarVariable" => index.variable_lines.push(line),
             "CoSimulation" if open.len() == 1 => index.co_simulation_line = Some(line),
             "DefaultExperiment" if open.len() == 1 => index.default_experiment_line = Some(line),
+            "ModelStructure" if open.len() == 1 => index.model_structure_line = Some(line),
+            "Unknown"
+                if open.len() == 3 && open[1].0 == "ModelStructure" && open[2].0 == "Outputs" =>
+            {
+                index.output_lines.push(line)
+            }
             _ => {}
         }
         if !is_empty {
@@ -583,6 +800,26 @@ struct RawModelDescription {
     default_experiment: Option<RawDefaultExperiment>,
     #[serde(rename = "ModelVariables")]
     model_variables: Option<RawModelVariables>,
+    #[serde(rename = "ModelStructure")]
+    model_structure: Option<RawModelStructure>,
+}
+
+#[derive(Deserialize)]
+struct RawModelStructure {
+    #[serde(rename = "Outputs")]
+    outputs: Option<RawUnknowns>,
+}
+
+#[derive(Deserialize)]
+struct RawUnknowns {
+    #[serde(rename = "Unknown", default)]
+    unknowns: Vec<RawUnknown>,
+}
+
+#[derive(Deserialize)]
+struct RawUnknown {
+    #[serde(rename = "@index")]
+    index: Option<String>,
 }
 
 #[derive(Deserialize)]
