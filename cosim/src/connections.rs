@@ -27,6 +27,10 @@ pub(crate) struct Route {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct ExternalRoute {
     pub(crate) ty: VariableType,
+    /// Interpolated linearly between the table's rows: a continuous Real input. Others hold
+    /// the last row's value: FMI 2.0 section 2.2.7 lets a discrete variable change only at
+    /// events, and fmpy holds discrete Real inputs too.
+    pub(crate) interpolate: bool,
     pub(crate) transformation: Option<LinearTransformation>,
     pub(crate) column: usize,
     pub(crate) to_index: usize,
@@ -164,6 +168,7 @@ impl Layout {
                     match column {
                         Some(column) => external[c.component].push(ExternalRoute {
                             ty: c.ty,
+                            interpolate: continuous_real(system, c.component, &c.variable),
                             transformation: c.transformation,
                             column,
                             to_index,
@@ -218,6 +223,7 @@ impl Layout {
                 .ok_or_else(|| string_refused(name))?;
             self.external[s].push(ExternalRoute {
                 ty: v.ty,
+                interpolate: continuous_real(system, s, &v.name),
                 transformation: None,
                 column,
                 to_index,
@@ -294,6 +300,18 @@ impl Layout {
         }
         Ok(())
     }
+}
+
+/// Whether variable `name` of component `s` is a continuous Real (an input file interpolates
+/// it; see [`ExternalRoute::interpolate`]).
+fn continuous_real(system: &SystemStructure, s: usize, name: &str) -> bool {
+    system.components[s]
+        .fmu
+        .model_description()
+        .variable(name)
+        .is_some_and(|v| {
+            v.ty == VariableType::Real && v.variability == fmi2_import::Variability::Continuous
+        })
 }
 
 /// The start value of the input a system input feeds, when the input file has no column

@@ -93,7 +93,7 @@ impl<'a, S: Slave> Coupling<'a, S> {
         }
         if let Some(table) = self.table {
             for r in &self.external[s] {
-                let mut value = table.value(r.column, t, r.ty == VariableType::Real);
+                let mut value = table.value(r.column, t, r.interpolate);
                 if let Some(tr) = r.transformation {
                     value = tr.factor * value + tr.offset;
                 }

@@ -1,7 +1,7 @@
 //! Top-level inputs from a CSV file in fmpy's input format: a header row whose first column
-//! is `time`, further columns named like the inputs; rows in non-decreasing time. Real inputs
-//! are interpolated linearly between rows; Integer and Boolean inputs hold the value of the
-//! last row at or before the time. Before the first row the first value holds, after the last
+//! is `time`, further columns named like the inputs; rows in non-decreasing time. Continuous
+//! Real inputs are interpolated linearly between rows; discrete Real, Integer and Boolean
+//! inputs hold the value of the last row at or before the time (as fmpy does). Before the first row the first value holds, after the last
 //! the last (as in fmpy).
 
 use std::path::Path;

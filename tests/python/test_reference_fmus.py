@@ -53,7 +53,7 @@ def run_master(thermoreg_bin, path, tmp_path, *options):
         env={k: v for k, v in os.environ.items() if k != "THERMOREG_FMU_DIR"},
     )
     assert done.returncode == 0, done.stderr
-    return np.genfromtxt(out, delimiter=",", names=True), done.stderr
+    return np.genfromtxt(out, delimiter=",", names=True, deletechars=""), done.stderr
 
 
 def run_fmpy(path, step, stop=None):
@@ -128,3 +128,63 @@ def test_no_step_anywhere_is_a_clear_error(thermoreg_bin, tmp_path):
     )
     assert done.returncode != 0
     assert "no --step given" in done.stderr and "DefaultExperiment stepSize" in done.stderr
+
+
+def test_feedthrough_with_inputs_equals_fmpy(thermoreg_bin, tmp_path):
+    """Feedthrough copies its inputs to its outputs (Real, Integer, Boolean): from an input
+    file in fmpy's format, the outputs equal fmpy's with the same input table. Both masters
+    set the inputs of t_n before the step from t_n and record after it, so an output at
+    t_n+1 is the input of t_n in both. Real inputs are interpolated linearly in both; the
+    discrete ones change at the table's rows, which lie on the grid."""
+    path = fmu("Feedthrough")
+    step, stop = 0.1, 2.0
+    table = np.array(
+        [(0.0, 0.0, 0.0, 0, False), (0.5, 1.0, 3.0, 2, True), (1.5, -2.0, 1.0, 7, False)],
+        dtype=[("time", float), ("Float64_continuous_input", float),
+               ("Float64_discrete_input", float), ("Int32_input", int),
+               ("Boolean_input", bool)],
+    )
+    csv = tmp_path / "in.csv"
+    with open(csv, "w") as f:
+        f.write(",".join(table.dtype.names) + "\n")
+        for row in table:
+            f.write(",".join(str(int(v)) if isinstance(v, (bool, np.bool_)) else repr(v.item())
+                             for v in row) + "\n")
+    ours, _ = run_master(thermoreg_bin, path, tmp_path, "-q", "--step", repr(step),
+                         "--stop", repr(stop), "--input", str(csv))
+    theirs = simulate_fmu(str(path), fmi_type="CoSimulation", step_size=step,
+                          output_interval=step, stop_time=stop, input=table)
+    names = [n for n in ours.dtype.names if n in theirs.dtype.names]
+    assert "Float64_continuous_output" in names and "Int32_output" in names
+    assert np.any(ours["Float64_continuous_output"] != 0)
+    assert_same(ours[names], theirs[names])
+
+
+def single_component_ssd(tmp_path, path, name):
+    ssd = tmp_path / f"{name}.ssd"
+    ssd.write_text(f"""<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" version="1.0" name="{name}">
+  <ssd:System name="{name}">
+    <ssd:Elements>
+      <ssd:Component name="m" type="application/x-fmu-sharedlibrary" source="{path.as_uri()}"/>
+    </ssd:Elements>
+  </ssd:System>
+</ssd:SystemStructureDescription>
+""")
+    return ssd
+
+
+@pytest.mark.parametrize("name", ["BouncingBall", "VanDerPol", "Stair"])
+def test_through_an_ssd_equals_fmpy(thermoreg_bin, tmp_path, name):
+    """The same FMU as the one component of an .ssd: columns `m.x`, values as fmpy's (Stair
+    ends at 9 s there too)."""
+    path = fmu(name)
+    md = read_model_description(str(path))
+    step = float(md.defaultExperiment.stepSize)
+    stop = float(md.defaultExperiment.stopTime)
+    ssd = single_component_ssd(tmp_path, path, name)
+    ours, _ = run_master(thermoreg_bin, ssd, tmp_path, "-q", "--step", repr(step),
+                         "--stop", repr(stop))
+    theirs = run_fmpy(path, step, stop)
+    ours.dtype.names = tuple(n.removeprefix("m.") for n in ours.dtype.names)
+    assert_same(ours, theirs)
