@@ -624,6 +624,38 @@ impl<'a> Checker<'a> {
                 v.ty.name()
             ));
         }
+        // An SSP ssv:Enumeration value is the item's name (SSP 1.0 SystemStructureParameter
+        // Values schema); a --set value may be the name too. An Integer is the item's value.
+        let item = (v.ty == VariableType::Enumeration)
+            .then(|| v.items.iter().find(|(name, _)| name == text.trim()))
+            .flatten();
+        if let Some((_, value)) = item {
+            return Some(Setting {
+                component: i,
+                variable: v.name.clone(),
+                vr: v.value_reference,
+                value: Value::Integer(*value),
+                origin: origin.into(),
+            });
+        }
+        if v.ty == VariableType::Enumeration && ty == VariableType::Enumeration {
+            if let Err(e) = Value::parse(v.ty, text) {
+                let names: Vec<String> = v
+                    .items
+                    .iter()
+                    .map(|(n, k)| format!("\"{n}\" ({k})"))
+                    .collect();
+                return fail(format!(
+                    "parameter {}.{variable}: {e} nor an item of its enumeration ({})",
+                    component.name,
+                    if names.is_empty() {
+                        "none declared".to_string()
+                    } else {
+                        names.join(", ")
+                    }
+                ));
+            }
+        }
         match Value::parse(v.ty, text) {
             Ok(value) => Some(Setting {
                 component: i,

@@ -115,6 +115,10 @@ pub struct ScalarVariable {
     pub unit: Option<String>,
     /// Line of the `ScalarVariable` element in modelDescription.xml.
     pub line: usize,
+    /// An Enumeration's items (name, value) from its declared type in `TypeDefinitions`
+    /// (FMI 2.0 section 2.2.3); empty for other types. An SSP `ssv:Enumeration` value names
+    /// an item.
+    pub items: Vec<(String, i32)>,
 }
 
 #[derive(Debug, Clone)]
@@ -295,10 +299,26 @@ impl ModelDescription {
             }
         };
 
-        let type_units: HashMap<String, String> = raw
+        let simple_types = raw
             .type_definitions
             .map(|t| t.simple_types)
-            .unwrap_or_default()
+            .unwrap_or_default();
+        let type_items: HashMap<String, Vec<(String, i32)>> = simple_types
+            .iter()
+            .filter_map(|t| {
+                let items = t
+                    .enumeration
+                    .first()?
+                    .items
+                    .iter()
+                    .filter_map(|i| {
+                        Some((i.name.clone()?, i.value.as_deref()?.trim().parse().ok()?))
+                    })
+                    .collect();
+                Some((t.name.clone()?, items))
+            })
+            .collect();
+        let type_units: HashMap<String, String> = simple_types
             .into_iter()
             .filter_map(|t| Some((t.name?, t.real.first()?.unit.clone()?)))
             .collect();
@@ -317,8 +337,8 @@ impl ModelDescription {
         let mut variables = Vec::with_capacity(raw_variables.len());
         let mut by_name = HashMap::with_capacity(raw_variables.len());
         for (raw_var, &line) in raw_variables.into_iter().zip(&index.variable_lines) {
-            let variable =
-                convert_variable(raw_var, line, &type_units).map_err(|p| err(Some(line), p))?;
+            let variable = convert_variable(raw_var, line, &type_units, &type_items)
+                .map_err(|p| err(Some(line), p))?;
             if let Some(&first) = by_name.get(&variable.name) {
                 let first: &ScalarVariable = &variables[first];
                 return Err(err(
@@ -358,6 +378,7 @@ fn convert_variable(
     raw: RawScalarVariable,
     line: usize,
     type_units: &HashMap<String, String>,
+    type_items: &HashMap<String, Vec<(String, i32)>>,
 ) -> Result<ScalarVariable, String> {
     let name = raw
         .name
@@ -430,6 +451,7 @@ fn convert_variable(
         .map(|s| Value::parse(ty, s))
         .transpose()
         .map_err(|e| format!("variable \"{name}\": start value {e}"))?;
+    let declared_type = raw_type.declared_type.clone();
     let unit = if ty == VariableType::Real {
         raw_type.unit.or_else(|| {
             raw_type
@@ -451,6 +473,13 @@ fn convert_variable(
         start,
         unit,
         line,
+        items: if ty == VariableType::Enumeration {
+            declared_type
+                .and_then(|t| type_items.get(&t).cloned())
+                .unwrap_or_default()
+        } else {
+            Vec::new()
+        },
     })
 }
 
@@ -850,6 +879,22 @@ struct RawSimpleType {
     name: Option<String>,
     #[serde(rename = "Real", default)]
     real: Vec<RawType>,
+    #[serde(rename = "Enumeration", default)]
+    enumeration: Vec<RawEnumerationType>,
+}
+
+#[derive(Deserialize)]
+struct RawEnumerationType {
+    #[serde(rename = "Item", default)]
+    items: Vec<RawItem>,
+}
+
+#[derive(Deserialize)]
+struct RawItem {
+    #[serde(rename = "@name")]
+    name: Option<String>,
+    #[serde(rename = "@value")]
+    value: Option<String>,
 }
 
 #[derive(Deserialize)]

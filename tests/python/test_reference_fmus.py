@@ -160,13 +160,20 @@ def test_feedthrough_with_inputs_equals_fmpy(thermoreg_bin, tmp_path):
     assert_same(ours[names], theirs[names])
 
 
-def single_component_ssd(tmp_path, path, name):
+def single_component_ssd(tmp_path, path, name, parameters=""):
+    """An .ssd whose one component `m` is the FMU at `path`; `parameters`: ssv:Parameter
+    elements bound to it inline."""
+    binding = "" if not parameters else f"""
+        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
+          <ssv:ParameterSet version="1.0" name="p"><ssv:Parameters>{parameters}</ssv:Parameters></ssv:ParameterSet>
+        </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>"""
     ssd = tmp_path / f"{name}.ssd"
     ssd.write_text(f"""<?xml version="1.0" encoding="UTF-8"?>
-<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" version="1.0" name="{name}">
+<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="{name}">
   <ssd:System name="{name}">
     <ssd:Elements>
-      <ssd:Component name="m" type="application/x-fmu-sharedlibrary" source="{path.as_uri()}"/>
+      <ssd:Component name="m" type="application/x-fmu-sharedlibrary" source="{path.as_uri()}">{binding}
+      </ssd:Component>
     </ssd:Elements>
   </ssd:System>
 </ssd:SystemStructureDescription>
@@ -188,3 +195,26 @@ def test_through_an_ssd_equals_fmpy(thermoreg_bin, tmp_path, name):
     theirs = run_fmpy(path, step, stop)
     ours.dtype.names = tuple(n.removeprefix("m.") for n in ours.dtype.names)
     assert_same(ours, theirs)
+
+
+def test_enumeration_values_by_item_name_equal_fmpy(thermoreg_bin, tmp_path):
+    """An SSP ssv:Enumeration value is the item's name (SSP 1.0), mapped through the FMU's
+    TypeDefinitions: Feedthrough's "Option 2" is 2, as fmpy's start value 2 gives. An Integer
+    value for the Enumeration is accepted too, and `--set` takes the name as well."""
+    path = fmu("Feedthrough")
+    parameters = """
+          <ssv:Parameter name="Enumeration_input"><ssv:Enumeration value="Option 2"/></ssv:Parameter>
+          <ssv:Parameter name="Int32_input"><ssv:Integer value="5"/></ssv:Parameter>
+          <ssv:Parameter name="String_input"><ssv:String value="set by the system"/></ssv:Parameter>"""
+    ssd = single_component_ssd(tmp_path, path, "feedthrough", parameters)
+    ours, _ = run_master(thermoreg_bin, ssd, tmp_path, "-q", "--step", "0.1", "--stop", "1")
+    theirs = simulate_fmu(str(path), fmi_type="CoSimulation", step_size=0.1, output_interval=0.1,
+                          stop_time=1.0, start_values={"Enumeration_input": 2, "Int32_input": 5,
+                                                       "String_input": "set by the system"})
+    ours.dtype.names = tuple(n.removeprefix("m.") for n in ours.dtype.names)
+    names = [n for n in ours.dtype.names if n in theirs.dtype.names]
+    assert np.all(ours["Enumeration_output"] == 2) and np.all(ours["Int32_output"] == 5)
+    assert_same(ours[names], theirs[names])
+    direct, _ = run_master(thermoreg_bin, path, tmp_path, "-q", "--step", "0.1", "--stop", "1",
+                           "--set", "Enumeration_input=Option 2", "--set", "Int32_input=5")
+    assert_same(direct[names], theirs[names])
