@@ -146,7 +146,14 @@ fn an_fmu_that_ends_the_simulation_ends_the_run_cleanly() {
         );
         return;
     };
-    let output = run(&["cosim", stair.to_str().unwrap()]);
+    // The adaptive algorithm, which would retry a discarded step shorter, ends there too.
+    for algorithm in ["jacobi", "gauss-seidel", "adaptive"] {
+        stair_ends_at_9_s(stair, algorithm);
+    }
+}
+
+fn stair_ends_at_9_s(stair: &Path, algorithm: &str) {
+    let output = run(&["cosim", stair.to_str().unwrap(), "--algorithm", algorithm]);
     let stderr = text(&output.stderr);
     assert!(output.status.success(), "{stderr}");
     assert!(

@@ -5,7 +5,8 @@
 //! difference of the coupled Real outputs (`step_size::error_norm`). When the policy accepts,
 //! the (more accurate) two-half-step result is kept; otherwise the slaves are restored and
 //! the step shrinks (`step_size::decide`). A step an FMU discards (fmi2Discard) counts as a
-//! rejection. It needs every FMU to declare canGetAndSetFMUstate and
+//! rejection, unless the FMU says it terminated (fmi2Terminated): then the run ends there, as
+//! in the fixed-step algorithms (`algorithm.rs`). It needs every FMU to declare canGetAndSetFMUstate and
 //! canHandleVariableCommunicationStepSize (checked in `options.rs`).
 
 use crate::algorithm::{Grid, Steps, PROGRESS_EVERY};
@@ -13,7 +14,7 @@ use crate::coupling::Coupling;
 use crate::error::RunError;
 use crate::number::number;
 use crate::observer::Recorder;
-use crate::slave::{Batch, Slave};
+use crate::slave::{Batch, DiscardStatus, Slave};
 use crate::step_size::{self, Attempt, Decision, LEVELS};
 
 /// Step doubling to the stop, rows at the output points (or at every accepted step).
@@ -31,7 +32,13 @@ pub(crate) fn run<S: Slave>(
         let t = quanta.time(n);
         let count = step_size::step_quanta(level, n, quanta.total, quanta.per_row);
         rollback.save(coupling, t)?;
-        let attempt = rollback.attempt(coupling, &quanta, n, count, tolerance)?;
+        let attempt = match rollback.attempt(coupling, &quanta, n, count, tolerance)? {
+            Outcome::Attempt(attempt) => attempt,
+            Outcome::Ended(s, status) => {
+                crate::algorithm::end_here(coupling, recorder, s, t, status)?;
+                return Ok(steps);
+            }
+        };
         attempts += 1;
         match step_size::decide(level, count, attempt) {
             Decision::Accept { level: next } => {
@@ -60,6 +67,23 @@ pub(crate) fn run<S: Slave>(
         }
     }
     Ok(steps)
+}
+
+/// What an attempt gave: an estimate or a discard for the policy, or the end of the run
+/// (slave `s` discarded and said it terminated).
+enum Outcome {
+    Attempt(Attempt),
+    Ended(usize, DiscardStatus),
+}
+
+/// A discard by slave `s`: the end of the run if it says it terminated, else a rejection.
+fn discarded<S: Slave>(coupling: &mut Coupling<'_, S>, s: usize) -> Outcome {
+    let status = coupling.simulators[s].slave.after_discard();
+    if status.terminated {
+        Outcome::Ended(s, status)
+    } else {
+        Outcome::Attempt(Attempt::Discarded)
+    }
 }
 
 /// The adaptive grid: time t0 + n*q, q = h_max / 2^LEVELS.
@@ -135,36 +159,32 @@ impl Rollback {
         n: u64,
         count: u64,
         tolerance: f64,
-    ) -> Result<Attempt, RunError> {
+    ) -> Result<Outcome, RunError> {
         let t = quanta.time(n);
         let half = count / 2;
-        if coupling
-            .jacobi_step(t, quanta.length(count), false)?
-            .is_some()
-        {
-            return Ok(Attempt::Discarded);
+        if let Some(s) = coupling.jacobi_step(t, quanta.length(count), false)? {
+            return Ok(discarded(coupling, s));
         }
         for (y, &(s, i)) in self.coarse.iter_mut().zip(&coupling.coupled) {
             *y = coupling.simulators[s].outputs.real[i];
         }
         self.restore(coupling, t)?;
-        if coupling
-            .jacobi_step(t, quanta.length(half), false)?
-            .is_some()
-            || coupling
-                .jacobi_step(quanta.time(n + half), quanta.length(count - half), false)?
-                .is_some()
+        if let Some(s) = coupling.jacobi_step(t, quanta.length(half), false)? {
+            return Ok(discarded(coupling, s));
+        }
+        if let Some(s) =
+            coupling.jacobi_step(quanta.time(n + half), quanta.length(count - half), false)?
         {
-            return Ok(Attempt::Discarded);
+            return Ok(discarded(coupling, s));
         }
         let fine = coupling
             .coupled
             .iter()
             .map(|&(s, i)| coupling.simulators[s].outputs.real[i]);
-        Ok(Attempt::Estimated(step_size::error_norm(
+        Ok(Outcome::Attempt(Attempt::Estimated(step_size::error_norm(
             self.coarse.iter().copied().zip(fine),
             tolerance,
-        )))
+        ))))
     }
 }
 

@@ -146,7 +146,7 @@ pub(crate) fn fixed_step<S: Slave>(
 }
 
 /// Slave `s` discarded the step from `t` and said it terminated: the run ends (module doc).
-fn end_here<S: Slave>(
+pub(crate) fn end_here<S: Slave>(
     coupling: &mut Coupling<'_, S>,
     recorder: &mut Recorder<'_>,
     s: usize,
