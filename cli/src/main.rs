@@ -37,7 +37,8 @@ enum Command {
     /// Measure the coupling error of the master: the ramp experiment through the FMUs for
     /// several communication steps against the monolithic models (docs/coupling.md).
     Coupling(coupling::CouplingArgs),
-    /// Co-simulate an SSP system (SystemStructure.ssd or .ssp) of FMI 2.0 Co-Simulation FMUs.
+    /// Co-simulate an SSP system (SystemStructure.ssd or .ssp) of FMI 2.0 Co-Simulation FMUs,
+    /// or run a single FMI 2.0 Co-Simulation FMU (.fmu) as fmusim and fmpy do.
     Cosim(cosim::CosimArgs),
 }
 

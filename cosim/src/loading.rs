@@ -84,9 +84,17 @@ pub fn load_system(
 /// component; the DefaultExperiment's start and stop times become the system's.
 pub fn load_fmu(path: &Path, settings: &[(String, String)]) -> Result<SystemStructure, LoadError> {
     let label = path.display().to_string();
-    let fmu = fmi2_import::Fmu::open(path).map_err(|e| LoadError {
-        error: SystemError::one(&label, None, e.to_string()),
-        missing_fmus: Vec::new(),
+    let fmu = fmi2_import::Fmu::open(path).map_err(|e| {
+        // The importer's message may begin with the path already.
+        let message = e.to_string();
+        let message = message
+            .strip_prefix(&format!("{label}: "))
+            .map_or(message.clone(), str::to_string);
+        LoadError {
+            error: SystemError::one(&label, None, message),
+            // The user named this file: no hint about building the project's FMUs.
+            missing_fmus: Vec::new(),
+        }
     })?;
     let md = fmu.model_description();
     let name = md.co_simulation.model_identifier.clone();
