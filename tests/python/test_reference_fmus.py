@@ -85,9 +85,12 @@ def test_default_experiment_run_equals_fmpy(thermoreg_bin, tmp_path, name):
 
 @pytest.mark.parametrize(
     "name, step, stop",
-    [("BouncingBall", 0.005, 2.5), ("Dahlquist", 0.05, 3.0), ("VanDerPol", 0.002, 5.0)],
+    [("BouncingBall", 0.005, 2.5), ("Dahlquist", 0.05, 3.0), ("VanDerPol", 0.002, 5.0),
+     ("Resource", 0.1, 1.0)],
 )
 def test_given_step_and_stop_equal_fmpy(thermoreg_bin, tmp_path, name, step, stop):
+    """Options win over the DefaultExperiment. Resource reads a file from its resources
+    folder (the fmi2Instantiate resource URI) and outputs its first character's code."""
     path = fmu(name)
     ours, _ = run_master(
         thermoreg_bin, path, tmp_path, "-q", "--step", repr(step), "--stop", repr(stop)
