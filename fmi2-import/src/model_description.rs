@@ -4,9 +4,13 @@
 //! `fmiVersion="2.0"`, `modelName`, `guid`; a `CoSimulation` element with a
 //! `modelIdentifier`; each `ScalarVariable` with a unique `name`, a `valueReference` and
 //! exactly one type element; valid `causality`/`variability`/`initial` values), lenient about
-//! everything else: vendor annotations, unknown elements and attributes, and the
-//! `ModelStructure` (which some exporters, pythonfmu among them, write imperfectly) are
-//! ignored, so this master is never stricter than the standard.
+//! everything else: vendor annotations, unknown elements and attributes are ignored, so this
+//! master is never stricter than the standard. The rules a file can break and still be read
+//! (the combinations of causality, variability and initial, start values, the outputs of
+//! `ModelStructure`) are collected as [`ModelDescription::violations`], for the master to
+//! refuse or, when asked to be lenient, to warn about; `InitialUnknowns`, which some
+//! exporters (pythonfmu) write imperfectly and a co-simulation master does not use, are not
+//! checked.
 //!
 //! Reading happens in three passes. A quick-xml event pass checks that the document is well
 //! formed and records the line of every `ScalarVariable`; serde then maps the document onto
