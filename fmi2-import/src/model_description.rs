@@ -154,7 +154,7 @@ pub struct ModelDescription {
     pub default_experiment: Option<DefaultExperiment>,
     pub variables: Vec<ScalarVariable>,
     /// What FMI 2.0 forbids in this file but does not stop a master from running it
-    /// ([`validate`]): a master refuses these unless asked to be lenient.
+    /// (FMI 2.0 sections 2.2.7 and 2.2.8): a master refuses these unless asked to be lenient.
     pub violations: Vec<Violation>,
     by_name: HashMap<String, usize>,
 }
