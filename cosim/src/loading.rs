@@ -79,6 +79,85 @@ pub fn load_system(
     })
 }
 
+/// Opens a single `.fmu` as a system of one component, named after its modelIdentifier (the
+/// instance name fmpy gives it too). `settings` are (variable, value) pairs of that
+/// component; the DefaultExperiment's start and stop times become the system's.
+pub fn load_fmu(path: &Path, settings: &[(String, String)]) -> Result<SystemStructure, LoadError> {
+    let label = path.display().to_string();
+    let fmu = fmi2_import::Fmu::open(path).map_err(|e| {
+        // The importer's message may begin with the path already.
+        let message = e.to_string();
+        let message = message
+            .strip_prefix(&format!("{label}: "))
+            .map_or(message.clone(), str::to_string);
+        LoadError {
+            error: SystemError::one(&label, None, message),
+            // The user named this file: no hint about building the project's FMUs.
+            missing_fmus: Vec::new(),
+        }
+    })?;
+    let md = fmu.model_description();
+    let name = md.co_simulation.model_identifier.clone();
+    let experiment = md.default_experiment.as_ref();
+    let description = SystemDescription::single_fmu(
+        path,
+        &name,
+        experiment.and_then(|e| e.start_time),
+        experiment.and_then(|e| e.stop_time),
+    );
+    let overrides: Vec<Override> = settings
+        .iter()
+        .map(|(variable, value)| Override {
+            component: name.clone(),
+            variable: variable.clone(),
+            value: value.clone(),
+        })
+        .collect();
+    let component = crate::system_structure::Component { name, fmu };
+    SystemStructure::check(&description, vec![component], &overrides).map_err(|error| LoadError {
+        error,
+        missing_fmus: Vec::new(),
+    })
+}
+
+/// The rules of FMI 2.0 that each component's FMU breaks ([`fmi2_import::Fmu::violations`]:
+/// its model description as fmpy validates it, and `fmi2GetVersion`), all at once, each
+/// naming the FMU's modelDescription.xml and the line. Strict by default, as the standard
+/// says "must"; `lenient` turns them into warnings (logged) and runs anyway.
+pub fn check_model_descriptions(
+    system: &SystemStructure,
+    lenient: bool,
+) -> Result<(), SystemError> {
+    let mut problems = Vec::new();
+    for c in &system.components {
+        for v in c.fmu.violations() {
+            problems.push(crate::Problem {
+                file: format!("{}: modelDescription.xml", c.fmu.label()),
+                line: v.line,
+                message: format!("component '{}': {}", c.name, v.message),
+            });
+        }
+    }
+    if problems.is_empty() {
+        return Ok(());
+    }
+    if lenient {
+        for p in &problems {
+            log::warn!("{p} (run anyway: --lenient)");
+        }
+        return Ok(());
+    }
+    let count = problems.len();
+    problems.push(crate::Problem {
+        file: "command line".into(),
+        line: None,
+        message: format!(
+            "{count} violation(s) of FMI 2.0 above; --lenient runs the FMU anyway, with warnings"
+        ),
+    });
+    Err(SystemError { problems })
+}
+
 /// An FMU folder that was asked for explicitly (`--fmu-dir` or `$THERMOREG_FMU_DIR`) must
 /// exist and hold at least one of the system's FMUs: otherwise it is a mistake (a typo, a
 /// build that went elsewhere), and falling back silently to the paths of the system file

@@ -6,7 +6,7 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use fmi2_import::{Causality, Fmu, ScalarVariable, Value, Variability, VariableType};
+use fmi2_import::{Causality, Fmu, Initial, ScalarVariable, Value, Variability, VariableType};
 
 use crate::problem::{Problem, SystemError};
 use crate::ssd::{ComponentDescription, SystemDescription};
@@ -600,8 +600,13 @@ impl<'a> Checker<'a> {
                 suggestion(fmu, variable)
             ));
         };
-        let settable = matches!(v.causality, Causality::Parameter | Causality::Input)
-            && v.variability != Variability::Constant;
+        // FMI 2.0 section 2.2.7 (table of fmi2SetXXX calls): before initialization a master
+        // may set a non-constant variable that is a parameter or an input, or that has
+        // initial="exact" or "approx" (a state's start value, e.g. BouncingBall's h; fmpy's
+        // start_values set those too).
+        let settable = v.variability != Variability::Constant
+            && (matches!(v.causality, Causality::Parameter | Causality::Input)
+                || matches!(v.initial, Some(Initial::Exact | Initial::Approx)));
         if !settable {
             return fail(format!(
                 "parameter {}.{variable}: the variable is {}, which cannot be set",
@@ -618,6 +623,38 @@ impl<'a> Checker<'a> {
                 ty.name(),
                 v.ty.name()
             ));
+        }
+        // An SSP ssv:Enumeration value is the item's name (SSP 1.0 SystemStructureParameter
+        // Values schema); a --set value may be the name too. An Integer is the item's value.
+        let item = (v.ty == VariableType::Enumeration)
+            .then(|| v.items.iter().find(|(name, _)| name == text.trim()))
+            .flatten();
+        if let Some((_, value)) = item {
+            return Some(Setting {
+                component: i,
+                variable: v.name.clone(),
+                vr: v.value_reference,
+                value: Value::Integer(*value),
+                origin: origin.into(),
+            });
+        }
+        if v.ty == VariableType::Enumeration && ty == VariableType::Enumeration {
+            if let Err(e) = Value::parse(v.ty, text) {
+                let names: Vec<String> = v
+                    .items
+                    .iter()
+                    .map(|(n, k)| format!("\"{n}\" ({k})"))
+                    .collect();
+                return fail(format!(
+                    "parameter {}.{variable}: {e} nor an item of its enumeration ({})",
+                    component.name,
+                    if names.is_empty() {
+                        "none declared".to_string()
+                    } else {
+                        names.join(", ")
+                    }
+                ));
+            }
         }
         match Value::parse(v.ty, text) {
             Ok(value) => Some(Setting {
