@@ -327,6 +327,41 @@ fn absurd_runs_are_refused() {
     assert!(e.contains("/nonexistent/fmus: the FMU folder"), "{e}");
 }
 
+/// A top-level input left unfed says which start value it runs on; fed from the example CSV
+/// it says nothing of the kind.
+#[test]
+fn an_unfed_system_input_names_its_start_value() {
+    let tmp = tempfile::tempdir().unwrap();
+    let csv = tmp.path().join("day.csv");
+    let base = [
+        "cosim",
+        "systems/thermoregulator-day.ssd",
+        "--step",
+        "0.01",
+        "--stop",
+        "1",
+        "-o",
+        csv.to_str().unwrap(),
+    ];
+    let unfed = run(&base, tmp.path());
+    assert!(unfed.status.success(), "{}", stderr(&unfed));
+    let e = stderr(&unfed);
+    assert!(
+        e.contains("system input 'T_amb' has no column in the input file")
+            && e.contains("keeps its start value"),
+        "{e}"
+    );
+    let mut fed = base.to_vec();
+    fed.extend(["--input", "systems/ambient-day.csv"]);
+    let fed = run(&fed, tmp.path());
+    assert!(fed.status.success(), "{}", stderr(&fed));
+    assert!(
+        !stderr(&fed).contains("keeps its start value"),
+        "{}",
+        stderr(&fed)
+    );
+}
+
 /// Numbers in messages print in their shortest form.
 #[test]
 fn numbers_in_messages_are_short() {

@@ -326,8 +326,10 @@ fn start_value(system: &SystemStructure, c: &Connection, name: &str) -> Result<f
     match start {
         Some(start) => {
             let value = value_as_f64(start);
-            log::info!(
-                "system input '{name}' has no column in the input file; {}.{} keeps its start value {value}",
+            // A warning, not info: a user who forgot `--input` would otherwise see a plausible
+            // run on a constant input and not know it.
+            log::warn!(
+                "system input '{name}' has no column in the input file (or no --input was given); {}.{} keeps its start value {value} for the whole run",
                 component.name,
                 c.variable
             );
