@@ -124,8 +124,10 @@ fn each_forbidden_model_description_is_refused_and_runs_with_lenient() {
         (
             "index-out-of-range",
             Box::new(move |x| x.replacen(first_output, r#"<Unknown index="999"/>"#, 1)),
-            "<Unknown index=\"999\">: not the 1-based index of one of the 52 ScalarVariables"
-                .into(),
+            format!(
+                "<Unknown index=\"999\">: not the 1-based index of one of the {} ScalarVariables",
+                original.matches("<ScalarVariable ").count()
+            ),
             Some(line_of(&original, first_output)),
         ),
         (
