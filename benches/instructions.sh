@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
-# Instructions per communication step (issue 11), counted by callgrind, which is stable where
+# Instructions per communication step, counted by callgrind, which is stable where
 # wall-clock time on a shared machine is not. Each figure is the difference of a 150 s and a
 # 50 s run divided by the 100,000 steps between them, so loading, unzipping, instantiation
 # and the reference loop's set-up cancel out.
 #
 #   (a) the single-file reference loop (benches/reference_loop.rs: the exact engine's model B,
-#       the exact plant, the ramp, no FMI), K = 0.9 as in systems/thermoregulator.ssd, so it
+#       the exact plant, the ramp, no FMI), K = 0.9 as in systems/thermoregulator-k-paper.ssd, so it
 #       computes the same closed loop as (b);
-#   (b) the master's Jacobi run of systems/thermoregulator.ssd at 1 ms, output every 0.05 s,
+#   (b) the master's Jacobi run of systems/thermoregulator-k-paper.ssd at 1 ms, output every 0.05 s,
 #       CSV to /dev/null, with the FMUs of `cargo run --release -p fmu-build`.
 #
 #   benches/instructions.sh [--split]     (--split: also the split by function of each)
@@ -43,7 +43,7 @@ count() {
 for stop in 50 150; do
     ref[$stop]=$(count "$work/ref.$stop" "$reference" --k 0.9 --runs 0 --stop "$stop")
     master[$stop]=$(count "$work/master.$stop" target/release/thermoreg cosim \
-        systems/thermoregulator.ssd --step 0.001 --stop "$stop" --output-interval 0.05 \
+        systems/thermoregulator-k-paper.ssd --step 0.001 --stop "$stop" --output-interval 0.05 \
         -q -o /dev/null)
 done
 

@@ -1,4 +1,4 @@
-//! The single-file reference loop of issue 11: the closed loop of `systems/thermoregulator.ssd`
+//! The single-file reference loop: the closed loop of `systems/thermoregulator.ssd`
 //! run by the master's Jacobi algorithm, written out by hand with no FMI in between. It is the
 //! practical limit for the co-simulation hot path: the same physics, nothing else.
 //!

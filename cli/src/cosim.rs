@@ -175,7 +175,7 @@ impl Observer for Progress {
     }
 }
 
-/// Above this many output rows a run needs `--force` (issue 8.9: `--step 1e-9 --stop 1`
+/// Above this many output rows a run needs `--force` (`--step 1e-9 --stop 1`
 /// would write a billion rows and fill the disk).
 pub const MAX_ROWS: f64 = 1e7;
 

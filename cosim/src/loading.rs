@@ -217,7 +217,7 @@ mod tests {
         assert!(text.contains("opened as /"), "{text}");
     }
 
-    /// Issue 8.9: an explicit FMU folder that does not exist, or holds none of the system's
+    /// An explicit FMU folder that does not exist, or holds none of the system's
     /// FMUs, is an error naming it; it is not silently replaced by the system file's paths.
     #[test]
     fn an_explicit_fmu_folder_must_exist_and_hold_the_fmus() {

@@ -10,7 +10,7 @@ struct StderrLogger {
 impl StderrLogger {
     /// An FMU's error messages come back in the report of the call that failed (its last
     /// log lines), so at the default verbosity they are not printed as they arrive too
-    /// (issue 12: the log line printed twice); `-v` prints every message as it arrives.
+    ///; `-v` prints every message as it arrives.
     fn shown_in_the_report(&self, record: &Record) -> bool {
         self.level < LevelFilter::Info && record.target() == "fmu" && record.level() == Level::Error
     }

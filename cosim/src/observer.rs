@@ -434,7 +434,7 @@ mod tests {
         String::from_utf8(out).unwrap()
     }
 
-    /// Issue 12 (CSVs): the time column reads as the grid the user asked for, Integers as
+    /// The time column reads as the grid the user asked for, Integers as
     /// integers, Booleans as 0/1, Reals in full precision.
     #[test]
     fn times_print_as_the_grid_and_integers_as_integers() {

@@ -1,4 +1,4 @@
-//! Hostile system files (issue 8, items 1, 2 and 10): each test reproduces an attack and
+//! Hostile system files: each test reproduces an attack and
 //! checks the refusal names the file, the line and the problem.
 
 use std::io::Write;

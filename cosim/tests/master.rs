@@ -568,7 +568,7 @@ fn impossible_stop_times_are_refused() {
             0.1,
             "must be finite, stop after start (start 0, stop inf)",
         ),
-        // Issue 8.11: 1e300, not 301 digits.
+        // 1e300, not 301 digits.
         (
             1e300,
             0.1,

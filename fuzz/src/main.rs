@@ -225,7 +225,7 @@ fn mutate_once(rng: &mut Rng, data: &mut Vec<u8>, other: &[u8]) {
         }
         5 => {
             // Deep nesting, balanced or not, around the limits.
-            // The 150,000 of the issue is rare: large inputs slow every target down.
+            // A 150,000-deep nesting is rare: large inputs slow every target down.
             let depth = if rng.chance(3) {
                 150_000
             } else {

@@ -13,7 +13,7 @@ REPO = Path(__file__).resolve().parents[2]
 def cli() -> Path:
     """The `thermoreg` command line tool: $THERMOREG_CLI, else target/release/thermoreg
     (run_tests.sh builds it with `cargo build --release --bin thermoreg`). Missing is a
-    failure, not a skip: the comparison with the shell is one of the issue's tests."""
+    failure, not a skip: the comparison with the shell is one of the package's promises."""
     path = Path(os.environ.get("THERMOREG_CLI", REPO / "target" / "release" / "thermoreg"))
     assert path.exists(), f"{path} not found: cargo build --release --bin thermoreg"
     return path

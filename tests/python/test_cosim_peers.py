@@ -3,7 +3,7 @@
 1. A Python Jacobi loop over fmpy's FMU2Slave (peers/jacobi.py) that follows the FMI call
    sequence the Rust master documents, on a system read independently with lxml
    (peers/system.py): it must give the Rust master's Jacobi result at the same step to 1e-9
-   (the issue's bound). Both drive the same binaries with the same doubles in the same order,
+   (the bound the comparison promises). Both drive the same binaries with the same doubles in the same order,
    so the runs are in fact bit-identical; 1e-9 leaves room for nothing but the last bits.
    A negative control shows the comparison can tell masters apart: the Rust master's
    Gauss-Seidel run differs from the Jacobi one by far more than 1e-9.
@@ -76,7 +76,7 @@ VARS = ["ambient.T_amb", "plant.T"] + [f"regulator.{v}" for v in REGULATOR_OUTPU
 
 #: Window statistics of two model-B closed loops run by different masters at the same step:
 #: observed 0.0026 degC (simulate_ssp vs master at 10 ms, from the zero first-step inputs and
-#: the one-step label shift) and 1e-9 (Ecos). 0.02 degC is ten times below the issue's bound
+#: the one-step label shift) and 1e-9 (Ecos). 0.02 degC is ten times below that bound
 #: for the coupling error at 1 ms against the monolithic model (0.2 degC), a much larger
 #: perturbation than a change of master.
 STAT_TOL = 0.02

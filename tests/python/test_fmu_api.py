@@ -508,7 +508,7 @@ def test_instances_on_several_threads(make_slave):
 
 
 def test_instantiate_refuses_an_unknown_fmu_type_and_null_arguments(make_slave):
-    # Every FMU offers both interfaces since issue 13: fmuType = fmi2ModelExchange is accepted,
+    # Every FMU offers both interfaces (Model Exchange too): fmuType = fmi2ModelExchange is accepted,
     # an fmuType that is neither gets NULL and a message; a NULL instance name or GUID too
     # (FMI 2.0: fmi2Instantiate returns NULL on failure).
     s = make_slave("AmbientProfile", instantiate=False)

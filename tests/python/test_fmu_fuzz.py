@@ -380,7 +380,7 @@ class Driver:
         name = None if bad == "name" else b"fuzz"
         guid = {"guid": b"{00000000-0000-0000-0000-000000000000}", "null guid": None}.get(
             bad, self.fmu.guid)
-        # Every FMU offers both interfaces (issue 13): the bad type is one that is neither.
+        # Every FMU offers both interfaces: the bad type is one that is neither.
         fmu_type = 2 if bad == "fmu type" else 1
         cb = None if bad == "callbacks" else ctypes.byref(self.callbacks)
         self.c = a.Instantiate(name, fmu_type, guid, self.fmu.resource_uri, cb, 0,

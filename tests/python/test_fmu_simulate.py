@@ -101,7 +101,7 @@ def simulate_regulator(fmu_paths, t_core, t_amb, model, feedforward, interval, s
 SPIKE_TIME_MARGIN = 1e-9
 
 # f_i = 1 / (difference of two spike instants near t = 10 s): the instants carry ~1e-15 s of
-# rounding each against an interval of ~2e-2 s, so ~1e-13 relative; 1e-9 is the bound.
+# rounding each against an interval of ~2e-2 s, so ~1e-13 relative; 1e-9 is the bound asserted.
 FREQ_RTOL = 1e-9
 
 CASES = [
@@ -169,7 +169,7 @@ COUNTERS = ["spikes1", "spikes2", "spikes3", "spikes4"]
 # Step-size invariance: the engine locates every spike exactly inside a step, so the
 # communication grid only changes rounding. The buffers and filter are carried across step
 # boundaries with contracting flows, so the rounding does not grow; 1e-9 (relative to
-# max(1, |x|)) is the bound.
+# max(1, |x|)) is the bound asserted.
 INVARIANCE_TOL = 1e-9
 
 
@@ -229,7 +229,7 @@ def plant_closed_form(t, t0, t_amb, v_out, alpha=2.0, gain=2.0):
 # The FMU applies the exact solution once per step; each step rounds by ~1 ulp of T (~4e-15
 # at 30 degC) and the error contracts by exp(-alpha h) per step, so it stays below
 # ulp / (1 - exp(-alpha h)) ~ 2e-12 even in the worst case for h = 1 ms and ~1e-13 in
-# practice. 1e-12 relative to max(1, |T|) is the bound.
+# practice. 1e-12 relative to max(1, |T|) is the bound asserted.
 PLANT_TOL = 1e-12
 
 

@@ -1,4 +1,4 @@
-"""The FMUs' Model Exchange interface (issue 13, items 1 and 2) as fmpy, an ODE-based importer,
+"""The FMUs' Model Exchange interface as fmpy, an ODE-based importer,
 drives it: the model description's ME parts, `simulate_fmu(..., fmi_type='ModelExchange')`
 with CVode and with fmpy's explicit Euler against closed-form solutions, and the ME state
 machine seen through fmpy's `FMU2Model`.

@@ -173,7 +173,7 @@ def test_python_plant_gives_the_thermal_plant_result(tmp_path, fmus, python_plan
         assert d_py.shape == d_rs.shape and d_py.shape[0] == rows, (algorithm, d_py.shape)
         diff = np.max(np.abs(d_py - d_rs), axis=0)
         assert max(diff) <= 1e-9, f"{algorithm}: {dict(zip(h_py, diff))}"
-    # The whole-ramp run: the statistic the issue names, equal too.
+    # The whole-ramp run: the ramp statistic of docs/results.md, equal too.
     mean, worst = helpers.regulation_error(h_py, d_py)
     ref_mean, ref_worst = helpers.regulation_error(h_rs, d_rs)
     print(f"10 ms Gauss-Seidel, mean/max |T - T_set|: PythonThermalPlant {mean:.4f}/{worst:.4f}"

@@ -100,7 +100,7 @@ fn model_code(m: SpikeModel) -> i32 {
 }
 
 impl SpikingRegulator {
-    /// The parameters every output is computed with (issue 8, item 6: no output is computed
+    /// The parameters every output is computed with (no output is computed
     /// with parameters that failed validation). After initialization, the engine's, validated
     /// when it was built (`K`, the one tunable, is checked when it is set). Before, and after a
     /// refused `fmi2ExitInitializationMode` (FMI 2.0 allows getters in the error state), the
@@ -430,7 +430,7 @@ impl Model for SpikingRegulator {
         let Some(engine) = &mut self.engine else {
             return Err("the engine is missing (not initialized)".into());
         };
-        // Refused, not clamped (issue 8): a sensed temperature outside the circuit's rated range
+        // Refused, not clamped: a sensed temperature outside the circuit's rated range
         // is a master's mistake, and a clamped one would give the silently wrong outputs the
         // issue found (T_core = 1e300 degC read as 1000 degC).
         // The range test first, the message only for a refused input: check_input_temperature

@@ -53,7 +53,7 @@ const DEFAULT_T_START: f64 = 25.0;
 impl ThermalPlant {
     /// The output T (degC): the state once initialized; before, `T_start` if it lies in its
     /// range, otherwise its start value, so that no getter reports a temperature that failed
-    /// validation (issue 8, item 6: getters are allowed after a refused
+    /// validation (getters are allowed after a refused
     /// fmi2ExitInitializationMode).
     pub fn temperature(&self) -> f64 {
         match self.t {

@@ -229,7 +229,7 @@ def window_means(time, y, width, stop):
 
 
 def mean_abs_error(T, T_amb, t_set=T_SET, lo=30.0, hi=50.0):
-    """mean |T - T_set| while lo <= T_amb <= hi (the issue's ramp statistic). The bounds take
+    """mean |T - T_set| while lo <= T_amb <= hi (the ramp statistic of docs/results.md). The bounds take
     1e-9 degC of slack: Ecos's accumulated time puts the ramp's T_amb at t = 300 s at
     29.99999999..., which would drop that row."""
     m = (T_amb >= lo - 1e-9) & (T_amb <= hi + 1e-9)
