@@ -195,11 +195,16 @@ def test_the_import_check_refuses_a_mingw_runtime_dll():
 
 
 @pytest.mark.parametrize("name", FMU_NAMES)
-def test_dll_exports_the_co_simulation_functions(mingw_objdump, dlls, name):
+def test_dll_exports_the_fmi2_functions_of_its_interfaces(mingw_objdump, dlls, name):
     exports = dll_exports(objdump_p(mingw_objdump, dlls[name]))
     fmi2 = {e for e in exports if e.startswith("fmi2")}
-    assert fmi2 == FMI2_CS_FUNCTIONS
-    assert not fmi2 & FMI2_ME_ONLY_FUNCTIONS
+    # Exactly the functions of the interfaces the model description declares: Co-Simulation
+    # always, Model Exchange's own where it declares <ModelExchange> (all four FMUs now).
+    description = (REPO / "modelDescription" / f"{name}.xml").read_text()
+    expected = set(FMI2_CS_FUNCTIONS)
+    if "<ModelExchange " in description:
+        expected |= FMI2_ME_ONLY_FUNCTIONS
+    assert fmi2 == expected, sorted(fmi2 ^ expected)
     # fmu-build reads these two from the host library; the DLL has them from the same macro.
     assert {"thermoregModelDescription", "thermoregDocumentation"} <= exports
 
