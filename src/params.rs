@@ -172,25 +172,35 @@ impl Range {
     }
 
     /// Checks input `name` at a communication step: `input `T_core` = inf is not finite ...`
-    /// or `input `T_core` = 1e300 degC is outside its range ...`.
+    /// or `input `T_core` = 1e300 degC is outside its range ...`. Called on every `fmi2DoStep`:
+    /// inline, so the common case is the range test alone, with the message out of line.
+    #[inline]
     pub fn check_input(&self, name: &str, value: f64) -> Result<(), String> {
         if self.contains(value) {
             Ok(())
-        } else if !value.is_finite() {
-            Err(format!(
+        } else {
+            Err(self.input_refusal(name, value))
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn input_refusal(&self, name: &str, value: f64) -> String {
+        if !value.is_finite() {
+            format!(
                 "input `{name}` = {} is not finite (range {}: {})",
                 show(value),
                 self.describe(),
                 self.why
-            ))
+            )
         } else {
-            Err(format!(
+            format!(
                 "input `{name}` = {} {} is outside its range {} ({})",
                 show(value),
                 self.unit,
                 self.describe(),
                 self.why
-            ))
+            )
         }
     }
 }
@@ -564,6 +574,7 @@ impl RegulatorParams {
     /// The rule of the regulator's inputs `T_core`, `T_amb` at a step (degC): refused outside
     /// [`SENSED_TEMPERATURE`], not clamped, because a clamped temperature would give
     /// silently wrong outputs.
+    #[inline]
     pub fn check_input_temperature(name: &str, t_c: f64) -> Result<(), String> {
         SENSED_TEMPERATURE.check_input(name, t_c)
     }

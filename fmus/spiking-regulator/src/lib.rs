@@ -15,7 +15,6 @@ use fmi2_export::{
 use serde::{Deserialize, Serialize};
 use thermoreg::circuit::{self, amplifier};
 use thermoreg::exact::ExactEngine;
-use thermoreg::params::SENSED_TEMPERATURE;
 use thermoreg::state::{RegulatorState, SpikeStats};
 use thermoreg::{RegulatorParams, SpikeModel};
 
@@ -433,13 +432,8 @@ impl Model for SpikingRegulator {
         // Refused, not clamped: a sensed temperature outside the circuit's rated range
         // is a master's mistake, and a clamped one would give the silently wrong outputs the
         // issue found (T_core = 1e300 degC read as 1000 degC).
-        // The range test first, the message only for a refused input: check_input_temperature
-        // is the same test plus a Result<(), String> built through two calls per input.
-        let rated = |t: f64| SENSED_TEMPERATURE.contains(t);
-        if !(rated(self.t_core) && rated(self.t_amb)) {
-            RegulatorParams::check_input_temperature("T_core", self.t_core)?;
-            RegulatorParams::check_input_temperature("T_amb", self.t_amb)?;
-        }
+        RegulatorParams::check_input_temperature("T_core", self.t_core)?;
+        RegulatorParams::check_input_temperature("T_amb", self.t_amb)?;
         // advance_to the master's communication point t + h, so that the engine's clock and
         // the master's cannot drift apart by rounding. More events in (t, t + h] than one call
         // handles (the engine's event cap) is a step a shorter one would manage: fmi2Discard

@@ -140,12 +140,8 @@ Until the parameters have passed, <code>T</code> reads <code>T_start</code> if i
     fn do_step(&mut self, _t: f64, h: f64) -> Result<StepReport, fmi2_export::StepError> {
         // Refused, not clamped: an input outside its range is a master's mistake, and
         // computing with a clamped value would hide it behind a plausible result.
-        // The range test first, the message only for a refused input (check_input is the same
-        // test plus a Result<(), String>, two calls per input on every step).
-        if !(ACTUATOR_VOLTAGE.contains(self.v_out) && PLANT_TEMPERATURE.contains(self.t_amb)) {
-            ACTUATOR_VOLTAGE.check_input("V_out", self.v_out)?;
-            PLANT_TEMPERATURE.check_input("T_amb", self.t_amb)?;
-        }
+        ACTUATOR_VOLTAGE.check_input("V_out", self.v_out)?;
+        PLANT_TEMPERATURE.check_input("T_amb", self.t_amb)?;
         let t0 = self.temperature();
         let t1 = advance_exact(&self.params, t0, self.t_amb, self.v_out, h);
         if !t1.is_finite() {
