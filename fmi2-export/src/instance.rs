@@ -167,11 +167,6 @@ impl<M: Model> Instance<M> {
         })
     }
 
-    /// Whether the instance runs the Model Exchange interface.
-    pub fn is_model_exchange(&self) -> bool {
-        self.model_exchange
-    }
-
     /// Refuses a saved state of the other interface (an FMU state saved in eventMode cannot
     /// be continued by fmi2DoStep, nor one saved in stepComplete by an integrator).
     pub fn check_interface(&self, snapshot: &Snapshot<M>) -> Result<(), String> {
