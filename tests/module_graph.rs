@@ -7,9 +7,16 @@
 //! Comments and `#[cfg(test)]` sections are left out (unit tests may `use super::*`). The
 //! command line (`src/cli`, `src/main.rs`) and the studies (`src/scenarios.rs`) are not part
 //! of the physics and are leaving the crate (README, layer table); they are not checked.
+//! `crate::hybrid` is not a module of this crate but the package thermoreg-hybrid re-exported
+//! (src/lib.rs): a layer below the physics whose direction cargo enforces (it cannot depend on
+//! this crate), so paths into it are no edges of this graph.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
+
+/// Names in the crate root that are other packages re-exported (`pub use thermoreg_hybrid as
+/// hybrid`), not modules of this crate.
+const REEXPORTED_PACKAGES: [&str; 1] = ["hybrid"];
 
 /// Module paths of the crate's files, relative to `src`, not counting what is not physics.
 fn modules(src: &Path) -> BTreeMap<String, PathBuf> {
@@ -101,6 +108,11 @@ fn edges(mods: &BTreeMap<String, PathBuf>) -> BTreeSet<(String, String)> {
             }
         }
         for r in refs {
+            if r.first()
+                .is_some_and(|first| REEXPORTED_PACKAGES.contains(&first.as_str()))
+            {
+                continue;
+            }
             let target = (0..=r.len())
                 .rev()
                 .map(|k| join(&r[..k]))
@@ -123,6 +135,11 @@ fn physics_modules_have_no_cycles() {
         mods.contains_key("exact::derived") && mods.contains_key("params"),
         "module scan found {:?}",
         mods.keys()
+    );
+    // The hybrid solvers are their own package (hybrid/), no longer a module here.
+    assert!(
+        !mods.contains_key("hybrid"),
+        "src/hybrid is back; the integrator lives in the package thermoreg-hybrid (hybrid/)"
     );
     let edges = edges(&mods);
     for (a, b) in &edges {

@@ -38,6 +38,12 @@
 //!   jumps took place).
 //! - The hot path allocates nothing: states and stages are `[f64; N]` arrays on the stack.
 //!
+//! The Dormand–Prince arithmetic ([`dopri5`]: stages, error norm, dense output, starting
+//! step), the step-size controller ([`control`]) and the root finder ([`root`]) are also used
+//! on their own, over a run-time sized state (`Vec<f64>`, [`dopri5::State`]), by a master
+//! that integrates FMI Model Exchange FMUs, whose dimension and events are known only at run
+//! time (package cosim, `model_exchange`): one implementation for both.
+//!
 //! A crossing that enters and leaves the jump set within one step (the guard is negative at
 //! both ends) is not seen, as in every step-end sign test; `max_step` bounds how long such an
 //! excursion can be. The guards of the paper's models are monotone in time between jumps, so
@@ -53,7 +59,8 @@
 //! with a discrete state, orders simultaneous jumps, or guards against Zeno loops, and the
 //! paper's regulator makes tens of thousands of jumps per run, so restarting a general solver
 //! at each of them would dominate the cost. The integrator here is small (one RK pair, one
-//! root finder, one loop) and is tested against closed forms in `tests/hybrid_integrator.rs`.
+//! root finder, one loop) and is tested against closed forms in `tests/hybrid_integrator.rs` of the physics crate
+//! (package thermoreg, which re-exports this crate as `thermoreg::hybrid`).
 
 pub mod dopri5;
 pub mod root;
@@ -85,7 +92,7 @@ pub trait HybridSystem<const N: usize> {
 pub struct Segment<'a, const N: usize> {
     pub t_start: f64,
     pub t_end: f64,
-    dense: &'a Dense<N>,
+    dense: &'a Dense<[f64; N]>,
 }
 
 impl<const N: usize> Segment<'_, N> {
@@ -192,14 +199,63 @@ impl Options {
     }
 }
 
-// Step-size controller constants of Hairer's DOPRI5.
-const SAFETY: f64 = 0.9;
-const FAC_MIN: f64 = 0.2; // a step shrinks by at most 5x
-const FAC_MAX: f64 = 10.0; // and grows by at most 10x
-const BETA: f64 = 0.04; // PI stabilisation
-const EXPO1: f64 = 0.2 - BETA * 0.75;
-/// After jumps, the step is re-estimated when the weighted flow norm grew by more than this.
-const RESTART_RATIO: f64 = 4.0;
+/// The step-size controller of Hairer's DOPRI5 (a PI controller), shared by [`Integrator`]
+/// and other loops over [`dopri5::step`].
+pub mod control {
+    const SAFETY: f64 = 0.9;
+    const FAC_MIN: f64 = 0.2; // a step shrinks by at most 5x
+    const FAC_MAX: f64 = 10.0; // and grows by at most 10x
+    const BETA: f64 = 0.04; // PI stabilisation
+    const EXPO1: f64 = 0.2 - BETA * 0.75;
+    /// After jumps, the step is re-estimated when the weighted flow norm grew by more than
+    /// this.
+    pub const RESTART_RATIO: f64 = 4.0;
+    /// `facold` at the start and after jumps.
+    pub const FACOLD_START: f64 = 1e-4;
+
+    /// The next step after a step of size `h` with error `err <= 1` was accepted; `facold`
+    /// (the previous accepted error) is updated. After a rejection the step does not grow.
+    #[inline(always)]
+    pub fn accepted(h: f64, err: f64, facold: &mut f64, rejected: bool) -> f64 {
+        let fac11 = err.powf(EXPO1);
+        let fac = (fac11 / facold.powf(BETA) / SAFETY).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+        let mut h_next = h / fac;
+        if rejected {
+            h_next = h_next.min(h);
+        }
+        *facold = err.max(1e-4);
+        h_next
+    }
+
+    /// The step to retry after a step of size `h` with error `err > 1` (or not finite) was
+    /// rejected.
+    #[inline(always)]
+    pub fn rejected(h: f64, err: f64) -> f64 {
+        h / if err.is_finite() {
+            (err.powf(EXPO1) / SAFETY).min(1.0 / FAC_MIN)
+        } else {
+            1.0 / FAC_MIN
+        }
+    }
+
+    /// Whether a step `h` at time `t` is below the resolution of t (the integrator gives up).
+    #[inline(always)]
+    pub fn too_small(h: f64, t: f64) -> bool {
+        h <= 16.0 * f64::EPSILON * t.abs().max(1e-300)
+    }
+
+    /// RMS of `dx/dt` weighted like the error: `atol + rtol |x|`.
+    #[inline]
+    pub fn weighted_rms(dx: &[f64], x: &[f64], rtol: f64, atol: f64) -> f64 {
+        let sum: f64 = dx
+            .iter()
+            .zip(x)
+            .map(|(f, x)| (f / (atol + rtol * x.abs())).powi(2))
+            .sum();
+        (sum / dx.len() as f64).sqrt()
+    }
+}
+use control::RESTART_RATIO;
 
 /// Solves a [`HybridSystem`] forward in time; can be advanced piecewise.
 pub struct Integrator<const N: usize, S: HybridSystem<N>> {
@@ -240,7 +296,7 @@ impl<const N: usize, S: HybridSystem<N>> Integrator<N, S> {
             x: x0,
             d: d0,
             h: options.max_step,
-            facold: 1e-4,
+            facold: control::FACOLD_START,
             settled: false,
             stats: Stats::default(),
         };
@@ -276,12 +332,7 @@ impl<const N: usize, S: HybridSystem<N>> Integrator<N, S> {
     /// RMS of `dx/dt` weighted like the error: `atol + rtol |x|`.
     fn flow_norm(&self, dx: &[f64; N]) -> f64 {
         let Options { rtol, atol, .. } = self.options;
-        let sum: f64 = dx
-            .iter()
-            .zip(&self.x)
-            .map(|(f, x)| (f / (atol + rtol * x.abs())).powi(2))
-            .sum();
-        (sum / N as f64).sqrt()
+        control::weighted_rms(dx, &self.x, rtol, atol)
     }
 
     fn estimate_step(&mut self) -> f64 {
@@ -332,7 +383,7 @@ impl<const N: usize, S: HybridSystem<N>> Integrator<N, S> {
             self.stats.jump_instants += 1;
             let before = self.flow_norm(&self.k1);
             self.k1 = self.eval_flow(self.t, &self.x.clone());
-            self.facold = 1e-4;
+            self.facold = control::FACOLD_START;
             // A jump that makes the flow much faster (a neuron starting its discharge) gets a
             // fresh step estimate; otherwise the step proposed before the jump stands.
             if self.flow_norm(&self.k1) > RESTART_RATIO * before {
@@ -391,25 +442,14 @@ impl<const N: usize, S: HybridSystem<N>> Integrator<N, S> {
                 self.stats.flow_evals += evals;
                 let err = step.error;
                 if err <= 1.0 {
-                    let fac11 = err.powf(EXPO1);
-                    let fac = (fac11 / self.facold.powf(BETA) / SAFETY)
-                        .clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-                    let mut h_next = h / fac;
-                    if rejected {
-                        h_next = h_next.min(h);
-                    }
-                    self.facold = err.max(1e-4);
+                    let h_next = control::accepted(h, err, &mut self.facold, rejected);
                     break (step, h_next);
                 }
                 self.stats.rejected_steps += 1;
                 rejected = true;
                 last = false;
-                h /= if err.is_finite() {
-                    (err.powf(EXPO1) / SAFETY).min(1.0 / FAC_MIN)
-                } else {
-                    1.0 / FAC_MIN
-                };
-                if h <= 16.0 * f64::EPSILON * t.abs().max(1e-300) {
+                h = control::rejected(h, err);
+                if control::too_small(h, t) {
                     return Err(HybridError::StepTooSmall { t, h });
                 }
             };

@@ -1,6 +1,12 @@
 //! The Dormand–Prince 5(4) pair with Shampine's 4th-order continuous extension, as in Hairer,
 //! Nørsett and Wanner, *Solving Ordinary Differential Equations I*, section II.5/II.6 (the
-//! `DOPRI5` code). Fixed-size arrays throughout: one step allocates nothing.
+//! `DOPRI5` code).
+//!
+//! One implementation of the arithmetic, generic over the [`State`] it steps: a fixed-size
+//! array `[f64; N]` (the paper's models: on the stack, one step allocates nothing; the loops
+//! have the constant bound N, as before this module was generic) or a run-time sized `Vec<f64>`
+//! (a co-simulation master's Model Exchange system, whose dimension is known only when the
+//! FMUs are loaded). Both run the same operations in the same order.
 
 /// Nodes `c_i` of the tableau (`c_1 = 0`, `c_6 = c_7 = 1`).
 const C2: f64 = 1.0 / 5.0;
@@ -46,48 +52,101 @@ const D5: f64 = 701980252875.0 / 199316789632.0;
 const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
+/// A continuous state the integrator can step: a vector of f64 of fixed length.
+pub trait State: Clone {
+    /// A state of the same length, every component 0.
+    fn zeros_like(&self) -> Self;
+    fn as_slice(&self) -> &[f64];
+    fn as_mut_slice(&mut self) -> &mut [f64];
+}
+
+impl<const N: usize> State for [f64; N] {
+    #[inline(always)]
+    fn zeros_like(&self) -> Self {
+        [0.0; N]
+    }
+    #[inline(always)]
+    fn as_slice(&self) -> &[f64] {
+        self
+    }
+    #[inline(always)]
+    fn as_mut_slice(&mut self) -> &mut [f64] {
+        self
+    }
+}
+
+/// The run-time sized state (heap; the length is fixed for a run).
+impl State for Vec<f64> {
+    #[inline(always)]
+    fn zeros_like(&self) -> Self {
+        vec![0.0; self.len()]
+    }
+    #[inline(always)]
+    fn as_slice(&self) -> &[f64] {
+        self
+    }
+    #[inline(always)]
+    fn as_mut_slice(&mut self) -> &mut [f64] {
+        self
+    }
+}
+
 /// The continuous extension of one step `[t0, t0 + h]`:
 /// `y(t0 + θh) = r0 + θ (r1 + (1-θ) (r2 + θ (r3 + (1-θ) r4)))`, of order 4, exact at both
 /// ends (up to the rounding of `r0 + r1`).
 #[derive(Debug, Clone, Copy)]
-pub struct Dense<const N: usize> {
+pub struct Dense<S> {
     pub t0: f64,
     pub h: f64,
-    r: [[f64; N]; 5],
+    r: [S; 5],
 }
 
-impl<const N: usize> Dense<N> {
+impl<S: State> Dense<S> {
     /// The interpolated state at time `t` (meant for `t` in `[t0, t0 + h]`).
     #[inline]
-    pub fn eval(&self, t: f64) -> [f64; N] {
+    pub fn eval(&self, t: f64) -> S {
+        let mut y = self.r[0].zeros_like();
+        self.eval_into(t, y.as_mut_slice());
+        y
+    }
+
+    /// [`eval`](Self::eval) into a buffer of the state's length.
+    #[inline]
+    pub fn eval_into(&self, t: f64, y: &mut [f64]) {
         let theta = (t - self.t0) / self.h;
         let theta1 = 1.0 - theta;
         let [r0, r1, r2, r3, r4] = &self.r;
-        let mut y = [0.0; N];
-        for i in 0..N {
+        let (r0, r1, r2, r3, r4) = (
+            r0.as_slice(),
+            r1.as_slice(),
+            r2.as_slice(),
+            r3.as_slice(),
+            r4.as_slice(),
+        );
+        let n = y.len();
+        for i in 0..n {
             y[i] = r0[i] + theta * (r1[i] + theta1 * (r2[i] + theta * (r3[i] + theta1 * r4[i])));
         }
-        y
     }
 }
 
 /// One attempted step: the 5th-order solution, the derivative there (the next step's first
 /// stage), the weighted RMS error estimate, and the continuous extension.
-pub struct Step<const N: usize> {
-    pub y1: [f64; N],
-    pub k7: [f64; N],
+pub struct Step<S> {
+    pub y1: S,
+    pub k7: S,
     /// Hairer's norm: `sqrt(mean((e_i / (atol + rtol max(|y0_i|, |y1_i|)))^2))`; accept if <= 1.
     pub error: f64,
-    pub dense: Dense<N>,
+    pub dense: Dense<S>,
 }
 
 #[inline(always)]
-fn combine<const N: usize>(y: &[f64; N], h: f64, terms: &[(f64, &[f64; N])]) -> [f64; N] {
-    let mut out = *y;
-    for (i, o) in out.iter_mut().enumerate() {
+fn combine<S: State>(y: &S, h: f64, terms: &[(f64, &S)]) -> S {
+    let mut out = y.clone();
+    for (i, o) in out.as_mut_slice().iter_mut().enumerate() {
         let mut s = 0.0;
         for (a, k) in terms {
-            s += a * k[i];
+            s += a * k.as_slice()[i];
         }
         *o += h * s;
     }
@@ -96,15 +155,15 @@ fn combine<const N: usize>(y: &[f64; N], h: f64, terms: &[(f64, &[f64; N])]) -> 
 
 /// Takes one Dormand–Prince step of size `h` from `(t, y)`, where `k1 = f(t, y)`.
 /// Costs six evaluations of `f`.
-pub fn step<const N: usize>(
-    f: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
+pub fn step<S: State>(
+    f: &mut impl FnMut(f64, &S) -> S,
     t: f64,
-    y: &[f64; N],
-    k1: &[f64; N],
+    y: &S,
+    k1: &S,
     h: f64,
     rtol: f64,
     atol: f64,
-) -> Step<N> {
+) -> Step<S> {
     let k2 = f(t + C2 * h, &combine(y, h, &[(A21, k1)]));
     let k3 = f(t + C3 * h, &combine(y, h, &[(A31, k1), (A32, &k2)]));
     let k4 = f(
@@ -132,22 +191,41 @@ pub fn step<const N: usize>(
     let k7 = f(t1, &y1);
 
     let mut sum = 0.0;
-    let mut r1 = [0.0; N];
-    let mut r2 = [0.0; N];
-    let mut r3 = [0.0; N];
-    let mut r4 = [0.0; N];
-    for i in 0..N {
-        let e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-        let sk = atol + rtol * y[i].abs().max(y1[i].abs());
-        sum += (e / sk) * (e / sk);
-        let ydiff = y1[i] - y[i];
-        let bspl = h * k1[i] - ydiff;
-        r1[i] = ydiff;
-        r2[i] = bspl;
-        r3[i] = ydiff - h * k7[i] - bspl;
-        r4[i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+    let mut r1 = y.zeros_like();
+    let mut r2 = y.zeros_like();
+    let mut r3 = y.zeros_like();
+    let mut r4 = y.zeros_like();
+    {
+        let (yv, y1v) = (y.as_slice(), y1.as_slice());
+        let (k1, k3, k4, k5, k6, k7) = (
+            k1.as_slice(),
+            k3.as_slice(),
+            k4.as_slice(),
+            k5.as_slice(),
+            k6.as_slice(),
+            k7.as_slice(),
+        );
+        let (r1, r2, r3, r4) = (
+            r1.as_mut_slice(),
+            r2.as_mut_slice(),
+            r3.as_mut_slice(),
+            r4.as_mut_slice(),
+        );
+        for i in 0..yv.len() {
+            let e =
+                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            let sk = atol + rtol * yv[i].abs().max(y1v[i].abs());
+            sum += (e / sk) * (e / sk);
+            let ydiff = y1v[i] - yv[i];
+            let bspl = h * k1[i] - ydiff;
+            r1[i] = ydiff;
+            r2[i] = bspl;
+            r3[i] = ydiff - h * k7[i] - bspl;
+            r4[i] =
+                h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+        }
     }
-    let error = (sum / N as f64).sqrt();
+    let error = (sum / y.as_slice().len() as f64).sqrt();
     Step {
         y1,
         k7,
@@ -155,7 +233,7 @@ pub fn step<const N: usize>(
         dense: Dense {
             t0: t,
             h,
-            r: [*y, r1, r2, r3, r4],
+            r: [y.clone(), r1, r2, r3, r4],
         },
     }
 }
@@ -163,21 +241,23 @@ pub fn step<const N: usize>(
 /// Hairer's starting step heuristic (`HINIT` of DOPRI5, order 5): from `f0 = f(t, y)` and one
 /// more evaluation of `f`, a step whose local error is about the tolerance. The norms are
 /// Hairer's (sums of squares, not means).
-pub fn initial_step<const N: usize>(
-    f: &mut impl FnMut(f64, &[f64; N]) -> [f64; N],
+pub fn initial_step<S: State>(
+    f: &mut impl FnMut(f64, &S) -> S,
     t: f64,
-    y: &[f64; N],
-    f0: &[f64; N],
+    y: &S,
+    f0: &S,
     rtol: f64,
     atol: f64,
     max_step: f64,
 ) -> f64 {
+    let (yv, f0v) = (y.as_slice(), f0.as_slice());
+    let n = yv.len();
     let mut dnf = 0.0;
     let mut dny = 0.0;
-    for i in 0..N {
-        let sk = atol + rtol * y[i].abs();
-        dnf += (f0[i] / sk) * (f0[i] / sk);
-        dny += (y[i] / sk) * (y[i] / sk);
+    for i in 0..n {
+        let sk = atol + rtol * yv[i].abs();
+        dnf += (f0v[i] / sk) * (f0v[i] / sk);
+        dny += (yv[i] / sk) * (yv[i] / sk);
     }
     let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
         1e-6
@@ -185,15 +265,16 @@ pub fn initial_step<const N: usize>(
         0.01 * (dny / dnf).sqrt()
     };
     h = h.min(max_step);
-    let mut y1 = *y;
-    for (y1, f0) in y1.iter_mut().zip(f0) {
+    let mut y1 = y.clone();
+    for (y1, f0) in y1.as_mut_slice().iter_mut().zip(f0v) {
         *y1 += h * f0;
     }
     let f1 = f(t + h, &y1);
+    let f1v = f1.as_slice();
     let mut der2 = 0.0;
-    for i in 0..N {
-        let sk = atol + rtol * y[i].abs();
-        let d = (f1[i] - f0[i]) / sk;
+    for i in 0..n {
+        let sk = atol + rtol * yv[i].abs();
+        let d = (f1v[i] - f0v[i]) / sk;
         der2 += d * d;
     }
     let der2 = der2.sqrt() / h;
