@@ -68,6 +68,41 @@ struct Functions {
     get_version: Option<fmi2GetVersionTYPE>,
 }
 
+/// The Model Exchange functions (FMI 2.0 section 3.2), resolved only when an instance of
+/// type fmi2ModelExchange is made: a Co-Simulation FMU need not export them.
+#[derive(Clone, Copy)]
+struct MeFunctions {
+    set_time: fmi2SetTimeTYPE,
+    set_continuous_states: fmi2SetContinuousStatesTYPE,
+    get_derivatives: fmi2GetDerivativesTYPE,
+    get_event_indicators: fmi2GetEventIndicatorsTYPE,
+    get_continuous_states: fmi2GetContinuousStatesTYPE,
+    get_nominals_of_continuous_states: fmi2GetNominalsOfContinuousStatesTYPE,
+    enter_event_mode: fmi2EnterEventModeTYPE,
+    new_discrete_states: fmi2NewDiscreteStatesTYPE,
+    enter_continuous_time_mode: fmi2EnterContinuousTimeModeTYPE,
+    completed_integrator_step: fmi2CompletedIntegratorStepTYPE,
+}
+
+/// What `fmi2NewDiscreteStates` reported (`fmi2EventInfo`, FMI 2.0 section 3.2.2).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EventInfo {
+    pub new_discrete_states_needed: bool,
+    pub terminate_simulation: bool,
+    pub nominals_of_continuous_states_changed: bool,
+    pub values_of_continuous_states_changed: bool,
+    /// `nextEventTime` when `nextEventTimeDefined` is true: a time event.
+    pub next_event_time: Option<f64>,
+}
+
+/// What `fmi2CompletedIntegratorStep` reported.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct StepCompleted {
+    /// `enterEventMode`: the FMU asks for event mode now (a step event).
+    pub enter_event_mode: bool,
+    pub terminate_simulation: bool,
+}
+
 /// `fmi2GetXxxTYPE` and `fmi2SetXxxTYPE` of `fmi2FunctionTypes.h` for element type `T` (the
 /// same types as the `fmi2` crate's, which differ only in `T`).
 type GetFn<T> =
@@ -115,7 +150,7 @@ scalar!(Text, "String", fmi2String, get_string, set_string);
 pub(crate) struct Binary {
     functions: Functions,
     // Declared last so the function pointers above never outlive it.
-    _library: Library,
+    library: Library,
 }
 
 impl Binary {
@@ -247,10 +282,61 @@ impl Binary {
                 })
             }
         };
-        Ok(Binary {
-            functions,
-            _library: library,
-        })
+        Ok(Binary { functions, library })
+    }
+
+    /// Resolves the Model Exchange functions; the names of those the binary lacks.
+    fn model_exchange_functions(&self) -> Result<MeFunctions, Vec<String>> {
+        let mut missing = Vec::new();
+        macro_rules! required {
+            ($name:literal) => {{
+                // SAFETY: as in `load`: each field's type is the `fmi2` crate's type of
+                // `$name` (fmi2/src/lib.rs, checked against fmi2FunctionTypes.h).
+                let function = unsafe { resolve(&self.library, $name) };
+                if function.is_none() {
+                    missing.push($name.to_string());
+                }
+                function
+            }};
+        }
+        let functions = (
+            required!("fmi2SetTime"),
+            required!("fmi2SetContinuousStates"),
+            required!("fmi2GetDerivatives"),
+            required!("fmi2GetEventIndicators"),
+            required!("fmi2GetContinuousStates"),
+            required!("fmi2GetNominalsOfContinuousStates"),
+            required!("fmi2EnterEventMode"),
+            required!("fmi2NewDiscreteStates"),
+            required!("fmi2EnterContinuousTimeMode"),
+            required!("fmi2CompletedIntegratorStep"),
+        );
+        match functions {
+            (
+                Some(set_time),
+                Some(set_continuous_states),
+                Some(get_derivatives),
+                Some(get_event_indicators),
+                Some(get_continuous_states),
+                Some(get_nominals_of_continuous_states),
+                Some(enter_event_mode),
+                Some(new_discrete_states),
+                Some(enter_continuous_time_mode),
+                Some(completed_integrator_step),
+            ) => Ok(MeFunctions {
+                set_time,
+                set_continuous_states,
+                get_derivatives,
+                get_event_indicators,
+                get_continuous_states,
+                get_nominals_of_continuous_states,
+                enter_event_mode,
+                new_discrete_states,
+                enter_continuous_time_mode,
+                completed_integrator_step,
+            }),
+            _ => Err(missing),
+        }
     }
 
     pub(crate) fn has_fmu_state_functions(&self) -> bool {
@@ -391,6 +477,8 @@ pub struct Instance {
     _callbacks: Box<fmi2CallbackFunctions>,
     _c_strings: [CString; 3],
     states: Vec<fmi2FMUstate>,
+    /// The Model Exchange functions, for an instance of type fmi2ModelExchange.
+    me: Option<MeFunctions>,
     /// After fmi2Fatal no function may be called any more, not even fmi2FreeInstance.
     fatal: bool,
 }
@@ -406,6 +494,7 @@ impl Instance {
         visible: bool,
         logging_on: bool,
         log_capacity: usize,
+        model_exchange: bool,
     ) -> Result<Instance, FmuError> {
         let refused = |detail: String| {
             FmuError::new(FmuFailure {
@@ -420,6 +509,22 @@ impl Instance {
         };
         let c_string = |s: &str, what: &str| {
             CString::new(s).map_err(|_| refused(format!("the {what} contains a NUL byte")))
+        };
+        let me = if model_exchange {
+            let functions = binary.model_exchange_functions().map_err(|missing| {
+                refused(format!(
+                    "not called: Model Exchange needs functions the binary does not export: {}",
+                    missing.join(", ")
+                ))
+            })?;
+            Some(functions)
+        } else {
+            None
+        };
+        let kind = if model_exchange {
+            fmi2Type::fmi2ModelExchange
+        } else {
+            fmi2Type::fmi2CoSimulation
         };
         let c_strings = [
             c_string(instance_name, "instance name")?,
@@ -444,7 +549,7 @@ impl Instance {
         let component = unsafe {
             (binary.functions.instantiate)(
                 c_strings[0].as_ptr(),
-                fmi2Type::fmi2CoSimulation,
+                kind,
                 c_strings[1].as_ptr(),
                 c_strings[2].as_ptr(),
                 &*callbacks,
@@ -466,6 +571,7 @@ impl Instance {
             _callbacks: callbacks,
             _c_strings: c_strings,
             states: Vec::new(),
+            me,
             fatal: false,
         })
     }
@@ -845,6 +951,138 @@ impl Instance {
         let raw = unsafe { serialize(self.component, pointer, bytes.as_mut_ptr().cast(), size) };
         self.check("fmi2SerializeFMUstate", raw, false)?;
         Ok(bytes)
+    }
+}
+
+/// Model Exchange (FMI 2.0 section 3.2): each call returns an error on a status of
+/// fmi2Discard or worse, as the Co-Simulation ones do (fmi2Discard of fmi2GetDerivatives or
+/// fmi2GetEventIndicators asks the integrator for a smaller step; this master reports it as
+/// the FMU's failure, naming it).
+impl Instance {
+    fn me(&self, function: &'static str) -> Result<MeFunctions, FmuError> {
+        self.usable(function)?;
+        self.me.ok_or_else(|| {
+            self.error(
+                function,
+                None,
+                Some("not called: the instance is not of type fmi2ModelExchange".into()),
+            )
+        })
+    }
+
+    /// Whether this is a Model Exchange instance.
+    pub fn is_model_exchange(&self) -> bool {
+        self.me.is_some()
+    }
+
+    pub fn set_time(&mut self, time: f64) -> Result<(), FmuError> {
+        let f = self.me("fmi2SetTime")?;
+        // SAFETY: a live component and a plain value.
+        let raw = unsafe { (f.set_time)(self.component, time) };
+        self.check("fmi2SetTime", raw, false).map(drop)
+    }
+
+    /// One typed array call of Model Exchange (`x` has `nx` or `ni` elements).
+    fn array_call(
+        &mut self,
+        function: &'static str,
+        call: unsafe extern "C" fn(fmi2Component, *mut f64, usize) -> fmi2StatusRaw,
+        values: &mut [f64],
+    ) -> Result<(), FmuError> {
+        // SAFETY: a live component and a buffer of values.len() elements, the count passed.
+        let raw = unsafe { call(self.component, values.as_mut_ptr(), values.len()) };
+        self.check(function, raw, false).map(drop)
+    }
+
+    pub fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), FmuError> {
+        let f = self.me("fmi2SetContinuousStates")?;
+        // SAFETY: a live component and x.len() elements, the count passed.
+        let raw = unsafe { (f.set_continuous_states)(self.component, x.as_ptr(), x.len()) };
+        self.check("fmi2SetContinuousStates", raw, false).map(drop)
+    }
+
+    pub fn get_derivatives(&mut self, dx: &mut [f64]) -> Result<(), FmuError> {
+        let f = self.me("fmi2GetDerivatives")?;
+        self.array_call("fmi2GetDerivatives", f.get_derivatives, dx)
+    }
+
+    pub fn get_event_indicators(&mut self, z: &mut [f64]) -> Result<(), FmuError> {
+        let f = self.me("fmi2GetEventIndicators")?;
+        self.array_call("fmi2GetEventIndicators", f.get_event_indicators, z)
+    }
+
+    pub fn get_continuous_states(&mut self, x: &mut [f64]) -> Result<(), FmuError> {
+        let f = self.me("fmi2GetContinuousStates")?;
+        self.array_call("fmi2GetContinuousStates", f.get_continuous_states, x)
+    }
+
+    pub fn get_nominals_of_continuous_states(&mut self, x: &mut [f64]) -> Result<(), FmuError> {
+        let f = self.me("fmi2GetNominalsOfContinuousStates")?;
+        self.array_call(
+            "fmi2GetNominalsOfContinuousStates",
+            f.get_nominals_of_continuous_states,
+            x,
+        )
+    }
+
+    pub fn enter_event_mode(&mut self) -> Result<(), FmuError> {
+        let f = self.me("fmi2EnterEventMode")?;
+        // SAFETY: a live component.
+        let raw = unsafe { (f.enter_event_mode)(self.component) };
+        self.check("fmi2EnterEventMode", raw, false).map(drop)
+    }
+
+    pub fn new_discrete_states(&mut self) -> Result<EventInfo, FmuError> {
+        let f = self.me("fmi2NewDiscreteStates")?;
+        let mut info = fmi2EventInfo {
+            newDiscreteStatesNeeded: 0,
+            terminateSimulation: 0,
+            nominalsOfContinuousStatesChanged: 0,
+            valuesOfContinuousStatesChanged: 0,
+            nextEventTimeDefined: 0,
+            nextEventTime: 0.0,
+        };
+        // SAFETY: a live component and a valid fmi2EventInfo to fill in.
+        let raw = unsafe { (f.new_discrete_states)(self.component, &mut info) };
+        self.check("fmi2NewDiscreteStates", raw, false)?;
+        Ok(EventInfo {
+            new_discrete_states_needed: info.newDiscreteStatesNeeded != 0,
+            terminate_simulation: info.terminateSimulation != 0,
+            nominals_of_continuous_states_changed: info.nominalsOfContinuousStatesChanged != 0,
+            values_of_continuous_states_changed: info.valuesOfContinuousStatesChanged != 0,
+            next_event_time: (info.nextEventTimeDefined != 0).then_some(info.nextEventTime),
+        })
+    }
+
+    pub fn enter_continuous_time_mode(&mut self) -> Result<(), FmuError> {
+        let f = self.me("fmi2EnterContinuousTimeMode")?;
+        // SAFETY: a live component.
+        let raw = unsafe { (f.enter_continuous_time_mode)(self.component) };
+        self.check("fmi2EnterContinuousTimeMode", raw, false)
+            .map(drop)
+    }
+
+    /// `fmi2CompletedIntegratorStep(noSetFMUStatePriorToCurrentPoint)`.
+    pub fn completed_integrator_step(
+        &mut self,
+        no_set_state_prior: bool,
+    ) -> Result<StepCompleted, FmuError> {
+        let f = self.me("fmi2CompletedIntegratorStep")?;
+        let (mut enter, mut terminate): (fmi2Boolean, fmi2Boolean) = (0, 0);
+        // SAFETY: a live component and two valid out pointers.
+        let raw = unsafe {
+            (f.completed_integrator_step)(
+                self.component,
+                no_set_state_prior as fmi2Boolean,
+                &mut enter,
+                &mut terminate,
+            )
+        };
+        self.check("fmi2CompletedIntegratorStep", raw, false)?;
+        Ok(StepCompleted {
+            enter_event_mode: enter != 0,
+            terminate_simulation: terminate != 0,
+        })
     }
 }
 

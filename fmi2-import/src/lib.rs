@@ -1,4 +1,4 @@
-//! Import of FMI 2.0 Co-Simulation FMUs made by any tool, through their published interface
+//! Import of FMI 2.0 Co-Simulation and Model Exchange FMUs made by any tool, through their published interface
 //! only: the zip archive, `modelDescription.xml` and the C symbols of
 //! `binaries/linux64/<modelIdentifier>.so`.
 //!
@@ -32,9 +32,10 @@ use std::sync::Arc;
 
 pub use archive::Limits;
 pub use error::{FmuError, FmuFailure, ImportError};
-pub use ffi::{preload_global, FmuState, Instance, StepOutcome};
+pub use ffi::{preload_global, EventInfo, FmuState, Instance, StepCompleted, StepOutcome};
 pub use model_description::{
-    Causality, Initial, ModelDescription, ScalarVariable, Value, Variability, VariableType,
+    Causality, Initial, ModelDescription, ModelExchange, ScalarVariable, Unknown, Value,
+    Variability, VariableType,
 };
 
 /// How many log messages each instance keeps for error reports.
@@ -48,6 +49,9 @@ pub struct Fmu {
     root: PathBuf,
     model_description: ModelDescription,
     binary: Arc<ffi::Binary>,
+    /// The Model Exchange binary when its modelIdentifier differs from Co-Simulation's
+    /// (`Err`: why it could not be loaded, reported when Model Exchange is instantiated).
+    me_binary: Option<Result<Arc<ffi::Binary>, String>>,
     _extracted: Option<tempfile::TempDir>,
 }
 
@@ -114,11 +118,22 @@ impl Fmu {
             model_description.co_simulation.model_identifier
         );
         let binary = ffi::Binary::load(&root.join(&binary_name), &label, &binary_name)?;
+        let me_binary = model_description
+            .model_exchange
+            .as_ref()
+            .filter(|me| me.model_identifier != model_description.co_simulation.model_identifier)
+            .map(|me| {
+                let name = format!("binaries/linux64/{}.so", me.model_identifier);
+                ffi::Binary::load(&root.join(&name), &label, &name)
+                    .map(Arc::new)
+                    .map_err(|e| e.to_string())
+            });
         Ok(Fmu {
             label,
             root,
             model_description,
             binary: Arc::new(binary),
+            me_binary,
             _extracted: extracted,
         })
     }
@@ -182,6 +197,54 @@ impl Fmu {
             false,
             logging_on,
             LOG_LINES_KEPT,
+            false,
+        )
+    }
+
+    /// Whether the FMU declares Model Exchange (`<ModelExchange>`).
+    pub fn has_model_exchange(&self) -> bool {
+        self.model_description.model_exchange.is_some()
+    }
+
+    /// Instantiates a Model Exchange instance named `name` (`fmi2Instantiate` with
+    /// `fmi2ModelExchange`); the Model Exchange functions are resolved now, and an FMU
+    /// without `<ModelExchange>` or without them is refused before anything is called.
+    pub fn instantiate_model_exchange(
+        &self,
+        name: &str,
+        logging_on: bool,
+    ) -> Result<Instance, FmuError> {
+        let refused = |detail: String| {
+            FmuError::new(FmuFailure {
+                fmu: self.label.clone(),
+                instance: name.into(),
+                function: "fmi2Instantiate",
+                status: None,
+                raw_status: None,
+                detail: Some(detail),
+                last_log: Vec::new(),
+            })
+        };
+        if !self.has_model_exchange() {
+            return Err(refused(
+                "not called: the model description has no <ModelExchange> element (the FMU offers Co-Simulation only)".into(),
+            ));
+        }
+        let binary = match &self.me_binary {
+            None => Arc::clone(&self.binary),
+            Some(Ok(binary)) => Arc::clone(binary),
+            Some(Err(e)) => return Err(refused(format!("not called: {e}"))),
+        };
+        Instance::instantiate(
+            binary,
+            &self.label,
+            name,
+            &self.model_description.guid,
+            &self.resource_uri(),
+            false,
+            logging_on,
+            LOG_LINES_KEPT,
+            true,
         )
     }
 }

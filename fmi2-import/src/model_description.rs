@@ -12,6 +12,13 @@
 //! exporters (pythonfmu) write imperfectly and a co-simulation master does not use, are not
 //! checked.
 //!
+//! Model Exchange (FMI 2.0 chapter 3) is read beside: the `<ModelExchange>` element and its
+//! capability flags, `numberOfEventIndicators`, the `derivative` attribute of Reals and
+//! `<ModelStructure><Derivatives>`, from which the continuous states follow (the variables
+//! the derivatives are derivatives of, in the order of `<Derivatives>`, section 3.2). Its
+//! rules are collected apart, as [`ModelDescription::model_exchange_violations`], so a
+//! Co-Simulation run is never refused for them.
+//!
 //! Reading happens in three passes. A quick-xml event pass checks that the document is well
 //! formed and records the line of every `ScalarVariable`; serde then maps the document onto
 //! permissive structs (every attribute an optional string); the last pass checks and converts
@@ -123,6 +130,9 @@ pub struct ScalarVariable {
     /// (FMI 2.0 section 2.2.3); empty for other types. An SSP `ssv:Enumeration` value names
     /// an item.
     pub items: Vec<(String, i32)>,
+    /// The `derivative` attribute of a Real: the 0-based index in `ModelVariables` of the
+    /// state this variable is the derivative of (the file gives it 1-based).
+    pub derivative: Option<usize>,
 }
 
 #[derive(Debug, Clone)]
@@ -133,6 +143,27 @@ pub struct CoSimulation {
     pub can_handle_variable_communication_step_size: bool,
     pub can_interpolate_inputs: bool,
     pub needs_execution_tool: bool,
+}
+
+/// The `<ModelExchange>` element (FMI 2.0 section 3.3).
+#[derive(Debug, Clone)]
+pub struct ModelExchange {
+    pub model_identifier: String,
+    pub needs_execution_tool: bool,
+    pub completed_integrator_step_not_needed: bool,
+    pub can_get_and_set_fmu_state: bool,
+    pub can_serialize_fmu_state: bool,
+    pub provides_directional_derivative: bool,
+}
+
+/// An `<Unknown>` of `<ModelStructure>` (section 2.2.8): a variable and what it depends on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Unknown {
+    /// 0-based index in `ModelVariables`.
+    pub index: usize,
+    /// 0-based indices of the knowns it depends on; `None` when the attribute is absent,
+    /// which means it may depend on all of them (section 2.2.8).
+    pub dependencies: Option<Vec<usize>>,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -151,6 +182,23 @@ pub struct ModelDescription {
     pub description: Option<String>,
     pub generation_tool: Option<String>,
     pub co_simulation: CoSimulation,
+    /// `<ModelExchange>`, when the FMU offers Model Exchange.
+    pub model_exchange: Option<ModelExchange>,
+    /// `numberOfEventIndicators` (0 when absent).
+    pub number_of_event_indicators: usize,
+    /// `<ModelStructure><Outputs>` as read (entries with a bad index left out; they are
+    /// [`violations`](Self::violations)).
+    pub outputs: Vec<Unknown>,
+    /// `<ModelStructure><Derivatives>`, in order (entries with a bad index left out).
+    pub derivatives: Vec<Unknown>,
+    /// The continuous states: for each derivative in `derivatives`, the 0-based index of the
+    /// variable it is the derivative of (its `derivative` attribute); the order of
+    /// `fmi2GetContinuousStates` (section 3.2.2).
+    pub continuous_states: Vec<usize>,
+    /// What FMI 2.0 forbids in the Model Exchange parts of this file (the derivatives and
+    /// their states, `numberOfEventIndicators`): refused by a master that runs the FMU
+    /// through Model Exchange, ignored for Co-Simulation.
+    pub model_exchange_violations: Vec<Violation>,
     pub default_experiment: Option<DefaultExperiment>,
     pub variables: Vec<ScalarVariable>,
     /// What FMI 2.0 forbids in this file but does not stop a master from running it
@@ -278,6 +326,73 @@ impl ModelDescription {
             needs_execution_tool: flag(cs.needs_execution_tool, "needsExecutionTool")?,
         };
 
+        let me_line = index.model_exchange_line;
+        let model_exchange = match raw.model_exchange {
+            None => None,
+            Some(me) => {
+                let me_identifier = required(
+                    me.model_identifier,
+                    "modelIdentifier",
+                    "ModelExchange",
+                    me_line,
+                )?;
+                let is_c = me_identifier
+                    .chars()
+                    .next()
+                    .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+                    && me_identifier
+                        .chars()
+                        .all(|c| c.is_ascii_alphanumeric() || c == '_');
+                if !is_c {
+                    return Err(err(
+                        me_line,
+                        format!("modelIdentifier \"{me_identifier}\" is not a C identifier"),
+                    ));
+                }
+                let flag = |value: Option<String>, attribute: &str| -> Result<bool, ImportError> {
+                    match value.as_deref().map(str::trim) {
+                        None | Some("false") | Some("0") => Ok(false),
+                        Some("true") | Some("1") => Ok(true),
+                        Some(other) => Err(err(
+                            me_line,
+                            format!(
+                                "<ModelExchange> attribute {attribute}=\"{other}\" is not a boolean"
+                            ),
+                        )),
+                    }
+                };
+                Some(ModelExchange {
+                    model_identifier: me_identifier,
+                    needs_execution_tool: flag(me.needs_execution_tool, "needsExecutionTool")?,
+                    completed_integrator_step_not_needed: flag(
+                        me.completed_integrator_step_not_needed,
+                        "completedIntegratorStepNotNeeded",
+                    )?,
+                    can_get_and_set_fmu_state: flag(
+                        me.can_get_and_set_fmu_state,
+                        "canGetAndSetFMUstate",
+                    )?,
+                    can_serialize_fmu_state: flag(
+                        me.can_serialize_fmu_state,
+                        "canSerializeFMUstate",
+                    )?,
+                    provides_directional_derivative: flag(
+                        me.provides_directional_derivative,
+                        "providesDirectionalDerivative",
+                    )?,
+                })
+            }
+        };
+        let number_of_event_indicators = match raw.number_of_event_indicators.as_deref() {
+            None => 0,
+            Some(text) => text.trim().parse::<usize>().map_err(|_| {
+                err(
+                    root_line,
+                    format!("numberOfEventIndicators=\"{text}\" is not an unsigned integer"),
+                )
+            })?,
+        };
+
         let real_number = |value: Option<String>,
                            attribute: &str,
                            line: Option<usize>|
@@ -363,8 +478,32 @@ impl ModelDescription {
                 .unwrap_or_default()
         });
         let violations = validate(&variables, outputs, &index);
+        let structure = raw.model_structure.as_ref();
+        let read_unknowns = |unknowns: Option<&RawUnknowns>| -> Vec<Unknown> {
+            unknowns
+                .map(|u| {
+                    u.unknowns
+                        .iter()
+                        .filter_map(|u| unknown(u, variables.len()))
+                        .collect()
+                })
+                .unwrap_or_default()
+        };
+        let outputs = read_unknowns(structure.and_then(|m| m.outputs.as_ref()));
+        let raw_derivatives: Vec<&RawUnknown> = structure
+            .and_then(|m| m.derivatives.as_ref())
+            .map(|d| d.unknowns.iter().collect())
+            .unwrap_or_default();
+        let (derivatives, continuous_states, model_exchange_violations) =
+            validate_model_exchange(&variables, &raw_derivatives, &index);
         Ok(ModelDescription {
             violations,
+            model_exchange,
+            number_of_event_indicators,
+            outputs,
+            derivatives,
+            continuous_states,
+            model_exchange_violations,
             fmi_version,
             model_name,
             guid,
@@ -456,6 +595,17 @@ fn convert_variable(
         .transpose()
         .map_err(|e| format!("variable \"{name}\": start value {e}"))?;
     let declared_type = raw_type.declared_type.clone();
+    let derivative = match raw_type.derivative.as_deref() {
+        Some(text) if ty == VariableType::Real => match text.trim().parse::<usize>() {
+            Ok(i) if i >= 1 => Some(i - 1),
+            _ => {
+                return Err(format!(
+                    "variable \"{name}\": derivative=\"{text}\" is not a 1-based variable index"
+                ))
+            }
+        },
+        _ => None,
+    };
     let unit = if ty == VariableType::Real {
         raw_type.unit.or_else(|| {
             raw_type
@@ -484,7 +634,113 @@ fn convert_variable(
         } else {
             Vec::new()
         },
+        derivative,
     })
+}
+
+/// An `<Unknown>` with a valid 1-based index, converted to 0-based (dependencies too; a
+/// dependency that is not an index of a variable is left out).
+fn unknown(raw: &RawUnknown, variables: usize) -> Option<Unknown> {
+    let index = raw.index.as_deref()?.trim().parse::<usize>().ok()?;
+    if !(1..=variables).contains(&index) {
+        return None;
+    }
+    let dependencies = raw.dependencies.as_deref().map(|d| {
+        d.split_whitespace()
+            .filter_map(|i| i.parse::<usize>().ok())
+            .filter(|i| (1..=variables).contains(i))
+            .map(|i| i - 1)
+            .collect()
+    });
+    Some(Unknown {
+        index: index - 1,
+        dependencies,
+    })
+}
+
+/// The Model Exchange rules of FMI 2.0 (as fmpy's validation checks them): each
+/// `<Derivatives><Unknown>` names a Real variable with a `derivative` attribute, once; that
+/// attribute names a continuous Real (the state), each state is the state of one derivative;
+/// every variable with a `derivative` attribute is listed (section 2.2.8). Returns the valid
+/// derivatives, their states in order, and the violations.
+fn validate_model_exchange(
+    variables: &[ScalarVariable],
+    raw: &[&RawUnknown],
+    index: &Index,
+) -> (Vec<Unknown>, Vec<usize>, Vec<Violation>) {
+    let mut found = Vec::new();
+    let mut derivatives = Vec::new();
+    let mut states = Vec::new();
+    let mut listed = vec![false; variables.len()];
+    for (k, u) in raw.iter().enumerate() {
+        let line = index
+            .derivative_lines
+            .get(k)
+            .copied()
+            .or(index.model_structure_line);
+        let mut say = |message: String| found.push(Violation { line, message });
+        let text = u.index.as_deref().unwrap_or("");
+        let Some(d) = unknown(u, variables.len()) else {
+            say(format!(
+                "<ModelStructure><Derivatives><Unknown index=\"{text}\">: not the 1-based index of one of the {} ScalarVariables (FMI 2.0 section 2.2.8)",
+                variables.len()
+            ));
+            continue;
+        };
+        let v = &variables[d.index];
+        let Some(state) = v.derivative else {
+            say(format!(
+                "<ModelStructure><Derivatives><Unknown index=\"{text}\">: variable \"{}\" has no derivative attribute (FMI 2.0 section 2.2.8)",
+                v.name
+            ));
+            continue;
+        };
+        if std::mem::replace(&mut listed[d.index], true) {
+            say(format!(
+                "<ModelStructure><Derivatives>: \"{}\" is listed twice (FMI 2.0 section 2.2.8)",
+                v.name
+            ));
+            continue;
+        }
+        let Some(s) = variables.get(state) else {
+            say(format!(
+                "variable \"{}\": derivative=\"{}\" is not the index of one of the {} ScalarVariables (FMI 2.0 section 2.2.7)",
+                v.name,
+                state + 1,
+                variables.len()
+            ));
+            continue;
+        };
+        if s.ty != VariableType::Real || s.variability != Variability::Continuous {
+            say(format!(
+                "variable \"{}\" is the derivative of \"{}\", which is not a continuous Real (FMI 2.0 section 2.2.7)",
+                v.name, s.name
+            ));
+            continue;
+        }
+        if states.contains(&state) {
+            say(format!(
+                "\"{}\" is the state of two derivatives (FMI 2.0 section 2.2.8)",
+                s.name
+            ));
+            continue;
+        }
+        states.push(state);
+        derivatives.push(d);
+    }
+    for (i, v) in variables.iter().enumerate() {
+        if v.derivative.is_some() && !listed[i] {
+            found.push(Violation {
+                line: Some(v.line),
+                message: format!(
+                    "variable \"{}\" has a derivative attribute but <ModelStructure><Derivatives> does not list it (index {}; FMI 2.0 section 2.2.8)",
+                    v.name,
+                    i + 1
+                ),
+            });
+        }
+    }
+    (derivatives, states, found)
 }
 
 /// The rules of FMI 2.0 that the parser does not need to read the file but a master must not
@@ -680,11 +936,14 @@ struct Index {
     root_name: String,
     root_line: usize,
     co_simulation_line: Option<usize>,
+    model_exchange_line: Option<usize>,
     default_experiment_line: Option<usize>,
     variable_lines: Vec<usize>,
     model_structure_line: Option<usize>,
     /// Lines of the `<Unknown>` elements of `<ModelStructure><Outputs>`.
     output_lines: Vec<usize>,
+    /// Lines of the `<Unknown>` elements of `<ModelStructure><Derivatives>`.
+    derivative_lines: Vec<usize>,
 }
 
 /// 1-based lines of byte offsets in a text, for offsets met in increasing order (as a parser
@@ -738,10 +997,12 @@ fn scan(xml: &str) -> Result<Index, (usize, String)> {
         root_name: String::new(),
         root_line: 1,
         co_simulation_line: None,
+        model_exchange_line: None,
         default_experiment_line: None,
         variable_lines: Vec::new(),
         model_structure_line: None,
         output_lines: Vec::new(),
+        derivative_lines: Vec::new(),
     };
     let mut open: Vec<(String, usize)> = Vec::new();
     let mut lines = Lines::new(xml);
@@ -785,12 +1046,20 @@ fn scan(xml: &str) -> Result<Index, (usize, String)> {
         match name.as_str() {
             "ScalarVariable" => index.variable_lines.push(line),
             "CoSimulation" if open.len() == 1 => index.co_simulation_line = Some(line),
+            "ModelExchange" if open.len() == 1 => index.model_exchange_line = Some(line),
             "DefaultExperiment" if open.len() == 1 => index.default_experiment_line = Some(line),
             "ModelStructure" if open.len() == 1 => index.model_structure_line = Some(line),
             "Unknown"
                 if open.len() == 3 && open[1].0 == "ModelStructure" && open[2].0 == "Outputs" =>
             {
                 index.output_lines.push(line)
+            }
+            "Unknown"
+                if open.len() == 3
+                    && open[1].0 == "ModelStructure"
+                    && open[2].0 == "Derivatives" =>
+            {
+                index.derivative_lines.push(line)
             }
             _ => {}
         }
@@ -825,8 +1094,12 @@ struct RawModelDescription {
     description: Option<String>,
     #[serde(rename = "@generationTool")]
     generation_tool: Option<String>,
+    #[serde(rename = "@numberOfEventIndicators")]
+    number_of_event_indicators: Option<String>,
     #[serde(rename = "CoSimulation")]
     co_simulation: Option<RawCoSimulation>,
+    #[serde(rename = "ModelExchange")]
+    model_exchange: Option<RawModelExchange>,
     #[serde(rename = "TypeDefinitions")]
     type_definitions: Option<RawTypeDefinitions>,
     #[serde(rename = "DefaultExperiment")]
@@ -841,6 +1114,8 @@ struct RawModelDescription {
 struct RawModelStructure {
     #[serde(rename = "Outputs")]
     outputs: Option<RawUnknowns>,
+    #[serde(rename = "Derivatives")]
+    derivatives: Option<RawUnknowns>,
 }
 
 #[derive(Deserialize)]
@@ -853,6 +1128,24 @@ struct RawUnknowns {
 struct RawUnknown {
     #[serde(rename = "@index")]
     index: Option<String>,
+    #[serde(rename = "@dependencies")]
+    dependencies: Option<String>,
+}
+
+#[derive(Deserialize)]
+struct RawModelExchange {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: Option<String>,
+    #[serde(rename = "@needsExecutionTool")]
+    needs_execution_tool: Option<String>,
+    #[serde(rename = "@completedIntegratorStepNotNeeded")]
+    completed_integrator_step_not_needed: Option<String>,
+    #[serde(rename = "@canGetAndSetFMUstate")]
+    can_get_and_set_fmu_state: Option<String>,
+    #[serde(rename = "@canSerializeFMUstate")]
+    can_serialize_fmu_state: Option<String>,
+    #[serde(rename = "@providesDirectionalDerivative")]
+    provides_directional_derivative: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -953,6 +1246,8 @@ struct RawType {
     unit: Option<String>,
     #[serde(rename = "@declaredType")]
     declared_type: Option<String>,
+    #[serde(rename = "@derivative")]
+    derivative: Option<String>,
 }
 
 #[cfg(test)]
