@@ -23,6 +23,15 @@ pub enum AlgorithmArg {
     Adaptive,
 }
 
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum InterfaceArg {
+    /// FMI Co-Simulation: each FMU integrates itself (fmi2DoStep).
+    Cs,
+    /// FMI Model Exchange for every FMU that offers it: the master integrates them together
+    /// (DOPRI5 with event location, docs/master.md); the others through Co-Simulation.
+    Me,
+}
+
 #[derive(Debug, Args)]
 // FMI start and stop times may be negative: `--start -5` is a value, not an option.
 #[command(allow_negative_numbers = true)]
@@ -41,6 +50,18 @@ pub struct CosimArgs {
     pub start: Option<f64>,
     #[arg(long, value_enum, default_value = "jacobi")]
     pub algorithm: AlgorithmArg,
+    /// The FMI interface to run the FMUs through.
+    #[arg(long, value_enum, default_value = "cs")]
+    pub interface: InterfaceArg,
+    /// Relative tolerance of the Model Exchange solver [default: 1e-8]; only for --interface me.
+    #[arg(long)]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance of the Model Exchange solver [default: 1e-10]; only for --interface me.
+    #[arg(long)]
+    pub atol: Option<f64>,
+    /// Largest step of the Model Exchange solver in s [default: 0.1]; only for --interface me.
+    #[arg(long)]
+    pub max_step: Option<f64>,
     /// Tolerance of the adaptive algorithm's error estimate (mixed absolute/relative)
     /// [default: 1e-4]; only for --algorithm adaptive.
     #[arg(long)]
@@ -254,6 +275,23 @@ pub fn run(args: CosimArgs) -> super::CliResult {
         )
         .into());
     }
+    let model_exchange = args.interface == InterfaceArg::Me;
+    let mut solver = cosim::ModelExchangeOptions::default();
+    for (name, given, value) in [
+        ("--rtol", args.rtol, &mut solver.rtol),
+        ("--atol", args.atol, &mut solver.atol),
+        ("--max-step", args.max_step, &mut solver.max_step),
+    ] {
+        if let Some(given) = given {
+            if !model_exchange {
+                return Err(format!(
+                    "{name} is an option of the Model Exchange solver; give --interface me (Co-Simulation FMUs integrate themselves)"
+                )
+                .into());
+            }
+            *value = given;
+        }
+    }
     let stop_flag = stop_on_signals()?;
     for library in &args.preload {
         cosim::preload_global(library)?;
@@ -363,7 +401,16 @@ pub fn run(args: CosimArgs) -> super::CliResult {
         result => result?,
     }
     let rows = options.expected_rows();
-    let mut execution = cosim::Execution::new(&system, inputs.as_ref(), options)?;
+    let mut execution = if model_exchange {
+        Run::Me(cosim::model_exchange::Execution::new(
+            &system,
+            inputs.as_ref(),
+            options,
+            solver,
+        )?)
+    } else {
+        Run::Cs(cosim::Execution::new(&system, inputs.as_ref(), options)?)
+    };
     let setup = loading.elapsed();
     if rows > MAX_ROWS && !args.force {
         let bytes = rows * (execution.columns().len() + 1) as f64 * BYTES_PER_VALUE;
@@ -455,9 +502,14 @@ pub fn run(args: CosimArgs) -> super::CliResult {
         // Not a failure: FMI 2.0 section 4.2.3 lets an FMU end the simulation this way.
         if !args.quiet {
             eprintln!(
-                "note: component '{}' ended the simulation at t = {} s (fmi2Discard with fmi2Terminated), before the stop time {} s; {} rows in {output}",
+                "note: component '{}' ended the simulation at t = {} s ({}), before the stop time {} s; {} rows in {output}",
                 ended.component,
                 number(ended.time),
+                if model_exchange {
+                    "terminateSimulation"
+                } else {
+                    "fmi2Discard with fmi2Terminated"
+                },
                 number(stop),
                 summary.rows
             );
@@ -476,6 +528,33 @@ pub fn run(args: CosimArgs) -> super::CliResult {
         .into());
     }
     Ok(())
+}
+
+/// A run through either interface (`--interface`).
+enum Run<'a> {
+    Cs(cosim::Execution<'a>),
+    Me(cosim::model_exchange::Execution<'a>),
+}
+
+impl Run<'_> {
+    fn columns(&self) -> &[String] {
+        match self {
+            Run::Cs(e) => e.columns(),
+            Run::Me(e) => e.columns(),
+        }
+    }
+    fn stop_on(&mut self, stop: Arc<AtomicBool>) {
+        match self {
+            Run::Cs(e) => e.stop_on(stop),
+            Run::Me(e) => e.stop_on(stop),
+        }
+    }
+    fn run(&mut self, observer: &mut dyn Observer) -> Result<cosim::Summary, RunError> {
+        match self {
+            Run::Cs(e) => e.run(observer),
+            Run::Me(e) => e.run(observer),
+        }
+    }
 }
 
 /// An output interval that keeps a run under [`MAX_ROWS`]: a power of ten times the step.

@@ -1,4 +1,5 @@
-//! A co-simulation master for FMI 2.0 Co-Simulation FMUs wired by SSP 1.0 system files.
+//! A co-simulation master for FMI 2.0 Co-Simulation FMUs wired by SSP 1.0 system files, which
+//! also integrates Model Exchange FMUs as one hybrid ODE ([`model_exchange`]).
 //!
 //! It imports FMUs only through their published interface (`fmi2-import`), so it runs FMUs
 //! from any tool. Roles, after libcosim:
@@ -13,6 +14,8 @@
 //! - [`algorithm`]: Jacobi and Gauss–Seidel stepping; `adaptive`: step doubling with
 //!   rollback, whose step-size policy is the pure functions of `step_size`;
 //! - [`execution`]: a run, instantiation to termination, with the FMI call sequence;
+//! - [`model_exchange`]: a run through FMI Model Exchange: the components' states integrated
+//!   together by the DOPRI5 and event location of package thermoreg-hybrid;
 //! - [`observer`]: recording (CSV, memory);
 //! - [`error`]: why a run stopped;
 //! - [`input`]: top-level inputs from a CSV file in fmpy's format;
@@ -48,6 +51,7 @@ pub mod execution;
 pub mod input;
 pub mod loading;
 pub mod logging;
+pub mod model_exchange;
 pub mod number;
 pub mod observer;
 pub mod options;
@@ -70,7 +74,7 @@ pub use input::InputTable;
 pub use logging::log_to_stderr;
 pub use number::number;
 pub use observer::{CsvObserver, MemoryObserver, Observer, TimeGrid};
-pub use options::{Algorithm, Options};
+pub use options::{Algorithm, Interface, ModelExchangeOptions, Options};
 pub use problem::{Problem, SystemError};
 pub use ssd::{pack_ssp, SystemDescription};
 pub use system_structure::{Override, SystemStructure};

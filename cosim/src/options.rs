@@ -174,3 +174,66 @@ fn check_adaptive(system: &SystemStructure, tolerance: f64) -> Result<(), RunErr
     }
     Ok(())
 }
+
+/// Which FMI interface the master runs the components through.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Interface {
+    /// FMI 2.0 Co-Simulation: each FMU integrates itself, stepped by `fmi2DoStep`.
+    #[default]
+    CoSimulation,
+    /// FMI 2.0 Model Exchange for every component that offers it: the master integrates them
+    /// together as one hybrid ODE ([`crate::model_exchange`]); the others are stepped through
+    /// Co-Simulation at the communication points.
+    ModelExchange,
+}
+
+/// The solver of a Model Exchange run ([`crate::model_exchange`]): Dormand–Prince 5(4) with
+/// event location, shared with the paper's monolithic models (package thermoreg-hybrid).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModelExchangeOptions {
+    /// Relative tolerance of each step (Hairer's error norm).
+    pub rtol: f64,
+    /// Absolute tolerance of each step.
+    pub atol: f64,
+    /// Largest step (s).
+    pub max_step: f64,
+    /// Width of the final bracket of an event time (s); at least 4 ulp of t.
+    pub event_tol: f64,
+    /// More `fmi2NewDiscreteStates` rounds than this at one event is an error.
+    pub max_event_iterations: u32,
+}
+
+impl Default for ModelExchangeOptions {
+    /// Those of the monolithic models (`thermoreg_hybrid::Options::default()`): rtol 1e-8,
+    /// atol 1e-10, max_step 0.1 s, event_tol 1e-14 s; at most 100 event iterations.
+    fn default() -> Self {
+        let h = thermoreg_hybrid::Options::default();
+        ModelExchangeOptions {
+            rtol: h.rtol,
+            atol: h.atol,
+            max_step: h.max_step,
+            event_tol: h.event_tol,
+            max_event_iterations: 100,
+        }
+    }
+}
+
+impl ModelExchangeOptions {
+    pub fn check(&self) -> Result<(), RunError> {
+        let h = thermoreg_hybrid::Options {
+            rtol: self.rtol,
+            atol: self.atol,
+            max_step: self.max_step,
+            event_tol: self.event_tol,
+            ..thermoreg_hybrid::Options::default()
+        };
+        h.validate()
+            .map_err(|e| RunError::Setup(format!("Model Exchange solver: {e}")))?;
+        if self.max_event_iterations == 0 {
+            return Err(RunError::Setup(
+                "Model Exchange solver: at least one event iteration is needed".into(),
+            ));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,990 @@
+//! The Model Exchange master: every component that offers FMI 2.0 Model Exchange is
+//! integrated together with the others as one hybrid ODE, by the Dormand–Prince 5(4) pair,
+//! its dense output and the Illinois event location of package thermoreg-hybrid (the ones the
+//! paper's monolithic models use). Components without Model Exchange are stepped through
+//! Co-Simulation at the communication points (a mixed system).
+//!
+//! # The hybrid ODE
+//! - **State**: the continuous states of every ME component, concatenated in declaration
+//!   order (`fmi2GetContinuousStates` order within each; [`plan`]).
+//! - **Right-hand side** f(t, x): `fmi2SetTime(t)` and `fmi2SetContinuousStates` on each ME
+//!   FMU, then the connections propagate outputs to inputs in the order of the feedthrough
+//!   dependencies (`fmi2SetReal/...` of the inputs, `fmi2GetReal/...` of the outputs; an
+//!   algebraic loop is refused before the run), then `fmi2GetDerivatives`.
+//! - **Guards**: the event indicators of every ME FMU. An FMI event is a change of sign of an
+//!   indicator, in either direction (FMI 2.0 section 3.1): an indicator that was positive at
+//!   the start of a step triggers when it becomes <= 0, one that was <= 0 when it becomes
+//!   positive. Written as a guard >= 0 of the hybrid integrator (jump set `g >= 0`, flow set
+//!   `g < 0` at the step's start), located on the dense output to `event_tol`; the event time
+//!   is the bracket's right end, where the indicator has changed sign.
+//! - **Events** (FMI 2.0 section 3.2.2): state events (an indicator), time events (the
+//!   earliest `nextEventTime` of the FMUs, a step ends exactly there) and step events
+//!   (`fmi2CompletedIntegratorStep` returns `enterEventMode`). At an event every ME FMU gets
+//!   `fmi2EnterEventMode`; then `fmi2NewDiscreteStates` on all, the connections propagated
+//!   again, until no FMU sets `newDiscreteStatesNeeded` (at most `max_event_iterations`
+//!   rounds, else an error); the states of an FMU that sets
+//!   `valuesOfContinuousStatesChanged` are read back; `fmi2EnterContinuousTimeMode` on all.
+//!   `terminateSimulation` ends the run there (not an error, as in Co-Simulation).
+//! - After each accepted step, `fmi2CompletedIntegratorStep(noSetFMUStatePriorToCurrentPoint
+//!   = true)` on each ME FMU that does not declare `completedIntegratorStepNotNeeded`.
+//! - Step-size control as in the monolithic models: Hairer's PI controller, and after an
+//!   event a fresh starting step when the flow became more than 4 times faster.
+//!   An FMU without continuous states (a time-event source) is integrated with one dummy
+//!   state whose derivative is 0, so that the same loop locates its indicators and time
+//!   events.
+//!
+//! # Initialization (FMI 2.0 section 3.2.4)
+//! `fmi2Instantiate` (fmi2ModelExchange, or fmi2CoSimulation for the others),
+//! `fmi2SetupExperiment(no tolerance, start, stop)`, the settings, `fmi2EnterInitializationMode`,
+//! the exchange of initial values (N Gauss–Seidel sweeps, as the Co-Simulation master),
+//! `fmi2ExitInitializationMode`, then the initial event iteration of the ME FMUs
+//! (`fmi2NewDiscreteStates` until none needs more), `fmi2EnterContinuousTimeMode`, and
+//! `fmi2GetContinuousStates`: the initial state.
+//!
+//! # Communication and output
+//! Without Co-Simulation components the ODE is integrated in one go from start to stop; the
+//! rows lie on the communication grid t0 + n*step (every `output_interval`) and are taken from
+//! the dense output (the FMUs are set to the interpolated state at the row's time and their
+//! outputs read): a row at an event instant shows the values after the event, as in the
+//! monolithic models. With Co-Simulation components, at each communication point t_n: the
+//! CS components take their inputs from the outputs at t_n and step to t_{n+1} (Jacobi); the
+//! ME part is integrated over [t_n, t_{n+1}] with the CS outputs of t_n held; then the CS
+//! outputs at t_{n+1} are read, and the ME integration restarts there (its inputs jumped).
+//! The CSV and the observers are the Co-Simulation master's; a failure keeps the rows written.
+
+mod plan;
+
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::time::Instant;
+
+use fmi2_import::{FmuError, Instance, StepOutcome, Value};
+use thermoreg_hybrid::{control, dopri5, root};
+
+use crate::algorithm::{end_here, Grid, PROGRESS_EVERY};
+use crate::connections::{gauss_seidel_order, Layout, Probe};
+use crate::coupling::{Coupling, Simulator};
+use crate::error::RunError;
+use crate::execution::Summary;
+use crate::input::InputTable;
+use crate::number::number;
+use crate::observer::{Observer, Recorder, TimeGrid};
+use crate::options::{self, Algorithm, ModelExchangeOptions, Options};
+use crate::slave::{Batch, DiscardStatus, Slave};
+use crate::system_structure::SystemStructure;
+use plan::Plan;
+
+/// One component's FMU instance, of either interface.
+pub(crate) struct Unit {
+    name: String,
+    instance: Instance,
+}
+
+impl Slave for Unit {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn set_values(&mut self, batch: &Batch) -> Result<(), FmuError> {
+        if !batch.real_vrs.is_empty() {
+            self.instance.set_real(&batch.real_vrs, &batch.real)?;
+        }
+        if !batch.integer_vrs.is_empty() {
+            self.instance
+                .set_integer(&batch.integer_vrs, &batch.integer)?;
+        }
+        if !batch.boolean_vrs.is_empty() {
+            self.instance
+                .set_boolean(&batch.boolean_vrs, &batch.boolean)?;
+        }
+        Ok(())
+    }
+
+    fn get_values(&mut self, batch: &mut Batch) -> Result<(), FmuError> {
+        if !batch.real_vrs.is_empty() {
+            self.instance.get_real(&batch.real_vrs, &mut batch.real)?;
+        }
+        if !batch.integer_vrs.is_empty() {
+            self.instance
+                .get_integer(&batch.integer_vrs, &mut batch.integer)?;
+        }
+        if !batch.boolean_vrs.is_empty() {
+            self.instance
+                .get_boolean(&batch.boolean_vrs, &mut batch.boolean)?;
+        }
+        Ok(())
+    }
+
+    fn do_step(&mut self, t: f64, h: f64, no_prior: bool) -> Result<StepOutcome, FmuError> {
+        self.instance.do_step(t, h, no_prior)
+    }
+
+    /// This master never rolls a component back.
+    fn save_state(&mut self) -> Result<(), FmuError> {
+        Ok(())
+    }
+
+    fn restore_state(&mut self) -> Result<(), FmuError> {
+        Ok(())
+    }
+
+    fn last_log(&self) -> Option<String> {
+        self.instance.last_log().pop()
+    }
+
+    fn after_discard(&mut self) -> DiscardStatus {
+        DiscardStatus {
+            terminated: self.instance.terminated() == Some(true),
+            last_successful_time: self.instance.last_successful_time(),
+        }
+    }
+
+    fn can_roll_back(&self) -> bool {
+        false
+    }
+}
+
+/// A prepared Model Exchange run: instances made and initialized (module doc).
+pub struct Execution<'a> {
+    coupling: Coupling<'a, Unit>,
+    plan: Plan,
+    options: Options,
+    solver: ModelExchangeOptions,
+    probes: Vec<Probe>,
+    columns: Vec<String>,
+    row: Vec<f64>,
+    /// The state after initialization.
+    x0: Vec<f64>,
+    next_event: Option<f64>,
+    stop: Option<Arc<AtomicBool>>,
+    ended_at_start: bool,
+}
+
+/// The hybrid ODE over the coupling: evaluations of the right-hand side and the indicators.
+struct Ode<'c, 'a> {
+    coupling: &'c mut Coupling<'a, Unit>,
+    plan: &'c Plan,
+    /// The time whose point the FMUs hold (set and propagated), if known.
+    at: Option<f64>,
+    evaluations: u64,
+}
+
+impl Ode<'_, '_> {
+    fn fmu(&self, t: f64, s: usize, e: FmuError) -> RunError {
+        self.coupling.fmu_error(t, s, e)
+    }
+
+    /// Sets time and states of every ME FMU and propagates the connections.
+    fn set_point(&mut self, t: f64, x: &[f64]) -> Result<(), RunError> {
+        for k in 0..self.plan.order.len() {
+            let s = self.plan.order[k];
+            let range = self.plan.states[s].clone();
+            let instance = &mut self.coupling.simulators[s].slave.instance;
+            let result = instance.set_time(t).and_then(|()| {
+                if range.is_empty() {
+                    Ok(())
+                } else {
+                    instance.set_continuous_states(&x[range])
+                }
+            });
+            result.map_err(|e| self.fmu(t, s, e))?;
+        }
+        self.propagate(t)?;
+        self.at = Some(t);
+        Ok(())
+    }
+
+    /// Outputs to inputs among the ME FMUs, in the plan's order (CS outputs are held).
+    fn propagate(&mut self, t: f64) -> Result<(), RunError> {
+        for _ in 0..self.plan.sweeps {
+            for k in 0..self.plan.order.len() {
+                let s = self.plan.order[k];
+                self.coupling.feed(s, t);
+                self.coupling.set_inputs(s, t)?;
+                self.coupling.get_outputs(s, t)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn derivatives(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), RunError> {
+        self.set_point(t, x)?;
+        self.evaluations += 1;
+        for k in 0..self.plan.order.len() {
+            let s = self.plan.order[k];
+            let range = self.plan.states[s].clone();
+            if range.is_empty() {
+                continue;
+            }
+            let instance = &mut self.coupling.simulators[s].slave.instance;
+            instance
+                .get_derivatives(&mut dx[range])
+                .map_err(|e| self.fmu(t, s, e))?;
+        }
+        // The dummy state of a system without states (module doc).
+        if self.plan.nx == 0 {
+            dx[0] = 0.0;
+        }
+        Ok(())
+    }
+
+    fn indicators(&mut self, t: f64, x: &[f64], z: &mut [f64]) -> Result<(), RunError> {
+        if self.at != Some(t) {
+            self.set_point(t, x)?;
+        }
+        for k in 0..self.plan.order.len() {
+            let s = self.plan.order[k];
+            let range = self.plan.indicators[s].clone();
+            if range.is_empty() {
+                continue;
+            }
+            let instance = &mut self.coupling.simulators[s].slave.instance;
+            instance
+                .get_event_indicators(&mut z[range])
+                .map_err(|e| self.fmu(t, s, e))?;
+        }
+        Ok(())
+    }
+
+    /// Calls `f` on every ME FMU in order.
+    fn each(
+        &mut self,
+        t: f64,
+        mut f: impl FnMut(&mut Instance) -> Result<(), FmuError>,
+    ) -> Result<(), RunError> {
+        for k in 0..self.plan.order.len() {
+            let s = self.plan.order[k];
+            f(&mut self.coupling.simulators[s].slave.instance).map_err(|e| self.fmu(t, s, e))?;
+        }
+        Ok(())
+    }
+
+    /// The event iteration at `t` (module doc) from event mode: updates `x` where the FMUs
+    /// changed their states; returns the earliest next time event and whether an FMU asked
+    /// to terminate. Leaves every ME FMU in continuous-time mode unless it terminates.
+    fn event_iteration(
+        &mut self,
+        t: f64,
+        x: &mut [f64],
+        max_iterations: u32,
+    ) -> Result<(Option<f64>, bool), RunError> {
+        let mut next_event: Option<f64>;
+        let mut changed = vec![false; self.coupling.simulators.len()];
+        let mut rounds = 0;
+        loop {
+            rounds += 1;
+            let mut needed = false;
+            next_event = None;
+            for k in 0..self.plan.order.len() {
+                let s = self.plan.order[k];
+                let info = self.coupling.simulators[s]
+                    .slave
+                    .instance
+                    .new_discrete_states()
+                    .map_err(|e| self.fmu(t, s, e))?;
+                needed |= info.new_discrete_states_needed;
+                changed[s] |= info.values_of_continuous_states_changed;
+                if info.terminate_simulation {
+                    log::info!(
+                        "component '{}' ended the simulation (terminateSimulation) at t = {} s",
+                        self.coupling.simulators[s].slave.name,
+                        number(t)
+                    );
+                    return Ok((None, true));
+                }
+                if let Some(te) = info.next_event_time {
+                    next_event = Some(next_event.map_or(te, |n: f64| n.min(te)));
+                }
+            }
+            // Discrete outputs may have changed: the inputs of the others with them.
+            self.propagate(t)?;
+            if !needed {
+                break;
+            }
+            if rounds >= max_iterations {
+                return Err(RunError::Step {
+                    time: t,
+                    message: format!(
+                        "the event iteration did not end after {max_iterations} rounds of fmi2NewDiscreteStates (an FMU kept setting newDiscreteStatesNeeded)"
+                    ),
+                    rows: 0,
+                });
+            }
+        }
+        self.each(t, |i| i.enter_continuous_time_mode())?;
+        for k in 0..self.plan.order.len() {
+            let s = self.plan.order[k];
+            let range = self.plan.states[s].clone();
+            if changed[s] && !range.is_empty() {
+                self.coupling.simulators[s]
+                    .slave
+                    .instance
+                    .get_continuous_states(&mut x[range])
+                    .map_err(|e| self.fmu(t, s, e))?;
+            }
+        }
+        self.at = None;
+        Ok((next_event.filter(|&te| te > t), false))
+    }
+}
+
+/// The sign-change guard of indicator value `z`, which was `z0` at the step's start (module
+/// doc): negative while the sign has not changed, >= 0 once it has.
+#[inline]
+fn guard(z0: f64, z: f64) -> f64 {
+    if z0 > 0.0 {
+        -z
+    } else if z > 0.0 {
+        z
+    } else {
+        z.min(-f64::MIN_POSITIVE)
+    }
+}
+
+/// What a run's stepping did, for the summary.
+#[derive(Default)]
+struct Counts {
+    accepted: u64,
+    rejected: u64,
+    smallest: f64,
+    largest: f64,
+    events: u64,
+}
+
+/// The integrator's state between calls of [`Solver::advance`].
+struct Solver {
+    t: f64,
+    x: Vec<f64>,
+    k1: Vec<f64>,
+    z0: Vec<f64>,
+    h: f64,
+    facold: f64,
+    next_event: Option<f64>,
+    counts: Counts,
+    /// Output rows: the next one is at `grid.time(next_row * grid.every)`.
+    next_row: u64,
+}
+
+/// Why [`Solver::advance`] returned before its end time.
+enum Stopped {
+    /// An FMU asked to terminate at this time.
+    Terminated(f64),
+    /// Interrupted (`stop_on`); the recorder knows when.
+    Interrupted,
+}
+
+impl<'a> Execution<'a> {
+    /// Instantiates every component (Model Exchange where offered), applies the settings and
+    /// initializes them (module doc).
+    pub fn new(
+        system: &'a SystemStructure,
+        inputs: Option<&'a InputTable>,
+        options: Options,
+        solver: ModelExchangeOptions,
+    ) -> Result<Self, RunError> {
+        options::check_times(&options)?;
+        solver.check()?;
+        if options.algorithm != Algorithm::Jacobi {
+            return Err(RunError::Setup(format!(
+                "--interface me integrates the Model Exchange components together and steps the others by Jacobi; --algorithm {} is for --interface cs",
+                options.algorithm.name()
+            )));
+        }
+        let plan = Plan::new(system)?;
+        let mut layout = Layout::new(system, inputs, &options)?;
+        let n = system.components.len();
+        let sweep_order = gauss_seidel_order(n, &layout.edges);
+        let setup = |name: &str, e: FmuError| RunError::Fmu {
+            time: options.start,
+            component: name.into(),
+            error: e,
+            rows: 0,
+        };
+        let mut units = Vec::with_capacity(n);
+        for (c, &me) in system.components.iter().zip(&plan.me) {
+            let instance = if me {
+                c.fmu
+                    .instantiate_model_exchange(&c.name, options.fmu_logging)
+            } else {
+                log::info!(
+                    "component '{}' ({}) has no Model Exchange: stepped through Co-Simulation",
+                    c.name,
+                    c.fmu.label()
+                );
+                c.fmu.instantiate(&c.name, options.fmu_logging)
+            }
+            .map_err(|e| setup(&c.name, e))?;
+            units.push(Unit {
+                name: c.name.clone(),
+                instance,
+            });
+        }
+        let mut execution = Execution {
+            coupling: Coupling::new(units, &mut layout, inputs, sweep_order),
+            row: vec![0.0; layout.probes.len()],
+            probes: layout.probes,
+            columns: layout.columns,
+            x0: vec![0.0; plan.nx.max(1)],
+            plan,
+            options,
+            solver,
+            next_event: None,
+            stop: None,
+            ended_at_start: false,
+        };
+        execution.initialize(system)?;
+        Ok(execution)
+    }
+
+    fn initialize(&mut self, system: &SystemStructure) -> Result<(), RunError> {
+        let options = &self.options;
+        let fail = |component: &str, error: FmuError| RunError::Fmu {
+            time: options.start,
+            component: component.into(),
+            error,
+            rows: 0,
+        };
+        let simulators = &mut self.coupling.simulators;
+        for Simulator { slave: s, .. } in simulators.iter_mut() {
+            s.instance
+                .setup_experiment(None, options.start, Some(options.stop))
+                .map_err(|e| fail(&s.name, e))?;
+        }
+        for setting in &system.settings {
+            let s = &mut simulators[setting.component].slave;
+            let vr = [setting.vr];
+            let result = match &setting.value {
+                Value::Real(v) => s.instance.set_real(&vr, &[*v]),
+                Value::Integer(v) => s.instance.set_integer(&vr, &[*v]),
+                Value::Boolean(v) => s.instance.set_boolean(&vr, &[i32::from(*v)]),
+                Value::String(v) => s.instance.set_string(&vr, &[v.as_str()]),
+            };
+            result.map_err(|mut e| {
+                e.detail = Some(format!(
+                    "setting {}={:?} from {}",
+                    setting.variable, setting.value, setting.origin
+                ));
+                fail(&s.name, e)
+            })?;
+        }
+        for Simulator { slave: s, .. } in simulators.iter_mut() {
+            s.instance
+                .enter_initialization_mode()
+                .map_err(|e| fail(&s.name, e))?;
+        }
+        let t0 = options.start;
+        self.coupling.sweep(t0)?;
+        for Simulator { slave: s, .. } in self.coupling.simulators.iter_mut() {
+            s.instance
+                .exit_initialization_mode()
+                .map_err(|e| fail(&s.name, e))?;
+        }
+        // The ME FMUs are in event mode now: the initial event iteration (section 3.2.4).
+        let mut ode = Ode {
+            coupling: &mut self.coupling,
+            plan: &self.plan,
+            at: None,
+            evaluations: 0,
+        };
+        let mut x = vec![0.0; self.plan.nx.max(1)];
+        let (next_event, terminated) =
+            ode.event_iteration(t0, &mut x, self.solver.max_event_iterations)?;
+        for k in 0..self.plan.order.len() {
+            let s = self.plan.order[k];
+            let range = self.plan.states[s].clone();
+            if !range.is_empty() {
+                self.coupling.simulators[s]
+                    .slave
+                    .instance
+                    .get_continuous_states(&mut x[range])
+                    .map_err(|e| fail(&self.coupling.simulators[s].slave.name, e))?;
+            }
+        }
+        self.x0 = x;
+        self.next_event = next_event;
+        self.ended_at_start = terminated;
+        // Every output at t0, the CS components' too.
+        self.coupling.sweep(t0)
+    }
+
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
+    /// The ME components in the order an evaluation propagates them.
+    pub fn order(&self) -> Vec<String> {
+        self.plan
+            .order
+            .iter()
+            .map(|&s| self.coupling.simulators[s].slave.name.clone())
+            .collect()
+    }
+
+    /// As [`crate::Execution::stop_on`]: the run ends after the step during which `stop`
+    /// becomes true.
+    pub fn stop_on(&mut self, stop: Arc<AtomicBool>) {
+        self.stop = Some(stop);
+    }
+
+    /// Runs to the stop time (module doc), telling `observer`, and terminates the FMUs. On
+    /// failure the observer is finished too, so the rows so far are on disk.
+    pub fn run(&mut self, observer: &mut dyn Observer) -> Result<Summary, RunError> {
+        let wall = Instant::now();
+        let mut recorder = Recorder::new(observer, &self.probes, &mut self.row);
+        recorder.stop_on(self.stop.as_deref());
+        let grid = Grid::new(&self.options);
+        let mut solver = Solver {
+            t: self.options.start,
+            x: self.x0.clone(),
+            k1: vec![0.0; self.x0.len()],
+            z0: vec![0.0; self.plan.nz],
+            h: self.solver.max_step,
+            facold: control::FACOLD_START,
+            next_event: self.next_event,
+            counts: Counts {
+                smallest: f64::INFINITY,
+                ..Counts::default()
+            },
+            next_row: 0,
+        };
+        let result = run(
+            &mut self.coupling,
+            &self.plan,
+            &self.solver,
+            &mut recorder,
+            &self.columns,
+            grid,
+            &mut solver,
+            self.ended_at_start,
+        );
+        let result = result.map_err(|e| e.after_rows(recorder.rows));
+        let rows = recorder.rows;
+        let interrupted_at = recorder.interrupted_at;
+        let ended = recorder.ended.take();
+        let finished = observer.finish();
+        result?;
+        finished.map_err(|error| RunError::Output {
+            time: self.options.stop,
+            error,
+            rows,
+        })?;
+        let t = interrupted_at
+            .or(ended.as_ref().map(|e| e.time))
+            .unwrap_or(self.options.stop);
+        for s in 0..self.coupling.simulators.len() {
+            self.coupling.simulators[s]
+                .slave
+                .instance
+                .terminate()
+                .map_err(|e| self.coupling.fmu_error(t, s, e).after_rows(rows))?;
+        }
+        let c = &solver.counts;
+        log::info!(
+            "Model Exchange: {} steps, {} rejected, {} events",
+            c.accepted,
+            c.rejected,
+            c.events
+        );
+        Ok(Summary {
+            algorithm: "model-exchange (dopri5)",
+            order: self.order(),
+            steps: c.accepted,
+            rejected_steps: c.rejected,
+            rows,
+            smallest_step: if c.accepted == 0 { 0.0 } else { c.smallest },
+            largest_step: c.largest,
+            simulated_time: t - self.options.start,
+            wall_time: wall.elapsed(),
+            interrupted_at,
+            ended,
+        })
+    }
+}
+
+/// Runs `system` through Model Exchange from start to stop: instantiate, initialize,
+/// integrate, terminate.
+pub fn simulate(
+    system: &SystemStructure,
+    inputs: Option<&InputTable>,
+    options: Options,
+    solver: ModelExchangeOptions,
+    observer: &mut dyn Observer,
+) -> Result<Summary, RunError> {
+    let mut execution = Execution::new(system, inputs, options, solver)?;
+    execution.run(observer)
+}
+
+/// The row at t0, then the integration (and the CS components' steps) to the stop.
+#[allow(clippy::too_many_arguments)]
+fn run(
+    coupling: &mut Coupling<'_, Unit>,
+    plan: &Plan,
+    options: &ModelExchangeOptions,
+    recorder: &mut Recorder<'_>,
+    columns: &[String],
+    grid: Grid,
+    solver: &mut Solver,
+    ended_at_start: bool,
+) -> Result<(), RunError> {
+    let types = recorder.types();
+    recorder.observer.layout(
+        &types,
+        TimeGrid {
+            start: grid.t0,
+            step: grid.h,
+        },
+    );
+    recorder
+        .observer
+        .start(columns)
+        .map_err(|error| RunError::Output {
+            time: grid.t0,
+            error,
+            rows: 0,
+        })?;
+    recorder.record(coupling, grid.t0)?;
+    solver.next_row = 1;
+    let component = |coupling: &Coupling<'_, Unit>| {
+        plan.order
+            .first()
+            .map(|&s| coupling.simulators[s].slave.name.clone())
+            .unwrap_or_default()
+    };
+    if ended_at_start {
+        recorder.ended = Some(crate::execution::Ended {
+            component: component(coupling),
+            time: grid.t0,
+        });
+        return Ok(());
+    }
+    let cs: Vec<usize> = (0..coupling.simulators.len())
+        .filter(|&s| !plan.me[s])
+        .collect();
+    let mut ode = Ode {
+        coupling,
+        plan,
+        at: None,
+        evaluations: 0,
+    };
+    solver.restart(&mut ode, options, true)?;
+    let stop = grid.time(grid.steps);
+    let outcome = if cs.is_empty() {
+        let outcome = solver.advance(&mut ode, options, recorder, grid, stop)?;
+        if outcome.is_none() {
+            ode.set_point(stop, &solver.x.clone())?;
+            recorder.record(ode.coupling, stop)?;
+        }
+        outcome
+    } else {
+        let mut outcome = None;
+        for n in 0..grid.steps {
+            let (t, t1) = (grid.time(n), grid.time(n + 1));
+            // The CS components: inputs from the outputs at t_n, one step (Jacobi).
+            for &s in &cs {
+                ode.coupling.feed(s, t);
+                ode.coupling.set_inputs(s, t)?;
+            }
+            for &s in &cs {
+                match ode.coupling.simulators[s].slave.do_step(t, grid.h, true) {
+                    Ok(StepOutcome::Completed) => {}
+                    Ok(StepOutcome::Discarded) => {
+                        let status = ode.coupling.simulators[s].slave.after_discard();
+                        if status.terminated {
+                            end_here(ode.coupling, recorder, s, t, status)?;
+                            return Ok(());
+                        }
+                        return Err(RunError::Step {
+                            time: t,
+                            message: format!(
+                                "component '{}' discarded the step of {} s (fmi2Discard); a Model Exchange run steps its Co-Simulation components with a fixed step and cannot shorten it: use a smaller --step",
+                                ode.coupling.simulators[s].slave.name,
+                                number(grid.h)
+                            ),
+                            rows: 0,
+                        });
+                    }
+                    Err(e) => return Err(ode.coupling.fmu_error(t, s, e)),
+                }
+            }
+            outcome = solver.advance(&mut ode, options, recorder, grid, t1)?;
+            if outcome.is_some() {
+                break;
+            }
+            for &s in &cs {
+                ode.coupling.get_outputs(s, t1)?;
+            }
+            // The ME inputs from CS outputs jumped: restart the integration at t_{n+1}.
+            solver.restart(&mut ode, options, false)?;
+            if (n + 1) % grid.every == 0 || n + 1 == grid.steps {
+                recorder.record(ode.coupling, t1)?;
+                solver.next_row += 1;
+            }
+            if recorder.interrupted(t1) {
+                return Ok(());
+            }
+        }
+        outcome
+    };
+    match outcome {
+        Some(Stopped::Terminated(t)) => {
+            // The FMUs hold the point at t (the event iteration or the step's end set it);
+            // fmi2SetContinuousStates is not allowed in event mode.
+            recorder.record(ode.coupling, t)?;
+            recorder.ended = Some(crate::execution::Ended {
+                component: component(ode.coupling),
+                time: t,
+            });
+        }
+        Some(Stopped::Interrupted) | None => {}
+    }
+    Ok(())
+}
+
+impl Solver {
+    /// The first stage, the indicators' signs and (at the start, or when the flow became
+    /// much faster) a starting step at the current point, as after the jumps of the
+    /// monolithic integrator.
+    fn restart(
+        &mut self,
+        ode: &mut Ode<'_, '_>,
+        options: &ModelExchangeOptions,
+        first: bool,
+    ) -> Result<(), RunError> {
+        let (rtol, atol) = (options.rtol, options.atol);
+        let before = control::weighted_rms(&self.k1, &self.x, rtol, atol);
+        let mut k1 = vec![0.0; self.x.len()];
+        ode.at = None;
+        ode.derivatives(self.t, &self.x, &mut k1)?;
+        ode.indicators(self.t, &self.x.clone(), &mut self.z0)?;
+        self.k1 = k1;
+        self.facold = control::FACOLD_START;
+        let after = control::weighted_rms(&self.k1, &self.x, rtol, atol);
+        if first || after > control::RESTART_RATIO * before {
+            let h = self.initial_step(ode, options)?;
+            self.h = if first { h } else { self.h.min(h) };
+        }
+        Ok(())
+    }
+
+    fn initial_step(
+        &mut self,
+        ode: &mut Ode<'_, '_>,
+        options: &ModelExchangeOptions,
+    ) -> Result<f64, RunError> {
+        let mut failure = None;
+        let h = dopri5::initial_step(
+            &mut |t, x: &Vec<f64>| evaluate(ode, &mut failure, t, x),
+            self.t,
+            &self.x,
+            &self.k1,
+            options.rtol,
+            options.atol,
+            options.max_step,
+        );
+        failure.map_or(Ok(h), Err)
+    }
+
+    /// Integrates to `t_end`, recording the rows that fall before it from the dense output
+    /// and handling every event on the way; `Some` when the run ends before `t_end`.
+    fn advance(
+        &mut self,
+        ode: &mut Ode<'_, '_>,
+        options: &ModelExchangeOptions,
+        recorder: &mut Recorder<'_>,
+        grid: Grid,
+        t_end: f64,
+    ) -> Result<Option<Stopped>, RunError> {
+        let ModelExchangeOptions {
+            rtol,
+            atol,
+            max_step,
+            event_tol,
+            max_event_iterations,
+        } = *options;
+        let nz = ode.plan.nz;
+        let mut z1 = vec![0.0; nz];
+        let mut z_event = vec![0.0; nz];
+        while self.t < t_end {
+            let t = self.t;
+            // A time event ends a step exactly, as the end of the interval does.
+            let target = self.next_event.filter(|&te| te < t_end).unwrap_or(t_end);
+            let remaining = target - t;
+            let proposal = self.h.min(max_step);
+            let mut h = proposal;
+            let mut last = false;
+            if 1.01 * h >= remaining {
+                h = remaining;
+                last = true;
+            }
+            let mut rejected = false;
+            let mut failure = None;
+            let (step, h_next) = loop {
+                let step = dopri5::step(
+                    &mut |s, x: &Vec<f64>| evaluate(ode, &mut failure, s, x),
+                    t,
+                    &self.x,
+                    &self.k1,
+                    h,
+                    rtol,
+                    atol,
+                );
+                if let Some(e) = failure.take() {
+                    return Err(e);
+                }
+                let err = step.error;
+                if err <= 1.0 {
+                    let h_next = control::accepted(h, err, &mut self.facold, rejected);
+                    break (step, h_next);
+                }
+                self.counts.rejected += 1;
+                rejected = true;
+                last = false;
+                h = control::rejected(h, err);
+                if control::too_small(h, t) {
+                    return Err(RunError::Step {
+                        time: t,
+                        message: format!(
+                            "the Model Exchange step fell to {} s (states or derivatives not finite, or the system too stiff for rtol {} and atol {})",
+                            number(h),
+                            number(rtol),
+                            number(atol)
+                        ),
+                        rows: 0,
+                    });
+                }
+            };
+            self.counts.accepted += 1;
+            self.counts.smallest = self.counts.smallest.min(h);
+            self.counts.largest = self.counts.largest.max(h);
+            let t1 = if last { target } else { t + h };
+
+            // Event location: the earliest sign change of any indicator in (t, t1].
+            let state_at = |s: f64| {
+                if s == t1 {
+                    step.y1.clone()
+                } else {
+                    step.dense.eval(s)
+                }
+            };
+            let mut event: Option<f64> = None;
+            if nz > 0 {
+                ode.indicators(t1, &step.y1, &mut z1)?;
+                for k in 0..nz {
+                    let upper = event.unwrap_or(t1);
+                    let zk = if event.is_some() { z_event[k] } else { z1[k] };
+                    let g1 = guard(self.z0[k], zk);
+                    if g1.is_nan() || g1 < 0.0 {
+                        continue;
+                    }
+                    let g0 = guard(self.z0[k], self.z0[k]);
+                    let z0k = self.z0[k];
+                    let mut z = vec![0.0; nz];
+                    let mut failure = None;
+                    let (_, te) = root::bracket(
+                        |s| {
+                            if failure.is_some() {
+                                return 0.0;
+                            }
+                            match ode.indicators(s, &state_at(s), &mut z) {
+                                Ok(()) => guard(z0k, z[k]),
+                                Err(e) => {
+                                    failure = Some(e);
+                                    0.0
+                                }
+                            }
+                        },
+                        t,
+                        upper,
+                        g0,
+                        g1,
+                        event_tol,
+                    );
+                    if let Some(e) = failure {
+                        return Err(e);
+                    }
+                    ode.indicators(te, &state_at(te), &mut z_event)?;
+                    event = Some(te);
+                }
+            }
+            let t_seg = event.unwrap_or(t1);
+            // Rows before the segment's end, from the dense output.
+            loop {
+                let n = self.next_row * grid.every;
+                if n >= grid.steps {
+                    break;
+                }
+                let tr = grid.time(n);
+                if tr >= t_seg {
+                    break;
+                }
+                ode.set_point(tr, &step.dense.eval(tr))?;
+                recorder.record(ode.coupling, tr)?;
+                self.next_row += 1;
+            }
+            let x_end = state_at(t_seg);
+            if ode.at != Some(t_seg) {
+                ode.set_point(t_seg, &x_end)?;
+            }
+            let mut step_event = false;
+            for k in 0..ode.plan.order.len() {
+                let s = ode.plan.order[k];
+                if !ode.plan.completed_step_needed[s] {
+                    continue;
+                }
+                let done = ode.coupling.simulators[s]
+                    .slave
+                    .instance
+                    .completed_integrator_step(true)
+                    .map_err(|e| ode.fmu(t_seg, s, e))?;
+                if done.terminate_simulation {
+                    self.t = t_seg;
+                    self.x = x_end;
+                    return Ok(Some(Stopped::Terminated(t_seg)));
+                }
+                step_event |= done.enter_event_mode;
+            }
+            self.t = t_seg;
+            self.x = x_end;
+            let time_event = self.next_event == Some(t_seg);
+            if event.is_some() || time_event || step_event {
+                self.counts.events += 1;
+                ode.each(t_seg, |i| i.enter_event_mode())?;
+                let mut x = self.x.clone();
+                let (next, terminated) =
+                    ode.event_iteration(t_seg, &mut x, max_event_iterations)?;
+                if terminated {
+                    return Ok(Some(Stopped::Terminated(t_seg)));
+                }
+                self.x = x;
+                self.next_event = next.or(self.next_event.filter(|&te| te > t_seg));
+                self.h = h_next;
+                self.restart(ode, options, false)?;
+            } else {
+                self.k1 = step.k7;
+                // A step shortened to land on t_end says little about the next one.
+                self.h = if last { h_next.max(proposal) } else { h_next };
+            }
+            if self.counts.accepted % PROGRESS_EVERY == 0 {
+                recorder.progress(self.t);
+            }
+            if recorder.interrupted(self.t) {
+                return Ok(Some(Stopped::Interrupted));
+            }
+        }
+        Ok(None)
+    }
+}
+
+/// The right-hand side for the DOPRI5 arithmetic, which cannot fail: a failure is kept in
+/// `failure` (the first one) and the derivatives are NaN, which rejects the step; the caller
+/// returns the failure after the step.
+fn evaluate(ode: &mut Ode<'_, '_>, failure: &mut Option<RunError>, t: f64, x: &[f64]) -> Vec<f64> {
+    let mut dx = vec![f64::NAN; x.len()];
+    if failure.is_none() {
+        if let Err(e) = ode.derivatives(t, x, &mut dx) {
+            *failure = Some(e);
+            dx.fill(f64::NAN);
+        }
+    }
+    dx
+}

@@ -1,0 +1,251 @@
+//! Which components run through Model Exchange, where their states and event indicators sit
+//! in the one hybrid ODE, and in which order a right-hand-side evaluation propagates outputs
+//! to inputs; decided from the model descriptions before any FMU is instantiated.
+//!
+//! An output feeds through when `<ModelStructure><Outputs>` says it depends on an input
+//! (FMI 2.0 section 2.2.8; no `dependencies` attribute means it may depend on every input).
+//! A cycle of connections in which every output feeds through from the input the cycle
+//! enters by is an algebraic loop: its value at one instant is the solution of an equation
+//! this master does not solve, so it is refused, naming the loop's variables.
+
+use std::ops::Range;
+
+use fmi2_import::ModelDescription;
+
+use crate::connections::gauss_seidel_order;
+use crate::error::RunError;
+use crate::system_structure::{Source, SystemStructure};
+
+/// The layout of a Model Exchange run.
+#[derive(Debug, Clone)]
+pub(crate) struct Plan {
+    /// Per component: whether it runs through Model Exchange.
+    pub(crate) me: Vec<bool>,
+    /// Per component: its continuous states in the ODE's state vector (empty for CS).
+    pub(crate) states: Vec<Range<usize>>,
+    /// Per component: its event indicators in the vector of all indicators.
+    pub(crate) indicators: Vec<Range<usize>>,
+    pub(crate) nx: usize,
+    pub(crate) nz: usize,
+    /// The Model Exchange components in the order a right-hand-side evaluation sets their
+    /// inputs and reads their outputs.
+    pub(crate) order: Vec<usize>,
+    /// Passes of `order` per evaluation: 1 when the order follows every feedthrough
+    /// connection, else the number of ME components (enough to carry a value along any
+    /// chain; no algebraic loop means the chain ends).
+    pub(crate) sweeps: usize,
+    /// Per component: whether fmi2CompletedIntegratorStep must be called
+    /// (`completedIntegratorStepNotNeeded` is not declared).
+    pub(crate) completed_step_needed: Vec<bool>,
+}
+
+/// The 0-based index of variable `name` in `ModelVariables`.
+fn index_of(md: &ModelDescription, name: &str) -> Option<usize> {
+    md.variables.iter().position(|v| v.name == name)
+}
+
+/// Whether output `output` of `md` depends on input `input` (section 2.2.8).
+fn feeds_through(md: &ModelDescription, output: &str, input: &str) -> bool {
+    let (Some(o), Some(i)) = (index_of(md, output), index_of(md, input)) else {
+        return true;
+    };
+    match md.outputs.iter().find(|u| u.index == o) {
+        // Not listed (a violation checked elsewhere): assume the worst.
+        None => true,
+        Some(u) => u.dependencies.as_ref().map_or(true, |d| d.contains(&i)),
+    }
+}
+
+impl Plan {
+    pub(crate) fn new(system: &SystemStructure) -> Result<Plan, RunError> {
+        let n = system.components.len();
+        let me: Vec<bool> = system
+            .components
+            .iter()
+            .map(|c| c.fmu.has_model_exchange())
+            .collect();
+        if !me.iter().any(|&m| m) {
+            let names: Vec<String> = system
+                .components
+                .iter()
+                .map(|c| format!("'{}' ({})", c.name, c.fmu.label()))
+                .collect();
+            return Err(RunError::Setup(format!(
+                "--interface me: no component offers Model Exchange (no <ModelExchange> in the modelDescription.xml of {}); run it with --interface cs",
+                names.join(", ")
+            )));
+        }
+        let mut problems = Vec::new();
+        for (c, _) in system.components.iter().zip(&me).filter(|(_, &m)| m) {
+            for v in &c.fmu.model_description().model_exchange_violations {
+                let line = v.line.map(|l| format!(":{l}")).unwrap_or_default();
+                problems.push(format!(
+                    "{}: modelDescription.xml{line}: component '{}': {}",
+                    c.fmu.label(),
+                    c.name,
+                    v.message
+                ));
+            }
+        }
+        if !problems.is_empty() {
+            return Err(RunError::Setup(format!(
+                "{}\n(violations of FMI 2.0 Model Exchange; the FMU cannot be integrated through --interface me)",
+                problems.join("\n")
+            )));
+        }
+        let (mut states, mut indicators) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        let (mut nx, mut nz) = (0, 0);
+        for (c, &m) in system.components.iter().zip(&me) {
+            let md = c.fmu.model_description();
+            let (dx, dz) = if m {
+                (md.continuous_states.len(), md.number_of_event_indicators)
+            } else {
+                (0, 0)
+            };
+            states.push(nx..nx + dx);
+            indicators.push(nz..nz + dz);
+            nx += dx;
+            nz += dz;
+        }
+        check_algebraic_loops(system, &me)?;
+        // Component edges a -> b: a connection from an output of a that feeds through from a
+        // connected input of a, into b. Outputs that depend on states and time only are
+        // current as soon as the states and the time are set.
+        let mut edges = Vec::new();
+        for c in &system.connections {
+            let Source::Output {
+                component: a,
+                variable,
+                ..
+            } = &c.from
+            else {
+                continue;
+            };
+            let (a, b) = (*a, c.component);
+            if !(me[a] && me[b]) || a == b {
+                continue;
+            }
+            let md = system.components[a].fmu.model_description();
+            let fed = system
+                .connections
+                .iter()
+                .filter(|d| d.component == a)
+                .any(|d| feeds_through(md, variable, &d.variable));
+            if fed {
+                edges.push((a, b));
+            }
+        }
+        let order: Vec<usize> = gauss_seidel_order(n, &edges)
+            .into_iter()
+            .filter(|&s| me[s])
+            .collect();
+        let position = |s: usize| order.iter().position(|&o| o == s);
+        let sorted = edges.iter().all(|&(a, b)| position(a) < position(b));
+        let completed_step_needed = system
+            .components
+            .iter()
+            .zip(&me)
+            .map(|(c, &m)| {
+                m && !c
+                    .fmu
+                    .model_description()
+                    .model_exchange
+                    .as_ref()
+                    .is_some_and(|e| e.completed_integrator_step_not_needed)
+            })
+            .collect();
+        Ok(Plan {
+            sweeps: if sorted { 1 } else { order.len() },
+            me,
+            states,
+            indicators,
+            nx,
+            nz,
+            order,
+            completed_step_needed,
+        })
+    }
+}
+
+/// Refuses a cycle of feedthrough between Model Exchange components (module doc). Nodes are
+/// the connections (each enters an input); connection c1 into `a.i` leads to connection c2
+/// out of `a.o` when `a.o` depends on `a.i`.
+fn check_algebraic_loops(system: &SystemStructure, me: &[bool]) -> Result<(), RunError> {
+    let connections: Vec<_> = system
+        .connections
+        .iter()
+        .filter(|c| {
+            matches!(&c.from, Source::Output { component, .. } if me[*component]) && me[c.component]
+        })
+        .collect();
+    let next: Vec<Vec<usize>> = connections
+        .iter()
+        .map(|c1| {
+            let a = c1.component;
+            let md = system.components[a].fmu.model_description();
+            connections
+                .iter()
+                .enumerate()
+                .filter(|(_, c2)| {
+                    matches!(&c2.from, Source::Output { component, variable, .. }
+                        if *component == a && feeds_through(md, variable, &c1.variable))
+                })
+                .map(|(k, _)| k)
+                .collect()
+        })
+        .collect();
+    // Depth-first search with colours: 1 on the stack, 2 done.
+    let mut colour = vec![0u8; connections.len()];
+    let mut stack: Vec<usize> = Vec::new();
+    fn visit(
+        k: usize,
+        next: &[Vec<usize>],
+        colour: &mut [u8],
+        stack: &mut Vec<usize>,
+    ) -> Option<Vec<usize>> {
+        colour[k] = 1;
+        stack.push(k);
+        for &j in &next[k] {
+            if colour[j] == 1 {
+                let at = stack.iter().position(|&s| s == j).unwrap_or(0);
+                return Some(stack[at..].to_vec());
+            }
+            if colour[j] == 0 {
+                if let Some(cycle) = visit(j, next, colour, stack) {
+                    return Some(cycle);
+                }
+            }
+        }
+        stack.pop();
+        colour[k] = 2;
+        None
+    }
+    for k in 0..connections.len() {
+        if colour[k] != 0 {
+            continue;
+        }
+        if let Some(cycle) = visit(k, &next, &mut colour, &mut stack) {
+            let name = |c: usize| &system.components[c].name;
+            let mut path = Vec::new();
+            for &k in &cycle {
+                let c = connections[k];
+                if let Source::Output {
+                    component,
+                    variable,
+                    ..
+                } = &c.from
+                {
+                    path.push(format!("{}.{variable}", name(*component)));
+                }
+                path.push(format!("{}.{}", name(c.component), c.variable));
+            }
+            // Close the loop on the first variable named.
+            path.push(path[0].clone());
+            return Err(RunError::Setup(format!(
+                "--interface me: algebraic loop between Model Exchange components: {} (each output depends directly on the input before it, FMI 2.0 section 2.2.8 <ModelStructure><Outputs> dependencies); this master does not solve algebraic loops: run it with --interface cs, or break the loop",
+                path.join(" -> ")
+            )));
+        }
+    }
+    Ok(())
+}
