@@ -1,0 +1,321 @@
+//! The Model Exchange master (`cosim::model_exchange`) on the Modelica Reference FMUs (FMI 2.0
+//! builds in /work/shared/peers/reference-fmus-fmi2; the tests skip with a message when that
+//! folder is absent), against closed forms and an independent integration:
+//! - Dahlquist (x' = -k x, k = 1, x(0) = 1) against exp(-t);
+//! - BouncingBall (h' = v, v' = g, bounce v <- -e v at h = 0) against the closed-form bounce
+//!   times;
+//! - VanDerPol (mu = 1) against a classical Runge–Kutta run with a step of 1e-4 s;
+//! - Stair (a counter incremented by time events every second, then terminateSimulation);
+//!
+//! and the refusals: an FMU without Model Exchange, an algebraic loop.
+//! The comparison with fmpy's CVode is tests/python/test_master_model_exchange.py.
+
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+
+use cosim::{
+    model_exchange, Algorithm, MemoryObserver, ModelExchangeOptions, Options, RunError,
+    SystemDescription, SystemStructure,
+};
+
+const REFERENCE: &str = "/work/shared/peers/reference-fmus-fmi2";
+
+fn reference(name: &str) -> Option<PathBuf> {
+    let path = Path::new(REFERENCE).join(format!("{name}.fmu"));
+    if path.is_file() {
+        Some(path)
+    } else {
+        eprintln!("skipped: {} is absent", path.display());
+        None
+    }
+}
+
+fn single(path: &Path) -> SystemStructure {
+    cosim::loading::load_fmu(path, &[]).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn options(stop: f64, step: f64) -> Options {
+    Options {
+        start: 0.0,
+        stop,
+        step,
+        algorithm: Algorithm::Jacobi,
+        output_interval: None,
+        variables: Vec::new(),
+        fmu_logging: false,
+    }
+}
+
+/// Tight tolerances: the tests compare with bounds derived from them.
+const TIGHT: ModelExchangeOptions = ModelExchangeOptions {
+    rtol: 1e-10,
+    atol: 1e-12,
+    max_step: 0.1,
+    event_tol: 1e-12,
+    max_event_iterations: 100,
+};
+
+fn run(system: &SystemStructure, options: Options) -> (MemoryObserver, cosim::Summary) {
+    let mut memory = MemoryObserver::default();
+    let summary = model_exchange::simulate(system, None, options, TIGHT, &mut memory)
+        .unwrap_or_else(|e| panic!("{e}"));
+    (memory, summary)
+}
+
+#[test]
+fn dahlquist_follows_its_closed_form() {
+    let Some(path) = reference("Dahlquist") else {
+        return;
+    };
+    let (memory, summary) = run(&single(&path), options(10.0, 0.1));
+    let x = memory.column("Dahlquist.x").unwrap();
+    assert_eq!(memory.times.len(), 101);
+    // Each accepted step's local error is within atol + rtol |x| <= atol + rtol (|x| <= 1);
+    // x' = -x contracts, so the global error is at most their sum.
+    let bound = summary.steps as f64 * (TIGHT.atol + TIGHT.rtol);
+    let worst = memory
+        .times
+        .iter()
+        .zip(&x)
+        .map(|(t, x)| (x - (-t).exp()).abs())
+        .fold(0.0, f64::max);
+    eprintln!("Dahlquist: worst error {worst:e}, bound {bound:e}");
+    assert!(
+        worst <= bound,
+        "{worst:e} > {bound:e} ({} steps)",
+        summary.steps
+    );
+    assert!(worst > 0.0 && summary.steps > 10);
+}
+
+/// Bounce times of the ball dropped from h0 at rest: free flight h = h0 - g t^2/2 to the
+/// floor, then each bounce returns e times the impact speed, and a flight at speed v lasts
+/// 2 v / g; a bounce slower than v_min leaves the ball resting (the Reference FMU's model).
+fn closed_form_bounces(h0: f64, g: f64, e: f64, v_min: f64, stop: f64) -> Vec<f64> {
+    let mut t = (2.0 * h0 / g).sqrt();
+    let mut v = g * t;
+    let mut times = Vec::new();
+    while t < stop {
+        times.push(t);
+        v *= e;
+        if v < v_min {
+            break;
+        }
+        t += 2.0 * v / g;
+    }
+    times
+}
+
+#[test]
+fn bouncing_ball_bounces_at_the_closed_form_times() {
+    let Some(path) = reference("BouncingBall") else {
+        return;
+    };
+    let (memory, _) = run(&single(&path), options(3.0, 1e-3));
+    let h = memory.column("BouncingBall.h").unwrap();
+    let v = memory.column("BouncingBall.v").unwrap();
+    let g = 9.81;
+    // A bounce lies between two rows where v jumps up; the flight from the row before it is
+    // a parabola (DOPRI5 integrates it exactly, up to rounding), so its root is the bounce.
+    let mut bounces = Vec::new();
+    for i in 0..v.len() - 1 {
+        if v[i + 1] > v[i] + 1e-9 {
+            let tau = (v[i] + (v[i] * v[i] + 2.0 * g * h[i]).sqrt()) / g;
+            bounces.push(memory.times[i] + tau);
+        }
+    }
+    let expected = closed_form_bounces(1.0, g, 0.7, 0.1, 3.0);
+    assert_eq!(bounces.len(), expected.len(), "{bounces:?}\n{expected:?}");
+    // Each event is located at most event_tol late (the bracket's right end), plus a few ulp
+    // of the flight's arithmetic. Lateness d at a bounce makes the impact speed g d larger
+    // and the next flight 2 e d longer: the lateness of bounce k is at most
+    // d (1 + 2e)^k summed over the bounces before it.
+    let mut bound = 0.0;
+    for (k, (ours, exact)) in bounces.iter().zip(&expected).enumerate() {
+        bound = bound * (1.0 + 2.0 * 0.7) + TIGHT.event_tol + 1e-14;
+        eprintln!(
+            "bounce {k}: {ours} - {exact} = {:e} (bound {bound:e})",
+            ours - exact
+        );
+        assert!(
+            (ours - exact).abs() <= bound,
+            "bounce {k}: {ours} vs {exact} (bound {bound:e})"
+        );
+    }
+    // The ball rests after the last bounce.
+    assert_eq!(*v.last().unwrap(), 0.0);
+}
+
+/// y'' = mu (1 - y^2) y' - y as the FMU's x0' = x1, x1' = mu (1 - x0^2) x1 - x0.
+fn van_der_pol_rk4(x: [f64; 2], t_end: f64, h: f64) -> [f64; 2] {
+    let f = |x: [f64; 2]| [x[1], (1.0 - x[0] * x[0]) * x[1] - x[0]];
+    let mut x = x;
+    let n = (t_end / h).round() as usize;
+    for _ in 0..n {
+        let k1 = f(x);
+        let k2 = f([x[0] + 0.5 * h * k1[0], x[1] + 0.5 * h * k1[1]]);
+        let k3 = f([x[0] + 0.5 * h * k2[0], x[1] + 0.5 * h * k2[1]]);
+        let k4 = f([x[0] + h * k3[0], x[1] + h * k3[1]]);
+        for i in 0..2 {
+            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+    }
+    x
+}
+
+#[test]
+fn van_der_pol_agrees_with_an_independent_integration() {
+    let Some(path) = reference("VanDerPol") else {
+        return;
+    };
+    let (memory, summary) = run(&single(&path), options(20.0, 1.0));
+    let x0 = memory.column("VanDerPol.x0").unwrap();
+    let x1 = memory.column("VanDerPol.x1").unwrap();
+    let mut y = [2.0, 0.0];
+    for k in 1..memory.times.len() {
+        // RK4 at 1e-4 s: global error O(h^4) ~ 1e-13 here.
+        y = van_der_pol_rk4(y, 1.0, 1e-4);
+        let (t, a, b) = (memory.times[k], x0[k], x1[k]);
+        // The local errors (each within rtol |x| + atol, |x| <= 3) add up over the steps; on
+        // the limit cycle an error along the orbit is not damped (it is a phase shift), and a
+        // phase shift d moves the state by at most d |x'| <= 4 d. Bound: steps * 3 rtol * 4.
+        let bound = summary.steps as f64 * 3.0 * TIGHT.rtol * 4.0;
+        eprintln!("t = {t}: {:e} {:e} (bound {bound:e})", a - y[0], b - y[1]);
+        assert!(
+            (a - y[0]).abs() <= bound && (b - y[1]).abs() <= bound,
+            "t = {t}: ({a}, {b}) vs ({}, {}), bound {bound:e}",
+            y[0],
+            y[1]
+        );
+    }
+}
+
+#[test]
+fn stair_counts_its_time_events_and_terminates() {
+    let Some(path) = reference("Stair") else {
+        return;
+    };
+    let (memory, summary) = run(&single(&path), options(10.0, 0.2));
+    let counter = memory.column("Stair.counter").unwrap();
+    // A time event every second increments the counter; a row at an event instant shows
+    // the value after it. The FMU asks to terminate at t = 9 s, where the rows end.
+    for (t, c) in memory.times.iter().zip(&counter) {
+        assert_eq!(*c, 1.0 + (t + 1e-9).floor(), "t = {t}");
+    }
+    assert_eq!(*memory.times.last().unwrap(), 9.0);
+    let ended = summary.ended.expect("Stair ends the simulation");
+    assert_eq!(ended.time, 9.0);
+}
+
+/// A copy of `fmu` with its modelDescription.xml changed by `edit`, in `dir`.
+fn edited_copy(fmu: &Path, dir: &Path, edit: impl Fn(String) -> String) -> PathBuf {
+    let out = dir.join(fmu.file_name().unwrap());
+    let mut archive = zip::ZipArchive::new(std::fs::File::open(fmu).unwrap()).unwrap();
+    let mut writer = zip::ZipWriter::new(std::fs::File::create(&out).unwrap());
+    for i in 0..archive.len() {
+        let mut entry = archive.by_index(i).unwrap();
+        let name = entry.name().to_string();
+        let mut bytes = Vec::new();
+        entry.read_to_end(&mut bytes).unwrap();
+        if name == "modelDescription.xml" {
+            bytes = edit(String::from_utf8(bytes).unwrap()).into_bytes();
+        }
+        if entry.is_dir() {
+            writer
+                .add_directory(name, zip::write::SimpleFileOptions::default())
+                .unwrap();
+        } else {
+            writer
+                .start_file(name, zip::write::SimpleFileOptions::default())
+                .unwrap();
+            writer.write_all(&bytes).unwrap();
+        }
+    }
+    writer.finish().unwrap();
+    out
+}
+
+#[test]
+fn an_fmu_without_model_exchange_is_refused() {
+    let Some(path) = reference("Dahlquist") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let cs_only = edited_copy(&path, dir.path(), |xml| {
+        let start = xml.find("<ModelExchange").unwrap();
+        let end = xml.find("</ModelExchange>").unwrap() + "</ModelExchange>".len();
+        format!("{}{}", &xml[..start], &xml[end..])
+    });
+    let system = single(&cs_only);
+    let mut memory = MemoryObserver::default();
+    let e = model_exchange::simulate(&system, None, options(1.0, 0.1), TIGHT, &mut memory)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("no component offers Model Exchange")
+            && e.contains("Dahlquist.fmu")
+            && e.contains("--interface cs"),
+        "{e}"
+    );
+}
+
+#[test]
+fn an_algebraic_loop_is_refused_naming_its_variables() {
+    let Some(path) = reference("Feedthrough") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let component = |name: &str| {
+        format!(
+            r#"<ssd:Component name="{name}" type="application/x-fmu-sharedlibrary" source="file://{}">
+        <ssd:Connectors>
+          <ssd:Connector name="Float64_continuous_input" kind="input"><ssc:Real/></ssd:Connector>
+          <ssd:Connector name="Float64_continuous_output" kind="output"><ssc:Real/></ssd:Connector>
+        </ssd:Connectors>
+      </ssd:Component>"#,
+            path.display()
+        )
+    };
+    let connection = |from: &str, to: &str| {
+        format!(
+            r#"<ssd:Connection startElement="{from}" startConnector="Float64_continuous_output" endElement="{to}" endConnector="Float64_continuous_input"/>"#
+        )
+    };
+    let ssd = format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" version="1.0" name="loop">
+  <ssd:System name="loop">
+    <ssd:Elements>
+      {}
+      {}
+    </ssd:Elements>
+    <ssd:Connections>
+      {}
+      {}
+    </ssd:Connections>
+  </ssd:System>
+</ssd:SystemStructureDescription>
+"#,
+        component("a"),
+        component("b"),
+        connection("a", "b"),
+        connection("b", "a")
+    );
+    let file = dir.path().join("loop.ssd");
+    std::fs::write(&file, ssd).unwrap();
+    let description = SystemDescription::open(&file).unwrap_or_else(|e| panic!("{e}"));
+    let system = SystemStructure::load(&description, None, &[]).unwrap_or_else(|e| panic!("{e}"));
+    let mut memory = MemoryObserver::default();
+    let e =
+        model_exchange::simulate(&system, None, options(1.0, 0.1), TIGHT, &mut memory).unwrap_err();
+    assert!(matches!(e, RunError::Setup(_)), "{e}");
+    let e = e.to_string();
+    assert!(e.contains("algebraic loop"), "{e}");
+    assert!(
+        e.contains("a.Float64_continuous_output -> b.Float64_continuous_input")
+            && e.contains("b.Float64_continuous_output -> a.Float64_continuous_input"),
+        "{e}"
+    );
+    // The same system through Co-Simulation runs: each FMU's outputs of the last point.
+    cosim::simulate(&system, None, options(1.0, 0.1), &mut memory).unwrap();
+}
