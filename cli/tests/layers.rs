@@ -6,6 +6,9 @@
 //! - `cargo tree --workspace -e normal`: the same crate's subtree with the features of a
 //!   whole-workspace build, and the inverse trees of the forbidden packages (no dependent of
 //!   `cosim`, `clap` or `plotters` is the physics crate or an FMU crate).
+//!
+//! And the master stands beside the physics, not on it: `cosim` uses the hybrid solvers of
+//! package `thermoreg-hybrid` for Model Exchange, never the physics crate `thermoreg`.
 
 use std::process::Command;
 
@@ -102,4 +105,37 @@ fn fmu_crates_link_neither_the_master_nor_clap_nor_plotters() {
             "{forbidden} is a dependency of {bad:?} in a workspace build (cargo tree --workspace -i {forbidden})"
         );
     }
+}
+
+#[test]
+fn the_master_uses_the_hybrid_solvers_not_the_physics() {
+    let tree = cargo_tree(&["-p", "cosim"]);
+    assert!(
+        tree.first().is_some_and(|(d, n)| *d == 0 && n == "cosim"),
+        "cargo tree -p cosim printed no tree for it: {tree:?}"
+    );
+    let names: Vec<&str> = tree.iter().map(|(_, n)| n.as_str()).collect();
+    assert!(
+        names.contains(&"thermoreg-hybrid"),
+        "cosim does not link thermoreg-hybrid: {names:?}"
+    );
+    assert!(
+        !names.contains(&"thermoreg"),
+        "cosim links the physics crate thermoreg: {names:?}"
+    );
+    // In a workspace build too: no dependent of the physics crate is the master.
+    let dependents = cargo_tree(&["--workspace", "-i", "thermoreg"]);
+    assert!(
+        dependents.iter().all(|(_, n)| n != "cosim"),
+        "cosim depends on thermoreg in a workspace build: {dependents:?}"
+    );
+    // The hybrid solvers depend on nothing of the project.
+    let hybrid = cargo_tree(&["-p", "thermoreg-hybrid"]);
+    assert!(
+        hybrid
+            .iter()
+            .skip(1)
+            .all(|(_, n)| !n.starts_with("thermoreg") && !n.starts_with("fmi2") && n != "cosim"),
+        "{hybrid:?}"
+    );
 }

@@ -194,14 +194,22 @@ impl Ode<'_, '_> {
         Ok(())
     }
 
-    /// Outputs to inputs among the ME FMUs, in the plan's order (CS outputs are held).
+    /// Outputs to inputs among the ME FMUs (CS outputs are held): first every ME FMU's
+    /// outputs, current for those that depend on the time and the states only; then, in the
+    /// plan's order, each FMU's inputs, and the outputs again of an FMU whose connected
+    /// outputs feed through from its inputs.
     fn propagate(&mut self, t: f64) -> Result<(), RunError> {
+        for k in 0..self.plan.order.len() {
+            self.coupling.get_outputs(self.plan.order[k], t)?;
+        }
         for _ in 0..self.plan.sweeps {
             for k in 0..self.plan.order.len() {
                 let s = self.plan.order[k];
                 self.coupling.feed(s, t);
                 self.coupling.set_inputs(s, t)?;
-                self.coupling.get_outputs(s, t)?;
+                if self.plan.feeds_through[s] {
+                    self.coupling.get_outputs(s, t)?;
+                }
             }
         }
         Ok(())

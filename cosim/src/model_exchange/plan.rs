@@ -34,6 +34,9 @@ pub(crate) struct Plan {
     /// connection, else the number of ME components (enough to carry a value along any
     /// chain; no algebraic loop means the chain ends).
     pub(crate) sweeps: usize,
+    /// Per component: whether an output of it that feeds a connection depends on one of its
+    /// connected inputs, so that it must be read again after its inputs are set.
+    pub(crate) feeds_through: Vec<bool>,
     /// Per component: whether fmi2CompletedIntegratorStep must be called
     /// (`completedIntegratorStepNotNeeded` is not declared).
     pub(crate) completed_step_needed: Vec<bool>,
@@ -112,6 +115,7 @@ impl Plan {
         // connected input of a, into b. Outputs that depend on states and time only are
         // current as soon as the states and the time are set.
         let mut edges = Vec::new();
+        let mut through = vec![false; n];
         for c in &system.connections {
             let Source::Output {
                 component: a,
@@ -122,7 +126,7 @@ impl Plan {
                 continue;
             };
             let (a, b) = (*a, c.component);
-            if !(me[a] && me[b]) || a == b {
+            if !me[a] {
                 continue;
             }
             let md = system.components[a].fmu.model_description();
@@ -131,7 +135,8 @@ impl Plan {
                 .iter()
                 .filter(|d| d.component == a)
                 .any(|d| feeds_through(md, variable, &d.variable));
-            if fed {
+            through[a] |= fed;
+            if fed && me[b] && a != b {
                 edges.push((a, b));
             }
         }
@@ -156,6 +161,7 @@ impl Plan {
             .collect();
         Ok(Plan {
             sweeps: if sorted { 1 } else { order.len() },
+            feeds_through: through,
             me,
             states,
             indicators,

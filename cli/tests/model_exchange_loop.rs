@@ -1,0 +1,232 @@
+//! The thermoregulator closed loop through the three FMUs' Model Exchange interface
+//! (`systems/thermoregulator.ssd`, `cosim::model_exchange`) against the monolithic model
+//! (`thermoreg::models`, the same DOPRI5 and event location with the same tolerances, no FMI):
+//! model B (the FMUs' default) and model A (regulator `model` = 0, when the FMU offers it
+//! through Model Exchange; skipped with a message while it refuses), and a failure mid-run
+//! that keeps the rows written. The FMUs are those of `cargo run --release -p fmu-build`
+//! (`$THERMOREG_FMU_DIR`, else `target/fmu`); absent, the tests say so and pass, unless
+//! `THERMOREG_FMU_DIR` names a folder without them.
+
+use std::path::{Path, PathBuf};
+
+use cosim::system_structure::Override;
+use cosim::{model_exchange, Algorithm, MemoryObserver, ModelExchangeOptions, Options, RunError};
+use thermoreg::models::SolverOptions;
+use thermoreg::scenarios::{closed_loop, ramp_t_amb, RAMP_T0};
+use thermoreg::{PlantParams, RegulatorParams, SpikeModel};
+
+const FMUS: [&str; 3] = [
+    "AmbientProfile.fmu",
+    "SpikingRegulator.fmu",
+    "ThermalPlant.fmu",
+];
+
+fn fmu_dir() -> Option<PathBuf> {
+    let env = std::env::var_os("THERMOREG_FMU_DIR").map(PathBuf::from);
+    let dir = env
+        .clone()
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/fmu"));
+    if FMUS.iter().all(|f| dir.join(f).is_file()) {
+        return Some(dir);
+    }
+    if env.is_some() {
+        panic!("THERMOREG_FMU_DIR={} lacks {FMUS:?}", dir.display());
+    }
+    eprintln!("skipped: the project's FMUs are not built (cargo run --release -p fmu-build)");
+    None
+}
+
+fn system(dir: &Path, overrides: &[&str]) -> cosim::SystemStructure {
+    let overrides: Vec<Override> = overrides.iter().map(|o| o.parse().unwrap()).collect();
+    cosim::loading::load_system(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../systems/thermoregulator.ssd"),
+        Some(dir),
+        &overrides,
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
+}
+
+const VARS: [&str; 5] = [
+    "plant.T",
+    "regulator.spikes1",
+    "regulator.spikes2",
+    "regulator.spikes3",
+    "regulator.spikes4",
+];
+
+fn options(stop: f64) -> Options {
+    Options {
+        start: 0.0,
+        stop,
+        step: 0.1,
+        algorithm: Algorithm::Jacobi,
+        output_interval: None,
+        variables: VARS.iter().map(|v| v.to_string()).collect(),
+        fmu_logging: false,
+    }
+}
+
+/// The solver options of the monolithic models, as the ME master's defaults are.
+fn same_solver() -> ModelExchangeOptions {
+    let m = SolverOptions::default();
+    let o = ModelExchangeOptions::default();
+    assert_eq!(
+        (o.rtol, o.atol, o.max_step, o.event_tol),
+        (m.rtol, m.atol, m.max_step, m.event_tol)
+    );
+    o
+}
+
+/// The monolithic model of thermoregulator.ssd: K and feedforward of its regulator binding,
+/// T(0) = 20 degC, the 800 s ramp of T_amb from 0 to 80 degC.
+fn monolithic(model: SpikeModel, stop: f64) -> thermoreg::scenarios::Run {
+    let ssd = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../systems/thermoregulator.ssd"),
+    )
+    .unwrap();
+    const KEY: &str = r#"<ssv:Parameter name="K"><ssv:Real value=""#;
+    let at = ssd.find(KEY).unwrap() + KEY.len();
+    let k: f64 = ssd[at..at + ssd[at..].find('"').unwrap()].parse().unwrap();
+    let reg = RegulatorParams {
+        k,
+        feedforward: true,
+        ..RegulatorParams::default()
+    };
+    closed_loop(
+        model,
+        &reg,
+        &PlantParams::default(),
+        RAMP_T0,
+        &ramp_t_amb,
+        stop,
+        0.1,
+        &SolverOptions::default(),
+        &mut |_| {},
+    )
+    .unwrap()
+}
+
+struct Compared {
+    worst_t: f64,
+    spikes_equal_rows: usize,
+    rows: usize,
+}
+
+fn compare(me: &MemoryObserver, mono: &thermoreg::scenarios::Run) -> Compared {
+    assert_eq!(me.times.len(), mono.samples.len());
+    let t = me.column("plant.T").unwrap();
+    let spikes: Vec<Vec<f64>> = (1..=4)
+        .map(|i| me.column(&format!("regulator.spikes{i}")).unwrap())
+        .collect();
+    let mut worst_t: f64 = 0.0;
+    let mut spikes_equal_rows = 0;
+    for (k, s) in mono.samples.iter().enumerate() {
+        assert!((me.times[k] - s.t).abs() < 1e-9);
+        worst_t = worst_t.max((t[k] - s.t_core).abs());
+        if (0..4).all(|i| spikes[i][k] == s.spikes[i] as f64) {
+            spikes_equal_rows += 1;
+        }
+    }
+    Compared {
+        worst_t,
+        spikes_equal_rows,
+        rows: mono.samples.len(),
+    }
+}
+
+#[test]
+fn model_b_through_model_exchange_matches_the_monolithic_model() {
+    let Some(dir) = fmu_dir() else {
+        return;
+    };
+    let stop = 10.0;
+    let mut me = MemoryObserver::default();
+    model_exchange::simulate(
+        &system(&dir, &[]),
+        None,
+        options(stop),
+        same_solver(),
+        &mut me,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let c = compare(&me, &monolithic(SpikeModel::B, stop));
+    eprintln!(
+        "model B, {stop} s: max |T_ME - T_mono| = {:e} degC, spike counts equal in {} of {} rows",
+        c.worst_t, c.spikes_equal_rows, c.rows
+    );
+    // The same spikes: every count equal at every row of the first seconds (a spike time
+    // moves by the integrators' differences, ~1e-9 s, far from a row 0.1 s apart).
+    assert_eq!(c.spikes_equal_rows, c.rows);
+    // T follows the same equations with the same step control: the difference is rounding
+    // (the FMUs order the arithmetic differently) carried by the error control; it stays
+    // within one step's local tolerance, rtol |T| = 1e-8 * 25 degC (measured: 1e-11).
+    assert!(c.worst_t <= 2.5e-7, "{:e}", c.worst_t);
+}
+
+#[test]
+fn model_a_through_model_exchange_matches_the_monolithic_model_within_tolerance() {
+    let Some(dir) = fmu_dir() else {
+        return;
+    };
+    let stop = 25.0;
+    let mut me = MemoryObserver::default();
+    let result = model_exchange::simulate(
+        &system(&dir, &["regulator.model=0"]),
+        None,
+        options(stop),
+        same_solver(),
+        &mut me,
+    );
+    if let Err(e) = &result {
+        let text = e.to_string();
+        if text.contains("model A") {
+            eprintln!("skipped: the regulator FMU does not offer model A through Model Exchange yet ({text})");
+            return;
+        }
+    }
+    result.unwrap_or_else(|e| panic!("{e}"));
+    let c = compare(&me, &monolithic(SpikeModel::A, stop));
+    eprintln!(
+        "model A, {stop} s: max |T_ME - T_mono| = {:e} degC, spike counts equal in {} of {} rows",
+        c.worst_t, c.spikes_equal_rows, c.rows
+    );
+    // Model A's discharges are continuous: the same bound as model B's.
+    assert_eq!(c.spikes_equal_rows, c.rows);
+    assert!(c.worst_t <= 2.5e-7, "{:e}", c.worst_t);
+}
+
+#[test]
+fn an_fmu_error_mid_run_keeps_the_rows_written() {
+    let Some(dir) = fmu_dir() else {
+        return;
+    };
+    // A negative actuator gain turns the regulator's feedback into a runaway: T falls below
+    // absolute zero at t = 0.63 s, where the plant refuses the state with fmi2Error.
+    let system = system(&dir, &["plant.gain=-50"]);
+    let mut me = MemoryObserver::default();
+    let e =
+        model_exchange::simulate(&system, None, options(20.0), same_solver(), &mut me).unwrap_err();
+    let RunError::Fmu {
+        time,
+        component,
+        rows,
+        ..
+    } = &e
+    else {
+        panic!("{e}");
+    };
+    assert_eq!(component, "plant", "{e}");
+    assert!((0.6..0.7).contains(time), "{e}");
+    // Every row before the failure reached the observer, and the error says how many.
+    assert_eq!(*rows as usize, me.times.len(), "{e}");
+    assert_eq!(me.times.len(), 7, "{e}");
+    let text = e.to_string();
+    assert!(
+        text.contains("7 output rows up to the failure were written"),
+        "{text}"
+    );
+    assert!(
+        text.contains("fmi2SetContinuousStates returned fmi2Error"),
+        "{text}"
+    );
+}
