@@ -530,7 +530,9 @@ pub fn run(args: CosimArgs) -> super::CliResult {
     Ok(())
 }
 
-/// A run through either interface (`--interface`).
+/// A run through either interface (`--interface`); one per process, so its size is of no
+/// matter.
+#[allow(clippy::large_enum_variant)]
 enum Run<'a> {
     Cs(cosim::Execution<'a>),
     Me(cosim::model_exchange::Execution<'a>),
