@@ -230,3 +230,93 @@ fn an_fmu_error_mid_run_keeps_the_rows_written() {
         "{text}"
     );
 }
+
+/// A copy of `fmu` without its `<ModelExchange>` element, in `dir`: a Co-Simulation-only FMU.
+fn without_model_exchange(fmu: &Path, dir: &Path) {
+    use std::io::{Read, Write};
+    let out = dir.join(fmu.file_name().unwrap());
+    let mut archive = zip::ZipArchive::new(std::fs::File::open(fmu).unwrap()).unwrap();
+    let mut writer = zip::ZipWriter::new(std::fs::File::create(out).unwrap());
+    for i in 0..archive.len() {
+        let mut entry = archive.by_index(i).unwrap();
+        let name = entry.name().to_string();
+        if entry.is_dir() {
+            writer
+                .add_directory(name, zip::write::SimpleFileOptions::default())
+                .unwrap();
+            continue;
+        }
+        let mut bytes = Vec::new();
+        entry.read_to_end(&mut bytes).unwrap();
+        if name == "modelDescription.xml" {
+            let xml = String::from_utf8(bytes).unwrap();
+            let start = xml.find("<ModelExchange").unwrap();
+            let end = start + xml[start..].find("/>").unwrap() + 2;
+            bytes = format!("{}{}", &xml[..start], &xml[end..]).into_bytes();
+        }
+        writer
+            .start_file(name, zip::write::SimpleFileOptions::default())
+            .unwrap();
+        writer.write_all(&bytes).unwrap();
+    }
+    writer.finish().unwrap();
+}
+
+#[test]
+fn a_co_simulation_component_is_stepped_beside_the_model_exchange_ones() {
+    let Some(dir) = fmu_dir() else {
+        return;
+    };
+    let mixed = tempfile::tempdir().unwrap();
+    without_model_exchange(&dir.join("AmbientProfile.fmu"), mixed.path());
+    for f in ["SpikingRegulator.fmu", "ThermalPlant.fmu"] {
+        std::fs::copy(dir.join(f), mixed.path().join(f)).unwrap();
+    }
+    let stop = 5.0;
+    let mut options = options(stop);
+    options.step = 1e-3;
+    options.output_interval = Some(0.1);
+    options.variables.push("ambient.T_amb".into());
+    let mut all_me = MemoryObserver::default();
+    model_exchange::simulate(
+        &system(&dir, &[]),
+        None,
+        options.clone(),
+        same_solver(),
+        &mut all_me,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let mut with_cs = MemoryObserver::default();
+    let summary = model_exchange::simulate(
+        &system(mixed.path(), &[]),
+        None,
+        options,
+        same_solver(),
+        &mut with_cs,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(summary.order, ["regulator", "plant"]);
+    assert_eq!(with_cs.times, all_me.times);
+    // The CS ambient's T_amb on the rows is the ramp at the row's time, as the ME one's.
+    let (a, b) = (
+        all_me.column("ambient.T_amb").unwrap(),
+        with_cs.column("ambient.T_amb").unwrap(),
+    );
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() <= 1e-12, "{x} {y}");
+    }
+    // Between communication points the ME part sees T_amb held from the last point: late by
+    // at most one step of the 0.1 degC/s ramp, 1e-4 degC. The plant (eq. 1, alpha = 2) and
+    // the feedforward neurons pass that on with a gain of order 1.
+    let (t1, t2) = (
+        all_me.column("plant.T").unwrap(),
+        with_cs.column("plant.T").unwrap(),
+    );
+    let worst = t1
+        .iter()
+        .zip(&t2)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    eprintln!("mixed vs all ME: max |dT| = {worst:e} degC");
+    assert!(worst > 0.0 && worst <= 1e-3, "{worst:e}");
+}
