@@ -320,3 +320,47 @@ fn a_co_simulation_component_is_stepped_beside_the_model_exchange_ones() {
     eprintln!("mixed vs all ME: max |dT| = {worst:e} degC");
     assert!(worst > 0.0 && worst <= 1e-3, "{worst:e}");
 }
+
+#[test]
+fn the_command_line_chooses_the_interface_and_checks_the_solver_options() {
+    let dahlquist = Path::new("/work/shared/peers/reference-fmus-fmi2/Dahlquist.fmu");
+    if !dahlquist.is_file() {
+        eprintln!("skipped: {} is absent", dahlquist.display());
+        return;
+    }
+    let thermoreg = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_thermoreg"))
+            .arg("cosim")
+            .arg(dahlquist)
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let out = thermoreg(&["--interface", "me", "--rtol", "1e-9", "-q"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = String::from_utf8(out.stdout).unwrap();
+    let last = csv.lines().last().unwrap();
+    let x: f64 = last.split(',').nth(1).unwrap().parse().unwrap();
+    // x(10) = exp(-10), to the solver's tolerance.
+    assert!(
+        last.starts_with("10.0,") && (x - (-10f64).exp()).abs() < 1e-9,
+        "{last}"
+    );
+    let out = thermoreg(&["--rtol", "1e-9"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--rtol is an option of the Model Exchange solver"),
+        "{err}"
+    );
+    let out = thermoreg(&["--interface", "me", "--algorithm", "gauss-seidel"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("--algorithm gauss-seidel is for --interface cs"),
+        "{err}"
+    );
+}
