@@ -286,3 +286,41 @@ pub fn initial_step<S: State>(
     };
     (100.0 * h).min(h1).min(max_step)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The harmonic oscillator x'' = -x as [x, v].
+    fn f<S: State>(_t: f64, y: &S) -> S {
+        let mut d = y.zeros_like();
+        let (y, d_) = (y.as_slice(), d.as_mut_slice());
+        d_[0] = y[1];
+        d_[1] = -y[0];
+        d
+    }
+
+    /// One step over an array and over a Vec: the same operations, the same bits.
+    #[test]
+    fn arrays_and_vectors_step_bit_for_bit_alike() {
+        let ya = [1.0, 0.25];
+        let yv = vec![1.0, 0.25];
+        let ha = initial_step(&mut f, 0.0, &ya, &f(0.0, &ya), 1e-8, 1e-10, 0.1);
+        let hv = initial_step(&mut f, 0.0, &yv, &f(0.0, &yv), 1e-8, 1e-10, 0.1);
+        assert_eq!(ha.to_bits(), hv.to_bits());
+        let a = step(&mut f, 0.0, &ya, &f(0.0, &ya), 0.05, 1e-8, 1e-10);
+        let v = step(&mut f, 0.0, &yv, &f(0.0, &yv), 0.05, 1e-8, 1e-10);
+        assert_eq!(a.error.to_bits(), v.error.to_bits());
+        assert_eq!(a.y1.to_vec(), v.y1);
+        assert_eq!(a.k7.to_vec(), v.k7);
+        for t in [0.0, 0.013, 0.05] {
+            assert_eq!(a.dense.eval(t).to_vec(), v.dense.eval(t));
+        }
+        // And the step is DOPRI5's: 5th order against cos/sin.
+        let exact = [
+            0.05f64.cos() + 0.25 * 0.05f64.sin(),
+            -0.05f64.sin() + 0.25 * 0.05f64.cos(),
+        ];
+        assert!((a.y1[0] - exact[0]).abs() < 1e-10 && (a.y1[1] - exact[1]).abs() < 1e-10);
+    }
+}
