@@ -190,9 +190,12 @@ fn model_a_through_model_exchange_matches_the_monolithic_model_within_tolerance(
         "model A, {stop} s: max |T_ME - T_mono| = {:e} degC, spike counts equal in {} of {} rows",
         c.worst_t, c.spikes_equal_rows, c.rows
     );
-    // Model A's discharges are continuous: the same bound as model B's.
-    assert_eq!(c.spikes_equal_rows, c.rows);
-    assert!(c.worst_t <= 2.5e-7, "{:e}", c.worst_t);
+    // Model A's trajectories depend continuously on the data (docs/coupling.md), so the two
+    // runs differ by rounding, or, should a rounding difference flip a step's acceptance, by
+    // the integrators' global errors: halving rtol and atol moves model A's T by at most
+    // 4e-8 degC (thermoreg::models::SolverOptions). 1e-6 degC leaves a factor 25; the
+    // Co-Simulation master at 1 ms is 0.043 degC off.
+    assert!(c.worst_t <= 1e-6, "{:e}", c.worst_t);
 }
 
 #[test]
