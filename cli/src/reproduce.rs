@@ -11,7 +11,6 @@ use serde_json::json;
 use super::progress::Bars;
 use super::CliResult;
 use super::{figures, plot};
-use thermoreg::averaged;
 use thermoreg::models::Sample;
 use thermoreg::scenarios::{self, RampRun, Run};
 use thermoreg::{PlantParams, RegulatorParams};
@@ -50,15 +49,6 @@ pub struct ReproduceArgs {
     pub study: StudyOptions,
 }
 
-#[derive(Debug, Args)]
-pub struct TuneArgs {
-    /// Print the result as JSON (t_set_c, slope_u_per_degc, c_per_s, k_tuned, ...).
-    #[arg(long)]
-    pub json: bool,
-    #[command(flatten)]
-    pub study: StudyOptions,
-}
-
 #[derive(Debug, Default, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 struct ParamsFile {
@@ -66,7 +56,7 @@ struct ParamsFile {
     plant: PlantParams,
 }
 
-fn load_params(
+pub(crate) fn load_params(
     path: Option<&Path>,
 ) -> Result<(RegulatorParams, PlantParams), Box<dyn std::error::Error>> {
     let file: ParamsFile = match path {
@@ -151,39 +141,6 @@ fn regulator_with_fmu_names(given: &serde_json::Value) -> Result<serde_json::Val
         *slot = value.clone();
     }
     Ok(merged)
-}
-
-pub fn tune(args: TuneArgs) -> CliResult {
-    let (regulator, plant) = load_params(args.study.params.as_deref())?;
-    let (_, t) = study::measure_ubar(
-        &regulator,
-        &plant,
-        args.study.ubar_sample_dt,
-        args.study.fit_half_width,
-        &mut Bars::default(),
-    )?;
-    let crossing = averaged::gate_crossing(&regulator, 0.0, 100.0);
-    if args.json {
-        let mut v = serde_json::to_value(&t)?;
-        v["gate_crossing_c"] = json!(crossing);
-        println!("{}", serde_json::to_string_pretty(&v)?);
-    } else {
-        println!(
-            "T_set = {:.3} degC (zero of u~; V_G1 = V_G2 at {:.3} degC)",
-            t.t_set_c,
-            crossing.unwrap_or(f64::NAN)
-        );
-        println!(
-            "slope of u~ = {:.5} V/degC (fit over |T - T_set| <= {} degC; local {:.5})",
-            t.slope_u_per_degc, t.fit_half_width, t.local_slope_u_per_degc
-        );
-        println!("c = {:.4} 1/s", t.c_per_s);
-        println!(
-            "K = alpha/c = {:.4}   (the paper quotes K = {}; DESIGN.md 3.6)",
-            t.k_tuned, t.k_paper
-        );
-    }
-    Ok(())
 }
 
 fn column<'a>(run: &'a Run, f: impl Fn(&Sample) -> f64 + 'a) -> Vec<f64> {

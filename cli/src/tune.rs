@@ -11,7 +11,8 @@ use clap::Args;
 use super::progress::Bars;
 use super::reproduce::{self, StudyOptions};
 use super::CliResult;
-use thermoreg::{PlantParams, RegulatorParams};
+use thermoreg::averaged::{self, Tuning};
+use thermoreg::RegulatorParams;
 use thermoreg_studies::reproduce as study;
 
 #[derive(Debug, Args)]
@@ -43,21 +44,17 @@ pub fn run(args: TuneArgs) -> CliResult {
         .iter()
         .map(|p| fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display())))
         .collect::<Result<Vec<_>, _>>()?;
-    let options = args.study.clone();
-    reproduce::tune(reproduce::TuneArgs {
-        json: args.json,
-        study: args.study,
-    })?;
-    if texts.is_empty() {
-        return Ok(());
-    }
+    // One measurement of u~ serves the printout and the written systems: with
+    // --write-system the parameters are Table I's (refused above otherwise).
+    let (regulator, plant) = reproduce::load_params(args.study.params.as_deref())?;
     let (_, tuning) = study::measure_ubar(
-        &RegulatorParams::default(),
-        &PlantParams::default(),
-        options.ubar_sample_dt,
-        options.fit_half_width,
+        &regulator,
+        &plant,
+        args.study.ubar_sample_dt,
+        args.study.fit_half_width,
         &mut Bars::default(),
     )?;
+    print_tuning(&tuning, &regulator, args.json)?;
     for (path, text) in args.write_system.iter().zip(texts) {
         let (written, old) = set_regulator_k(&text, tuning.k_tuned)
             .map_err(|e| format!("{}: {e}", path.display()))?;
@@ -69,6 +66,32 @@ pub fn run(args: TuneArgs) -> CliResult {
             "{}: regulator K = {} (was {old})",
             path.display(),
             tuning.k_tuned
+        );
+    }
+    Ok(())
+}
+
+/// The tuning on stdout: one JSON document with `--json`, else four lines.
+fn print_tuning(t: &Tuning, regulator: &RegulatorParams, json: bool) -> CliResult {
+    let crossing = averaged::gate_crossing(regulator, 0.0, 100.0);
+    if json {
+        let mut v = serde_json::to_value(t)?;
+        v["gate_crossing_c"] = serde_json::json!(crossing);
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!(
+            "T_set = {:.3} degC (zero of u~; V_G1 = V_G2 at {:.3} degC)",
+            t.t_set_c,
+            crossing.unwrap_or(f64::NAN)
+        );
+        println!(
+            "slope of u~ = {:.5} V/degC (fit over |T - T_set| <= {} degC; local {:.5})",
+            t.slope_u_per_degc, t.fit_half_width, t.local_slope_u_per_degc
+        );
+        println!("c = {:.4} 1/s", t.c_per_s);
+        println!(
+            "K = alpha/c = {:.4}   (the paper quotes K = {}; DESIGN.md 3.6)",
+            t.k_tuned, t.k_paper
         );
     }
     Ok(())
