@@ -142,6 +142,9 @@ impl Observer for Unprefixed<'_> {
     fn record(&mut self, time: f64, values: &[f64]) -> std::io::Result<()> {
         self.inner.record(time, values)
     }
+    fn record_row(&mut self, time: f64, values: &[f64], strings: &[String]) -> std::io::Result<()> {
+        self.inner.record_row(time, values, strings)
+    }
     fn layout(&mut self, types: &[cosim::VariableType], grid: cosim::TimeGrid) {
         self.inner.layout(types, grid)
     }

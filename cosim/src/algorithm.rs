@@ -159,7 +159,7 @@ pub(crate) fn end_here<S: Slave>(
             // FMI 2.0 allows fmi2Get* after a discard; fmpy records these values as the
             // last row, so a lone FMU's run ends the same way.
             coupling.get_outputs(s, last)?;
-            recorder.record(coupling, last)?;
+            recorder.record_after_discard(coupling, last)?;
             time = last;
         }
     }

@@ -3,6 +3,13 @@
 //! a system input becomes an [`ExternalRoute`] from a column of the input table; an observed
 //! variable becomes a [`Probe`] into the buffer it is read into. The edges between slaves give
 //! the Gauss–Seidel order.
+//!
+//! Direct feedthrough (docs/master.md, "Direct feedthrough"): an observed output that depends
+//! on an input the master sets during the run ([`Component::input_dependencies`]) is read
+//! for its row after that input was set to its value at the row's time, so that the row
+//! holds y(t) = f(x(t), u(t)) and not the value fmi2DoStep left, computed with the inputs of
+//! the step's start. It is read into the observed batch (a copy, when the output also feeds
+//! a connection: connections keep the value after the step, as Jacobi defines it).
 
 use fmi2_import::{Causality, Value, VariableType};
 
@@ -11,7 +18,7 @@ use crate::input::InputTable;
 use crate::options::Options;
 use crate::slave::Batch;
 use crate::ssd::LinearTransformation;
-use crate::system_structure::{Connection, Source, SystemStructure};
+use crate::system_structure::{Component, Connection, Source, SystemStructure};
 
 /// A value copied from one buffer to another at each exchange.
 #[derive(Debug, Clone, Copy)]
@@ -36,6 +43,10 @@ pub(crate) struct ExternalRoute {
     pub(crate) to_index: usize,
 }
 
+/// (output, inputs it depends on directly) by value reference, of one component
+/// ([`Component::input_dependencies`]).
+type Dependencies = Vec<(u32, Vec<u32>)>;
+
 /// Where an observed variable's value is read from at each output row.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Probe {
@@ -44,6 +55,9 @@ pub(crate) struct Probe {
     pub(crate) index: usize,
     /// In the slave's coupled outputs (read every step) or its observed batch (read per row).
     pub(crate) coupled: bool,
+    /// A direct-feedthrough output: before it is read for a row, the slave's inputs are set
+    /// to their values at the row's time.
+    pub(crate) feedthrough: bool,
 }
 
 /// The Gauss–Seidel order of `n` slaves given edges `from -> to`: a topological sort that,
@@ -84,12 +98,6 @@ pub(crate) struct Layout {
     pub(crate) coupled: Vec<(usize, usize)>,
     pub(crate) probes: Vec<Probe>,
     pub(crate) columns: Vec<String>,
-}
-
-fn string_refused(what: &str) -> RunError {
-    RunError::Setup(format!(
-        "{what} is a String; the master exchanges and records Real, Integer and Boolean values only"
-    ))
 }
 
 impl Layout {
@@ -142,18 +150,10 @@ impl Layout {
             ..
         } = self;
         for c in &system.connections {
-            let to_index = inputs_batches[c.component]
-                .index(c.ty, c.vr)
-                .ok_or_else(|| string_refused(&c.variable))?;
+            let to_index = inputs_batches[c.component].index(c.ty, c.vr);
             match &c.from {
-                Source::Output {
-                    component,
-                    vr,
-                    variable,
-                } => {
-                    let from_index = outputs[*component]
-                        .index(c.ty, *vr)
-                        .ok_or_else(|| string_refused(variable))?;
+                Source::Output { component, vr, .. } => {
+                    let from_index = outputs[*component].index(c.ty, *vr);
                     routes[c.component].push(Route {
                         ty: c.ty,
                         transformation: c.transformation,
@@ -165,6 +165,14 @@ impl Layout {
                 }
                 Source::SystemInput { name } => {
                     let column = inputs.and_then(|t| t.column(name));
+                    if c.ty == VariableType::String {
+                        if let Some(table) = inputs.filter(|_| column.is_some()) {
+                            return Err(text_column(&table.file, name));
+                        }
+                        let text = start_text(system, c, name)?;
+                        inputs_batches[c.component].string[to_index] = text;
+                        continue;
+                    }
                     match column {
                         Some(column) => external[c.component].push(ExternalRoute {
                             ty: c.ty,
@@ -218,9 +226,10 @@ impl Layout {
                     table.file
                 )));
             }
-            let to_index = self.inputs[s]
-                .index(v.ty, v.value_reference)
-                .ok_or_else(|| string_refused(name))?;
+            if v.ty == VariableType::String {
+                return Err(text_column(&table.file, name));
+            }
+            let to_index = self.inputs[s].index(v.ty, v.value_reference);
             self.external[s].push(ExternalRoute {
                 ty: v.ty,
                 interpolate: continuous_real(system, s, &v.name),
@@ -243,9 +252,7 @@ impl Layout {
                         .model_description()
                         .variables
                         .iter()
-                        .filter(|v| {
-                            v.causality == Causality::Output && v.ty != VariableType::String
-                        })
+                        .filter(|v| v.causality == Causality::Output)
                         .map(move |v| format!("{}.{}", c.name, v.name))
                 })
                 .collect()
@@ -278,28 +285,84 @@ impl Layout {
                 problems.join("\n--vars ")
             )));
         }
+        let mut dependencies: Vec<Option<Dependencies>> = vec![None; system.components.len()];
         for (name, (s, v)) in found {
+            let feedthrough = v.causality == Causality::Output
+                && self
+                    .set_inputs_reach(
+                        &system.components[s],
+                        s,
+                        v.value_reference,
+                        &mut dependencies,
+                    )
+                    .map_err(RunError::Setup)?;
             // Outputs that feed a connection are read every step anyway; the others only
-            // when a row is written (every 100th step of the ramp at 1 ms and 0.1 s).
-            let (index, coupled) = match self.outputs[s].position(v.ty, v.value_reference) {
-                Some(index) => (index, true),
-                None => (
-                    self.observed[s]
-                        .index(v.ty, v.value_reference)
-                        .ok_or_else(|| string_refused(name))?,
-                    false,
-                ),
+            // when a row is written (every 100th step of the ramp at 1 ms and 0.1 s), and so
+            // are direct-feedthrough outputs, after the inputs are set (module doc).
+            let coupled = self.outputs[s].position(v.ty, v.value_reference);
+            let (index, coupled) = match coupled {
+                Some(index) if !feedthrough => (index, true),
+                _ => (self.observed[s].index(v.ty, v.value_reference), false),
             };
             self.probes.push(Probe {
                 slave: s,
                 ty: v.ty,
                 index,
                 coupled,
+                feedthrough,
             });
             self.columns.push(name.clone());
         }
         Ok(())
     }
+}
+
+impl Layout {
+    /// Whether output `vr` of component `s` depends directly on an input that the master
+    /// sets during the run (one of its input batch); an input that keeps its start value
+    /// changes nothing between fmi2DoStep and the row. The component's dependencies are read
+    /// once, into `cache`.
+    fn set_inputs_reach(
+        &self,
+        component: &Component,
+        s: usize,
+        vr: u32,
+        cache: &mut [Option<Dependencies>],
+    ) -> Result<bool, String> {
+        let inputs = &self.inputs[s];
+        if inputs.is_empty() {
+            return Ok(false);
+        }
+        if cache[s].is_none() {
+            cache[s] = Some(component.input_dependencies()?);
+        }
+        let set = |input: &u32| {
+            [
+                &inputs.real_vrs,
+                &inputs.integer_vrs,
+                &inputs.boolean_vrs,
+                &inputs.string_vrs,
+            ]
+            .iter()
+            .any(|vrs| vrs.contains(input))
+        };
+        Ok(
+            match cache[s].iter().flatten().find(|(output, _)| *output == vr) {
+                Some((_, on)) => on.iter().any(set),
+                // Not listed in ModelStructure (a model description run with --lenient): it may
+                // depend on anything.
+                None => true,
+            },
+        )
+    }
+}
+
+/// An input file holds numbers (fmpy's format); a String input takes its value from a
+/// connection, a parameter binding or `--set`.
+fn text_column(file: &str, name: &str) -> RunError {
+    RunError::Setup(format!(
+        "{file}: column '{name}' feeds a String input; an input file holds numbers only (set a String with --set, a parameter binding or a connection)"
+    ))
 }
 
 /// Whether variable `name` of component `s` is a continuous Real (an input file interpolates
@@ -337,6 +400,32 @@ fn start_value(system: &SystemStructure, c: &Connection, name: &str) -> Result<f
         }
         None => Err(RunError::Setup(format!(
             "system input '{name}' feeds {}.{}, which has no start value, but no input file column is named '{name}'",
+            component.name, c.variable
+        ))),
+    }
+}
+
+/// The start value of the String input a system input feeds (a system input is fed from the
+/// input file, which holds no Strings).
+fn start_text(system: &SystemStructure, c: &Connection, name: &str) -> Result<String, RunError> {
+    let component = &system.components[c.component];
+    let start = component
+        .fmu
+        .model_description()
+        .variable(&c.variable)
+        .and_then(|v| v.start.as_ref());
+    // A setting wins over the start value: it is set before initialization, and the input
+    // batch sets this value again at every step.
+    let set = system
+        .settings
+        .iter()
+        .rev()
+        .find(|s| s.component == c.component && s.vr == c.vr)
+        .map(|s| &s.value);
+    match set.or(start) {
+        Some(Value::String(text)) => Ok(text.clone()),
+        _ => Err(RunError::Setup(format!(
+            "system input '{name}' feeds the String input {}.{}, which has no start value; an input file holds numbers only, so give it one with --set or a parameter binding",
             component.name, c.variable
         ))),
     }

@@ -84,6 +84,13 @@ impl<'a, S: Slave> Coupling<'a, S> {
                     value = t.factor * value + t.offset;
                 }
                 self.simulators[s].inputs.real[r.to_index] = value;
+            } else if r.ty == VariableType::String {
+                // Taken out and put back (no allocation), so that a slave may feed itself;
+                // the input's String keeps its capacity.
+                let from = &mut self.simulators[r.from_slave].outputs.string[r.from_index];
+                let text = std::mem::take(from);
+                self.simulators[s].inputs.string[r.to_index].clone_from(&text);
+                self.simulators[r.from_slave].outputs.string[r.from_index] = text;
             } else {
                 let value = self.simulators[r.from_slave]
                     .outputs

@@ -16,11 +16,18 @@ use crate::slave::Slave;
 pub trait Observer {
     /// Called once before the first row with the column names (time excluded).
     fn start(&mut self, columns: &[String]) -> io::Result<()>;
-    /// One row: the values of the observed variables at `time`.
+    /// One row: the values of the observed variables at `time` (NaN for a String column).
     fn record(&mut self, time: f64, values: &[f64]) -> io::Result<()>;
-    /// Called once before [`Observer::start`]: the type of each column (Real, Integer or
-    /// Boolean; the values of `record` are f64 whatever the type) and the grid the row times
-    /// lie on.
+    /// One row with the values of its String columns too, in column order (`strings` has one
+    /// entry per String column): what the master calls. An observer that keeps no Strings
+    /// leaves it to [`Observer::record`].
+    fn record_row(&mut self, time: f64, values: &[f64], strings: &[String]) -> io::Result<()> {
+        let _ = strings;
+        self.record(time, values)
+    }
+    /// Called once before [`Observer::start`]: the type of each column (Real, Integer,
+    /// Boolean, Enumeration or String; the values of `record` are f64 whatever the type, the
+    /// Strings come in `record_row`) and the grid the row times lie on.
     fn layout(&mut self, _types: &[VariableType], _grid: TimeGrid) {}
     /// Called now and then with the simulated time, for progress displays.
     fn progress(&mut self, _time: f64) {}
@@ -168,10 +175,25 @@ impl<W: Write> CsvObserver<W> {
 
 /// Quotes a CSV header field when it needs it (RFC 4180).
 fn csv_field(name: &str) -> String {
-    if name.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", name.replace('"', "\"\""))
+    let mut field = String::with_capacity(name.len());
+    push_csv_field(&mut field, name);
+    field
+}
+
+/// Appends `text` as one CSV field, in double quotes (inner ones doubled) when it holds a
+/// comma, a double quote or a line break (RFC 4180 section 2), else as it is.
+fn push_csv_field(line: &mut String, text: &str) {
+    if text.contains([',', '"', '\n', '\r']) {
+        line.push('"');
+        for c in text.chars() {
+            if c == '"' {
+                line.push('"');
+            }
+            line.push(c);
+        }
+        line.push('"');
     } else {
-        name.to_string()
+        line.push_str(text);
     }
 }
 
@@ -201,11 +223,17 @@ impl<W: Write> Observer for CsvObserver<W> {
     }
 
     fn record(&mut self, time: f64, values: &[f64]) -> io::Result<()> {
+        self.record_row(time, values, &[])
+    }
+
+    fn record_row(&mut self, time: f64, values: &[f64], strings: &[String]) -> io::Result<()> {
         // Time as the decimal grid point (`0.7`, not `0.7000000000000001`). Reals with `{:?}`:
         // the shortest text that reads back to the same f64 (exponent for very large or small
         // values), so a CSV round trip loses nothing. Integers as integers, Booleans as 0/1,
-        // so that readers (pandas, fmpy) give their columns an integer type.
+        // so that readers (pandas, fmpy) give their columns an integer type. Strings as CSV
+        // fields, quoted where RFC 4180 requires it.
         self.line.clear();
+        let mut strings = strings.iter();
         let on_grid = self
             .time
             .as_ref()
@@ -220,6 +248,10 @@ impl<W: Write> Observer for CsvObserver<W> {
                 }
                 Some(VariableType::Boolean) => {
                     let _ = write!(self.line, ",{}", u8::from(*v != 0.0));
+                }
+                Some(VariableType::String) => {
+                    self.line.push(',');
+                    push_csv_field(&mut self.line, strings.next().map_or("", |s| s.as_str()));
                 }
                 _ => {
                     let _ = write!(self.line, ",{v:?}");
@@ -248,6 +280,8 @@ pub struct MemoryObserver {
     pub columns: Vec<String>,
     pub times: Vec<f64>,
     pub rows: Vec<Vec<f64>>,
+    /// The String columns' values of each row, in column order.
+    pub strings: Vec<Vec<String>>,
     /// The type of each column and the time grid, as the master told them.
     pub types: Vec<VariableType>,
     pub grid: Option<TimeGrid>,
@@ -259,6 +293,19 @@ impl MemoryObserver {
         let i = self.columns.iter().position(|c| c == name)?;
         Some(self.rows.iter().map(|r| r[i]).collect())
     }
+
+    /// The String column of `name`.
+    pub fn string_column(&self, name: &str) -> Option<Vec<String>> {
+        let i = self.columns.iter().position(|c| c == name)?;
+        if self.types.get(i) != Some(&VariableType::String) {
+            return None;
+        }
+        let k = self.types[..i]
+            .iter()
+            .filter(|&&t| t == VariableType::String)
+            .count();
+        Some(self.strings.iter().map(|r| r[k].clone()).collect())
+    }
 }
 
 impl MemoryObserver {
@@ -269,8 +316,9 @@ impl MemoryObserver {
             csv.layout(&self.types, grid);
         }
         csv.start(&self.columns)?;
-        for (t, row) in self.times.iter().zip(&self.rows) {
-            csv.record(*t, row)?;
+        for (k, (t, row)) in self.times.iter().zip(&self.rows).enumerate() {
+            let strings = self.strings.get(k).map_or(&[][..], |s| s.as_slice());
+            csv.record_row(*t, row, strings)?;
         }
         csv.finish()
     }
@@ -286,8 +334,12 @@ impl Observer for MemoryObserver {
         Ok(())
     }
     fn record(&mut self, time: f64, values: &[f64]) -> io::Result<()> {
+        self.record_row(time, values, &[])
+    }
+    fn record_row(&mut self, time: f64, values: &[f64], strings: &[String]) -> io::Result<()> {
         self.times.push(time);
         self.rows.push(values.to_vec());
+        self.strings.push(strings.to_vec());
         Ok(())
     }
     fn finish(&mut self) -> io::Result<()> {
@@ -307,6 +359,11 @@ impl Observer for Observers<'_> {
     }
     fn record(&mut self, time: f64, values: &[f64]) -> io::Result<()> {
         self.0.iter_mut().try_for_each(|o| o.record(time, values))
+    }
+    fn record_row(&mut self, time: f64, values: &[f64], strings: &[String]) -> io::Result<()> {
+        self.0
+            .iter_mut()
+            .try_for_each(|o| o.record_row(time, values, strings))
     }
     fn progress(&mut self, time: f64) {
         self.0.iter_mut().for_each(|o| o.progress(time))
@@ -328,6 +385,12 @@ pub(crate) struct Recorder<'o> {
     pub(crate) observer: &'o mut dyn Observer,
     probes: &'o [Probe],
     row: &'o mut [f64],
+    /// The String columns' values of the row, kept from row to row (each reuses its
+    /// capacity).
+    strings: Vec<String>,
+    /// The slaves with a direct-feedthrough output among the probes, whose inputs are set
+    /// before a row is read (`connections.rs`, module doc).
+    feedthrough: Vec<usize>,
     pub(crate) rows: u64,
     /// Set (by a signal handler) to end the run after the current step.
     stop: Option<&'o AtomicBool>,
@@ -343,10 +406,24 @@ impl<'o> Recorder<'o> {
         probes: &'o [Probe],
         row: &'o mut [f64],
     ) -> Self {
+        let strings = probes
+            .iter()
+            .filter(|p| p.ty == VariableType::String)
+            .map(|_| String::new())
+            .collect();
+        let mut feedthrough: Vec<usize> = probes
+            .iter()
+            .filter(|p| p.feedthrough)
+            .map(|p| p.slave)
+            .collect();
+        feedthrough.sort_unstable();
+        feedthrough.dedup();
         Recorder {
             observer,
             probes,
             row,
+            strings,
+            feedthrough,
             rows: 0,
             stop: None,
             interrupted_at: None,
@@ -373,8 +450,33 @@ impl<'o> Recorder<'o> {
     }
 
     /// Writes the row at `t`: the coupled outputs as the last step left them, the other
-    /// observed variables read now.
+    /// observed variables read now, direct-feedthrough outputs after their slave's inputs
+    /// were set to their values at `t` (FMI 2.0 section 4.2.4 allows fmi2Get* after fmi2Set*
+    /// in slaveInitialized; the step that follows sets the same values again).
     pub(crate) fn record<S: Slave>(
+        &mut self,
+        coupling: &mut Coupling<'_, S>,
+        t: f64,
+    ) -> Result<(), RunError> {
+        for &s in &self.feedthrough {
+            coupling.feed(s, t);
+            coupling.set_inputs(s, t)?;
+        }
+        self.write_row(coupling, t)
+    }
+
+    /// Writes the row at `t` after a slave discarded its step and said it terminated: FMI 2.0
+    /// (section 4.2.4, state stepFailed) allows fmi2Get* there but no fmi2Set*, so every
+    /// output is the value the FMU has, direct feedthrough or not.
+    pub(crate) fn record_after_discard<S: Slave>(
+        &mut self,
+        coupling: &mut Coupling<'_, S>,
+        t: f64,
+    ) -> Result<(), RunError> {
+        self.write_row(coupling, t)
+    }
+
+    fn write_row<S: Slave>(
         &mut self,
         coupling: &mut Coupling<'_, S>,
         t: f64,
@@ -384,6 +486,7 @@ impl<'o> Recorder<'o> {
                 coupling.get_observed(s, t)?;
             }
         }
+        let mut strings = self.strings.iter_mut();
         for (value, p) in self.row.iter_mut().zip(self.probes) {
             let simulator = &coupling.simulators[p.slave];
             let batch = if p.coupled {
@@ -392,9 +495,14 @@ impl<'o> Recorder<'o> {
                 &simulator.observed
             };
             *value = batch.get(p.ty, p.index);
+            if p.ty == VariableType::String {
+                if let Some(text) = strings.next() {
+                    text.clone_from(&batch.string[p.index]);
+                }
+            }
         }
         self.observer
-            .record(t, self.row)
+            .record_row(t, self.row, &self.strings)
             .map_err(|error| RunError::Output {
                 time: t,
                 error,

@@ -5,6 +5,13 @@
 //! Values move in [`Batch`]es whose buffers are sized once before the run, so a step
 //! allocates nothing: one `fmi2GetReal` (and one `fmi2GetInteger`/`fmi2GetBoolean` when the
 //! slave has such outputs) and one set call per type for the inputs.
+//!
+//! Strings are the exception, and only where a batch holds String variables: the `fmi2-import`
+//! calls allocate (`get_string` returns new `String`s, copied out of the FMU's memory, which
+//! FMI 2.0 section 2.1.7 lets the FMU reuse at its next call; `set_string` makes a
+//! NUL-terminated copy of each value), and [`FmuSlave::set_values`] gathers the `&str`s in a
+//! `Vec`. A String copied along a connection or into a row reuses the capacity of the one it
+//! replaces.
 
 use fmi2_import::{FmuError, FmuState, Instance, StepOutcome, VariableType};
 
@@ -17,19 +24,20 @@ pub struct Batch {
     pub integer: Vec<i32>,
     pub boolean_vrs: Vec<u32>,
     pub boolean: Vec<i32>,
+    pub string_vrs: Vec<u32>,
+    pub string: Vec<String>,
 }
 
 impl Batch {
-    /// Index of `vr` in the batch of type `ty`, added if new; `None` for Strings, which the
-    /// master neither exchanges nor observes.
-    pub fn index(&mut self, ty: VariableType, vr: u32) -> Option<usize> {
+    /// Index of `vr` in the batch of type `ty`, added if new.
+    pub fn index(&mut self, ty: VariableType, vr: u32) -> usize {
         match ty {
-            VariableType::Real => Some(index_in(&mut self.real_vrs, &mut self.real, vr)),
+            VariableType::Real => index_in(&mut self.real_vrs, &mut self.real, vr),
             VariableType::Integer | VariableType::Enumeration => {
-                Some(index_in(&mut self.integer_vrs, &mut self.integer, vr))
+                index_in(&mut self.integer_vrs, &mut self.integer, vr)
             }
-            VariableType::Boolean => Some(index_in(&mut self.boolean_vrs, &mut self.boolean, vr)),
-            VariableType::String => None,
+            VariableType::Boolean => index_in(&mut self.boolean_vrs, &mut self.boolean, vr),
+            VariableType::String => index_in(&mut self.string_vrs, &mut self.string, vr),
         }
     }
 
@@ -39,16 +47,20 @@ impl Batch {
             VariableType::Real => &self.real_vrs,
             VariableType::Integer | VariableType::Enumeration => &self.integer_vrs,
             VariableType::Boolean => &self.boolean_vrs,
-            VariableType::String => return None,
+            VariableType::String => &self.string_vrs,
         };
         vrs.iter().position(|&v| v == vr)
     }
 
     pub fn is_empty(&self) -> bool {
-        self.real_vrs.is_empty() && self.integer_vrs.is_empty() && self.boolean_vrs.is_empty()
+        self.real_vrs.is_empty()
+            && self.integer_vrs.is_empty()
+            && self.boolean_vrs.is_empty()
+            && self.string_vrs.is_empty()
     }
 
-    /// Reads value `i` of type `ty` as f64 (Booleans 0/1).
+    /// Reads value `i` of type `ty` as f64 (Booleans 0/1; NaN for a String, whose value is
+    /// `string[i]`).
     pub fn get(&self, ty: VariableType, i: usize) -> f64 {
         match ty {
             VariableType::Real => self.real[i],
@@ -58,7 +70,8 @@ impl Batch {
         }
     }
 
-    /// Writes value `i` of type `ty` from f64 (rounded for Integers, non-zero is true).
+    /// Writes value `i` of type `ty` from f64 (rounded for Integers, non-zero is true;
+    /// nothing for a String, which no f64 stands for).
     pub fn set(&mut self, ty: VariableType, i: usize, value: f64) {
         match ty {
             VariableType::Real => self.real[i] = value,
@@ -71,11 +84,15 @@ impl Batch {
     }
 
     /// Copies the values (not the value references) of a batch of the same layout: the
-    /// outputs saved before an adaptive attempt, restored on rollback without allocating.
+    /// outputs saved before an adaptive attempt, restored on rollback without allocating
+    /// (a String only when it is longer than the one it replaces).
     pub fn copy_values_from(&mut self, other: &Batch) {
         self.real.copy_from_slice(&other.real);
         self.integer.copy_from_slice(&other.integer);
         self.boolean.copy_from_slice(&other.boolean);
+        for (mine, theirs) in self.string.iter_mut().zip(&other.string) {
+            mine.clone_from(theirs);
+        }
     }
 }
 
@@ -93,9 +110,11 @@ fn index_in<T: Default>(vrs: &mut Vec<u32>, values: &mut Vec<T>, vr: u32) -> usi
 pub trait Slave {
     /// The component's name in the system, for messages.
     fn name(&self) -> &str;
-    /// Sets the batch's values (`fmi2SetReal`, `fmi2SetInteger`, `fmi2SetBoolean`).
+    /// Sets the batch's values (`fmi2SetReal`, `fmi2SetInteger`, `fmi2SetBoolean`,
+    /// `fmi2SetString`).
     fn set_values(&mut self, batch: &Batch) -> Result<(), FmuError>;
-    /// Gets the batch's values (`fmi2GetReal`, `fmi2GetInteger`, `fmi2GetBoolean`).
+    /// Gets the batch's values (`fmi2GetReal`, `fmi2GetInteger`, `fmi2GetBoolean`,
+    /// `fmi2GetString`).
     fn get_values(&mut self, batch: &mut Batch) -> Result<(), FmuError>;
     /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint)`.
     fn do_step(
@@ -173,6 +192,10 @@ impl Slave for FmuSlave {
             self.instance
                 .set_boolean(&batch.boolean_vrs, &batch.boolean)?;
         }
+        if !batch.string_vrs.is_empty() {
+            let values: Vec<&str> = batch.string.iter().map(String::as_str).collect();
+            self.instance.set_string(&batch.string_vrs, &values)?;
+        }
         Ok(())
     }
 
@@ -187,6 +210,12 @@ impl Slave for FmuSlave {
         if !batch.boolean_vrs.is_empty() {
             self.instance
                 .get_boolean(&batch.boolean_vrs, &mut batch.boolean)?;
+        }
+        if !batch.string_vrs.is_empty() {
+            let values = self.instance.get_string(&batch.string_vrs)?;
+            for (slot, value) in batch.string.iter_mut().zip(values) {
+                *slot = value;
+            }
         }
         Ok(())
     }

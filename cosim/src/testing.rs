@@ -3,15 +3,24 @@
 //! whose step with the input held is exact, `x <- x + k*u*h`, so a test can derive what every
 //! algorithm must give. Like an FMU it checks its call sequence: each `fmi2DoStep` must start
 //! at its own time, and after a discarded step only a restore is allowed (FMI's stepFailed).
+//!
+//! It has the other behaviours the master must handle too: a direct-feedthrough output
+//! `z = u` ([`Z`], as PeltierPlant's current follows its voltage), a String input
+//! ([`TEXT_IN`]) echoed by a direct-feedthrough String output ([`ECHO`]), and a String output
+//! that changes at every step ([`LABEL`]: "name, step n", a comma inside for the CSV).
 
 use fmi2_import::{FmuError, FmuFailure, StepOutcome, VariableType};
 
 use crate::connections::{Layout, Probe, Route};
 use crate::coupling::Coupling;
-use crate::slave::{Batch, Slave};
+use crate::slave::{Batch, DiscardStatus, Slave};
 
 pub(crate) const Y: u32 = 0;
 pub(crate) const U: u32 = 1;
+pub(crate) const Z: u32 = 2;
+pub(crate) const TEXT_IN: u32 = 3;
+pub(crate) const ECHO: u32 = 4;
+pub(crate) const LABEL: u32 = 5;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct State {
@@ -24,10 +33,15 @@ pub(crate) struct MockSlave {
     name: String,
     k: f64,
     u: f64,
+    text: String,
+    steps: u64,
     now: State,
     saved: Option<State>,
     /// Steps longer than this are discarded (fmi2Discard).
     pub(crate) longest_step: f64,
+    /// A step past this time is discarded after reaching it, and the mock says it
+    /// terminated (fmi2Terminated, fmi2LastSuccessfulTime), as the Reference FMUs' Stair.
+    pub(crate) ends_at: Option<f64>,
     step_failed: bool,
     pub(crate) saves: u64,
     pub(crate) restores: u64,
@@ -40,9 +54,12 @@ impl MockSlave {
             name: name.to_string(),
             k,
             u: 0.0,
+            text: String::new(),
+            steps: 0,
             now: State { time: t0, x: x0 },
             saved: None,
             longest_step: f64::INFINITY,
+            ends_at: None,
             step_failed: false,
             saves: 0,
             restores: 0,
@@ -82,6 +99,12 @@ impl Slave for MockSlave {
                 _ => return Err(self.refuse("fmi2SetReal", format!("vr {vr} is no input"))),
             }
         }
+        for (&vr, value) in batch.string_vrs.iter().zip(&batch.string) {
+            match vr {
+                TEXT_IN => self.text.clone_from(value),
+                _ => return Err(self.refuse("fmi2SetString", format!("vr {vr} is no input"))),
+            }
+        }
         Ok(())
     }
 
@@ -89,8 +112,15 @@ impl Slave for MockSlave {
         for (&vr, value) in batch.real_vrs.iter().zip(&mut batch.real) {
             *value = match vr {
                 Y => self.now.x,
-                U => self.u,
+                U | Z => self.u,
                 _ => return Err(self.refuse("fmi2GetReal", format!("vr {vr} is unknown"))),
+            };
+        }
+        for (&vr, value) in batch.string_vrs.iter().zip(&mut batch.string) {
+            *value = match vr {
+                TEXT_IN | ECHO => self.text.clone(),
+                LABEL => format!("{}, step {}", self.name, self.steps),
+                _ => return Err(self.refuse("fmi2GetString", format!("vr {vr} is unknown"))),
             };
         }
         Ok(())
@@ -111,10 +141,19 @@ impl Slave for MockSlave {
             self.log.push(format!("a step of {h} s is too long"));
             return Ok(StepOutcome::Discarded);
         }
+        if let Some(end) = self.ends_at.filter(|&end| t + h > end) {
+            self.now = State {
+                time: end,
+                x: self.now.x + self.k * self.u * (end - t),
+            };
+            self.step_failed = true;
+            return Ok(StepOutcome::Discarded);
+        }
         self.now = State {
             time: t + h,
             x: self.now.x + self.k * self.u * h,
         };
+        self.steps += 1;
         Ok(StepOutcome::Completed)
     }
 
@@ -136,12 +175,27 @@ impl Slave for MockSlave {
     fn last_log(&self) -> Option<String> {
         self.log.last().cloned()
     }
+
+    fn after_discard(&mut self) -> DiscardStatus {
+        DiscardStatus {
+            terminated: self.ends_at.is_some(),
+            last_successful_time: Some(self.now.time),
+        }
+    }
 }
 
 /// Two integrators in a loop, `a.u = b.y` and `b.u = a.y`, with both outputs observed and
 /// coupled (the adaptive error norm covers both). With k_a = 1, k_b = -1 and x(0) = (1, 0)
 /// this is the harmonic oscillator x_a' = x_b, x_b' = -x_a.
 pub(crate) fn two_plants(a: MockSlave, b: MockSlave) -> (Coupling<'static, MockSlave>, Vec<Probe>) {
+    let (mut layout, probes) = two_plants_layout();
+    let order = crate::connections::gauss_seidel_order(2, &layout.edges);
+    let coupling = Coupling::new(vec![a, b], &mut layout, None, order);
+    (coupling, probes)
+}
+
+/// The buffers, routes and probes of [`two_plants`].
+pub(crate) fn two_plants_layout() -> (Layout, Vec<Probe>) {
     let mut layout = Layout {
         outputs: vec![Batch::default(); 2],
         inputs: vec![Batch::default(); 2],
@@ -154,8 +208,8 @@ pub(crate) fn two_plants(a: MockSlave, b: MockSlave) -> (Coupling<'static, MockS
         columns: Vec::new(),
     };
     for (to, from) in [(0, 1), (1, 0)] {
-        let from_index = layout.outputs[from].index(VariableType::Real, Y).unwrap();
-        let to_index = layout.inputs[to].index(VariableType::Real, U).unwrap();
+        let from_index = layout.outputs[from].index(VariableType::Real, Y);
+        let to_index = layout.inputs[to].index(VariableType::Real, U);
         layout.routes[to].push(Route {
             ty: VariableType::Real,
             transformation: None,
@@ -170,11 +224,10 @@ pub(crate) fn two_plants(a: MockSlave, b: MockSlave) -> (Coupling<'static, MockS
             ty: VariableType::Real,
             index: 0,
             coupled: true,
+            feedthrough: false,
         })
         .collect();
-    let order = crate::connections::gauss_seidel_order(2, &layout.edges);
-    let coupling = Coupling::new(vec![a, b], &mut layout, None, order);
-    (coupling, probes)
+    (layout, probes)
 }
 
 #[cfg(test)]
@@ -227,6 +280,153 @@ mod tests {
             rows,
             slaves: coupling.simulators.into_iter().map(|s| s.slave).collect(),
         }
+    }
+
+    /// The oscillator with more observed: a.z (direct feedthrough of a.u = b.y) and, along
+    /// a String connection b.label -> a.text, b.label and a.echo (direct feedthrough of
+    /// a.text). `feedthrough`: whether the probes of a.z and a.echo say so (the master's
+    /// layout does from the model description); without, they are read as fmi2DoStep left
+    /// them.
+    fn with_feedthrough(feedthrough: bool) -> (Coupling<'static, MockSlave>, Vec<Probe>) {
+        let (a, b) = oscillator();
+        let (mut layout, mut probes) = two_plants_layout();
+        let label = layout.outputs[1].index(VariableType::String, LABEL);
+        let text = layout.inputs[0].index(VariableType::String, TEXT_IN);
+        let z = layout.observed[0].index(VariableType::Real, Z);
+        let echo = layout.observed[0].index(VariableType::String, ECHO);
+        layout.routes[0].push(Route {
+            ty: VariableType::String,
+            transformation: None,
+            from_slave: 1,
+            from_index: label,
+            to_index: text,
+        });
+        for (slave, ty, index, coupled, ft) in [
+            (0, VariableType::Real, z, false, feedthrough),
+            (1, VariableType::String, label, true, false),
+            (0, VariableType::String, echo, false, feedthrough),
+        ] {
+            probes.push(Probe {
+                slave,
+                ty,
+                index,
+                coupled,
+                feedthrough: ft,
+            });
+        }
+        let order = crate::connections::gauss_seidel_order(2, &layout.edges);
+        (Coupling::new(vec![a, b], &mut layout, None, order), probes)
+    }
+
+    fn run_with_feedthrough(feedthrough: bool, algorithm: Algorithm) -> MemoryObserver {
+        let (mut coupling, probes) = with_feedthrough(feedthrough);
+        let options = options(1.0, 0.1, algorithm);
+        coupling.sweep(options.start).unwrap();
+        let mut rows = MemoryObserver::default();
+        let mut row = vec![0.0; probes.len()];
+        let columns = ["a.y", "b.y", "a.z", "b.label", "a.echo"].map(String::from);
+        let mut recorder = Recorder::new(&mut rows, &probes, &mut row);
+        step(&mut coupling, &mut recorder, &columns, &options).unwrap();
+        rows
+    }
+
+    // a.z = a.u = b.y and a.echo = a.text = b.label: read after the inputs of the row's time
+    // are set, the row holds b's outputs of the same row, in both algorithms. Read as the
+    // step left them, they are those of the row before (the inputs of the step's start).
+    // Either way the coupled trajectory is the same: connections take the values after the
+    // step (docs/master.md, "Direct feedthrough").
+    #[test]
+    fn direct_feedthrough_outputs_belong_to_the_time_of_their_row() {
+        for algorithm in [Algorithm::Jacobi, Algorithm::GaussSeidel] {
+            let now = run_with_feedthrough(true, algorithm);
+            let lagging = run_with_feedthrough(false, algorithm);
+            assert_eq!(now.times.len(), 11);
+            for n in 0..now.times.len() {
+                let (row, strings) = (&now.rows[n], &now.strings[n]);
+                assert_eq!(row[2], row[1], "{algorithm:?} a.z at row {n}");
+                assert_eq!(strings[0], format!("b, step {n}"));
+                assert_eq!(strings[1], strings[0], "{algorithm:?} a.echo at row {n}");
+                assert_eq!(row[..2], lagging.rows[n][..2], "{algorithm:?} row {n}");
+                if n > 0 {
+                    let before = &lagging.rows[n - 1];
+                    assert_eq!(lagging.rows[n][2], before[1], "{algorithm:?} lagging a.z");
+                    assert_eq!(lagging.strings[n][1], format!("b, step {}", n - 1));
+                }
+            }
+            assert!(
+                row_differs(&now, &lagging),
+                "{algorithm:?}: the test saw no lag"
+            );
+        }
+    }
+
+    fn row_differs(a: &MemoryObserver, b: &MemoryObserver) -> bool {
+        a.rows.iter().zip(&b.rows).any(|(x, y)| x[2] != y[2])
+    }
+
+    #[test]
+    fn string_values_are_recorded_and_quoted_in_the_csv() {
+        let rows = run_with_feedthrough(true, Algorithm::Jacobi);
+        assert_eq!(rows.types[3], VariableType::String);
+        assert_eq!(
+            rows.string_column("b.label").unwrap()[3],
+            "b, step 3".to_string()
+        );
+        assert_eq!(rows.string_column("a.y"), None);
+        let mut csv = Vec::new();
+        rows.write_csv(&mut csv).unwrap();
+        let text = String::from_utf8(csv).unwrap();
+        let line = text.lines().nth(4).unwrap();
+        assert!(line.ends_with(",\"b, step 3\",\"b, step 3\""), "{line}");
+        assert!(
+            text.starts_with("time,a.y,b.y,a.z,b.label,a.echo\n"),
+            "{text}"
+        );
+    }
+
+    // A lone FMU that ends the simulation (fmi2Discard, then fmi2Terminated) gets a last row
+    // at fmi2LastSuccessfulTime; in stepFailed no fmi2Set* is allowed (the mock refuses one),
+    // so its direct-feedthrough output is read as the FMU has it.
+    #[test]
+    fn the_row_after_a_terminating_discard_sets_no_input() {
+        let mut plant = MockSlave::new("p", 1.0, 0.0, 0.0);
+        plant.ends_at = Some(0.25);
+        let mut layout = Layout {
+            outputs: vec![Batch::default()],
+            inputs: vec![Batch::default()],
+            observed: vec![Batch::default()],
+            routes: vec![Vec::new()],
+            external: vec![Vec::new()],
+            edges: Vec::new(),
+            coupled: Vec::new(),
+            probes: Vec::new(),
+            columns: Vec::new(),
+        };
+        let u = layout.inputs[0].index(VariableType::Real, U);
+        layout.inputs[0].real[u] = 2.0;
+        let z = layout.observed[0].index(VariableType::Real, Z);
+        let y = layout.observed[0].index(VariableType::Real, Y);
+        let probes: Vec<Probe> = [(z, true), (y, false)]
+            .map(|(index, feedthrough)| Probe {
+                slave: 0,
+                ty: VariableType::Real,
+                index,
+                coupled: false,
+                feedthrough,
+            })
+            .to_vec();
+        let mut coupling = Coupling::new(vec![plant], &mut layout, None, vec![0]);
+        let options = options(1.0, 0.1, Algorithm::Jacobi);
+        coupling.sweep(0.0).unwrap();
+        let mut rows = MemoryObserver::default();
+        let mut row = vec![0.0; 2];
+        let columns = ["p.z", "p.y"].map(String::from);
+        let mut recorder = Recorder::new(&mut rows, &probes, &mut row);
+        let steps = step(&mut coupling, &mut recorder, &columns, &options).unwrap();
+        assert_eq!(steps.accepted, 2);
+        assert_eq!(*rows.times.last().unwrap(), 0.25);
+        // x = k u t = 2 t, exact in binary at these times.
+        assert_eq!(rows.rows.last().unwrap(), &vec![2.0, 0.5]);
     }
 
     fn assert_close(actual: f64, expected: f64, bound: f64, what: &str) {
