@@ -80,3 +80,45 @@ def test_pandas_reads_the_same_types_and_values(master_csv):
         # Full precision: pandas' round-trip parser and fmpy's give the same f64s.
         np.testing.assert_array_equal(frame[name].to_numpy(), data[name], err_msg=name)
     assert pd.api.types.is_float_dtype(frame["plant.T"])
+
+
+def test_a_direct_feedthrough_output_belongs_to_its_row(tmp_path):
+    """PeltierPlant's current I = clamp(V_out, -V_max, V_max) / R_el depends directly on its
+    input V_out (ModelStructure: I's dependencies name V_out). The master sets the inputs of
+    a row's time before reading I for it, so each row holds I of the V_out at that time,
+    computed here from the input table (V_max = 12 V, R_el = 2 Ohm: the start values). fmpy
+    0.3's simulate_fmu records the outputs fmi2DoStep(t_n, h) left, before it sets the inputs
+    of t_n+1: its I at t_n+1 is the master's at t_n. The temperatures, which depend on no
+    input, are the same row for row (1e-12: both masters make the same calls on them; the
+    extra fmi2SetReal of the same V_out before the master's reading changes no state)."""
+    from fmpy import simulate_fmu
+
+    fmus = helpers.fmu_dir(("PeltierPlant",))
+    path = fmus / "PeltierPlant.fmu"
+    step, stop = 0.1, 3.0
+    table = np.array([(0.0, 0.0, 20.0), (1.0, 20.0, 20.0), (2.0, -6.0, 25.0), (3.0, 4.0, 25.0)],
+                     dtype=[("time", float), ("V_out", float), ("T_amb", float)])
+    inputs = tmp_path / "in.csv"
+    rows = "".join(f"{t!r},{v!r},{a!r}\n" for t, v, a in table.tolist())
+    inputs.write_text("time,V_out,T_amb\n" + rows)
+    out = tmp_path / "peltier.csv"
+    done = subprocess.run(
+        [str(helpers.thermoreg_bin()), "cosim", str(path), "--step", repr(step), "--stop",
+         repr(stop), "--input", str(inputs), "-q", "-o", str(out)],
+        capture_output=True, text=True,
+    )
+    assert done.returncode == 0, done.stderr
+    ours = read_csv(str(out))
+    theirs = simulate_fmu(str(path), fmi_type="CoSimulation", step_size=step,
+                          output_interval=step, stop_time=stop, input=table)
+    assert len(ours) == len(theirs) == 31
+    current = np.clip(np.interp(ours["time"], table["time"], table["V_out"]), -12.0, 12.0) / 2.0
+    assert np.max(np.abs(ours["I"] - current)) <= 1e-12
+    assert np.any(ours["I"] == 6.0) and np.any(ours["I"] < 0), "the clamp and a sign change"
+    # To 1e-12: fmpy's times are running sums a few ulps off the grid, where the table's
+    # 20 V/s slope over 2 Ohm moves I by about 1e-15.
+    assert np.max(np.abs(ours["I"][:-1] - theirs["I"][1:])) <= 1e-12
+    assert ours["I"][0] == theirs["I"][0]
+    assert np.max(np.abs(ours["I"] - theirs["I"])) > 1, "fmpy's I lags: the test sees it"
+    for name in ("T", "T_hs"):
+        assert np.max(np.abs(ours[name] - theirs[name])) <= 1e-12, name
