@@ -358,6 +358,19 @@ mod tests {
                 "{algorithm:?}: the test saw no lag"
             );
         }
+        // Adaptive: the inputs set for a row are set again by the next attempt, after the
+        // state is saved, and restored states keep them; the trajectory is unchanged.
+        let adaptive = Algorithm::Adaptive { tolerance: 1e-3 };
+        let (now, lagging) = (
+            run_with_feedthrough(true, adaptive),
+            run_with_feedthrough(false, adaptive),
+        );
+        assert_eq!(now.times, lagging.times);
+        assert!(now.times.len() > 11, "{} rows", now.times.len());
+        for (row, before) in now.rows.iter().zip(&lagging.rows) {
+            assert_eq!(row[2], row[1]);
+            assert_eq!(row[..2], before[..2]);
+        }
     }
 
     fn row_differs(a: &MemoryObserver, b: &MemoryObserver) -> bool {
