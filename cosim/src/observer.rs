@@ -572,6 +572,48 @@ mod tests {
         }
     }
 
+    /// RFC 4180 section 2: a field with a comma, a double quote or a line break is quoted,
+    /// its double quotes doubled; other text (the empty String too) is written as it is.
+    #[test]
+    fn string_fields_are_quoted_where_csv_requires() {
+        let mut out = Vec::new();
+        {
+            let mut csv = CsvObserver::new(&mut out);
+            let types = [
+                VariableType::String,
+                VariableType::Real,
+                VariableType::String,
+            ];
+            csv.layout(
+                &types,
+                TimeGrid {
+                    start: 0.0,
+                    step: 1.0,
+                },
+            );
+            csv.start(&["s, 1".to_string(), "x".into(), "s2".into()])
+                .unwrap();
+            let rows: [[&str; 2]; 4] = [
+                ["plain", ""],
+                ["a,b", "say \"hi\""],
+                ["two\nlines", "cr\r"],
+                [" spaced ", "ünïcode"],
+            ];
+            for (n, row) in rows.iter().enumerate() {
+                let strings: Vec<String> = row.iter().map(|s| s.to_string()).collect();
+                csv.record_row(n as f64, &[f64::NAN, 0.5, f64::NAN], &strings)
+                    .unwrap();
+            }
+            csv.finish().unwrap();
+        }
+        let text = String::from_utf8(out).unwrap();
+        assert_eq!(
+            text,
+            "time,\"s, 1\",x,s2\n0.0,plain,0.5,\n1.0,\"a,b\",0.5,\"say \"\"hi\"\"\"\n\
+             2.0,\"two\nlines\",0.5,\"cr\r\"\n3.0, spaced ,0.5,ünïcode\n"
+        );
+    }
+
     #[test]
     fn odd_grids_print_exactly_or_fall_back_to_the_f64() {
         let grid = TimeGrid {
