@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="SpikingRegulator" guid="{ed82f60d-18d2-0b4e-ebc6-88d751127cee}" description="Bio-inspired spiking temperature regulator (Rosito et al.): neurons, buffers, low-pass filter and amplifier, hybrid model A or B, spikes located exactly inside each step" author="The thermoreg developers" version="0.1.0" copyright="Copyright (c) 2026 The thermoreg developers" license="MIT OR Apache-2.0" generationTool="thermoreg fmi2-export 0.1.0" generationDateAndTime="2026-12-15T00:00:00Z" variableNamingConvention="flat" numberOfEventIndicators="4">
+<fmiModelDescription fmiVersion="2.0" modelName="SpikingRegulator" guid="{09fd93df-57e5-a22e-92d0-2d93af60c764}" description="Bio-inspired spiking temperature regulator (Rosito et al.): neurons, buffers, low-pass filter and amplifier, hybrid model A or B, spikes located exactly inside each step" author="The thermoreg developers" version="0.1.0" copyright="Copyright (c) 2026 The thermoreg developers" license="MIT OR Apache-2.0" generationTool="thermoreg fmi2-export 0.1.0" generationDateAndTime="2026-12-15T00:00:00Z" variableNamingConvention="flat" numberOfEventIndicators="8">
   <ModelExchange modelIdentifier="SpikingRegulator" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <CoSimulation modelIdentifier="SpikingRegulator" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
@@ -23,11 +23,11 @@
   <DefaultExperiment startTime="0" stopTime="20" stepSize="0.001"/>
   <ModelVariables>
     <!-- index 1 -->
-    <ScalarVariable name="T_core" valueReference="0" causality="input" variability="continuous" description="Core temperature T sensed by neurons 1 (warm) and 2 (cold); range [-55, 150] degC (the circuit&apos;s rated range), outside it fmi2DoStep returns fmi2Error">
+    <ScalarVariable name="T_core" valueReference="0" causality="input" variability="continuous" description="Core temperature T sensed by neurons 1 (warm) and 2 (cold); range [-55, 150] degC (the circuit&apos;s rated range), outside it fmi2DoStep (Model Exchange: fmi2SetReal) returns fmi2Error">
       <Real start="25" unit="degC"/>
     </ScalarVariable>
     <!-- index 2 -->
-    <ScalarVariable name="T_amb" valueReference="1" causality="input" variability="continuous" description="Ambient temperature T_amb sensed by neurons 3 (warm) and 4 (cold); range [-55, 150] degC (the circuit&apos;s rated range), outside it fmi2DoStep returns fmi2Error">
+    <ScalarVariable name="T_amb" valueReference="1" causality="input" variability="continuous" description="Ambient temperature T_amb sensed by neurons 3 (warm) and 4 (cold); range [-55, 150] degC (the circuit&apos;s rated range), outside it fmi2DoStep (Model Exchange: fmi2SetReal) returns fmi2Error">
       <Real start="20" unit="degC"/>
     </ScalarVariable>
     <!-- index 3 -->
@@ -282,13 +282,13 @@
       <Unknown index="21" dependencies=""/>
     </Outputs>
     <Derivatives>
-      <Unknown index="53"/>
-      <Unknown index="54"/>
-      <Unknown index="55"/>
-      <Unknown index="56"/>
-      <Unknown index="57"/>
-      <Unknown index="58"/>
-      <Unknown index="59"/>
+      <Unknown index="53" dependencies="1 10"/>
+      <Unknown index="54" dependencies="1 11"/>
+      <Unknown index="55" dependencies="2 12"/>
+      <Unknown index="56" dependencies="2 13"/>
+      <Unknown index="57" dependencies="7"/>
+      <Unknown index="58" dependencies="8"/>
+      <Unknown index="59" dependencies="7 8 9"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="3"/>

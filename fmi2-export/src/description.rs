@@ -125,14 +125,26 @@ pub fn validate_table<M: Model>() -> Result<(), String> {
             M::MODEL_IDENTIFIER
         ));
     }
-    for v in vars {
+    for (i, v) in vars.iter().enumerate() {
         let what = format!("{}: variable `{}`", M::MODEL_IDENTIFIER, v.name);
+        // FMI 2.0 section 2.2.8: the knowns of an unknown are the inputs and, in Model
+        // Exchange, the continuous states. An output of this layer lists inputs only (its
+        // direct feedthrough, which a master's loop detection reads); a state derivative lists
+        // the inputs and the states its flow map reads.
+        let derivative = states.iter().any(|&(_, d)| d == i);
         if let Dependencies::On(deps) = v.dependencies {
             for d in deps {
                 let j = *names
                     .get(d)
                     .ok_or_else(|| format!("{what}: dependency `{d}` is not a variable"))?;
-                if vars[j].causality != Causality::Input {
+                let is_state = states.iter().any(|&(s, _)| s == j);
+                if derivative && !(vars[j].causality == Causality::Input || is_state) {
+                    return Err(format!(
+                        "{what}: derivative dependency `{d}` is neither an input nor a \
+                         continuous state"
+                    ));
+                }
+                if !derivative && vars[j].causality != Causality::Input {
                     return Err(format!("{what}: output dependency `{d}` is not an input"));
                 }
             }
@@ -483,3 +495,69 @@ pub const INTERFACE_NOTES_HTML: &str = r#"<h2>Behavior at the FMI interface</h2>
 <li>Serialized FMU states carry a magic, a format version and the GUID; a state of another model or build is refused.</li>
 </ul>
 "#;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{ModelExchangeInfo, StepError, StepReport};
+    use serde::{Deserialize, Serialize};
+
+    /// A table with one state `x`, its derivative depending on `$deps`, an input `u` and an
+    /// output `y`.
+    macro_rules! one_state {
+        ($name:ident, $deps:expr) => {
+            #[derive(Debug, Clone, Serialize, Deserialize)]
+            struct $name(f64);
+            impl Model for $name {
+                const MODEL_IDENTIFIER: &'static str = stringify!($name);
+                const DESCRIPTION: &'static str = "";
+                const VARIABLES: &'static [Variable<Self>] = &[
+                    Variable::input("u", 0, crate::real!($name, |m| m.0)),
+                    Variable::output("x", 1, Value::real(|m: &$name| m.0)),
+                    Variable::output("y", 2, Value::real(|m: &$name| m.0)),
+                    Variable::local("der(x)", 3, Value::real(|m: &$name| -m.0))
+                        .derivative_of("x")
+                        .depends_on($deps),
+                ];
+                const MODEL_EXCHANGE: Option<ModelExchangeInfo> = Some(ModelExchangeInfo {
+                    number_of_event_indicators: 0,
+                });
+                fn instantiate() -> Self {
+                    Self(1.0)
+                }
+                fn exit_initialization_mode(&mut self, _: f64) -> Result<(), String> {
+                    Ok(())
+                }
+                fn do_step(&mut self, _: f64, _: f64) -> Result<StepReport, StepError> {
+                    Ok(StepReport::default())
+                }
+            }
+        };
+    }
+
+    one_state!(OnStateAndInput, &["x", "u"]);
+    one_state!(OnAnOutput, &["y"]);
+
+    #[test]
+    fn a_derivative_lists_the_inputs_and_states_it_depends_on() {
+        let xml = model_description::<OnStateAndInput>().expect("a legal table");
+        // Indices are 1-based and sorted: u is 1, x is 2.
+        assert!(
+            xml.contains(
+                r#"<Derivatives>
+      <Unknown index="4" dependencies="1 2"/>
+    </Derivatives>"#
+            ),
+            "{xml}"
+        );
+    }
+
+    #[test]
+    fn a_derivative_that_depends_on_an_output_is_refused() {
+        let e = model_description::<OnAnOutput>().expect_err("y is not a known");
+        assert!(
+            e.contains("derivative dependency `y` is neither an input nor a continuous state"),
+            "{e}"
+        );
+    }
+}

@@ -219,7 +219,8 @@ impl<M> Variable<M> {
 
     /// Declares this (continuous, Real, read-only) variable the time derivative of the
     /// continuous state `state` (Model Exchange). Its getter computes the flow map at the
-    /// current states, inputs and time; it depends on every known (no `dependencies` list).
+    /// current states, inputs and time; it depends on every known (no `dependencies` list)
+    /// unless [`Self::depends_on`] after it names the inputs and states its flow map reads.
     pub const fn derivative_of(mut self, state: &'static str) -> Self {
         self.derivative_of = Some(state);
         self.dependencies = Dependencies::All;

@@ -230,7 +230,7 @@ def test_fmpy_fmu2model_walks_the_me_state_machine(unzipped, model_descriptions,
         fmu.freeInstance()
 
 
-# ---------------------------------------------------------------- SpikingRegulator (model B)
+# ---------------------------------------------------------------- SpikingRegulator (model B) with K
 
 REGULATOR_OUT = ["V_out", "V_LP", "V_fb", "V_ff"] + [f"V{i}" for i in range(1, 5)] \
     + [f"spikes{i}" for i in range(1, 5)] + [f"f{i}" for i in range(1, 5)]
@@ -295,17 +295,126 @@ def test_regulator_model_b_under_cvode_matches_the_exact_engine(fmu_paths, feedf
     assert error <= bound
 
 
-@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
-def test_regulator_model_a_is_refused_through_model_exchange(fmu_paths):
-    # Model A is not offered through Model Exchange yet: the first event update refuses it
-    # with a message that says so (fmpy then fails on its next call).
-    messages = []
-    with pytest.raises(Exception):
-        fmpy.simulate_fmu(str(fmu_paths["SpikingRegulator"]), fmi_type="ModelExchange",
-                          solver="CVode", stop_time=0.1, start_values=dict(model=0),
-                          logger=lambda *args: messages.append(args))
-    text = " ".join(str(a) for m in messages for a in m)
-    assert "fmi2NewDiscreteStates" in text and "model B" in text, text
+# ---------------------------------------------------------------- SpikingRegulator, models A and B
+
+# Held inputs: below, at and above the set point T_set = 39.84 degC (paper), so that neurons 1
+# and 2 spike at different rates in each case (T_amb = 20 degC drives neurons 3 and 4).
+HELD_T_CORE = (36.0, 39.84, 42.0)
+SPIKE_OUT = [f"spikes{i}" for i in range(1, 5)] + [f"f{i}" for i in range(1, 5)] \
+    + [f"V{i}" for i in range(1, 5)]
+# fmpy's CVode (fmpy/simulation.py): maxStep = (stop - start) / 50; SUNDIALS locates a root to
+# within ttol = 100 uround (|t| + |h|) (cvRcheck3 of cvode.c) and returns the end of that bracket.
+EPS = np.finfo(float).eps
+
+
+def start_value(md, name):
+    return float(next(v for v in md.modelVariables if v.name == name).start)
+
+
+def regulator_spikes(fmu_paths, model, t_core, rtol=1e-8, stop=1.0, dt=1e-4):
+    """ME (CVode, every event recorded) and CS on a fine grid, inputs held."""
+    path = str(fmu_paths["SpikingRegulator"])
+    start = dict(T_core=t_core, T_amb=20.0, model=model, feedforward=True, K=0.9)
+    calls = []
+    me = fmpy.simulate_fmu(path, fmi_type="ModelExchange", solver="CVode",
+                           relative_tolerance=rtol, stop_time=stop, output_interval=dt,
+                           start_values=start, output=SPIKE_OUT, record_events=True,
+                           fmi_call_logger=calls.append)
+    cs = fmpy.simulate_fmu(path, fmi_type="CoSimulation", stop_time=stop, output_interval=dt,
+                           start_values=start, output=SPIKE_OUT)
+    n_rhs = sum(1 for c in calls if c.startswith("fmi2GetDerivatives"))
+    return me, cs, n_rhs
+
+
+def me_spike_times(me, i):
+    """The event times at which fmpy's rows show spikes{i} increasing (fmpy records a row just
+    before and just after each event)."""
+    s = me[f"spikes{i}"]
+    return me["time"][np.nonzero(np.diff(s))[0] + 1]
+
+
+def exact_spike_times(md, cs, model, i, count):
+    """The exact engine's spike times of neuron i, from the CS run. With the inputs held every
+    inter-spike interval is the same, 1/f_i (the engine's sums of per-input durations), and
+    V_i starts at V_off: model B's spike k is at k/f_i; model A's first spike ends the first
+    charge, (V_on - V_off) / slope, with the constant slope I_FET/C_i of eq. neuron while
+    S_out = 0 (read from V_i on the grid before that spike), and every later one follows
+    after 1/f_i (discharge and charge)."""
+    k = np.arange(1, count + 1)
+    period = 1.0 / cs[f"f{i}"][-1]
+    if model == 1:
+        return k * period
+    first = np.argmax(cs[f"spikes{i}"] > 0) - 1
+    slope = (cs[f"V{i}"][first] - cs[f"V{i}"][0]) / cs["time"][first]
+    charge = (start_value(md, "V_on") - start_value(md, "V_off")) / slope
+    return charge + (k - 1) * period, slope
+
+
+def spike_time_bound(md, model, i, k, n_rhs, rtol, stop, slope=None):
+    """How far CVode may put spike k of neuron i. Each event is late by at most SUNDIALS' root
+    tolerance, and the next interval starts there: k ttol. Charging is linear in t (a constant
+    slope), which BDF integrates exactly, so in model B (reset to V_off, then charge) that is
+    all. In model A the discharge through R5 (S_out = 1: V' = -(V - V_inf) / tc, tc = R5 C_i,
+    V_inf = I_FET R5) is integrated with a local error below rtol (|V| + nominal 1 V) per
+    step, V <= V_on, in at most n_rhs steps over the whole run; carried forward the flow only
+    contracts them, and an error dV at the end of a discharge moves it by dV / |V'(V_off)|,
+    |V'(V_off)| = (V_off - V_inf) / tc; charging then carries the shift unchanged."""
+    ttol = 100 * EPS * (stop + stop / 50)
+    bound = 2 * k * ttol  # twice: the rounding of t and of k / f_i
+    if model == 0:
+        r5, c = start_value(md, "R5"), start_value(md, f"C{i}")
+        v_on, v_off = start_value(md, "V_on"), start_value(md, "V_off")
+        v_inf = slope * c * r5
+        bound = bound + n_rhs * rtol * (v_on + 1.0) * r5 * c / (v_off - v_inf)
+    return bound
+
+
+@pytest.mark.parametrize("model", [0, 1])
+@pytest.mark.parametrize("t_core", HELD_T_CORE)
+def test_regulator_under_cvode_reproduces_the_spikes_of_the_exact_engine(
+        fmu_paths, model_descriptions, model, t_core):
+    md = model_descriptions["SpikingRegulator"]
+    rtol, stop = 1e-8, 1.0
+    me, cs, n_rhs = regulator_spikes(fmu_paths, model, t_core, rtol, stop)
+    grid = on_grid(me, cs)
+    rates = []
+    for i in range(1, 5):
+        # The same count at the end and at every point of the 0.1 ms grid.
+        assert cs[f"spikes{i}"][-1] > 20, "enough spikes to compare"
+        assert list(grid[f"spikes{i}"]) == list(cs[f"spikes{i}"]), f"spikes{i}"
+        times = me_spike_times(me, i)
+        assert len(times) == cs[f"spikes{i}"][-1]
+        exact = exact_spike_times(md, cs, model, i, len(times))
+        slope = None
+        if model == 0:
+            exact, slope = exact
+        k = np.arange(1, len(times) + 1)
+        bound = spike_time_bound(md, model, i, k, n_rhs, rtol, stop, slope)
+        error = np.abs(times - exact)
+        print(f"model {'AB'[model]} T_core {t_core}: neuron {i}: {len(times)} spikes, "
+              f"max |t_ME - t_exact| = {np.max(error):.2e} s, bound at the last "
+              f"{bound[-1]:.2e} s ({n_rhs} RHS evaluations)")
+        assert np.all(error <= bound), f"neuron {i}"
+        rates.append(cs[f"f{i}"][-1])
+    # The held temperatures give neurons 1 and 2 different rates (warm one faster above T_set).
+    assert (rates[0] > rates[1]) == (t_core > 39.84) or abs(rates[0] - rates[1]) < 0.01 * rates[0]
+
+
+def test_regulator_model_a_spike_times_converge_with_cvodes_tolerance(fmu_paths, model_descriptions):
+    # The error of model A's spike times is the integrator's (the discharges): two decades of
+    # rtol buy more than one decade of accuracy.
+    md = model_descriptions["SpikingRegulator"]
+    errors = []
+    for rtol in (1e-6, 1e-10):
+        me, cs, _ = regulator_spikes(fmu_paths, 0, 39.84, rtol, stop=0.5)
+        worst = 0.0
+        for i in range(1, 5):
+            times = me_spike_times(me, i)
+            exact, _ = exact_spike_times(md, cs, 0, i, len(times))
+            worst = max(worst, float(np.max(np.abs(times - exact))))
+        errors.append(worst)
+    print("model A spike-time errors at rtol 1e-6, 1e-10:", errors)
+    assert errors[1] < errors[0] / 10
 
 
 # ---------------------------------------------------------------- PeltierPlant

@@ -183,6 +183,25 @@ impl SpikingRegulator {
         i32::try_from(self.stats().count[i]).unwrap_or(i32::MAX)
     }
 
+    /// The input `T_core`. Co-Simulation checks its range at `fmi2DoStep`, with the inputs
+    /// of the step; Model Exchange, which has no step, here (me.rs), with the same message.
+    fn set_t_core(&mut self, x: f64) -> Result<(), String> {
+        if self.in_model_exchange() {
+            RegulatorParams::check_input_temperature("T_core", x)?;
+        }
+        self.t_core = x;
+        Ok(())
+    }
+
+    /// The input `T_amb`, checked as [`Self::set_t_core`].
+    fn set_t_amb(&mut self, x: f64) -> Result<(), String> {
+        if self.in_model_exchange() {
+            RegulatorParams::check_input_temperature("T_amb", x)?;
+        }
+        self.t_amb = x;
+        Ok(())
+    }
+
     /// `K` is tunable: its range is checked here, between steps, by the rule
     /// [`RegulatorParams::validate`] applies at initialization.
     fn set_k(&mut self, k: f64) -> Result<(), String> {
@@ -258,12 +277,12 @@ impl Model for SpikingRegulator {
 
     const VARIABLES: &'static [Variable<Self>] = variable_table![
         // Inputs.
-        Variable::input("T_core", vr::T_CORE, real!(R, |m| m.t_core))
+        Variable::input("T_core", vr::T_CORE, Value::Real { get: |m: &R| m.t_core, set: Some(R::set_t_core) })
             .unit("degC")
-            .describe("Core temperature T sensed by neurons 1 (warm) and 2 (cold); range [-55, 150] degC (the circuit's rated range), outside it fmi2DoStep returns fmi2Error"),
-        Variable::input("T_amb", vr::T_AMB, real!(R, |m| m.t_amb))
+            .describe("Core temperature T sensed by neurons 1 (warm) and 2 (cold); range [-55, 150] degC (the circuit's rated range), outside it fmi2DoStep (Model Exchange: fmi2SetReal) returns fmi2Error"),
+        Variable::input("T_amb", vr::T_AMB, Value::Real { get: |m: &R| m.t_amb, set: Some(R::set_t_amb) })
             .unit("degC")
-            .describe("Ambient temperature T_amb sensed by neurons 3 (warm) and 4 (cold); range [-55, 150] degC (the circuit's rated range), outside it fmi2DoStep returns fmi2Error"),
+            .describe("Ambient temperature T_amb sensed by neurons 3 (warm) and 4 (cold); range [-55, 150] degC (the circuit's rated range), outside it fmi2DoStep (Model Exchange: fmi2SetReal) returns fmi2Error"),
         // Outputs: functions of the state only (no direct feedthrough from the inputs).
         Variable::output("V_out", vr::V_OUT, Value::real(R::v_out))
             .unit("V")
@@ -360,36 +379,44 @@ impl Model for SpikingRegulator {
         Variable::local("der(V1)", vr::DER, Value::real(|m: &R| m.derivative(0)))
             .unit("V/s")
             .describe("dV1/dt (eq. neuron)")
-            .derivative_of("V1"),
+            .derivative_of("V1")
+            .depends_on(&["T_core", "V1"]),
         Variable::local("der(V2)", vr::DER + 1, Value::real(|m: &R| m.derivative(1)))
             .unit("V/s")
             .describe("dV2/dt (eq. neuron)")
-            .derivative_of("V2"),
+            .derivative_of("V2")
+            .depends_on(&["T_core", "V2"]),
         Variable::local("der(V3)", vr::DER + 2, Value::real(|m: &R| m.derivative(2)))
             .unit("V/s")
             .describe("dV3/dt (eq. neuron)")
-            .derivative_of("V3"),
+            .derivative_of("V3")
+            .depends_on(&["T_amb", "V3"]),
         Variable::local("der(V4)", vr::DER + 3, Value::real(|m: &R| m.derivative(3)))
             .unit("V/s")
             .describe("dV4/dt (eq. neuron)")
-            .derivative_of("V4"),
+            .derivative_of("V4")
+            .depends_on(&["T_amb", "V4"]),
         Variable::local("der(V_fb)", vr::DER + 4, Value::real(|m: &R| m.derivative(4)))
             .unit("V/s")
             .describe("dV_fb/dt (eq. bufferfb)")
-            .derivative_of("V_fb"),
+            .derivative_of("V_fb")
+            .depends_on(&["V_fb"]),
         Variable::local("der(V_ff)", vr::DER + 5, Value::real(|m: &R| m.derivative(5)))
             .unit("V/s")
             .describe("dV_ff/dt (eq. bufferff)")
-            .derivative_of("V_ff"),
+            .derivative_of("V_ff")
+            .depends_on(&["V_ff"]),
         Variable::local("der(V_LP)", vr::DER + 6, Value::real(|m: &R| m.derivative(6)))
             .unit("V/s")
             .describe("dV_LP/dt = (u - V_LP)/(C_LP R9) - V_LP/(C_LP R10)")
-            .derivative_of("V_LP"),
+            .derivative_of("V_LP")
+            .depends_on(&["V_fb", "V_ff", "V_LP"]),
     ];
 
-    /// Model B's jump set: one event indicator `V_on - V_i` per neuron (me.rs).
+    /// The jump sets as event indicators: per neuron an output-switch and a buffer-switch
+    /// guard (model A), model B using the first four (me.rs).
     const MODEL_EXCHANGE: Option<ModelExchangeInfo> = Some(ModelExchangeInfo {
-        number_of_event_indicators: 4,
+        number_of_event_indicators: me::EVENT_INDICATORS,
     });
 
     fn instantiate() -> Self {
@@ -422,7 +449,7 @@ impl Model for SpikingRegulator {
                 .validate()
                 .map_err(|e| format!("engine: {e}"))?;
         }
-        Ok(())
+        self.check_switches()
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport, fmi2_export::StepError> {
