@@ -12,7 +12,7 @@ use std::ptr;
 use fmi2::*;
 
 use crate::testing::{known, Api, Recorder, Slave};
-use crate::variables::{continuous_states, Causality, VarType};
+use crate::variables::{continuous_states, Causality, VarType, Variability};
 use crate::{Model, ModelExchange};
 
 /// The Model Exchange functions of an FMU exported with `export_fmu!(M, ModelExchange)`.
@@ -168,12 +168,16 @@ fn ni<M: Model>() -> usize {
     M::MODEL_EXCHANGE.map_or(0, |me| me.number_of_event_indicators)
 }
 
-/// The Model Exchange conformance checks: every ME function refused (`fmi2Error` and a message
-/// naming it and the reason) outside the states of FMI 2.0 section 3.2.3, on a Co-Simulation
-/// instance, with a wrong array length or a NULL pointer; the Co-Simulation functions refused
-/// on a Model Exchange instance; an FMU state of one interface refused by the other; and the
-/// legal sequence instantiated -> initialization -> event mode -> continuous-time mode ->
-/// event mode -> terminated accepted. The instance is reset after each refused call.
+/// The Model Exchange conformance checks, the counterpart of [`crate::testing::check_state_machine`]:
+/// every ME function refused (`fmi2Error` and a message naming it and the reason) outside the
+/// states of FMI 2.0 section 3.2.3 (instantiated, initializationMode, terminated, and the
+/// mutating ones in the error state, where the state, derivative and indicator getters still
+/// answer), on a Co-Simulation instance, with a wrong array length or a NULL array; an output
+/// or a fixed parameter set in event mode and a tunable parameter set in continuous-time mode
+/// refused (the tunable one accepted in event mode); the Co-Simulation functions refused on a
+/// Model Exchange instance; an FMU state of one interface refused by the other; and the legal
+/// sequence instantiated -> initialization -> event mode -> continuous-time mode -> event mode
+/// -> terminated accepted. The instance is reset after each refused call.
 pub fn check_state_machine<M: ModelExchange>(api: &Api, me: &MeApi) {
     let guid = crate::description::guid::<M>().expect("guid");
     let rec = Recorder::new();
@@ -212,13 +216,38 @@ pub fn check_state_machine<M: ModelExchange>(api: &Api, me: &MeApi) {
         &["fmi2CompletedIntegratorStep", illegal],
     );
 
-    // Initialization mode.
-    assert_eq!(s.setup(0.0), OK);
-    assert_eq!(s.enter_init(), OK);
+    // Initialization mode: no Model Exchange function but the nominals (FMI 2.0 section 3.2.3;
+    // the derivatives and indicators follow only in event mode).
+    let to_init = || {
+        assert_eq!(s.setup(0.0), OK);
+        assert_eq!(s.enter_init(), OK);
+    };
+    to_init();
     refused(
         m.set_time(0.0),
         &["fmi2SetTime", illegal, "initializationMode"],
     );
+    let in_init = "initializationMode";
+    let calls: [(&str, &dyn Fn() -> fmi2Status); 8] = [
+        ("fmi2SetContinuousStates", &|| m.set_states(&vec![0.0; nx])),
+        ("fmi2GetDerivatives", &|| err(m.derivatives(nx))),
+        ("fmi2GetEventIndicators", &|| err(m.indicators(ni))),
+        ("fmi2GetContinuousStates", &|| err(m.states(nx))),
+        ("fmi2EnterEventMode", &|| m.enter_event_mode()),
+        ("fmi2NewDiscreteStates", &|| {
+            m.new_discrete_states().err().unwrap_or(OK)
+        }),
+        ("fmi2EnterContinuousTimeMode", &|| {
+            m.enter_continuous_time_mode()
+        }),
+        ("fmi2CompletedIntegratorStep", &|| {
+            m.completed_integrator_step().err().unwrap_or(OK)
+        }),
+    ];
+    for (name, call) in calls {
+        to_init();
+        refused(call(), &[name, illegal, in_init]);
+    }
     let init = || {
         assert_eq!(s.init(0.0), OK);
     };
@@ -263,6 +292,73 @@ pub fn check_state_machine<M: ModelExchange>(api: &Api, me: &MeApi) {
         known(unsafe { (me.new_discrete_states)(s.c, ptr::null_mut()) }),
         &["fmi2NewDiscreteStates", "NULL"],
     );
+    // Every array argument NULL, with the model's length (a NULL array of length 0 is legal).
+    let null_arrays: [(&str, usize, &dyn Fn() -> fmi2StatusRaw); 4] = [
+        ("fmi2GetEventIndicators", ni, &|| unsafe {
+            (me.get_event_indicators)(s.c, ptr::null_mut(), ni)
+        }),
+        ("fmi2GetContinuousStates", nx, &|| unsafe {
+            (me.get_continuous_states)(s.c, ptr::null_mut(), nx)
+        }),
+        ("fmi2GetNominalsOfContinuousStates", nx, &|| unsafe {
+            (me.get_nominals_of_continuous_states)(s.c, ptr::null_mut(), nx)
+        }),
+        ("fmi2SetContinuousStates", nx, &|| unsafe {
+            (me.set_continuous_states)(s.c, ptr::null(), nx)
+        }),
+    ];
+    for (name, n, call) in null_arrays {
+        if n == 0 {
+            continue;
+        }
+        init();
+        if name == "fmi2SetContinuousStates" {
+            m.event_iteration().expect("event iteration");
+            assert_eq!(m.enter_continuous_time_mode(), OK);
+        }
+        refused(known(call()), &[name, "NULL"]);
+    }
+    // Variables that may not be set in event mode (FMI 2.0 section 3.2.3: inputs and tunable
+    // parameters only): an output, a fixed parameter.
+    if let Some(out) = M::VARIABLES
+        .iter()
+        .find(|v| v.causality == Causality::Output && v.var_type() == VarType::Real)
+    {
+        init();
+        refused(
+            known(unsafe { (api.set_real)(s.c, &out.value_reference, 1, &1.0) }),
+            &["fmi2SetReal", out.name, "may not be set", "eventMode"],
+        );
+    }
+    if let Some(p) = M::VARIABLES.iter().find(|v| {
+        v.causality == Causality::Parameter
+            && v.variability == Variability::Fixed
+            && v.var_type() == VarType::Real
+    }) {
+        init();
+        refused(
+            known(unsafe { (api.set_real)(s.c, &p.value_reference, 1, &1.0) }),
+            &["fmi2SetReal", p.name, "may not be set", "eventMode"],
+        );
+    }
+    // The error state (after a refused call, without fmi2Reset): the getters of the states,
+    // derivatives and indicators still answer; nothing else of Model Exchange does.
+    init();
+    assert_eq!(m.set_time(f64::NAN), ERROR);
+    rec.expect_error(&["fmi2SetTime", "not finite"]);
+    assert_eq!(
+        m.states(nx).map(|x| x.len()),
+        Ok(nx),
+        "states in the error state"
+    );
+    assert_eq!(m.derivatives(nx).map(|x| x.len()), Ok(nx));
+    assert_eq!(m.indicators(ni).map(|x| x.len()), Ok(ni));
+    assert_eq!(m.set_time(0.0), ERROR);
+    rec.expect_error(&["fmi2SetTime", illegal, "error"]);
+    assert_eq!(m.enter_event_mode(), ERROR);
+    rec.expect_error(&["fmi2EnterEventMode", illegal, "error"]);
+    assert_eq!(s.reset(), OK, "fmi2Reset leaves the error state");
+
     init();
     let first = m
         .event_iteration()
@@ -332,6 +428,37 @@ pub fn check_state_machine<M: ModelExchange>(api: &Api, me: &MeApi) {
         );
         to_ct();
     }
+    // A tunable parameter changes in event mode only (FMI 2.0 section 3.2.3).
+    if let Some(p) = M::VARIABLES.iter().find(|v| {
+        v.causality == Causality::Parameter
+            && v.variability == Variability::Tunable
+            && v.var_type() == VarType::Real
+    }) {
+        let vr = p.value_reference;
+        let mut value = f64::NAN;
+        assert_eq!(
+            known(unsafe { (api.get_real)(s.c, &vr, 1, &mut value) }),
+            OK
+        );
+        refused(
+            known(unsafe { (api.set_real)(s.c, &vr, 1, &value) }),
+            &[
+                "fmi2SetReal",
+                p.name,
+                "may not be set",
+                "continuousTimeMode",
+            ],
+        );
+        init();
+        assert_eq!(
+            known(unsafe { (api.set_real)(s.c, &vr, 1, &value) }),
+            OK,
+            "`{}` in eventMode",
+            p.name
+        );
+        m.event_iteration().expect("event iteration");
+        assert_eq!(m.enter_continuous_time_mode(), OK);
+    }
     // The legal sequence: set time and states, read back, step completed, event mode, end.
     assert_eq!(m.set_time(0.5), OK);
     assert_eq!(m.set_states(&x0), OK);
@@ -355,6 +482,22 @@ pub fn check_state_machine<M: ModelExchange>(api: &Api, me: &MeApi) {
     assert_eq!(s.terminate(), OK);
     assert_eq!(err(m.derivatives(nx)), OK, "derivatives after terminate");
     refused(m.set_time(1.0), &["fmi2SetTime", illegal, "terminated"]);
+    let calls: [(&str, &dyn Fn() -> fmi2Status); 4] = [
+        ("fmi2SetContinuousStates", &|| m.set_states(&x0)),
+        ("fmi2EnterEventMode", &|| m.enter_event_mode()),
+        ("fmi2NewDiscreteStates", &|| {
+            m.new_discrete_states().err().unwrap_or(OK)
+        }),
+        ("fmi2CompletedIntegratorStep", &|| {
+            m.completed_integrator_step().err().unwrap_or(OK)
+        }),
+    ];
+    for (name, call) in calls {
+        init();
+        m.event_iteration().expect("event iteration");
+        assert_eq!(s.terminate(), OK);
+        refused(call(), &[name, illegal, "terminated"]);
+    }
     assert_eq!(s.free_state(saved), OK);
 }
 

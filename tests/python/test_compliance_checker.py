@@ -11,6 +11,7 @@ import pathlib
 import re
 import subprocess
 
+import numpy as np
 import pytest
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
@@ -48,3 +49,57 @@ def test_compliance_checker_reports_nothing(checker, fmu_dir, tmp_path, name, ki
     # The output file holds the 2 s run.
     rows = (tmp_path / "out.csv").read_text().splitlines()
     assert len(rows) > 100, rows[:3]
+
+
+def test_model_a_passes_the_same_walk_under_fmpy(fmu_dir, model_descriptions):
+    """The checker sets no start values: a copy of SpikingRegulator.fmu whose XML says
+    `model` start="0" still reports model = 1 in its `-f` output, so the runs above exercise
+    hybrid model B (the default) only. Model A gets the checker's walk from fmpy instead: the
+    model description validated (`validate=True`), then Model Exchange with fixed-step forward
+    Euler, every call fmi2OK (fmpy raises otherwise), nothing logged as a warning or error,
+    and the spikes of the Co-Simulation FMU.
+
+    The step: model A discharges a neuron through R5 with the time constant tc = R5 C_i
+    (47 us, Table I), and Euler is stable only below 2 tc; h = 1e-5 s (the checker's
+    `-h 1e-3` would not be). Per cycle Euler moves a spike by at most: the two events, each
+    late by less than h; its discharge, which reaches V_off within one step of the exact
+    one; and V_i overshooting V_off by up to h V_off / tc, which the next (linear, exactly
+    integrated) charge at the slope I_FET/C_i takes that much longer to make up. Spike k of
+    both runs (CS on the same grid of h) is compared to k such cycles plus one grid step."""
+    import fmpy
+
+    md = model_descriptions["SpikingRegulator"]
+    value = {v.name: v.start for v in md.modelVariables}
+    r5, v_off = float(value["R5"]), float(value["V_off"])
+    path = str(pathlib.Path(fmu_dir) / "SpikingRegulator.fmu")
+    start = dict(model=0, feedforward=True, K=0.9, T_core=39.84, T_amb=20.0)
+    out = [f"spikes{i}" for i in range(1, 5)] + [f"V{i}" for i in range(1, 5)]
+    messages = []
+
+    def logger(component, instance, status, category, message):
+        messages.append((status, message))
+
+    h, stop = 1e-5, 0.2
+    me = fmpy.simulate_fmu(path, validate=True, fmi_type="ModelExchange", solver="Euler",
+                           step_size=h, output_interval=h, stop_time=stop, start_values=start,
+                           output=out, logger=logger)
+    cs = fmpy.simulate_fmu(path, fmi_type="CoSimulation", output_interval=h, stop_time=stop,
+                           start_values=start, output=out)
+    assert not [m for m in messages if m[0] >= 1], messages  # fmi2Warning and above
+    for i in range(1, 5):
+        spikes = lambda r: r["time"][np.nonzero(np.diff(r[f"spikes{i}"]))[0] + 1]  # noqa: E731
+        t_me, t_cs = spikes(me), spikes(cs)
+        assert len(t_cs) >= 3
+        first = np.nonzero(cs[f"spikes{i}"])[0][0] - 1
+        slope = (cs[f"V{i}"][first] - cs[f"V{i}"][0]) / cs["time"][first]
+        tc = r5 * float(value[f"C{i}"])
+        cycle = 3 * h + h * v_off / tc / slope
+        n = min(len(t_me), len(t_cs))
+        drift = np.abs(t_me[:n] - t_cs[:n])
+        print(f"neuron {i}: {len(t_me)} spikes (CS {len(t_cs)}), drift up to {drift.max():.2e} s, "
+              f"bound per cycle {cycle:.2e} s")
+        assert np.all(drift <= np.arange(1, n + 1) * cycle + h)
+        # A count differs only where a spike lies within that drift of the stop time.
+        assert abs(len(t_me) - len(t_cs)) <= 1
+        if len(t_me) != len(t_cs):
+            assert stop - max(t_me[-1], t_cs[-1]) <= (n + 1) * cycle + h
