@@ -317,3 +317,61 @@ fn an_input_set_out_of_range_before_initialization_is_refused_at_the_first_event
         .unwrap_err();
     rec.expect_error(&["fmi2NewDiscreteStates", &message]);
 }
+
+/// A serialized state whose switches neither model can reach (checked as the rules of
+/// fmi2ExitInitializationMode are, `Model::validate`) is refused with a message naming the
+/// neuron and the reason; the untouched state is accepted.
+#[test]
+fn a_restored_state_with_unreachable_switches_is_refused() {
+    use fmi2_export::state;
+    let api = fmu_api!(spiking_regulator);
+    let me = fmu_me_api!(spiking_regulator);
+    let rec = Recorder::new();
+    let guid = guid();
+    type Corruption = fn(&mut thermoreg::state::RegulatorState);
+    let both = |s: &mut thermoreg::state::RegulatorState| {
+        s.s_out[2] = true;
+        s.s_b[2] = true;
+    };
+    let cases: [(i32, bool, Corruption, &str); 3] = [
+        (
+            MODEL_B,
+            true,
+            |s| s.s_out[0] = true,
+            "neuron 1: S_out = true, S_b = false: model B",
+        ),
+        (
+            MODEL_A,
+            true,
+            |s| s.s_b[1] = true,
+            "neuron 2: S_out = false, S_b = true: model A",
+        ),
+        (
+            MODEL_A,
+            false,
+            both,
+            "neuron 3: S_out = true, S_b = true: the neuron is absent",
+        ),
+    ];
+    for (model, feedforward, corrupt, message) in cases {
+        let s = testing_me::instantiate(&api, "me", &guid, &rec, false).expect("ME");
+        configure(&s, model, 38.0);
+        assert_eq!(s.set_boolean(vr::FEEDFORWARD, feedforward), OK);
+        assert_eq!(s.init(0.0), OK);
+        let m = Me { me: &me, s: &s };
+        m.event_iteration().expect("initial event iteration");
+        let saved = s.get_state().expect("state");
+        let bytes = s.serialize(saved).expect("serialize");
+        assert_eq!(s.free_state(saved), OK);
+        let restored = s.deserialize(&bytes).expect("the untouched state");
+        assert_eq!(s.free_state(restored), OK);
+        let mut snapshot = state::deserialize::<SpikingRegulator>(&bytes, &guid).expect("decode");
+        let engine = snapshot.model.engine.as_mut().expect("initialized");
+        let mut regulator = *engine.state();
+        corrupt(&mut regulator);
+        engine.set_state(0.0, regulator);
+        let bad = state::serialize(&snapshot, &guid).expect("encode");
+        assert_eq!(s.deserialize(&bad).err(), Some(ERROR), "{message}");
+        rec.expect_error(&["fmi2DeSerializeFMUstate", message]);
+    }
+}
