@@ -311,10 +311,10 @@ def start_value(md, name):
     return float(next(v for v in md.modelVariables if v.name == name).start)
 
 
-def regulator_spikes(fmu_paths, model, t_core, rtol=1e-8, stop=1.0, dt=1e-4):
+def regulator_spikes(fmu_paths, model, t_core, rtol=1e-8, stop=1.0, dt=1e-4, feedforward=True):
     """ME (CVode, every event recorded) and CS on a fine grid, inputs held."""
     path = str(fmu_paths["SpikingRegulator"])
-    start = dict(T_core=t_core, T_amb=20.0, model=model, feedforward=True, K=0.9)
+    start = dict(T_core=t_core, T_amb=20.0, model=model, feedforward=feedforward, K=0.9)
     calls = []
     me = fmpy.simulate_fmu(path, fmi_type="ModelExchange", solver="CVode",
                            relative_tolerance=rtol, stop_time=stop, output_interval=dt,
@@ -369,16 +369,20 @@ def spike_time_bound(md, model, i, k, n_rhs, rtol, stop, slope=None):
     return bound
 
 
-@pytest.mark.parametrize("model", [0, 1])
-@pytest.mark.parametrize("t_core", HELD_T_CORE)
+@pytest.mark.parametrize("model, t_core, feedforward",
+                         [(m, t, True) for m in (0, 1) for t in HELD_T_CORE] + [(0, 39.84, False)])
 def test_regulator_under_cvode_reproduces_the_spikes_of_the_exact_engine(
-        fmu_paths, model_descriptions, model, t_core):
+        fmu_paths, model_descriptions, model, t_core, feedforward):
     md = model_descriptions["SpikingRegulator"]
     rtol, stop = 1e-8, 1.0
-    me, cs, n_rhs = regulator_spikes(fmu_paths, model, t_core, rtol, stop)
+    me, cs, n_rhs = regulator_spikes(fmu_paths, model, t_core, rtol, stop, feedforward=feedforward)
     grid = on_grid(me, cs)
+    neurons = 4 if feedforward else 2
+    for i in range(neurons + 1, 5):
+        # Absent neurons: no guard, no spike.
+        assert cs[f"spikes{i}"][-1] == me[f"spikes{i}"][-1] == 0
     rates = []
-    for i in range(1, 5):
+    for i in range(1, neurons + 1):
         # The same count at the end and at every point of the 0.1 ms grid.
         assert cs[f"spikes{i}"][-1] > 20, "enough spikes to compare"
         assert list(grid[f"spikes{i}"]) == list(cs[f"spikes{i}"]), f"spikes{i}"
