@@ -1,5 +1,6 @@
 //! `SpikingRegulator`: the regulator of the paper (four integrate-and-fire neurons, feedback
-//! and feedforward buffers, low-pass filter, amplifier) as an FMI 2.0 Co-Simulation FMU.
+//! and feedforward buffers, low-pass filter, amplifier) as an FMI 2.0 Co-Simulation FMU, and
+//! as a Model Exchange FMU of either hybrid model ([`me`]).
 //!
 //! Inside `fmi2DoStep` it runs [`thermoreg::exact::ExactEngine`]: with the inputs `T_core` and
 //! `T_amb` held over the step, every spike is located in closed form, so outputs and spike
@@ -183,6 +184,25 @@ impl SpikingRegulator {
         i32::try_from(self.stats().count[i]).unwrap_or(i32::MAX)
     }
 
+    /// The input `T_core`. Co-Simulation checks its range at `fmi2DoStep`, with the inputs
+    /// of the step; Model Exchange, which has no step, here (me.rs), with the same message.
+    fn set_t_core(&mut self, x: f64) -> Result<(), String> {
+        if self.in_model_exchange() {
+            RegulatorParams::check_input_temperature("T_core", x)?;
+        }
+        self.t_core = x;
+        Ok(())
+    }
+
+    /// The input `T_amb`, checked as [`Self::set_t_core`].
+    fn set_t_amb(&mut self, x: f64) -> Result<(), String> {
+        if self.in_model_exchange() {
+            RegulatorParams::check_input_temperature("T_amb", x)?;
+        }
+        self.t_amb = x;
+        Ok(())
+    }
+
     /// `K` is tunable: its range is checked here, between steps, by the rule
     /// [`RegulatorParams::validate`] applies at initialization.
     fn set_k(&mut self, k: f64) -> Result<(), String> {
@@ -213,7 +233,11 @@ Initial state (the paper gives none): <code>V_i = V_off</code>, <code>V_fb = V_f
 <li>The paper's tuned K = 0.9 is not hard-coded: <code>K</code> defaults to 0 and is tunable between steps.</li>
 <li>Model B's jump map does not commute: exactly simultaneous spikes are taken in ascending neuron index.</li>
 </ul>
-<p>Parameters are validated at <code>fmi2ExitInitializationMode</code> with the rules of <code>RegulatorParams::validate</code>: each lies in its documented physical range (given in its description: resistances in [1 mOhm, 1 TOhm], capacitances in [1 fF, 10 F], voltages within the 20 V rating of the Si7137DP MOSFET, B in [100, 100000] K, T_ref in [-55, 150] degC, K in [-100, 100]), <code>V_off &lt; V_on</code> and <code>V_switch &lt; V_off</code>; a violation is logged, naming the parameter, its value and the range, and returns <code>fmi2Error</code>. Until a parameter set has passed, the outputs read as those of the start values. The inputs <code>T_core</code>, <code>T_amb</code> must lie in [-55, 150] degC (the circuit's rated range): a non-finite or out-of-range input at <code>fmi2DoStep</code> returns <code>fmi2Error</code> with a message and leaves the state unchanged (refused, not clamped: a clamped temperature would be a silently wrong result).</p>
+<p>Parameters are validated at <code>fmi2ExitInitializationMode</code> with the rules of <code>RegulatorParams::validate</code>: each lies in its documented physical range (given in its description: resistances in [1 mOhm, 1 TOhm], capacitances in [1 fF, 10 F], voltages within the 20 V rating of the Si7137DP MOSFET, B in [100, 100000] K, T_ref in [-55, 150] degC, K in [-100, 100]), <code>V_off &lt; V_on</code> and <code>V_switch &lt; V_off</code>; a violation is logged, naming the parameter, its value and the range, and returns <code>fmi2Error</code>. Until a parameter set has passed, the outputs read as those of the start values. The inputs <code>T_core</code>, <code>T_amb</code> must lie in [-55, 150] degC (the circuit's rated range): a non-finite or out-of-range input at <code>fmi2DoStep</code> returns <code>fmi2Error</code> with a message and leaves the state unchanged (refused, not clamped: a clamped temperature would be a silently wrong result). Under Model Exchange, which has no step, <code>fmi2SetReal</code> refuses such an input with the same message (and <code>fmi2NewDiscreteStates</code> one set before initialization).</p>
+<h2>Hybrid models A and B through Model Exchange</h2>
+<p>Continuous states <code>V1</code>..<code>V4</code>, <code>V_fb</code>, <code>V_ff</code>, <code>V_LP</code> (T is the input <code>T_core</code>); <code>der(...)</code> is the flow map of the chosen model (model A: with the switches as they stand). Eight event indicators, each minus a guard of the hybrid model, so that it is positive in the flow set and crosses zero exactly where the guard becomes <code>&gt;= 0</code> (FMI 2.0 section 3.1):
+<code>z_i</code> (neuron i) is <code>V_on - V_i</code> while the output switch S_i,out is off (model B: always), <code>V_i - V_off</code> while it is on (model A's discharge); <code>z_{4+i}</code> is model A's buffer-switch guard, <code>V_switch - V_i,out</code> while S_i,b is off, <code>V_i,out - V_switch</code> while on (<code>V_i,out = V_i S_i,out</code>), and 1 in model B and for absent neurons.
+In <code>fmi2NewDiscreteStates</code> the guard with the lowest index that holds jumps, then all guards are evaluated again, until none holds (the order of DESIGN.md 3.9): model A toggles its switches (a spike is S_out and S_b on at V_on, both off at V_off; the continuous states do not jump, <code>valuesOfContinuousStatesChanged</code> is false), model B resets <code>V_i</code> to <code>V_off</code> and moves its buffer by <code>a</code> (<code>valuesOfContinuousStatesChanged</code> true). The whole iteration runs in one call (<code>newDiscreteStatesNeeded</code> false). The counters <code>spikes1..4</code> and rates <code>f1..4</code> change at those events only. The eight switches are part of every saved or serialized FMU state; a restored state whose switches the models cannot reach (model B with a switch on, S_b different from S_out, an absent neuron's switch on) is refused.</p>
 "#;
 
 /// Writes the variable table with each indexed family declared once. Plain rows are
@@ -258,12 +282,12 @@ impl Model for SpikingRegulator {
 
     const VARIABLES: &'static [Variable<Self>] = variable_table![
         // Inputs.
-        Variable::input("T_core", vr::T_CORE, real!(R, |m| m.t_core))
+        Variable::input("T_core", vr::T_CORE, Value::Real { get: |m: &R| m.t_core, set: Some(R::set_t_core) })
             .unit("degC")
-            .describe("Core temperature T sensed by neurons 1 (warm) and 2 (cold); range [-55, 150] degC (the circuit's rated range), outside it fmi2DoStep returns fmi2Error"),
-        Variable::input("T_amb", vr::T_AMB, real!(R, |m| m.t_amb))
+            .describe("Core temperature T sensed by neurons 1 (warm) and 2 (cold); range [-55, 150] degC (the circuit's rated range), outside it fmi2DoStep (Model Exchange: fmi2SetReal) returns fmi2Error"),
+        Variable::input("T_amb", vr::T_AMB, Value::Real { get: |m: &R| m.t_amb, set: Some(R::set_t_amb) })
             .unit("degC")
-            .describe("Ambient temperature T_amb sensed by neurons 3 (warm) and 4 (cold); range [-55, 150] degC (the circuit's rated range), outside it fmi2DoStep returns fmi2Error"),
+            .describe("Ambient temperature T_amb sensed by neurons 3 (warm) and 4 (cold); range [-55, 150] degC (the circuit's rated range), outside it fmi2DoStep (Model Exchange: fmi2SetReal) returns fmi2Error"),
         // Outputs: functions of the state only (no direct feedthrough from the inputs).
         Variable::output("V_out", vr::V_OUT, Value::real(R::v_out))
             .unit("V")
@@ -360,36 +384,44 @@ impl Model for SpikingRegulator {
         Variable::local("der(V1)", vr::DER, Value::real(|m: &R| m.derivative(0)))
             .unit("V/s")
             .describe("dV1/dt (eq. neuron)")
-            .derivative_of("V1"),
+            .derivative_of("V1")
+            .depends_on(&["T_core", "V1"]),
         Variable::local("der(V2)", vr::DER + 1, Value::real(|m: &R| m.derivative(1)))
             .unit("V/s")
             .describe("dV2/dt (eq. neuron)")
-            .derivative_of("V2"),
+            .derivative_of("V2")
+            .depends_on(&["T_core", "V2"]),
         Variable::local("der(V3)", vr::DER + 2, Value::real(|m: &R| m.derivative(2)))
             .unit("V/s")
             .describe("dV3/dt (eq. neuron)")
-            .derivative_of("V3"),
+            .derivative_of("V3")
+            .depends_on(&["T_amb", "V3"]),
         Variable::local("der(V4)", vr::DER + 3, Value::real(|m: &R| m.derivative(3)))
             .unit("V/s")
             .describe("dV4/dt (eq. neuron)")
-            .derivative_of("V4"),
+            .derivative_of("V4")
+            .depends_on(&["T_amb", "V4"]),
         Variable::local("der(V_fb)", vr::DER + 4, Value::real(|m: &R| m.derivative(4)))
             .unit("V/s")
             .describe("dV_fb/dt (eq. bufferfb)")
-            .derivative_of("V_fb"),
+            .derivative_of("V_fb")
+            .depends_on(&["V_fb"]),
         Variable::local("der(V_ff)", vr::DER + 5, Value::real(|m: &R| m.derivative(5)))
             .unit("V/s")
             .describe("dV_ff/dt (eq. bufferff)")
-            .derivative_of("V_ff"),
+            .derivative_of("V_ff")
+            .depends_on(&["V_ff"]),
         Variable::local("der(V_LP)", vr::DER + 6, Value::real(|m: &R| m.derivative(6)))
             .unit("V/s")
             .describe("dV_LP/dt = (u - V_LP)/(C_LP R9) - V_LP/(C_LP R10)")
-            .derivative_of("V_LP"),
+            .derivative_of("V_LP")
+            .depends_on(&["V_fb", "V_ff", "V_LP"]),
     ];
 
-    /// Model B's jump set: one event indicator `V_on - V_i` per neuron (me.rs).
+    /// The jump sets as event indicators: per neuron an output-switch and a buffer-switch
+    /// guard (model A), model B using the first four (me.rs).
     const MODEL_EXCHANGE: Option<ModelExchangeInfo> = Some(ModelExchangeInfo {
-        number_of_event_indicators: 4,
+        number_of_event_indicators: me::EVENT_INDICATORS,
     });
 
     fn instantiate() -> Self {
@@ -422,7 +454,7 @@ impl Model for SpikingRegulator {
                 .validate()
                 .map_err(|e| format!("engine: {e}"))?;
         }
-        Ok(())
+        self.check_switches()
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport, fmi2_export::StepError> {
