@@ -80,6 +80,14 @@ fn same_solver() -> ModelExchangeOptions {
 /// The monolithic model of thermoregulator.ssd: K and feedforward of its regulator binding,
 /// T(0) = 20 degC, the 800 s ramp of T_amb from 0 to 80 degC.
 fn monolithic(model: SpikeModel, stop: f64) -> thermoreg::scenarios::Run {
+    monolithic_with(model, stop, SolverOptions::default())
+}
+
+fn monolithic_with(
+    model: SpikeModel,
+    stop: f64,
+    solver: SolverOptions,
+) -> thermoreg::scenarios::Run {
     let ssd = std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../systems/thermoregulator.ssd"),
     )
@@ -100,7 +108,7 @@ fn monolithic(model: SpikeModel, stop: f64) -> thermoreg::scenarios::Run {
         &ramp_t_amb,
         stop,
         0.1,
-        &SolverOptions::default(),
+        &solver,
         &mut |_| {},
     )
     .unwrap()
@@ -185,17 +193,40 @@ fn model_a_through_model_exchange_matches_the_monolithic_model_within_tolerance(
         }
     }
     result.unwrap_or_else(|e| panic!("{e}"));
-    let c = compare(&me, &monolithic(SpikeModel::A, stop));
+    let mono = monolithic(SpikeModel::A, stop);
+    let c = compare(&me, &mono);
+    // The monolithic run's own global error at these tolerances, against one at 1000 times
+    // tighter ones.
+    let tight = monolithic_with(
+        SpikeModel::A,
+        stop,
+        SolverOptions {
+            rtol: 1e-11,
+            atol: 1e-13,
+            ..SolverOptions::default()
+        },
+    );
+    let global = mono
+        .samples
+        .iter()
+        .zip(&tight.samples)
+        .map(|(a, b)| (a.t_core - b.t_core).abs())
+        .fold(0.0, f64::max);
     eprintln!(
-        "model A, {stop} s: max |T_ME - T_mono| = {:e} degC, spike counts equal in {} of {} rows",
+        "model A, {stop} s: max |T_ME - T_mono| = {:e} degC (global error of the monolithic run {global:e}), spike counts equal in {} of {} rows",
         c.worst_t, c.spikes_equal_rows, c.rows
     );
-    // Model A's trajectories depend continuously on the data (docs/coupling.md), so the two
-    // runs differ by rounding, or, should a rounding difference flip a step's acceptance, by
-    // the integrators' global errors: halving rtol and atol moves model A's T by at most
-    // 4e-8 degC (thermoreg::models::SolverOptions). 1e-6 degC leaves a factor 25; the
-    // Co-Simulation master at 1 ms is 0.043 degC off.
-    assert!(c.worst_t <= 1e-6, "{:e}", c.worst_t);
+    // Model A's trajectories depend continuously on the data (docs/coupling.md): once a
+    // rounding difference flips a step's acceptance the two runs take different steps, and
+    // each is off the exact solution by its global error. So they agree within twice the
+    // monolithic run's global error (measured against rtol 1e-11: about 9e-7 degC); the
+    // Co-Simulation master at 1 ms is 0.043 degC off. The spikes are the same.
+    assert!(
+        c.worst_t <= 2.0 * global,
+        "{:e} > 2 x {global:e}",
+        c.worst_t
+    );
+    assert_eq!(c.spikes_equal_rows, c.rows);
 }
 
 #[test]
@@ -204,7 +235,8 @@ fn an_fmu_error_mid_run_keeps_the_rows_written() {
         return;
     };
     // A negative actuator gain turns the regulator's feedback into a runaway: T falls below
-    // absolute zero at t = 0.63 s, where the plant refuses the state with fmi2Error.
+    // the regulator's rated -55 degC at t = 0.27 s, where it refuses its input T_core
+    // with fmi2Error.
     let system = system(&dir, &["plant.gain=-50"]);
     let mut me = MemoryObserver::default();
     let e =
@@ -218,18 +250,18 @@ fn an_fmu_error_mid_run_keeps_the_rows_written() {
     else {
         panic!("{e}");
     };
-    assert_eq!(component, "plant", "{e}");
-    assert!((0.6..0.7).contains(time), "{e}");
+    assert_eq!(component, "regulator", "{e}");
+    assert!((0.2..0.3).contains(time), "{e}");
     // Every row before the failure reached the observer, and the error says how many.
     assert_eq!(*rows as usize, me.times.len(), "{e}");
-    assert_eq!(me.times.len(), 7, "{e}");
+    assert_eq!(me.times.len(), 3, "{e}");
     let text = e.to_string();
     assert!(
-        text.contains("7 output rows up to the failure were written"),
+        text.contains("3 output rows up to the failure were written"),
         "{text}"
     );
     assert!(
-        text.contains("fmi2SetContinuousStates returned fmi2Error"),
+        text.contains("fmi2SetReal returned fmi2Error") && text.contains("T_core"),
         "{text}"
     );
 }

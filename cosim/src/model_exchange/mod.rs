@@ -70,83 +70,13 @@ use crate::input::InputTable;
 use crate::number::number;
 use crate::observer::{Observer, Recorder, TimeGrid};
 use crate::options::{self, Algorithm, ModelExchangeOptions, Options};
-use crate::slave::{Batch, DiscardStatus, Slave};
+use crate::slave::{FmuSlave, Slave};
 use crate::system_structure::SystemStructure;
 use plan::Plan;
 
-/// One component's FMU instance, of either interface.
-pub(crate) struct Unit {
-    name: String,
-    instance: Instance,
-}
-
-impl Slave for Unit {
-    fn name(&self) -> &str {
-        &self.name
-    }
-
-    fn set_values(&mut self, batch: &Batch) -> Result<(), FmuError> {
-        if !batch.real_vrs.is_empty() {
-            self.instance.set_real(&batch.real_vrs, &batch.real)?;
-        }
-        if !batch.integer_vrs.is_empty() {
-            self.instance
-                .set_integer(&batch.integer_vrs, &batch.integer)?;
-        }
-        if !batch.boolean_vrs.is_empty() {
-            self.instance
-                .set_boolean(&batch.boolean_vrs, &batch.boolean)?;
-        }
-        Ok(())
-    }
-
-    fn get_values(&mut self, batch: &mut Batch) -> Result<(), FmuError> {
-        if !batch.real_vrs.is_empty() {
-            self.instance.get_real(&batch.real_vrs, &mut batch.real)?;
-        }
-        if !batch.integer_vrs.is_empty() {
-            self.instance
-                .get_integer(&batch.integer_vrs, &mut batch.integer)?;
-        }
-        if !batch.boolean_vrs.is_empty() {
-            self.instance
-                .get_boolean(&batch.boolean_vrs, &mut batch.boolean)?;
-        }
-        Ok(())
-    }
-
-    fn do_step(&mut self, t: f64, h: f64, no_prior: bool) -> Result<StepOutcome, FmuError> {
-        self.instance.do_step(t, h, no_prior)
-    }
-
-    /// This master never rolls a component back.
-    fn save_state(&mut self) -> Result<(), FmuError> {
-        Ok(())
-    }
-
-    fn restore_state(&mut self) -> Result<(), FmuError> {
-        Ok(())
-    }
-
-    fn last_log(&self) -> Option<String> {
-        self.instance.last_log().pop()
-    }
-
-    fn after_discard(&mut self) -> DiscardStatus {
-        DiscardStatus {
-            terminated: self.instance.terminated() == Some(true),
-            last_successful_time: self.instance.last_successful_time(),
-        }
-    }
-
-    fn can_roll_back(&self) -> bool {
-        false
-    }
-}
-
 /// A prepared Model Exchange run: instances made and initialized (module doc).
 pub struct Execution<'a> {
-    coupling: Coupling<'a, Unit>,
+    coupling: Coupling<'a, FmuSlave>,
     plan: Plan,
     options: Options,
     solver: ModelExchangeOptions,
@@ -162,7 +92,7 @@ pub struct Execution<'a> {
 
 /// The hybrid ODE over the coupling: evaluations of the right-hand side and the indicators.
 struct Ode<'c, 'a> {
-    coupling: &'c mut Coupling<'a, Unit>,
+    coupling: &'c mut Coupling<'a, FmuSlave>,
     plan: &'c Plan,
     /// The time whose point the FMUs hold (set and propagated), if known.
     at: Option<f64>,
@@ -422,10 +352,8 @@ impl<'a> Execution<'a> {
                 c.fmu.instantiate(&c.name, options.fmu_logging)
             }
             .map_err(|e| setup(&c.name, e))?;
-            units.push(Unit {
-                name: c.name.clone(),
-                instance,
-            });
+            // The Co-Simulation master's slave: its batches move every type, Strings too.
+            units.push(FmuSlave::new(c.name.clone(), instance));
         }
         let mut execution = Execution {
             coupling: Coupling::new(units, &mut layout, inputs, sweep_order),
@@ -625,7 +553,7 @@ pub fn simulate(
 /// The row at t0, then the integration (and the CS components' steps) to the stop.
 #[allow(clippy::too_many_arguments)]
 fn run(
-    coupling: &mut Coupling<'_, Unit>,
+    coupling: &mut Coupling<'_, FmuSlave>,
     plan: &Plan,
     options: &ModelExchangeOptions,
     recorder: &mut Recorder<'_>,
@@ -652,7 +580,7 @@ fn run(
         })?;
     recorder.record(coupling, grid.t0)?;
     solver.next_row = 1;
-    let component = |coupling: &Coupling<'_, Unit>| {
+    let component = |coupling: &Coupling<'_, FmuSlave>| {
         plan.order
             .first()
             .map(|&s| coupling.simulators[s].slave.name.clone())
