@@ -204,7 +204,7 @@ fn stair_counts_its_time_events_and_terminates() {
     }
     assert_eq!(*memory.times.last().unwrap(), 9.0);
     let ended = summary.ended.expect("Stair ends the simulation");
-    assert_eq!(ended.time, 9.0);
+    assert_eq!((ended.component.as_str(), ended.time), ("Stair", 9.0));
 }
 
 /// A copy of `fmu` with its modelDescription.xml changed by `edit`, in `dir`.

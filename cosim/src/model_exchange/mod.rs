@@ -87,7 +87,8 @@ pub struct Execution<'a> {
     x0: Vec<f64>,
     next_event: Option<f64>,
     stop: Option<Arc<AtomicBool>>,
-    ended_at_start: bool,
+    /// The ME FMU that asked to terminate in the initial event iteration.
+    ended_at_start: Option<usize>,
 }
 
 /// The hybrid ODE over the coupling: evaluations of the right-hand side and the indicators.
@@ -199,13 +200,13 @@ impl Ode<'_, '_> {
 
     /// The event iteration at `t` (module doc) from event mode: updates `x` where the FMUs
     /// changed their states; returns the earliest next time event and whether an FMU asked
-    /// to terminate. Leaves every ME FMU in continuous-time mode unless it terminates.
+    /// to terminate (which). Leaves every ME FMU in continuous-time mode unless it terminates.
     fn event_iteration(
         &mut self,
         t: f64,
         x: &mut [f64],
         max_iterations: u32,
-    ) -> Result<(Option<f64>, bool), RunError> {
+    ) -> Result<(Option<f64>, Option<usize>), RunError> {
         let mut next_event: Option<f64>;
         let mut changed = vec![false; self.coupling.simulators.len()];
         let mut rounds = 0;
@@ -228,7 +229,7 @@ impl Ode<'_, '_> {
                         self.coupling.simulators[s].slave.name,
                         number(t)
                     );
-                    return Ok((None, true));
+                    return Ok((None, Some(s)));
                 }
                 if let Some(te) = info.next_event_time {
                     next_event = Some(next_event.map_or(te, |n: f64| n.min(te)));
@@ -262,7 +263,7 @@ impl Ode<'_, '_> {
             }
         }
         self.at = None;
-        Ok((next_event.filter(|&te| te > t), false))
+        Ok((next_event.filter(|&te| te > t), None))
     }
 }
 
@@ -306,7 +307,7 @@ struct Solver {
 /// Why [`Solver::advance`] returned before its end time.
 enum Stopped {
     /// An FMU asked to terminate at this time.
-    Terminated(f64),
+    Terminated(f64, usize),
     /// Interrupted (`stop_on`); the recorder knows when.
     Interrupted,
 }
@@ -366,7 +367,7 @@ impl<'a> Execution<'a> {
             solver,
             next_event: None,
             stop: None,
-            ended_at_start: false,
+            ended_at_start: None,
         };
         execution.initialize(system)?;
         Ok(execution)
@@ -560,7 +561,7 @@ fn run(
     columns: &[String],
     grid: Grid,
     solver: &mut Solver,
-    ended_at_start: bool,
+    ended_at_start: Option<usize>,
 ) -> Result<(), RunError> {
     let types = recorder.types();
     recorder.observer.layout(
@@ -580,15 +581,9 @@ fn run(
         })?;
     recorder.record(coupling, grid.t0)?;
     solver.next_row = 1;
-    let component = |coupling: &Coupling<'_, FmuSlave>| {
-        plan.order
-            .first()
-            .map(|&s| coupling.simulators[s].slave.name.clone())
-            .unwrap_or_default()
-    };
-    if ended_at_start {
+    if let Some(s) = ended_at_start {
         recorder.ended = Some(crate::execution::Ended {
-            component: component(coupling),
+            component: coupling.simulators[s].slave.name.clone(),
             time: grid.t0,
         });
         return Ok(());
@@ -662,12 +657,12 @@ fn run(
         outcome
     };
     match outcome {
-        Some(Stopped::Terminated(t)) => {
+        Some(Stopped::Terminated(t, s)) => {
             // The FMUs hold the point at t (the event iteration or the step's end set it);
             // fmi2SetContinuousStates is not allowed in event mode.
             recorder.record(ode.coupling, t)?;
             recorder.ended = Some(crate::execution::Ended {
-                component: component(ode.coupling),
+                component: ode.coupling.simulators[s].slave.name.clone(),
                 time: t,
             });
         }
@@ -875,7 +870,7 @@ impl Solver {
                 if done.terminate_simulation {
                     self.t = t_seg;
                     self.x = x_end;
-                    return Ok(Some(Stopped::Terminated(t_seg)));
+                    return Ok(Some(Stopped::Terminated(t_seg, s)));
                 }
                 step_event |= done.enter_event_mode;
             }
@@ -888,8 +883,8 @@ impl Solver {
                 let mut x = self.x.clone();
                 let (next, terminated) =
                     ode.event_iteration(t_seg, &mut x, max_event_iterations)?;
-                if terminated {
-                    return Ok(Some(Stopped::Terminated(t_seg)));
+                if let Some(s) = terminated {
+                    return Ok(Some(Stopped::Terminated(t_seg, s)));
                 }
                 self.x = x;
                 self.next_event = next.or(self.next_event.filter(|&te| te > t_seg));
