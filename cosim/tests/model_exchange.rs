@@ -319,3 +319,27 @@ fn an_algebraic_loop_is_refused_naming_its_variables() {
     // The same system through Co-Simulation runs: each FMU's outputs of the last point.
     cosim::simulate(&system, None, options(1.0, 0.1), &mut memory).unwrap();
 }
+
+#[test]
+fn a_model_description_that_breaks_the_model_exchange_rules_is_refused_for_it_only() {
+    let Some(path) = reference("Dahlquist") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    // der(x) names the parameter k (index 4) as its state.
+    let broken = edited_copy(&path, dir.path(), |xml| {
+        xml.replace(r#"<Real derivative="2"/>"#, r#"<Real derivative="4"/>"#)
+    });
+    let system = single(&broken);
+    let mut memory = MemoryObserver::default();
+    let e = model_exchange::simulate(&system, None, options(1.0, 0.1), TIGHT, &mut memory)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("Dahlquist.fmu: modelDescription.xml:58")
+            && e.contains("\"der(x)\" is the derivative of \"k\", which is not a continuous Real"),
+        "{e}"
+    );
+    // Co-Simulation does not use the derivatives: it runs.
+    cosim::simulate(&system, None, options(1.0, 0.1), &mut memory).unwrap();
+}
