@@ -12,7 +12,7 @@
 //! never an unwind into the host.
 //!
 //! A caught panic still runs the process's panic hook, whose default prints the message and a
-//! backtrace on the host's stderr. So the first call installs, once per process, a hook that
+//! backtrace on the host's stderr. So the first `fmi2Instantiate` installs, once per process, a hook that
 //! keeps quiet about panics inside an FMU call (a thread-local depth that [`guarded`] sets):
 //! it stores the message and its location for the wrapper, which sends them to the logger of
 //! the instance with `fmi2Fatal`. Panics outside an FMU call (the host's own, when the FMU is
@@ -101,26 +101,41 @@ fn install_panic_hook() {
     });
 }
 
-/// Runs `body` as (part of) an FMU call: a panic is caught, kept off stderr by the panic hook,
-/// and returned as its message with its location.
+/// Runs `body` as (part of) an FMU call: a panic is caught, kept off stderr by the panic hook
+/// (installed by `fmi2Instantiate`, which every call on an instance follows), and returned as
+/// its message with its location. The call depth is reached once per call: the address of a
+/// thread-local in a shared library costs a `__tls_get_addr` call.
+#[inline(always)]
 fn guarded<T>(body: impl FnOnce() -> T) -> Result<T, String> {
-    install_panic_hook();
-    let _ = FMU_CALL_DEPTH.try_with(|d| d.set(d.get() + 1));
+    // The address is taken out of `with` so that this function (and with it the whole call)
+    // stays inline in the entry point: a closure through `LocalKey::with` was not inlined,
+    // and the constants of the call (its `Function`) were lost in it.
+    let depth: *const Cell<u32> = FMU_CALL_DEPTH.with(|d| d as *const Cell<u32>);
+    // SAFETY: a `const` thread-local without destructor lives as long as its thread, and the
+    // pointer is used on this thread only, within this call.
+    let depth = unsafe { &*depth };
+    depth.set(depth.get() + 1);
     let result = catch_unwind(AssertUnwindSafe(body));
-    let _ = FMU_CALL_DEPTH.try_with(|d| d.set(d.get().saturating_sub(1)));
-    result.map_err(|payload| {
-        let stored = PANIC_MESSAGE
-            .try_with(|m| m.try_borrow_mut().ok().and_then(|mut slot| slot.take()))
-            .ok()
-            .flatten();
-        let text = stored.unwrap_or_else(|| panic_text(payload.as_ref()));
-        // Dropping a payload can itself panic (a payload with a panicking Drop): keep that in.
-        let _ = catch_unwind(AssertUnwindSafe(move || drop(payload)));
-        text
-    })
+    depth.set(depth.get().saturating_sub(1));
+    result.map_err(panic_report)
+}
+
+/// The message of a caught panic: the one the hook stored, else the payload's own.
+#[cold]
+#[inline(never)]
+fn panic_report(payload: Box<dyn Any + Send>) -> String {
+    let stored = PANIC_MESSAGE
+        .try_with(|m| m.try_borrow_mut().ok().and_then(|mut slot| slot.take()))
+        .ok()
+        .flatten();
+    let text = stored.unwrap_or_else(|| panic_text(payload.as_ref()));
+    // Dropping a payload can itself panic (a payload with a panicking Drop): keep that in.
+    let _ = catch_unwind(AssertUnwindSafe(move || drop(payload)));
+    text
 }
 
 /// The live instance behind `c`, if it is one of model `M`.
+#[inline]
 unsafe fn instance<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
     let p = c as *mut Instance<M>;
     if p.is_null() {
@@ -135,12 +150,13 @@ unsafe fn instance<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Instance<M>
 }
 
 /// Runs `body` on the instance behind `c` after the state-machine check of `f`; catches panics.
+/// Inline into each entry point, so that `f` is a constant there (see [`Instance::enter`]).
+#[inline(always)]
 unsafe fn with<M: Model>(
     c: fmi2Component,
     f: Function,
     body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
 ) -> fmi2StatusRaw {
-    let p = c as *mut Instance<M>;
     let outcome = guarded(|| {
         // SAFETY: see `instance`.
         let Some(inst) = (unsafe { instance::<M>(c) }) else {
@@ -154,18 +170,24 @@ unsafe fn with<M: Model>(
     });
     match outcome {
         Ok(status) => status.into(),
-        Err(reason) => {
-            // SAFETY: `p` was checked to be a live instance before `body` ran (a panic before
-            // that check cannot happen: it only reads the tag).
-            let logged = guarded(|| unsafe {
-                match instance::<M>(p as fmi2Component) {
-                    Some(inst) => inst.fatal(f, &reason),
-                    None => fmi2Status::fmi2Fatal,
-                }
-            });
-            logged.unwrap_or(fmi2Status::fmi2Fatal).into()
-        }
+        // SAFETY: `c` was checked to be a live instance before `body` ran (a panic before
+        // that check cannot happen: it only reads the tag).
+        Err(reason) => unsafe { report_panic::<M>(c, f, &reason) },
     }
+}
+
+/// A panic was caught in `f` on the instance behind `c`: logged with `fmi2Fatal`.
+#[cold]
+#[inline(never)]
+unsafe fn report_panic<M: Model>(c: fmi2Component, f: Function, reason: &str) -> fmi2StatusRaw {
+    // SAFETY: `c` is checked again by `instance` (NULL and tag).
+    let logged = guarded(|| unsafe {
+        match instance::<M>(c) {
+            Some(inst) => inst.fatal(f, reason),
+            None => fmi2Status::fmi2Fatal,
+        }
+    });
+    logged.unwrap_or(fmi2Status::fmi2Fatal).into()
 }
 
 /// A C array of `n` elements as a slice; `None` if `n > 0` and the pointer is null or `n` is
@@ -202,6 +224,8 @@ unsafe fn text<'a>(p: fmi2String) -> Option<std::borrow::Cow<'a, str>> {
     }
 }
 
+#[cold]
+#[inline(never)]
 fn null_error<M: Model>(inst: &mut Instance<M>, f: Function, what: &str) -> fmi2Status {
     inst.fail(
         f,
@@ -259,6 +283,8 @@ pub unsafe fn instantiate<M: Model>(
     logging_on: fmi2Boolean,
 ) -> fmi2Component {
     let made = guarded(|| {
+        // Every later call on an instance follows this one, so the hook is in place for them.
+        install_panic_hook();
         if functions.is_null() {
             // Without the callback functions there is no logger to say why.
             return ptr::null_mut();

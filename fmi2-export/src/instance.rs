@@ -29,8 +29,9 @@ pub struct Instance<M: Model> {
     logging_on: bool,
     categories: [bool; LOG_CATEGORIES.len()],
     guid: String,
-    /// Per type (Real, Integer, Boolean, String): value reference -> variable index + 1.
-    lookup: [Vec<u32>; 4],
+    /// Per type (Real, Integer, Boolean, String): value reference -> its variable, so that a
+    /// get or set resolves a value reference by one bounds-checked load, not by a search.
+    lookup: [Vec<Option<Entry<M>>>; 4],
     /// Strings handed out by the last `fmi2GetString`; valid until the next call (FMI 2.0).
     pub(crate) string_buffer: Vec<CString>,
     pub(crate) snapshot: Snapshot<M>,
@@ -40,9 +41,50 @@ pub struct Instance<M: Model> {
     pub(crate) states: Vec<(usize, usize)>,
 }
 
+/// A variable of the lookup table, with the machine states (bits of [`MachineState::bit`]) in
+/// which it may be set: [`Variable::settable_in`] evaluated once per phase at instantiation,
+/// so that the check of every value of a set call is one mask test.
+struct Entry<M: 'static> {
+    var: &'static Variable<M>,
+    settable: u32,
+}
+
+impl<M> Clone for Entry<M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<M> Copy for Entry<M> {}
+
+impl<M> Entry<M> {
+    fn new(var: &'static Variable<M>) -> Self {
+        let phases = [
+            (SetPhase::Instantiated, MachineState::Instantiated.bit()),
+            (
+                SetPhase::Initialization,
+                MachineState::InitializationMode.bit(),
+            ),
+            (
+                SetPhase::Stepping,
+                MachineState::StepComplete.bit() | MachineState::EventMode.bit(),
+            ),
+            (
+                SetPhase::ContinuousTime,
+                MachineState::ContinuousTimeMode.bit(),
+            ),
+        ];
+        let settable = phases
+            .iter()
+            .filter(|(phase, _)| var.settable_in(*phase))
+            .fold(0, |mask, (_, states)| mask | states);
+        Entry { var, settable }
+    }
+}
+
 /// Tag of a live [`Instance`], checked before a component pointer from the host is trusted.
 pub(crate) const INSTANCE_TAG: u64 = 0x5448_524d_494e_5354; // "THRMINST"
 
+#[inline]
 fn type_slot(t: VarType) -> usize {
     match t {
         VarType::Real => 0,
@@ -60,6 +102,26 @@ fn fresh_snapshot<M: Model>() -> Snapshot<M> {
         stop_time: None,
         last_successful_time: 0.0,
         model: M::instantiate(),
+    }
+}
+
+/// How many value references of one set call are kept from the check for the writes
+/// ([`Instance::set`]).
+const SET_BATCH: usize = 8;
+
+/// Why no variable of type `t` has value reference `vr` (another type's may).
+#[cold]
+#[inline(never)]
+fn unknown<M: Model>(t: VarType, vr: u32) -> String {
+    let other = M::VARIABLES.iter().find(|v| v.value_reference == vr);
+    match other {
+        Some(v) => format!(
+            "value reference {vr} is the {} variable `{}`, not a {} variable",
+            v.var_type().as_str(),
+            v.name,
+            t.as_str()
+        ),
+        None => format!("unknown {} value reference {vr}", t.as_str()),
     }
 }
 
@@ -143,14 +205,14 @@ impl<M: Model> Instance<M> {
                  (the modelDescription.xml belongs to another build or model)"
             ));
         }
-        let mut lookup: [Vec<u32>; 4] = Default::default();
-        for (i, v) in M::VARIABLES.iter().enumerate() {
+        let mut lookup: [Vec<Option<Entry<M>>>; 4] = Default::default();
+        for v in M::VARIABLES {
             let slot = &mut lookup[type_slot(v.var_type())];
             let vr = v.value_reference as usize;
             if slot.len() <= vr {
-                slot.resize(vr + 1, 0);
+                slot.resize(vr + 1, None);
             }
-            slot[vr] = i as u32 + 1;
+            slot[vr] = Some(Entry::new(v));
         }
         Ok(Self {
             tag: INSTANCE_TAG,
@@ -245,7 +307,29 @@ impl<M: Model> Instance<M> {
     }
 
     /// The state-machine check every function starts with; logs the trace line of `logAll`.
+    /// Inline, with everything but the two tests of a legal call out of line: with `function`
+    /// a constant at each entry point, the interface test folds away and the state test is one
+    /// mask test (the masks of [`crate::machine`]).
+    #[inline(always)]
     pub fn enter(&mut self, function: Function) -> Result<(), fmi2Status> {
+        if self.logging_on {
+            self.trace(function);
+        }
+        let other_interface = if self.model_exchange {
+            function.co_simulation_only()
+        } else {
+            function.model_exchange_only()
+        };
+        if other_interface || function.allowed() & self.snapshot.machine.bit() == 0 {
+            return Err(self.refuse(function));
+        }
+        Ok(())
+    }
+
+    /// The trace line of `logAll` for a call of `function`.
+    #[cold]
+    #[inline(never)]
+    fn trace(&self, function: Function) {
         if self.logs(Category::All) {
             self.log(
                 fmi2Status::fmi2OK,
@@ -257,6 +341,12 @@ impl<M: Model> Instance<M> {
                 ),
             );
         }
+    }
+
+    /// Refuses a call of `function` that [`Self::enter`] found illegal, saying why.
+    #[cold]
+    #[inline(never)]
+    fn refuse(&mut self, function: Function) -> fmi2Status {
         let other_interface = if self.model_exchange {
             function.co_simulation_only()
         } else {
@@ -268,25 +358,22 @@ impl<M: Model> Instance<M> {
                  instantiated for {})",
                 self.interface_name()
             );
-            return Err(self.fail(function, &why));
+            return self.fail(function, &why);
         }
         let state = self.snapshot.machine;
-        if function.allowed() & state.bit() == 0 {
-            let allowed: Vec<&str> = MachineState::ALL
-                .iter()
-                .filter(|s| function.allowed() & s.bit() != 0)
-                .map(|s| s.name())
-                .collect();
-            return Err(self.fail(
-                function,
-                &format!(
-                    "illegal call sequence: not allowed in state {} (allowed in: {})",
-                    state.name(),
-                    allowed.join(", ")
-                ),
-            ));
-        }
-        Ok(())
+        let allowed: Vec<&str> = MachineState::ALL
+            .iter()
+            .filter(|s| function.allowed() & s.bit() != 0)
+            .map(|s| s.name())
+            .collect();
+        self.fail(
+            function,
+            &format!(
+                "illegal call sequence: not allowed in state {} (allowed in: {})",
+                state.name(),
+                allowed.join(", ")
+            ),
+        )
     }
 
     // ---------------------------------------------------------------- common functions
@@ -384,45 +471,56 @@ impl<M: Model> Instance<M> {
 
     // ---------------------------------------------------------------- get / set
 
-    /// The variable of type `t` with value reference `vr`, or the reason there is none.
-    fn variable(&self, t: VarType, vr: u32) -> Result<&'static Variable<M>, String> {
-        let hit = self.lookup[type_slot(t)]
+    /// The variable of type `t` with value reference `vr`, if there is one (one bounds-checked
+    /// load: every get and set of every step goes through here).
+    #[inline]
+    fn find(&self, t: VarType, vr: u32) -> Option<&'static Variable<M>> {
+        self.entry(t, vr).map(|e| e.var)
+    }
+
+    #[inline]
+    fn entry(&self, t: VarType, vr: u32) -> Option<Entry<M>> {
+        self.lookup[type_slot(t)]
             .get(vr as usize)
             .copied()
-            .unwrap_or(0);
-        if hit > 0 {
-            return Ok(&M::VARIABLES[hit as usize - 1]);
-        }
-        let other = M::VARIABLES.iter().find(|v| v.value_reference == vr);
-        Err(match other {
-            Some(v) => format!(
-                "value reference {vr} is the {} variable `{}`, not a {} variable",
-                v.var_type().as_str(),
-                v.name,
-                t.as_str()
-            ),
-            None => format!("unknown {} value reference {vr}", t.as_str()),
-        })
+            .flatten()
+    }
+
+    /// The variable of type `t` with value reference `vr`, or the reason there is none.
+    #[inline]
+    fn variable(&self, t: VarType, vr: u32) -> Result<&'static Variable<M>, String> {
+        self.find(t, vr).ok_or_else(|| unknown::<M>(t, vr))
     }
 
     /// `fmi2GetReal`/`Integer`/`Boolean`: `values.len() == vrs.len()`.
+    #[inline]
     pub fn get<T: Scalar<M>>(&mut self, f: Function, vrs: &[u32], values: &mut [T]) -> fmi2Status {
-        for (k, &vr) in vrs.iter().enumerate() {
-            let var = match self.variable(T::TYPE, vr) {
-                Ok(v) => v,
-                Err(reason) => return self.fail(f, &reason),
+        for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
+            let Some(var) = self.find(T::TYPE, vr) else {
+                return self.fail_unknown(f, T::TYPE, vr);
             };
             match T::read(&var.value, &self.snapshot.model) {
-                Some(x) => values[k] = x,
-                None => {
-                    return self.fail(
-                        f,
-                        &format!("`{}` cannot be read as {}", var.name, T::TYPE.as_str()),
-                    )
-                }
+                Some(x) => *value = x,
+                None => return self.fail_unreadable(f, var, T::TYPE),
             }
         }
         fmi2Status::fmi2OK
+    }
+
+    /// A get or set named a value reference that has no variable of type `t`.
+    #[cold]
+    #[inline(never)]
+    fn fail_unknown(&mut self, f: Function, t: VarType, vr: u32) -> fmi2Status {
+        self.fail(f, &unknown::<M>(t, vr))
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn fail_unreadable(&mut self, f: Function, var: &Variable<M>, t: VarType) -> fmi2Status {
+        self.fail(
+            f,
+            &format!("`{}` cannot be read as {}", var.name, t.as_str()),
+        )
     }
 
     /// `fmi2GetString`: fills `string_buffer` (one C string per value reference).
@@ -459,58 +557,114 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// Resolves and checks every value reference of a set call before anything is written.
-    /// Checks that every value reference in `vrs` names a variable of type `t` that may be set
-    /// in the current state, before any value is written (so an unknown or unsettable value
-    /// reference changes nothing; a value that its setter refuses stops the loop there).
-    /// Allocation-free on success: `fmi2SetReal` runs every communication step.
-    fn check_settable(&mut self, f: Function, t: VarType, vrs: &[u32]) -> Result<(), fmi2Status> {
-        let Some(phase) = self.phase() else {
-            return Err(self.fail(f, "not allowed in this state"));
-        };
-        for &vr in vrs {
-            let var = match self.variable(t, vr) {
-                Ok(v) => v,
-                Err(reason) => return Err(self.fail(f, &reason)),
-            };
-            if !var.settable_in(phase) {
-                let why = format!(
-                    "`{}` (causality {}, variability {}) may not be set in state {}",
-                    var.name,
-                    var.causality.as_str(),
-                    var.variability.as_str(),
-                    self.snapshot.machine.name()
-                );
-                return Err(self.fail(f, &why));
-            }
-        }
-        Ok(())
-    }
-
-    /// The variable of a value reference that [`Self::check_settable`] has accepted.
-    fn checked(
+    /// The variable of `vr` if it is of type `t` and may be set in the current state (FMI 2.0
+    /// section 2.2.7, [`Variable::settable_in`]); else the call fails with the reason.
+    #[inline]
+    fn settable(
         &mut self,
         f: Function,
         t: VarType,
         vr: u32,
     ) -> Result<&'static Variable<M>, fmi2Status> {
-        self.variable(t, vr).map_err(|reason| self.fail(f, &reason))
+        match self.entry(t, vr) {
+            Some(e) if e.settable & self.snapshot.machine.bit() != 0 => Ok(e.var),
+            e => Err(self.fail_unsettable(f, t, vr, e.map(|e| e.var))),
+        }
     }
 
-    /// `fmi2SetReal`/`Integer`/`Boolean`: `values.len() == vrs.len()`.
+    #[cold]
+    #[inline(never)]
+    fn fail_unsettable(
+        &mut self,
+        f: Function,
+        t: VarType,
+        vr: u32,
+        var: Option<&Variable<M>>,
+    ) -> fmi2Status {
+        if self.phase().is_none() {
+            return self.fail(f, "not allowed in this state");
+        }
+        let Some(var) = var else {
+            return self.fail_unknown(f, t, vr);
+        };
+        let why = format!(
+            "`{}` (causality {}, variability {}) may not be set in state {}",
+            var.name,
+            var.causality.as_str(),
+            var.variability.as_str(),
+            self.snapshot.machine.name()
+        );
+        self.fail(f, &why)
+    }
+
+    /// Checks that every value reference in `vrs` names a variable of type `t` that may be
+    /// set in the current state, before any value is written (so an unknown or unsettable
+    /// value reference changes nothing; a value that its setter refuses stops the loop
+    /// there). Allocation-free on success: `fmi2SetReal` runs every communication step.
+    fn check_settable(&mut self, f: Function, t: VarType, vrs: &[u32]) -> Result<(), fmi2Status> {
+        for &vr in vrs {
+            self.settable(f, t, vr)?;
+        }
+        Ok(())
+    }
+
+    /// Writes `x` through the setter of `var` (which [`Self::settable`] has accepted).
+    #[inline]
+    fn write<T: Scalar<M>>(&mut self, f: Function, var: &'static Variable<M>, x: T) -> fmi2Status {
+        match T::write(&var.value, &mut self.snapshot.model, x) {
+            Some(Ok(())) => fmi2Status::fmi2OK,
+            Some(Err(reason)) => self.fail_refused(f, var, &reason),
+            None => self.fail_no_setter(f, var),
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn fail_refused(&mut self, f: Function, var: &Variable<M>, reason: &str) -> fmi2Status {
+        self.fail(f, &format!("`{}`: {reason}", var.name))
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn fail_no_setter(&mut self, f: Function, var: &Variable<M>) -> fmi2Status {
+        self.fail(f, &format!("`{}` has no setter", var.name))
+    }
+
+    /// `fmi2SetReal`/`Integer`/`Boolean`: `values.len() == vrs.len()`. Each value reference is
+    /// looked up once: up to [`SET_BATCH`] variables are kept from the check for the writes
+    /// (every set of the stepping loop is that short); a longer call checks all first and
+    /// looks them up again to write.
+    #[inline]
     pub fn set<T: Scalar<M>>(&mut self, f: Function, vrs: &[u32], values: &[T]) -> fmi2Status {
+        if vrs.len() <= SET_BATCH {
+            let mut vars: [Option<&'static Variable<M>>; SET_BATCH] = [None; SET_BATCH];
+            for (slot, &vr) in vars.iter_mut().zip(vrs) {
+                match self.settable(f, T::TYPE, vr) {
+                    Ok(var) => *slot = Some(var),
+                    Err(s) => return s,
+                }
+            }
+            for (var, &x) in vars.iter().zip(values) {
+                if let Some(var) = var {
+                    let s = self.write(f, var, x);
+                    if s != fmi2Status::fmi2OK {
+                        return s;
+                    }
+                }
+            }
+            return fmi2Status::fmi2OK;
+        }
         if let Err(s) = self.check_settable(f, T::TYPE, vrs) {
             return s;
         }
         for (&vr, &x) in vrs.iter().zip(values) {
-            let var = match self.checked(f, T::TYPE, vr) {
+            let var = match self.settable(f, T::TYPE, vr) {
                 Ok(v) => v,
                 Err(s) => return s,
             };
-            match T::write(&var.value, &mut self.snapshot.model, x) {
-                Some(Ok(())) => {}
-                Some(Err(reason)) => return self.fail(f, &format!("`{}`: {reason}", var.name)),
-                None => return self.fail(f, &format!("`{}` has no setter", var.name)),
+            let s = self.write(f, var, x);
+            if s != fmi2Status::fmi2OK {
+                return s;
             }
         }
         fmi2Status::fmi2OK
@@ -523,9 +677,9 @@ impl<M: Model> Instance<M> {
             return s;
         }
         for (&vr, x) in vrs.iter().zip(values) {
-            let var = match self.checked(f, VarType::String, vr) {
+            let var = match self.variable(VarType::String, vr) {
                 Ok(v) => v,
-                Err(s) => return s,
+                Err(reason) => return self.fail(f, &reason),
             };
             let result = match &var.value {
                 Value::String { set: Some(set), .. } => set(&mut self.snapshot.model, x),
@@ -562,7 +716,41 @@ impl<M: Model> Instance<M> {
 
     // ---------------------------------------------------------------- stepping
 
+    /// `fmi2DoStep`. The checks of the arguments stay on every call; their messages, and the
+    /// handling of a refused or discarded step, are out of line.
+    #[inline]
     pub fn do_step(&mut self, t: f64, h: f64) -> fmi2Status {
+        let expected = self.snapshot.time;
+        // FMI 2.0 (fmi2SetupExperiment): "if the environment tries to compute past stopTime
+        // the FMU has to return fmi2Error".
+        let past_stop = match self.snapshot.stop_time {
+            Some(stop) => t + h > stop + TIME_TOLERANCE * stop.abs().max(1.0),
+            None => false,
+        };
+        let arguments_valid = t.is_finite() && h.is_finite() && h > 0.0;
+        if !arguments_valid
+            || (t - expected).abs() > TIME_TOLERANCE * expected.abs().max(1.0)
+            || past_stop
+        {
+            return self.refuse_step(t, h);
+        }
+        match self.snapshot.model.do_step(t, h) {
+            Ok(StepReport { events }) => {
+                self.snapshot.time = t + h;
+                self.snapshot.last_successful_time = self.snapshot.time;
+                if events > 0 && self.logging_on {
+                    self.log_events(t, h, events);
+                }
+                fmi2Status::fmi2OK
+            }
+            Err(error) => self.step_failed(t, h, error),
+        }
+    }
+
+    /// The reason [`Self::do_step`] refuses its arguments (tested in this order).
+    #[cold]
+    #[inline(never)]
+    fn refuse_step(&mut self, t: f64, h: f64) -> fmi2Status {
         let f = Function::DoStep;
         if !t.is_finite() {
             return self.fail(f, &format!("currentCommunicationPoint = {t} is not finite"));
@@ -583,30 +771,32 @@ impl<M: Model> Instance<M> {
                 ),
             );
         }
-        // FMI 2.0 (fmi2SetupExperiment): "if the environment tries to compute past stopTime
-        // the FMU has to return fmi2Error".
-        if let Some(stop) = self.snapshot.stop_time {
-            if t + h > stop + TIME_TOLERANCE * stop.abs().max(1.0) {
-                return self.fail(
-                    f,
-                    &format!("the step to t = {} goes past stopTime = {stop}", t + h),
-                );
-            }
+        let stop = self.snapshot.stop_time.unwrap_or(f64::NAN);
+        self.fail(
+            f,
+            &format!("the step to t = {} goes past stopTime = {stop}", t + h),
+        )
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn log_events(&self, t: f64, h: f64, events: u64) {
+        if self.logs(Category::Events) {
+            self.log(
+                fmi2Status::fmi2OK,
+                Category::Events,
+                &format!("fmi2DoStep: {events} event(s) in ({t}, {}]", t + h),
+            );
         }
-        match self.snapshot.model.do_step(t, h) {
-            Ok(StepReport { events }) => {
-                self.snapshot.time = t + h;
-                self.snapshot.last_successful_time = self.snapshot.time;
-                if events > 0 && self.logs(Category::Events) {
-                    self.log(
-                        fmi2Status::fmi2OK,
-                        Category::Events,
-                        &format!("fmi2DoStep: {events} event(s) in ({t}, {}]", t + h),
-                    );
-                }
-                fmi2Status::fmi2OK
-            }
-            Err(StepError::Error(reason)) => self.fail(
+    }
+
+    /// The model refused (fmi2Error) or discarded (fmi2Discard) the step from `t` by `h`.
+    #[cold]
+    #[inline(never)]
+    fn step_failed(&mut self, t: f64, h: f64, error: StepError) -> fmi2Status {
+        let f = Function::DoStep;
+        match error {
+            StepError::Error(reason) => self.fail(
                 f,
                 &format!("step from t = {t} by h = {h} refused: {reason}"),
             ),
@@ -614,7 +804,7 @@ impl<M: Model> Instance<M> {
             // The model is unchanged, so time and fmi2LastSuccessfulTime stay at t, and
             // fmi2GetBooleanStatus(fmi2Terminated) says fmi2False (a shorter step may do;
             // section 4.2.3).
-            Err(StepError::Discard(reason)) => {
+            StepError::Discard(reason) => {
                 self.snapshot.machine = MachineState::StepFailed;
                 self.log(
                     fmi2Status::fmi2Discard,

@@ -26,6 +26,7 @@ pub enum MachineState {
 }
 
 impl MachineState {
+    #[inline]
     pub fn bit(self) -> u32 {
         self as u32
     }
@@ -184,6 +185,7 @@ impl Function {
 
     /// Whether the function is one of Model Exchange's own (an instance of the Co-Simulation
     /// interface refuses them whatever its state).
+    #[inline]
     pub fn model_exchange_only(self) -> bool {
         matches!(
             self,
@@ -201,6 +203,7 @@ impl Function {
     }
 
     /// Whether the function is one of Co-Simulation's own (section 4.2).
+    #[inline]
     pub fn co_simulation_only(self) -> bool {
         matches!(
             self,
@@ -219,6 +222,7 @@ impl Function {
     /// The states in which the function may be called. The common functions' masks are the
     /// union of the two interfaces' (an instance only ever reaches the states of its own); the
     /// Model Exchange masks are the Reference FMUs' `MASK_fmi2*` of section 3.2.3.
+    #[inline]
     pub fn allowed(self) -> u32 {
         const ANY_BUT_FATAL: u32 = bits(&[
             S::Instantiated,

@@ -280,6 +280,7 @@ impl<M> Variable<M> {
 
     /// FMI 2.0 section 2.2.7 (and 4.2.4 for Co-Simulation) says which variables a master may
     /// set in which state; `phase` is where the instance is now.
+    #[inline]
     pub fn settable_in(&self, phase: SetPhase) -> bool {
         if !self.value.has_setter() {
             return false;
