@@ -1008,6 +1008,7 @@ thread_local! {
     // `const` initialisation and a `Cell` without destructor: reading it allocates nothing,
     // which matters inside the allocator itself.
     static LIVE_BYTES: std::cell::Cell<isize> = const { std::cell::Cell::new(0) };
+    static ALLOCATIONS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
 }
 
 impl CountingAllocator {
@@ -1019,9 +1020,16 @@ impl CountingAllocator {
     pub fn live(&self) -> isize {
         LIVE_BYTES.with(|c| c.get())
     }
+    /// Allocations (and reallocations) made by the calling thread so far.
+    pub fn allocations(&self) -> u64 {
+        ALLOCATIONS.with(|c| c.get())
+    }
     fn add(delta: isize) {
         // `try_with`: during thread teardown the slot may be gone; such bytes are not the FMU's.
         let _ = LIVE_BYTES.try_with(|c| c.set(c.get() + delta));
+    }
+    fn count() {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
     }
 }
 
@@ -1035,6 +1043,7 @@ impl Default for CountingAllocator {
 unsafe impl std::alloc::GlobalAlloc for CountingAllocator {
     unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
         Self::add(layout.size() as isize);
+        Self::count();
         // SAFETY: the caller's contract is the system allocator's.
         unsafe { std::alloc::System.alloc(layout) }
     }
@@ -1042,6 +1051,120 @@ unsafe impl std::alloc::GlobalAlloc for CountingAllocator {
         Self::add(-(layout.size() as isize));
         // SAFETY: `ptr` came from `alloc` above, i.e. from the system allocator.
         unsafe { std::alloc::System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: std::alloc::Layout, new_size: usize) -> *mut u8 {
+        Self::add(new_size as isize - layout.size() as isize);
+        Self::count();
+        // SAFETY: `ptr` came from this allocator with `layout`, as the caller promises.
+        unsafe { std::alloc::System.realloc(ptr, layout, new_size) }
+    }
+}
+
+/// How many communication steps [`check_no_allocation_per_step`] runs.
+pub const ALLOCATION_STEPS: usize = 10_000;
+
+/// What [`check_no_allocation_per_step`] counted besides the stepping (which it asserts is
+/// free of allocations after the first step).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Allocations {
+    /// In the first step's three calls.
+    pub first_step: u64,
+    /// In the `ALLOCATION_STEPS - 1` in-place `fmi2GetFMUstate` calls after the first step.
+    pub state_saves: u64,
+}
+
+/// A master's loop of [`ALLOCATION_STEPS`] steps of `h` on one instance, logging off, makes no
+/// heap allocation inside the FMU after the first step: per step `fmi2SetReal` of `inputs`
+/// (input `k` at `t` is `input(k, t)`), `fmi2DoStep`, `fmi2GetReal` of `outputs`. Also counted,
+/// apart, and returned: `fmi2GetFMUstate` into the state saved before the first step (the
+/// rollback point of an adaptive master, overwritten in place), whose cost is the model's
+/// `Clone`. `allocations` reads the test binary's counting allocator for the calling thread
+/// ([`CountingAllocator::allocations`]); the driver passes the arrays from the stack, so every
+/// allocation counted is the FMU's.
+pub fn check_no_allocation_per_step<M: Model>(
+    api: &Api,
+    allocations: fn() -> u64,
+    prepare: impl Fn(&Slave),
+    inputs: &[u32],
+    input: impl Fn(usize, f64) -> f64,
+    outputs: &[u32],
+    h: f64,
+) -> Allocations {
+    const MAX: usize = 8;
+    assert!(inputs.len() <= MAX && outputs.len() <= MAX);
+    let guid = crate::description::guid::<M>().expect("guid");
+    let rec = Recorder::new();
+    let s = Slave::instantiate(api, M::MODEL_IDENTIFIER, &guid, &rec, false).expect("instantiate");
+    prepare(&s);
+    let mut saved = s.get_state().expect("get state");
+    let mut values = [0.0; MAX];
+    let mut out = [0.0; MAX];
+    let mut step = |n: usize| {
+        let t = n as f64 * h;
+        for (k, v) in values.iter_mut().take(inputs.len()).enumerate() {
+            *v = input(k, t);
+        }
+        // SAFETY: arrays of `inputs.len()` and `outputs.len()` elements, as the FMU reads them.
+        unsafe {
+            assert_eq!(
+                known((api.set_real)(
+                    s.c,
+                    inputs.as_ptr(),
+                    inputs.len(),
+                    values.as_ptr()
+                )),
+                OK,
+                "fmi2SetReal at t = {t}"
+            );
+            assert_eq!(
+                known((api.do_step)(s.c, t, h, fmi2True)),
+                OK,
+                "fmi2DoStep at t = {t}"
+            );
+            assert_eq!(
+                known((api.get_real)(
+                    s.c,
+                    outputs.as_ptr(),
+                    outputs.len(),
+                    out.as_mut_ptr()
+                )),
+                OK,
+                "fmi2GetReal at t = {t}"
+            );
+        }
+        assert!(
+            out[..outputs.len()].iter().all(|v| v.is_finite()),
+            "t = {t}: {out:?}"
+        );
+    };
+    let before = allocations();
+    step(0);
+    let first = allocations() - before;
+    let mut stepping = 0;
+    let mut saving = 0;
+    for n in 1..ALLOCATION_STEPS {
+        let a = allocations();
+        step(n);
+        let b = allocations();
+        // SAFETY: `saved` is this instance's FMU state, overwritten in place (FMI 2.0
+        // section 2.1.8: a non-NULL *FMUstate given to fmi2GetFMUstate).
+        let status = known(unsafe { (api.get_fmu_state)(s.c, &mut saved) });
+        assert_eq!(status, OK, "fmi2GetFMUstate at step {n}");
+        stepping += b - a;
+        saving += allocations() - b;
+    }
+    assert_eq!(
+        stepping,
+        0,
+        "{}: {stepping} allocations in fmi2SetReal/fmi2DoStep/fmi2GetReal over {} steps after the first",
+        M::MODEL_IDENTIFIER,
+        ALLOCATION_STEPS - 1
+    );
+    assert_eq!(s.free_state(saved), OK);
+    assert!(rec.take().is_empty(), "logging is off, nothing is logged");
+    Allocations {
+        first_step: first,
+        state_saves: saving,
     }
 }
 
