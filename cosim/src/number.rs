@@ -2,8 +2,11 @@
 //! that reads back to the same value, with an exponent when the value is very large or very
 //! small (`1e300`, not 301 digits; `5e-324`, not 324 zeros), whole numbers without a
 //! fractional part (`800`, `0.001`, `1.5e-7`).
+//!
+//! The CSV observer writes each Real as [`push_real_field`] does: exactly the text of Rust's
+//! `{:?}` (`Debug`) of the f64, produced by `ryu` instead of `core::fmt`.
 
-use std::fmt;
+use std::fmt::{self, Write as _};
 
 /// `number(x)` displays `x` in the form of the module doc.
 pub fn number(x: f64) -> Number {
@@ -29,9 +32,187 @@ impl fmt::Display for Number {
     }
 }
 
+/// Appends `,` and `x` to a CSV line, the text exactly that of `format!("{x:?}")`: the
+/// shortest digits that read back to the same f64, as decimals for 1e-4 <= |x| < 1e16 (with
+/// `.0` on whole numbers) and with an exponent outside (`1e16`, `1.5e-7`), `NaN`, `inf`.
+///
+/// `ryu` computes the shortest digits in the rounding interval of `x`, the nearest to `x`
+/// among them, and lays them out as `{:?}` does, with two exceptions that go to `core::fmt`:
+///
+/// - 1e-5 <= |x| < 1e-4, which `ryu` writes as decimals (`0.00001234`) where `{:?}` writes
+///   `1.234e-5`;
+/// - a tie: `x` exactly halfway between the two nearest candidates of the shortest length
+///   (2146769116058698.25 between ...698.2 and ...698.3, 1.00000762939453125 between
+///   ...5312 and ...5313), where `ryu` takes the even digit and `core::fmt` rounds the half
+///   up. See [`may_tie`].
+///
+/// A tenth of the instructions of `{:?}` (the CSV rows were the master's largest own cost at
+/// a row every 50 steps, docs/speed.md).
+#[inline]
+pub fn push_real_field(line: &mut String, x: f64) {
+    line.push(',');
+    let mut buffer = ryu::Buffer::new();
+    let text = buffer.format(x);
+    if (1e-5..1e-4).contains(&x.abs()) || may_tie(x, text) {
+        let _ = write!(line, "{x:?}");
+    } else {
+        line.push_str(text);
+    }
+}
+
+/// Whether `x` may lie exactly halfway between the two nearest decimals of the length of its
+/// shortest text `text` (for `push_real_field`; false positives only cost the slower path).
+///
+/// Write `x = odd * 2^lowest`. Its exact decimal expansion has `-lowest` fractional digits
+/// (when `lowest < 0`), the last one a 5. A tie at the last digit 10^-f of `text` means
+/// `x = (D + 1/2) 10^-f` exactly, i.e. exactly `f + 1` fractional digits: `-lowest = f + 1`.
+/// Values computed in floating point have mantissas with low bits set, so `-lowest` is far
+/// above any `f` (at most 17 significant digits): one comparison of integers rejects them.
+#[inline]
+fn may_tie(x: f64, text: &str) -> bool {
+    let bits = x.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    let fraction = bits & ((1 << 52) - 1);
+    let (mantissa, exponent) = match biased {
+        0x7ff => return false,
+        0 => (fraction, -1074),
+        _ => (fraction | (1 << 52), biased - 1075),
+    };
+    if mantissa == 0 {
+        return false;
+    }
+    let lowest = exponent + mantissa.trailing_zeros() as i32;
+    if lowest > -2 {
+        return false;
+    }
+    // |x| >= 2^(exponent + 52) for normal x, so the first significant digit is at
+    // 10^floor((exponent + 52) log10 2) or above, and the 17th at most 16 places below it;
+    // two places of margin for the rounding of log10 2.
+    let magnitude = exponent + 52 - mantissa.leading_zeros() as i32 + 11;
+    let most = 18 - (magnitude * 30103).div_euclid(100_000);
+    if -lowest - 1 > most {
+        return false;
+    }
+    fractional_digits(text) == -lowest - 1
+}
+
+/// The power of ten of the last digit of a shortest text, negated: 3 for `0.125`, 8 for
+/// `1.5e-7`, 0 for `800.0`, -20 for `1e20`.
+#[cold]
+fn fractional_digits(text: &str) -> i32 {
+    let (mantissa, exponent) = match text.split_once('e') {
+        Some((m, e)) => (m, e.parse::<i32>().unwrap_or(0)),
+        None => (text, 0),
+    };
+    let fraction = mantissa.split_once('.').map_or("", |(_, f)| f);
+    let digits = if fraction == "0" {
+        0
+    } else {
+        fraction.len() as i32
+    };
+    digits - exponent
+}
+
 #[cfg(test)]
 mod tests {
-    use super::number;
+    use super::{number, push_real_field};
+
+    fn field(x: f64) -> String {
+        let mut line = String::new();
+        push_real_field(&mut line, x);
+        line
+    }
+
+    /// The text of every f64 class and layout boundary is that of `{:?}`.
+    #[test]
+    fn real_fields_are_the_debug_text_at_every_boundary() {
+        let mut cases = vec![
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            0.1,
+            0.30000000000000004,
+            39.83,
+            800.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MAX,
+            f64::MIN,
+            f64::MIN_POSITIVE,
+            f64::EPSILON,
+            5e-324,
+            1e16,
+            9999999999999998.0,
+            1e15,
+            123456789012345680.0,
+            1e-4,
+            1e-5,
+            1.234e-5,
+            1e-6,
+            1e22,
+            1e23,
+            1e300,
+            // Ties of the shortest digits (see push_real_field), written as exact sums.
+            2146769116058698.0 + 0.25,
+            1125899906842624.0 + 0.75,
+            562949953421312.0 + 0.125,
+            15405728369120.0 + 0.8125,
+            1.0 + 2f64.powi(-17),
+            0.5 + 2f64.powi(-50),
+        ];
+        // Every power of ten and its two neighbours, where the layout switches.
+        for e in -320..=308 {
+            let p: f64 = format!("1e{e}").parse().unwrap();
+            cases.extend([
+                p,
+                f64::from_bits(p.to_bits() - 1),
+                f64::from_bits(p.to_bits() + 1),
+            ]);
+        }
+        for x in cases {
+            for x in [x, -x] {
+                assert_eq!(field(x), format!(",{x:?}"), "bits {:#x}", x.to_bits());
+            }
+        }
+    }
+
+    /// Four million f64: random bits (every exponent, subnormals, NaN payloads), the range of
+    /// the thermoregulator's values, every exponent around the ties' range, and mantissas with
+    /// few bits set: the same text as `{:?}`, and it reads back to the same bits.
+    #[test]
+    fn real_fields_are_the_debug_text_of_random_values() {
+        // SplitMix64: a fixed seed, so a failure reproduces.
+        let mut state = 0x5448_524d_4353_5631_u64;
+        let mut next = move || {
+            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            z ^ (z >> 31)
+        };
+        for k in 0..4_000_000 {
+            let bits = next();
+            let x = match k % 4 {
+                0 => f64::from_bits(bits),
+                // Uniform in [-100, 100): temperatures, voltages, times.
+                1 => (bits >> 11) as f64 / (1u64 << 53) as f64 * 200.0 - 100.0,
+                // Every exponent from 2^40 to 2^60 with random mantissa bits: the range of
+                // ties and its neighbours on both sides.
+                2 => {
+                    f64::from_bits((bits & 0x800f_ffff_ffff_ffff) | ((1023 + 40 + bits % 21) << 52))
+                }
+                // Random mantissa bits with few significant ones (short exact decimals).
+                _ => f64::from_bits((bits & 0xffff_f000_0000_0000) | (bits & 0xf)),
+            };
+            let text = field(x);
+            assert_eq!(text, format!(",{x:?}"), "bits {bits:#x}");
+            if !x.is_nan() {
+                assert_eq!(text[1..].parse::<f64>().unwrap().to_bits(), x.to_bits());
+            }
+        }
+    }
 
     #[test]
     fn shortest_forms() {

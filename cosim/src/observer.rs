@@ -222,7 +222,7 @@ impl<W: Write> Observer for CsvObserver<W> {
                     let _ = write!(self.line, ",{}", u8::from(*v != 0.0));
                 }
                 _ => {
-                    let _ = write!(self.line, ",{v:?}");
+                    crate::number::push_real_field(&mut self.line, *v);
                 }
             }
         }
