@@ -102,6 +102,9 @@ pub(crate) fn fixed_step<S: Slave>(
     grid: Grid,
     gauss_seidel: bool,
 ) -> Result<Steps, RunError> {
+    // Steps left to the next row: a count down instead of `(n + 1) % every`, a 64-bit
+    // division per step (`options::check` makes `every` at least 1).
+    let mut to_row = grid.every;
     for n in 0..grid.steps {
         let t = grid.time(n);
         let discarded = if gauss_seidel {
@@ -122,8 +125,10 @@ pub(crate) fn fixed_step<S: Slave>(
                 largest: grid.h,
             });
         }
-        if (n + 1) % grid.every == 0 || n + 1 == grid.steps {
+        to_row -= 1;
+        if to_row == 0 || n + 1 == grid.steps {
             recorder.record(coupling, grid.time(n + 1))?;
+            to_row = grid.every;
         }
         if n % PROGRESS_EVERY == 0 {
             recorder.progress(t);

@@ -102,6 +102,40 @@ impl<'a, S: Slave> Coupling<'a, S> {
         }
     }
 
+    /// Copies the current outputs (and the input table at `t`) into every slave's inputs, as
+    /// [`Self::feed`] of each slave would, in one pass (a Jacobi step feeds all slaves from the
+    /// same outputs; one call per slave cost about 40 instructions each, callgrind).
+    #[inline]
+    pub(crate) fn feed_all(&mut self, t: f64) {
+        for (s, routes) in self.routes.iter().enumerate() {
+            for r in routes {
+                if r.ty == VariableType::Real {
+                    let mut value = self.simulators[r.from_slave].outputs.real[r.from_index];
+                    if let Some(t) = r.transformation {
+                        value = t.factor * value + t.offset;
+                    }
+                    self.simulators[s].inputs.real[r.to_index] = value;
+                } else {
+                    let value = self.simulators[r.from_slave]
+                        .outputs
+                        .get(r.ty, r.from_index);
+                    self.simulators[s].inputs.set(r.ty, r.to_index, value);
+                }
+            }
+        }
+        if let Some(table) = self.table {
+            for (s, routes) in self.external.iter().enumerate() {
+                for r in routes {
+                    let mut value = table.value(r.column, t, r.interpolate);
+                    if let Some(tr) = r.transformation {
+                        value = tr.factor * value + tr.offset;
+                    }
+                    self.simulators[s].inputs.set(r.ty, r.to_index, value);
+                }
+            }
+        }
+    }
+
     pub(crate) fn set_inputs(&mut self, s: usize, t: f64) -> Result<(), RunError> {
         let simulator = &mut self.simulators[s];
         simulator
@@ -138,9 +172,7 @@ impl<'a, S: Slave> Coupling<'a, S> {
         h: f64,
         no_set_state_prior: bool,
     ) -> Result<Option<usize>, RunError> {
-        for s in 0..self.simulators.len() {
-            self.feed(s, t);
-        }
+        self.feed_all(t);
         for Simulator { slave, inputs, .. } in &mut self.simulators {
             slave.set_values(inputs).map_err(|e| failure(slave, t, e))?;
         }
