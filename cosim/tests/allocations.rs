@@ -6,26 +6,39 @@
 mod support;
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use cosim::{Algorithm, CsvObserver, Execution, Options, SystemDescription, SystemStructure};
 
-/// Counts allocations; test-only, so the library itself stays free of `unsafe`.
+/// Counts allocations per thread; test-only, so the library itself stays free of `unsafe`.
+/// Per thread because the test harness allocates on its own threads while a test runs (as
+/// `fmi2_export::testing::CountingAllocator` explains); the master runs on the test's thread.
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    // `const` and without destructor: reading it inside the allocator allocates nothing.
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(|c| c.get())
+}
 
 // SAFETY: forwards to the system allocator unchanged.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -64,9 +77,9 @@ fn allocations_of_a_run(system: &SystemStructure, steps: u32, algorithm: Algorit
     };
     let mut execution = Execution::new(system, None, options).unwrap();
     let mut observer = CsvObserver::new(std::io::sink());
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = allocations();
     execution.run(&mut observer).unwrap();
-    ALLOCATIONS.load(Ordering::Relaxed) - before
+    allocations() - before
 }
 
 #[test]

@@ -1,0 +1,226 @@
+//! The master loop with the project's three FMUs (`systems/thermoregulator-k-paper.ssd`)
+//! makes no heap allocation after the first step: 10,000 steps of 1 ms with a row every step,
+//! for each algorithm, counted by a global allocator in this test binary.
+//!
+//! What is seen and what is not: the counter sees every allocation of the master (this
+//! process's Rust code: cosim, fmi2-import, the CSV observer). The FMUs are Rust `cdylib`s
+//! loaded with `dlopen`; each links its own standard library, whose allocator is libc's
+//! `malloc`, not this binary's global allocator, so their allocations are not seen here. The
+//! FMU side is covered by each FMU crate's `tests/allocations.rs`, where the FMU is linked as an
+//! `rlib` under the same kind of counter (`fmi2_export::testing::check_no_allocation_per_step`).
+//!
+//! Counted per thread, like `fmi2_export::testing::CountingAllocator`: the test harness
+//! allocates on its own threads while a test runs (its main thread, output capture), which a
+//! process-wide count would see at random. The master runs the whole loop on the calling thread
+//! (it starts no thread), so the calling thread's count is exactly the master's.
+//!
+//! The FMUs are built by `cargo run --release -p fmu-build`; found as in `tests/thermoregulator.rs`
+//! (a missing FMU fails when `THERMOREG_FMU_DIR` is set, else the test says so and passes).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::io;
+use std::path::{Path, PathBuf};
+
+use cosim::{
+    Algorithm, CsvObserver, Execution, Observer, Options, SystemDescription, SystemStructure,
+    TimeGrid, VariableType,
+};
+
+/// Counts the allocations (and reallocations) of each thread.
+struct PerThread;
+
+thread_local! {
+    // `const` and without destructor: reading it inside the allocator allocates nothing.
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn allocations() -> u64 {
+    ALLOCATIONS.with(|c| c.get())
+}
+
+fn count() {
+    // `try_with`: during thread teardown the slot may be gone; such allocations are not the
+    // master's.
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+// SAFETY: every call is forwarded to the system allocator unchanged; only a counter is kept.
+unsafe impl GlobalAlloc for PerThread {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: the caller's contract is the system allocator's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: as in `alloc`.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` came from this allocator, i.e. from the system allocator.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        // SAFETY: as in `dealloc`.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: PerThread = PerThread;
+
+const FMUS: [&str; 3] = [
+    "AmbientProfile.fmu",
+    "SpikingRegulator.fmu",
+    "ThermalPlant.fmu",
+];
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn fmu_dir() -> Option<PathBuf> {
+    let candidates = [
+        std::env::var_os("THERMOREG_FMU_DIR").map(PathBuf::from),
+        std::env::var_os("CARGO_TARGET_DIR").map(|d| PathBuf::from(d).join("fmu")),
+        Some(workspace().join("target/fmu")),
+    ];
+    let found = candidates
+        .into_iter()
+        .flatten()
+        .find(|d| FMUS.iter().all(|f| d.join(f).is_file()));
+    if found.is_none() {
+        if let Some(dir) = std::env::var_os("THERMOREG_FMU_DIR") {
+            panic!(
+                "THERMOREG_FMU_DIR={} lacks the FMUs {FMUS:?}: run `cargo run --release -p fmu-build`",
+                PathBuf::from(dir).display()
+            );
+        }
+        eprintln!(
+            "skipped: the project's FMUs are not built (run `cargo run --release -p fmu-build`)"
+        );
+    }
+    found
+}
+
+/// The allocation count at every row, and the allocations made inside the CSV observer, which
+/// writes each row as it comes (to a sink: the text is made, the bytes go nowhere).
+struct Counting {
+    csv: CsvObserver<io::Sink>,
+    /// The thread's allocation count when each row arrived, less the CSV observer's own.
+    at_row: Vec<u64>,
+    /// Allocations inside `CsvObserver::record`, over all rows.
+    csv_rows: u64,
+}
+
+impl Counting {
+    fn new(rows: usize) -> Self {
+        Counting {
+            csv: CsvObserver::new(io::sink()),
+            // Reserved up front: pushing a row's count allocates nothing.
+            at_row: Vec::with_capacity(rows),
+            csv_rows: 0,
+        }
+    }
+}
+
+impl Observer for Counting {
+    fn layout(&mut self, types: &[VariableType], grid: TimeGrid) {
+        self.csv.layout(types, grid)
+    }
+    fn start(&mut self, columns: &[String]) -> io::Result<()> {
+        self.csv.start(columns)
+    }
+    fn record(&mut self, time: f64, values: &[f64]) -> io::Result<()> {
+        let before = allocations();
+        assert!(
+            self.at_row.len() < self.at_row.capacity(),
+            "more rows than expected"
+        );
+        self.at_row.push(before - self.csv_rows);
+        self.csv.record(time, values)?;
+        let made = allocations() - before;
+        self.csv_rows += made;
+        Ok(())
+    }
+    fn finish(&mut self) -> io::Result<()> {
+        self.csv.finish()
+    }
+}
+
+const STEPS: u32 = 10_000;
+const STEP: f64 = 1e-3;
+
+/// Runs the ramp system for `STEPS` steps with a row at every step (for the adaptive
+/// algorithm: at every accepted step); returns the observer.
+fn run(system: &SystemStructure, algorithm: Algorithm) -> Counting {
+    let options = Options {
+        start: 0.0,
+        stop: f64::from(STEPS) * STEP,
+        step: STEP,
+        algorithm,
+        output_interval: None,
+        variables: Vec::new(),
+        fmu_logging: false,
+    };
+    let mut execution = Execution::new(system, None, options).unwrap();
+    // The adaptive algorithm may take steps longer than STEP (fewer rows), never more than
+    // one row per STEP: room for all, and some.
+    let mut observer = Counting::new(STEPS as usize + 16);
+    execution.run(&mut observer).unwrap();
+    observer
+}
+
+#[test]
+fn the_master_loop_with_the_three_fmus_allocates_nothing_after_the_first_step() {
+    let Some(dir) = fmu_dir() else { return };
+    let ssd = workspace().join("systems/thermoregulator-k-paper.ssd");
+    let description = SystemDescription::open(&ssd).unwrap();
+    let system = SystemStructure::load(&description, Some(&dir), &[]).unwrap();
+    for algorithm in [
+        Algorithm::Jacobi,
+        Algorithm::GaussSeidel,
+        Algorithm::Adaptive { tolerance: 1e-3 },
+    ] {
+        let observer = run(&system, algorithm);
+        let rows = &observer.at_row;
+        let name = algorithm.name();
+        // Row 0 is t0 (before any step), row 1 follows the first step.
+        assert!(rows.len() > 100, "{name}: only {} rows", rows.len());
+        if matches!(algorithm, Algorithm::Adaptive { .. }) {
+            // Its first accepted step also saved the FMU states for the rollback; its rows
+            // are accepted steps, never more than STEPS.
+            assert!(
+                rows.len() <= STEPS as usize + 1,
+                "{name}: {} rows",
+                rows.len()
+            );
+        } else {
+            assert_eq!(rows.len(), STEPS as usize + 1, "{name}");
+        }
+        let after_first = rows[rows.len() - 1] - rows[1];
+        assert_eq!(
+            after_first,
+            0,
+            "{name}: {after_first} allocations in the master over the {} steps after the first",
+            rows.len() - 2
+        );
+        // The CSV rows, counted apart. The line buffer (256 bytes at first) and the 64 KiB
+        // writer are reused; the line doubles when a row is longer than it, which with rows of
+        // at most about 360 bytes (22 columns) happens once, not per row.
+        assert!(
+            observer.csv_rows <= 1,
+            "{name}: the CSV observer allocated {} times in {} rows",
+            observer.csv_rows,
+            rows.len()
+        );
+        eprintln!(
+            "{name}: {} rows; allocations after the first step: master {after_first}; \
+             CSV observer, all rows: {}",
+            rows.len(),
+            observer.csv_rows
+        );
+    }
+}
