@@ -116,7 +116,8 @@ fn guarded<T>(body: impl FnOnce() -> T) -> Result<T, String> {
     let depth = unsafe { &*depth };
     depth.set(depth.get() + 1);
     let result = catch_unwind(AssertUnwindSafe(body));
-    depth.set(depth.get().saturating_sub(1));
+    // At least 1: this call added it, and every call takes back only its own.
+    depth.set(depth.get().wrapping_sub(1));
     result.map_err(panic_report)
 }
 
