@@ -254,7 +254,7 @@ impl<W: Write> Observer for CsvObserver<W> {
                     push_csv_field(&mut self.line, strings.next().map_or("", |s| s.as_str()));
                 }
                 _ => {
-                    let _ = write!(self.line, ",{v:?}");
+                    crate::number::push_real_field(&mut self.line, *v);
                 }
             }
         }
