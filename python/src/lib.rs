@@ -11,7 +11,10 @@ use pyo3::exceptions::{PyKeyError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
-use ::cosim::{Algorithm, Observer, Options, Override, SystemDescription, SystemStructure};
+use ::cosim::{
+    number, Algorithm, InputTable, ModelExchangeOptions, Observer, Options, Override, RunError,
+    Summary, SystemDescription, SystemStructure, TimeGrid, VariableType,
+};
 use thermoreg::averaged::{self, UbarOptions};
 use thermoreg::{PlantParams, RegulatorParams, SpikeModel};
 
@@ -29,23 +32,39 @@ create_exception!(
 );
 
 /// Rows in one flat buffer (row-major: time is kept apart), so the Python side gets one
-/// contiguous (rows x columns) array.
+/// contiguous (rows x columns) array; the String columns' texts apart, row-major too. A
+/// single FMU's columns lose their component's prefix, as the CLI's CSV names them.
 #[derive(Default)]
 struct FlatObserver {
+    prefix: String,
     columns: Vec<String>,
+    types: Vec<VariableType>,
     times: Vec<f64>,
     values: Vec<f64>,
+    strings: Vec<String>,
 }
 
 impl Observer for FlatObserver {
+    fn layout(&mut self, types: &[VariableType], _grid: TimeGrid) {
+        self.types = types.to_vec();
+    }
     fn start(&mut self, columns: &[String]) -> std::io::Result<()> {
-        self.columns = columns.to_vec();
+        self.columns = columns
+            .iter()
+            .map(|c| c.strip_prefix(&self.prefix).unwrap_or(c).to_string())
+            .collect();
         Ok(())
     }
     fn record(&mut self, time: f64, values: &[f64]) -> std::io::Result<()> {
         self.times.push(time);
         self.values.extend_from_slice(values);
         Ok(())
+    }
+    /// What the master calls: `strings` holds the text of each String column, in column
+    /// order (cosim/src/observer.rs); `values` has NaN there.
+    fn record_row(&mut self, time: f64, values: &[f64], strings: &[String]) -> std::io::Result<()> {
+        self.strings.extend_from_slice(strings);
+        self.record(time, values)
     }
     fn finish(&mut self) -> std::io::Result<()> {
         Ok(())
@@ -60,119 +79,415 @@ fn f64_bytes<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyBytes> {
     PyBytes::new(py, &bytes)
 }
 
-struct RunResult {
-    columns: Vec<String>,
-    times: Vec<f64>,
-    values: Vec<f64>,
-    steps: u64,
-    rows: u64,
-    wall_time: f64,
-    real_time_factor: f64,
+/// Top-level inputs: a CSV file (read by the master's reader, as `--input`) or a table the
+/// Python side took from a DataFrame or a structured array.
+enum Input {
+    File(PathBuf),
+    Table(InputTable),
 }
 
-/// Everything `thermoreg cosim` does for a run, in the same order with the same options, so
-/// the same settings give the same numbers (src/cli/cosim.rs).
-#[allow(clippy::too_many_arguments)]
-fn run_system(
-    system: &Path,
-    start: Option<f64>,
-    stop: Option<f64>,
-    step: f64,
-    algorithm: Algorithm,
-    overrides: &[Override],
-    vars: Vec<String>,
-    output_interval: Option<f64>,
-    fmu_dir: Option<&Path>,
-) -> Result<RunResult, String> {
-    let description = SystemDescription::open(system).map_err(|e| e.to_string())?;
-    let structure =
-        SystemStructure::load(&description, fmu_dir, overrides).map_err(|e| e.to_string())?;
-    let start = start.or(structure.start_time).unwrap_or(0.0);
-    let stop = stop
-        .or(structure.stop_time)
-        .ok_or("no stop given and the system has no DefaultExperiment stopTime")?;
-    let options = Options {
-        start,
-        stop,
-        step,
-        algorithm,
-        output_interval,
-        variables: vars,
-        fmu_logging: false,
-    };
-    let mut observer = FlatObserver::default();
-    let summary =
-        ::cosim::simulate(&structure, None, options, &mut observer).map_err(|e| e.to_string())?;
-    Ok(RunResult {
-        columns: observer.columns,
-        times: observer.times,
-        values: observer.values,
-        steps: summary.steps,
-        rows: summary.rows,
-        wall_time: summary.wall_time.as_secs_f64(),
-        real_time_factor: summary.real_time_factor(),
-    })
-}
-
-/// Runs an SSP system through the master with the GIL released. Returns a dict with
-/// `columns` (list of str), `time` and `values` (bytes of little-endian f64, `values` row-major
-/// rows x columns) and the run summary.
-#[pyfunction(name = "cosim")]
-#[pyo3(signature = (system, step, stop=None, start=None, algorithm="jacobi", tolerance=1e-4,
-                    set=Vec::new(), vars=Vec::new(), output_interval=None, fmu_dir=None))]
-#[allow(clippy::too_many_arguments)]
-fn run_cosim<'py>(
-    py: Python<'py>,
+/// What a run is asked to do: the options of `thermoreg cosim`, with `None` where the CLI
+/// leaves an option out.
+struct Request {
     system: PathBuf,
-    step: f64,
-    stop: Option<f64>,
     start: Option<f64>,
-    algorithm: &str,
-    tolerance: f64,
+    stop: Option<f64>,
+    step: Option<f64>,
+    algorithm: Algorithm,
+    /// Given by the caller (for the CLI's refusal of a tolerance without the adaptive
+    /// algorithm).
+    tolerance_given: bool,
+    /// `C.V=X` for a system, `V=X` for a single FMU (checked to hold a `=`).
     set: Vec<String>,
     vars: Vec<String>,
     output_interval: Option<f64>,
     fmu_dir: Option<PathBuf>,
+    /// The FMU folder was given by the caller, not the package's default.
+    fmu_dir_given: bool,
+    model_exchange: bool,
+    rtol: Option<f64>,
+    atol: Option<f64>,
+    max_step: Option<f64>,
+    input: Option<Input>,
+    lenient: bool,
+}
+
+struct RunResult {
+    columns: Vec<String>,
+    types: Vec<VariableType>,
+    times: Vec<f64>,
+    values: Vec<f64>,
+    strings: Vec<String>,
+    summary: Summary,
+}
+
+fn has_extension(path: &Path, extension: &str) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case(extension))
+}
+
+/// The CLI's refusals of options that do not go together (cli/src/cosim.rs), worded for the
+/// Python keywords: raised as ValueError before anything is loaded.
+fn check_request(r: &Request) -> Result<(), String> {
+    if r.tolerance_given && !matches!(r.algorithm, Algorithm::Adaptive { .. }) {
+        return Err(format!(
+            "tolerance is the error tolerance of algorithm='adaptive'; the {} algorithm takes fixed steps and has none",
+            r.algorithm.name()
+        ));
+    }
+    for (name, given) in [("rtol", r.rtol), ("atol", r.atol), ("max_step", r.max_step)] {
+        if given.is_some() && !r.model_exchange {
+            return Err(format!(
+                "{name} is an option of the Model Exchange solver; give interface='me' (Co-Simulation FMUs integrate themselves)"
+            ));
+        }
+    }
+    if r.step.is_none() && !has_extension(&r.system, "fmu") {
+        return Err("step is needed to run a system".into());
+    }
+    if r.fmu_dir_given && has_extension(&r.system, "fmu") {
+        return Err(format!(
+            "fmu_dir tells where a system's FMUs are; {} is a single FMU, run as it is",
+            r.system.display()
+        ));
+    }
+    Ok(())
+}
+
+/// Everything `thermoreg cosim` does for a run (cli/src/cosim.rs, `run`), in the same order
+/// with the same options and the master's same calls, so the same settings give the same
+/// numbers. The checks of the CLI's own options are worded for the Python keywords.
+fn run_system(request: Request) -> Result<RunResult, String> {
+    let r = request;
+    let mut solver = ModelExchangeOptions::default();
+    for (given, value) in [
+        (r.rtol, &mut solver.rtol),
+        (r.atol, &mut solver.atol),
+        (r.max_step, &mut solver.max_step),
+    ] {
+        if let Some(given) = given {
+            *value = given;
+        }
+    }
+    let single_fmu = has_extension(&r.system, "fmu");
+    let (system, step) = if single_fmu {
+        // VARIABLE=VALUE: the whole text before the first `=` is the variable's name (it may
+        // hold dots).
+        let settings: Vec<(String, String)> = r
+            .set
+            .iter()
+            .filter_map(|s| s.split_once('='))
+            .map(|(variable, value)| (variable.to_string(), value.to_string()))
+            .collect();
+        let system = ::cosim::loading::load_fmu(&r.system, &settings).map_err(|e| e.to_string())?;
+        let experiment = system.components[0]
+            .fmu
+            .model_description()
+            .default_experiment
+            .as_ref()
+            .and_then(|e| e.step_size);
+        let step = r.step.or(experiment).ok_or_else(|| {
+            format!(
+                "no step given and {} has no <DefaultExperiment stepSize> in its modelDescription.xml",
+                r.system.display()
+            )
+        })?;
+        (system, step)
+    } else {
+        // Refused before (check_request) when missing.
+        let step = r.step.ok_or("step is needed to run a system")?;
+        let overrides = r
+            .set
+            .iter()
+            .map(|s| s.parse::<Override>())
+            .collect::<Result<Vec<_>, _>>()?;
+        let system = if r.fmu_dir_given {
+            ::cosim::loading::load_system(&r.system, r.fmu_dir.as_deref(), &overrides)
+                .map_err(|e| e.to_string())?
+        } else {
+            // The package's own FMU folder by default: each FMU is looked for there first and
+            // else at the system file's path, without the check that an explicit folder holds
+            // one of them (a system of foreign FMUs runs from its own paths).
+            let description = SystemDescription::open(&r.system).map_err(|e| e.to_string())?;
+            SystemStructure::load(&description, r.fmu_dir.as_deref(), &overrides)
+                .map_err(|e| e.to_string())?
+        };
+        (system, step)
+    };
+    ::cosim::loading::check_model_descriptions(&system, r.lenient).map_err(|e| e.to_string())?;
+    // A single FMU's variables are named without their component (fmpy's names).
+    let prefix = if single_fmu {
+        format!("{}.", system.components[0].name)
+    } else {
+        String::new()
+    };
+    let start = r.start.or(system.start_time).unwrap_or(0.0);
+    let stop = r.stop.or(system.stop_time).ok_or(if single_fmu {
+        "no stop given and the FMU has no DefaultExperiment stopTime"
+    } else {
+        "no stop given and the system has no DefaultExperiment stopTime"
+    })?;
+    // Times taken from the system file: a message about them names it.
+    let from_system: Vec<String> = [
+        (
+            "startTime",
+            r.start.is_none() && system.start_time.is_some(),
+            start,
+        ),
+        (
+            "stopTime",
+            r.stop.is_none() && system.stop_time.is_some(),
+            stop,
+        ),
+    ]
+    .into_iter()
+    .filter(|(_, taken, _)| *taken)
+    .map(|(name, _, value)| format!("{name}=\"{}\"", number(value)))
+    .collect();
+    let mut inputs = match r.input {
+        None => None,
+        Some(Input::File(path)) => Some(InputTable::read(&path)?),
+        Some(Input::Table(table)) => Some(table),
+    };
+    if let Some(table) = inputs.as_mut() {
+        for name in &mut table.names {
+            name.insert_str(0, &prefix);
+        }
+    }
+    let options = Options {
+        start,
+        stop,
+        step,
+        algorithm: r.algorithm,
+        output_interval: r.output_interval,
+        variables: r
+            .vars
+            .iter()
+            .map(|v| format!("{prefix}{}", v.trim()))
+            .collect(),
+        fmu_logging: false,
+    };
+    match ::cosim::options::check_times(&options) {
+        Err(RunError::Setup(message)) if !from_system.is_empty() => {
+            let element = if single_fmu {
+                "modelDescription.xml <DefaultExperiment>"
+            } else {
+                "<ssd:DefaultExperiment>"
+            };
+            return Err(format!(
+                "{message}\n(from {}: {element} {})",
+                system.file,
+                from_system.join(" ")
+            ));
+        }
+        result => result.map_err(|e| e.to_string())?,
+    }
+    let mut observer = FlatObserver {
+        prefix,
+        ..FlatObserver::default()
+    };
+    let summary = if r.model_exchange {
+        ::cosim::model_exchange::simulate(&system, inputs.as_ref(), options, solver, &mut observer)
+    } else {
+        ::cosim::simulate(&system, inputs.as_ref(), options, &mut observer)
+    }
+    .map_err(|e| e.to_string())?;
+    Ok(RunResult {
+        columns: observer.columns,
+        types: observer.types,
+        times: observer.times,
+        values: observer.values,
+        strings: observer.strings,
+        summary,
+    })
+}
+
+/// An input table from the columns the Python side took out of a DataFrame or a structured
+/// array, checked by the rules the master's CSV reader applies to `--input` (cosim/src/input.rs):
+/// at least one row, finite numbers, time non-decreasing. `label` stands for the file name in
+/// messages; rows are counted from 0, as the DataFrame's positions.
+fn input_table(
+    label: String,
+    names: Vec<String>,
+    times: Vec<f64>,
+    columns: Vec<Vec<f64>>,
+) -> Result<InputTable, String> {
+    if times.is_empty() {
+        return Err(format!("{label}: has no data rows"));
+    }
+    for (i, pair) in times.windows(2).enumerate() {
+        if pair[1] < pair[0] {
+            return Err(format!(
+                "{label}: row {}: time {} goes back (rows must be in non-decreasing time)",
+                i + 1,
+                pair[1]
+            ));
+        }
+    }
+    for (name, column) in
+        std::iter::once(("time", &times)).chain(names.iter().map(String::as_str).zip(&columns))
+    {
+        if column.len() != times.len() {
+            return Err(format!(
+                "{label}: column '{name}' has {} rows, time has {}",
+                column.len(),
+                times.len()
+            ));
+        }
+        if let Some(i) = column.iter().position(|x| !x.is_finite()) {
+            return Err(format!(
+                "{label}: row {i}: column '{name}' is {}, not a finite number",
+                column[i]
+            ));
+        }
+    }
+    if names.len() != columns.len() {
+        return Err(format!(
+            "{label}: {} column names for {} columns",
+            names.len(),
+            columns.len()
+        ));
+    }
+    Ok(InputTable {
+        file: label,
+        names,
+        times,
+        columns,
+    })
+}
+
+/// Runs an SSP system or a single FMU through the master with the GIL released, as
+/// `thermoreg cosim` does. Returns a dict with `columns` (list of str), `types` (the FMI type
+/// of each column), `time` and `values` (bytes of little-endian f64, `values` row-major rows x
+/// columns, NaN in String columns), `strings` (the String columns' texts, row-major) and the
+/// run summary.
+#[pyfunction(name = "cosim")]
+#[pyo3(signature = (system, step=None, stop=None, start=None, algorithm="jacobi", tolerance=None,
+                    set=Vec::new(), vars=Vec::new(), output_interval=None, fmu_dir=None,
+                    fmu_dir_given=false, interface="cs", rtol=None, atol=None, max_step=None,
+                    input_file=None, input_label=None, input_names=None, input_time=None,
+                    input_columns=None, lenient=false))]
+#[allow(clippy::too_many_arguments)]
+fn run_cosim<'py>(
+    py: Python<'py>,
+    system: PathBuf,
+    step: Option<f64>,
+    stop: Option<f64>,
+    start: Option<f64>,
+    algorithm: &str,
+    tolerance: Option<f64>,
+    set: Vec<String>,
+    vars: Vec<String>,
+    output_interval: Option<f64>,
+    fmu_dir: Option<PathBuf>,
+    fmu_dir_given: bool,
+    interface: &str,
+    rtol: Option<f64>,
+    atol: Option<f64>,
+    max_step: Option<f64>,
+    input_file: Option<PathBuf>,
+    input_label: Option<String>,
+    input_names: Option<Vec<String>>,
+    input_time: Option<Vec<f64>>,
+    input_columns: Option<Vec<Vec<f64>>>,
+    lenient: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let algorithm = match algorithm {
         "jacobi" => Algorithm::Jacobi,
         "gauss-seidel" | "gauss_seidel" => Algorithm::GaussSeidel,
-        "adaptive" => Algorithm::Adaptive { tolerance },
+        "adaptive" => Algorithm::Adaptive {
+            tolerance: tolerance.unwrap_or(1e-4),
+        },
         other => {
             return Err(PyValueError::new_err(format!(
                 "unknown algorithm '{other}' (jacobi, gauss-seidel or adaptive)"
             )))
         }
     };
-    // The same parser as `--set` on the command line, so a malformed entry gets its message.
-    let overrides = set
-        .iter()
-        .map(|s| s.parse::<Override>())
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(PyValueError::new_err)?;
-    let result = py
-        .allow_threads(|| {
-            run_system(
-                &system,
-                start,
-                stop,
-                step,
-                algorithm,
-                &overrides,
-                vars,
-                output_interval,
-                fmu_dir.as_deref(),
+    let model_exchange = match interface {
+        "cs" => false,
+        "me" => true,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "unknown interface '{other}' (cs: Co-Simulation, me: Model Exchange)"
+            )))
+        }
+    };
+    // The same parsers as `--set` on the command line, so a malformed entry gets its message
+    // before anything is loaded: COMPONENT.VARIABLE=VALUE for a system, VARIABLE=VALUE for a
+    // single FMU.
+    if has_extension(&system, "fmu") {
+        if let Some(bad) = set.iter().find(|s| !s.contains('=')) {
+            return Err(PyValueError::new_err(format!(
+                "'{bad}' is not COMPONENT.VARIABLE=VALUE (or VARIABLE=VALUE for a single FMU)"
+            )));
+        }
+    } else if let Err(e) = set.iter().try_for_each(|s| s.parse::<Override>().map(drop)) {
+        return Err(PyValueError::new_err(e));
+    }
+    let input = match (input_file, input_names, input_time, input_columns) {
+        (Some(path), None, None, None) => Some(Input::File(path)),
+        (None, Some(names), Some(times), Some(columns)) => Some(Input::Table(
+            input_table(
+                input_label.unwrap_or_else(|| "input".into()),
+                names,
+                times,
+                columns,
             )
-        })
+            .map_err(PyValueError::new_err)?,
+        )),
+        (None, None, None, None) => None,
+        _ => {
+            return Err(PyValueError::new_err(
+                "give input_file, or input_names, input_time and input_columns together",
+            ))
+        }
+    };
+    let request = Request {
+        system,
+        start,
+        stop,
+        step,
+        algorithm,
+        tolerance_given: tolerance.is_some(),
+        set,
+        vars,
+        output_interval,
+        fmu_dir,
+        fmu_dir_given,
+        model_exchange,
+        rtol,
+        atol,
+        max_step,
+        input,
+        lenient,
+    };
+    check_request(&request).map_err(PyValueError::new_err)?;
+    let result = py
+        .allow_threads(|| run_system(request))
         .map_err(CosimError::new_err)?;
+    let summary = &result.summary;
     let out = PyDict::new(py);
     out.set_item("columns", result.columns)?;
+    out.set_item(
+        "types",
+        result.types.iter().map(|t| t.name()).collect::<Vec<_>>(),
+    )?;
     out.set_item("time", f64_bytes(py, &result.times))?;
     out.set_item("values", f64_bytes(py, &result.values))?;
-    out.set_item("steps", result.steps)?;
-    out.set_item("rows", result.rows)?;
-    out.set_item("wall_time", result.wall_time)?;
-    out.set_item("real_time_factor", result.real_time_factor)?;
+    out.set_item("strings", result.strings)?;
+    out.set_item("steps", summary.steps)?;
+    out.set_item("rejected_steps", summary.rejected_steps)?;
+    out.set_item("rows", summary.rows)?;
+    out.set_item("wall_time", summary.wall_time.as_secs_f64())?;
+    out.set_item("real_time_factor", summary.real_time_factor())?;
+    out.set_item(
+        "ended",
+        summary
+            .ended
+            .as_ref()
+            .map(|e| (e.component.clone(), e.time)),
+    )?;
     Ok(out)
 }
 

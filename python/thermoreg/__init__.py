@@ -1,7 +1,9 @@
 """thermoreg: the bio-inspired spiking temperature regulator (Rosito et al.) from Python.
 
-- :func:`cosim` runs an SSP system of FMI 2.0 FMUs through the project's Rust master
-  in-process (the GIL is released while it runs) and returns NumPy arrays.
+- :func:`cosim` runs an SSP system of FMI 2.0 FMUs, or a single FMU, through the project's
+  Rust master in-process (the GIL is released while it runs), through Co-Simulation or Model
+  Exchange, with inputs from a CSV, a DataFrame or a structured array, and returns NumPy
+  arrays (String variables as str).
 - :func:`tune` and :func:`set_point` evaluate the averaged model of the paper's section IV
   (u~(T), T_set, c, K = alpha/c) for any parameter set.
 - :func:`fmu` and :func:`system` give the paths of the FMUs and system files shipped in the
@@ -92,20 +94,39 @@ def _format_value(value) -> str:
 
 class Result:
     """The recorded run: ``time`` (n,) and ``values`` (n, m) NumPy arrays, ``columns`` (the
-    m names as COMPONENT.VARIABLE), and the master's summary (``steps``, ``wall_time``,
-    ``real_time_factor``). ``result["plant.T"]`` is one column."""
+    m names: COMPONENT.VARIABLE for a system, VARIABLE for a single FMU), ``types`` (each
+    column's FMI type: ``Real``, ``Integer``, ``Boolean``, ``Enumeration`` or ``String``),
+    and the master's summary (``steps``, ``rejected_steps``, ``wall_time``,
+    ``real_time_factor``, ``ended``). ``result["plant.T"]`` is one column: float64, or for a
+    String column an object array of Python str (``values`` holds NaN there, as the master's
+    f64 row does). ``ended`` is ``(component, time)`` when an FMU ended the simulation before
+    the stop time (FMI 2.0 section 4.2.3; not an error, the rows up to then are kept), else
+    ``None``."""
 
     def __init__(self, raw: dict):
         self.columns: list[str] = list(raw["columns"])
+        self.types: list[str] = list(raw["types"])
         self.time = np.frombuffer(raw["time"], dtype="<f8")
         self.values = np.frombuffer(raw["values"], dtype="<f8").reshape(
             len(self.time), len(self.columns)
         )
+        text_columns = [c for c, t in zip(self.columns, self.types) if t == "String"]
+        flat = np.empty(len(raw["strings"]), dtype=object)
+        flat[:] = raw["strings"]
+        by_row = flat.reshape(len(self.time), len(text_columns))
+        #: The String columns, each an object array of str (one per row).
+        self.strings: dict[str, np.ndarray] = {
+            name: by_row[:, j] for j, name in enumerate(text_columns)
+        }
         self.steps: int = raw["steps"]
+        self.rejected_steps: int = raw["rejected_steps"]
         self.wall_time: float = raw["wall_time"]
         self.real_time_factor: float = raw["real_time_factor"]
+        self.ended: Optional[tuple[str, float]] = raw["ended"]
 
     def __getitem__(self, name: str) -> np.ndarray:
+        if name in self.strings:
+            return self.strings[name]
         try:
             return self.values[:, self.columns.index(name)]
         except ValueError:
@@ -115,10 +136,13 @@ class Result:
         return len(self.time)
 
     def to_dataframe(self):
-        """A pandas DataFrame with a ``time`` column first, like the CLI's CSV."""
+        """A pandas DataFrame with a ``time`` column first, like the CLI's CSV; String columns
+        hold Python str (object dtype), the others float64."""
         import pandas as pd
 
         frame = pd.DataFrame(self.values, columns=self.columns)
+        for name, texts in self.strings.items():
+            frame[name] = pd.Series(texts, dtype=object)
         frame.insert(0, "time", self.time)
         return frame
 
@@ -126,10 +150,57 @@ class Result:
         return f"Result({len(self)} rows, columns={self.columns})"
 
 
+def _input_arguments(input) -> dict:
+    """The native function's input arguments: a CSV path as it is (the master reads it, as
+    ``--input``), else the columns of a DataFrame or a structured array as float64 lists
+    (Booleans as 0/1, as the CLI reads ``true``/``false``)."""
+    if input is None:
+        return {}
+    if isinstance(input, (str, os.PathLike)):
+        return {"input_file": str(input)}
+    try:
+        import pandas as pd
+    except ImportError:  # pandas is a dependency; a structured array needs no pandas.
+        pd = None
+    if pd is not None and isinstance(input, pd.DataFrame):
+        label = "input (DataFrame)"
+        names = [str(c) for c in input.columns]
+        column = lambda name: input[name].to_numpy()  # noqa: E731
+        if len(set(names)) != len(names):
+            raise ValueError(f"{label}: column names repeat ({', '.join(names)})")
+    elif isinstance(input, np.ndarray) and input.dtype.names is not None:
+        label = "input (structured array)"
+        names = list(input.dtype.names)
+        column = lambda name: np.asarray(input[name])  # noqa: E731
+    else:
+        raise TypeError(
+            "input must be a CSV path, a pandas DataFrame or a NumPy structured array with a"
+            f" 'time' column, not {type(input).__name__}"
+        )
+    if "time" not in names:
+        raise ValueError(f"{label}: no 'time' column (columns: {', '.join(names)})")
+    columns = {}
+    for name in names:
+        values = column(name)
+        if values.ndim != 1 or values.dtype.kind not in "biuf":
+            raise ValueError(
+                f"{label}: column '{name}' holds {values.dtype} values, not numbers (the input"
+                " feeds Real, Integer, Boolean and Enumeration inputs, as the CLI's CSV does)"
+            )
+        columns[name] = values.astype(np.float64).tolist()
+    others = [n for n in names if n != "time"]
+    return {
+        "input_label": label,
+        "input_names": others,
+        "input_time": columns["time"],
+        "input_columns": [columns[n] for n in others],
+    }
+
+
 def cosim(
     system: Union[str, os.PathLike],
-    stop: Optional[float],
-    step: float,
+    stop: Optional[float] = None,
+    step: Optional[float] = None,
     algorithm: str = "jacobi",
     set: Optional[Union[Mapping[str, object], Sequence[str]]] = None,
     vars: Optional[Sequence[str]] = None,
@@ -137,18 +208,47 @@ def cosim(
     fmu_dir: Optional[Union[str, os.PathLike]] = None,
     *,
     start: Optional[float] = None,
-    tolerance: float = 1e-4,
+    tolerance: Optional[float] = None,
+    interface: str = "cs",
+    rtol: Optional[float] = None,
+    atol: Optional[float] = None,
+    max_step: Optional[float] = None,
+    input=None,
+    lenient: bool = False,
     dataframe: bool = False,
 ):
-    """Co-simulates an SSP system with the Rust master, as ``thermoreg cosim`` does.
+    """Co-simulates an SSP system, or runs a single FMU, with the Rust master, as
+    ``thermoreg cosim`` does (the same options give the same numbers, bit for bit).
 
-    ``system``: an ``.ssd``/``.ssp`` path, or the name of a shipped system
-    (``"thermoregulator"``). ``stop=None`` takes the system's DefaultExperiment stopTime.
+    ``system``: an ``.ssd``/``.ssp`` path, the name of a shipped system
+    (``"thermoregulator"``), or an ``.fmu``: a system of one component, whose variables are
+    named without a component (``set={"h": 2}``, ``vars=["h"]``, columns ``h``, input columns
+    ``h``), as fmpy names them.
+    ``stop``, ``start``: default to the DefaultExperiment's stopTime and startTime (0).
+    ``step``: the communication step (for ``algorithm="adaptive"`` the largest step; for
+    ``interface="me"`` the output grid when no FMU runs through Co-Simulation); needed for a
+    system, for an FMU it defaults to its DefaultExperiment stepSize.
+    ``algorithm``: ``"jacobi"``, ``"gauss-seidel"`` or ``"adaptive"``; ``tolerance`` is the
+    adaptive algorithm's (default 1e-4) and refused with the others, as ``--tolerance`` is.
+    ``interface``: ``"cs"`` (Co-Simulation, each FMU integrates itself) or ``"me"`` (Model
+    Exchange for every FMU that offers it: the master integrates them together with DOPRI5
+    and event location, docs/master.md); ``rtol`` (default 1e-8), ``atol`` (1e-10) and
+    ``max_step`` (0.1 s) are that solver's, refused with ``"cs"``.
     ``set``: ``{"regulator.K": 1.2}`` or ``["regulator.K=1.2"]`` (the CLI's ``--set``).
-    ``vars``: the variables to record (default: every output). ``fmu_dir``: where to look for
-    each FMU first, by file name (default: the FMUs shipped in this package).
-    Returns a :class:`Result`, or a pandas DataFrame with ``dataframe=True``.
-    Raises :class:`CosimError` with the master's message when the system or the run fails.
+    ``vars``: the variables to record (default: every output).
+    ``input``: top-level inputs, as ``--input``: a CSV path in fmpy's format, or a pandas
+    DataFrame or NumPy structured array with a ``time`` column and columns named like the
+    inputs (fmpy's ``simulate_fmu(input=...)``); continuous Real inputs are interpolated
+    linearly between rows, the others hold the last row at or before the time; before the
+    first row the first holds, after the last the last. A column that names no input is
+    refused with the master's message.
+    ``fmu_dir``: where to look for each FMU of a system first, by file name (default: the
+    FMUs shipped in this package); refused for a single FMU.
+    ``lenient``: run FMUs whose model description breaks a rule of FMI 2.0, with warnings.
+    Returns a :class:`Result`, or a pandas DataFrame with ``dataframe=True`` (String columns
+    as Python str, object dtype).
+    Raises :class:`CosimError` with the master's message when the system or the run fails,
+    ValueError for a malformed ``set`` entry or input.
     """
     if set is None:
         overrides: list[str] = []
@@ -156,17 +256,33 @@ def cosim(
         overrides = [f"{k}={_format_value(v)}" for k, v in set.items()]
     else:
         overrides = [str(s) for s in set]
+    path = _system_path(system)
+    single_fmu = path.suffix.lower() == ".fmu"
+    if fmu_dir is not None:
+        folder = str(fmu_dir)
+    elif single_fmu:
+        folder = None
+    else:
+        folder = str(globals()["fmu_dir"]())
+    number = lambda x: None if x is None else float(x)  # noqa: E731
     raw = _native.cosim(
-        str(_system_path(system)),
-        float(step),
-        stop=None if stop is None else float(stop),
-        start=None if start is None else float(start),
+        str(path),
+        number(step),
+        stop=number(stop),
+        start=number(start),
         algorithm=algorithm,
-        tolerance=float(tolerance),
+        tolerance=number(tolerance),
         set=overrides,
         vars=list(vars or []),
-        output_interval=None if output_interval is None else float(output_interval),
-        fmu_dir=str(fmu_dir if fmu_dir is not None else globals()["fmu_dir"]()),
+        output_interval=number(output_interval),
+        fmu_dir=folder,
+        fmu_dir_given=fmu_dir is not None,
+        interface=interface,
+        rtol=number(rtol),
+        atol=number(atol),
+        max_step=number(max_step),
+        lenient=bool(lenient),
+        **_input_arguments(input),
     )
     result = Result(raw)
     return result.to_dataframe() if dataframe else result
