@@ -9,7 +9,6 @@ are test inputs; the tests that need them are skipped with a message when they a
 import csv
 import io
 import math
-import os
 import zipfile
 from pathlib import Path
 
@@ -162,6 +161,49 @@ def test_model_exchange_of_dahlquist_is_the_closed_form():
     r = thermoreg.cosim(reference("Dahlquist"), interface="me", rtol=1e-10, atol=1e-12)
     assert len(r) == 101 and r.time[-1] == 10.0  # the DefaultExperiment: 0..10 s by 0.1 s
     assert np.max(np.abs(r["x"] - np.exp(-r.time))) < 1e-9
+
+
+#: The project's ThermalPlant (eq. 1: dT/dt = alpha (T_amb - T) - gain V_out) at its start
+#: values alpha = gain = 2, T_start = 25 degC.
+ALPHA, GAIN, T_START = 2.0, 2.0, 25.0
+
+
+def test_model_exchange_of_the_plant_is_the_closed_form_and_agrees_with_fmpy():
+    from fmpy import simulate_fmu
+
+    # Constant inputs: T relaxes to T_amb - gain V / alpha with rate alpha.
+    inputs = {"T_amb": 30.0, "V_out": 0.5}
+    rest = inputs["T_amb"] - GAIN * inputs["V_out"] / ALPHA
+    exact = lambda t: rest + (T_START - rest) * np.exp(-ALPHA * t)  # noqa: E731
+    plant = thermoreg.fmu("ThermalPlant")
+    r = thermoreg.cosim(plant, 5.0, 0.1, interface="me", rtol=1e-10, atol=1e-12, set=inputs,
+                        vars=["T"])
+    # Measured 4.0e-10 (DOPRI5's global error at rtol 1e-10 on T ~ 27); a rate or a sign
+    # wrong, or a row off by a step, is 1e-2 or more.
+    assert np.max(np.abs(r["T"] - exact(r.time))) < 5e-9
+    theirs = simulate_fmu(str(plant), fmi_type="ModelExchange", solver="CVode",
+                          relative_tolerance=1e-10, output_interval=0.1, stop_time=5.0,
+                          start_values=inputs, output=["T"])
+    # No events, so fmpy's rows are the grid. CVode's own global error here is 4.8e-8
+    # (measured against the closed form); ten times it, as for the Reference FMUs.
+    assert np.array_equal(theirs["time"], r.time)
+    assert np.max(np.abs(theirs["T"] - r["T"])) < 5e-7
+
+
+def test_model_exchange_interpolates_a_continuous_input():
+    # T_amb a ramp a + b t from the input table (two rows, interpolated between them),
+    # V_out constant: T = a + b t - (b + gain V) / alpha + (T0 - that at 0) exp(-alpha t).
+    a, b, v = 20.0, 4.0, 0.5
+    feed = np.array([(0.0, a, v), (5.0, a + 5.0 * b, v)],
+                    dtype=[("time", "f8"), ("T_amb", "f8"), ("V_out", "f8")])
+    particular = lambda t: a + b * t - (b + GAIN * v) / ALPHA  # noqa: E731
+    r = thermoreg.cosim(thermoreg.fmu("ThermalPlant"), 5.0, 0.1, interface="me", rtol=1e-10,
+                        atol=1e-10, input=feed, vars=["T"])
+    exact = particular(r.time) + (T_START - particular(0.0)) * np.exp(-ALPHA * r.time)
+    # Measured 4.3e-10; the input held at the rows instead (T_amb = 20 throughout) would be
+    # off by b t - b (1 - exp(-alpha t)) / alpha = 18 degC at the end; held for each step,
+    # T_amb lags by h / 2 on average and T by about b h / 2 = 0.2 degC.
+    assert np.max(np.abs(r["T"] - exact)) < 5e-9
 
 
 # --- String variables -----------------------------------------------------------------------
