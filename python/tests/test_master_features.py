@@ -345,7 +345,7 @@ def test_a_column_that_names_no_input_is_refused_with_the_cli_message(cli, tmp_p
          "row 2: time 0.5 goes back"),
         (pd.DataFrame({"time": [0.0, 1.0], "Int32_input": [1.0, math.nan]}),
          "row 1: column 'Int32_input' is NaN, not a finite number"),
-        (pd.DataFrame({"time": [], "Int32_input": []}), "has no data rows"),
+        (pd.DataFrame({"time": np.zeros(0), "Int32_input": np.zeros(0)}), "has no data rows"),
         (pd.DataFrame({"time": [0.0], "String_input": ["x"]}),
          "column 'String_input' holds object values, not numbers"),
     ],
