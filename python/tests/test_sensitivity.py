@@ -1,15 +1,18 @@
 """The tolerance study's sensitivity table (studies/tolerance) against finite differences of
-the averaged model for every part and of closed-loop simulations for the largest few.
+the averaged model for every part and of the closed loop's set point for the largest few.
 
 The table checked is the one the study shipped (studies/tolerance/results/results.parquet,
 2,000 samples): a wrong table, a wrong regression or a wrong sample-to-part mapping would
 disagree with differences computed here, fresh, one part at a time."""
 
+import importlib.util
 import math
 
 import numpy as np
 import pandas as pd
 import pytest
+
+import thermoreg
 
 from thermoreg import studies
 from thermoreg.studies import sensitivity
@@ -58,23 +61,67 @@ def test_regression_agrees_with_averaged_model_finite_differences(shipped):
     assert abs(reg.loc["regulator.R25", "degC_per_pct"]) > 50 * reg.loc["regulator.R25", "se"]
 
 
-#: Measured (studies/README.md): the closed loop's set point moves 15 to 20 % less than the
-#: averaged model's for the largest parts (R1 -0.215 against -0.254 degC per %, R9 -0.213 /
-#: -0.252, R25 0.176 / 0.213). The bound is that measurement with a margin, not a derived
-#: tolerance: the closed loop sees the fine structure of u~ near T_set that the averaged
-#: model's line fit over 7 levels smooths out.
-CLOSED_LOOP_RELATIVE = 0.25
+def _closed_loop_module():
+    # studies/tolerance/closed_loop.py is the study's script, not part of the package.
+    spec = importlib.util.spec_from_file_location("tolerance_closed_loop",
+                                                  STUDY / "closed_loop.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_closed_loop_locks_near_t_set_so_g_has_three_roots(shipped):
+    """Why a root search of g(T_amb) = T - T_amb (sensitivity.closed_loop_set_point) is not
+    the averaged model's T_set: within 0.2 degC of T_set the feedback-only loop holds the core
+    at the gate crossing whatever the ambient (g = T_gate - T_amb, slope -1), and the unlocked
+    branches outside it cross zero again at about +-0.4 degC (studies/README.md)."""
+    spec, _ = shipped
+    nominal = thermoreg.set_point(studies.averaged_parameters(spec, {}))
+    t_set, gate = nominal["t_set"], nominal["gate_crossing"]
+
+    def g(x):
+        return sensitivity.closed_loop_t({}, t_set + x) - (t_set + x)
+
+    # Locked: the mean core temperature is the gate crossing (measured to 1e-5 degC), a
+    # thousandth of the lock band's width.
+    assert abs(sensitivity.closed_loop_t({}, t_set) - gate) < 1e-4
+    # Signs of g (measured +0.140, -0.035, +0.197 | -0.203, +0.032, -0.135 degC; the
+    # smallest is 3.5 times the unlocked runs' scatter of 0.01 degC): a root below the band,
+    # the lock's at T_amb = T_gate, one above.
+    signs = [np.sign(g(x)) for x in (-1.0, -0.3, -0.2, 0.2, 0.3, 1.0)]
+    assert signs == [1, -1, 1, -1, 1, -1], signs
 
 
 def test_the_largest_sensitivities_agree_with_closed_loop_simulations(shipped):
+    """The closed loop's set point as the zero of its equilibrium line (closed_loop.py, the
+    same quantity as the averaged model's T_set, the zero of a line through u~), moved by
+    +-5 % of each of the largest three parts, against the regression over the 2,000 samples.
+    No bound is a measured gap: the difference must be within 5 sigmas of the two estimates'
+    standard errors (regression 0.0026, closed loop 0.0024 degC per %, measured differences
+    0.0005..0.0031)."""
     spec, table = shipped
+    closed_loop = _closed_loop_module()
     reg = sensitivity.regression(spec, table)
     top = list(reg.sort_values("variance_share", ascending=False)["part"][:3])
-    cl = sensitivity.closed_loop_differences(spec, top).set_index("part")
+    assert set(top) == {"regulator.R1", "regulator.R9", "regulator.R25"}
+    cl = closed_loop.line_differences(spec, top).set_index("part")
     reg = reg.set_index("part")
+    nominal = thermoreg.set_point(studies.averaged_parameters(spec, {}))
+    # The line's slope is the averaged model's -c/(alpha + c) (paper IV-A):
+    # its standard error from the scatter is 0.6 %, 5 % leaves room for the bend of g.
+    predicted = -nominal["c"] / (nominal["alpha"] + nominal["c"])
     for part in top:
         r, c = reg.loc[part], cl.loc[part]
-        # The root search stopped within 0.01 degC: at most 1e-3 degC per % over +-5 %.
-        assert abs(c["last_step"]) < 0.01, c
-        assert np.sign(c["degC_per_pct"]) == np.sign(r["degC_per_pct"])
-        assert abs(c["degC_per_pct"] / r["degC_per_pct"] - 1) < CLOSED_LOOP_RELATIVE, (part, r, c)
+        assert abs(c["slope"] / predicted - 1) < 0.05, (part, c, predicted)
+        assert c["se"] < 0.005, c
+        sigma = math.hypot(r["se"], c["se"])
+        assert abs(c["degC_per_pct"] - r["degC_per_pct"]) < 5 * sigma, (part, r, c)
+    # R25 must move the closed loop's set point by exactly the temperature at which the
+    # thermistor shows its nominal resistance (DESIGN.md 3.1): an independent check of the
+    # estimator, whatever the loop does near T_set.
+    by_name = {p.name: p for p in spec.parameters}
+    b = by_name["regulator.B"].nominal
+    exact = (closed_loop.thermistor_shift(nominal["gate_crossing"], b, 1.05)
+             - closed_loop.thermistor_shift(nominal["gate_crossing"], b, 0.95)) / 10.0
+    c = cl.loc["regulator.R25"]
+    assert abs(c["degC_per_pct"] - exact) < 5 * c["se"], (c, exact)

@@ -1,6 +1,6 @@
 """tolerance analysis: the distribution of T_set over the parts' tolerances, the sensitivity to
-each part (averaged model, checked by finite differences of the averaged model and of
-closed-loop simulations), and the ramp error of the closed-loop subset.
+each part (averaged model, checked by finite differences of the averaged model and of the
+closed loop's set point, closed_loop.py), and the ramp error of the closed-loop subset.
 
     thermoreg-study studies/tolerance/spec.toml --out studies/tolerance/results
     thermoreg-study studies/tolerance/closed-loop.toml --out studies/tolerance/results-closed-loop
@@ -22,9 +22,11 @@ import thermoreg
 from thermoreg import studies
 from thermoreg.studies import sensitivity
 
+import closed_loop
+
 HERE = Path(__file__).resolve().parent
 #: Parts checked against closed-loop simulations: the largest few by their share of the
-#: spread, and C1, the largest capacitor, whose averaged and closed-loop values differ.
+#: spread, and C1, the largest capacitor, as a part that barely moves T_set.
 CLOSED_LOOP_TOP = 3
 
 
@@ -52,9 +54,9 @@ def main(out=HERE / "results", closed=HERE / "results-closed-loop"):
     sens = reg.merge(fd, on="part")
     top = list(sens.sort_values("variance_share", ascending=False)["part"][:CLOSED_LOOP_TOP])
     checked = top + [p for p in ["regulator.C1"] if p not in top]
-    cl = sensitivity.closed_loop_differences(spec, checked).rename(
-        columns={"degC_per_pct": "fd_closed_loop", "step_pct": "cl_step_pct"})
-    sens = sens.merge(cl[["part", "fd_closed_loop", "last_step"]], on="part", how="left")
+    cl = closed_loop.line_differences(spec, checked).rename(
+        columns={"degC_per_pct": "fd_closed_loop", "se": "fd_closed_loop_se"})
+    sens = sens.merge(cl[["part", "fd_closed_loop", "fd_closed_loop_se"]], on="part", how="left")
     sens = sens.sort_values("variance_share", ascending=False).reset_index(drop=True)
     sens.to_csv(out / "sensitivity.csv", index=False)
 
@@ -76,7 +78,8 @@ def main(out=HERE / "results", closed=HERE / "results-closed-loop"):
     ax.barh(y - 0.2, sens["degC_per_pct"], height=0.4, label="regression over the samples")
     ax.barh(y + 0.2, sens["fd_averaged"], height=0.4, label="finite difference, averaged model")
     has = sens["fd_closed_loop"].notna()
-    ax.plot(sens["fd_closed_loop"][has], y[has], "kD", label="finite difference, closed loop")
+    ax.errorbar(sens["fd_closed_loop"][has], y[has], xerr=2 * sens["fd_closed_loop_se"][has],
+                fmt="kD", ms=4, label="finite difference, closed loop (+-2 se)")
     ax.set_yticks(y, names)
     ax.invert_yaxis()
     ax.set_xlabel("dT_set per +1 % of the part (degC)")
