@@ -98,7 +98,7 @@ def test_the_largest_sensitivities_agree_with_closed_loop_simulations(shipped):
     +-5 % of each of the largest three parts, against the regression over the 2,000 samples.
     No bound is a measured gap: the difference must be within 5 sigmas of the two estimates'
     standard errors (regression 0.0026, closed loop 0.0024 degC per %, measured differences
-    0.0005..0.0031)."""
+    0.0005..0.0027)."""
     spec, table = shipped
     closed_loop = _closed_loop_module()
     reg = sensitivity.regression(spec, table)

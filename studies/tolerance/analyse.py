@@ -26,8 +26,9 @@ import closed_loop
 
 HERE = Path(__file__).resolve().parent
 #: Parts checked against closed-loop simulations: the largest few by their share of the
-#: spread, and C1, the largest capacitor, as a part that barely moves T_set.
-CLOSED_LOOP_TOP = 3
+#: spread (R1, R9, R25, B, R2: 86 % of the variance), and C1, the largest capacitor, as a
+#: part that barely moves T_set.
+CLOSED_LOOP_TOP = 5
 
 
 def main(out=HERE / "results", closed=HERE / "results-closed-loop"):

@@ -13,13 +13,14 @@ a line of slope -0.14 through zero at T_set. This module fits that line to close
 in OFFSETS, and reads T_set off its zero.
 
 Why not a root search on g, as sensitivity.closed_loop_set_point does: within 0.2..0.3 degC
-of T_set the loop locks. The core is then held at the gate crossing V_G1 = V_G2 (eqs. gate1,
-gate2) for every T_amb in the band, to 1e-5 degC, with the warm and cold neurons spiking
+of T_set the loop locks (with C1 = C2, so that the warm and cold neurons' rates match at the
+gate crossing). The core is then held at the gate crossing V_G1 = V_G2 (eqs. gate1, gate2)
+for every T_amb in the band, to 1e-5 degC, with the warm and cold neurons spiking
 alternately, so there g = T_gate - T_amb has slope -1; at the band's edges the unlocked
-branches cross zero once more, about 0.4 degC from the gate crossing. g has three roots, and a
-root search started at the nominal T_set finds the near edge's root for a part moved by +-5 %
-(the set point moved by more than the band), where the averaged model's zero is in the middle:
-the central difference shrinks by about 0.4 degC over 10 %, 0.04 degC per %, which is the
+branches cross zero once more, about 0.4 degC from the gate crossing. g has three roots. For a
+part moved by +-5 % (the set point moves by 1.1..1.3 degC, beyond the band) a root search
+started at the nominal T_set found the lock's root on one side and an edge's, 0.37..0.41 degC
+from the middle, on the other: the central difference shrank by 0.036..0.043 degC per %, the
 15..18 % the study once reported (studies/README.md, "tolerance", has the numbers). The
 offsets here leave the band out, so the line is the loop's own equilibrium where it does not
 lock, the quantity the averaged model describes.
@@ -39,9 +40,9 @@ from thermoreg.studies.sensitivity import closed_loop_t
 #: Offsets x = T_amb - T_set (degC) of the closed-loop runs whose line gives the set point:
 #: 1 to 3 degC on each side, symmetric so that a bend of g that is even in x does not move
 #: the zero to first order. The inner edge leaves out the lock band (|x| <= 0.2 on a 0.1 degC
-#: grid) and the bend of the unlocked branches towards zero next to it (up to 0.027 degC
-#: below the line at |x| = 0.6, within the scatter of 0.01 from |x| = 0.9 on); the outer edge
-#: keeps to the 7 levels (+-3 degC) of the averaged model's own line.
+#: grid) and the bend of the unlocked branches towards zero next to it (0.024..0.027 degC
+#: nearer zero than the line at |x| = 0.6, within the runs' scatter of 0.01 degC from
+#: |x| = 0.9 on); the outer edge keeps to the 7 levels (+-3 degC) of the averaged model's line.
 OFFSETS = np.r_[-np.arange(3.0, 0.99, -0.25), np.arange(1.0, 3.01, 0.25)]
 
 #: Relative step of the closed-loop central differences, the averaged model's (+-5 %,
@@ -123,8 +124,9 @@ def ramp_mean_t(values: dict, window=(30.0, 50.0), step: float = 0.001) -> float
 def main(out):
     """The evidence of studies/README.md ("tolerance", closed loop): g(T_amb) of the nominal
     loop and of R25 + 5 % (moved back by thermistor_shift), the old root search's roots, the
-    line's differences and the ramp's. Writes `out`/closed_loop_set_point.json and
-    `out`/closed_loop_g.png. About 250 closed-loop runs, 1 to 2 minutes on one core."""
+    line's differences, the lock temperature's and the ramp's. Writes
+    `out`/closed_loop_set_point.json and `out`/closed_loop_g.png. About 270 closed-loop runs,
+    2 minutes on one core."""
     import json
     from pathlib import Path
 
@@ -170,6 +172,27 @@ def main(out):
     result["root_search"] = roots
     lines = line_differences(spec, top + ["regulator.B", "regulator.R2", "regulator.C1"])
     result["line_differences"] = lines.to_dict(orient="records")
+    # Inside the band the loop holds the lock temperature; compare its differences with the
+    # gate crossing's (the averaged model's analytic set point, src/averaged.rs).
+    locks = {}
+    for name in top + ["regulator.B", "regulator.R2"]:
+        p = by_name[name]
+        ends = {}
+        for sign in (+1, -1):
+            values = {name: p.nominal * (1 + sign * STEP)}
+            point = thermoreg.set_point(averaged_parameters(spec, values))
+            ends[sign] = (closed_loop_t(values, point["t_set"]), point["gate_crossing"])
+        locks[name] = {"lock": (ends[1][0] - ends[-1][0]) / (200 * STEP),
+                       "gate_crossing": (ends[1][1] - ends[-1][1]) / (200 * STEP)}
+    result["lock_differences_degC_per_pct"] = locks
+    # The lock needs the warm and cold neurons' rates to match at the gate crossing, i.e.
+    # C1 = C2: g near T_set with C1 + 5 %.
+    c1 = by_name["regulator.C1"]
+    moved = {c1.name: c1.nominal * (1 + STEP)}
+    near = np.round(np.arange(-0.5, 0.501, 0.1), 10)
+    result["scan_c1_plus_5pct"] = {
+        "x": near.tolist(),
+        "g": [closed_loop_t(moved, t_set + xi) - (t_set + xi) for xi in near]}
     result["r25_exact_degC_per_pct"] = (thermistor_shift(gate, b, 1 + STEP)
                                         - thermistor_shift(gate, b, 1 - STEP)) / (200 * STEP)
     ramp = {}
@@ -184,8 +207,9 @@ def main(out):
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(x, g_nom, "o-", ms=3, label="nominal parts")
     ax.plot(x, g_r25, "x", ms=5, label=f"R25 + 5 %, T_amb moved back by {shift:.3f} degC")
-    slope = float(lines["slope"].mean())
-    ax.plot(x, slope * x, "k--", lw=1, label=f"equilibrium line, slope {slope:.3f}")
+    slope = -nominal["c"] / (nominal["alpha"] + nominal["c"])
+    ax.plot(x, slope * x, "k--", lw=1,
+            label=f"averaged model: -c/(alpha + c) x = {slope:.3f} x (paper IV-A)")
     ax.axhline(0, color="grey", lw=0.5)
     ax.axvspan(-1, 1, color="0.9", zorder=0, label="left out of the line fit")
     ax.set_xlabel("T_amb - averaged T_set (degC), feedback only, T_amb constant")
