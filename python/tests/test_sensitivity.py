@@ -71,7 +71,7 @@ def _closed_loop_module():
 
 
 def test_the_closed_loop_locks_near_t_set_so_g_has_three_roots(shipped):
-    """Why a root search of g(T_amb) = T - T_amb (sensitivity.closed_loop_set_point) is not
+    """Why a root search of g(T_amb) = T - T_amb (the study's first method, closed_loop.root_search) is not
     the averaged model's T_set: within 0.2 degC of T_set the feedback-only loop holds the core
     at the gate crossing whatever the ambient (g = T_gate - T_amb, slope -1), and the unlocked
     branches outside it cross zero again at about +-0.4 degC (studies/README.md)."""
@@ -104,7 +104,7 @@ def test_the_largest_sensitivities_agree_with_closed_loop_simulations(shipped):
     reg = sensitivity.regression(spec, table)
     top = list(reg.sort_values("variance_share", ascending=False)["part"][:3])
     assert set(top) == {"regulator.R1", "regulator.R9", "regulator.R25"}
-    cl = closed_loop.line_differences(spec, top).set_index("part")
+    cl = sensitivity.line_differences(spec, top).set_index("part")
     reg = reg.set_index("part")
     nominal = thermoreg.set_point(studies.averaged_parameters(spec, {}))
     # The line's slope is the averaged model's -c/(alpha + c) (paper IV-A):

@@ -22,7 +22,6 @@ import thermoreg
 from thermoreg import studies
 from thermoreg.studies import sensitivity
 
-import closed_loop
 
 HERE = Path(__file__).resolve().parent
 #: Parts checked against closed-loop simulations: the largest few by their share of the
@@ -55,7 +54,7 @@ def main(out=HERE / "results", closed=HERE / "results-closed-loop"):
     sens = reg.merge(fd, on="part")
     top = list(sens.sort_values("variance_share", ascending=False)["part"][:CLOSED_LOOP_TOP])
     checked = top + [p for p in ["regulator.C1"] if p not in top]
-    cl = closed_loop.line_differences(spec, checked).rename(
+    cl = sensitivity.line_differences(spec, checked).rename(
         columns={"degC_per_pct": "fd_closed_loop", "se": "fd_closed_loop_se"})
     sens = sens.merge(cl[["part", "fd_closed_loop", "fd_closed_loop_se"]], on="part", how="left")
     sens = sens.sort_values("variance_share", ascending=False).reset_index(drop=True)

@@ -10,9 +10,10 @@ temperature T settles at T_set + alpha/(alpha + c) (T_amb - T_set) (paper sectio
 
 a line of slope -0.14 through zero at T_set. This module fits that line to closed-loop runs
 (sensitivity.closed_loop_t: the FMUs through the master) at T_amb = T_set + x for the offsets
-in OFFSETS, and reads T_set off its zero.
+in sensitivity.OFFSETS, and reads T_set off its zero
+(sensitivity.equilibrium_line, line_differences).
 
-Why not a root search on g, as sensitivity.closed_loop_set_point does: within 0.2..0.3 degC
+Why not a root search on g, as root_search below (the study's first method) does: within 0.2..0.3 degC
 of T_set the loop locks (with C1 = C2, so that the warm and cold neurons' rates match at the
 gate crossing). The core is then held at the gate crossing V_G1 = V_G2 (eqs. gate1, gate2)
 for every T_amb in the band, to 1e-5 degC, with the warm and cold neurons spiking
@@ -31,70 +32,36 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pandas as pd
 
 import thermoreg
 from thermoreg.studies import averaged_parameters
-from thermoreg.studies.sensitivity import closed_loop_t
+from thermoreg.studies.sensitivity import (STEP, averaged_t_set, closed_loop_t,
+                                            line_differences)
 
-#: Offsets x = T_amb - T_set (degC) of the closed-loop runs whose line gives the set point:
-#: 1 to 3 degC on each side, symmetric so that a bend of g that is even in x does not move
-#: the zero to first order. The inner edge leaves out the lock band (|x| <= 0.2 on a 0.1 degC
-#: grid) and the bend of the unlocked branches towards zero next to it (0.024..0.027 degC
-#: nearer zero than the line at |x| = 0.6, within the runs' scatter of 0.01 degC from
-#: |x| = 0.9 on); the outer edge keeps to the 7 levels (+-3 degC) of the averaged model's line.
-OFFSETS = np.r_[-np.arange(3.0, 0.99, -0.25), np.arange(1.0, 3.01, 0.25)]
-
-#: Relative step of the closed-loop central differences, the averaged model's (+-5 %,
-#: sensitivity.AVERAGED_STEP), so both are secants over the same span.
-STEP = 0.05
-
-
-def equilibrium_line(values: dict, centre: float, offsets=OFFSETS, **kwargs) -> dict:
-    """Fits g(T_amb) = T - T_amb = a + b (T_amb - centre) to feedback-only closed-loop runs at
-    T_amb = centre + offsets, for the parts `values` (COMPONENT.VARIABLE -> value). Returns
-    the zero centre - a/b, its standard error (from the residuals, through the delta method),
-    the slope b, the residual sd and the points."""
-    x = np.asarray(offsets, dtype=float)
-    g = np.array([closed_loop_t(values, centre + xi, **kwargs) - (centre + xi) for xi in x])
-    design = np.column_stack([np.ones_like(x), x])
-    (a, b), *_ = np.linalg.lstsq(design, g, rcond=None)
-    residual = g - design @ np.array([a, b])
-    s2 = float(residual @ residual) / (len(x) - 2)
-    cov = s2 * np.linalg.inv(design.T @ design)
-    grad = np.array([-1.0 / b, a / b**2])
-    return {"t_set": centre - a / b, "se": math.sqrt(float(grad @ cov @ grad)), "slope": b,
-            "residual_sd": math.sqrt(s2), "t_amb": centre + x, "g": g}
-
-
-def averaged_t_set(spec, values: dict) -> float:
-    """The averaged model's T_set for the parts `values` (thermoreg.set_point)."""
-    return thermoreg.set_point(averaged_parameters(spec, values))["t_set"]
-
-
-def line_differences(spec, names, rel_step=STEP, **kwargs) -> pd.DataFrame:
-    """Central differences of the closed loop's set point (equilibrium_line), degC per +1 %,
-    each part moved by +-`rel_step` alone. Each line is centred on the averaged T_set of the
-    same parts, so that the offsets leave out that part combination's lock band; the zero is
-    the closed loop's (a centre off by d moves nothing but which points are used, as long as
-    d is well inside the 0.6 degC margin)."""
-    by_name = {p.name: p for p in spec.parameters}
-    rows = []
-    for name in names:
-        p = by_name[name]
-        ends = {}
-        for sign in (+1, -1):
-            values = {name: p.nominal * (1 + sign * rel_step)}
-            ends[sign] = equilibrium_line(values, averaged_t_set(spec, values), **kwargs)
-        span = 2 * 100 * rel_step
-        rows.append({
-            "part": name, "step_pct": 100 * rel_step,
-            "degC_per_pct": (ends[1]["t_set"] - ends[-1]["t_set"]) / span,
-            "se": math.hypot(ends[1]["se"], ends[-1]["se"]) / span,
-            "slope": 0.5 * (ends[1]["slope"] + ends[-1]["slope"]),
-            "residual_sd": max(ends[1]["residual_sd"], ends[-1]["residual_sd"]),
-        })
-    return pd.DataFrame(rows)
+def root_search(values: dict, t_start: float, tolerance: float = 1e-3,
+                          evaluations: int = 8, **kwargs) -> dict:
+    """The search this study once used, kept to show why it fails (main's "root_search"):
+    the set point of one part combination as the closed loop shows it, the ambient
+    temperature at which the loop holds the core at the ambient itself. There the plant
+    needs no heating or cooling (alpha (T_amb - T) = A(V_out) = 0 on average), so the
+    regulator's mean output is zero: the zero of u~ that the averaged model calls T_set, found
+    here without the averaged model. It is the root of g(T_amb) = T(T_amb) - T_amb, with
+    T(T_amb) the loop's mean core temperature (closed_loop_t); at equilibrium
+    T = T_set' + alpha/(alpha + c)(T_amb - T_set'), so g is close to linear with slope
+    -c/(alpha + c). The first step is a fixed-point step (T_amb <- T), then secant steps, until
+    a step is below `tolerance` degC. Returns the root and the last step."""
+    x0, g0 = t_start, closed_loop_t(values, t_start, **kwargs) - t_start
+    x1 = x0 + g0
+    step = g0
+    for _ in range(evaluations - 1):
+        if abs(step) < tolerance:
+            break
+        g1 = closed_loop_t(values, x1, **kwargs) - x1
+        if g1 == g0:
+            break
+        step = -g1 * (x1 - x0) / (g1 - g0)
+        x0, g0, x1 = x1, g1, x1 + step
+    return {"t_set": x1, "last_step": step}
 
 
 def thermistor_shift(t_c: float, b: float, ratio: float) -> float:
@@ -136,7 +103,6 @@ def main(out):
     import matplotlib.pyplot as plt
 
     from thermoreg import studies
-    from thermoreg.studies import sensitivity
 
     out = Path(out)
     here = Path(__file__).resolve().parent
@@ -164,7 +130,7 @@ def main(out):
         p = by_name[name]
         for sign in (+1, -1):
             values = {name: p.nominal * (1 + sign * STEP)}
-            found = sensitivity.closed_loop_set_point(values, t_set)
+            found = root_search(values, t_set)
             centre = averaged_t_set(spec, values)
             roots[f"{name} {sign * 100 * STEP:+.0f} %"] = {
                 "root": found["t_set"], "last_step": found["last_step"],
