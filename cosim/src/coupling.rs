@@ -77,34 +77,11 @@ impl<'a, S: Slave> Coupling<'a, S> {
     /// Copies the current outputs (and the input table at `t`) into slave `s`'s inputs.
     pub(crate) fn feed(&mut self, s: usize, t: f64) {
         for r in &self.routes[s] {
-            if r.ty == VariableType::Real {
-                // The common case, without the conversions through f64 of `Batch::get/set`.
-                let mut value = self.simulators[r.from_slave].outputs.real[r.from_index];
-                if let Some(t) = r.transformation {
-                    value = t.factor * value + t.offset;
-                }
-                self.simulators[s].inputs.real[r.to_index] = value;
-            } else if r.ty == VariableType::String {
-                // Taken out and put back (no allocation), so that a slave may feed itself;
-                // the input's String keeps its capacity.
-                let from = &mut self.simulators[r.from_slave].outputs.string[r.from_index];
-                let text = std::mem::take(from);
-                self.simulators[s].inputs.string[r.to_index].clone_from(&text);
-                self.simulators[r.from_slave].outputs.string[r.from_index] = text;
-            } else {
-                let value = self.simulators[r.from_slave]
-                    .outputs
-                    .get(r.ty, r.from_index);
-                self.simulators[s].inputs.set(r.ty, r.to_index, value);
-            }
+            copy_route(&mut self.simulators, s, r);
         }
         if let Some(table) = self.table {
             for r in &self.external[s] {
-                let mut value = table.value(r.column, t, r.interpolate);
-                if let Some(tr) = r.transformation {
-                    value = tr.factor * value + tr.offset;
-                }
-                self.simulators[s].inputs.set(r.ty, r.to_index, value);
+                copy_external(&mut self.simulators[s], table, r, t);
             }
         }
     }
@@ -116,28 +93,13 @@ impl<'a, S: Slave> Coupling<'a, S> {
     pub(crate) fn feed_all(&mut self, t: f64) {
         for (s, routes) in self.routes.iter().enumerate() {
             for r in routes {
-                if r.ty == VariableType::Real {
-                    let mut value = self.simulators[r.from_slave].outputs.real[r.from_index];
-                    if let Some(t) = r.transformation {
-                        value = t.factor * value + t.offset;
-                    }
-                    self.simulators[s].inputs.real[r.to_index] = value;
-                } else {
-                    let value = self.simulators[r.from_slave]
-                        .outputs
-                        .get(r.ty, r.from_index);
-                    self.simulators[s].inputs.set(r.ty, r.to_index, value);
-                }
+                copy_route(&mut self.simulators, s, r);
             }
         }
         if let Some(table) = self.table {
             for (s, routes) in self.external.iter().enumerate() {
                 for r in routes {
-                    let mut value = table.value(r.column, t, r.interpolate);
-                    if let Some(tr) = r.transformation {
-                        value = tr.factor * value + tr.offset;
-                    }
-                    self.simulators[s].inputs.set(r.ty, r.to_index, value);
+                    copy_external(&mut self.simulators[s], table, r, t);
                 }
             }
         }
@@ -283,4 +245,36 @@ fn failure<S: Slave>(slave: &S, t: f64, error: FmuError) -> RunError {
         error,
         rows: 0,
     }
+}
+
+/// One connection: the output of `r.from_slave` into input `r.to_index` of slave `s`.
+#[inline(always)]
+fn copy_route<S>(simulators: &mut [Simulator<S>], s: usize, r: &Route) {
+    if r.ty == VariableType::Real {
+        // The common case, without the conversions through f64 of `Batch::get/set`.
+        let mut value = simulators[r.from_slave].outputs.real[r.from_index];
+        if let Some(t) = r.transformation {
+            value = t.factor * value + t.offset;
+        }
+        simulators[s].inputs.real[r.to_index] = value;
+    } else if r.ty == VariableType::String {
+        // Taken out and put back (no allocation), so that a slave may feed itself; the
+        // input's String keeps its capacity.
+        let text = std::mem::take(&mut simulators[r.from_slave].outputs.string[r.from_index]);
+        simulators[s].inputs.string[r.to_index].clone_from(&text);
+        simulators[r.from_slave].outputs.string[r.from_index] = text;
+    } else {
+        let value = simulators[r.from_slave].outputs.get(r.ty, r.from_index);
+        simulators[s].inputs.set(r.ty, r.to_index, value);
+    }
+}
+
+/// One system input from the input table at `t`.
+#[inline(always)]
+fn copy_external<S>(simulator: &mut Simulator<S>, table: &InputTable, r: &ExternalRoute, t: f64) {
+    let mut value = table.value(r.column, t, r.interpolate);
+    if let Some(tr) = r.transformation {
+        value = tr.factor * value + tr.offset;
+    }
+    simulator.inputs.set(r.ty, r.to_index, value);
 }
