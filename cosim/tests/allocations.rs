@@ -5,46 +5,10 @@
 #[path = "../../fmi2-import/tests/support/mod.rs"]
 mod support;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use cosim::{Algorithm, CsvObserver, Execution, Options, SystemDescription, SystemStructure};
 
-/// Counts allocations per thread; test-only, so the library itself stays free of `unsafe`.
-/// Per thread because the test harness allocates on its own threads while a test runs (as
-/// `fmi2_export::testing::CountingAllocator` explains); the master runs on the test's thread.
-struct Counting;
-
-thread_local! {
-    // `const` and without destructor: reading it inside the allocator allocates nothing.
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn count() {
-    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-}
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(|c| c.get())
-}
-
-// SAFETY: forwards to the system allocator unchanged.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+mod counting;
+use counting::allocations;
 
 const SSD: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
 <ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="loop">
@@ -61,7 +25,7 @@ const SSD: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
 </ssd:SystemStructureDescription>
 "#;
 
-fn allocations_of_a_run(system: &SystemStructure, steps: u32, algorithm: Algorithm) -> usize {
+fn allocations_of_a_run(system: &SystemStructure, steps: u32, algorithm: Algorithm) -> u64 {
     let options = Options {
         start: 0.0,
         stop: f64::from(steps) * 0.125,

@@ -9,16 +9,12 @@
 //! FMU side is covered by each FMU crate's `tests/allocations.rs`, where the FMU is linked as an
 //! `rlib` under the same kind of counter (`fmi2_export::testing::check_no_allocation_per_step`).
 //!
-//! Counted per thread, like `fmi2_export::testing::CountingAllocator`: the test harness
-//! allocates on its own threads while a test runs (its main thread, output capture), which a
-//! process-wide count would see at random. The master runs the whole loop on the calling thread
-//! (it starts no thread), so the calling thread's count is exactly the master's.
+//! Counted per thread (`counting/`): the master runs the whole loop on the calling thread (it
+//! starts no thread), so the calling thread's count is exactly the master's.
 //!
 //! The FMUs are built by `cargo run --release -p fmu-build`; found as in `tests/thermoregulator.rs`
 //! (a missing FMU fails when `THERMOREG_FMU_DIR` is set, else the test says so and passes).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::io;
 use std::path::{Path, PathBuf};
 
@@ -27,49 +23,8 @@ use cosim::{
     TimeGrid, VariableType,
 };
 
-/// Counts the allocations (and reallocations) of each thread.
-struct PerThread;
-
-thread_local! {
-    // `const` and without destructor: reading it inside the allocator allocates nothing.
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-fn allocations() -> u64 {
-    ALLOCATIONS.with(|c| c.get())
-}
-
-fn count() {
-    // `try_with`: during thread teardown the slot may be gone; such allocations are not the
-    // master's.
-    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-}
-
-// SAFETY: every call is forwarded to the system allocator unchanged; only a counter is kept.
-unsafe impl GlobalAlloc for PerThread {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: the caller's contract is the system allocator's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: as in `alloc`.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: `ptr` came from this allocator, i.e. from the system allocator.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: as in `dealloc`.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: PerThread = PerThread;
+mod counting;
+use counting::allocations;
 
 const FMUS: [&str; 3] = [
     "AmbientProfile.fmu",
