@@ -105,7 +105,8 @@ pub struct CosimArgs {
     pub pack: Option<PathBuf>,
     /// Run FMUs whose model description breaks a rule of FMI 2.0 (a combination of
     /// causality, variability and initial it forbids, a ModelStructure that misses outputs,
-    /// an fmi2GetVersion other than "2.0"), with a warning for each instead of an error.
+    /// an fmi2GetVersion other than "2.0"; with --interface me also its Model Exchange rules:
+    /// derivatives and their states), with a warning for each instead of an error.
     #[arg(long)]
     pub lenient: bool,
     /// Turn the FMUs' own logging on (fmi2Instantiate loggingOn); see them with -v.
@@ -279,7 +280,10 @@ pub fn run(args: CosimArgs) -> super::CliResult {
         .into());
     }
     let model_exchange = args.interface == InterfaceArg::Me;
-    let mut solver = cosim::ModelExchangeOptions::default();
+    let mut solver = cosim::ModelExchangeOptions {
+        lenient: args.lenient,
+        ..cosim::ModelExchangeOptions::default()
+    };
     for (name, given, value) in [
         ("--rtol", args.rtol, &mut solver.rtol),
         ("--atol", args.atol, &mut solver.atol),

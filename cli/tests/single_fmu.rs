@@ -168,3 +168,113 @@ fn stair_ends_at_9_s(stair: &Path, algorithm: &str) {
     assert_eq!(lines.len(), 1 + 46, "{csv}");
     assert_eq!(lines.last(), Some(&"9.0,10"));
 }
+
+/// A copy of `fmu` in `dir` under the same file name, its modelDescription.xml changed by
+/// `edit`.
+fn edited_copy(fmu: &Path, dir: &Path, edit: impl Fn(String) -> String) -> PathBuf {
+    use std::io::{Read, Write};
+    let out = dir.join(fmu.file_name().unwrap());
+    let mut archive = zip::ZipArchive::new(std::fs::File::open(fmu).unwrap()).unwrap();
+    let mut writer = zip::ZipWriter::new(std::fs::File::create(&out).unwrap());
+    for i in 0..archive.len() {
+        let mut entry = archive.by_index(i).unwrap();
+        let name = entry.name().to_string();
+        let mut bytes = Vec::new();
+        entry.read_to_end(&mut bytes).unwrap();
+        if name == "modelDescription.xml" {
+            bytes = edit(String::from_utf8(bytes).unwrap()).into_bytes();
+        }
+        if entry.is_dir() {
+            writer
+                .add_directory(name, zip::write::SimpleFileOptions::default())
+                .unwrap();
+        } else {
+            writer
+                .start_file(name, zip::write::SimpleFileOptions::default())
+                .unwrap();
+            writer.write_all(&bytes).unwrap();
+        }
+    }
+    writer.finish().unwrap();
+    out
+}
+
+/// ThermalPlant through Model Exchange, 1 s at 0.1 s: the CSV on standard output.
+fn plant_through_model_exchange(fmu: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "cosim",
+        fmu.to_str().unwrap(),
+        "--stop",
+        "1",
+        "--step",
+        "0.1",
+        "--interface",
+        "me",
+    ];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
+#[test]
+fn a_model_exchange_only_fmu_runs_with_interface_me_and_is_refused_without() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = plant();
+    let me_only = edited_copy(&fmu, dir.path(), |xml| {
+        let start = xml.find("<CoSimulation").unwrap();
+        let end = start + xml[start..].find("/>").unwrap() + 2;
+        format!("{}{}", &xml[..start], &xml[end..])
+    });
+    let refused = run(&[
+        "cosim",
+        me_only.to_str().unwrap(),
+        "--stop",
+        "1",
+        "--step",
+        "0.1",
+    ]);
+    assert!(!refused.status.success());
+    let e = text(&refused.stderr);
+    assert!(
+        e.contains("ThermalPlant.fmu")
+            && e.contains("no <CoSimulation>")
+            && e.contains("--interface me"),
+        "{e}"
+    );
+    let alone = plant_through_model_exchange(&me_only, &[]);
+    assert!(alone.status.success(), "{}", text(&alone.stderr));
+    let both = plant_through_model_exchange(&fmu, &[]);
+    assert!(both.status.success(), "{}", text(&both.stderr));
+    // The same binary through the same interface: the same bits.
+    assert_eq!(text(&alone.stdout), text(&both.stdout));
+    assert_eq!(text(&alone.stdout).lines().count(), 12);
+}
+
+#[test]
+fn lenient_runs_an_fmu_that_breaks_a_model_exchange_rule() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = plant();
+    // der(T) names the fixed parameter T_start (index 6) as its state.
+    let broken = edited_copy(&fmu, dir.path(), |xml| {
+        xml.replace(r#"derivative="3""#, r#"derivative="6""#)
+    });
+    let refused = plant_through_model_exchange(&broken, &[]);
+    assert!(!refused.status.success());
+    let e = text(&refused.stderr);
+    assert!(
+        e.contains("ThermalPlant.fmu: modelDescription.xml:")
+            && e.contains("\"der(T)\" is the derivative of \"T_start\"")
+            && e.contains("--lenient"),
+        "{e}"
+    );
+    let lenient = plant_through_model_exchange(&broken, &["--lenient"]);
+    assert!(lenient.status.success(), "{}", text(&lenient.stderr));
+    let warning = text(&lenient.stderr);
+    assert!(
+        warning.contains("\"der(T)\" is the derivative of \"T_start\"")
+            && warning.contains("--lenient"),
+        "{warning}"
+    );
+    // The state vector is still the one entry of <Derivatives>: the intact FMU's run.
+    let intact = plant_through_model_exchange(&fmu, &[]);
+    assert_eq!(text(&lenient.stdout), text(&intact.stdout));
+}

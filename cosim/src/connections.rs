@@ -288,14 +288,12 @@ impl Layout {
         let mut dependencies: Vec<Option<Dependencies>> = vec![None; system.components.len()];
         for (name, (s, v)) in found {
             let feedthrough = v.causality == Causality::Output
-                && self
-                    .set_inputs_reach(
-                        &system.components[s],
-                        s,
-                        v.value_reference,
-                        &mut dependencies,
-                    )
-                    .map_err(RunError::Setup)?;
+                && self.set_inputs_reach(
+                    &system.components[s],
+                    s,
+                    v.value_reference,
+                    &mut dependencies,
+                );
             // Outputs that feed a connection are read every step anyway; the others only
             // when a row is written (every 100th step of the ramp at 1 ms and 0.1 s), and so
             // are direct-feedthrough outputs, after the inputs are set (module doc).
@@ -328,13 +326,13 @@ impl Layout {
         s: usize,
         vr: u32,
         cache: &mut [Option<Dependencies>],
-    ) -> Result<bool, String> {
+    ) -> bool {
         let inputs = &self.inputs[s];
         if inputs.is_empty() {
-            return Ok(false);
+            return false;
         }
         if cache[s].is_none() {
-            cache[s] = Some(component.input_dependencies()?);
+            cache[s] = Some(component.input_dependencies());
         }
         let set = |input: &u32| {
             [
@@ -346,14 +344,12 @@ impl Layout {
             .iter()
             .any(|vrs| vrs.contains(input))
         };
-        Ok(
-            match cache[s].iter().flatten().find(|(output, _)| *output == vr) {
-                Some((_, on)) => on.iter().any(set),
-                // Not listed in ModelStructure (a model description run with --lenient): it may
-                // depend on anything.
-                None => true,
-            },
-        )
+        match cache[s].iter().flatten().find(|(output, _)| *output == vr) {
+            Some((_, on)) => on.iter().any(set),
+            // Not listed in ModelStructure (a model description run with --lenient): it may
+            // depend on anything.
+            None => true,
+        }
     }
 }
 

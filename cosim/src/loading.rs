@@ -97,7 +97,7 @@ pub fn load_fmu(path: &Path, settings: &[(String, String)]) -> Result<SystemStru
         }
     })?;
     let md = fmu.model_description();
-    let name = md.co_simulation.model_identifier.clone();
+    let name = md.model_identifier().to_string();
     let experiment = md.default_experiment.as_ref();
     let description = SystemDescription::single_fmu(
         path,

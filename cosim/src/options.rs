@@ -69,10 +69,30 @@ const MAX_STEPS: f64 = 1e11;
 /// Checks the options against each other and the system, before anything is instantiated.
 pub(crate) fn check(system: &SystemStructure, options: &Options) -> Result<(), RunError> {
     check_times(options)?;
+    check_co_simulation(system)?;
     if let Algorithm::Adaptive { tolerance } = options.algorithm {
         check_adaptive(system, tolerance)?;
     }
     Ok(())
+}
+
+/// Refuses, before any is instantiated, the components whose FMU offers Model Exchange only
+/// (no `<CoSimulation>`, FMI 2.0 section 2.2.1): this master integrates those itself
+/// ([`crate::model_exchange`]), when asked to.
+fn check_co_simulation(system: &SystemStructure) -> Result<(), RunError> {
+    let me_only: Vec<String> = system
+        .components
+        .iter()
+        .filter(|c| !c.fmu.has_co_simulation())
+        .map(|c| format!("'{}' ({})", c.name, c.fmu.label()))
+        .collect();
+    if me_only.is_empty() {
+        return Ok(());
+    }
+    Err(RunError::Setup(format!(
+        "component {}: the modelDescription.xml has no <CoSimulation>, only <ModelExchange>; a Model Exchange FMU needs --interface me, where this master integrates it",
+        me_only.join(", ")
+    )))
 }
 
 /// The checks of start, stop, step and output interval against each other (also run by
@@ -164,7 +184,8 @@ fn check_adaptive(system: &SystemStructure, tolerance: f64) -> Result<(), RunErr
     let fixed = lacking(&|fmu| {
         fmu.model_description()
             .co_simulation
-            .can_handle_variable_communication_step_size
+            .as_ref()
+            .is_some_and(|cs| cs.can_handle_variable_communication_step_size)
     });
     if !fixed.is_empty() {
         return Err(RunError::Setup(format!(
@@ -201,11 +222,17 @@ pub struct ModelExchangeOptions {
     pub event_tol: f64,
     /// More `fmi2NewDiscreteStates` rounds than this at one event is an error.
     pub max_event_iterations: u32,
+    /// Run FMUs whose Model Exchange parts break a rule of FMI 2.0
+    /// ([`fmi2_import::ModelDescription::model_exchange_violations`]) with a warning for each
+    /// instead of refusing them, as `--lenient` does for the rules of
+    /// [`crate::loading::check_model_descriptions`]; the state vector is then as long as
+    /// `<ModelStructure><Derivatives>` (the FMU's `nx`).
+    pub lenient: bool,
 }
 
 impl Default for ModelExchangeOptions {
     /// Those of the monolithic models (`thermoreg_hybrid::Options::default()`): rtol 1e-8,
-    /// atol 1e-10, max_step 0.1 s, event_tol 1e-14 s; at most 100 event iterations.
+    /// atol 1e-10, max_step 0.1 s, event_tol 1e-14 s; at most 100 event iterations; strict.
     fn default() -> Self {
         let h = thermoreg_hybrid::Options::default();
         ModelExchangeOptions {
@@ -214,6 +241,7 @@ impl Default for ModelExchangeOptions {
             max_step: h.max_step,
             event_tol: h.event_tol,
             max_event_iterations: 100,
+            lenient: false,
         }
     }
 }

@@ -20,68 +20,34 @@ pub struct Component {
 
 impl Component {
     /// The inputs that each output depends on directly (value references of the output, then
-    /// of those inputs), from `<ModelStructure><Outputs>` (FMI 2.0 section 2.2.8): an output
-    /// whose dependencies name an input is direct feedthrough, its value changes when that
-    /// input is set. An `<Unknown>` without `dependencies` depends on every known (section
-    /// 2.2.8), so on every input; an unreadable index is taken the same way, the safe side
-    /// (the validation of `fmi2-import` reports it), and so is an output missing from the
-    /// list, which the caller sees by its absence. Read from the extracted
-    /// modelDescription.xml, which `fmi2-import` parsed already without the dependencies.
-    pub fn input_dependencies(&self) -> Result<Vec<(u32, Vec<u32>)>, String> {
-        let path = self.fmu.directory().join("modelDescription.xml");
-        let file = format!("{}: modelDescription.xml", self.fmu.label());
-        let text = std::fs::read_to_string(&path).map_err(|e| format!("{file}: {e}"))?;
-        let root = crate::xml::parse(&text).map_err(|(line, e)| format!("{file}:{line}: {e}"))?;
+    /// of those inputs), from `<ModelStructure><Outputs>` (FMI 2.0 section 2.2.8) as
+    /// `fmi2-import` read it ([`fmi2_import::ModelDescription::outputs`]): an output whose
+    /// dependencies name an input is direct feedthrough, its value changes when that input
+    /// is set. An `<Unknown>` without `dependencies` depends on every known (section 2.2.8),
+    /// so on every input, and so does one with an unreadable dependency (the safe side; the
+    /// parser keeps no partial list). An output missing from the list (a violation the
+    /// validation reports) is missing here too, which the caller takes the same way.
+    pub fn input_dependencies(&self) -> Vec<(u32, Vec<u32>)> {
         let md = self.fmu.model_description();
-        // ModelStructure indices are 1-based positions in ModelVariables.
-        let listed: Vec<Option<&ScalarVariable>> = root
-            .child("ModelVariables")
-            .map(|mv| {
-                mv.children("ScalarVariable")
-                    .map(|v| v.attribute("name").and_then(|n| md.variable(n)))
-                    .collect()
-            })
-            .unwrap_or_default();
-        let inputs: Vec<u32> = md
-            .variables
-            .iter()
-            .filter(|v| v.causality == Causality::Input)
-            .map(|v| v.value_reference)
+        let is_input = |i: &usize| md.variables[*i].causality == Causality::Input;
+        let inputs: Vec<u32> = (0..md.variables.len())
+            .filter(is_input)
+            .map(|i| md.variables[i].value_reference)
             .collect();
-        let at = |index: &str| -> Option<&ScalarVariable> {
-            let i: usize = index.trim().parse().ok()?;
-            listed.get(i.checked_sub(1)?).copied().flatten()
-        };
-        let mut dependencies = Vec::new();
-        let outputs = root
-            .child("ModelStructure")
-            .and_then(|m| m.child("Outputs"));
-        for unknown in outputs.iter().flat_map(|o| o.children("Unknown")) {
-            let Some(output) = unknown.attribute("index").and_then(at) else {
-                continue;
-            };
-            let on = match unknown.attribute("dependencies") {
-                None => inputs.clone(),
-                Some(list) => {
-                    let mut on = Vec::new();
-                    for index in list.split_whitespace() {
-                        match at(index) {
-                            Some(v) if v.causality == Causality::Input => {
-                                on.push(v.value_reference)
-                            }
-                            Some(_) => {}
-                            None => {
-                                on = inputs.clone();
-                                break;
-                            }
-                        }
-                    }
-                    on
-                }
-            };
-            dependencies.push((output.value_reference, on));
-        }
-        Ok(dependencies)
+        md.outputs
+            .iter()
+            .map(|output| {
+                let on = match &output.dependencies {
+                    None => inputs.clone(),
+                    Some(list) => list
+                        .iter()
+                        .filter(|i| is_input(i))
+                        .map(|&i| md.variables[i].value_reference)
+                        .collect(),
+                };
+                (md.variables[output.index].value_reference, on)
+            })
+            .collect()
     }
 }
 

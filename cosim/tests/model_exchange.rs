@@ -53,6 +53,7 @@ const TIGHT: ModelExchangeOptions = ModelExchangeOptions {
     max_step: 0.1,
     event_tol: 1e-12,
     max_event_iterations: 100,
+    lenient: false,
 };
 
 fn run(system: &SystemStructure, options: Options) -> (MemoryObserver, cosim::Summary) {
@@ -342,4 +343,108 @@ fn a_model_description_that_breaks_the_model_exchange_rules_is_refused_for_it_on
     );
     // Co-Simulation does not use the derivatives: it runs.
     cosim::simulate(&system, None, options(1.0, 0.1), &mut memory).unwrap();
+    // Lenient, Model Exchange runs it too: the state vector is the one <Derivatives> entry,
+    // as in the unbroken FMU, whose run it repeats to the bit.
+    let lenient = ModelExchangeOptions {
+        lenient: true,
+        ..TIGHT
+    };
+    let mut broken_run = MemoryObserver::default();
+    model_exchange::simulate(&system, None, options(1.0, 0.1), lenient, &mut broken_run)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let (intact_run, _) = run(&single(&path), options(1.0, 0.1));
+    assert_eq!(broken_run.times, intact_run.times);
+    assert_eq!(broken_run.rows, intact_run.rows);
+    assert_eq!(broken_run.rows.len(), 11);
+}
+
+/// A copy of `fmu` without its `<CoSimulation>` element: a Model-Exchange-only FMU.
+fn model_exchange_only(fmu: &Path, dir: &Path) -> PathBuf {
+    edited_copy(fmu, dir, |xml| {
+        let start = xml.find("<CoSimulation").unwrap();
+        let end = xml.find("</CoSimulation>").unwrap() + "</CoSimulation>".len();
+        format!("{}{}", &xml[..start], &xml[end..])
+    })
+}
+
+#[test]
+fn a_model_exchange_only_fmu_runs_through_model_exchange_directly_and_in_a_system() {
+    let Some(path) = reference("BouncingBall") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let me_only = model_exchange_only(&path, dir.path());
+    let system = single(&me_only);
+    assert!(!system.components[0].fmu.has_co_simulation());
+    assert_eq!(system.components[0].name, "BouncingBall");
+    // Co-Simulation is refused before anything is instantiated, naming the file and the cure.
+    let mut memory = MemoryObserver::default();
+    let e = cosim::simulate(&system, None, options(3.0, 0.01), &mut memory).unwrap_err();
+    assert!(matches!(e, RunError::Setup(_)), "{e}");
+    let e = e.to_string();
+    assert!(
+        e.contains("'BouncingBall' (BouncingBall.fmu)")
+            && e.contains("no <CoSimulation>")
+            && e.contains("--interface me"),
+        "{e}"
+    );
+    // Model Exchange runs it as it runs the FMU with both interfaces, to the bit.
+    let (alone, _) = run(&system, options(3.0, 0.01));
+    let (both, _) = run(&single(&path), options(3.0, 0.01));
+    assert_eq!(alone.columns, both.columns);
+    assert_eq!(alone.times, both.times);
+    assert_eq!(alone.rows, both.rows);
+    assert_eq!(alone.rows.len(), 301);
+
+    // In a system: two balls, the copy and the original, side by side.
+    let component = |name: &str, source: &Path| {
+        format!(
+            r#"<ssd:Component name="{name}" type="application/x-fmu-sharedlibrary" source="file://{}">
+        <ssd:Connectors>
+          <ssd:Connector name="h" kind="output"><ssc:Real/></ssd:Connector>
+        </ssd:Connectors>
+      </ssd:Component>"#,
+            source.display()
+        )
+    };
+    let ssd = format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" version="1.0" name="balls">
+  <ssd:System name="balls">
+    <ssd:Elements>
+      {}
+      {}
+    </ssd:Elements>
+  </ssd:System>
+</ssd:SystemStructureDescription>
+"#,
+        component("me_only", &me_only),
+        component("both", &path),
+    );
+    let file = dir.path().join("balls.ssd");
+    std::fs::write(&file, ssd).unwrap();
+    let description = SystemDescription::open(&file).unwrap_or_else(|e| panic!("{e}"));
+    let system = SystemStructure::load(&description, None, &[]).unwrap_or_else(|e| panic!("{e}"));
+    let options = Options {
+        variables: vec!["me_only.h".into(), "both.h".into()],
+        ..options(3.0, 0.01)
+    };
+    let e = cosim::simulate(&system, None, options.clone(), &mut memory)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("'me_only' (BouncingBall.fmu)") && e.contains("--interface me"),
+        "{e}"
+    );
+    let (balls, _) = run(&system, options);
+    // One ODE of both balls: equal states, equal evaluations, the same bits.
+    let me_only_h = balls.column("me_only.h").unwrap();
+    assert_eq!(me_only_h, balls.column("both.h").unwrap());
+    // Against the ball alone, whose steps the solver chose for two states instead of four:
+    // both are solutions to rtol 1e-10 of heights below 1 m, a few bounces (each located to
+    // 1e-12 s at speeds below 5 m/s); 1e-9 m is ten times that.
+    let h = both.column("BouncingBall.h").unwrap();
+    for (k, (a, b)) in me_only_h.iter().zip(&h).enumerate() {
+        assert!((a - b).abs() < 1e-9, "row {k}: {a} vs {b}");
+    }
 }

@@ -48,6 +48,8 @@ pub struct Fmu {
     label: String,
     root: PathBuf,
     model_description: ModelDescription,
+    /// The binary of Co-Simulation's modelIdentifier, else (a Model-Exchange-only FMU) of
+    /// Model Exchange's.
     binary: Arc<ffi::Binary>,
     /// The Model Exchange binary when its modelIdentifier differs from Co-Simulation's
     /// (`Err`: why it could not be loaded, reported when Model Exchange is instantiated).
@@ -113,15 +115,13 @@ impl Fmu {
             problem: format!("is not UTF-8 (byte {})", e.utf8_error().valid_up_to()),
         })?;
         let model_description = ModelDescription::parse(&xml, &file)?;
-        let binary_name = format!(
-            "binaries/linux64/{}.so",
-            model_description.co_simulation.model_identifier
-        );
+        let identifier = model_description.model_identifier();
+        let binary_name = format!("binaries/linux64/{identifier}.so");
         let binary = ffi::Binary::load(&root.join(&binary_name), &label, &binary_name)?;
         let me_binary = model_description
             .model_exchange
             .as_ref()
-            .filter(|me| me.model_identifier != model_description.co_simulation.model_identifier)
+            .filter(|me| me.model_identifier != identifier)
             .map(|me| {
                 let name = format!("binaries/linux64/{}.so", me.model_identifier);
                 ffi::Binary::load(&root.join(&name), &label, &name)
@@ -163,7 +163,8 @@ impl Fmu {
     pub fn can_get_and_set_state(&self) -> bool {
         self.model_description
             .co_simulation
-            .can_get_and_set_fmu_state
+            .as_ref()
+            .is_some_and(|cs| cs.can_get_and_set_fmu_state)
             && self.binary.has_fmu_state_functions()
     }
 
@@ -186,8 +187,15 @@ impl Fmu {
         all
     }
 
-    /// Instantiates a Co-Simulation instance named `name` (not visible).
+    /// Instantiates a Co-Simulation instance named `name` (not visible); an FMU without
+    /// `<CoSimulation>` is refused before anything is called.
     pub fn instantiate(&self, name: &str, logging_on: bool) -> Result<Instance, FmuError> {
+        if !self.has_co_simulation() {
+            return Err(self.refused(
+                name,
+                "not called: the model description has no <CoSimulation> element (the FMU offers Model Exchange only)".into(),
+            ));
+        }
         Instance::instantiate(
             Arc::clone(&self.binary),
             &self.label,
@@ -199,6 +207,11 @@ impl Fmu {
             LOG_LINES_KEPT,
             false,
         )
+    }
+
+    /// Whether the FMU declares Co-Simulation (`<CoSimulation>`).
+    pub fn has_co_simulation(&self) -> bool {
+        self.model_description.co_simulation.is_some()
     }
 
     /// Whether the FMU declares Model Exchange (`<ModelExchange>`).
@@ -214,17 +227,7 @@ impl Fmu {
         name: &str,
         logging_on: bool,
     ) -> Result<Instance, FmuError> {
-        let refused = |detail: String| {
-            FmuError::new(FmuFailure {
-                fmu: self.label.clone(),
-                instance: name.into(),
-                function: "fmi2Instantiate",
-                status: None,
-                raw_status: None,
-                detail: Some(detail),
-                last_log: Vec::new(),
-            })
-        };
+        let refused = |detail: String| self.refused(name, detail);
         if !self.has_model_exchange() {
             return Err(refused(
                 "not called: the model description has no <ModelExchange> element (the FMU offers Co-Simulation only)".into(),
@@ -246,6 +249,19 @@ impl Fmu {
             LOG_LINES_KEPT,
             true,
         )
+    }
+
+    /// The error of an `fmi2Instantiate` that was not called, for `detail`.
+    fn refused(&self, name: &str, detail: String) -> FmuError {
+        FmuError::new(FmuFailure {
+            fmu: self.label.clone(),
+            instance: name.into(),
+            function: "fmi2Instantiate",
+            status: None,
+            raw_status: None,
+            detail: Some(detail),
+            last_log: Vec::new(),
+        })
     }
 }
 

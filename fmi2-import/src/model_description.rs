@@ -181,7 +181,9 @@ pub struct ModelDescription {
     pub guid: String,
     pub description: Option<String>,
     pub generation_tool: Option<String>,
-    pub co_simulation: CoSimulation,
+    /// `<CoSimulation>`, when the FMU offers Co-Simulation; an FMU offers at least one of
+    /// the two interfaces (FMI 2.0 section 2.2.1).
+    pub co_simulation: Option<CoSimulation>,
     /// `<ModelExchange>`, when the FMU offers Model Exchange.
     pub model_exchange: Option<ModelExchange>,
     /// `numberOfEventIndicators` (0 when absent).
@@ -195,6 +197,11 @@ pub struct ModelDescription {
     /// variable it is the derivative of (its `derivative` attribute); the order of
     /// `fmi2GetContinuousStates` (section 3.2.2).
     pub continuous_states: Vec<usize>,
+    /// The number of continuous states `nx`: the number of `<Derivatives><Unknown>` elements
+    /// (section 2.2.8), as fmpy counts them; equal to `continuous_states.len()` unless the
+    /// file breaks a Model Exchange rule ([`model_exchange_violations`](Self::model_exchange_violations)),
+    /// when it is still the length of the FMU's state vector.
+    pub number_of_continuous_states: usize,
     /// What FMI 2.0 forbids in the Model Exchange parts of this file (the derivatives and
     /// their states, `numberOfEventIndicators`): refused by a master that runs the FMU
     /// through Model Exchange, ignored for Co-Simulation.
@@ -218,6 +225,17 @@ impl ModelDescription {
     /// The variable called `name`, if there is one.
     pub fn variable(&self, name: &str) -> Option<&ScalarVariable> {
         self.by_name.get(name).map(|&i| &self.variables[i])
+    }
+
+    /// The modelIdentifier of Co-Simulation, else of Model Exchange: the name of the binary
+    /// a master loads first (and the instance name fmpy gives a single FMU).
+    pub fn model_identifier(&self) -> &str {
+        match (&self.co_simulation, &self.model_exchange) {
+            (Some(cs), _) => &cs.model_identifier,
+            (None, Some(me)) => &me.model_identifier,
+            // parse() refuses a file with neither.
+            (None, None) => "",
+        }
     }
 
     /// Parses the text of a modelDescription.xml; `file` names it in errors (e.g.
@@ -276,54 +294,70 @@ impl ModelDescription {
         )?;
         let guid = required(raw.guid, "guid", "fmiModelDescription", root_line)?;
 
-        let cs_line = index.co_simulation_line;
-        let cs = raw.co_simulation.ok_or_else(|| {
-            err(
-                root_line,
-                "has no <CoSimulation> element: this is not a Co-Simulation FMU (Model Exchange only?)".into(),
-            )
-        })?;
-        let model_identifier = required(
-            cs.model_identifier,
-            "modelIdentifier",
-            "CoSimulation",
-            cs_line,
-        )?;
-        // The identifier becomes a file name (binaries/linux64/<id>.so) and C symbol prefix:
-        // only a C identifier is allowed, which also keeps it from naming another directory.
-        let is_c_identifier = model_identifier
-            .chars()
-            .next()
-            .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
-            && model_identifier
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '_');
-        if !is_c_identifier {
+        if raw.co_simulation.is_none() && raw.model_exchange.is_none() {
             return Err(err(
-                cs_line,
-                format!("modelIdentifier \"{model_identifier}\" is not a C identifier"),
+                root_line,
+                "has neither <CoSimulation> nor <ModelExchange>: an FMU offers at least one of the two interfaces (FMI 2.0 section 2.2.1)".into(),
             ));
         }
-        let flag = |value: Option<String>, attribute: &str| -> Result<bool, ImportError> {
-            match value.as_deref().map(str::trim) {
-                None | Some("false") | Some("0") => Ok(false),
-                Some("true") | Some("1") => Ok(true),
-                Some(other) => Err(err(
+        let cs_line = index.co_simulation_line;
+        let co_simulation = match raw.co_simulation {
+            None => None,
+            Some(cs) => {
+                let model_identifier = required(
+                    cs.model_identifier,
+                    "modelIdentifier",
+                    "CoSimulation",
                     cs_line,
-                    format!("<CoSimulation> attribute {attribute}=\"{other}\" is not a boolean"),
-                )),
+                )?;
+                // The identifier becomes a file name (binaries/linux64/<id>.so) and C symbol prefix:
+                // only a C identifier is allowed, which also keeps it from naming another directory.
+                let is_c_identifier = model_identifier
+                    .chars()
+                    .next()
+                    .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+                    && model_identifier
+                        .chars()
+                        .all(|c| c.is_ascii_alphanumeric() || c == '_');
+                if !is_c_identifier {
+                    return Err(err(
+                        cs_line,
+                        format!("modelIdentifier \"{model_identifier}\" is not a C identifier"),
+                    ));
+                }
+                let flag = |value: Option<String>, attribute: &str| -> Result<bool, ImportError> {
+                    match value.as_deref().map(str::trim) {
+                        None | Some("false") | Some("0") => Ok(false),
+                        Some("true") | Some("1") => Ok(true),
+                        Some(other) => Err(err(
+                            cs_line,
+                            format!(
+                                "<CoSimulation> attribute {attribute}=\"{other}\" is not a boolean"
+                            ),
+                        )),
+                    }
+                };
+                Some(CoSimulation {
+                    model_identifier,
+                    can_get_and_set_fmu_state: flag(
+                        cs.can_get_and_set_fmu_state,
+                        "canGetAndSetFMUstate",
+                    )?,
+                    can_serialize_fmu_state: flag(
+                        cs.can_serialize_fmu_state,
+                        "canSerializeFMUstate",
+                    )?,
+                    can_handle_variable_communication_step_size: flag(
+                        cs.can_handle_variable_communication_step_size,
+                        "canHandleVariableCommunicationStepSize",
+                    )?,
+                    can_interpolate_inputs: flag(
+                        cs.can_interpolate_inputs,
+                        "canInterpolateInputs",
+                    )?,
+                    needs_execution_tool: flag(cs.needs_execution_tool, "needsExecutionTool")?,
+                })
             }
-        };
-        let co_simulation = CoSimulation {
-            model_identifier,
-            can_get_and_set_fmu_state: flag(cs.can_get_and_set_fmu_state, "canGetAndSetFMUstate")?,
-            can_serialize_fmu_state: flag(cs.can_serialize_fmu_state, "canSerializeFMUstate")?,
-            can_handle_variable_communication_step_size: flag(
-                cs.can_handle_variable_communication_step_size,
-                "canHandleVariableCommunicationStepSize",
-            )?,
-            can_interpolate_inputs: flag(cs.can_interpolate_inputs, "canInterpolateInputs")?,
-            needs_execution_tool: flag(cs.needs_execution_tool, "needsExecutionTool")?,
         };
 
         let me_line = index.model_exchange_line;
@@ -494,6 +528,7 @@ impl ModelDescription {
             .and_then(|m| m.derivatives.as_ref())
             .map(|d| d.unknowns.iter().collect())
             .unwrap_or_default();
+        let number_of_continuous_states = raw_derivatives.len();
         let (derivatives, continuous_states, model_exchange_violations) =
             validate_model_exchange(&variables, &raw_derivatives, &index);
         Ok(ModelDescription {
@@ -503,6 +538,7 @@ impl ModelDescription {
             outputs,
             derivatives,
             continuous_states,
+            number_of_continuous_states,
             model_exchange_violations,
             fmi_version,
             model_name,
@@ -638,19 +674,22 @@ fn convert_variable(
     })
 }
 
-/// An `<Unknown>` with a valid 1-based index, converted to 0-based (dependencies too; a
-/// dependency that is not an index of a variable is left out).
+/// An `<Unknown>` with a valid 1-based index, converted to 0-based (dependencies too). A
+/// `dependencies` list with an entry that is not the index of a variable is taken as absent:
+/// the unknown may depend on every known (section 2.2.8), the safe side for a master that
+/// orders evaluations by it.
 fn unknown(raw: &RawUnknown, variables: usize) -> Option<Unknown> {
     let index = raw.index.as_deref()?.trim().parse::<usize>().ok()?;
     if !(1..=variables).contains(&index) {
         return None;
     }
-    let dependencies = raw.dependencies.as_deref().map(|d| {
+    let dependencies = raw.dependencies.as_deref().and_then(|d| {
         d.split_whitespace()
-            .filter_map(|i| i.parse::<usize>().ok())
-            .filter(|i| (1..=variables).contains(i))
-            .map(|i| i - 1)
-            .collect()
+            .map(|i| match i.parse::<usize>() {
+                Ok(i) if (1..=variables).contains(&i) => Some(i - 1),
+                _ => None,
+            })
+            .collect::<Option<Vec<usize>>>()
     });
     Some(Unknown {
         index: index - 1,

@@ -409,9 +409,17 @@ fn fmi_requirements_are_checked_with_lines() {
         "Broken.fmu: modelDescription.xml:15: variable \"x\" is declared twice (first on line 12)"
     );
     assert_eq!(
-        xml_error(&good.replace("<CoSimulation ", "<ModelExchange ").replace("</CoSimulation>", "</ModelExchange>")),
-        "Broken.fmu: modelDescription.xml:2: has no <CoSimulation> element: this is not a Co-Simulation FMU (Model Exchange only?)"
+        xml_error(&good.replace("<CoSimulation ", "<Simulation ").replace("</CoSimulation>", "</Simulation>")),
+        "Broken.fmu: modelDescription.xml:2: has neither <CoSimulation> nor <ModelExchange>: an FMU offers at least one of the two interfaces (FMI 2.0 section 2.2.1)"
     );
+    // Model Exchange alone is an FMU (section 2.2.1): read, without Co-Simulation.
+    let me_only = good
+        .replace("<CoSimulation ", "<ModelExchange ")
+        .replace("</CoSimulation>", "</ModelExchange>");
+    let md =
+        fmi2_import::ModelDescription::parse(&me_only, "MeOnly.fmu: modelDescription.xml").unwrap();
+    assert!(md.co_simulation.is_none());
+    assert_eq!(md.model_identifier(), "Tiny");
 }
 
 /// A bomb whose headers lie about its size: the declared uncompressed size is patched down to

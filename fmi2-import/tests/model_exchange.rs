@@ -161,3 +161,23 @@ fn derivatives_and_their_states_are_validated() {
         "{messages:?}"
     );
 }
+
+#[test]
+fn output_dependencies_are_read_and_an_unreadable_list_means_every_known() {
+    let with = |dependencies: &str| {
+        let xml = HEAD.replace(
+            r#"<Outputs><Unknown index="1"/>"#,
+            &format!(r#"<Outputs><Unknown index="1" dependencies="{dependencies}"/>"#),
+        );
+        let xml = format!("{xml}</ModelStructure></fmiModelDescription>");
+        ModelDescription::parse(&xml, "m.fmu: modelDescription.xml")
+            .unwrap()
+            .outputs
+    };
+    // 1-based in the file, 0-based once read.
+    assert_eq!(with("3 2")[0].dependencies, Some(vec![2, 1]));
+    assert_eq!(with("")[0].dependencies, Some(vec![]), "depends on nothing");
+    // An entry that names no variable: no list can be trusted, so every known.
+    assert_eq!(with("3 9")[0].dependencies, None);
+    assert_eq!(with("3 x")[0].dependencies, None);
+}

@@ -329,7 +329,7 @@ impl<'a> Execution<'a> {
                 options.algorithm.name()
             )));
         }
-        let plan = Plan::new(system)?;
+        let plan = Plan::new(system, solver.lenient)?;
         let mut layout = Layout::new(system, inputs, &options)?;
         let n = system.components.len();
         let sweep_order = gauss_seidel_order(n, &layout.edges);
@@ -731,6 +731,7 @@ impl Solver {
             max_step,
             event_tol,
             max_event_iterations,
+            ..
         } = *options;
         let nz = ode.plan.nz;
         let mut z1 = vec![0.0; nz];

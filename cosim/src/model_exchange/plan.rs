@@ -60,7 +60,9 @@ fn feeds_through(md: &ModelDescription, output: &str, input: &str) -> bool {
 }
 
 impl Plan {
-    pub(crate) fn new(system: &SystemStructure) -> Result<Plan, RunError> {
+    /// The plan of `system`; `lenient`: the Model Exchange violations of the FMUs are
+    /// warnings, not errors ([`crate::ModelExchangeOptions::lenient`]).
+    pub(crate) fn new(system: &SystemStructure, lenient: bool) -> Result<Plan, RunError> {
         let n = system.components.len();
         let me: Vec<bool> = system
             .components
@@ -90,9 +92,13 @@ impl Plan {
                 ));
             }
         }
-        if !problems.is_empty() {
+        if lenient {
+            for problem in &problems {
+                log::warn!("{problem} (run anyway: --lenient)");
+            }
+        } else if !problems.is_empty() {
             return Err(RunError::Setup(format!(
-                "{}\n(violations of FMI 2.0 Model Exchange; the FMU cannot be integrated through --interface me)",
+                "{}\n(violations of FMI 2.0 Model Exchange; the FMU cannot be integrated through --interface me; --lenient runs it anyway)",
                 problems.join("\n")
             )));
         }
@@ -101,7 +107,10 @@ impl Plan {
         for (c, &m) in system.components.iter().zip(&me) {
             let md = c.fmu.model_description();
             let (dx, dz) = if m {
-                (md.continuous_states.len(), md.number_of_event_indicators)
+                (
+                    md.number_of_continuous_states,
+                    md.number_of_event_indicators,
+                )
             } else {
                 (0, 0)
             };
