@@ -57,7 +57,9 @@ struct Functions {
     set_integer: fmi2SetIntegerTYPE,
     set_boolean: fmi2SetBooleanTYPE,
     set_string: fmi2SetStringTYPE,
-    do_step: fmi2DoStepTYPE,
+    /// Absent only from the binary of a Model-Exchange-only FMU (FMI 2.0 section 2.2.1: it
+    /// need not export the Co-Simulation functions).
+    do_step: Option<fmi2DoStepTYPE>,
     get_fmu_state: Option<fmi2GetFMUstateTYPE>,
     set_fmu_state: Option<fmi2SetFMUstateTYPE>,
     free_fmu_state: Option<fmi2FreeFMUstateTYPE>,
@@ -155,7 +157,13 @@ pub(crate) struct Binary {
 
 impl Binary {
     /// Loads `path` and resolves the functions; `fmu` and `binary` name them in errors.
-    pub(crate) fn load(path: &Path, fmu: &str, binary: &str) -> Result<Binary, ImportError> {
+    /// `co_simulation`: the FMU declares Co-Simulation, so `fmi2DoStep` is required.
+    pub(crate) fn load(
+        path: &Path,
+        fmu: &str,
+        binary: &str,
+        co_simulation: bool,
+    ) -> Result<Binary, ImportError> {
         if !path.is_file() {
             return Err(ImportError::MissingBinary {
                 fmu: fmu.into(),
@@ -215,7 +223,11 @@ impl Binary {
         let set_integer = required!("fmi2SetInteger");
         let set_boolean = required!("fmi2SetBoolean");
         let set_string = required!("fmi2SetString");
-        let do_step = required!("fmi2DoStep");
+        let do_step = if co_simulation {
+            required!("fmi2DoStep").map(Some)
+        } else {
+            Some(optional!("fmi2DoStep"))
+        };
         let functions = match (
             instantiate,
             free_instance,
@@ -804,10 +816,15 @@ impl Instance {
         no_set_state_prior: bool,
     ) -> Result<StepOutcome, FmuError> {
         self.usable("fmi2DoStep")?;
-        // SAFETY: a live component and plain values.
-        let raw = unsafe {
-            (self.binary.functions.do_step)(self.component, t, h, no_set_state_prior as fmi2Boolean)
+        let Some(do_step) = self.binary.functions.do_step else {
+            return Err(self.error(
+                "fmi2DoStep",
+                None,
+                Some("not called: the binary does not export it (a Model Exchange FMU)".into()),
+            ));
         };
+        // SAFETY: a live component and plain values.
+        let raw = unsafe { do_step(self.component, t, h, no_set_state_prior as fmi2Boolean) };
         match self.check("fmi2DoStep", raw, true)? {
             fmi2Status::fmi2Discard => Ok(StepOutcome::Discarded),
             _ => Ok(StepOutcome::Completed),

@@ -117,14 +117,20 @@ impl Fmu {
         let model_description = ModelDescription::parse(&xml, &file)?;
         let identifier = model_description.model_identifier();
         let binary_name = format!("binaries/linux64/{identifier}.so");
-        let binary = ffi::Binary::load(&root.join(&binary_name), &label, &binary_name)?;
+        let co_simulation = model_description.co_simulation.is_some();
+        let binary = ffi::Binary::load(
+            &root.join(&binary_name),
+            &label,
+            &binary_name,
+            co_simulation,
+        )?;
         let me_binary = model_description
             .model_exchange
             .as_ref()
             .filter(|me| me.model_identifier != identifier)
             .map(|me| {
                 let name = format!("binaries/linux64/{}.so", me.model_identifier);
-                ffi::Binary::load(&root.join(&name), &label, &name)
+                ffi::Binary::load(&root.join(&name), &label, &name, false)
                     .map(Arc::new)
                     .map_err(|e| e.to_string())
             });

@@ -308,6 +308,32 @@ fn names_every_missing_symbol() {
 }
 
 #[test]
+fn a_model_exchange_only_binary_need_not_export_fmi2_do_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let description = tiny_model_description("Tiny", false)
+        .replace("<CoSimulation ", "<ModelExchange ")
+        .replace("</CoSimulation>", "</ModelExchange>");
+    let path = support::tiny_fmu_with_description(
+        dir.path(),
+        "Tiny",
+        "Tiny",
+        &["OMIT_DO_STEP"],
+        &description,
+    );
+    let fmu = Fmu::open(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert!(!fmu.has_co_simulation() && fmu.has_model_exchange());
+    // A Co-Simulation instance is refused before fmi2Instantiate is called.
+    let Err(e) = fmu.instantiate("cs", false) else {
+        panic!("a Co-Simulation instance of a Model Exchange FMU");
+    };
+    let e = e.to_string();
+    assert!(
+        e.contains("fmi2Instantiate") && e.contains("no <CoSimulation> element"),
+        "{e}"
+    );
+}
+
+#[test]
 fn optional_state_functions_are_not_required() {
     let dir = tempfile::tempdir().unwrap();
     let fmu = Fmu::open(&tiny_fmu(dir.path(), "Tiny", "Tiny", &[], false)).unwrap();
