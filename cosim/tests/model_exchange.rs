@@ -448,3 +448,133 @@ fn a_model_exchange_only_fmu_runs_through_model_exchange_directly_and_in_a_syste
         assert!((a - b).abs() < 1e-9, "row {k}: {a} vs {b}");
     }
 }
+
+#[path = "../../fmi2-import/tests/support/mod.rs"]
+mod support;
+
+/// The project's AmbientProfile.fmu (`$THERMOREG_FMU_DIR`, else `target/fmu`), or `None`
+/// with a message.
+fn ambient_profile() -> Option<PathBuf> {
+    let dir = std::env::var_os("THERMOREG_FMU_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/fmu"));
+    let path = dir.join("AmbientProfile.fmu");
+    if path.is_file() {
+        Some(path)
+    } else if std::env::var_os("THERMOREG_FMU_DIR").is_some() {
+        panic!("{} is absent", path.display());
+    } else {
+        eprintln!("skipped: the project's FMUs are not built (cargo run --release -p fmu-build)");
+        None
+    }
+}
+
+/// AmbientProfile (steps 0 -> 1 at t = 1 s) feeding the comparator of threshold.c, whose
+/// indicator u - 0.5 changes sign when its input jumps, 2 s at 0.25 s (exact binary times).
+fn ambient_into_threshold(ambient: &Path, threshold: &Path, dir: &Path) -> SystemStructure {
+    let ssd = format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" version="1.0" name="jump">
+  <ssd:System name="jump">
+    <ssd:Elements>
+      <ssd:Component name="ambient" type="application/x-fmu-sharedlibrary" source="file://{}">
+        <ssd:Connectors><ssd:Connector name="T_amb" kind="output"><ssc:Real/></ssd:Connector></ssd:Connectors>
+      </ssd:Component>
+      <ssd:Component name="threshold" type="application/x-fmu-sharedlibrary" source="file://{}">
+        <ssd:Connectors><ssd:Connector name="u" kind="input"><ssc:Real/></ssd:Connector></ssd:Connectors>
+      </ssd:Component>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="ambient" startConnector="T_amb" endElement="threshold" endConnector="u"/>
+    </ssd:Connections>
+  </ssd:System>
+</ssd:SystemStructureDescription>
+"#,
+        ambient.display(),
+        threshold.display()
+    );
+    let file = dir.join(format!(
+        "{}.ssd",
+        ambient
+            .parent()
+            .unwrap()
+            .file_name()
+            .unwrap()
+            .to_string_lossy()
+    ));
+    std::fs::write(&file, ssd).unwrap();
+    let description = SystemDescription::open(&file).unwrap_or_else(|e| panic!("{e}"));
+    let overrides: Vec<cosim::system_structure::Override> =
+        ["ambient.mode=2", "ambient.table=0:0; 1:1"]
+            .iter()
+            .map(|o| o.parse().unwrap())
+            .collect();
+    SystemStructure::load(&description, None, &overrides).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn an_input_jump_from_co_simulation_that_changes_an_indicator_sign_is_an_event() {
+    let Some(ambient) = ambient_profile() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let threshold = support::threshold_fmu(dir.path());
+    let cs_dir = dir.path().join("cs");
+    std::fs::create_dir(&cs_dir).unwrap();
+    // The ambient through Co-Simulation: its <ModelExchange> element removed.
+    let cs_ambient = edited_copy(&ambient, &cs_dir, |xml| {
+        let start = xml.find("<ModelExchange").unwrap();
+        let end = start + xml[start..].find("/>").unwrap() + 2;
+        format!("{}{}", &xml[..start], &xml[end..])
+    });
+    let options = Options {
+        variables: vec![
+            "ambient.T_amb".into(),
+            "threshold.above".into(),
+            "threshold.x".into(),
+        ],
+        ..options(2.0, 0.25)
+    };
+    let run_of = |ambient: &Path| {
+        let system = ambient_into_threshold(ambient, &threshold, dir.path());
+        run(&system, options.clone())
+    };
+    // Mixed: the jump of u arrives with the ambient's output at the communication point
+    // t = 1 s. All ME: it is the ambient's time event at t = 1 s.
+    let (mixed, mixed_summary) = run_of(&cs_ambient);
+    let (all_me, _) = run_of(&ambient);
+    assert_eq!(mixed.times, all_me.times);
+    assert!(
+        mixed_summary.order == ["threshold"],
+        "{:?}",
+        mixed_summary.order
+    );
+    // x = max(0, t - 1): x' = above is 0 or 1 and the solver integrates a constant exactly;
+    // 1e-12 covers the rounding of t - 1 over the steps.
+    let (x, above) = (
+        mixed.column("threshold.x").unwrap(),
+        mixed.column("threshold.above").unwrap(),
+    );
+    let (x_me, above_me) = (
+        all_me.column("threshold.x").unwrap(),
+        all_me.column("threshold.above").unwrap(),
+    );
+    for (k, &t) in mixed.times.iter().enumerate() {
+        let expected = (t - 1.0).max(0.0);
+        assert!(
+            (x[k] - expected).abs() < 1e-12,
+            "mixed, t = {t}: x = {}",
+            x[k]
+        );
+        assert!(
+            (x_me[k] - expected).abs() < 1e-12,
+            "all ME, t = {t}: x = {}",
+            x_me[k]
+        );
+        assert!((x[k] - x_me[k]).abs() < 1e-12, "t = {t}");
+        // A row at an event instant shows the values after it.
+        let on = if t >= 1.0 { 1.0 } else { 0.0 };
+        assert_eq!((above[k], above_me[k]), (on, on), "t = {t}");
+    }
+    assert_eq!(mixed.times.len(), 9);
+}

@@ -185,6 +185,24 @@ impl Ode<'_, '_> {
         Ok(())
     }
 
+    /// The values last set on the ME FMUs' inputs (Reals by their bits, so that a NaN
+    /// equals itself), to tell whether a propagation changed any.
+    fn input_values(&self) -> Vec<InputValues> {
+        self.plan
+            .order
+            .iter()
+            .map(|&s| {
+                let b = &self.coupling.simulators[s].inputs;
+                InputValues {
+                    real: b.real.iter().map(|v| v.to_bits()).collect(),
+                    integer: b.integer.clone(),
+                    boolean: b.boolean.clone(),
+                    string: b.string.clone(),
+                }
+            })
+            .collect()
+    }
+
     /// Calls `f` on every ME FMU in order.
     fn each(
         &mut self,
@@ -213,6 +231,7 @@ impl Ode<'_, '_> {
         loop {
             rounds += 1;
             let mut needed = false;
+            let before = self.input_values();
             next_event = None;
             for k in 0..self.plan.order.len() {
                 let s = self.plan.order[k];
@@ -235,8 +254,12 @@ impl Ode<'_, '_> {
                     next_event = Some(next_event.map_or(te, |n: f64| n.min(te)));
                 }
             }
-            // Discrete outputs may have changed: the inputs of the others with them.
+            // Discrete outputs may have changed: the inputs of the others with them. An FMU
+            // whose inputs changed in event mode computes its discrete states again
+            // (fmi2NewDiscreteStates, FMI 2.0 section 3.2.2), so the round is repeated; the
+            // order of the components within a round does not matter then.
             self.propagate(t)?;
+            needed |= self.input_values() != before;
             if !needed {
                 break;
             }
@@ -265,6 +288,21 @@ impl Ode<'_, '_> {
         self.at = None;
         Ok((next_event.filter(|&te| te > t), None))
     }
+}
+
+/// A copy of one FMU's input values ([`Ode::input_values`]).
+#[derive(PartialEq)]
+struct InputValues {
+    real: Vec<u64>,
+    integer: Vec<i32>,
+    boolean: Vec<i32>,
+    string: Vec<String>,
+}
+
+/// Whether an indicator changed sign from `before` to `after`: FMI 2.0 section 3.1 separates
+/// the domains z > 0 and z <= 0.
+fn sign_changed(before: f64, after: f64) -> bool {
+    (before > 0.0) != (after > 0.0)
 }
 
 /// The sign-change guard of indicator value `z`, which was `z0` at the step's start (module
@@ -641,12 +679,15 @@ fn run(
             if outcome.is_some() {
                 break;
             }
-            for &s in &cs {
-                ode.coupling.get_outputs(s, t1)?;
+            if let Some(s) = solver.inputs_jump(&mut ode, options, &cs, t1)? {
+                outcome = Some(Stopped::Terminated(t1, s));
+                break;
             }
-            // The ME inputs from CS outputs jumped: restart the integration at t_{n+1}.
-            solver.restart(&mut ode, options, false)?;
             if (n + 1) % grid.every == 0 || n + 1 == grid.steps {
+                // The restart's trial evaluations left the FMUs elsewhere.
+                if ode.at != Some(t1) {
+                    ode.set_point(t1, &solver.x)?;
+                }
                 recorder.record(ode.coupling, t1)?;
                 solver.next_row += 1;
             }
@@ -672,6 +713,44 @@ fn run(
 }
 
 impl Solver {
+    /// At communication point `t1` of a mixed system: the Co-Simulation outputs at `t1` are
+    /// read, so the ME inputs they feed jump. FMI 2.0 section 3.2.2: after setting inputs
+    /// that change the discrete behaviour, the importer enters event mode and iterates; the
+    /// sign of every indicator is compared before and after the jump, and a change is an
+    /// event at `t1`, handled as a state event. Then the integration restarts at `t1`.
+    /// `Some(s)`: FMU `s` asked to terminate in that event iteration.
+    fn inputs_jump(
+        &mut self,
+        ode: &mut Ode<'_, '_>,
+        options: &ModelExchangeOptions,
+        cs: &[usize],
+        t1: f64,
+    ) -> Result<Option<usize>, RunError> {
+        let nz = ode.plan.nz;
+        let mut before = vec![0.0; nz];
+        ode.indicators(t1, &self.x, &mut before)?;
+        for &s in cs {
+            ode.coupling.get_outputs(s, t1)?;
+        }
+        ode.at = None;
+        let mut after = vec![0.0; nz];
+        ode.indicators(t1, &self.x, &mut after)?;
+        if before.iter().zip(&after).any(|(&b, &a)| sign_changed(b, a)) {
+            self.counts.events += 1;
+            ode.each(t1, |i| i.enter_event_mode())?;
+            let mut x = self.x.clone();
+            let (next, terminated) =
+                ode.event_iteration(t1, &mut x, options.max_event_iterations)?;
+            self.x = x;
+            if let Some(s) = terminated {
+                return Ok(Some(s));
+            }
+            self.next_event = next.or(self.next_event.filter(|&te| te > t1));
+        }
+        self.restart(ode, options, false)?;
+        Ok(None)
+    }
+
     /// The first stage, the indicators' signs and (at the start, or when the flow became
     /// much faster) a starting step at the current point, as after the jumps of the
     /// monolithic integrator.

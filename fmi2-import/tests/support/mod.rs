@@ -12,7 +12,15 @@ use std::process::Command;
 /// Compiles `tiny.c` into `out_dir/<name>.so` with extra `-D` defines, against the official
 /// FMI 2.0 headers (fmpy's copy: see fmi2/tests/support/headers.rs).
 pub fn build_tiny_so(out_dir: &Path, name: &str, defines: &[&str]) -> PathBuf {
-    let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fmi2-import/tests/support/tiny.c");
+    build_so(out_dir, "tiny.c", name, defines)
+}
+
+/// Compiles `source` (a file of this folder) into `out_dir/<name>.so` with extra `-D`
+/// defines, against the official FMI 2.0 headers.
+pub fn build_so(out_dir: &Path, source: &str, name: &str, defines: &[&str]) -> PathBuf {
+    let source = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../fmi2-import/tests/support")
+        .join(source);
     let out = out_dir.join(format!("{name}.so"));
     let compiler = std::env::var("CC").unwrap_or_else(|_| "cc".into());
     let include = headers::official_headers().unwrap_or_else(|why| panic!("{why}"));
@@ -145,6 +153,46 @@ pub fn tiny_fmu_with_description(
             Entry::File("modelDescription.xml", description.as_bytes().to_vec()),
             Entry::File(&binary_name, binary),
             Entry::File("resources/note.txt", b"resources are here".to_vec()),
+        ],
+    );
+    path
+}
+
+/// `dir/Threshold.fmu`: the Model-Exchange-only comparator of `threshold.c` (its indicator
+/// is its input minus 0.5; its output `above` switches at events only; x' = above).
+pub fn threshold_fmu(dir: &Path) -> PathBuf {
+    let so = build_so(dir, "threshold.c", "Threshold", &[]);
+    let description = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="Threshold" guid="{threshold-guid}" generationTool="threshold.c" numberOfEventIndicators="1">
+  <ModelExchange modelIdentifier="Threshold" completedIntegratorStepNotNeeded="true"/>
+  <ModelVariables>
+    <ScalarVariable name="u" valueReference="0" causality="input" variability="continuous">
+      <Real start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="above" valueReference="1" causality="output" variability="discrete" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="x" valueReference="2" causality="output" variability="continuous" initial="exact">
+      <Real start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(x)" valueReference="3" causality="local" variability="continuous" initial="calculated">
+      <Real derivative="3"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs><Unknown index="2" dependencies="1"/><Unknown index="3" dependencies=""/></Outputs>
+    <Derivatives><Unknown index="4" dependencies="2"/></Derivatives>
+    <InitialUnknowns><Unknown index="2" dependencies="1"/><Unknown index="4" dependencies="1"/></InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
+"#;
+    let binary = std::fs::read(&so).expect("read .so");
+    let path = dir.join("Threshold.fmu");
+    write_zip(
+        &path,
+        &[
+            Entry::File("modelDescription.xml", description.as_bytes().to_vec()),
+            Entry::File("binaries/linux64/Threshold.so", binary),
         ],
     );
     path
