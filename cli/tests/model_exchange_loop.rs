@@ -66,7 +66,10 @@ fn options(stop: f64) -> Options {
     }
 }
 
-/// The solver options of the monolithic models, as the ME master's defaults are.
+/// The solver options of the monolithic models, as the ME master's defaults are, and one
+/// absolute tolerance for every state as there: the monolithic models have no nominals,
+/// while the plant declares 10 for T (with its default scaling, the ME master's atol for T
+/// is ten times theirs).
 fn same_solver() -> ModelExchangeOptions {
     let m = SolverOptions::default();
     let o = ModelExchangeOptions::default();
@@ -74,7 +77,10 @@ fn same_solver() -> ModelExchangeOptions {
         (o.rtol, o.atol, o.max_step, o.event_tol),
         (m.rtol, m.atol, m.max_step, m.event_tol)
     );
-    o
+    ModelExchangeOptions {
+        nominals: false,
+        ..o
+    }
 }
 
 /// The monolithic model of thermoregulator.ssd: K and feedforward of its regulator binding,

@@ -214,7 +214,8 @@ pub enum Interface {
 pub struct ModelExchangeOptions {
     /// Relative tolerance of each step (Hairer's error norm).
     pub rtol: f64,
-    /// Absolute tolerance of each step.
+    /// Absolute tolerance of each step, for a state of nominal 1: with
+    /// [`nominals`](Self::nominals), state i gets `atol * nominal_i`.
     pub atol: f64,
     /// Largest step (s).
     pub max_step: f64,
@@ -228,11 +229,16 @@ pub struct ModelExchangeOptions {
     /// [`crate::loading::check_model_descriptions`]; the state vector is then as long as
     /// `<ModelStructure><Derivatives>` (the FMU's `nx`).
     pub lenient: bool,
+    /// Scale each state's absolute tolerance by its nominal (`atol_i = atol * nominal_i`,
+    /// from `fmi2GetNominalsOfContinuousStates`), as FMI 2.0 section 3.2.2 suggests and
+    /// fmpy's CVode does (with `atol = rtol`); without it every state gets `atol`, as in the
+    /// monolithic models, which have no nominals.
+    pub nominals: bool,
 }
 
 impl Default for ModelExchangeOptions {
     /// Those of the monolithic models (`thermoreg_hybrid::Options::default()`): rtol 1e-8,
-    /// atol 1e-10, max_step 0.1 s, event_tol 1e-14 s; at most 100 event iterations; strict.
+    /// atol 1e-10, max_step 0.1 s, event_tol 1e-14 s; at most 100 event iterations; strict; atol scaled by the nominals.
     fn default() -> Self {
         let h = thermoreg_hybrid::Options::default();
         ModelExchangeOptions {
@@ -242,6 +248,7 @@ impl Default for ModelExchangeOptions {
             event_tol: h.event_tol,
             max_event_iterations: 100,
             lenient: false,
+            nominals: true,
         }
     }
 }

@@ -54,6 +54,7 @@ const TIGHT: ModelExchangeOptions = ModelExchangeOptions {
     event_tol: 1e-12,
     max_event_iterations: 100,
     lenient: false,
+    nominals: true,
 };
 
 fn run(system: &SystemStructure, options: Options) -> (MemoryObserver, cosim::Summary) {
@@ -455,10 +456,16 @@ mod support;
 /// The project's AmbientProfile.fmu (`$THERMOREG_FMU_DIR`, else `target/fmu`), or `None`
 /// with a message.
 fn ambient_profile() -> Option<PathBuf> {
+    project_fmu("AmbientProfile")
+}
+
+/// The project's FMU `name` (`$THERMOREG_FMU_DIR`, else `target/fmu`), or `None` with a
+/// message; a missing FMU fails where `THERMOREG_FMU_DIR` is set.
+fn project_fmu(name: &str) -> Option<PathBuf> {
     let dir = std::env::var_os("THERMOREG_FMU_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/fmu"));
-    let path = dir.join("AmbientProfile.fmu");
+    let path = dir.join(format!("{name}.fmu"));
     if path.is_file() {
         Some(path)
     } else if std::env::var_os("THERMOREG_FMU_DIR").is_some() {
@@ -577,4 +584,54 @@ fn an_input_jump_from_co_simulation_that_changes_an_indicator_sign_is_an_event()
         assert_eq!((above[k], above_me[k]), (on, on), "t = {t}");
     }
     assert_eq!(mixed.times.len(), 9);
+}
+
+/// ThermalPlant alone (T' = alpha (T_amb - T) with V_out = 0; alpha = 2 1/s, T_amb = 20 degC,
+/// T(0) = 25 degC: T = 20 + 5 e^(-2t)) declares the nominal 10 for T. With rtol 1e-12 the
+/// absolute tolerance decides the steps (rtol |T| = 2e-11 against atol 1e-6 or more).
+#[test]
+fn the_absolute_tolerance_of_a_state_is_scaled_by_its_nominal() {
+    let Some(path) = project_fmu("ThermalPlant") else {
+        return;
+    };
+    let system = single(&path);
+    let run_with = |atol: f64, nominals: bool| {
+        let solver = ModelExchangeOptions {
+            rtol: 1e-12,
+            atol,
+            max_step: 1.0,
+            nominals,
+            ..TIGHT
+        };
+        let mut memory = MemoryObserver::default();
+        let summary =
+            model_exchange::simulate(&system, None, options(5.0, 0.1), solver, &mut memory)
+                .unwrap_or_else(|e| panic!("{e}"));
+        (memory.column("ThermalPlant.T").unwrap(), summary.steps)
+    };
+    let (scaled, scaled_steps) = run_with(1e-6, true);
+    let (tenfold, tenfold_steps) = run_with(1e-5, false);
+    let (unscaled, unscaled_steps) = run_with(1e-6, false);
+    // atol 1e-6 for nominal 10 is atol 1e-5 for T: the same steps; the values differ by the
+    // rounding of the scaled coordinates only (T / 10 and back), far below 1e-12 degC.
+    assert_eq!(scaled_steps, tenfold_steps);
+    for (k, (a, b)) in scaled.iter().zip(&tenfold).enumerate() {
+        assert!((a - b).abs() < 1e-12, "row {k}: {a} vs {b}");
+    }
+    // Unscaled, the same atol is ten times tighter for T: more steps.
+    assert!(
+        unscaled_steps > scaled_steps,
+        "{unscaled_steps} vs {scaled_steps}"
+    );
+    // Each run against the closed form: every step's local error is below its atol (1e-5
+    // degC at most) and the decay e^(-2t) damps what earlier steps left; 1e-4 degC bounds
+    // their sum over the few dozen steps.
+    for (k, (a, b)) in scaled.iter().zip(&unscaled).enumerate() {
+        let t = k as f64 * 0.1;
+        let exact = 20.0 + 5.0 * (-2.0 * t).exp();
+        assert!(
+            (a - exact).abs() < 1e-4 && (b - exact).abs() < 1e-4,
+            "t = {t}: {a}, {b} vs {exact}"
+        );
+    }
 }

@@ -25,6 +25,13 @@
 //!   rounds, else an error); the states of an FMU that sets
 //!   `valuesOfContinuousStatesChanged` are read back; `fmi2EnterContinuousTimeMode` on all.
 //!   `terminateSimulation` ends the run there (not an error, as in Co-Simulation).
+//! - **Inputs that jump** (a mixed system, below): at a communication point the indicators
+//!   are evaluated before and after the Co-Simulation outputs reach the ME inputs; a sign
+//!   change is an event there (section 3.2.2: after setting inputs that change the discrete
+//!   behaviour, the importer enters event mode and iterates).
+//! - In the event iteration a round is repeated while it changes an ME FMU's inputs (a
+//!   discrete output of one feeding another): each FMU computes its discrete states from the
+//!   inputs of the event instant whatever the order of the components.
 //! - After each accepted step, `fmi2CompletedIntegratorStep(noSetFMUStatePriorToCurrentPoint
 //!   = true)` on each ME FMU that does not declare `completedIntegratorStepNotNeeded`.
 //! - Step-size control as in the monolithic models: Hairer's PI controller, and after an
@@ -32,6 +39,18 @@
 //!   An FMU without continuous states (a time-event source) is integrated with one dummy
 //!   state whose derivative is 0, so that the same loop locates its indicators and time
 //!   events.
+//!
+//! # Scaled states
+//! FMI 2.0 section 3.2.2 suggests the nominals of `fmi2GetNominalsOfContinuousStates` for
+//! the absolute tolerances, atol_i = atol * nominal_i, and fmpy's CVode does so. The
+//! integrator has one atol, so the solver's state is x_i / nominal_i (and its right-hand side
+//! f_i / nominal_i): the error norm of DOPRI5 weighs err_i by 1 / (atol * nominal_i +
+//! rtol |x_i|), which is that tolerance. Nominals of 1 change no bit (a product and a
+//! quotient by 1 are exact). They are read after the initial event iteration and again from
+//! an FMU that sets `nominalsOfContinuousStatesChanged`; one that is not > 0 is an error.
+//! The project's plants declare 10 for their temperatures (degC), the regulator 1 for its
+//! voltages; [`ModelExchangeOptions::nominals`] `= false` gives every state `atol`, as the
+//! monolithic models do.
 //!
 //! # Initialization (FMI 2.0 section 3.2.4)
 //! `fmi2Instantiate` (fmi2ModelExchange, or fmi2CoSimulation for the others),
@@ -83,8 +102,10 @@ pub struct Execution<'a> {
     probes: Vec<Probe>,
     columns: Vec<String>,
     row: Vec<f64>,
-    /// The state after initialization.
+    /// The state after initialization, scaled (module doc, "Scaled states").
     x0: Vec<f64>,
+    /// The nominal of each state after initialization (1 when not scaled).
+    nominal: Vec<f64>,
     next_event: Option<f64>,
     stop: Option<Arc<AtomicBool>>,
     /// The ME FMU that asked to terminate in the initial event iteration.
@@ -98,6 +119,32 @@ struct Ode<'c, 'a> {
     /// The time whose point the FMUs hold (set and propagated), if known.
     at: Option<f64>,
     evaluations: u64,
+    /// Whether the states are scaled by their nominals ([`ModelExchangeOptions::nominals`]).
+    scaled: bool,
+    /// The nominal of each state (module doc, "Scaled states"); 1 when not scaled.
+    nominal: Vec<f64>,
+    /// The FMUs' states of the point being set: the solver's scaled states times the
+    /// nominals (kept, so that an evaluation does not allocate).
+    unscaled: Vec<f64>,
+}
+
+impl<'c, 'a> Ode<'c, 'a> {
+    fn new(
+        coupling: &'c mut Coupling<'a, FmuSlave>,
+        plan: &'c Plan,
+        nominal: Vec<f64>,
+        scaled: bool,
+    ) -> Self {
+        Ode {
+            coupling,
+            plan,
+            at: None,
+            evaluations: 0,
+            scaled,
+            unscaled: vec![0.0; nominal.len()],
+            nominal,
+        }
+    }
 }
 
 impl Ode<'_, '_> {
@@ -105,17 +152,22 @@ impl Ode<'_, '_> {
         self.coupling.fmu_error(t, s, e)
     }
 
-    /// Sets time and states of every ME FMU and propagates the connections.
+    /// Sets time and states (the solver's `x` times the nominals) of every ME FMU and
+    /// propagates the connections.
     fn set_point(&mut self, t: f64, x: &[f64]) -> Result<(), RunError> {
+        for (u, (x, n)) in self.unscaled.iter_mut().zip(x.iter().zip(&self.nominal)) {
+            *u = x * n;
+        }
         for k in 0..self.plan.order.len() {
             let s = self.plan.order[k];
             let range = self.plan.states[s].clone();
             let instance = &mut self.coupling.simulators[s].slave.instance;
+            let unscaled = &self.unscaled;
             let result = instance.set_time(t).and_then(|()| {
                 if range.is_empty() {
                     Ok(())
                 } else {
-                    instance.set_continuous_states(&x[range])
+                    instance.set_continuous_states(&unscaled[range])
                 }
             });
             result.map_err(|e| self.fmu(t, s, e))?;
@@ -160,6 +212,9 @@ impl Ode<'_, '_> {
                 .get_derivatives(&mut dx[range])
                 .map_err(|e| self.fmu(t, s, e))?;
         }
+        for (d, n) in dx.iter_mut().zip(&self.nominal) {
+            *d /= n;
+        }
         // The dummy state of a system without states (module doc).
         if self.plan.nx == 0 {
             dx[0] = 0.0;
@@ -181,6 +236,54 @@ impl Ode<'_, '_> {
             instance
                 .get_event_indicators(&mut z[range])
                 .map_err(|e| self.fmu(t, s, e))?;
+        }
+        Ok(())
+    }
+
+    /// `fmi2GetContinuousStates` of FMU `s` into its part of the solver's `x`, scaled.
+    fn read_states(&mut self, t: f64, s: usize, x: &mut [f64]) -> Result<(), RunError> {
+        let range = self.plan.states[s].clone();
+        if range.is_empty() {
+            return Ok(());
+        }
+        self.coupling.simulators[s]
+            .slave
+            .instance
+            .get_continuous_states(&mut x[range.clone()])
+            .map_err(|e| self.fmu(t, s, e))?;
+        for (x, n) in x[range.clone()].iter_mut().zip(&self.nominal[range]) {
+            *x /= n;
+        }
+        Ok(())
+    }
+
+    /// `fmi2GetNominalsOfContinuousStates` of FMU `s`; FMI 2.0 section 3.2.2 requires each to
+    /// be > 0 (a finite one, to scale by).
+    fn read_nominals(&mut self, t: f64, s: usize) -> Result<(), RunError> {
+        let range = self.plan.states[s].clone();
+        if range.is_empty() {
+            return Ok(());
+        }
+        let nominal = &mut self.nominal[range.clone()];
+        self.coupling.simulators[s]
+            .slave
+            .instance
+            .get_nominals_of_continuous_states(nominal)
+            .map_err(|e| self.coupling.fmu_error(t, s, e))?;
+        if let Some(i) = nominal.iter().position(|n| !(*n > 0.0 && n.is_finite())) {
+            let md = self.coupling.simulators[s].slave.name.clone();
+            let state = self.plan.state_names[s]
+                .get(i)
+                .cloned()
+                .unwrap_or_else(|| format!("number {}", i + 1));
+            return Err(RunError::Step {
+                time: t,
+                message: format!(
+                    "component '{md}': fmi2GetNominalsOfContinuousStates gives the state {state} the nominal {}; FMI 2.0 section 3.2.2 requires a nominal > 0",
+                    number(nominal[i])
+                ),
+                rows: 0,
+            });
         }
         Ok(())
     }
@@ -241,7 +344,12 @@ impl Ode<'_, '_> {
                     .new_discrete_states()
                     .map_err(|e| self.fmu(t, s, e))?;
                 needed |= info.new_discrete_states_needed;
-                changed[s] |= info.values_of_continuous_states_changed;
+                // New nominals rescale the solver's states: read them again too.
+                let rescaled = self.scaled && info.nominals_of_continuous_states_changed;
+                changed[s] |= info.values_of_continuous_states_changed || rescaled;
+                if rescaled {
+                    self.read_nominals(t, s)?;
+                }
                 if info.terminate_simulation {
                     log::info!(
                         "component '{}' ended the simulation (terminateSimulation) at t = {} s",
@@ -276,13 +384,8 @@ impl Ode<'_, '_> {
         self.each(t, |i| i.enter_continuous_time_mode())?;
         for k in 0..self.plan.order.len() {
             let s = self.plan.order[k];
-            let range = self.plan.states[s].clone();
-            if changed[s] && !range.is_empty() {
-                self.coupling.simulators[s]
-                    .slave
-                    .instance
-                    .get_continuous_states(&mut x[range])
-                    .map_err(|e| self.fmu(t, s, e))?;
+            if changed[s] {
+                self.read_states(t, s, x)?;
             }
         }
         self.at = None;
@@ -400,6 +503,7 @@ impl<'a> Execution<'a> {
             probes: layout.probes,
             columns: layout.columns,
             x0: vec![0.0; plan.nx.max(1)],
+            nominal: vec![1.0; plan.nx.max(1)],
             plan,
             options,
             solver,
@@ -455,26 +559,24 @@ impl<'a> Execution<'a> {
                 .map_err(|e| fail(&s.name, e))?;
         }
         // The ME FMUs are in event mode now: the initial event iteration (section 3.2.4).
-        let mut ode = Ode {
-            coupling: &mut self.coupling,
-            plan: &self.plan,
-            at: None,
-            evaluations: 0,
-        };
-        let mut x = vec![0.0; self.plan.nx.max(1)];
+        let nx = self.plan.nx.max(1);
+        let mut ode = Ode::new(
+            &mut self.coupling,
+            &self.plan,
+            vec![1.0; nx],
+            self.solver.nominals,
+        );
+        let mut x = vec![0.0; nx];
         let (next_event, terminated) =
             ode.event_iteration(t0, &mut x, self.solver.max_event_iterations)?;
         for k in 0..self.plan.order.len() {
             let s = self.plan.order[k];
-            let range = self.plan.states[s].clone();
-            if !range.is_empty() {
-                self.coupling.simulators[s]
-                    .slave
-                    .instance
-                    .get_continuous_states(&mut x[range])
-                    .map_err(|e| fail(&self.coupling.simulators[s].slave.name, e))?;
+            if ode.scaled {
+                ode.read_nominals(t0, s)?;
             }
+            ode.read_states(t0, s, &mut x)?;
         }
+        self.nominal = ode.nominal;
         self.x0 = x;
         self.next_event = next_event;
         self.ended_at_start = terminated;
@@ -531,6 +633,7 @@ impl<'a> Execution<'a> {
             grid,
             &mut solver,
             self.ended_at_start,
+            &self.nominal,
         );
         let result = result.map_err(|e| e.after_rows(recorder.rows));
         let rows = recorder.rows;
@@ -600,6 +703,7 @@ fn run(
     grid: Grid,
     solver: &mut Solver,
     ended_at_start: Option<usize>,
+    nominal: &[f64],
 ) -> Result<(), RunError> {
     let types = recorder.types();
     recorder.observer.layout(
@@ -629,12 +733,7 @@ fn run(
     let cs: Vec<usize> = (0..coupling.simulators.len())
         .filter(|&s| !plan.me[s])
         .collect();
-    let mut ode = Ode {
-        coupling,
-        plan,
-        at: None,
-        evaluations: 0,
-    };
+    let mut ode = Ode::new(coupling, plan, nominal.to_vec(), options.nominals);
     solver.restart(&mut ode, options, true)?;
     let stop = grid.time(grid.steps);
     let outcome = if cs.is_empty() {

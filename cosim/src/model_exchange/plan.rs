@@ -23,6 +23,8 @@ pub(crate) struct Plan {
     pub(crate) me: Vec<bool>,
     /// Per component: its continuous states in the ODE's state vector (empty for CS).
     pub(crate) states: Vec<Range<usize>>,
+    /// Per component: the names of its continuous states, in order (for messages).
+    pub(crate) state_names: Vec<Vec<String>>,
     /// Per component: its event indicators in the vector of all indicators.
     pub(crate) indicators: Vec<Range<usize>>,
     pub(crate) nx: usize,
@@ -168,7 +170,19 @@ impl Plan {
                     .is_some_and(|e| e.completed_integrator_step_not_needed)
             })
             .collect();
+        let state_names = system
+            .components
+            .iter()
+            .map(|c| {
+                let md = c.fmu.model_description();
+                md.continuous_states
+                    .iter()
+                    .map(|&i| format!("\"{}\"", md.variables[i].name))
+                    .collect()
+            })
+            .collect();
         Ok(Plan {
+            state_names,
             sweeps: if sorted { 1 } else { order.len() },
             feeds_through: through,
             me,
