@@ -333,7 +333,9 @@ impl Ode<'_, '_> {
         let mut rounds = 0;
         loop {
             rounds += 1;
-            let mut needed = false;
+            // The FMUs that ask for another round: by newDiscreteStatesNeeded, or by inputs
+            // that changed in this one.
+            let mut asking: Vec<usize> = Vec::new();
             let before = self.input_values();
             next_event = None;
             for k in 0..self.plan.order.len() {
@@ -343,7 +345,9 @@ impl Ode<'_, '_> {
                     .instance
                     .new_discrete_states()
                     .map_err(|e| self.fmu(t, s, e))?;
-                needed |= info.new_discrete_states_needed;
+                if info.new_discrete_states_needed {
+                    asking.push(s);
+                }
                 // New nominals rescale the solver's states: read them again too.
                 let rescaled = self.scaled && info.nominals_of_continuous_states_changed;
                 changed[s] |= info.values_of_continuous_states_changed || rescaled;
@@ -367,15 +371,26 @@ impl Ode<'_, '_> {
             // (fmi2NewDiscreteStates, FMI 2.0 section 3.2.2), so the round is repeated; the
             // order of the components within a round does not matter then.
             self.propagate(t)?;
-            needed |= self.input_values() != before;
-            if !needed {
+            let after = self.input_values();
+            for (k, (b, a)) in before.iter().zip(&after).enumerate() {
+                let s = self.plan.order[k];
+                if a != b && !asking.contains(&s) {
+                    asking.push(s);
+                }
+            }
+            if asking.is_empty() {
                 break;
             }
             if rounds >= max_iterations {
+                let names: Vec<String> = asking
+                    .iter()
+                    .map(|&s| format!("'{}'", self.coupling.simulators[s].slave.name))
+                    .collect();
                 return Err(RunError::Step {
                     time: t,
                     message: format!(
-                        "the event iteration did not end after {max_iterations} rounds of fmi2NewDiscreteStates (an FMU kept setting newDiscreteStatesNeeded)"
+                        "the event iteration did not end after {max_iterations} rounds of fmi2NewDiscreteStates: component {} still set newDiscreteStatesNeeded or had its inputs changed in the last round",
+                        names.join(", ")
                     ),
                     rows: 0,
                 });
@@ -739,7 +754,7 @@ fn run(
     let outcome = if cs.is_empty() {
         let outcome = solver.advance(&mut ode, options, recorder, grid, stop)?;
         if outcome.is_none() {
-            ode.set_point(stop, &solver.x.clone())?;
+            ode.set_point(stop, &solver.x)?;
             recorder.record(ode.coupling, stop)?;
         }
         outcome
@@ -864,7 +879,7 @@ impl Solver {
         let mut k1 = vec![0.0; self.x.len()];
         ode.at = None;
         ode.derivatives(self.t, &self.x, &mut k1)?;
-        ode.indicators(self.t, &self.x.clone(), &mut self.z0)?;
+        ode.indicators(self.t, &self.x, &mut self.z0)?;
         self.k1 = k1;
         self.facold = control::FACOLD_START;
         let after = control::weighted_rms(&self.k1, &self.x, rtol, atol);
@@ -914,6 +929,8 @@ impl Solver {
         let nz = ode.plan.nz;
         let mut z1 = vec![0.0; nz];
         let mut z_event = vec![0.0; nz];
+        // The indicators at the bracket's points.
+        let mut z = vec![0.0; nz];
         while self.t < t_end {
             let t = self.t;
             // A time event ends a step exactly, as the end of the interval does.
@@ -988,7 +1005,6 @@ impl Solver {
                     }
                     let g0 = guard(self.z0[k], self.z0[k]);
                     let z0k = self.z0[k];
-                    let mut z = vec![0.0; nz];
                     let mut failure = None;
                     let (_, te) = root::bracket(
                         |s| {
@@ -1071,6 +1087,11 @@ impl Solver {
                 self.restart(ode, options, false)?;
             } else {
                 self.k1 = step.k7;
+                // No sign changed: the indicators at the step's end are those the next
+                // step's bracket starts from (the guards' values g0 at its left end).
+                if nz > 0 {
+                    self.z0.copy_from_slice(&z1);
+                }
                 // A step shortened to land on t_end says little about the next one.
                 self.h = if last { h_next.max(proposal) } else { h_next };
             }
