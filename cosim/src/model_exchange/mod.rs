@@ -118,7 +118,6 @@ struct Ode<'c, 'a> {
     plan: &'c Plan,
     /// The time whose point the FMUs hold (set and propagated), if known.
     at: Option<f64>,
-    evaluations: u64,
     /// Whether the states are scaled by their nominals ([`ModelExchangeOptions::nominals`]).
     scaled: bool,
     /// The nominal of each state (module doc, "Scaled states"); 1 when not scaled.
@@ -139,7 +138,6 @@ impl<'c, 'a> Ode<'c, 'a> {
             coupling,
             plan,
             at: None,
-            evaluations: 0,
             scaled,
             unscaled: vec![0.0; nominal.len()],
             nominal,
@@ -200,7 +198,6 @@ impl Ode<'_, '_> {
 
     fn derivatives(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), RunError> {
         self.set_point(t, x)?;
-        self.evaluations += 1;
         for k in 0..self.plan.order.len() {
             let s = self.plan.order[k];
             let range = self.plan.states[s].clone();
@@ -449,11 +446,17 @@ struct Counts {
 /// The integrator's state between calls of [`Solver::advance`].
 struct Solver {
     t: f64,
+    /// The state at `t`, scaled by the nominals (module doc, "Scaled states").
     x: Vec<f64>,
+    /// The right-hand side at (`t`, `x`): DOPRI5's first stage (first same as last).
     k1: Vec<f64>,
+    /// The event indicators at (`t`, `x`): the signs the next step's changes are taken from.
     z0: Vec<f64>,
+    /// The next step's size.
     h: f64,
+    /// The PI controller's memory of the last accepted error.
     facold: f64,
+    /// The earliest time event ahead (`nextEventTime`).
     next_event: Option<f64>,
     counts: Counts,
     /// Output rows: the next one is at `grid.time(next_row * grid.every)`.

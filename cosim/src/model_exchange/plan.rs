@@ -269,7 +269,9 @@ fn check_algebraic_loops(system: &SystemStructure, me: &[bool]) -> Result<(), Ru
                 path.push(format!("{}.{}", name(c.component), c.variable));
             }
             // Close the loop on the first variable named.
-            path.push(path[0].clone());
+            if let Some(first) = path.first().cloned() {
+                path.push(first);
+            }
             return Err(RunError::Setup(format!(
                 "--interface me: algebraic loop between Model Exchange components: {} (each output depends directly on the input before it, FMI 2.0 section 2.2.8 <ModelStructure><Outputs> dependencies); this master does not solve algebraic loops: run it with --interface cs, or break the loop",
                 path.join(" -> ")
