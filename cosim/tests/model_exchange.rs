@@ -53,6 +53,8 @@ const TIGHT: ModelExchangeOptions = ModelExchangeOptions {
     max_step: 0.1,
     event_tol: 1e-12,
     max_event_iterations: 100,
+    lenient: false,
+    nominals: true,
 };
 
 fn run(system: &SystemStructure, options: Options) -> (MemoryObserver, cosim::Summary) {
@@ -342,4 +344,294 @@ fn a_model_description_that_breaks_the_model_exchange_rules_is_refused_for_it_on
     );
     // Co-Simulation does not use the derivatives: it runs.
     cosim::simulate(&system, None, options(1.0, 0.1), &mut memory).unwrap();
+    // Lenient, Model Exchange runs it too: the state vector is the one <Derivatives> entry,
+    // as in the unbroken FMU, whose run it repeats to the bit.
+    let lenient = ModelExchangeOptions {
+        lenient: true,
+        ..TIGHT
+    };
+    let mut broken_run = MemoryObserver::default();
+    model_exchange::simulate(&system, None, options(1.0, 0.1), lenient, &mut broken_run)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let (intact_run, _) = run(&single(&path), options(1.0, 0.1));
+    assert_eq!(broken_run.times, intact_run.times);
+    assert_eq!(broken_run.rows, intact_run.rows);
+    assert_eq!(broken_run.rows.len(), 11);
+}
+
+/// A copy of `fmu` without its `<CoSimulation>` element: a Model-Exchange-only FMU.
+fn model_exchange_only(fmu: &Path, dir: &Path) -> PathBuf {
+    edited_copy(fmu, dir, |xml| {
+        let start = xml.find("<CoSimulation").unwrap();
+        let end = xml.find("</CoSimulation>").unwrap() + "</CoSimulation>".len();
+        format!("{}{}", &xml[..start], &xml[end..])
+    })
+}
+
+#[test]
+fn a_model_exchange_only_fmu_runs_through_model_exchange_directly_and_in_a_system() {
+    let Some(path) = reference("BouncingBall") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let me_only = model_exchange_only(&path, dir.path());
+    let system = single(&me_only);
+    assert!(!system.components[0].fmu.has_co_simulation());
+    assert_eq!(system.components[0].name, "BouncingBall");
+    // Co-Simulation is refused before anything is instantiated, naming the file and the cure.
+    let mut memory = MemoryObserver::default();
+    let e = cosim::simulate(&system, None, options(3.0, 0.01), &mut memory).unwrap_err();
+    assert!(matches!(e, RunError::Setup(_)), "{e}");
+    let e = e.to_string();
+    assert!(
+        e.contains("'BouncingBall' (BouncingBall.fmu)")
+            && e.contains("no <CoSimulation>")
+            && e.contains("--interface me"),
+        "{e}"
+    );
+    // Model Exchange runs it as it runs the FMU with both interfaces, to the bit.
+    let (alone, _) = run(&system, options(3.0, 0.01));
+    let (both, _) = run(&single(&path), options(3.0, 0.01));
+    assert_eq!(alone.columns, both.columns);
+    assert_eq!(alone.times, both.times);
+    assert_eq!(alone.rows, both.rows);
+    assert_eq!(alone.rows.len(), 301);
+
+    // In a system: two balls, the copy and the original, side by side.
+    let component = |name: &str, source: &Path| {
+        format!(
+            r#"<ssd:Component name="{name}" type="application/x-fmu-sharedlibrary" source="file://{}">
+        <ssd:Connectors>
+          <ssd:Connector name="h" kind="output"><ssc:Real/></ssd:Connector>
+        </ssd:Connectors>
+      </ssd:Component>"#,
+            source.display()
+        )
+    };
+    let ssd = format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" version="1.0" name="balls">
+  <ssd:System name="balls">
+    <ssd:Elements>
+      {}
+      {}
+    </ssd:Elements>
+  </ssd:System>
+</ssd:SystemStructureDescription>
+"#,
+        component("me_only", &me_only),
+        component("both", &path),
+    );
+    let file = dir.path().join("balls.ssd");
+    std::fs::write(&file, ssd).unwrap();
+    let description = SystemDescription::open(&file).unwrap_or_else(|e| panic!("{e}"));
+    let system = SystemStructure::load(&description, None, &[]).unwrap_or_else(|e| panic!("{e}"));
+    let options = Options {
+        variables: vec!["me_only.h".into(), "both.h".into()],
+        ..options(3.0, 0.01)
+    };
+    let e = cosim::simulate(&system, None, options.clone(), &mut memory)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("'me_only' (BouncingBall.fmu)") && e.contains("--interface me"),
+        "{e}"
+    );
+    let (balls, _) = run(&system, options);
+    // One ODE of both balls: equal states, equal evaluations, the same bits.
+    let me_only_h = balls.column("me_only.h").unwrap();
+    assert_eq!(me_only_h, balls.column("both.h").unwrap());
+    // Against the ball alone, whose steps the solver chose for two states instead of four:
+    // both are solutions to rtol 1e-10 of heights below 1 m, a few bounces (each located to
+    // 1e-12 s at speeds below 5 m/s); 1e-9 m is ten times that.
+    let h = both.column("BouncingBall.h").unwrap();
+    for (k, (a, b)) in me_only_h.iter().zip(&h).enumerate() {
+        assert!((a - b).abs() < 1e-9, "row {k}: {a} vs {b}");
+    }
+}
+
+#[path = "../../fmi2-import/tests/support/mod.rs"]
+mod support;
+
+/// The project's AmbientProfile.fmu (`$THERMOREG_FMU_DIR`, else `target/fmu`), or `None`
+/// with a message.
+fn ambient_profile() -> Option<PathBuf> {
+    project_fmu("AmbientProfile")
+}
+
+/// The project's FMU `name` (`$THERMOREG_FMU_DIR`, else `target/fmu`), or `None` with a
+/// message; a missing FMU fails where `THERMOREG_FMU_DIR` is set.
+fn project_fmu(name: &str) -> Option<PathBuf> {
+    let dir = std::env::var_os("THERMOREG_FMU_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/fmu"));
+    let path = dir.join(format!("{name}.fmu"));
+    if path.is_file() {
+        Some(path)
+    } else if std::env::var_os("THERMOREG_FMU_DIR").is_some() {
+        panic!("{} is absent", path.display());
+    } else {
+        eprintln!("skipped: the project's FMUs are not built (cargo run --release -p fmu-build)");
+        None
+    }
+}
+
+/// AmbientProfile (steps 0 -> 1 at t = 1 s) feeding the comparator of threshold.c, whose
+/// indicator u - 0.5 changes sign when its input jumps, 2 s at 0.25 s (exact binary times).
+fn ambient_into_threshold(ambient: &Path, threshold: &Path, dir: &Path) -> SystemStructure {
+    let ssd = format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" version="1.0" name="jump">
+  <ssd:System name="jump">
+    <ssd:Elements>
+      <ssd:Component name="ambient" type="application/x-fmu-sharedlibrary" source="file://{}">
+        <ssd:Connectors><ssd:Connector name="T_amb" kind="output"><ssc:Real/></ssd:Connector></ssd:Connectors>
+      </ssd:Component>
+      <ssd:Component name="threshold" type="application/x-fmu-sharedlibrary" source="file://{}">
+        <ssd:Connectors><ssd:Connector name="u" kind="input"><ssc:Real/></ssd:Connector></ssd:Connectors>
+      </ssd:Component>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="ambient" startConnector="T_amb" endElement="threshold" endConnector="u"/>
+    </ssd:Connections>
+  </ssd:System>
+</ssd:SystemStructureDescription>
+"#,
+        ambient.display(),
+        threshold.display()
+    );
+    let file = dir.join(format!(
+        "{}.ssd",
+        ambient
+            .parent()
+            .unwrap()
+            .file_name()
+            .unwrap()
+            .to_string_lossy()
+    ));
+    std::fs::write(&file, ssd).unwrap();
+    let description = SystemDescription::open(&file).unwrap_or_else(|e| panic!("{e}"));
+    let overrides: Vec<cosim::system_structure::Override> =
+        ["ambient.mode=2", "ambient.table=0:0; 1:1"]
+            .iter()
+            .map(|o| o.parse().unwrap())
+            .collect();
+    SystemStructure::load(&description, None, &overrides).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn an_input_jump_from_co_simulation_that_changes_an_indicator_sign_is_an_event() {
+    let Some(ambient) = ambient_profile() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let threshold = support::threshold_fmu(dir.path());
+    let cs_dir = dir.path().join("cs");
+    std::fs::create_dir(&cs_dir).unwrap();
+    // The ambient through Co-Simulation: its <ModelExchange> element removed.
+    let cs_ambient = edited_copy(&ambient, &cs_dir, |xml| {
+        let start = xml.find("<ModelExchange").unwrap();
+        let end = start + xml[start..].find("/>").unwrap() + 2;
+        format!("{}{}", &xml[..start], &xml[end..])
+    });
+    let options = Options {
+        variables: vec![
+            "ambient.T_amb".into(),
+            "threshold.above".into(),
+            "threshold.x".into(),
+        ],
+        ..options(2.0, 0.25)
+    };
+    let run_of = |ambient: &Path| {
+        let system = ambient_into_threshold(ambient, &threshold, dir.path());
+        run(&system, options.clone())
+    };
+    // Mixed: the jump of u arrives with the ambient's output at the communication point
+    // t = 1 s. All ME: it is the ambient's time event at t = 1 s.
+    let (mixed, mixed_summary) = run_of(&cs_ambient);
+    let (all_me, _) = run_of(&ambient);
+    assert_eq!(mixed.times, all_me.times);
+    assert!(
+        mixed_summary.order == ["threshold"],
+        "{:?}",
+        mixed_summary.order
+    );
+    // x = max(0, t - 1): x' = above is 0 or 1 and the solver integrates a constant exactly;
+    // 1e-12 covers the rounding of t - 1 over the steps.
+    let (x, above) = (
+        mixed.column("threshold.x").unwrap(),
+        mixed.column("threshold.above").unwrap(),
+    );
+    let (x_me, above_me) = (
+        all_me.column("threshold.x").unwrap(),
+        all_me.column("threshold.above").unwrap(),
+    );
+    for (k, &t) in mixed.times.iter().enumerate() {
+        let expected = (t - 1.0).max(0.0);
+        assert!(
+            (x[k] - expected).abs() < 1e-12,
+            "mixed, t = {t}: x = {}",
+            x[k]
+        );
+        assert!(
+            (x_me[k] - expected).abs() < 1e-12,
+            "all ME, t = {t}: x = {}",
+            x_me[k]
+        );
+        assert!((x[k] - x_me[k]).abs() < 1e-12, "t = {t}");
+        // A row at an event instant shows the values after it.
+        let on = if t >= 1.0 { 1.0 } else { 0.0 };
+        assert_eq!((above[k], above_me[k]), (on, on), "t = {t}");
+    }
+    assert_eq!(mixed.times.len(), 9);
+}
+
+/// ThermalPlant alone (T' = alpha (T_amb - T) with V_out = 0; alpha = 2 1/s, T_amb = 20 degC,
+/// T(0) = 25 degC: T = 20 + 5 e^(-2t)) declares the nominal 10 for T. With rtol 1e-12 the
+/// absolute tolerance decides the steps (rtol |T| = 2e-11 against atol 1e-6 or more).
+#[test]
+fn the_absolute_tolerance_of_a_state_is_scaled_by_its_nominal() {
+    let Some(path) = project_fmu("ThermalPlant") else {
+        return;
+    };
+    let system = single(&path);
+    let run_with = |atol: f64, nominals: bool| {
+        let solver = ModelExchangeOptions {
+            rtol: 1e-12,
+            atol,
+            max_step: 1.0,
+            nominals,
+            ..TIGHT
+        };
+        let mut memory = MemoryObserver::default();
+        let summary =
+            model_exchange::simulate(&system, None, options(5.0, 0.1), solver, &mut memory)
+                .unwrap_or_else(|e| panic!("{e}"));
+        (memory.column("ThermalPlant.T").unwrap(), summary.steps)
+    };
+    let (scaled, scaled_steps) = run_with(1e-6, true);
+    let (tenfold, tenfold_steps) = run_with(1e-5, false);
+    let (unscaled, unscaled_steps) = run_with(1e-6, false);
+    // atol 1e-6 for nominal 10 is atol 1e-5 for T: the same steps; the values differ by the
+    // rounding of the scaled coordinates only (T / 10 and back), far below 1e-12 degC.
+    assert_eq!(scaled_steps, tenfold_steps);
+    for (k, (a, b)) in scaled.iter().zip(&tenfold).enumerate() {
+        assert!((a - b).abs() < 1e-12, "row {k}: {a} vs {b}");
+    }
+    // Unscaled, the same atol is ten times tighter for T: more steps.
+    assert!(
+        unscaled_steps > scaled_steps,
+        "{unscaled_steps} vs {scaled_steps}"
+    );
+    // Each run against the closed form: every step's local error is below its atol (1e-5
+    // degC at most) and the decay e^(-2t) damps what earlier steps left; 1e-4 degC bounds
+    // their sum over the few dozen steps.
+    for (k, (a, b)) in scaled.iter().zip(&unscaled).enumerate() {
+        let t = k as f64 * 0.1;
+        let exact = 20.0 + 5.0 * (-2.0 * t).exp();
+        assert!(
+            (a - exact).abs() < 1e-4 && (b - exact).abs() < 1e-4,
+            "t = {t}: {a}, {b} vs {exact}"
+        );
+    }
 }

@@ -308,6 +308,32 @@ fn names_every_missing_symbol() {
 }
 
 #[test]
+fn a_model_exchange_only_binary_need_not_export_fmi2_do_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let description = tiny_model_description("Tiny", false)
+        .replace("<CoSimulation ", "<ModelExchange ")
+        .replace("</CoSimulation>", "</ModelExchange>");
+    let path = support::tiny_fmu_with_description(
+        dir.path(),
+        "Tiny",
+        "Tiny",
+        &["OMIT_DO_STEP"],
+        &description,
+    );
+    let fmu = Fmu::open(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert!(!fmu.has_co_simulation() && fmu.has_model_exchange());
+    // A Co-Simulation instance is refused before fmi2Instantiate is called.
+    let Err(e) = fmu.instantiate("cs", false) else {
+        panic!("a Co-Simulation instance of a Model Exchange FMU");
+    };
+    let e = e.to_string();
+    assert!(
+        e.contains("fmi2Instantiate") && e.contains("no <CoSimulation> element"),
+        "{e}"
+    );
+}
+
+#[test]
 fn optional_state_functions_are_not_required() {
     let dir = tempfile::tempdir().unwrap();
     let fmu = Fmu::open(&tiny_fmu(dir.path(), "Tiny", "Tiny", &[], false)).unwrap();
@@ -409,9 +435,17 @@ fn fmi_requirements_are_checked_with_lines() {
         "Broken.fmu: modelDescription.xml:15: variable \"x\" is declared twice (first on line 12)"
     );
     assert_eq!(
-        xml_error(&good.replace("<CoSimulation ", "<ModelExchange ").replace("</CoSimulation>", "</ModelExchange>")),
-        "Broken.fmu: modelDescription.xml:2: has no <CoSimulation> element: this is not a Co-Simulation FMU (Model Exchange only?)"
+        xml_error(&good.replace("<CoSimulation ", "<Simulation ").replace("</CoSimulation>", "</Simulation>")),
+        "Broken.fmu: modelDescription.xml:2: has neither <CoSimulation> nor <ModelExchange>: an FMU offers at least one of the two interfaces (FMI 2.0 section 2.2.1)"
     );
+    // Model Exchange alone is an FMU (section 2.2.1): read, without Co-Simulation.
+    let me_only = good
+        .replace("<CoSimulation ", "<ModelExchange ")
+        .replace("</CoSimulation>", "</ModelExchange>");
+    let md =
+        fmi2_import::ModelDescription::parse(&me_only, "MeOnly.fmu: modelDescription.xml").unwrap();
+    assert!(md.co_simulation.is_none());
+    assert_eq!(md.model_identifier(), "Tiny");
 }
 
 /// A bomb whose headers lie about its size: the declared uncompressed size is patched down to

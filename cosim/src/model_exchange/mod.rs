@@ -25,6 +25,13 @@
 //!   rounds, else an error); the states of an FMU that sets
 //!   `valuesOfContinuousStatesChanged` are read back; `fmi2EnterContinuousTimeMode` on all.
 //!   `terminateSimulation` ends the run there (not an error, as in Co-Simulation).
+//! - **Inputs that jump** (a mixed system, below): at a communication point the indicators
+//!   are evaluated before and after the Co-Simulation outputs reach the ME inputs; a sign
+//!   change is an event there (section 3.2.2: after setting inputs that change the discrete
+//!   behaviour, the importer enters event mode and iterates).
+//! - In the event iteration a round is repeated while it changes an ME FMU's inputs (a
+//!   discrete output of one feeding another): each FMU computes its discrete states from the
+//!   inputs of the event instant whatever the order of the components.
 //! - After each accepted step, `fmi2CompletedIntegratorStep(noSetFMUStatePriorToCurrentPoint
 //!   = true)` on each ME FMU that does not declare `completedIntegratorStepNotNeeded`.
 //! - Step-size control as in the monolithic models: Hairer's PI controller, and after an
@@ -32,6 +39,18 @@
 //!   An FMU without continuous states (a time-event source) is integrated with one dummy
 //!   state whose derivative is 0, so that the same loop locates its indicators and time
 //!   events.
+//!
+//! # Scaled states
+//! FMI 2.0 section 3.2.2 suggests the nominals of `fmi2GetNominalsOfContinuousStates` for
+//! the absolute tolerances, atol_i = atol * nominal_i, and fmpy's CVode does so. The
+//! integrator has one atol, so the solver's state is x_i / nominal_i (and its right-hand side
+//! f_i / nominal_i): the error norm of DOPRI5 weighs err_i by 1 / (atol * nominal_i +
+//! rtol |x_i|), which is that tolerance. Nominals of 1 change no bit (a product and a
+//! quotient by 1 are exact). They are read after the initial event iteration and again from
+//! an FMU that sets `nominalsOfContinuousStatesChanged`; one that is not > 0 is an error.
+//! The project's plants declare 10 for their temperatures (degC), the regulator 1 for its
+//! voltages; [`ModelExchangeOptions::nominals`] `= false` gives every state `atol`, as the
+//! monolithic models do.
 //!
 //! # Initialization (FMI 2.0 section 3.2.4)
 //! `fmi2Instantiate` (fmi2ModelExchange, or fmi2CoSimulation for the others),
@@ -83,8 +102,10 @@ pub struct Execution<'a> {
     probes: Vec<Probe>,
     columns: Vec<String>,
     row: Vec<f64>,
-    /// The state after initialization.
+    /// The state after initialization, scaled (module doc, "Scaled states").
     x0: Vec<f64>,
+    /// The nominal of each state after initialization (1 when not scaled).
+    nominal: Vec<f64>,
     next_event: Option<f64>,
     stop: Option<Arc<AtomicBool>>,
     /// The ME FMU that asked to terminate in the initial event iteration.
@@ -97,7 +118,31 @@ struct Ode<'c, 'a> {
     plan: &'c Plan,
     /// The time whose point the FMUs hold (set and propagated), if known.
     at: Option<f64>,
-    evaluations: u64,
+    /// Whether the states are scaled by their nominals ([`ModelExchangeOptions::nominals`]).
+    scaled: bool,
+    /// The nominal of each state (module doc, "Scaled states"); 1 when not scaled.
+    nominal: Vec<f64>,
+    /// The FMUs' states of the point being set: the solver's scaled states times the
+    /// nominals (kept, so that an evaluation does not allocate).
+    unscaled: Vec<f64>,
+}
+
+impl<'c, 'a> Ode<'c, 'a> {
+    fn new(
+        coupling: &'c mut Coupling<'a, FmuSlave>,
+        plan: &'c Plan,
+        nominal: Vec<f64>,
+        scaled: bool,
+    ) -> Self {
+        Ode {
+            coupling,
+            plan,
+            at: None,
+            scaled,
+            unscaled: vec![0.0; nominal.len()],
+            nominal,
+        }
+    }
 }
 
 impl Ode<'_, '_> {
@@ -105,17 +150,22 @@ impl Ode<'_, '_> {
         self.coupling.fmu_error(t, s, e)
     }
 
-    /// Sets time and states of every ME FMU and propagates the connections.
+    /// Sets time and states (the solver's `x` times the nominals) of every ME FMU and
+    /// propagates the connections.
     fn set_point(&mut self, t: f64, x: &[f64]) -> Result<(), RunError> {
+        for (u, (x, n)) in self.unscaled.iter_mut().zip(x.iter().zip(&self.nominal)) {
+            *u = x * n;
+        }
         for k in 0..self.plan.order.len() {
             let s = self.plan.order[k];
             let range = self.plan.states[s].clone();
             let instance = &mut self.coupling.simulators[s].slave.instance;
+            let unscaled = &self.unscaled;
             let result = instance.set_time(t).and_then(|()| {
                 if range.is_empty() {
                     Ok(())
                 } else {
-                    instance.set_continuous_states(&x[range])
+                    instance.set_continuous_states(&unscaled[range])
                 }
             });
             result.map_err(|e| self.fmu(t, s, e))?;
@@ -148,7 +198,6 @@ impl Ode<'_, '_> {
 
     fn derivatives(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), RunError> {
         self.set_point(t, x)?;
-        self.evaluations += 1;
         for k in 0..self.plan.order.len() {
             let s = self.plan.order[k];
             let range = self.plan.states[s].clone();
@@ -159,6 +208,9 @@ impl Ode<'_, '_> {
             instance
                 .get_derivatives(&mut dx[range])
                 .map_err(|e| self.fmu(t, s, e))?;
+        }
+        for (d, n) in dx.iter_mut().zip(&self.nominal) {
+            *d /= n;
         }
         // The dummy state of a system without states (module doc).
         if self.plan.nx == 0 {
@@ -183,6 +235,72 @@ impl Ode<'_, '_> {
                 .map_err(|e| self.fmu(t, s, e))?;
         }
         Ok(())
+    }
+
+    /// `fmi2GetContinuousStates` of FMU `s` into its part of the solver's `x`, scaled.
+    fn read_states(&mut self, t: f64, s: usize, x: &mut [f64]) -> Result<(), RunError> {
+        let range = self.plan.states[s].clone();
+        if range.is_empty() {
+            return Ok(());
+        }
+        self.coupling.simulators[s]
+            .slave
+            .instance
+            .get_continuous_states(&mut x[range.clone()])
+            .map_err(|e| self.fmu(t, s, e))?;
+        for (x, n) in x[range.clone()].iter_mut().zip(&self.nominal[range]) {
+            *x /= n;
+        }
+        Ok(())
+    }
+
+    /// `fmi2GetNominalsOfContinuousStates` of FMU `s`; FMI 2.0 section 3.2.2 requires each to
+    /// be > 0 (a finite one, to scale by).
+    fn read_nominals(&mut self, t: f64, s: usize) -> Result<(), RunError> {
+        let range = self.plan.states[s].clone();
+        if range.is_empty() {
+            return Ok(());
+        }
+        let nominal = &mut self.nominal[range.clone()];
+        self.coupling.simulators[s]
+            .slave
+            .instance
+            .get_nominals_of_continuous_states(nominal)
+            .map_err(|e| self.coupling.fmu_error(t, s, e))?;
+        if let Some(i) = nominal.iter().position(|n| !(*n > 0.0 && n.is_finite())) {
+            let md = self.coupling.simulators[s].slave.name.clone();
+            let state = self.plan.state_names[s]
+                .get(i)
+                .cloned()
+                .unwrap_or_else(|| format!("number {}", i + 1));
+            return Err(RunError::Step {
+                time: t,
+                message: format!(
+                    "component '{md}': fmi2GetNominalsOfContinuousStates gives the state {state} the nominal {}; FMI 2.0 section 3.2.2 requires a nominal > 0",
+                    number(nominal[i])
+                ),
+                rows: 0,
+            });
+        }
+        Ok(())
+    }
+
+    /// The values last set on the ME FMUs' inputs (Reals by their bits, so that a NaN
+    /// equals itself), to tell whether a propagation changed any.
+    fn input_values(&self) -> Vec<InputValues> {
+        self.plan
+            .order
+            .iter()
+            .map(|&s| {
+                let b = &self.coupling.simulators[s].inputs;
+                InputValues {
+                    real: b.real.iter().map(|v| v.to_bits()).collect(),
+                    integer: b.integer.clone(),
+                    boolean: b.boolean.clone(),
+                    string: b.string.clone(),
+                }
+            })
+            .collect()
     }
 
     /// Calls `f` on every ME FMU in order.
@@ -212,7 +330,10 @@ impl Ode<'_, '_> {
         let mut rounds = 0;
         loop {
             rounds += 1;
-            let mut needed = false;
+            // The FMUs that ask for another round: by newDiscreteStatesNeeded, or by inputs
+            // that changed in this one.
+            let mut asking: Vec<usize> = Vec::new();
+            let before = self.input_values();
             next_event = None;
             for k in 0..self.plan.order.len() {
                 let s = self.plan.order[k];
@@ -221,8 +342,15 @@ impl Ode<'_, '_> {
                     .instance
                     .new_discrete_states()
                     .map_err(|e| self.fmu(t, s, e))?;
-                needed |= info.new_discrete_states_needed;
-                changed[s] |= info.values_of_continuous_states_changed;
+                if info.new_discrete_states_needed {
+                    asking.push(s);
+                }
+                // New nominals rescale the solver's states: read them again too.
+                let rescaled = self.scaled && info.nominals_of_continuous_states_changed;
+                changed[s] |= info.values_of_continuous_states_changed || rescaled;
+                if rescaled {
+                    self.read_nominals(t, s)?;
+                }
                 if info.terminate_simulation {
                     log::info!(
                         "component '{}' ended the simulation (terminateSimulation) at t = {} s",
@@ -235,16 +363,31 @@ impl Ode<'_, '_> {
                     next_event = Some(next_event.map_or(te, |n: f64| n.min(te)));
                 }
             }
-            // Discrete outputs may have changed: the inputs of the others with them.
+            // Discrete outputs may have changed: the inputs of the others with them. An FMU
+            // whose inputs changed in event mode computes its discrete states again
+            // (fmi2NewDiscreteStates, FMI 2.0 section 3.2.2), so the round is repeated; the
+            // order of the components within a round does not matter then.
             self.propagate(t)?;
-            if !needed {
+            let after = self.input_values();
+            for (k, (b, a)) in before.iter().zip(&after).enumerate() {
+                let s = self.plan.order[k];
+                if a != b && !asking.contains(&s) {
+                    asking.push(s);
+                }
+            }
+            if asking.is_empty() {
                 break;
             }
             if rounds >= max_iterations {
+                let names: Vec<String> = asking
+                    .iter()
+                    .map(|&s| format!("'{}'", self.coupling.simulators[s].slave.name))
+                    .collect();
                 return Err(RunError::Step {
                     time: t,
                     message: format!(
-                        "the event iteration did not end after {max_iterations} rounds of fmi2NewDiscreteStates (an FMU kept setting newDiscreteStatesNeeded)"
+                        "the event iteration did not end after {max_iterations} rounds of fmi2NewDiscreteStates: component {} still set newDiscreteStatesNeeded or had its inputs changed in the last round",
+                        names.join(", ")
                     ),
                     rows: 0,
                 });
@@ -253,18 +396,28 @@ impl Ode<'_, '_> {
         self.each(t, |i| i.enter_continuous_time_mode())?;
         for k in 0..self.plan.order.len() {
             let s = self.plan.order[k];
-            let range = self.plan.states[s].clone();
-            if changed[s] && !range.is_empty() {
-                self.coupling.simulators[s]
-                    .slave
-                    .instance
-                    .get_continuous_states(&mut x[range])
-                    .map_err(|e| self.fmu(t, s, e))?;
+            if changed[s] {
+                self.read_states(t, s, x)?;
             }
         }
         self.at = None;
         Ok((next_event.filter(|&te| te > t), None))
     }
+}
+
+/// A copy of one FMU's input values ([`Ode::input_values`]).
+#[derive(PartialEq)]
+struct InputValues {
+    real: Vec<u64>,
+    integer: Vec<i32>,
+    boolean: Vec<i32>,
+    string: Vec<String>,
+}
+
+/// Whether an indicator changed sign from `before` to `after`: FMI 2.0 section 3.1 separates
+/// the domains z > 0 and z <= 0.
+fn sign_changed(before: f64, after: f64) -> bool {
+    (before > 0.0) != (after > 0.0)
 }
 
 /// The sign-change guard of indicator value `z`, which was `z0` at the step's start (module
@@ -293,11 +446,17 @@ struct Counts {
 /// The integrator's state between calls of [`Solver::advance`].
 struct Solver {
     t: f64,
+    /// The state at `t`, scaled by the nominals (module doc, "Scaled states").
     x: Vec<f64>,
+    /// The right-hand side at (`t`, `x`): DOPRI5's first stage (first same as last).
     k1: Vec<f64>,
+    /// The event indicators at (`t`, `x`): the signs the next step's changes are taken from.
     z0: Vec<f64>,
+    /// The next step's size.
     h: f64,
+    /// The PI controller's memory of the last accepted error.
     facold: f64,
+    /// The earliest time event ahead (`nextEventTime`).
     next_event: Option<f64>,
     counts: Counts,
     /// Output rows: the next one is at `grid.time(next_row * grid.every)`.
@@ -329,7 +488,7 @@ impl<'a> Execution<'a> {
                 options.algorithm.name()
             )));
         }
-        let plan = Plan::new(system)?;
+        let plan = Plan::new(system, solver.lenient)?;
         let mut layout = Layout::new(system, inputs, &options)?;
         let n = system.components.len();
         let sweep_order = gauss_seidel_order(n, &layout.edges);
@@ -362,6 +521,7 @@ impl<'a> Execution<'a> {
             probes: layout.probes,
             columns: layout.columns,
             x0: vec![0.0; plan.nx.max(1)],
+            nominal: vec![1.0; plan.nx.max(1)],
             plan,
             options,
             solver,
@@ -417,26 +577,24 @@ impl<'a> Execution<'a> {
                 .map_err(|e| fail(&s.name, e))?;
         }
         // The ME FMUs are in event mode now: the initial event iteration (section 3.2.4).
-        let mut ode = Ode {
-            coupling: &mut self.coupling,
-            plan: &self.plan,
-            at: None,
-            evaluations: 0,
-        };
-        let mut x = vec![0.0; self.plan.nx.max(1)];
+        let nx = self.plan.nx.max(1);
+        let mut ode = Ode::new(
+            &mut self.coupling,
+            &self.plan,
+            vec![1.0; nx],
+            self.solver.nominals,
+        );
+        let mut x = vec![0.0; nx];
         let (next_event, terminated) =
             ode.event_iteration(t0, &mut x, self.solver.max_event_iterations)?;
         for k in 0..self.plan.order.len() {
             let s = self.plan.order[k];
-            let range = self.plan.states[s].clone();
-            if !range.is_empty() {
-                self.coupling.simulators[s]
-                    .slave
-                    .instance
-                    .get_continuous_states(&mut x[range])
-                    .map_err(|e| fail(&self.coupling.simulators[s].slave.name, e))?;
+            if ode.scaled {
+                ode.read_nominals(t0, s)?;
             }
+            ode.read_states(t0, s, &mut x)?;
         }
+        self.nominal = ode.nominal;
         self.x0 = x;
         self.next_event = next_event;
         self.ended_at_start = terminated;
@@ -493,6 +651,7 @@ impl<'a> Execution<'a> {
             grid,
             &mut solver,
             self.ended_at_start,
+            &self.nominal,
         );
         let result = result.map_err(|e| e.after_rows(recorder.rows));
         let rows = recorder.rows;
@@ -562,6 +721,7 @@ fn run(
     grid: Grid,
     solver: &mut Solver,
     ended_at_start: Option<usize>,
+    nominal: &[f64],
 ) -> Result<(), RunError> {
     let types = recorder.types();
     recorder.observer.layout(
@@ -591,18 +751,13 @@ fn run(
     let cs: Vec<usize> = (0..coupling.simulators.len())
         .filter(|&s| !plan.me[s])
         .collect();
-    let mut ode = Ode {
-        coupling,
-        plan,
-        at: None,
-        evaluations: 0,
-    };
+    let mut ode = Ode::new(coupling, plan, nominal.to_vec(), options.nominals);
     solver.restart(&mut ode, options, true)?;
     let stop = grid.time(grid.steps);
     let outcome = if cs.is_empty() {
         let outcome = solver.advance(&mut ode, options, recorder, grid, stop)?;
         if outcome.is_none() {
-            ode.set_point(stop, &solver.x.clone())?;
+            ode.set_point(stop, &solver.x)?;
             recorder.record(ode.coupling, stop)?;
         }
         outcome
@@ -641,12 +796,15 @@ fn run(
             if outcome.is_some() {
                 break;
             }
-            for &s in &cs {
-                ode.coupling.get_outputs(s, t1)?;
+            if let Some(s) = solver.inputs_jump(&mut ode, options, &cs, t1)? {
+                outcome = Some(Stopped::Terminated(t1, s));
+                break;
             }
-            // The ME inputs from CS outputs jumped: restart the integration at t_{n+1}.
-            solver.restart(&mut ode, options, false)?;
             if (n + 1) % grid.every == 0 || n + 1 == grid.steps {
+                // The restart's trial evaluations left the FMUs elsewhere.
+                if ode.at != Some(t1) {
+                    ode.set_point(t1, &solver.x)?;
+                }
                 recorder.record(ode.coupling, t1)?;
                 solver.next_row += 1;
             }
@@ -672,6 +830,44 @@ fn run(
 }
 
 impl Solver {
+    /// At communication point `t1` of a mixed system: the Co-Simulation outputs at `t1` are
+    /// read, so the ME inputs they feed jump. FMI 2.0 section 3.2.2: after setting inputs
+    /// that change the discrete behaviour, the importer enters event mode and iterates; the
+    /// sign of every indicator is compared before and after the jump, and a change is an
+    /// event at `t1`, handled as a state event. Then the integration restarts at `t1`.
+    /// `Some(s)`: FMU `s` asked to terminate in that event iteration.
+    fn inputs_jump(
+        &mut self,
+        ode: &mut Ode<'_, '_>,
+        options: &ModelExchangeOptions,
+        cs: &[usize],
+        t1: f64,
+    ) -> Result<Option<usize>, RunError> {
+        let nz = ode.plan.nz;
+        let mut before = vec![0.0; nz];
+        ode.indicators(t1, &self.x, &mut before)?;
+        for &s in cs {
+            ode.coupling.get_outputs(s, t1)?;
+        }
+        ode.at = None;
+        let mut after = vec![0.0; nz];
+        ode.indicators(t1, &self.x, &mut after)?;
+        if before.iter().zip(&after).any(|(&b, &a)| sign_changed(b, a)) {
+            self.counts.events += 1;
+            ode.each(t1, |i| i.enter_event_mode())?;
+            let mut x = self.x.clone();
+            let (next, terminated) =
+                ode.event_iteration(t1, &mut x, options.max_event_iterations)?;
+            self.x = x;
+            if let Some(s) = terminated {
+                return Ok(Some(s));
+            }
+            self.next_event = next.or(self.next_event.filter(|&te| te > t1));
+        }
+        self.restart(ode, options, false)?;
+        Ok(None)
+    }
+
     /// The first stage, the indicators' signs and (at the start, or when the flow became
     /// much faster) a starting step at the current point, as after the jumps of the
     /// monolithic integrator.
@@ -686,7 +882,7 @@ impl Solver {
         let mut k1 = vec![0.0; self.x.len()];
         ode.at = None;
         ode.derivatives(self.t, &self.x, &mut k1)?;
-        ode.indicators(self.t, &self.x.clone(), &mut self.z0)?;
+        ode.indicators(self.t, &self.x, &mut self.z0)?;
         self.k1 = k1;
         self.facold = control::FACOLD_START;
         let after = control::weighted_rms(&self.k1, &self.x, rtol, atol);
@@ -731,10 +927,13 @@ impl Solver {
             max_step,
             event_tol,
             max_event_iterations,
+            ..
         } = *options;
         let nz = ode.plan.nz;
         let mut z1 = vec![0.0; nz];
         let mut z_event = vec![0.0; nz];
+        // The indicators at the bracket's points.
+        let mut z = vec![0.0; nz];
         while self.t < t_end {
             let t = self.t;
             // A time event ends a step exactly, as the end of the interval does.
@@ -809,7 +1008,6 @@ impl Solver {
                     }
                     let g0 = guard(self.z0[k], self.z0[k]);
                     let z0k = self.z0[k];
-                    let mut z = vec![0.0; nz];
                     let mut failure = None;
                     let (_, te) = root::bracket(
                         |s| {
@@ -892,6 +1090,11 @@ impl Solver {
                 self.restart(ode, options, false)?;
             } else {
                 self.k1 = step.k7;
+                // No sign changed: the indicators at the step's end are those the next
+                // step's bracket starts from (the guards' values g0 at its left end).
+                if nz > 0 {
+                    self.z0.copy_from_slice(&z1);
+                }
                 // A step shortened to land on t_end says little about the next one.
                 self.h = if last { h_next.max(proposal) } else { h_next };
             }

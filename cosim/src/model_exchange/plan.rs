@@ -23,6 +23,8 @@ pub(crate) struct Plan {
     pub(crate) me: Vec<bool>,
     /// Per component: its continuous states in the ODE's state vector (empty for CS).
     pub(crate) states: Vec<Range<usize>>,
+    /// Per component: the names of its continuous states, in order (for messages).
+    pub(crate) state_names: Vec<Vec<String>>,
     /// Per component: its event indicators in the vector of all indicators.
     pub(crate) indicators: Vec<Range<usize>>,
     pub(crate) nx: usize,
@@ -60,7 +62,9 @@ fn feeds_through(md: &ModelDescription, output: &str, input: &str) -> bool {
 }
 
 impl Plan {
-    pub(crate) fn new(system: &SystemStructure) -> Result<Plan, RunError> {
+    /// The plan of `system`; `lenient`: the Model Exchange violations of the FMUs are
+    /// warnings, not errors ([`crate::ModelExchangeOptions::lenient`]).
+    pub(crate) fn new(system: &SystemStructure, lenient: bool) -> Result<Plan, RunError> {
         let n = system.components.len();
         let me: Vec<bool> = system
             .components
@@ -90,9 +94,13 @@ impl Plan {
                 ));
             }
         }
-        if !problems.is_empty() {
+        if lenient {
+            for problem in &problems {
+                log::warn!("{problem} (run anyway: --lenient)");
+            }
+        } else if !problems.is_empty() {
             return Err(RunError::Setup(format!(
-                "{}\n(violations of FMI 2.0 Model Exchange; the FMU cannot be integrated through --interface me)",
+                "{}\n(violations of FMI 2.0 Model Exchange; the FMU cannot be integrated through --interface me; --lenient runs it anyway)",
                 problems.join("\n")
             )));
         }
@@ -101,7 +109,10 @@ impl Plan {
         for (c, &m) in system.components.iter().zip(&me) {
             let md = c.fmu.model_description();
             let (dx, dz) = if m {
-                (md.continuous_states.len(), md.number_of_event_indicators)
+                (
+                    md.number_of_continuous_states,
+                    md.number_of_event_indicators,
+                )
             } else {
                 (0, 0)
             };
@@ -159,7 +170,19 @@ impl Plan {
                     .is_some_and(|e| e.completed_integrator_step_not_needed)
             })
             .collect();
+        let state_names = system
+            .components
+            .iter()
+            .map(|c| {
+                let md = c.fmu.model_description();
+                md.continuous_states
+                    .iter()
+                    .map(|&i| format!("\"{}\"", md.variables[i].name))
+                    .collect()
+            })
+            .collect();
         Ok(Plan {
+            state_names,
             sweeps: if sorted { 1 } else { order.len() },
             feeds_through: through,
             me,
@@ -246,7 +269,9 @@ fn check_algebraic_loops(system: &SystemStructure, me: &[bool]) -> Result<(), Ru
                 path.push(format!("{}.{}", name(c.component), c.variable));
             }
             // Close the loop on the first variable named.
-            path.push(path[0].clone());
+            if let Some(first) = path.first().cloned() {
+                path.push(first);
+            }
             return Err(RunError::Setup(format!(
                 "--interface me: algebraic loop between Model Exchange components: {} (each output depends directly on the input before it, FMI 2.0 section 2.2.8 <ModelStructure><Outputs> dependencies); this master does not solve algebraic loops: run it with --interface cs, or break the loop",
                 path.join(" -> ")
