@@ -105,6 +105,19 @@ impl<'a, S: Slave> Coupling<'a, S> {
         }
     }
 
+    /// The input-table columns held (not interpolated) into slave `s`'s inputs.
+    pub(crate) fn held_columns(&self, s: usize) -> Vec<usize> {
+        self.external[s]
+            .iter()
+            .filter(|r| !r.interpolate)
+            .map(|r| r.column)
+            .collect()
+    }
+
+    pub(crate) fn input_table(&self) -> Option<&'a InputTable> {
+        self.table
+    }
+
     pub(crate) fn set_inputs(&mut self, s: usize, t: f64) -> Result<(), RunError> {
         let simulator = &mut self.simulators[s];
         simulator

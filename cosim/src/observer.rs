@@ -458,9 +458,25 @@ impl<'o> Recorder<'o> {
         coupling: &mut Coupling<'_, S>,
         t: f64,
     ) -> Result<(), RunError> {
+        self.record_mixed(coupling, t, &[])
+    }
+
+    /// [`Self::record`] in a Model Exchange run, where `model_exchange[s]` tells the slaves
+    /// integrated through Model Exchange: their inputs were propagated at `t` already (the
+    /// row is read at a point of the ODE), and in continuous-time mode they may take only
+    /// continuous inputs (FMI 2.0 section 3.2.3), so only the other feedthrough slaves get
+    /// their inputs again.
+    pub(crate) fn record_mixed<S: Slave>(
+        &mut self,
+        coupling: &mut Coupling<'_, S>,
+        t: f64,
+        model_exchange: &[bool],
+    ) -> Result<(), RunError> {
         for &s in &self.feedthrough {
-            coupling.feed(s, t);
-            coupling.set_inputs(s, t)?;
+            if model_exchange.get(s) != Some(&true) {
+                coupling.feed(s, t);
+                coupling.set_inputs(s, t)?;
+            }
         }
         self.write_row(coupling, t)
     }

@@ -635,3 +635,76 @@ fn the_absolute_tolerance_of_a_state_is_scaled_by_its_nominal() {
         );
     }
 }
+
+/// The input table of [`discrete_inputs_are_set_in_event_mode_at_the_table_s_times`]: a ramp
+/// into the continuous input, steps into the discrete ones (a jump at t = 1, listed twice).
+const FEEDTHROUGH_INPUTS: &str = "\
+time,Feedthrough.Float64_continuous_input,Feedthrough.Float64_discrete_input,Feedthrough.Int32_input,Feedthrough.Boolean_input
+0,0,0.25,0,0
+1,2,0.25,0,0
+1,2,1.5,3,1
+2.5,-1,-2,-7,0
+4,-1,-2,-7,0
+";
+
+/// FMI 2.0 section 3.2.3 lets an importer set only continuous Real inputs in continuous-time
+/// mode; Feedthrough (discrete Real, Integer and Boolean inputs) refuses the others there.
+/// The master sets them in event mode, at time events where the table's held columns change
+/// (t = 1 and 2.5): every row holds the table's value at its time, computed here by hand:
+/// the held columns the last row at or before t, the ramp linearly between rows.
+#[test]
+fn discrete_inputs_are_set_in_event_mode_at_the_table_s_times() {
+    let Some(path) = reference("Feedthrough") else {
+        return;
+    };
+    let system = single(&path);
+    let table = cosim::InputTable::parse(FEEDTHROUGH_INPUTS, "inputs.csv").unwrap();
+    let mut memory = MemoryObserver::default();
+    model_exchange::simulate(
+        &system,
+        Some(&table),
+        options(4.0, 0.125),
+        TIGHT,
+        &mut memory,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(memory.times.len(), 33);
+    let held = |t: f64| -> [f64; 3] {
+        if t < 1.0 {
+            [0.25, 0.0, 0.0]
+        } else if t < 2.5 {
+            [1.5, 3.0, 1.0]
+        } else {
+            [-2.0, -7.0, 0.0]
+        }
+    };
+    let ramp = |t: f64| {
+        if t < 1.0 {
+            2.0 * t
+        } else if t < 2.5 {
+            2.0 - 2.0 * (t - 1.0)
+        } else {
+            -1.0
+        }
+    };
+    let column = |name: &str| {
+        memory
+            .column(name)
+            .unwrap_or_else(|| panic!("no column {name} in {:?}", memory.columns))
+    };
+    let (c, d, i, b) = (
+        column("Feedthrough.Float64_continuous_output"),
+        column("Feedthrough.Float64_discrete_output"),
+        column("Feedthrough.Int32_output"),
+        column("Feedthrough.Boolean_output"),
+    );
+    for (n, &t) in memory.times.iter().enumerate() {
+        assert_eq!([d[n], i[n], b[n]], held(t), "row {n}, t = {t}");
+        let want = ramp(t);
+        assert!(
+            (c[n] - want).abs() <= 1e-12,
+            "row {n}: {} against {want}",
+            c[n]
+        );
+    }
+}

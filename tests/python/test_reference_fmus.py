@@ -375,6 +375,8 @@ def test_a_string_connection_in_an_ssd_equals_fmpy(thermoreg_bin, tmp_path):
         [str(thermoreg_bin), "cosim", str(ssd), "-q", "--step", repr(step), "--stop", repr(stop),
          "-o", str(out)],
         capture_output=True, text=True,
+        # The system names its FMUs by URI; the project's FMU folder holds none of them.
+        env={k: v for k, v in os.environ.items() if k != "THERMOREG_FMU_DIR"},
     )
     assert done.returncode == 0, done.stderr
     ours = read_strings(out)

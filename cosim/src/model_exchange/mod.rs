@@ -10,7 +10,11 @@
 //! - **Right-hand side** f(t, x): `fmi2SetTime(t)` and `fmi2SetContinuousStates` on each ME
 //!   FMU, then the connections propagate outputs to inputs in the order of the feedthrough
 //!   dependencies (`fmi2SetReal/...` of the inputs, `fmi2GetReal/...` of the outputs; an
-//!   algebraic loop is refused before the run), then `fmi2GetDerivatives`.
+//!   algebraic loop is refused before the run), then `fmi2GetDerivatives`. Only continuous
+//!   Real inputs are set here: FMI 2.0 section 3.2.3 allows no other input to be set in
+//!   continuous-time mode. Discrete inputs take their values in event mode: in the event
+//!   iteration, at the time events where a held column of the input table changes, and at a
+//!   communication point where a Co-Simulation output that feeds one changed.
 //! - **Guards**: the event indicators of every ME FMU. An FMI event is a change of sign of an
 //!   indicator, in either direction (FMI 2.0 section 3.1): an indicator that was positive at
 //!   the start of a step triggers when it becomes <= 0, one that was <= 0 when it becomes
@@ -89,7 +93,7 @@ use crate::input::InputTable;
 use crate::number::number;
 use crate::observer::{Observer, Recorder, TimeGrid};
 use crate::options::{self, Algorithm, ModelExchangeOptions, Options};
-use crate::slave::{FmuSlave, Slave};
+use crate::slave::{Batch, FmuSlave, Slave};
 use crate::system_structure::SystemStructure;
 use plan::Plan;
 
@@ -125,6 +129,9 @@ struct Ode<'c, 'a> {
     /// The FMUs' states of the point being set: the solver's scaled states times the
     /// nominals (kept, so that an evaluation does not allocate).
     unscaled: Vec<f64>,
+    /// The values of one component's continuous inputs ([`plan::ContinuousInputs`]), kept
+    /// for the same reason.
+    continuous: Vec<f64>,
 }
 
 impl<'c, 'a> Ode<'c, 'a> {
@@ -141,6 +148,14 @@ impl<'c, 'a> Ode<'c, 'a> {
             scaled,
             unscaled: vec![0.0; nominal.len()],
             nominal,
+            continuous: Vec::with_capacity(
+                plan.continuous_inputs
+                    .iter()
+                    .flatten()
+                    .map(|c| c.vrs.len())
+                    .max()
+                    .unwrap_or(0),
+            ),
         }
     }
 }
@@ -170,7 +185,7 @@ impl Ode<'_, '_> {
             });
             result.map_err(|e| self.fmu(t, s, e))?;
         }
-        self.propagate(t)?;
+        self.propagate(t, Mode::ContinuousTime)?;
         self.at = Some(t);
         Ok(())
     }
@@ -179,7 +194,9 @@ impl Ode<'_, '_> {
     /// outputs, current for those that depend on the time and the states only; then, in the
     /// plan's order, each FMU's inputs, and the outputs again of an FMU whose connected
     /// outputs feed through from its inputs.
-    fn propagate(&mut self, t: f64) -> Result<(), RunError> {
+    /// In continuous-time mode only the continuous Real inputs reach the FMUs (FMI 2.0
+    /// section 3.2.3); the others are fed to the exchange buffers and set at the next event.
+    fn propagate(&mut self, t: f64, mode: Mode) -> Result<(), RunError> {
         for k in 0..self.plan.order.len() {
             self.coupling.get_outputs(self.plan.order[k], t)?;
         }
@@ -187,13 +204,51 @@ impl Ode<'_, '_> {
             for k in 0..self.plan.order.len() {
                 let s = self.plan.order[k];
                 self.coupling.feed(s, t);
-                self.coupling.set_inputs(s, t)?;
+                self.set_inputs(s, t, mode)?;
                 if self.plan.feeds_through[s] {
                     self.coupling.get_outputs(s, t)?;
                 }
             }
         }
         Ok(())
+    }
+
+    /// Sets component `s`'s connected inputs from its exchange buffer: all of them in event
+    /// mode, the continuous Reals only in continuous-time mode.
+    fn set_inputs(&mut self, s: usize, t: f64, mode: Mode) -> Result<(), RunError> {
+        let Some(c) = self.plan.continuous_inputs[s].as_ref() else {
+            return self.coupling.set_inputs(s, t);
+        };
+        if mode == Mode::Event {
+            return self.coupling.set_inputs(s, t);
+        }
+        if c.vrs.is_empty() {
+            return Ok(());
+        }
+        let simulator = &mut self.coupling.simulators[s];
+        self.continuous.clear();
+        self.continuous
+            .extend(c.index.iter().map(|&i| simulator.inputs.real[i]));
+        let result = simulator.slave.instance.set_real(&c.vrs, &self.continuous);
+        result.map_err(|e| self.fmu(t, s, e))
+    }
+
+    /// Whether a value fed into an input that only event mode may set (a discrete input) is
+    /// not the one `before` holds ([`Ode::input_values`]).
+    fn discrete_inputs_changed(&self, before: &[InputValues]) -> bool {
+        self.plan.order.iter().zip(before).any(|(&s, b)| {
+            let Some(c) = self.plan.continuous_inputs[s].as_ref() else {
+                return false;
+            };
+            let now = &self.coupling.simulators[s].inputs;
+            let held_real = |i: &usize| !c.index.contains(i);
+            now.integer != b.integer
+                || now.boolean != b.boolean
+                || now.string != b.string
+                || (0..now.real.len())
+                    .filter(held_real)
+                    .any(|i| now.real[i].to_bits() != b.real[i])
+        })
     }
 
     fn derivatives(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), RunError> {
@@ -367,7 +422,7 @@ impl Ode<'_, '_> {
             // whose inputs changed in event mode computes its discrete states again
             // (fmi2NewDiscreteStates, FMI 2.0 section 3.2.2), so the round is repeated; the
             // order of the components within a round does not matter then.
-            self.propagate(t)?;
+            self.propagate(t, Mode::Event)?;
             let after = self.input_values();
             for (k, (b, a)) in before.iter().zip(&after).enumerate() {
                 let s = self.plan.order[k];
@@ -405,6 +460,13 @@ impl Ode<'_, '_> {
     }
 }
 
+/// The mode the ME FMUs are in when inputs are set (FMI 2.0 section 3.2.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    ContinuousTime,
+    Event,
+}
+
 /// A copy of one FMU's input values ([`Ode::input_values`]).
 #[derive(PartialEq)]
 struct InputValues {
@@ -412,6 +474,14 @@ struct InputValues {
     integer: Vec<i32>,
     boolean: Vec<i32>,
     string: Vec<String>,
+}
+
+/// The earlier of two time events.
+fn earliest(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    }
 }
 
 /// Whether an indicator changed sign from `before` to `after`: FMI 2.0 section 3.1 separates
@@ -515,8 +585,13 @@ impl<'a> Execution<'a> {
             // The Co-Simulation master's slave: its batches move every type, Strings too.
             units.push(FmuSlave::new(c.name.clone(), instance));
         }
+        let coupling = Coupling::new(units, &mut layout, inputs, sweep_order);
+        let mut plan = plan;
+        let batches: Vec<&Batch> = coupling.simulators.iter().map(|u| &u.inputs).collect();
+        let held: Vec<Vec<usize>> = (0..n).map(|s| coupling.held_columns(s)).collect();
+        plan.split_inputs(system, &batches, &held, coupling.input_table());
         let mut execution = Execution {
-            coupling: Coupling::new(units, &mut layout, inputs, sweep_order),
+            coupling,
             row: vec![0.0; layout.probes.len()],
             probes: layout.probes,
             columns: layout.columns,
@@ -576,6 +651,10 @@ impl<'a> Execution<'a> {
                 .exit_initialization_mode()
                 .map_err(|e| fail(&s.name, e))?;
         }
+        // Every output at t0, the CS components' too, exchanged again now that the ME FMUs
+        // are in event mode, where they take every input (section 3.2.3); after the event
+        // iteration they take continuous inputs only.
+        self.coupling.sweep(t0)?;
         // The ME FMUs are in event mode now: the initial event iteration (section 3.2.4).
         let nx = self.plan.nx.max(1);
         let mut ode = Ode::new(
@@ -596,10 +675,9 @@ impl<'a> Execution<'a> {
         }
         self.nominal = ode.nominal;
         self.x0 = x;
-        self.next_event = next_event;
+        self.next_event = earliest(next_event, self.plan.next_input_event(t0));
         self.ended_at_start = terminated;
-        // Every output at t0, the CS components' too.
-        self.coupling.sweep(t0)
+        Ok(())
     }
 
     pub fn columns(&self) -> &[String] {
@@ -739,7 +817,7 @@ fn run(
             error,
             rows: 0,
         })?;
-    recorder.record(coupling, grid.t0)?;
+    recorder.record_mixed(coupling, grid.t0, &plan.me)?;
     solver.next_row = 1;
     if let Some(s) = ended_at_start {
         recorder.ended = Some(crate::execution::Ended {
@@ -758,7 +836,7 @@ fn run(
         let outcome = solver.advance(&mut ode, options, recorder, grid, stop)?;
         if outcome.is_none() {
             ode.set_point(stop, &solver.x)?;
-            recorder.record(ode.coupling, stop)?;
+            recorder.record_mixed(ode.coupling, stop, &ode.plan.me)?;
         }
         outcome
     } else {
@@ -805,7 +883,7 @@ fn run(
                 if ode.at != Some(t1) {
                     ode.set_point(t1, &solver.x)?;
                 }
-                recorder.record(ode.coupling, t1)?;
+                recorder.record_mixed(ode.coupling, t1, &ode.plan.me)?;
                 solver.next_row += 1;
             }
             if recorder.interrupted(t1) {
@@ -818,7 +896,7 @@ fn run(
         Some(Stopped::Terminated(t, s)) => {
             // The FMUs hold the point at t (the event iteration or the step's end set it);
             // fmi2SetContinuousStates is not allowed in event mode.
-            recorder.record(ode.coupling, t)?;
+            recorder.record_mixed(ode.coupling, t, &ode.plan.me)?;
             recorder.ended = Some(crate::execution::Ended {
                 component: ode.coupling.simulators[s].slave.name.clone(),
                 time: t,
@@ -846,13 +924,17 @@ impl Solver {
         let nz = ode.plan.nz;
         let mut before = vec![0.0; nz];
         ode.indicators(t1, &self.x, &mut before)?;
+        let inputs_before = ode.input_values();
         for &s in cs {
             ode.coupling.get_outputs(s, t1)?;
         }
         ode.at = None;
         let mut after = vec![0.0; nz];
         ode.indicators(t1, &self.x, &mut after)?;
-        if before.iter().zip(&after).any(|(&b, &a)| sign_changed(b, a)) {
+        // A discrete input that changed can only be set in event mode (section 3.2.3).
+        if before.iter().zip(&after).any(|(&b, &a)| sign_changed(b, a))
+            || ode.discrete_inputs_changed(&inputs_before)
+        {
             self.counts.events += 1;
             ode.each(t1, |i| i.enter_event_mode())?;
             let mut x = self.x.clone();
@@ -862,7 +944,10 @@ impl Solver {
             if let Some(s) = terminated {
                 return Ok(Some(s));
             }
-            self.next_event = next.or(self.next_event.filter(|&te| te > t1));
+            self.next_event = earliest(
+                next.or(self.next_event.filter(|&te| te > t1)),
+                ode.plan.next_input_event(t1),
+            );
         }
         self.restart(ode, options, false)?;
         Ok(None)
@@ -1047,7 +1132,7 @@ impl Solver {
                     break;
                 }
                 ode.set_point(tr, &step.dense.eval(tr))?;
-                recorder.record(ode.coupling, tr)?;
+                recorder.record_mixed(ode.coupling, tr, &ode.plan.me)?;
                 self.next_row += 1;
             }
             let x_end = state_at(t_seg);
@@ -1085,7 +1170,10 @@ impl Solver {
                     return Ok(Some(Stopped::Terminated(t_seg, s)));
                 }
                 self.x = x;
-                self.next_event = next.or(self.next_event.filter(|&te| te > t_seg));
+                self.next_event = earliest(
+                    next.or(self.next_event.filter(|&te| te > t_seg)),
+                    ode.plan.next_input_event(t_seg),
+                );
                 self.h = h_next;
                 self.restart(ode, options, false)?;
             } else {

@@ -10,10 +10,12 @@
 
 use std::ops::Range;
 
-use fmi2_import::ModelDescription;
+use fmi2_import::{Causality, ModelDescription, Variability, VariableType};
 
 use crate::connections::gauss_seidel_order;
 use crate::error::RunError;
+use crate::input::InputTable;
+use crate::slave::Batch;
 use crate::system_structure::{Source, SystemStructure};
 
 /// The layout of a Model Exchange run.
@@ -42,6 +44,24 @@ pub(crate) struct Plan {
     /// Per component: whether fmi2CompletedIntegratorStep must be called
     /// (`completedIntegratorStepNotNeeded` is not declared).
     pub(crate) completed_step_needed: Vec<bool>,
+    /// Per ME component whose connected inputs are not all continuous Reals: the ones that
+    /// are ([`ContinuousInputs`]); `None` where every input may be set in continuous-time
+    /// mode (filled by [`Plan::split_inputs`] once the exchange buffers exist).
+    pub(crate) continuous_inputs: Vec<Option<ContinuousInputs>>,
+    /// The times at which an input-table column held into an ME component's discrete
+    /// input changes value, in order: time events of the system (module doc).
+    pub(crate) input_events: Vec<f64>,
+}
+
+/// The continuous Real inputs of one component: what may be set in continuous-time mode
+/// (FMI 2.0 section 3.2.3: there only Reals of causality input and variability continuous;
+/// discrete inputs, Integers, Booleans, Strings and tunable parameters only in event mode).
+#[derive(Debug, Clone)]
+pub(crate) struct ContinuousInputs {
+    /// Their positions in the component's input batch of Reals.
+    pub(crate) index: Vec<usize>,
+    /// Their value references, in the same order.
+    pub(crate) vrs: Vec<u32>,
 }
 
 /// The 0-based index of variable `name` in `ModelVariables`.
@@ -192,7 +212,70 @@ impl Plan {
             nz,
             order,
             completed_step_needed,
+            continuous_inputs: vec![None; n],
+            input_events: Vec::new(),
         })
+    }
+
+    /// Splits each ME component's connected inputs (its input batch `inputs[s]`) into those
+    /// that may be set in continuous-time mode and the others, and lists the input table's
+    /// time events: the rows where a column held into an ME component changes.
+    pub(crate) fn split_inputs(
+        &mut self,
+        system: &SystemStructure,
+        inputs: &[&Batch],
+        held_columns: &[Vec<usize>],
+        table: Option<&InputTable>,
+    ) {
+        for (s, batch) in inputs.iter().enumerate() {
+            if !self.me[s] {
+                continue;
+            }
+            let md = system.components[s].fmu.model_description();
+            let continuous = |vr: u32| {
+                md.variables.iter().any(|v| {
+                    v.value_reference == vr
+                        && v.ty == VariableType::Real
+                        && v.causality == Causality::Input
+                        && v.variability == Variability::Continuous
+                })
+            };
+            let index: Vec<usize> = (0..batch.real_vrs.len())
+                .filter(|&i| continuous(batch.real_vrs[i]))
+                .collect();
+            let all = index.len() == batch.real_vrs.len()
+                && batch.integer_vrs.is_empty()
+                && batch.boolean_vrs.is_empty()
+                && batch.string_vrs.is_empty();
+            if !all {
+                let vrs = index.iter().map(|&i| batch.real_vrs[i]).collect();
+                self.continuous_inputs[s] = Some(ContinuousInputs { index, vrs });
+            }
+        }
+        let Some(table) = table else { return };
+        let mut events = Vec::new();
+        for (s, columns) in held_columns.iter().enumerate() {
+            if !self.me[s] {
+                continue;
+            }
+            for &j in columns {
+                let column = &table.columns[j];
+                for i in 1..table.times.len() {
+                    if column[i].to_bits() != column[i - 1].to_bits() {
+                        events.push(table.times[i]);
+                    }
+                }
+            }
+        }
+        events.sort_by(f64::total_cmp);
+        events.dedup();
+        self.input_events = events;
+    }
+
+    /// The first input-table event after `t` ([`Plan::input_events`]).
+    pub(crate) fn next_input_event(&self, t: f64) -> Option<f64> {
+        let i = self.input_events.partition_point(|&te| te <= t);
+        self.input_events.get(i).copied()
     }
 }
 
