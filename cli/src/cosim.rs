@@ -342,29 +342,9 @@ pub fn run(args: CosimArgs) -> super::CliResult {
     } else {
         String::new()
     };
-    let start = args.start.or(system.start_time).unwrap_or(0.0);
-    let stop = args.stop.or(system.stop_time).ok_or(if single_fmu {
-        "no --stop given and the FMU has no DefaultExperiment stopTime"
-    } else {
-        "no --stop given and the system has no DefaultExperiment stopTime"
-    })?;
-    // Times taken from the system file: a message about them names it.
-    let from_system: Vec<String> = [
-        (
-            "startTime",
-            args.start.is_none() && system.start_time.is_some(),
-            start,
-        ),
-        (
-            "stopTime",
-            args.stop.is_none() && system.stop_time.is_some(),
-            stop,
-        ),
-    ]
-    .into_iter()
-    .filter(|(_, taken, _)| *taken)
-    .map(|(name, _, value)| format!("{name}=\"{}\"", number(value)))
-    .collect();
+    let times =
+        cosim::loading::RunTimes::resolve(&system, args.start, args.stop, single_fmu, "--stop")?;
+    let (start, stop) = (times.start, times.stop);
     let mut inputs = args.input.as_deref().map(InputTable::read).transpose()?;
     if let Some(table) = inputs.as_mut() {
         for name in &mut table.names {
@@ -391,22 +371,7 @@ pub fn run(args: CosimArgs) -> super::CliResult {
             .collect(),
         fmu_logging: args.fmu_logging,
     };
-    match cosim::options::check_times(&options) {
-        Err(RunError::Setup(message)) if !from_system.is_empty() => {
-            let element = if single_fmu {
-                "modelDescription.xml <DefaultExperiment>"
-            } else {
-                "<ssd:DefaultExperiment>"
-            };
-            return Err(format!(
-                "{message}\n(from {}: {element} {})",
-                system.file,
-                from_system.join(" ")
-            )
-            .into());
-        }
-        result => result?,
-    }
+    times.check(&system, &options)?;
     let rows = options.expected_rows();
     let mut execution = if model_exchange {
         Run::Me(cosim::model_exchange::Execution::new(

@@ -6,6 +6,8 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+use crate::error::RunError;
+use crate::options::Options;
 use crate::system_structure::Override;
 use crate::{SystemDescription, SystemError, SystemStructure};
 
@@ -164,6 +166,78 @@ pub fn check_model_descriptions(
 /// would run other FMUs than the user meant. A folder that holds some of the FMUs is used
 /// for those; the others come from the system file's paths (a foreign FMU beside the
 /// project's), and `-v` names the file of each component.
+/// The start and stop time of a run: the values given, else the system's (or, for a single
+/// FMU, its modelDescription's) DefaultExperiment; start 0 when neither says. Remembers
+/// which came from the file, so that a message about them names it ([`RunTimes::check`]).
+#[derive(Debug, Clone)]
+pub struct RunTimes {
+    pub start: f64,
+    pub stop: f64,
+    /// `startTime="…"` / `stopTime="…"` for the values taken from the file.
+    from_file: Vec<String>,
+    single_fmu: bool,
+}
+
+impl RunTimes {
+    /// `stop_option` is how the caller's user gives a stop time (`--stop`, `stop`), for the
+    /// message when there is none.
+    pub fn resolve(
+        system: &SystemStructure,
+        start: Option<f64>,
+        stop: Option<f64>,
+        single_fmu: bool,
+        stop_option: &str,
+    ) -> Result<RunTimes, String> {
+        let chosen_start = start.or(system.start_time).unwrap_or(0.0);
+        let chosen_stop = stop.or(system.stop_time).ok_or_else(|| {
+            let what = if single_fmu { "the FMU" } else { "the system" };
+            format!("no {stop_option} given and {what} has no DefaultExperiment stopTime")
+        })?;
+        let from_file = [
+            (
+                "startTime",
+                start.is_none() && system.start_time.is_some(),
+                chosen_start,
+            ),
+            (
+                "stopTime",
+                stop.is_none() && system.stop_time.is_some(),
+                chosen_stop,
+            ),
+        ]
+        .into_iter()
+        .filter(|(_, taken, _)| *taken)
+        .map(|(name, _, value)| format!("{name}=\"{}\"", crate::number::number(value)))
+        .collect();
+        Ok(RunTimes {
+            start: chosen_start,
+            stop: chosen_stop,
+            from_file,
+            single_fmu,
+        })
+    }
+
+    /// [`crate::options::check_times`], with the file and its DefaultExperiment named when a
+    /// refused time came from there.
+    pub fn check(&self, system: &SystemStructure, options: &Options) -> Result<(), String> {
+        match crate::options::check_times(options) {
+            Err(RunError::Setup(message)) if !self.from_file.is_empty() => {
+                let element = if self.single_fmu {
+                    "modelDescription.xml <DefaultExperiment>"
+                } else {
+                    "<ssd:DefaultExperiment>"
+                };
+                Err(format!(
+                    "{message}\n(from {}: {element} {})",
+                    system.file,
+                    self.from_file.join(" ")
+                ))
+            }
+            result => result.map_err(|e| e.to_string()),
+        }
+    }
+}
+
 fn check_fmu_dir(description: &SystemDescription, dir: &Path) -> Result<(), String> {
     let origin = format!("(--fmu-dir or ${FMU_DIR_VAR})");
     if !dir.is_dir() {

@@ -12,8 +12,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
 use ::cosim::{
-    number, Algorithm, InputTable, ModelExchangeOptions, Observer, Options, Override, RunError,
-    Summary, SystemDescription, SystemStructure, TimeGrid, VariableType,
+    Algorithm, InputTable, ModelExchangeOptions, Observer, Options, Override, Summary,
+    SystemDescription, SystemStructure, TimeGrid, VariableType,
 };
 use thermoreg::averaged::{self, UbarOptions};
 use thermoreg::{PlantParams, RegulatorParams, SpikeModel};
@@ -221,29 +221,8 @@ fn run_system(request: Request) -> Result<RunResult, String> {
     } else {
         String::new()
     };
-    let start = r.start.or(system.start_time).unwrap_or(0.0);
-    let stop = r.stop.or(system.stop_time).ok_or(if single_fmu {
-        "no stop given and the FMU has no DefaultExperiment stopTime"
-    } else {
-        "no stop given and the system has no DefaultExperiment stopTime"
-    })?;
-    // Times taken from the system file: a message about them names it.
-    let from_system: Vec<String> = [
-        (
-            "startTime",
-            r.start.is_none() && system.start_time.is_some(),
-            start,
-        ),
-        (
-            "stopTime",
-            r.stop.is_none() && system.stop_time.is_some(),
-            stop,
-        ),
-    ]
-    .into_iter()
-    .filter(|(_, taken, _)| *taken)
-    .map(|(name, _, value)| format!("{name}=\"{}\"", number(value)))
-    .collect();
+    let times = ::cosim::loading::RunTimes::resolve(&system, r.start, r.stop, single_fmu, "stop")?;
+    let (start, stop) = (times.start, times.stop);
     let mut inputs = match r.input {
         None => None,
         Some(Input::File(path)) => Some(InputTable::read(&path)?),
@@ -267,21 +246,7 @@ fn run_system(request: Request) -> Result<RunResult, String> {
             .collect(),
         fmu_logging: false,
     };
-    match ::cosim::options::check_times(&options) {
-        Err(RunError::Setup(message)) if !from_system.is_empty() => {
-            let element = if single_fmu {
-                "modelDescription.xml <DefaultExperiment>"
-            } else {
-                "<ssd:DefaultExperiment>"
-            };
-            return Err(format!(
-                "{message}\n(from {}: {element} {})",
-                system.file,
-                from_system.join(" ")
-            ));
-        }
-        result => result.map_err(|e| e.to_string())?,
-    }
+    times.check(&system, &options)?;
     let mut observer = FlatObserver {
         prefix,
         ..FlatObserver::default()
