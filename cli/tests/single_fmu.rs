@@ -97,6 +97,35 @@ fn the_default_experiment_gives_what_the_options_leave_out() {
     assert!(csv.lines().last().unwrap().starts_with("20.0,"), "{csv}");
 }
 
+/// A start after the DefaultExperiment's stopTime is refused, and the message says where
+/// that stop time came from (the FMU's modelDescription.xml), since the user did not give it.
+#[test]
+fn a_refused_time_from_the_default_experiment_names_the_file() {
+    let fmu = plant();
+    let output = run(&["cosim", fmu.to_str().unwrap(), "--start", "30", "-q"]);
+    assert!(!output.status.success());
+    let stderr = text(&output.stderr);
+    assert!(
+        stderr.contains("modelDescription.xml <DefaultExperiment> stopTime=\"20\""),
+        "{stderr}"
+    );
+    assert!(stderr.contains("ThermalPlant.fmu"), "{stderr}");
+    // Given on the command line, the same stop time is the user's: no file is named.
+    let output = run(&[
+        "cosim",
+        fmu.to_str().unwrap(),
+        "--start",
+        "30",
+        "--stop",
+        "20",
+    ]);
+    let stderr = text(&output.stderr);
+    assert!(
+        !output.status.success() && !stderr.contains("DefaultExperiment"),
+        "{stderr}"
+    );
+}
+
 #[test]
 fn options_that_need_a_system_are_refused_for_a_single_fmu() {
     let fmu = plant();
