@@ -38,7 +38,7 @@ pub const DIGEST_LEN: usize = 32;
 pub(crate) const STATE_TAG: u64 = 0x5448_524d_5354_4154; // "THRMSTAT"
 
 /// Everything an instance needs to continue exactly where the snapshot was taken.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Serialize, Deserialize)]
 #[serde(bound = "M: Model")]
 pub struct Snapshot<M> {
     pub machine: MachineState,
@@ -49,6 +49,32 @@ pub struct Snapshot<M> {
     pub stop_time: Option<f64>,
     pub last_successful_time: f64,
     pub model: M,
+}
+
+// Written out instead of derived: a derived `Clone` implements `clone_from` as
+// `*self = source.clone()`, which would allocate the model's heap parts (a String parameter,
+// a table) anew on every in-place `fmi2GetFMUstate`/`fmi2SetFMUstate`; forwarding to the
+// model's `clone_from` lets a model that implements it reuse its buffers.
+impl<M: Clone> Clone for Snapshot<M> {
+    fn clone(&self) -> Self {
+        Self {
+            machine: self.machine,
+            time: self.time,
+            start_time: self.start_time,
+            stop_time: self.stop_time,
+            last_successful_time: self.last_successful_time,
+            model: self.model.clone(),
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.machine = source.machine;
+        self.time = source.time;
+        self.start_time = source.start_time;
+        self.stop_time = source.stop_time;
+        self.last_successful_time = source.last_successful_time;
+        self.model.clone_from(&source.model);
+    }
 }
 
 /// The heap object behind an `fmi2FMUstate`.

@@ -67,7 +67,7 @@ pub const TIME: Range = Range::closed(
 );
 
 /// A validated profile: what `T_amb(t)` is.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 pub enum Profile {
     Constant(f64),
     Ramp {
@@ -188,8 +188,40 @@ impl Profile {
     }
 }
 
+// `clone_from` reuses the points' buffer, so that an in-place state save (`fmi2GetFMUstate`
+// into an existing state, an adaptive master's rollback point) allocates nothing once warm.
+impl Clone for Profile {
+    fn clone(&self) -> Self {
+        match self {
+            Self::Constant(v) => Self::Constant(*v),
+            &Self::Ramp {
+                t_start,
+                t_end,
+                v_start,
+                v_end,
+            } => Self::Ramp {
+                t_start,
+                t_end,
+                v_start,
+                v_end,
+            },
+            Self::Steps(p) => Self::Steps(p.clone()),
+            Self::Table(p) => Self::Table(p.clone()),
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        match (self, source) {
+            (Self::Steps(to), Self::Steps(from)) | (Self::Table(to), Self::Table(from)) => {
+                to.clone_from(from)
+            }
+            (to, from) => *to = from.clone(),
+        }
+    }
+}
+
 /// Parameters, the validated profile and the current output.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 pub struct AmbientProfile {
     pub mode: i32,
     pub v_start: f64,
@@ -203,6 +235,37 @@ pub struct AmbientProfile {
     pub profile: Option<Profile>,
     /// The output at the time reached.
     pub t_amb: f64,
+}
+
+// Written out for `clone_from`: the derived one would allocate the `table` String and the
+// profile's points anew on every in-place state save; this one copies into the buffers the
+// saved state already has (`String::clone_from` and `Vec::clone_from` reuse their capacity).
+impl Clone for AmbientProfile {
+    fn clone(&self) -> Self {
+        Self {
+            mode: self.mode,
+            v_start: self.v_start,
+            v_end: self.v_end,
+            t_start: self.t_start,
+            t_end: self.t_end,
+            table: self.table.clone(),
+            start_time: self.start_time,
+            profile: self.profile.clone(),
+            t_amb: self.t_amb,
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.mode = source.mode;
+        self.v_start = source.v_start;
+        self.v_end = source.v_end;
+        self.t_start = source.t_start;
+        self.t_end = source.t_end;
+        self.table.clone_from(&source.table);
+        self.start_time = source.start_time;
+        self.profile.clone_from(&source.profile);
+        self.t_amb = source.t_amb;
+    }
 }
 
 impl AmbientProfile {
