@@ -2,9 +2,11 @@
 //! unsafe edge ([`crate::ffi`]) has checked the state machine ([`crate::machine`] masks) and
 //! turned the C arrays into slices before these run.
 //!
-//! The states and derivatives are read through the getters of the variable table (the
-//! variables [`Variable::derivative_of`](crate::Variable::derivative_of) pairs), so the state
-//! vector, the XML and the values the importer reads by value reference are one declaration.
+//! The states are read through the getters of the variable table (the variables
+//! [`Variable::derivative_of`](crate::Variable::derivative_of) pairs), so the state vector, the
+//! XML and the values the importer reads by value reference are one declaration; the
+//! derivatives come from one evaluation of the model's flow map
+//! ([`ModelExchange::derivatives`]), which agrees with their getters.
 
 use fmi2::fmi2Status;
 
@@ -95,9 +97,7 @@ impl<M: ModelExchange> Instance<M> {
         if !self.check_len(f, "nx", dx.len(), self.number_of_states()) {
             return fmi2Status::fmi2Error;
         }
-        for (k, &(_, d)) in self.states.iter().enumerate() {
-            dx[k] = self.read_real(d);
-        }
+        self.snapshot.model.derivatives(dx);
         fmi2Status::fmi2OK
     }
 

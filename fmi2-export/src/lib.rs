@@ -187,9 +187,9 @@ pub struct EventUpdate {
 ///
 /// The continuous states are the variables a derivative variable of [`Model::VARIABLES`]
 /// names ([`Variable::derivative_of`]), in the order of the derivative variables in the
-/// table; the glue reads the states and the derivatives through those variables' getters, so
-/// they are declared once. The model only has to accept new state values
-/// ([`Self::set_continuous_states`]), in that order.
+/// table; the glue reads the states through those variables' getters, so they are declared
+/// once. The model accepts new state values ([`Self::set_continuous_states`]) and writes all
+/// derivatives at once ([`Self::derivatives`]), in that order.
 ///
 /// The inputs are whatever the importer set last; the time is what [`Self::set_time`] said
 /// last (the glue calls it at `fmi2SetTime` and with the start time at
@@ -198,6 +198,12 @@ pub trait ModelExchange: Model {
     /// `fmi2SetContinuousStates`: `x` has one value per state, in table order. On `Err` the
     /// model must be unchanged (the glue logs the reason and returns `fmi2Error`).
     fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String>;
+
+    /// `fmi2GetDerivatives`: `dx` has one value per state, in table order, each bit for bit
+    /// what the getter of its derivative variable returns (`fmi2GetReal` of `der(x)` and
+    /// `fmi2GetDerivatives` are one quantity, FMI 2.0 section 3.2.2). A method of its own so
+    /// that a model evaluates its flow map once per call instead of once per derivative.
+    fn derivatives(&self, dx: &mut [f64]);
 
     /// `fmi2SetTime`: the independent variable (a model whose flow map does not depend on
     /// time ignores it).

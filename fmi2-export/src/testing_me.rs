@@ -168,6 +168,25 @@ fn ni<M: Model>() -> usize {
     M::MODEL_EXCHANGE.map_or(0, |me| me.number_of_event_indicators)
 }
 
+/// `fmi2GetDerivatives` equals `fmi2GetReal` of the derivative variables (in state order)
+/// bit for bit: the model's [`ModelExchange::derivatives`] and the variables' getters are two
+/// ways to read one quantity (FMI 2.0 section 3.2.2). Returns the derivatives.
+pub fn assert_derivatives_match_getters<M: Model>(m: &Me) -> Vec<f64> {
+    let states = continuous_states(M::VARIABLES).expect("continuous states");
+    let vrs: Vec<u32> = states
+        .iter()
+        .map(|&(_, d)| M::VARIABLES[d].value_reference)
+        .collect();
+    let dx = m.derivatives(states.len()).expect("fmi2GetDerivatives");
+    let by_getter = m.s.get_reals(&vrs).expect("fmi2GetReal of the derivatives");
+    assert_eq!(
+        dx.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        by_getter.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        "fmi2GetDerivatives {dx:?} against fmi2GetReal of the derivative variables {by_getter:?}"
+    );
+    dx
+}
+
 /// The Model Exchange conformance checks, the counterpart of [`crate::testing::check_state_machine`]:
 /// every ME function refused (`fmi2Error` and a message naming it and the reason) outside the
 /// states of FMI 2.0 section 3.2.3 (instantiated, initializationMode, terminated, and the
@@ -468,6 +487,15 @@ pub fn check_state_machine<M: ModelExchange>(api: &Api, me: &MeApi) {
         x0.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
         "fmi2GetContinuousStates returns what fmi2SetContinuousStates set"
     );
+    // fmi2GetDerivatives and fmi2GetReal of the derivative variables agree bit for bit, at
+    // the state set and at a state moved off it.
+    assert_derivatives_match_getters::<M>(&m);
+    if nx > 0 {
+        let moved: Vec<f64> = x0.iter().map(|v| 1.01 * v + 0.01).collect();
+        assert_eq!(m.set_states(&moved), OK);
+        assert_derivatives_match_getters::<M>(&m);
+        assert_eq!(m.set_states(&x0), OK);
+    }
     assert_eq!(m.completed_integrator_step(), Ok((false, false)));
     // A state saved in continuous-time mode and restored continues there.
     let saved_ct = s

@@ -28,6 +28,10 @@ impl ModelExchange for AmbientProfile {
         Ok(())
     }
 
+    fn derivatives(&self, dx: &mut [f64]) {
+        let _ = dx; // no continuous state (nx = 0)
+    }
+
     fn set_time(&mut self, t: f64) {
         if let Some(profile) = &self.profile {
             self.t_amb = profile.value(t);

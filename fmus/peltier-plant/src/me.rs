@@ -28,6 +28,14 @@ impl PeltierPlant {
 }
 
 impl ModelExchange for PeltierPlant {
+    /// Both energy balances from one evaluation, the values of [`Self::der_t`] and
+    /// [`Self::der_t_hs`].
+    fn derivatives(&self, dx: &mut [f64]) {
+        let (d_t, d_t_hs) = self.flow();
+        dx[0] = d_t;
+        dx[1] = d_t_hs;
+    }
+
     fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String> {
         if self.state.is_none() {
             return Err("the plant is not initialized".into());

@@ -203,6 +203,15 @@ impl SpikingRegulator {
 }
 
 impl ModelExchange for SpikingRegulator {
+    /// One evaluation of the flow map for all seven, the values [`Self::derivative`] reads
+    /// one at a time.
+    fn derivatives(&self, dx: &mut [f64]) {
+        let flow = self.flow();
+        for (d, &i) in dx.iter_mut().zip(&STATE_INDEX) {
+            *d = flow[i];
+        }
+    }
+
     fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String> {
         self.check_inputs()?;
         let mut full = self.paper_state();

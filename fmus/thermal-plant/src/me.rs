@@ -17,6 +17,10 @@ impl ThermalPlant {
 }
 
 impl ModelExchange for ThermalPlant {
+    fn derivatives(&self, dx: &mut [f64]) {
+        dx[0] = self.derivative();
+    }
+
     fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), String> {
         // The integrator may try any value; one outside the plant's physical range (below
         // absolute zero) is refused like an out-of-range T_start.
