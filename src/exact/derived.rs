@@ -4,9 +4,11 @@
 //! bit-identically.
 
 use super::closed_form::{self, Affine, LowPass};
-use super::neuron::{phase_end, NeuronMode, NeuronPhase, NeuronRates};
+use super::neuron::{
+    charge_time, discharge_duration, phase_end, NeuronMode, NeuronPhase, NeuronRates,
+};
 use crate::circuit::{self, buffer, buffer_of, lowpass, neuron_present};
-use crate::params::{RegulatorParams, SpikeModel};
+use crate::params::{RegulatorParams, SpikeModel, KELVIN_OFFSET};
 use crate::state::RegulatorState;
 
 /// The inputs held over an `advance`, T and T_amb (degC).
@@ -32,16 +34,111 @@ pub fn switch_index(s_warm: bool, s_cold: bool) -> usize {
     usize::from(s_warm) | (usize::from(s_cold) << 1)
 }
 
-/// The rates of the neurons whose sensed temperature changed, `[warm, cold]` of T (neurons 1,
-/// 2) and of T_amb (neurons 3, 4); `None` where it did not change.
+/// What eqs. thermistor (beta model), gate1..gate4, ifet and neuron need besides the
+/// temperature, computed once per parameter set (in [`Derived::new`]) with the operations the
+/// `circuit` functions apply to the parameters, so that a rate computed from them
+/// ([`Self::rates`]) has the bits of one computed by [`sensor_currents`] and
+/// [`NeuronRates::for_model`]: a change of temperature then costs one thermistor evaluation
+/// and the arithmetic that depends on it, nothing recomputed from the parameters alone.
 #[derive(Debug, Clone, Copy)]
-pub struct NewRates {
-    pub core: Option<[NeuronRates; 2]>,
-    pub amb: Option<[NeuronRates; 2]>,
+pub struct SensorConstants {
+    model: SpikeModel,
+    r25: f64,
+    b: f64,
+    /// `1 / (T_ref + 273.15)` (1/K).
+    inv_t_ref_k: f64,
+    vcc: f64,
+    /// `R1 / 2`, `1 / R3`, R2 of eq. gate1/gate3.
+    half_r1: f64,
+    inv_r3: f64,
+    r2: f64,
+    /// `1 / (R2 + R7)`, R8, `Vcc R9`, R9 of eq. gate2/gate4.
+    inv_r2_r7: f64,
+    r8: f64,
+    vcc_r9: f64,
+    r9: f64,
+    kp: f64,
+    v_th: f64,
+    c: [f64; 4],
+    r5: f64,
+    /// `R5 C_i`, the discharge time constant of eq. neuron.
+    tau: [f64; 4],
+    v_on: f64,
+    v_off: f64,
+    /// `V_on - V_off`, the charge from a reset ([`NeuronRates::charge_from_off`]).
+    span: f64,
+}
+
+impl SensorConstants {
+    pub fn new(p: &RegulatorParams, model: SpikeModel) -> Self {
+        let th = &p.thermistor;
+        Self {
+            model,
+            r25: th.r25,
+            b: th.b,
+            inv_t_ref_k: 1.0 / (th.t_ref_c + KELVIN_OFFSET),
+            vcc: p.vcc,
+            half_r1: 0.5 * p.r1(),
+            inv_r3: 1.0 / p.r3(),
+            r2: p.r2(),
+            inv_r2_r7: 1.0 / (p.r2() + p.r7()),
+            r8: p.r8(),
+            vcc_r9: p.vcc * p.r9(),
+            r9: p.r9(),
+            kp: p.kp,
+            v_th: p.v_th,
+            c: p.c,
+            r5: p.r5(),
+            tau: std::array::from_fn(|i| p.r5() * p.c[i]),
+            v_on: p.v_on,
+            v_off: p.v_off,
+            span: p.v_on - p.v_off,
+        }
+    }
+
+    /// The rates `[warm, cold]` of neurons `first`, `first + 1` sensing temperature `t`
+    /// (degC): [`sensor_currents`] then [`NeuronRates::for_model`], operation for operation.
+    #[inline]
+    pub fn rates(&self, t: f64, first: usize) -> [NeuronRates; 2] {
+        // circuit::thermistor::r_ntc
+        let r = self.r25 * (self.b * (1.0 / (t + KELVIN_OFFSET) - self.inv_t_ref_k)).exp();
+        // circuit::gate::v_g_warm, v_g_cold
+        let v_warm = self.vcc / (1.0 + self.half_r1 * (self.inv_r3 + 1.0 / (r + self.r2)));
+        let parallel = 1.0 / (self.inv_r2_r7 + 1.0 / (self.r8 + r));
+        let v_cold = self.vcc_r9 / (self.r9 + parallel);
+        // circuit::mosfet::i_fet
+        let i_fet = |v_g: f64| {
+            let overdrive = v_g - self.vcc - self.v_th;
+            self.kp * overdrive * overdrive
+        };
+        [
+            self.neuron(first, i_fet(v_warm)),
+            self.neuron(first + 1, i_fet(v_cold)),
+        ]
+    }
+
+    /// [`NeuronRates::for_model`] of neuron `i` with its parameter-only parts cached.
+    #[inline]
+    fn neuron(&self, i: usize, i_fet: f64) -> NeuronRates {
+        let slope = i_fet / self.c[i];
+        let mut rates = NeuronRates {
+            slope,
+            charge_from_off: charge_time(slope, self.span, self.v_off, self.v_on),
+            v_inf: i_fet * self.r5,
+            tau: self.tau[i],
+            discharge_from_on: f64::INFINITY,
+        };
+        if self.model == SpikeModel::A {
+            rates.discharge_from_on = discharge_duration(&rates, self.v_on, self.v_off);
+        }
+        rates
+    }
 }
 
 #[derive(Debug, Clone)]
 pub struct Derived {
+    /// The parameter-only parts of the rates.
+    pub sensor: SensorConstants,
     /// The inputs `rates` were computed for.
     pub inputs: HeldInputs,
     pub rates: [NeuronRates; 4],
@@ -94,6 +191,7 @@ impl Derived {
         });
         let (lambda, b) = lowpass::coefficients(p);
         let mut d = Self {
+            sensor: SensorConstants::new(p, model),
             inputs,
             rates,
             t_event,
@@ -111,67 +209,50 @@ impl Derived {
         d
     }
 
-    /// The neuron rates for new inputs (DESIGN.md 1: eqs. gate1..gate4, ifet, neuron): the
-    /// thermistor, gates and MOSFET are evaluated once per temperature that changed
-    /// (`changed_core`: T, neurons 1, 2; `changed_amb`: T_amb, neurons 3, 4, if present), and
-    /// only those neurons' rates are computed; nothing else of `self` (coefficient tables,
-    /// filter) depends on the inputs, so nothing else is recomputed or copied. The operations
-    /// per rate are those of [`Self::new`], so the bits are the same. The caller checks the
-    /// result (through [`Self::rates_with`]) before it [`commit`](Self::commit_inputs)s it,
-    /// which keeps a refused advance free of side effects.
+    /// The rates `[warm, cold]` of the neurons sensing T (`first` = 0, neurons 1, 2) or
+    /// T_amb (`first` = 2, neurons 3, 4) at the new temperature `t` (DESIGN.md 1: eqs.
+    /// gate1..gate4, ifet, neuron): one thermistor evaluation ([`SensorConstants::rates`]);
+    /// nothing else of `self` (coefficient tables, filter) depends on the inputs. The caller
+    /// checks the result (through [`Self::rates_with`]) before it
+    /// [`commit`](Self::commit_pair)s it, which keeps a refused advance free of side effects.
     #[inline]
-    pub fn rates_for(
-        &self,
-        p: &RegulatorParams,
-        model: SpikeModel,
-        inputs: HeldInputs,
-        changed_core: bool,
-        changed_amb: bool,
-    ) -> NewRates {
-        let pair = |t: f64, first: usize| {
-            let [warm, cold] = sensor_currents(p, t);
-            [
-                NeuronRates::for_model(p, model, first, warm),
-                NeuronRates::for_model(p, model, first + 1, cold),
-            ]
-        };
-        NewRates {
-            core: changed_core.then(|| pair(inputs.t_core, 0)),
-            amb: changed_amb.then(|| pair(inputs.t_amb, 2)),
-        }
+    pub fn rates_for(&self, t: f64, first: usize) -> [NeuronRates; 2] {
+        self.sensor.rates(t, first)
     }
 
-    /// Each neuron's rates with `new` taken in: the new ones where a temperature changed,
+    /// Each neuron's rates with the new pairs taken in (`core`: neurons 1, 2; `amb`: 3, 4),
     /// the current ones elsewhere (references, so nothing is copied).
     #[inline]
-    pub fn rates_with<'a>(&'a self, new: &'a NewRates) -> [&'a NeuronRates; 4] {
-        std::array::from_fn(|i| match (i, &new.core, &new.amb) {
-            (0 | 1, Some(r), _) => &r[i],
-            (2 | 3, _, Some(r)) => &r[i - 2],
-            _ => &self.rates[i],
-        })
+    pub fn rates_with<'a>(
+        &'a self,
+        core: &'a Option<[NeuronRates; 2]>,
+        amb: &'a Option<[NeuronRates; 2]>,
+    ) -> [&'a NeuronRates; 4] {
+        let [r0, r1] = match core {
+            Some([w, c]) => [w, c],
+            None => [&self.rates[0], &self.rates[1]],
+        };
+        let [r2, r3] = match amb {
+            Some([w, c]) => [w, c],
+            None => [&self.rates[2], &self.rates[3]],
+        };
+        [r0, r1, r2, r3]
     }
 
-    /// Takes `new` (from [`Self::rates_for`]) for `inputs`; the neurons sensing a changed
-    /// temperature were re-anchored in `phases`, so their next event instants are recomputed
-    /// from the new anchors.
+    /// Takes the pair `rates` (from [`Self::rates_for`]) for neurons `first`, `first + 1`,
+    /// which were re-anchored in `phases`, so their next event instants are recomputed from
+    /// the new anchors. The caller sets [`Self::inputs`].
     #[inline]
-    pub fn commit_inputs(
+    pub fn commit_pair(
         &mut self,
-        p: &RegulatorParams,
-        inputs: HeldInputs,
-        new: &NewRates,
+        first: usize,
+        rates: &[NeuronRates; 2],
         phases: &[NeuronPhase; 4],
     ) {
-        self.inputs = inputs;
-        for (first, pair) in [(0, &new.core), (2, &new.amb)] {
-            if let Some(pair) = pair {
-                for (k, r) in pair.iter().enumerate() {
-                    let i = first + k;
-                    self.rates[i] = *r;
-                    self.t_event[i] = phase_end(&phases[i], r, p.v_on, p.v_off);
-                }
-            }
+        for (k, r) in rates.iter().enumerate() {
+            let i = first + k;
+            self.rates[i] = *r;
+            self.t_event[i] = phase_end(&phases[i], r, self.sensor.v_on, self.sensor.v_off);
         }
     }
 
@@ -199,8 +280,9 @@ impl Derived {
 
 /// Charge currents `[warm, cold]` of the two neurons sensing temperature `t` (degC): eqs.
 /// gate1/gate2 (or gate3/gate4) and ifet, exactly as [`circuit::charge_currents`] composes
-/// them. The only place the engine evaluates them, so every path gives the same bits.
-fn sensor_currents(p: &RegulatorParams, t: f64) -> [f64; 2] {
+/// them. [`SensorConstants::rates`] repeats its operations with the parameter-only parts
+/// cached (a test compares the two bit for bit).
+pub fn sensor_currents(p: &RegulatorParams, t: f64) -> [f64; 2] {
     let r = circuit::thermistor::r_ntc(&p.thermistor, t);
     [circuit::gate::v_g_warm(p, r), circuit::gate::v_g_cold(p, r)]
         .map(|v_g| circuit::mosfet::i_fet(p, v_g))
@@ -225,5 +307,72 @@ pub fn phase_from_state(
         mode,
         t_anchor: t,
         v_anchor: state.v[i],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The bits of every rate.
+    fn bits(r: &NeuronRates) -> [u64; 5] {
+        [
+            r.slope,
+            r.charge_from_off,
+            r.v_inf,
+            r.tau,
+            r.discharge_from_on,
+        ]
+        .map(f64::to_bits)
+    }
+
+    /// [`SensorConstants::rates`] against the uncached path (`circuit`'s thermistor, gates and
+    /// MOSFET, then [`NeuronRates::for_model`]) bit for bit: for both models, the paper's
+    /// parameters and perturbed ones (every resistor, the thermistor, the capacitances and the
+    /// thresholds moved, so no cached value can stand in for another), and temperatures from
+    /// near absolute zero to far above the range, the steps of the ramp among them.
+    #[test]
+    fn cached_rates_are_the_uncached_ones_bit_for_bit() {
+        let paper = RegulatorParams::default();
+        let mut moved = paper;
+        for (n, r) in moved.r.iter_mut().enumerate() {
+            *r *= 1.0 + 0.037 * (n as f64 + 1.0);
+        }
+        moved.thermistor.r25 *= 0.93;
+        moved.thermistor.b *= 1.07;
+        moved.thermistor.t_ref_c += 1.3;
+        moved.c = [1.1e-6, 0.9e-6, 1.3e-6, 0.7e-6];
+        moved.v_on *= 1.02;
+        moved.v_off *= 0.97;
+        moved.v_th *= 1.05;
+        moved.kp *= 0.9;
+        let mut temperatures: Vec<f64> = (0..=2000).map(|k| -60.0 + 0.1 * k as f64).collect();
+        temperatures.extend((0..800).map(|k| k as f64 * 0.1 * (80.0 / 800.0)));
+        temperatures.extend([-273.0, -200.0, 0.0, -0.0, 25.0, 37.0, 500.0, 999.0]);
+        for p in [&paper, &moved] {
+            for model in [SpikeModel::A, SpikeModel::B] {
+                let sensor = SensorConstants::new(p, model);
+                for &t in &temperatures {
+                    let [warm, cold] = sensor_currents(p, t);
+                    for first in [0, 2] {
+                        let cached = sensor.rates(t, first);
+                        let direct = [
+                            NeuronRates::for_model(p, model, first, warm),
+                            NeuronRates::for_model(p, model, first + 1, cold),
+                        ];
+                        for k in 0..2 {
+                            assert_eq!(
+                                bits(&cached[k]),
+                                bits(&direct[k]),
+                                "model {model:?}, neuron {}, T = {t}: {:?} against {:?}",
+                                first + k + 1,
+                                cached[k],
+                                direct[k]
+                            );
+                        }
+                    }
+                }
+            }
+        }
     }
 }

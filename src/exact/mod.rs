@@ -236,7 +236,7 @@ impl ExactEngine {
         let p = &self.params;
         match self.phase_inputs {
             Some(old) => {
-                let d: &Derived = match &mut self.derived {
+                let d: &mut Derived = match &mut self.derived {
                     Some(d) if d.inputs == old => d,
                     slot => {
                         slot.insert(Derived::new(p, self.model, old, &self.phases, &self.state))
@@ -247,28 +247,23 @@ impl ExactEngine {
                 let changed_core = old.t_core.to_bits() != inputs.t_core.to_bits();
                 let changed_amb = p.feedforward && old.t_amb.to_bits() != inputs.t_amb.to_bits();
                 if changed_core || changed_amb {
-                    let changed = [changed_core, changed_core, changed_amb, changed_amb];
-                    let mut phases = self.phases;
-                    for i in 0..4 {
-                        if changed[i] {
-                            // The voltage at `time` is `state.v[i]`: `finish` evaluated it
-                            // there, from this phase and these rates, at the end of the last
-                            // advance (the only way into this branch), so it is the same bits
-                            // without a second evaluation.
-                            let v = self.state.v[i];
-                            phases[i] = NeuronPhase {
-                                t_anchor: self.time,
-                                v_anchor: v,
-                                ..phases[i]
-                            };
+                    let core = changed_core.then(|| d.rates_for(inputs.t_core, 0));
+                    let amb = changed_amb.then(|| d.rates_for(inputs.t_amb, 2));
+                    check_event_rate(p, self.model, self.time, d.rates_with(&core, &amb), t_end)?;
+                    for (first, pair) in [(0, &core), (2, &amb)] {
+                        if let Some(pair) = pair {
+                            for i in first..first + 2 {
+                                // The voltage at `time` is `state.v[i]`: `finish` evaluated
+                                // it there, from this phase and these rates, at the end of the
+                                // last advance (the only way into this branch), so it is the
+                                // same bits without a second evaluation.
+                                self.phases[i].t_anchor = self.time;
+                                self.phases[i].v_anchor = self.state.v[i];
+                            }
+                            d.commit_pair(first, pair, &self.phases);
                         }
                     }
-                    let new = d.rates_for(p, self.model, inputs, changed_core, changed_amb);
-                    check_event_rate(p, self.model, self.time, d.rates_with(&new), t_end)?;
-                    if let Some(d) = self.derived.as_mut() {
-                        d.commit_inputs(p, inputs, &new, &phases);
-                    }
-                    self.phases = phases;
+                    d.inputs = inputs;
                     self.phase_inputs = Some(inputs);
                 } else {
                     check_event_rate(p, self.model, self.time, d.rates.each_ref(), t_end)?;

@@ -90,13 +90,23 @@ impl NeuronRates {
 
 /// Time to charge from `v` to `v_on` (0 if already there; infinite without a charge current).
 fn charge_duration(r: &NeuronRates, v: f64, v_on: f64) -> f64 {
-    // `0 < slope < inf` is `slope > 0 && slope.is_finite()` for every f64 (NaN fails both);
-    // written as two comparisons, LLVM does not turn it into an integer classification of
-    // the bits (about 20 instructions more per call, four calls per change of input).
+    charge_time(r.slope, v_on - v, v, v_on)
+}
+
+/// [`charge_duration`] at `slope` with the rise `v_on - v` given (the engine caches it for
+/// `v = V_off`), so both give the same bits.
+#[inline]
+pub(super) fn charge_time(slope: f64, rise: f64, v: f64, v_on: f64) -> f64 {
     if v >= v_on {
-        0.0
-    } else if r.slope > 0.0 && r.slope < f64::INFINITY {
-        (v_on - v) / r.slope
+        return 0.0;
+    }
+    let q = rise / slope;
+    // With `v < v_on` the rise is positive, so `q > 0` implies `0 < slope < inf` (an infinite
+    // slope gives 0 or NaN, a negative one a negative q): one floating-point comparison for
+    // the usual case. The rest is the full test, `slope > 0 && slope.is_finite()` for every
+    // f64 (NaN fails both), which keeps the result of a q that underflowed to 0 or is NaN.
+    if q > 0.0 || (slope > 0.0 && slope <= f64::MAX) {
+        q
     } else {
         f64::INFINITY
     }
@@ -106,7 +116,7 @@ fn charge_duration(r: &NeuronRates, v: f64, v_on: f64) -> f64 {
 /// `R5 C_i ln((v - V_inf) / (V_off - V_inf))` (cf. [`crate::circuit::neuron::discharge_time_a`]);
 /// 0 if already at or below V_off, infinite if `V_inf >= V_off` (the MOSFET current holds the
 /// capacitor above V_off).
-fn discharge_duration(r: &NeuronRates, v: f64, v_off: f64) -> f64 {
+pub(super) fn discharge_duration(r: &NeuronRates, v: f64, v_off: f64) -> f64 {
     if v <= v_off {
         0.0
     } else if r.v_inf >= v_off {
