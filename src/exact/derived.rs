@@ -7,6 +7,7 @@ use super::closed_form::{self, Affine, LowPass};
 use super::neuron::{
     charge_time, discharge_duration, phase_end, NeuronMode, NeuronPhase, NeuronRates,
 };
+use super::RateBounds;
 use crate::circuit::{self, buffer, buffer_of, lowpass, neuron_present};
 use crate::params::{RegulatorParams, SpikeModel, KELVIN_OFFSET};
 use crate::state::RegulatorState;
@@ -142,6 +143,8 @@ pub struct Derived {
     /// The inputs `rates` were computed for.
     pub inputs: HeldInputs,
     pub rates: [NeuronRates; 4],
+    /// The event-rate bounds of `rates`.
+    pub(crate) bounds: RateBounds,
     /// Next event instant of each neuron (infinite: none), kept current by the event loop.
     pub t_event: [f64; 4],
     /// Model B's jump ratio of neuron i on its own buffer.
@@ -182,6 +185,7 @@ impl Derived {
             )
         });
         let t_event = std::array::from_fn(|i| phase_end(&phases[i], &rates[i], p.v_on, p.v_off));
+        let bounds = RateBounds::new(p, model, rates.each_ref());
         let jump_ratio = std::array::from_fn(|i| buffer::jump_ratio(p, i, buffer_of(i)));
         let table = std::array::from_fn(|j| {
             std::array::from_fn(|k| {
@@ -194,6 +198,7 @@ impl Derived {
             sensor: SensorConstants::new(p, model),
             inputs,
             rates,
+            bounds,
             t_event,
             jump_ratio,
             table,

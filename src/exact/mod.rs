@@ -249,7 +249,9 @@ impl ExactEngine {
                 if changed_core || changed_amb {
                     let core = changed_core.then(|| d.rates_for(inputs.t_core, 0));
                     let amb = changed_amb.then(|| d.rates_for(inputs.t_amb, 2));
-                    check_event_rate(p, self.model, self.time, d.rates_with(&core, &amb), t_end)?;
+                    let rates = d.rates_with(&core, &amb);
+                    let bounds = RateBounds::new(p, self.model, rates);
+                    check_event_rate(p, self.model, self.time, rates, &bounds, t_end)?;
                     for (first, pair) in [(0, &core), (2, &amb)] {
                         if let Some(pair) = pair {
                             for i in first..first + 2 {
@@ -264,9 +266,17 @@ impl ExactEngine {
                         }
                     }
                     d.inputs = inputs;
+                    d.bounds = bounds;
                     self.phase_inputs = Some(inputs);
                 } else {
-                    check_event_rate(p, self.model, self.time, d.rates.each_ref(), t_end)?;
+                    check_event_rate(
+                        p,
+                        self.model,
+                        self.time,
+                        d.rates.each_ref(),
+                        &d.bounds,
+                        t_end,
+                    )?;
                 }
             }
             None => {
@@ -289,7 +299,14 @@ impl ExactEngine {
                 let phases =
                     std::array::from_fn(|i| phase_from_state(p, self.model, &state, i, self.time));
                 let cand = Derived::new(p, self.model, inputs, &phases, &state);
-                check_event_rate(p, self.model, self.time, cand.rates.each_ref(), t_end)?;
+                check_event_rate(
+                    p,
+                    self.model,
+                    self.time,
+                    cand.rates.each_ref(),
+                    &cand.bounds,
+                    t_end,
+                )?;
                 self.state = state;
                 self.jumps += fixups;
                 self.phases = phases;
@@ -417,10 +434,78 @@ impl ExactEngine {
 /// at once instead of a call that cannot be cancelled.
 pub const MAX_EVENTS_PER_ADVANCE: f64 = 1e8;
 
+/// What [`check_event_rate`] needs of a set of rates to pass most advances without its
+/// divisions: the shortest inter-event interval and the shortest cycle of the present neurons
+/// (NaN if any is NaN). Computed when the rates change, kept in [`Derived`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct RateBounds {
+    min_interval: f64,
+    min_cycle: f64,
+}
+
+impl RateBounds {
+    pub(crate) fn new(p: &RegulatorParams, model: SpikeModel, rates: [&NeuronRates; 4]) -> Self {
+        // Takes a NaN in and keeps it (`x < NaN` is false).
+        let nan_min = |min: f64, x: f64| if x < min || x.is_nan() { x } else { min };
+        let mut b = Self {
+            min_interval: f64::INFINITY,
+            min_cycle: f64::INFINITY,
+        };
+        for i in (0..4).filter(|&i| neuron_present(p, i)) {
+            let r = rates[i];
+            let (interval, cycle) = match model {
+                SpikeModel::B => (r.charge_from_off, r.charge_from_off),
+                SpikeModel::A => (
+                    r.charge_from_off.min(r.discharge_from_on),
+                    r.charge_from_off + r.discharge_from_on,
+                ),
+            };
+            b.min_interval = nan_min(b.min_interval, interval);
+            b.min_cycle = nan_min(b.min_cycle, cycle);
+        }
+        b
+    }
+
+    /// Whether [`check_event_rate`] certainly passes on `[time, t_end]`, decided with two
+    /// multiplications and three comparisons (false: it must run in full, and decides).
+    /// - Time moves: for `m >= 0` and `0 < x`, `x 2^51 >= m` gives `x >= 2 ulp(m)` (an ulp of
+    ///   a normal m is at most `m 2^-52`; for a subnormal m any positive x is at least one
+    ///   ulp), so `m + x` rounds above m; `x 2^51` is exact or overflows to infinity.
+    /// - Few events: with `t_end - time <= 1e6` shortest cycles each of at most four neurons
+    ///   counts at most `4 (1 + 1e6)` jumps, far below [`MAX_EVENTS_PER_ADVANCE`].
+    #[inline]
+    fn admits(&self, time: f64, t_end: f64) -> bool {
+        const TWO_51: f64 = (1u64 << 51) as f64;
+        let m = time.abs().max(t_end.abs());
+        self.min_interval > 0.0
+            && self.min_interval * TWO_51 >= m
+            && t_end - time <= 1e6 * self.min_cycle
+    }
+}
+
+/// [`check_event_rate_exact`], its common case decided by `bounds` (the [`RateBounds`] of
+/// `rates`): the same result for every input.
+#[inline]
+fn check_event_rate(
+    p: &RegulatorParams,
+    model: SpikeModel,
+    time: f64,
+    rates: [&NeuronRates; 4],
+    bounds: &RateBounds,
+    t_end: f64,
+) -> Result<(), EngineError> {
+    if bounds.admits(time, t_end) {
+        Ok(())
+    } else {
+        check_event_rate_exact(p, model, time, rates, t_end)
+    }
+}
+
 /// Refuses an advance whose events could not move time forward: `t + interval == t`
 /// somewhere on `[time, t_end]` would make the event loop spin in place; and one with more
 /// than [`MAX_EVENTS_PER_ADVANCE`] events (each neuron's shortest cycle bounds its count).
-fn check_event_rate(
+#[inline(never)]
+fn check_event_rate_exact(
     p: &RegulatorParams,
     model: SpikeModel,
     time: f64,
@@ -498,4 +583,92 @@ fn toggle_buffer_switch(s_b: &mut bool, v_out: f64, v_switch: f64) -> bool {
         *s_b = !*s_b;
     }
     toggle
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fast decision of [`check_event_rate`] never differs from the full check: over rates
+    /// from far below to far above the time resolution (zero, subnormal, infinite, NaN among
+    /// them), times from 0 to 1e300 and intervals from 0 to beyond 1e6 cycles, both models,
+    /// with and without feedforward, the two return the same `Result`.
+    #[test]
+    fn the_fast_event_rate_check_decides_as_the_full_one() {
+        // A small deterministic generator (xorshift), so that the cases are reproducible.
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let specials = [
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE,
+            5e-324,
+            1e-300,
+            f64::INFINITY,
+            f64::NAN,
+            f64::MAX,
+        ];
+        let value = |scale_lo: i32, scale_hi: i32, next: &mut dyn FnMut() -> u64| {
+            let r = next();
+            if r.is_multiple_of(10) {
+                specials[(r / 10 % specials.len() as u64) as usize]
+            } else {
+                let e = scale_lo + (r >> 8) as i32 % (scale_hi - scale_lo);
+                (1.0 + (r >> 11) as f64 / (1u64 << 53) as f64) * 10f64.powi(e)
+            }
+        };
+        let mut fast_passes = 0;
+        let mut cases = 0;
+        for feedforward in [false, true] {
+            let p = RegulatorParams {
+                feedforward,
+                ..RegulatorParams::default()
+            };
+            for model in [SpikeModel::A, SpikeModel::B] {
+                for _ in 0..50_000 {
+                    let rates: [NeuronRates; 4] = std::array::from_fn(|_| NeuronRates {
+                        slope: 1.0,
+                        charge_from_off: value(-320, 10, &mut next),
+                        v_inf: 0.0,
+                        tau: 1.0,
+                        discharge_from_on: value(-320, 10, &mut next),
+                    });
+                    let time = value(-3, 300, &mut next).abs();
+                    let time = if time.is_finite() { time } else { 0.0 };
+                    let dt = match next() % 3 {
+                        0 => 0.0,
+                        1 => value(-20, 20, &mut next).abs(),
+                        _ => value(-5, 5, &mut next).abs() * 1e6,
+                    };
+                    let t_end = time + if dt.is_finite() { dt } else { 1.0 };
+                    if !t_end.is_finite() {
+                        continue;
+                    }
+                    let refs = rates.each_ref();
+                    let bounds = RateBounds::new(&p, model, refs);
+                    let full = check_event_rate_exact(&p, model, time, refs, t_end);
+                    let both = check_event_rate(&p, model, time, refs, &bounds, t_end);
+                    assert_eq!(
+                        format!("{both:?}"),
+                        format!("{full:?}"),
+                        "{model:?}, feedforward {feedforward}, time {time}, t_end {t_end}, {rates:?}"
+                    );
+                    cases += 1;
+                    if bounds.admits(time, t_end) {
+                        fast_passes += 1;
+                    }
+                }
+            }
+        }
+        // Both branches are exercised.
+        assert!(
+            fast_passes > cases / 200 && fast_passes < cases,
+            "{fast_passes} of {cases}"
+        );
+    }
 }
