@@ -124,14 +124,25 @@ impl SpikingRegulator {
         f(&system, &p)
     }
 
-    /// The flow map at the current state, switches and inputs.
+    /// The flow map at the current state, switches and inputs. Model B's flow is the
+    /// regulator's with every switch off (`ModelB::flow`), so both models go through
+    /// [`ModelA`]'s, which is the regulator's at the given switches: the same function on the
+    /// same values, without building model B, whose jump ratios (a `ln` and an `exp` per
+    /// neuron) only its jump map needs.
     fn flow(&self) -> [f64; NX] {
         let x = self.paper_state();
-        let d = switches(&self.state());
-        self.with_system(|system, _| match system {
-            System::A(a) => a.flow(0.0, &x, &d),
-            System::B(b) => b.flow(0.0, &x, &()),
-        })
+        let d = if self.model == MODEL_B {
+            Switches {
+                s_out: [false; 4],
+                s_b: [false; 4],
+            }
+        } else {
+            switches(&self.state())
+        };
+        let p = self.output_params();
+        let t_amb = self.t_amb;
+        let ambient = move |_t: f64| t_amb;
+        ModelA(Regulator::new(&p, None, &ambient)).flow(0.0, &x, &d)
     }
 
     /// `der(<state k>)` (V/s), k in the order of [`STATE_INDEX`].
@@ -234,6 +245,16 @@ impl ModelExchange for SpikingRegulator {
     fn event_indicators(&self, z: &mut [f64]) {
         z.fill(1.0);
         let x = self.paper_state();
+        if self.model == MODEL_B {
+            // Model B's guard `V_i - V_on` (`ModelB::guard`), without building model B (its
+            // jump ratios are for the jump map only).
+            let p = self.output_params();
+            let neurons = if p.feedforward { 4 } else { 2 };
+            for i in 0..neurons {
+                z[i] = -(x[V[i]] - p.v_on);
+            }
+            return;
+        }
         let d = switches(&self.state());
         self.with_system(|system, p| {
             let neurons = if p.feedforward { 4 } else { 2 };
