@@ -7,7 +7,6 @@ use super::closed_form::{self, Affine, LowPass};
 use super::neuron::{
     charge_time, discharge_duration, phase_end, NeuronMode, NeuronPhase, NeuronRates,
 };
-use super::RateBounds;
 use crate::circuit::{self, buffer, buffer_of, lowpass, neuron_present};
 use crate::params::{RegulatorParams, SpikeModel, KELVIN_OFFSET};
 use crate::state::RegulatorState;
@@ -144,7 +143,7 @@ pub struct Derived {
     pub inputs: HeldInputs,
     pub rates: [NeuronRates; 4],
     /// The event-rate bounds of `rates`.
-    pub(crate) bounds: RateBounds,
+    pub bounds: RateBounds,
     /// Next event instant of each neuron (infinite: none), kept current by the event loop.
     pub t_event: [f64; 4],
     /// Model B's jump ratio of neuron i on its own buffer.
@@ -312,6 +311,55 @@ pub fn phase_from_state(
         mode,
         t_anchor: t,
         v_anchor: state.v[i],
+    }
+}
+
+/// What the engine's event-rate check (`check_event_rate` in the parent module) needs of a set of rates to pass most advances without its
+/// divisions: the shortest inter-event interval and the shortest cycle of the present neurons
+/// (NaN if any is NaN). Computed when the rates change, kept in [`Derived`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RateBounds {
+    min_interval: f64,
+    min_cycle: f64,
+}
+
+impl RateBounds {
+    pub fn new(p: &RegulatorParams, model: SpikeModel, rates: [&NeuronRates; 4]) -> Self {
+        // Takes a NaN in and keeps it (`x < NaN` is false).
+        let nan_min = |min: f64, x: f64| if x < min || x.is_nan() { x } else { min };
+        let mut b = Self {
+            min_interval: f64::INFINITY,
+            min_cycle: f64::INFINITY,
+        };
+        for i in (0..4).filter(|&i| neuron_present(p, i)) {
+            let r = rates[i];
+            let (interval, cycle) = match model {
+                SpikeModel::B => (r.charge_from_off, r.charge_from_off),
+                SpikeModel::A => (
+                    r.charge_from_off.min(r.discharge_from_on),
+                    r.charge_from_off + r.discharge_from_on,
+                ),
+            };
+            b.min_interval = nan_min(b.min_interval, interval);
+            b.min_cycle = nan_min(b.min_cycle, cycle);
+        }
+        b
+    }
+
+    /// Whether the event-rate check certainly passes on `[time, t_end]`, decided with two
+    /// multiplications and three comparisons (false: it must run in full, and decides).
+    /// - Time moves: for `m >= 0` and `0 < x`, `x 2^51 >= m` gives `x >= 2 ulp(m)` (an ulp of
+    ///   a normal m is at most `m 2^-52`; for a subnormal m any positive x is at least one
+    ///   ulp), so `m + x` rounds above m; `x 2^51` is exact or overflows to infinity.
+    /// - Few events: with `t_end - time <= 1e6` shortest cycles each of at most four neurons
+    ///   counts at most `4 (1 + 1e6)` jumps, far below `MAX_EVENTS_PER_ADVANCE` (1e8).
+    #[inline]
+    pub fn admits(&self, time: f64, t_end: f64) -> bool {
+        const TWO_51: f64 = (1u64 << 51) as f64;
+        let m = time.abs().max(t_end.abs());
+        self.min_interval > 0.0
+            && self.min_interval * TWO_51 >= m
+            && t_end - time <= 1e6 * self.min_cycle
     }
 }
 

@@ -40,7 +40,7 @@ mod derived;
 pub mod neuron;
 
 pub use derived::HeldInputs;
-use derived::{phase_from_state, Derived};
+use derived::{phase_from_state, Derived, RateBounds};
 pub use neuron::{NeuronMode, NeuronPhase, NeuronRates};
 
 /// Outputs derived from the state (paper: u_j = V_j - V_A/2, u = u_fb + K u_ff, eq. vout).
@@ -433,55 +433,6 @@ impl ExactEngine {
 /// machine (25 to 50 M events/s), so an FMU host asking for an enormous step gets an error
 /// at once instead of a call that cannot be cancelled.
 pub const MAX_EVENTS_PER_ADVANCE: f64 = 1e8;
-
-/// What [`check_event_rate`] needs of a set of rates to pass most advances without its
-/// divisions: the shortest inter-event interval and the shortest cycle of the present neurons
-/// (NaN if any is NaN). Computed when the rates change, kept in [`Derived`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct RateBounds {
-    min_interval: f64,
-    min_cycle: f64,
-}
-
-impl RateBounds {
-    pub(crate) fn new(p: &RegulatorParams, model: SpikeModel, rates: [&NeuronRates; 4]) -> Self {
-        // Takes a NaN in and keeps it (`x < NaN` is false).
-        let nan_min = |min: f64, x: f64| if x < min || x.is_nan() { x } else { min };
-        let mut b = Self {
-            min_interval: f64::INFINITY,
-            min_cycle: f64::INFINITY,
-        };
-        for i in (0..4).filter(|&i| neuron_present(p, i)) {
-            let r = rates[i];
-            let (interval, cycle) = match model {
-                SpikeModel::B => (r.charge_from_off, r.charge_from_off),
-                SpikeModel::A => (
-                    r.charge_from_off.min(r.discharge_from_on),
-                    r.charge_from_off + r.discharge_from_on,
-                ),
-            };
-            b.min_interval = nan_min(b.min_interval, interval);
-            b.min_cycle = nan_min(b.min_cycle, cycle);
-        }
-        b
-    }
-
-    /// Whether [`check_event_rate`] certainly passes on `[time, t_end]`, decided with two
-    /// multiplications and three comparisons (false: it must run in full, and decides).
-    /// - Time moves: for `m >= 0` and `0 < x`, `x 2^51 >= m` gives `x >= 2 ulp(m)` (an ulp of
-    ///   a normal m is at most `m 2^-52`; for a subnormal m any positive x is at least one
-    ///   ulp), so `m + x` rounds above m; `x 2^51` is exact or overflows to infinity.
-    /// - Few events: with `t_end - time <= 1e6` shortest cycles each of at most four neurons
-    ///   counts at most `4 (1 + 1e6)` jumps, far below [`MAX_EVENTS_PER_ADVANCE`].
-    #[inline]
-    fn admits(&self, time: f64, t_end: f64) -> bool {
-        const TWO_51: f64 = (1u64 << 51) as f64;
-        let m = time.abs().max(t_end.abs());
-        self.min_interval > 0.0
-            && self.min_interval * TWO_51 >= m
-            && t_end - time <= 1e6 * self.min_cycle
-    }
-}
 
 /// [`check_event_rate_exact`], its common case decided by `bounds` (the [`RateBounds`] of
 /// `rates`): the same result for every input.
