@@ -40,7 +40,7 @@ mod derived;
 pub mod neuron;
 
 pub use derived::HeldInputs;
-use derived::{phase_from_state, Derived};
+use derived::{phase_from_state, Derived, RateBounds};
 pub use neuron::{NeuronMode, NeuronPhase, NeuronRates};
 
 /// Outputs derived from the state (paper: u_j = V_j - V_A/2, u = u_fb + K u_ff, eq. vout).
@@ -236,7 +236,7 @@ impl ExactEngine {
         let p = &self.params;
         match self.phase_inputs {
             Some(old) => {
-                let d: &Derived = match &mut self.derived {
+                let d: &mut Derived = match &mut self.derived {
                     Some(d) if d.inputs == old => d,
                     slot => {
                         slot.insert(Derived::new(p, self.model, old, &self.phases, &self.state))
@@ -247,31 +247,36 @@ impl ExactEngine {
                 let changed_core = old.t_core.to_bits() != inputs.t_core.to_bits();
                 let changed_amb = p.feedforward && old.t_amb.to_bits() != inputs.t_amb.to_bits();
                 if changed_core || changed_amb {
-                    let changed = [changed_core, changed_core, changed_amb, changed_amb];
-                    let mut phases = self.phases;
-                    for i in 0..4 {
-                        if changed[i] {
-                            // The voltage at `time` is `state.v[i]`: `finish` evaluated it
-                            // there, from this phase and these rates, at the end of the last
-                            // advance (the only way into this branch), so it is the same bits
-                            // without a second evaluation.
-                            let v = self.state.v[i];
-                            phases[i] = NeuronPhase {
-                                t_anchor: self.time,
-                                v_anchor: v,
-                                ..phases[i]
-                            };
+                    let core = changed_core.then(|| d.rates_for(inputs.t_core, 0));
+                    let amb = changed_amb.then(|| d.rates_for(inputs.t_amb, 2));
+                    let rates = d.rates_with(&core, &amb);
+                    let bounds = RateBounds::new(p, self.model, rates);
+                    check_event_rate(p, self.model, self.time, rates, &bounds, t_end)?;
+                    for (first, pair) in [(0, &core), (2, &amb)] {
+                        if let Some(pair) = pair {
+                            for i in first..first + 2 {
+                                // The voltage at `time` is `state.v[i]`: `finish` evaluated
+                                // it there, from this phase and these rates, at the end of the
+                                // last advance (the only way into this branch), so it is the
+                                // same bits without a second evaluation.
+                                self.phases[i].t_anchor = self.time;
+                                self.phases[i].v_anchor = self.state.v[i];
+                            }
+                            d.commit_pair(first, pair, &self.phases);
                         }
                     }
-                    let new = d.rates_for(p, self.model, inputs, changed_core, changed_amb);
-                    check_event_rate(p, self.model, self.time, d.rates_with(&new), t_end)?;
-                    if let Some(d) = self.derived.as_mut() {
-                        d.commit_inputs(p, inputs, &new, &phases);
-                    }
-                    self.phases = phases;
+                    d.inputs = inputs;
+                    d.bounds = bounds;
                     self.phase_inputs = Some(inputs);
                 } else {
-                    check_event_rate(p, self.model, self.time, d.rates.each_ref(), t_end)?;
+                    check_event_rate(
+                        p,
+                        self.model,
+                        self.time,
+                        d.rates.each_ref(),
+                        &d.bounds,
+                        t_end,
+                    )?;
                 }
             }
             None => {
@@ -294,7 +299,14 @@ impl ExactEngine {
                 let phases =
                     std::array::from_fn(|i| phase_from_state(p, self.model, &state, i, self.time));
                 let cand = Derived::new(p, self.model, inputs, &phases, &state);
-                check_event_rate(p, self.model, self.time, cand.rates.each_ref(), t_end)?;
+                check_event_rate(
+                    p,
+                    self.model,
+                    self.time,
+                    cand.rates.each_ref(),
+                    &cand.bounds,
+                    t_end,
+                )?;
                 self.state = state;
                 self.jumps += fixups;
                 self.phases = phases;
@@ -422,10 +434,29 @@ impl ExactEngine {
 /// at once instead of a call that cannot be cancelled.
 pub const MAX_EVENTS_PER_ADVANCE: f64 = 1e8;
 
+/// [`check_event_rate_exact`], its common case decided by `bounds` (the [`RateBounds`] of
+/// `rates`): the same result for every input.
+#[inline]
+fn check_event_rate(
+    p: &RegulatorParams,
+    model: SpikeModel,
+    time: f64,
+    rates: [&NeuronRates; 4],
+    bounds: &RateBounds,
+    t_end: f64,
+) -> Result<(), EngineError> {
+    if bounds.admits(time, t_end) {
+        Ok(())
+    } else {
+        check_event_rate_exact(p, model, time, rates, t_end)
+    }
+}
+
 /// Refuses an advance whose events could not move time forward: `t + interval == t`
 /// somewhere on `[time, t_end]` would make the event loop spin in place; and one with more
 /// than [`MAX_EVENTS_PER_ADVANCE`] events (each neuron's shortest cycle bounds its count).
-fn check_event_rate(
+#[inline(never)]
+fn check_event_rate_exact(
     p: &RegulatorParams,
     model: SpikeModel,
     time: f64,
@@ -503,4 +534,92 @@ fn toggle_buffer_switch(s_b: &mut bool, v_out: f64, v_switch: f64) -> bool {
         *s_b = !*s_b;
     }
     toggle
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fast decision of [`check_event_rate`] never differs from the full check: over rates
+    /// from far below to far above the time resolution (zero, subnormal, infinite, NaN among
+    /// them), times from 0 to 1e300 and intervals from 0 to beyond 1e6 cycles, both models,
+    /// with and without feedforward, the two return the same `Result`.
+    #[test]
+    fn the_fast_event_rate_check_decides_as_the_full_one() {
+        // A small deterministic generator (xorshift), so that the cases are reproducible.
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let specials = [
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE,
+            5e-324,
+            1e-300,
+            f64::INFINITY,
+            f64::NAN,
+            f64::MAX,
+        ];
+        let value = |scale_lo: i32, scale_hi: i32, next: &mut dyn FnMut() -> u64| {
+            let r = next();
+            if r.is_multiple_of(10) {
+                specials[(r / 10 % specials.len() as u64) as usize]
+            } else {
+                let e = scale_lo + (r >> 8) as i32 % (scale_hi - scale_lo);
+                (1.0 + (r >> 11) as f64 / (1u64 << 53) as f64) * 10f64.powi(e)
+            }
+        };
+        let mut fast_passes = 0;
+        let mut cases = 0;
+        for feedforward in [false, true] {
+            let p = RegulatorParams {
+                feedforward,
+                ..RegulatorParams::default()
+            };
+            for model in [SpikeModel::A, SpikeModel::B] {
+                for _ in 0..50_000 {
+                    let rates: [NeuronRates; 4] = std::array::from_fn(|_| NeuronRates {
+                        slope: 1.0,
+                        charge_from_off: value(-320, 10, &mut next),
+                        v_inf: 0.0,
+                        tau: 1.0,
+                        discharge_from_on: value(-320, 10, &mut next),
+                    });
+                    let time = value(-3, 300, &mut next).abs();
+                    let time = if time.is_finite() { time } else { 0.0 };
+                    let dt = match next() % 3 {
+                        0 => 0.0,
+                        1 => value(-20, 20, &mut next).abs(),
+                        _ => value(-5, 5, &mut next).abs() * 1e6,
+                    };
+                    let t_end = time + if dt.is_finite() { dt } else { 1.0 };
+                    if !t_end.is_finite() {
+                        continue;
+                    }
+                    let refs = rates.each_ref();
+                    let bounds = RateBounds::new(&p, model, refs);
+                    let full = check_event_rate_exact(&p, model, time, refs, t_end);
+                    let both = check_event_rate(&p, model, time, refs, &bounds, t_end);
+                    assert_eq!(
+                        format!("{both:?}"),
+                        format!("{full:?}"),
+                        "{model:?}, feedforward {feedforward}, time {time}, t_end {t_end}, {rates:?}"
+                    );
+                    cases += 1;
+                    if bounds.admits(time, t_end) {
+                        fast_passes += 1;
+                    }
+                }
+            }
+        }
+        // Both branches are exercised.
+        assert!(
+            fast_passes > cases / 200 && fast_passes < cases,
+            "{fast_passes} of {cases}"
+        );
+    }
 }
