@@ -9,7 +9,7 @@
 //!   in `fmi2NewDiscreteStates`. Model B has none (its flow has every switch off).
 //! - Flow map: the derivatives are [`ModelA`]'s or [`ModelB`]'s flow (the ones the hybrid
 //!   integrator of `src/models` uses) at the states, switches and inputs the importer set.
-//! - Jump sets as event indicators. `src/hybrid` enters jump set `D_k` when its guard
+//! - Jump sets as event indicators. `thermoreg::hybrid` (hybrid/src/lib.rs) enters jump set `D_k` when its guard
 //!   `g_k >= 0`; FMI 2.0 section 3.1 signals an event when an indicator changes sign between
 //!   the domains `z > 0` and `z <= 0`. Each indicator is therefore `z = -g`: positive in the
 //!   flow set, `<= 0` exactly where the guard holds, so the importer's sign-change detection
@@ -277,7 +277,7 @@ impl ModelExchange for SpikingRegulator {
         let mut x = self.paper_state();
         let mut d = switches(&self.state());
         let (x0, d0) = (x, d);
-        // The event iteration of `src/hybrid` (`Integrator::settle`): lowest guard first, then
+        // The event iteration of `thermoreg::hybrid` (hybrid/src/lib.rs) (`Integrator::settle`): lowest guard first, then
         // all guards again, until none holds. Everything is computed on copies, so a refusal
         // leaves the model as it was.
         let outcome = self.with_system(|system, _| {

@@ -16,7 +16,12 @@ fn ten_thousand_steps_allocate_nothing_after_the_first() {
     let counted = testing::check_no_allocation_per_step::<SpikingRegulator>(
         &fmu_api!(spiking_regulator),
         || ALLOCATOR.allocations(),
-        |s| assert_eq!(s.init(0.0), fmi2OK),
+        // With feedforward, so that both inputs' rates are re-derived every step (without
+        // it T_amb feeds no neuron).
+        |s| {
+            assert_eq!(s.set_boolean(vr::FEEDFORWARD, true), fmi2OK);
+            assert_eq!(s.init(0.0), fmi2OK);
+        },
         &[vr::T_CORE, vr::T_AMB],
         // T_core swings around the set point, T_amb follows a ramp: both change every step.
         |k, t| {
