@@ -292,6 +292,24 @@ impl Ode<'_, '_> {
         Ok(())
     }
 
+    /// The error for indicator `k` (of all) being NaN at `t`: its sign, and so its events,
+    /// would be lost.
+    fn nan_indicator(&self, t: f64, k: usize) -> RunError {
+        let s = (0..self.plan.indicators.len())
+            .find(|&s| self.plan.indicators[s].contains(&k))
+            .unwrap_or(0);
+        RunError::Step {
+            time: t,
+            message: format!(
+                "component '{}': fmi2GetEventIndicators gives indicator {} (of its {}) NaN, so its state events cannot be located",
+                self.coupling.simulators[s].slave.name,
+                k - self.plan.indicators[s].start + 1,
+                self.plan.indicators[s].len()
+            ),
+            rows: 0,
+        }
+    }
+
     /// `fmi2GetContinuousStates` of FMU `s` into its part of the solver's `x`, scaled.
     fn read_states(&mut self, t: f64, s: usize, x: &mut [f64]) -> Result<(), RunError> {
         let range = self.plan.states[s].clone();
@@ -383,6 +401,11 @@ impl Ode<'_, '_> {
         let mut next_event: Option<f64>;
         let mut changed = vec![false; self.coupling.simulators.len()];
         let mut rounds = 0;
+        // Discrete inputs fed in continuous-time mode reached the buffers only (section
+        // 3.2.3): they are set now, before the first fmi2NewDiscreteStates computes from them.
+        if self.plan.continuous_inputs.iter().any(Option::is_some) {
+            self.propagate(t, Mode::Event)?;
+        }
         loop {
             rounds += 1;
             // The FMUs that ask for another round: by newDiscreteStatesNeeded, or by inputs
@@ -843,7 +866,11 @@ fn run(
         let mut outcome = None;
         for n in 0..grid.steps {
             let (t, t1) = (grid.time(n), grid.time(n + 1));
-            // The CS components: inputs from the outputs at t_n, one step (Jacobi).
+            // The CS components: inputs from the outputs at t_n, one step (Jacobi). The
+            // restart's trial evaluations may have left the ME FMUs elsewhere.
+            if ode.at != Some(t) {
+                ode.set_point(t, &solver.x)?;
+            }
             for &s in &cs {
                 ode.coupling.feed(s, t);
                 ode.coupling.set_inputs(s, t)?;
@@ -895,7 +922,12 @@ fn run(
     match outcome {
         Some(Stopped::Terminated(t, s)) => {
             // The FMUs hold the point at t (the event iteration or the step's end set it);
-            // fmi2SetContinuousStates is not allowed in event mode.
+            // fmi2SetContinuousStates is not allowed in event mode. An FMU that ended the
+            // run in the middle of an event iteration may have changed its outputs since
+            // they were last read (fmi2Get* is allowed in event mode).
+            for k in 0..ode.plan.order.len() {
+                ode.coupling.get_outputs(ode.plan.order[k], t)?;
+            }
             recorder.record_mixed(ode.coupling, t, &ode.plan.me)?;
             recorder.ended = Some(crate::execution::Ended {
                 component: ode.coupling.simulators[s].slave.name.clone(),
@@ -1084,6 +1116,9 @@ impl Solver {
             let mut event: Option<f64> = None;
             if nz > 0 {
                 ode.indicators(t1, &step.y1, &mut z1)?;
+                if let Some(k) = z1.iter().position(|z| z.is_nan()) {
+                    return Err(ode.nan_indicator(t1, k));
+                }
                 for k in 0..nz {
                     let upper = event.unwrap_or(t1);
                     let zk = if event.is_some() { z_event[k] } else { z1[k] };
