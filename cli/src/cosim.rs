@@ -477,11 +477,7 @@ pub fn run(args: CosimArgs) -> super::CliResult {
                 "note: component '{}' ended the simulation at t = {} s ({}), before the stop time {} s; {} rows in {output}",
                 ended.component,
                 number(ended.time),
-                if model_exchange {
-                    "terminateSimulation"
-                } else {
-                    "fmi2Discard with fmi2Terminated"
-                },
+                ended.how.calls(),
                 number(stop),
                 summary.rows
             );

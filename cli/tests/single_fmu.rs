@@ -179,6 +179,15 @@ fn an_fmu_that_ends_the_simulation_ends_the_run_cleanly() {
     for algorithm in ["jacobi", "gauss-seidel", "adaptive"] {
         stair_ends_at_9_s(stair, algorithm);
     }
+    // Through Model Exchange Stair says it with terminateSimulation at its time event: the
+    // note names the call that said it.
+    let output = run(&["cosim", stair.to_str().unwrap(), "--interface", "me"]);
+    let stderr = text(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("ended the simulation at t = ") && stderr.contains("(terminateSimulation)"),
+        "{stderr}"
+    );
 }
 
 fn stair_ends_at_9_s(stair: &Path, algorithm: &str) {
@@ -190,6 +199,10 @@ fn stair_ends_at_9_s(stair: &Path, algorithm: &str) {
         "{stderr}"
     );
     assert!(!stderr.contains("smaller --step"), "{stderr}");
+    assert!(
+        stderr.contains("(fmi2Discard with fmi2Terminated)"),
+        "{stderr}"
+    );
     let csv = text(&output.stdout);
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines[0], "time,counter");

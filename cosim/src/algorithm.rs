@@ -173,7 +173,11 @@ pub(crate) fn end_here<S: Slave>(
         "component '{component}' ended the simulation (fmi2Terminated) at t = {} s",
         number(time)
     );
-    recorder.ended = Some(crate::execution::Ended { component, time });
+    recorder.ended = Some(crate::execution::Ended {
+        component,
+        time,
+        how: crate::execution::EndedBy::DiscardTerminated,
+    });
     Ok(())
 }
 

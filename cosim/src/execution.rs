@@ -59,6 +59,29 @@ pub struct Ended {
     /// The time of the last row: the FMU's `fmi2LastSuccessfulTime` when it is the only
     /// component, else the last communication point every component completed.
     pub time: f64,
+    /// How it said so.
+    pub how: EndedBy,
+}
+
+/// How an FMU ended the simulation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EndedBy {
+    /// Co-Simulation: `fmi2DoStep` returned `fmi2Discard` and `fmi2GetBooleanStatus
+    /// (fmi2Terminated)` said true (FMI 2.0 section 4.2.3).
+    DiscardTerminated,
+    /// Model Exchange: `terminateSimulation` from `fmi2NewDiscreteStates` or
+    /// `fmi2CompletedIntegratorStep` (section 3.2.2).
+    TerminateSimulation,
+}
+
+impl EndedBy {
+    /// The FMI calls that said it, for messages.
+    pub fn calls(self) -> &'static str {
+        match self {
+            EndedBy::DiscardTerminated => "fmi2Discard with fmi2Terminated",
+            EndedBy::TerminateSimulation => "terminateSimulation",
+        }
+    }
 }
 
 impl Summary {

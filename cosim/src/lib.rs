@@ -65,7 +65,7 @@ mod testing;
 mod xml;
 
 pub use error::RunError;
-pub use execution::{simulate, Ended, Execution, Summary};
+pub use execution::{simulate, Ended, EndedBy, Execution, Summary};
 /// Re-exported for tools that run FMUs needing a host library (e.g. pythonfmu: libpython).
 pub use fmi2_import::preload_global;
 /// The types of the values [`Observer::layout`] is told.
@@ -74,7 +74,7 @@ pub use input::InputTable;
 pub use logging::log_to_stderr;
 pub use number::number;
 pub use observer::{CsvObserver, MemoryObserver, Observer, TimeGrid};
-pub use options::{Algorithm, Interface, ModelExchangeOptions, Options};
+pub use options::{Algorithm, ModelExchangeOptions, Options};
 pub use problem::{Problem, SystemError};
 pub use ssd::{pack_ssp, SystemDescription};
 pub use system_structure::{Override, SystemStructure};

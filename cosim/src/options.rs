@@ -196,18 +196,6 @@ fn check_adaptive(system: &SystemStructure, tolerance: f64) -> Result<(), RunErr
     Ok(())
 }
 
-/// Which FMI interface the master runs the components through.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Interface {
-    /// FMI 2.0 Co-Simulation: each FMU integrates itself, stepped by `fmi2DoStep`.
-    #[default]
-    CoSimulation,
-    /// FMI 2.0 Model Exchange for every component that offers it: the master integrates them
-    /// together as one hybrid ODE ([`crate::model_exchange`]); the others are stepped through
-    /// Co-Simulation at the communication points.
-    ModelExchange,
-}
-
 /// The solver of a Model Exchange run ([`crate::model_exchange`]): Dormand–Prince 5(4) with
 /// event location, shared with the paper's monolithic models (package thermoreg-hybrid).
 #[derive(Debug, Clone, Copy, PartialEq)]

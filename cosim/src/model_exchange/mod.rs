@@ -846,6 +846,7 @@ fn run(
         recorder.ended = Some(crate::execution::Ended {
             component: coupling.simulators[s].slave.name.clone(),
             time: grid.t0,
+            how: crate::execution::EndedBy::TerminateSimulation,
         });
         return Ok(());
     }
@@ -932,6 +933,7 @@ fn run(
             recorder.ended = Some(crate::execution::Ended {
                 component: ode.coupling.simulators[s].slave.name.clone(),
                 time: t,
+                how: crate::execution::EndedBy::TerminateSimulation,
             });
         }
         Some(Stopped::Interrupted) | None => {}
