@@ -631,14 +631,13 @@ fn convert_variable(
         .transpose()
         .map_err(|e| format!("variable \"{name}\": start value {e}"))?;
     let declared_type = raw_type.declared_type.clone();
+    // A derivative attribute that is no 1-based index is taken as absent: it matters to Model
+    // Exchange only, whose checks then report the listed derivative without one
+    // (`validate_model_exchange`), so a Co-Simulation run is not refused for it.
     let derivative = match raw_type.derivative.as_deref() {
         Some(text) if ty == VariableType::Real => match text.trim().parse::<usize>() {
             Ok(i) if i >= 1 => Some(i - 1),
-            _ => {
-                return Err(format!(
-                    "variable \"{name}\": derivative=\"{text}\" is not a 1-based variable index"
-                ))
-            }
+            _ => None,
         },
         _ => None,
     };
@@ -729,7 +728,7 @@ fn validate_model_exchange(
         let v = &variables[d.index];
         let Some(state) = v.derivative else {
             say(format!(
-                "<ModelStructure><Derivatives><Unknown index=\"{text}\">: variable \"{}\" has no derivative attribute (FMI 2.0 section 2.2.8)",
+                "<ModelStructure><Derivatives><Unknown index=\"{text}\">: variable \"{}\" has no derivative attribute that is a 1-based variable index (FMI 2.0 section 2.2.8)",
                 v.name
             ));
             continue;

@@ -181,3 +181,28 @@ fn output_dependencies_are_read_and_an_unreadable_list_means_every_known() {
     assert_eq!(with("3 9")[0].dependencies, None);
     assert_eq!(with("3 x")[0].dependencies, None);
 }
+
+/// A `derivative` attribute that is no 1-based index breaks a Model Exchange rule only: the
+/// description still parses (a Co-Simulation run is not refused for it), and the listed
+/// derivative is reported as having no usable attribute.
+#[test]
+fn a_malformed_derivative_attribute_is_a_model_exchange_violation_only() {
+    let xml = format!(
+        "{}<Derivatives><Unknown index=\"2\"/></Derivatives></ModelStructure></fmiModelDescription>",
+        HEAD.replace(r#"<Real derivative="1"/>"#, r#"<Real derivative="x1"/>"#)
+    );
+    let md = ModelDescription::parse(&xml, "m.fmu: modelDescription.xml").unwrap();
+    assert!(md.variables[1].derivative.is_none());
+    assert!(md.continuous_states.is_empty());
+    assert!(
+        md.model_exchange_violations.iter().any(|v| v
+            .message
+            .contains("\"der(x)\" has no derivative attribute that is a 1-based variable index")),
+        "{:?}",
+        md.model_exchange_violations
+    );
+    assert!(md
+        .violations
+        .iter()
+        .all(|v| !v.message.contains("derivative")));
+}
