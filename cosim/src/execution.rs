@@ -150,34 +150,7 @@ impl<'a> Execution<'a> {
     fn initialize(&mut self) -> Result<(), RunError> {
         let options = &self.options;
         let fail = |component: &str, error: FmuError| setup_failure(options, component, error);
-        let slaves = &mut self.coupling.simulators;
-        for Simulator { slave: s, .. } in slaves.iter_mut() {
-            s.instance
-                .setup_experiment(None, options.start, Some(options.stop))
-                .map_err(|e| fail(&s.name, e))?;
-        }
-        for setting in &self.system.settings {
-            let s = &mut slaves[setting.component].slave;
-            let vr = [setting.vr];
-            let result = match &setting.value {
-                Value::Real(v) => s.instance.set_real(&vr, &[*v]),
-                Value::Integer(v) => s.instance.set_integer(&vr, &[*v]),
-                Value::Boolean(v) => s.instance.set_boolean(&vr, &[i32::from(*v)]),
-                Value::String(v) => s.instance.set_string(&vr, &[v.as_str()]),
-            };
-            result.map_err(|mut e| {
-                e.detail = Some(format!(
-                    "setting {}={:?} from {}",
-                    setting.variable, setting.value, setting.origin
-                ));
-                fail(&s.name, e)
-            })?;
-        }
-        for Simulator { slave: s, .. } in slaves.iter_mut() {
-            s.instance
-                .enter_initialization_mode()
-                .map_err(|e| fail(&s.name, e))?;
-        }
+        enter_initialization(&mut self.coupling.simulators, self.system, options)?;
         // Exchange initial values.
         self.coupling.sweep(options.start)?;
         for Simulator { slave: s, .. } in self.coupling.simulators.iter_mut() {
@@ -316,7 +289,45 @@ fn start_and_step<S: Slave>(
 }
 
 /// A failure before the first step.
-fn setup_failure(options: &Options, component: &str, error: FmuError) -> RunError {
+/// fmi2SetupExperiment on every instance, the system's settings, fmi2EnterInitializationMode
+/// on every instance (FMI 2.0 sections 3.2.4 and 4.2.4, the same for both interfaces).
+pub(crate) fn enter_initialization(
+    slaves: &mut [Simulator<FmuSlave>],
+    system: &SystemStructure,
+    options: &Options,
+) -> Result<(), RunError> {
+    let fail = |component: &str, error: FmuError| setup_failure(options, component, error);
+    for Simulator { slave: s, .. } in slaves.iter_mut() {
+        s.instance
+            .setup_experiment(None, options.start, Some(options.stop))
+            .map_err(|e| fail(&s.name, e))?;
+    }
+    for setting in &system.settings {
+        let s = &mut slaves[setting.component].slave;
+        let vr = [setting.vr];
+        let result = match &setting.value {
+            Value::Real(v) => s.instance.set_real(&vr, &[*v]),
+            Value::Integer(v) => s.instance.set_integer(&vr, &[*v]),
+            Value::Boolean(v) => s.instance.set_boolean(&vr, &[i32::from(*v)]),
+            Value::String(v) => s.instance.set_string(&vr, &[v.as_str()]),
+        };
+        result.map_err(|mut e| {
+            e.detail = Some(format!(
+                "setting {}={:?} from {}",
+                setting.variable, setting.value, setting.origin
+            ));
+            fail(&s.name, e)
+        })?;
+    }
+    for Simulator { slave: s, .. } in slaves.iter_mut() {
+        s.instance
+            .enter_initialization_mode()
+            .map_err(|e| fail(&s.name, e))?;
+    }
+    Ok(())
+}
+
+pub(crate) fn setup_failure(options: &Options, component: &str, error: FmuError) -> RunError {
     RunError::Fmu {
         time: options.start,
         component: component.into(),

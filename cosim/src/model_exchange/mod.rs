@@ -81,7 +81,7 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Instant;
 
-use fmi2_import::{FmuError, Instance, StepOutcome, Value};
+use fmi2_import::{FmuError, Instance, StepOutcome};
 use thermoreg_hybrid::{control, dopri5, root};
 
 use crate::algorithm::{end_here, Grid, PROGRESS_EVERY};
@@ -633,40 +633,10 @@ impl<'a> Execution<'a> {
 
     fn initialize(&mut self, system: &SystemStructure) -> Result<(), RunError> {
         let options = &self.options;
-        let fail = |component: &str, error: FmuError| RunError::Fmu {
-            time: options.start,
-            component: component.into(),
-            error,
-            rows: 0,
+        let fail = |component: &str, error: FmuError| {
+            crate::execution::setup_failure(options, component, error)
         };
-        let simulators = &mut self.coupling.simulators;
-        for Simulator { slave: s, .. } in simulators.iter_mut() {
-            s.instance
-                .setup_experiment(None, options.start, Some(options.stop))
-                .map_err(|e| fail(&s.name, e))?;
-        }
-        for setting in &system.settings {
-            let s = &mut simulators[setting.component].slave;
-            let vr = [setting.vr];
-            let result = match &setting.value {
-                Value::Real(v) => s.instance.set_real(&vr, &[*v]),
-                Value::Integer(v) => s.instance.set_integer(&vr, &[*v]),
-                Value::Boolean(v) => s.instance.set_boolean(&vr, &[i32::from(*v)]),
-                Value::String(v) => s.instance.set_string(&vr, &[v.as_str()]),
-            };
-            result.map_err(|mut e| {
-                e.detail = Some(format!(
-                    "setting {}={:?} from {}",
-                    setting.variable, setting.value, setting.origin
-                ));
-                fail(&s.name, e)
-            })?;
-        }
-        for Simulator { slave: s, .. } in simulators.iter_mut() {
-            s.instance
-                .enter_initialization_mode()
-                .map_err(|e| fail(&s.name, e))?;
-        }
+        crate::execution::enter_initialization(&mut self.coupling.simulators, system, options)?;
         let t0 = options.start;
         self.coupling.sweep(t0)?;
         for Simulator { slave: s, .. } in self.coupling.simulators.iter_mut() {
