@@ -443,7 +443,15 @@ impl<M: Model> Instance<M> {
     pub fn exit_initialization_mode(&mut self) -> fmi2Status {
         let f = Function::ExitInitializationMode;
         let t0 = self.snapshot.start_time;
-        match self.snapshot.model.exit_initialization_mode(t0) {
+        let model = &mut self.snapshot.model;
+        let result = model.exit_initialization_mode(t0).and_then(|()| {
+            if self.model_exchange {
+                model.model_exchange_initialized(t0)
+            } else {
+                Ok(())
+            }
+        });
+        match result {
             Ok(()) => {
                 // FMI 2.0 sections 3.2.3 and 4.2.4: Model Exchange continues in eventMode,
                 // Co-Simulation in stepComplete.

@@ -135,6 +135,16 @@ pub trait Model: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// `start_time`. An `Err` is logged and returned as `fmi2Error`.
     fn exit_initialization_mode(&mut self, start_time: f64) -> Result<(), String>;
 
+    /// After a successful [`Self::exit_initialization_mode`] of an instance of type
+    /// fmi2ModelExchange, before it enters eventMode (FMI 2.0 section 3.2.3): a model that
+    /// checks its inputs at `fmi2DoStep` in Co-Simulation has no step in Model Exchange, and
+    /// checks them here and from now on as they are set. An `Err` is logged and returned as
+    /// `fmi2Error` from `fmi2ExitInitializationMode`.
+    fn model_exchange_initialized(&mut self, start_time: f64) -> Result<(), String> {
+        let _ = start_time;
+        Ok(())
+    }
+
     /// Checks a model value restored by `fmi2DeSerializeFMUstate` in a state past
     /// initialization (stepComplete, stepFailed, stepCanceled, terminated) with the rules of
     /// [`Self::exit_initialization_mode`]; an `Err` refuses the state with `fmi2Error`.

@@ -444,6 +444,17 @@ impl Model for SpikingRegulator {
         Ok(())
     }
 
+    /// Model Exchange has no step to check the inputs at: they are checked now (a value set
+    /// during initialization) and, from now on, as they are set (me.rs).
+    fn model_exchange_initialized(&mut self, start_time: f64) -> Result<(), String> {
+        self.check_inputs()?;
+        self.me = Some(me::MeRecord {
+            time: start_time,
+            ..me::MeRecord::default()
+        });
+        Ok(())
+    }
+
     /// A restored state: the rules of exit_initialization_mode (run on a copy), and those of
     /// the parameters for the engine's own copy of them.
     fn validate(&self, start_time: f64) -> Result<(), String> {
@@ -462,8 +473,8 @@ impl Model for SpikingRegulator {
             return Err("the engine is missing (not initialized)".into());
         };
         // Refused, not clamped: a sensed temperature outside the circuit's rated range
-        // is a master's mistake, and a clamped one would give the silently wrong outputs the
-        // issue found (T_core = 1e300 degC read as 1000 degC).
+        // is a master's mistake, and a clamped one gives silently wrong outputs (T_core =
+        // 1e300 degC read as 1000 degC).
         RegulatorParams::check_input_temperature("T_core", self.t_core)?;
         RegulatorParams::check_input_temperature("T_amb", self.t_amb)?;
         // advance_to the master's communication point t + h, so that the engine's clock and

@@ -40,9 +40,10 @@
 //!   set of both models (`V_off < V_on`, `V_switch < V_off`), so the switches are consistent
 //!   with it; the first `fmi2NewDiscreteStates` settles any guard that holds all the same.
 //! - Inputs: `T_core`, `T_amb` are checked against their range as in Co-Simulation, with the
-//!   same message: `fmi2SetReal` refuses an out-of-range value once the instance has made its
-//!   first Model Exchange call, and `fmi2NewDiscreteStates` and `fmi2SetContinuousStates`
-//!   refuse to proceed with one set before.
+//!   same message: `fmi2ExitInitializationMode` refuses one set during initialization, and
+//!   from then on `fmi2SetReal` refuses an out-of-range value
+//!   (`Model::model_exchange_initialized`); `fmi2NewDiscreteStates` and
+//!   `fmi2SetContinuousStates` check them too (a restored state).
 //!
 //! The states live in the exact engine's [`RegulatorState`] (`ExactEngine::set_state`), so
 //! every output getter of the Co-Simulation table reads them unchanged, and an FMU state

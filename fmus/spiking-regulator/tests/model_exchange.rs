@@ -299,23 +299,32 @@ fn model_exchange_refuses_out_of_range_inputs_at_fmi2_set_real() {
     }
 }
 
-/// An out-of-range input set during initialization (before the instance knows it runs Model
-/// Exchange) is refused at the first fmi2NewDiscreteStates, with the same message.
+/// An out-of-range input set during initialization is refused by fmi2ExitInitializationMode,
+/// with Co-Simulation's message (Model Exchange has no step to check it at); right after a
+/// successful exit, in eventMode and before any other Model Exchange call, fmi2SetReal
+/// refuses one, so fmi2GetDerivatives never computes with it.
 #[test]
-fn an_input_set_out_of_range_before_initialization_is_refused_at_the_first_event() {
+fn an_input_out_of_range_is_refused_from_the_exit_of_initialization_on() {
     let api = fmu_api!(spiking_regulator);
-    let me = fmu_me_api!(spiking_regulator);
     let rec = Recorder::new();
     let s = testing_me::instantiate(&api, "me", &guid(), &rec, false).expect("ME");
     configure(&s, MODEL_A, 38.0);
     assert_eq!(s.set_real(vr::T_AMB, 200.0), OK);
-    assert_eq!(s.init(0.0), OK);
-    let m = Me { me: &me, s: &s };
-    assert_eq!(m.new_discrete_states().err(), Some(ERROR));
+    assert_eq!(s.init(0.0), ERROR);
     let message = params::SENSED_TEMPERATURE
         .check_input("T_amb", 200.0)
         .unwrap_err();
-    rec.expect_error(&["fmi2NewDiscreteStates", &message]);
+    rec.expect_error(&["fmi2ExitInitializationMode", &message]);
+
+    let s = testing_me::instantiate(&api, "me", &guid(), &rec, false).expect("ME");
+    configure(&s, MODEL_A, 38.0);
+    assert_eq!(s.init(0.0), OK);
+    assert_eq!(s.set_real(vr::T_CORE, f64::NAN), ERROR);
+    let message = params::SENSED_TEMPERATURE
+        .check_input("T_core", f64::NAN)
+        .unwrap_err();
+    rec.expect_error(&["fmi2SetReal", &message]);
+    assert_eq!(s.get_real(vr::T_CORE), Ok(38.0));
 }
 
 /// A serialized state whose switches neither model can reach (checked as the rules of
