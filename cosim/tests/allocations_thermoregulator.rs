@@ -16,7 +16,6 @@
 //! (a missing FMU fails when `THERMOREG_FMU_DIR` is set, else the test says so and passes).
 
 use std::io;
-use std::path::{Path, PathBuf};
 
 use cosim::{
     Algorithm, CsvObserver, Execution, Observer, Options, SystemDescription, SystemStructure,
@@ -26,39 +25,8 @@ use cosim::{
 mod counting;
 use counting::allocations;
 
-const FMUS: [&str; 3] = [
-    "AmbientProfile.fmu",
-    "SpikingRegulator.fmu",
-    "ThermalPlant.fmu",
-];
-
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn fmu_dir() -> Option<PathBuf> {
-    let candidates = [
-        std::env::var_os("THERMOREG_FMU_DIR").map(PathBuf::from),
-        std::env::var_os("CARGO_TARGET_DIR").map(|d| PathBuf::from(d).join("fmu")),
-        Some(workspace().join("target/fmu")),
-    ];
-    let found = candidates
-        .into_iter()
-        .flatten()
-        .find(|d| FMUS.iter().all(|f| d.join(f).is_file()));
-    if found.is_none() {
-        if let Some(dir) = std::env::var_os("THERMOREG_FMU_DIR") {
-            panic!(
-                "THERMOREG_FMU_DIR={} lacks the FMUs {FMUS:?}: run `cargo run --release -p fmu-build`",
-                PathBuf::from(dir).display()
-            );
-        }
-        eprintln!(
-            "skipped: the project's FMUs are not built (run `cargo run --release -p fmu-build`)"
-        );
-    }
-    found
-}
+mod project_fmus;
+use project_fmus::{fmu_dir, workspace};
 
 /// The allocation count at every row, and the allocations made inside the CSV observer, which
 /// writes each row as it comes (to a sink: the text is made, the bytes go nowhere).
