@@ -5,6 +5,9 @@
 //! second crate whose version must follow NumPy's.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
 
 use pyo3::create_exception;
 use pyo3::exceptions::{PyKeyError, PyRuntimeError, PyValueError};
@@ -157,7 +160,67 @@ fn check_request(r: &Request) -> Result<(), String> {
 /// Everything `thermoreg cosim` does for a run (cli/src/cosim.rs, `run`), in the same order
 /// with the same options and the master's same calls, so the same settings give the same
 /// numbers. The checks of the CLI's own options are worded for the Python keywords.
-fn run_system(request: Request) -> Result<RunResult, String> {
+/// How often the calling thread asks Python for a pending signal while a run goes on.
+const SIGNAL_POLL: Duration = Duration::from_millis(50);
+
+/// Stack of the thread a run goes on: the master's own needs are small, but an FMU's code
+/// runs on it too, and a host's main thread usually has 8 MiB.
+const RUN_STACK: usize = 8 << 20;
+
+/// Runs `request` on a thread of its own, so that Ctrl-C reaches a long run: the calling
+/// thread waits with the GIL released and, every [`SIGNAL_POLL`], asks Python to run its
+/// signal handlers (`PyErr_CheckSignals`; SIGINT's raises KeyboardInterrupt). On a signal the
+/// run is told to stop after its current step (`Execution::stop_on`, as the CLI's SIGINT
+/// handler does), so it ends cleanly: rows kept, FMUs terminated and freed. Returns the run's
+/// result and the signal's exception, if one came. Python runs handlers on its main thread
+/// only, so on another thread (a Dask worker's) this never interrupts, as Python's own
+/// blocking calls there do not.
+fn run_interruptible(
+    py: Python<'_>,
+    request: Request,
+) -> PyResult<(Result<RunResult, String>, Option<PyErr>)> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let finished = AtomicBool::new(false);
+    let caller = std::thread::current();
+    std::thread::scope(|scope| {
+        let run_stop = Arc::clone(&stop);
+        let run_finished = &finished;
+        let run = std::thread::Builder::new()
+            .name("thermoreg-cosim".into())
+            .stack_size(RUN_STACK)
+            .spawn_scoped(scope, move || {
+                let result = run_system(request, run_stop);
+                run_finished.store(true, Ordering::Release);
+                caller.unpark();
+                result
+            })
+            .map_err(|e| PyRuntimeError::new_err(format!("cannot start the run's thread: {e}")))?;
+        let mut signal = None;
+        // A spurious or early wake-up only costs one more look at `finished`.
+        while !finished.load(Ordering::Acquire) {
+            py.allow_threads(|| std::thread::park_timeout(SIGNAL_POLL));
+            if signal.is_none() && !finished.load(Ordering::Acquire) {
+                if let Err(e) = py.check_signals() {
+                    stop.store(true, Ordering::Relaxed);
+                    signal = Some(e);
+                }
+            }
+        }
+        let result = py.allow_threads(|| run.join()).unwrap_or_else(|panic| {
+            let text = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            Err(format!(
+                "the master panicked (a bug, please report it): {text}"
+            ))
+        });
+        Ok((result, signal))
+    })
+}
+
+fn run_system(request: Request, stop_flag: Arc<AtomicBool>) -> Result<RunResult, String> {
     let r = request;
     let mut solver = ModelExchangeOptions::default();
     for (given, value) in [
@@ -252,9 +315,16 @@ fn run_system(request: Request) -> Result<RunResult, String> {
         ..FlatObserver::default()
     };
     let summary = if r.model_exchange {
-        ::cosim::model_exchange::simulate(&system, inputs.as_ref(), options, solver, &mut observer)
+        let mut execution =
+            ::cosim::model_exchange::Execution::new(&system, inputs.as_ref(), options, solver)
+                .map_err(|e| e.to_string())?;
+        execution.stop_on(stop_flag);
+        execution.run(&mut observer)
     } else {
-        ::cosim::simulate(&system, inputs.as_ref(), options, &mut observer)
+        let mut execution = ::cosim::Execution::new(&system, inputs.as_ref(), options)
+            .map_err(|e| e.to_string())?;
+        execution.stop_on(stop_flag);
+        execution.run(&mut observer)
     }
     .map_err(|e| e.to_string())?;
     Ok(RunResult {
@@ -428,9 +498,26 @@ fn run_cosim<'py>(
         lenient,
     };
     check_request(&request).map_err(PyValueError::new_err)?;
-    let result = py
-        .allow_threads(|| run_system(request))
-        .map_err(CosimError::new_err)?;
+    let (result, signal) = run_interruptible(py, request)?;
+    let out = match result {
+        Ok(result) => result_dict(py, result)?,
+        // A run that failed after a signal reports the signal; its message would be about
+        // the interruption's consequences.
+        Err(message) => return Err(signal.unwrap_or_else(|| CosimError::new_err(message))),
+    };
+    match signal {
+        None => Ok(out),
+        Some(signal) => {
+            // The rows so far ride on the exception (`KeyboardInterrupt.partial`); the
+            // Python side turns them into `.result`.
+            signal.value(py).setattr("partial", out)?;
+            Err(signal)
+        }
+    }
+}
+
+/// What `run_cosim` returns: the plain-typed result the Python side's `Result` reads.
+fn result_dict(py: Python<'_>, result: RunResult) -> PyResult<Bound<'_, PyDict>> {
     let summary = &result.summary;
     let out = PyDict::new(py);
     out.set_item("columns", result.columns)?;
@@ -453,6 +540,7 @@ fn run_cosim<'py>(
             .as_ref()
             .map(|e| (e.component.clone(), e.time)),
     )?;
+    out.set_item("interrupted_at", summary.interrupted_at)?;
     Ok(out)
 }
 

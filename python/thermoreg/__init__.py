@@ -101,7 +101,7 @@ class Result:
     String column an object array of Python str (``values`` holds NaN there, as the master's
     f64 row does). ``ended`` is ``(component, time)`` when an FMU ended the simulation before
     the stop time (FMI 2.0 section 4.2.3; not an error, the rows up to then are kept), else
-    ``None``."""
+    ``None``; ``interrupted_at`` the time a Ctrl-C stopped the run at, else ``None``."""
 
     def __init__(self, raw: dict):
         self.columns: list[str] = list(raw["columns"])
@@ -123,6 +123,8 @@ class Result:
         self.wall_time: float = raw["wall_time"]
         self.real_time_factor: float = raw["real_time_factor"]
         self.ended: Optional[tuple[str, float]] = raw["ended"]
+        #: The time the run reached when Ctrl-C stopped it, else None.
+        self.interrupted_at: Optional[float] = raw["interrupted_at"]
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name in self.strings:
@@ -249,6 +251,10 @@ def cosim(
     as Python str, object dtype).
     Raises :class:`CosimError` with the master's message when the system or the run fails,
     ValueError for a malformed ``set`` entry or input.
+    Ctrl-C (SIGINT) ends a run after its current step, as it does the CLI's: the FMUs are
+    terminated and the KeyboardInterrupt carries the rows so far as ``.result`` (its
+    ``interrupted_at`` is the time reached). The run goes on in a thread of its own, so this
+    holds when ``cosim`` is called from Python's main thread.
     """
     if set is None:
         overrides: list[str] = []
@@ -265,25 +271,35 @@ def cosim(
     else:
         folder = str(globals()["fmu_dir"]())
     number = lambda x: None if x is None else float(x)  # noqa: E731
-    raw = _native.cosim(
-        str(path),
-        number(step),
-        stop=number(stop),
-        start=number(start),
-        algorithm=algorithm,
-        tolerance=number(tolerance),
-        set=overrides,
-        vars=list(vars or []),
-        output_interval=number(output_interval),
-        fmu_dir=folder,
-        fmu_dir_given=fmu_dir is not None,
-        interface=interface,
-        rtol=number(rtol),
-        atol=number(atol),
-        max_step=number(max_step),
-        lenient=bool(lenient),
-        **_input_arguments(input),
-    )
+    try:
+        raw = _native.cosim(
+            str(path),
+            number(step),
+            stop=number(stop),
+            start=number(start),
+            algorithm=algorithm,
+            tolerance=number(tolerance),
+            set=overrides,
+            vars=list(vars or []),
+            output_interval=number(output_interval),
+            fmu_dir=folder,
+            fmu_dir_given=fmu_dir is not None,
+            interface=interface,
+            rtol=number(rtol),
+            atol=number(atol),
+            max_step=number(max_step),
+            lenient=bool(lenient),
+            **_input_arguments(input),
+        )
+    except KeyboardInterrupt as interrupt:
+        # The master stopped after its current step and kept the rows so far (the native
+        # module puts them on the exception); they become the exception's `result`.
+        partial = getattr(interrupt, "partial", None)
+        if partial is not None:
+            result = Result(partial)
+            interrupt.result = result.to_dataframe() if dataframe else result
+            del interrupt.partial
+        raise
     result = Result(raw)
     return result.to_dataframe() if dataframe else result
 
