@@ -81,7 +81,6 @@ def test_a_malformed_set_is_a_value_error_with_the_cli_message():
 
 def test_the_gil_is_released_while_the_master_runs():
     # If the master held the GIL, this thread could not count while cosim runs in another.
-    counts = []
     done = threading.Event()
 
     def run():
