@@ -13,11 +13,20 @@
 //!
 //! A caught panic still runs the process's panic hook, whose default prints the message and a
 //! backtrace on the host's stderr. So the first `fmi2Instantiate` installs, once per process, a hook that
-//! keeps quiet about panics inside an FMU call (a thread-local depth that [`guarded`] sets):
-//! it stores the message and its location for the wrapper, which sends them to the logger of
-//! the instance with `fmi2Fatal`. Panics outside an FMU call (the host's own, when the FMU is
-//! linked into a Rust host) go to the hook that was installed before, unchanged. Everything is
-//! per thread, so instances on many threads do not see each other's panics.
+//! keeps quiet about panics inside an FMU call: it stores the message and its location for the
+//! wrapper, which sends them to the logger of the instance with `fmi2Fatal`. Panics outside an
+//! FMU call (the host's own, when the FMU is linked into a Rust host) go to the hook that was
+//! installed before, unchanged. Everything is per thread, so instances on many threads do not
+//! see each other's panics.
+//!
+//! Which panics are inside an FMU call: an FMU built as a shared library (`cdylib`) links its
+//! own private copy of the standard library, so its hook only ever sees the library's own
+//! panics, and all of the library's code runs inside a guarded FMU call; there the hook is
+//! quiet about every panic and the calls keep no count ([`std_is_private`], decided once per
+//! process). Linked into a Rust program (the `rlib` of the tests and of a Rust host), the
+//! standard library and its hook are shared with the host, and each call keeps a thread-local
+//! depth that the hook reads ([`guarded`]). The difference matters for speed only: the address
+//! of a thread-local in a shared library costs a `__tls_get_addr` call on every FMU call.
 //!
 //! Not checkable and so not checked: that a non-null pointer points to as many elements as the
 //! count says, and that a component or FMU-state pointer is not dangling. A live instance or
@@ -68,6 +77,66 @@ thread_local! {
 
 static PANIC_HOOK: Once = Once::new();
 
+/// Whether this library's standard library (and so its panic hook) is its own, not shared with
+/// the host: set once by [`install_panic_hook`], read by the hook and by `fmi2Instantiate`.
+static PRIVATE_STD: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+
+/// Whether the code of this library is in a shared object other than the main program's: then
+/// it is a `cdylib` the host loaded, with its own copy of the standard library (a Rust
+/// `cdylib` links std statically and exports none of it). Compared by the object that holds
+/// this function and the one that holds the program's entry point (`AT_ENTRY`). Anything
+/// uncertain (the lookups fail, another operating system) answers `false`, which keeps the
+/// thread-local depth: correct everywhere, only slower.
+#[cfg(target_os = "linux")]
+fn std_is_private() -> bool {
+    use std::os::raw::{c_int, c_ulong, c_void};
+    #[repr(C)]
+    struct DlInfo {
+        fname: *const c_char,
+        fbase: *mut c_void,
+        sname: *const c_char,
+        saddr: *mut c_void,
+    }
+    extern "C" {
+        fn dladdr(addr: *const c_void, info: *mut DlInfo) -> c_int;
+        fn getauxval(kind: c_ulong) -> c_ulong;
+    }
+    const AT_ENTRY: c_ulong = 9;
+    let object_of = |addr: *const c_void| {
+        let mut info = DlInfo {
+            fname: ptr::null(),
+            fbase: ptr::null_mut(),
+            sname: ptr::null(),
+            saddr: ptr::null_mut(),
+        };
+        // SAFETY: dladdr only reads the loader's tables and writes `info`; any address may be
+        // asked (0 when it lies in no loaded object).
+        let found = unsafe { dladdr(addr, &mut info) } != 0;
+        (found && !info.fbase.is_null()).then_some(info.fbase as usize)
+    };
+    // SAFETY: getauxval reads the auxiliary vector the kernel passed; 0 if there is no entry.
+    let entry = unsafe { getauxval(AT_ENTRY) } as *const c_void;
+    if entry.is_null() {
+        return false;
+    }
+    match (object_of(std_is_private as *const c_void), object_of(entry)) {
+        (Some(ours), Some(main)) => ours != main,
+        _ => false,
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn std_is_private() -> bool {
+    false
+}
+
+/// Whether the calls of this library keep the thread-local depth for the panic hook: not when
+/// its standard library is private (module documentation). Read by `fmi2Instantiate` into the
+/// instance, so that a call on an instance decides by a field of it.
+fn calls_keep_depth() -> bool {
+    !PRIVATE_STD.get().copied().unwrap_or(false)
+}
+
 /// The hook that was installed before ours, for panics outside an FMU call. In a static, not
 /// captured by our hook's closure: a capturing closure is a 16-byte heap block (the boxed
 /// previous hook's fat pointer) that no one frees, and once the host unloads the library
@@ -79,9 +148,11 @@ static PREVIOUS_HOOK: std::sync::OnceLock<PanicHook> = std::sync::OnceLock::new(
 /// Installs the panic hook of the module documentation (once per process).
 fn install_panic_hook() {
     PANIC_HOOK.call_once(|| {
+        let _ = PRIVATE_STD.set(std_is_private());
         let _ = PREVIOUS_HOOK.set(std::panic::take_hook());
         std::panic::set_hook(Box::new(|info| {
-            let inside = FMU_CALL_DEPTH.try_with(|d| d.get() > 0).unwrap_or(false);
+            let inside = PRIVATE_STD.get().copied().unwrap_or(false)
+                || FMU_CALL_DEPTH.try_with(|d| d.get() > 0).unwrap_or(false);
             if !inside {
                 if let Some(previous) = PREVIOUS_HOOK.get() {
                     previous(info);
@@ -103,21 +174,36 @@ fn install_panic_hook() {
 
 /// Runs `body` as (part of) an FMU call: a panic is caught, kept off stderr by the panic hook
 /// (installed by `fmi2Instantiate`, which every call on an instance follows), and returned as
-/// its message with its location. The call depth is reached once per call: the address of a
-/// thread-local in a shared library costs a `__tls_get_addr` call.
+/// its message with its location.
 #[inline(always)]
 fn guarded<T>(body: impl FnOnce() -> T) -> Result<T, String> {
+    guarded_if(true, body)
+}
+
+/// [`guarded`], keeping the thread-local depth for the hook only if `keep_depth` (the
+/// instance's [`Instance::keep_depth`], module documentation). The depth is reached once per
+/// call: the address of a thread-local in a shared library costs a `__tls_get_addr` call.
+#[inline(always)]
+fn guarded_if<T>(keep_depth: bool, body: impl FnOnce() -> T) -> Result<T, String> {
     // The address is taken out of `with` so that this function (and with it the whole call)
     // stays inline in the entry point: a closure through `LocalKey::with` was not inlined,
     // and the constants of the call (its `Function`) were lost in it.
-    let depth: *const Cell<u32> = FMU_CALL_DEPTH.with(|d| d as *const Cell<u32>);
-    // SAFETY: a `const` thread-local without destructor lives as long as its thread, and the
-    // pointer is used on this thread only, within this call.
-    let depth = unsafe { &*depth };
-    depth.set(depth.get() + 1);
+    let depth: Option<&Cell<u32>> = if keep_depth {
+        let depth: *const Cell<u32> = FMU_CALL_DEPTH.with(|d| d as *const Cell<u32>);
+        // SAFETY: a `const` thread-local without destructor lives as long as its thread, and
+        // the pointer is used on this thread only, within this call.
+        Some(unsafe { &*depth })
+    } else {
+        None
+    };
+    if let Some(depth) = depth {
+        depth.set(depth.get() + 1);
+    }
     let result = catch_unwind(AssertUnwindSafe(body));
-    // At least 1: this call added it, and every call takes back only its own.
-    depth.set(depth.get().wrapping_sub(1));
+    if let Some(depth) = depth {
+        // At least 1: this call added it, and every call takes back only its own.
+        depth.set(depth.get().wrapping_sub(1));
+    }
     result.map_err(panic_report)
 }
 
@@ -158,12 +244,14 @@ unsafe fn with<M: Model>(
     f: Function,
     body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
 ) -> fmi2StatusRaw {
-    let outcome = guarded(|| {
-        // SAFETY: see `instance`.
-        let Some(inst) = (unsafe { instance::<M>(c) }) else {
-            // No instance, so no logger to tell: the status is all the host gets.
-            return fmi2Status::fmi2Error;
-        };
+    // The component check only reads the tag: it cannot panic, so it runs before the guard,
+    // which then knows from the instance whether to keep the depth.
+    // SAFETY: see `instance`.
+    let Some(inst) = (unsafe { instance::<M>(c) }) else {
+        // No instance, so no logger to tell: the status is all the host gets.
+        return fmi2Status::fmi2Error.into();
+    };
+    let outcome = guarded_if(inst.keep_depth, || {
         if let Err(s) = inst.enter(f) {
             return s;
         }
@@ -171,8 +259,7 @@ unsafe fn with<M: Model>(
     });
     match outcome {
         Ok(status) => status.into(),
-        // SAFETY: `c` was checked to be a live instance before `body` ran (a panic before
-        // that check cannot happen: it only reads the tag).
+        // SAFETY: `c` was checked to be a live instance before `body` ran.
         Err(reason) => unsafe { report_panic::<M>(c, f, &reason) },
     }
 }
@@ -351,7 +438,10 @@ pub unsafe fn instantiate<M: Model>(
             model_exchange,
         );
         match made {
-            Ok(inst) => Box::into_raw(Box::new(inst)) as fmi2Component,
+            Ok(mut inst) => {
+                inst.keep_depth = calls_keep_depth();
+                Box::into_raw(Box::new(inst)) as fmi2Component
+            }
             Err(reason) => refuse(reason.trim_start_matches("fmi2Instantiate: ")),
         }
     });
@@ -435,7 +525,39 @@ pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2StatusRaw {
 
 // ------------------------------------------------------------------------- get / set
 
+/// Inline in the entry point: the quick path, else the full one (out of line).
+#[inline(always)]
 pub unsafe fn get_real<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Real,
+) -> fmi2StatusRaw {
+    let f = Function::GetReal;
+    // SAFETY: see `instance`.
+    if let Some(inst) = unsafe { instance::<M>(c) } {
+        // SAFETY: `vr` points to nvr elements (FMI 2.0 section 2.1.7), or is NULL.
+        if let Some(get) = unsafe { inst.quick_get_real(vr, nvr) } {
+            if !value.is_null() {
+                match guarded_if(inst.keep_depth, || get(inst.model())) {
+                    Ok(x) => {
+                        // SAFETY: non-null, nvr == 1 element.
+                        unsafe { *value = x };
+                        return fmi2Status::fmi2OK.into();
+                    }
+                    // SAFETY: `c` is a live instance (checked above).
+                    Err(reason) => return unsafe { report_panic::<M>(c, f, &reason) },
+                }
+            }
+        }
+    }
+    // SAFETY: the caller's arguments, unchanged.
+    unsafe { get_real_full::<M>(c, vr, nvr, value) }
+}
+
+/// The full path: every case, with the message of every failure.
+#[inline(never)]
+unsafe fn get_real_full<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -449,7 +571,7 @@ pub unsafe fn get_real<M: Model>(
         else {
             return null_error(inst, f, "vr or value");
         };
-        inst.get::<f64>(f, vrs, out)
+        inst.get_real(vrs, out)
     })
 }
 
@@ -520,7 +642,55 @@ pub unsafe fn get_string<M: Model>(
     })
 }
 
+/// Inline in the entry point: the quick path, else the full one (out of line).
+#[inline(always)]
 pub unsafe fn set_real<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Real,
+) -> fmi2StatusRaw {
+    // SAFETY: see `instance`; `vr` and `value` point to nvr elements (FMI 2.0 section
+    // 2.1.7) or are NULL, which the quick path refuses.
+    if let Some(inst) = unsafe { instance::<M>(c) } {
+        // SAFETY: as above (the quick path refuses NULL).
+        if unsafe { inst.quick_set_real(vr, nvr, value) } {
+            return fmi2Status::fmi2OK.into();
+        }
+    }
+    // SAFETY: the caller's arguments, unchanged.
+    unsafe { set_real_setters::<M>(c, vr, nvr, value) }
+}
+
+/// `fmi2SetReal` of a few values of which one has a setter (the regulator's inputs), logging
+/// off: the checks without messages, then the writes under the panic guard; any other call
+/// (or a failed check) takes the full path.
+#[inline(never)]
+unsafe fn set_real_setters<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Real,
+) -> fmi2StatusRaw {
+    // SAFETY: see `instance`; `slice` refuses NULL and absurd counts, the length itself is
+    // the host's promise (FMI 2.0 section 2.1.7).
+    let quick = unsafe { (instance::<M>(c), slice(vr, nvr), slice(value, nvr)) };
+    if let (Some(inst), Some(vrs), Some(values)) = quick {
+        if nvr > 0 && inst.quick_settable(vrs) {
+            return match guarded_if(inst.keep_depth, || inst.write_reals(vrs, values)) {
+                Ok(status) => status.into(),
+                // SAFETY: `c` is a live instance (checked above).
+                Err(reason) => unsafe { report_panic::<M>(c, Function::SetReal, &reason) },
+            };
+        }
+    }
+    // SAFETY: the caller's arguments, unchanged.
+    unsafe { set_real_full::<M>(c, vr, nvr, value) }
+}
+
+/// The full path: every case, with the message of every failure.
+#[inline(never)]
+unsafe fn set_real_full<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -534,7 +704,7 @@ pub unsafe fn set_real<M: Model>(
         else {
             return null_error(inst, f, "vr or value");
         };
-        inst.set::<f64>(f, vrs, values)
+        inst.set_real(vrs, values)
     })
 }
 
@@ -1147,4 +1317,19 @@ pub unsafe fn copy_text(text: Result<String, String>, buf: *mut c_char, len: usi
         }
     }
     text.len()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A unit test is one program with the library: the standard library is shared with the
+    /// host (the test harness), so the calls must keep the depth that tells the hook which
+    /// panics are the FMU's (a `true` here would silence the harness's own panics).
+    #[test]
+    fn std_is_shared_when_linked_into_the_program() {
+        assert!(!std_is_private());
+        install_panic_hook();
+        assert!(calls_keep_depth());
+    }
 }

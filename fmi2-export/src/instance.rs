@@ -24,6 +24,9 @@ pub const TIME_TOLERANCE: f64 = 1e-12;
 /// One instance of model `M` behind an `fmi2Component`.
 pub struct Instance<M: Model> {
     pub(crate) tag: u64,
+    /// Whether the calls on this instance keep the thread-local call depth for the panic hook
+    /// (`ffi`'s module documentation: not when the library's standard library is private).
+    pub(crate) keep_depth: bool,
     pub(crate) name: CString,
     logger: Logger,
     logging_on: bool,
@@ -32,6 +35,9 @@ pub struct Instance<M: Model> {
     /// Per type (Real, Integer, Boolean, String): value reference -> its variable, so that a
     /// get or set resolves a value reference by one bounds-checked load, not by a search.
     lookup: [Vec<Option<Entry<M>>>; 4],
+    /// The Real variables again, by value reference, in the plain form of [`RealEntry`]:
+    /// `fmi2SetReal` and `fmi2GetReal` run every communication step.
+    reals: Vec<RealEntry<M>>,
     /// Strings handed out by the last `fmi2GetString`; valid until the next call (FMI 2.0).
     pub(crate) string_buffer: Vec<CString>,
     pub(crate) snapshot: Snapshot<M>,
@@ -78,6 +84,74 @@ impl<M> Entry<M> {
             .filter(|(phase, _)| var.settable_in(*phase))
             .fold(0, |mask, (_, states)| mask | states);
         Entry { var, settable }
+    }
+}
+
+/// A Real variable as `fmi2SetReal`/`fmi2GetReal` use it: the states it may be set in, and
+/// either the byte offset of its field in the model ([`Value::Real`]'s `place`) or its getter
+/// and setter. A value reference without a Real variable has an entry with `settable = 0`,
+/// `get = None`: one bounds-checked load decides every value reference.
+struct RealEntry<M> {
+    /// Bits of [`MachineState::bit`]: as [`Entry::settable`] (0: never settable).
+    settable: u32,
+    /// `settable` if the variable is a plain field (`field` is its offset), else 0: one mask
+    /// test tells the quick path of `fmi2SetReal` ([`Instance::quick_set_real`]) both.
+    plain: u32,
+    /// Offset of the `f64` in `M`, or [`NO_FIELD`] (then `get`, `set` are called).
+    field: usize,
+    get: Option<fn(&M) -> f64>,
+    set: Option<fn(&mut M, f64) -> SetResult>,
+}
+
+impl<M> Clone for RealEntry<M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<M> Copy for RealEntry<M> {}
+
+/// [`RealEntry::field`] of a Real that is not a plain field.
+const NO_FIELD: usize = usize::MAX;
+
+impl<M> RealEntry<M> {
+    const UNKNOWN: Self = RealEntry {
+        settable: 0,
+        plain: 0,
+        field: NO_FIELD,
+        get: None,
+        set: None,
+    };
+
+    /// The entry of the Real `var` (`settable` as [`Entry::new`]); its `place`, if any,
+    /// becomes the offset of the field in `model`, checked to lie inside the model's own
+    /// bytes, aligned for an `f64` (else the setter and getter are used).
+    fn new(var: &'static Variable<M>, settable: u32, model: &mut M, model_exchange: bool) -> Self {
+        let Value::Real {
+            get,
+            set,
+            place,
+            place_co_simulation_only,
+        } = var.value
+        else {
+            return Self::UNKNOWN;
+        };
+        let place = place.filter(|_| !(model_exchange && place_co_simulation_only));
+        let base = model as *mut M as usize;
+        let field = place
+            .map(|place| (place(model) as *mut f64 as usize).wrapping_sub(base))
+            .filter(|&offset| {
+                offset <= std::mem::size_of::<M>().saturating_sub(std::mem::size_of::<f64>())
+                    && std::mem::size_of::<M>() >= std::mem::size_of::<f64>()
+                    && offset % std::mem::align_of::<f64>() == 0
+            })
+            .unwrap_or(NO_FIELD);
+        RealEntry {
+            settable,
+            plain: if field == NO_FIELD { 0 } else { settable },
+            field,
+            get: Some(get),
+            set,
+        }
     }
 }
 
@@ -214,16 +288,25 @@ impl<M: Model> Instance<M> {
             }
             slot[vr] = Some(Entry::new(v));
         }
+        let mut snapshot = fresh_snapshot::<M>();
+        let mut reals = vec![RealEntry::UNKNOWN; lookup[0].len()];
+        for (entry, real) in lookup[0].iter().zip(reals.iter_mut()) {
+            if let Some(e) = entry {
+                *real = RealEntry::new(e.var, e.settable, &mut snapshot.model, model_exchange);
+            }
+        }
         Ok(Self {
             tag: INSTANCE_TAG,
+            keep_depth: true,
             name,
             logger,
             logging_on,
             categories: [logging_on; LOG_CATEGORIES.len()],
             guid,
             lookup,
+            reals,
             string_buffer: Vec::new(),
-            snapshot: fresh_snapshot(),
+            snapshot,
             model_exchange,
             states,
         })
@@ -513,6 +596,171 @@ impl<M: Model> Instance<M> {
             }
         }
         fmi2Status::fmi2OK
+    }
+
+    /// `fmi2GetReal` (`values.len() == vrs.len()`): as [`Self::get`], by [`RealEntry`]: a
+    /// plain field is one load.
+    #[inline]
+    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> fmi2Status {
+        for (&vr, value) in vrs.iter().zip(values.iter_mut()) {
+            let e = match self.reals.get(vr as usize) {
+                Some(e) if e.get.is_some() => *e,
+                _ => return self.fail_unknown(Function::GetReal, VarType::Real, vr),
+            };
+            *value = if e.field != NO_FIELD {
+                // SAFETY: `field` is the offset of an aligned `f64` inside `M`'s own bytes,
+                // taken from the `real!` place (a field path) of this variable
+                // ([`RealEntry::new`]); the model is borrowed for the read.
+                unsafe { self.real_field(e.field).read() }
+            } else {
+                match e.get {
+                    Some(get) => get(&self.snapshot.model),
+                    None => return self.fail_unknown(Function::GetReal, VarType::Real, vr),
+                }
+            };
+        }
+        fmi2Status::fmi2OK
+    }
+
+    /// `fmi2SetReal` of one or two plain fields ([`RealEntry::plain`]) with logging off, the
+    /// call of every communication step: the same checks as the full path (the caller has
+    /// checked the component's tag), tested without a branch to a message, and the stores.
+    /// `false` if any check does not pass or the call is of another kind (more values, a
+    /// setter, logging on): then nothing was written and the caller takes the full path, which
+    /// repeats the checks and says which failed. Cannot panic (no call, no indexing that can
+    /// fail), so it needs no panic guard.
+    ///
+    /// # Safety
+    /// `vr` and `value` are NULL or point to `n` elements (the host's promise, FMI 2.0
+    /// section 2.1.7).
+    #[inline(always)]
+    pub unsafe fn quick_set_real(&mut self, vr: *const u32, n: usize, value: *const f64) -> bool {
+        // The state masks of `plain` lie inside fmi2SetReal's own mask (`Function::allowed`),
+        // and fmi2SetReal belongs to both interfaces: the state check is the mask test.
+        if self.logging_on || n.wrapping_sub(1) > 1 || vr.is_null() || value.is_null() {
+            return false;
+        }
+        let state = self.snapshot.machine.bit();
+        let plain = |vr: u32| match self.reals.get(vr as usize) {
+            Some(e) if e.plain & state != 0 => Some(e.field),
+            _ => None,
+        };
+        // SAFETY: n >= 1 elements behind non-null pointers.
+        let (vr0, x0) = unsafe { (*vr, *value) };
+        let Some(f0) = plain(vr0) else {
+            return false;
+        };
+        if n == 1 {
+            // SAFETY: `f0` is the offset of an aligned `f64` inside the model
+            // ([`RealEntry::new`]).
+            unsafe { self.real_field(f0).write(x0) };
+            return true;
+        }
+        // SAFETY: n == 2 elements.
+        let (vr1, x1) = unsafe { (*vr.add(1), *value.add(1)) };
+        let Some(f1) = plain(vr1) else {
+            return false;
+        };
+        // SAFETY: as above, both checked before either is written.
+        unsafe {
+            self.real_field(f0).write(x0);
+            self.real_field(f1).write(x1);
+        }
+        true
+    }
+
+    /// Whether `fmi2SetReal` of these value references passes every check of the full path
+    /// with logging off (a few values, each a Real settable in this state, through a field or
+    /// a setter): then [`Self::write_reals`] does the rest under the caller's panic guard.
+    /// Cannot panic. For a call that [`Self::quick_set_real`] did not take (a setter).
+    #[inline(always)]
+    pub fn quick_settable(&self, vrs: &[u32]) -> bool {
+        let state = self.snapshot.machine.bit();
+        !self.logging_on
+            && vrs.len() <= 2
+            && vrs.iter().all(
+                |&vr| matches!(self.reals.get(vr as usize), Some(e) if e.settable & state != 0),
+            )
+    }
+
+    /// `fmi2GetReal` of one value with logging off: the checks of the full path, and the
+    /// variable's getter, which the caller calls under its panic guard. `None` for anything
+    /// else: the caller takes the full path.
+    ///
+    /// # Safety
+    /// `vr` is NULL or points to `n` elements (the host's promise, FMI 2.0 section 2.1.7).
+    #[inline(always)]
+    pub unsafe fn quick_get_real(&self, vr: *const u32, n: usize) -> Option<fn(&M) -> f64> {
+        if self.logging_on
+            || n != 1
+            || vr.is_null()
+            || Function::GetReal.allowed() & self.snapshot.machine.bit() == 0
+        {
+            return None;
+        }
+        // SAFETY: one element behind a non-null pointer.
+        self.reals.get(unsafe { *vr } as usize)?.get
+    }
+
+    /// The `f64` at byte offset `field` of the model.
+    #[inline(always)]
+    fn real_field(&mut self, field: usize) -> *mut f64 {
+        (&mut self.snapshot.model as *mut M as *mut u8).wrapping_add(field) as *mut f64
+    }
+
+    /// `fmi2SetReal` (`values.len() == vrs.len()`): as [`Self::set`], by [`RealEntry`]. Every
+    /// value reference is checked (a Real settable in this state) before any value is written,
+    /// so an unknown or unsettable one changes nothing; then a plain field is one store and a
+    /// variable with a setter calls it (a value it refuses stops the loop there).
+    #[inline]
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi2Status {
+        let state = self.snapshot.machine.bit();
+        for &vr in vrs {
+            match self.reals.get(vr as usize) {
+                Some(e) if e.settable & state != 0 => {}
+                _ => return self.refuse_real(vr),
+            }
+        }
+        self.write_reals(vrs, values)
+    }
+
+    /// The writes of [`Self::set_real`], after its checks: a plain field is one store, a
+    /// variable with a setter calls it (a value it refuses stops the loop there).
+    #[inline]
+    pub fn write_reals(&mut self, vrs: &[u32], values: &[f64]) -> fmi2Status {
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let Some(&e) = self.reals.get(vr as usize) else {
+                return self.refuse_real(vr);
+            };
+            if e.field != NO_FIELD {
+                // SAFETY: as in `get_real`; the model is borrowed mutably for the write.
+                unsafe { self.real_field(e.field).write(x) };
+            } else if let Some(set) = e.set {
+                if let Err(reason) = set(&mut self.snapshot.model, x) {
+                    return self.fail_refused_real(vr, &reason);
+                }
+            } else {
+                return self.refuse_real(vr);
+            }
+        }
+        fmi2Status::fmi2OK
+    }
+
+    /// Why `fmi2SetReal` refuses the value reference `vr` (unknown, or not settable now).
+    #[cold]
+    #[inline(never)]
+    fn refuse_real(&mut self, vr: u32) -> fmi2Status {
+        let var = self.find(VarType::Real, vr);
+        self.fail_unsettable(Function::SetReal, VarType::Real, vr, var)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn fail_refused_real(&mut self, vr: u32, reason: &str) -> fmi2Status {
+        match self.find(VarType::Real, vr) {
+            Some(var) => self.fail_refused(Function::SetReal, var, reason),
+            None => self.fail_unknown(Function::SetReal, VarType::Real, vr),
+        }
     }
 
     /// A get or set named a value reference that has no variable of type `t`.

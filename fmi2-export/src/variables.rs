@@ -99,6 +99,15 @@ pub enum Value<M> {
     Real {
         get: fn(&M) -> f64,
         set: Option<fn(&mut M, f64) -> SetResult>,
+        /// For a Real that is a plain field of the model, read and written with no side
+        /// effect ([`real!`]): the field itself. The instance turns it into the field's offset
+        /// at instantiation, so that `fmi2SetReal`/`fmi2GetReal` move the value by one load
+        /// and one store instead of an indirect call (a setter with side effects or a check
+        /// leaves it `None` and is called).
+        place: Option<fn(&mut M) -> &mut f64>,
+        /// The place is written directly by Co-Simulation instances only; Model Exchange
+        /// instances call `set` ([`Value::real_checked_in_model_exchange`]).
+        place_co_simulation_only: bool,
     },
     Integer {
         get: fn(&M) -> i32,
@@ -126,7 +135,39 @@ impl<M> Value<M> {
 
     /// A read-only Real (an output).
     pub const fn real(get: fn(&M) -> f64) -> Self {
-        Self::Real { get, set: None }
+        Self::Real {
+            get,
+            set: None,
+            place: None,
+            place_co_simulation_only: false,
+        }
+    }
+
+    /// A Real with a setter that does more than store the value (a check, a side effect).
+    pub const fn real_with_setter(get: fn(&M) -> f64, set: fn(&mut M, f64) -> SetResult) -> Self {
+        Self::Real {
+            get,
+            set: Some(set),
+            place: None,
+            place_co_simulation_only: false,
+        }
+    }
+
+    /// A Real input that a Co-Simulation instance stores in `place` (a field path, as in
+    /// [`real!`]) and a Model Exchange instance sets through `set`, which may check the value
+    /// there (Model Exchange has no step at which to check inputs). `set` must do nothing in
+    /// a Co-Simulation instance but store the value in `place`.
+    pub const fn real_checked_in_model_exchange(
+        get: fn(&M) -> f64,
+        set: fn(&mut M, f64) -> SetResult,
+        place: fn(&mut M) -> &mut f64,
+    ) -> Self {
+        Self::Real {
+            get,
+            set: Some(set),
+            place: Some(place),
+            place_co_simulation_only: true,
+        }
     }
 
     /// A read-only Integer (an output).
@@ -313,6 +354,11 @@ pub enum SetPhase {
 
 /// `real!(Model, |m| m.place)`: a Real read from and written to a place of the model.
 /// Read-only variables use [`Value::real`] and friends instead.
+///
+/// `place` is a field path of the model (fields and constant array indices, no method call,
+/// no pointer or `Box` on the way): the instance reads and writes it at its offset in the
+/// model, taken once at instantiation. A place outside the model's own bytes (behind a
+/// pointer) is found at instantiation and goes through the setter instead.
 #[macro_export]
 macro_rules! real {
     ($m:ty, |$x:ident| $place:expr) => {
@@ -322,6 +368,8 @@ macro_rules! real {
                 $place = v;
                 Ok(())
             }),
+            place: Some(|$x: &mut $m| &mut $place),
+            place_co_simulation_only: false,
         }
     };
 }

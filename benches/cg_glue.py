@@ -1,0 +1,115 @@
+#!/usr/bin/env python3
+"""Instructions per call of the FMI hot-path functions inside each FMU library, from two
+callgrind profiles of runs that differ only in length (the difference cancels loading and
+instantiation).
+
+    python3 benches/cg_glue.py SHORT.out LONG.out STEPS
+
+For each FMU library (an object with an `fmi2DoStep`) and each of fmi2SetReal, fmi2GetReal,
+fmi2DoStep: calls per step, inclusive instructions per call (the entry point's own and all it
+calls, `__tls_get_addr` of the loader included, the host's logger excluded: it is not called
+with logging off), and for fmi2DoStep the glue alone, that minus the model's step (the callees
+named `<... as fmi2_export::Model>::do_step` or in a model or physics crate, and libm). A model
+step the compiler inlined into fmi2DoStep stays in the glue figure (AmbientProfile's).
+"""
+import collections
+import os
+import re
+import sys
+
+FUNCTIONS = ("fmi2SetReal", "fmi2GetReal", "fmi2DoStep")
+MODEL_CRATES = ("thermoreg", "thermal_plant", "spiking_regulator", "ambient_profile", "peltier_plant")
+
+
+def load(path):
+    """Self cost per (object, function) and call edges (caller, callee) -> [calls, inclusive]."""
+    names = {"ob": {}, "fn": {}, "fl": {}}
+    self_cost = collections.Counter()
+    edges = collections.defaultdict(lambda: [0, 0])
+    ob = fn = cob = cfn = None
+    pending = None
+
+    def name(kind, text):
+        m = re.match(r"\((\d+)\)(?: (.*))?$", text)
+        if not m:
+            return text
+        if m.group(2) is not None:
+            names[kind][m.group(1)] = m.group(2)
+        return names[kind].get(m.group(1), text)
+
+    with open(path) as f:
+        for line in f:
+            line = line.rstrip("\n")
+            if not line:
+                continue
+            c = line[0]
+            if c.isdigit() or c in "+-*":
+                parts = line.split()
+                if len(parts) < 2:
+                    continue
+                ir = int(parts[1])
+                if pending is not None:
+                    e = edges[((ob, fn), (cob or ob, cfn))]
+                    e[0] += pending
+                    e[1] += ir
+                    pending = None
+                    cob = None
+                else:
+                    self_cost[(ob, fn)] += ir
+                continue
+            key, _, val = line.partition("=")
+            if key == "ob":
+                # By file name: each run unzips the FMUs into a fresh temporary directory.
+                ob = os.path.basename(name("ob", val))
+                cob = None
+            elif key == "fn":
+                fn = name("fn", val)
+            elif key in ("fl", "fi", "fe", "cfi", "cfl"):
+                name("fl", val)
+            elif key == "cob":
+                cob = os.path.basename(name("ob", val))
+            elif key == "cfn":
+                cfn = name("fn", val)
+            elif key == "calls":
+                pending = int(val.split()[0])
+    return self_cost, edges
+
+
+def inclusive(self_cost, edges, node, seen=()):
+    """Self cost of `node` plus the inclusive cost of its calls (callgrind's own figure)."""
+    return self_cost.get(node, 0) + sum(v[1] for (a, _), v in edges.items() if a == node)
+
+
+def is_model(callee):
+    ob, fn = callee
+    return (
+        "libm" in ob
+        or "as fmi2_export::Model>::do_step" in fn
+        or any(fn.startswith(c + "::") or fn.startswith("<" + c + "::") for c in MODEL_CRATES)
+    )
+
+
+def main():
+    a, b, steps = sys.argv[1], sys.argv[2], float(sys.argv[3])
+    sa, ea = load(a)
+    sb, eb = load(b)
+    objects = sorted({ob for (ob, fn) in sb if fn == "fmi2DoStep"})
+    print(f"{'FMU library':<24} {'function':<12} {'calls/step':>10} {'per call':>9} {'glue/call':>9}")
+    for ob in objects:
+        for fn in FUNCTIONS:
+            node = (ob, fn)
+            calls = sum(v[0] for (_, c), v in eb.items() if c == node) - sum(
+                v[0] for (_, c), v in ea.items() if c == node
+            )
+            if calls <= 0:
+                continue
+            incl = inclusive(sb, eb, node) - inclusive(sa, ea, node)
+            model = sum(v[1] for (p, c), v in eb.items() if p == node and is_model(c)) - sum(
+                v[1] for (p, c), v in ea.items() if p == node and is_model(c)
+            )
+            glue = f"{(incl - model) / calls:9.1f}" if fn == "fmi2DoStep" else f"{incl / calls:9.1f}"
+            print(f"{ob:<24} {fn:<12} {calls / steps:10.2f} {incl / calls:9.1f} {glue}")
+
+
+if __name__ == "__main__":
+    main()
