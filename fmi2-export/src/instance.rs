@@ -983,11 +983,15 @@ impl<M: Model> Instance<M> {
             Some(stop) => t + h > stop + TIME_TOLERANCE * stop.abs().max(1.0),
             None => false,
         };
-        let arguments_valid = t.is_finite() && h.is_finite() && h > 0.0;
-        if !arguments_valid
-            || (t - expected).abs() > TIME_TOLERANCE * expected.abs().max(1.0)
-            || past_stop
-        {
+        // Floating-point comparisons only, each false for NaN, so that a NaN or infinite
+        // argument fails them: `h` finite and positive; `t` within the tolerance of the
+        // instance's time, which also refuses a non-finite `t` (the time is finite: the start
+        // time is checked, and each step adds a finite step to it). The same calls fail as
+        // with `is_finite` tests, which cost twice the instructions (an integer
+        // classification of the bits); `refuse_step` says which check failed.
+        let step_valid = h > 0.0 && h <= f64::MAX;
+        let on_time = (t - expected).abs() <= TIME_TOLERANCE * expected.abs().max(1.0);
+        if !(step_valid && on_time) || past_stop {
             return self.refuse_step(t, h);
         }
         match self.snapshot.model.do_step(t, h) {
