@@ -1,0 +1,239 @@
+//! The quick paths of `fmi2SetReal` (one or two plain fields, no panic guard) and
+//! `fmi2GetReal` (one value) against the full path they stand in for: the same values
+//! written and read, every check still made (an unknown or unsettable value reference, NULL,
+//! a wrong state, logging on), nothing written when a check fails, a setter still called
+//! where the variable has one, and a panic in a getter still caught.
+
+use fmi2_export::fmi2::fmi2Status::{fmi2Error, fmi2Fatal, fmi2OK};
+use fmi2_export::testing::{known, Recorder, Slave};
+use fmi2_export::{description, fmu_api, real, Model, StepError, StepReport, Value, Variable};
+use serde::{Deserialize, Serialize};
+
+/// Inputs `a`, `b` (plain fields), `boxed` (behind a `Box`: outside the model's own bytes, so
+/// it goes through its setter), `checked` (a setter that refuses negative values), the
+/// parameter `p` and the outputs `sum = a + b` and `fragile` (its getter panics while
+/// `a` is 13).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Quick {
+    a: f64,
+    b: f64,
+    boxed: Box<f64>,
+    checked: f64,
+    p: f64,
+}
+
+mod vr {
+    pub const A: u32 = 0;
+    pub const B: u32 = 1;
+    pub const BOXED: u32 = 2;
+    pub const CHECKED: u32 = 3;
+    pub const P: u32 = 4;
+    pub const SUM: u32 = 5;
+    pub const FRAGILE: u32 = 6;
+}
+
+impl Model for Quick {
+    const MODEL_IDENTIFIER: &'static str = "Quick";
+    const DESCRIPTION: &'static str = "quick paths";
+    const VARIABLES: &'static [Variable<Self>] = &[
+        Variable::input("a", vr::A, real!(Quick, |m| m.a)),
+        Variable::input("b", vr::B, real!(Quick, |m| m.b)),
+        Variable::input("boxed", vr::BOXED, real!(Quick, |m| *m.boxed)),
+        Variable::input(
+            "checked",
+            vr::CHECKED,
+            Value::real_with_setter(
+                |m: &Quick| m.checked,
+                |m: &mut Quick, x: f64| {
+                    if x < 0.0 {
+                        return Err(format!("{x} is negative"));
+                    }
+                    m.checked = x;
+                    Ok(())
+                },
+            ),
+        ),
+        Variable::parameter("p", vr::P, real!(Quick, |m| m.p)),
+        Variable::output("sum", vr::SUM, Value::real(|m: &Quick| m.a + m.b)),
+        Variable::output(
+            "fragile",
+            vr::FRAGILE,
+            Value::real(|m: &Quick| {
+                assert!(m.a != 13.0, "fragile read at a = 13");
+                m.a
+            }),
+        ),
+    ];
+    fn instantiate() -> Self {
+        Self {
+            a: 1.0,
+            b: 2.0,
+            boxed: Box::new(3.0),
+            checked: 4.0,
+            p: 5.0,
+        }
+    }
+    fn exit_initialization_mode(&mut self, _: f64) -> Result<(), String> {
+        Ok(())
+    }
+    fn do_step(&mut self, _t: f64, _h: f64) -> Result<StepReport, StepError> {
+        Ok(StepReport::default())
+    }
+}
+
+fmi2_export::export_fmu!(Quick);
+
+fn set(s: &Slave, vrs: &[u32], xs: &[f64]) -> fmi2_export::fmi2::fmi2Status {
+    assert_eq!(vrs.len(), xs.len());
+    let raw = unsafe { (s.api.set_real)(s.c, vrs.as_ptr(), vrs.len(), xs.as_ptr()) };
+    known(raw)
+}
+
+/// Every message logged so far, one string each.
+fn messages(rec: &Recorder) -> Vec<String> {
+    rec.take().into_iter().map(|r| r.message).collect()
+}
+
+fn stepping<'a>(api: &'a fmi2_export::testing::Api, rec: &Recorder, logging: bool) -> Slave<'a> {
+    let guid = description::guid::<Quick>().expect("guid");
+    let s = Slave::instantiate(api, "quick", &guid, rec, logging).expect("instantiate");
+    assert_eq!(s.init(0.0), fmi2OK);
+    s
+}
+
+#[test]
+fn one_and_two_plain_fields_are_written_and_read_back() {
+    let api = fmu_api!(crate);
+    let rec = Recorder::new();
+    let s = stepping(&api, &rec, false);
+    assert_eq!(set(&s, &[vr::A], &[10.5]), fmi2OK);
+    assert_eq!(s.get_real(vr::A), Ok(10.5));
+    assert_eq!(set(&s, &[vr::B, vr::A], &[-0.25, 7.0]), fmi2OK);
+    assert_eq!(
+        s.get_reals(&[vr::A, vr::B, vr::SUM]),
+        Ok(vec![7.0, -0.25, 6.75])
+    );
+    // The same value reference twice: written in order, the last one stays.
+    assert_eq!(set(&s, &[vr::A, vr::A], &[1.0, 2.0]), fmi2OK);
+    assert_eq!(s.get_real(vr::A), Ok(2.0));
+    // Bits, not just values: NaN payloads and signed zeros pass through unchanged.
+    let odd = f64::from_bits(0x7ff8_0000_dead_beef);
+    assert_eq!(set(&s, &[vr::A, vr::B], &[odd, -0.0]), fmi2OK);
+    let back = s.get_reals(&[vr::A, vr::B]).expect("get");
+    assert_eq!(back[0].to_bits(), odd.to_bits());
+    assert_eq!(back[1].to_bits(), (-0.0f64).to_bits());
+    // A place behind a Box and a setter with a check: through the setter.
+    assert_eq!(set(&s, &[vr::BOXED, vr::A], &[8.5, 3.0]), fmi2OK);
+    assert_eq!(s.get_reals(&[vr::BOXED, vr::A]), Ok(vec![8.5, 3.0]));
+    assert_eq!(set(&s, &[vr::A, vr::CHECKED], &[4.0, 9.0]), fmi2OK);
+    assert_eq!(s.get_reals(&[vr::A, vr::CHECKED]), Ok(vec![4.0, 9.0]));
+    assert_eq!(messages(&rec), Vec::<String>::new());
+}
+
+#[test]
+fn a_refused_value_reference_writes_nothing_and_says_why() {
+    let api = fmu_api!(crate);
+    for (vrs, expected) in [
+        (
+            vec![vr::A, vr::P],
+            "`p` (causality parameter, variability fixed) may not be set",
+        ),
+        (
+            vec![vr::P, vr::A],
+            "`p` (causality parameter, variability fixed) may not be set",
+        ),
+        (vec![vr::A, 60000], "unknown Real value reference 60000"),
+        (vec![vr::A, vr::SUM], "`sum` (causality output"),
+    ] {
+        let rec = Recorder::new();
+        let s = stepping(&api, &rec, false);
+        assert_eq!(set(&s, &vrs, &[100.0, 200.0]), fmi2Error, "{vrs:?}");
+        let logged = messages(&rec);
+        assert_eq!(logged.len(), 1, "{logged:?}");
+        assert!(logged[0].starts_with("fmi2SetReal: "), "{logged:?}");
+        assert!(logged[0].contains(expected), "{vrs:?}: {logged:?}");
+        // After fmi2Error the values can still be read (FMI 2.0 section 4.2.4): unchanged.
+        assert_eq!(s.get_reals(&[vr::A, vr::P]), Ok(vec![1.0, 5.0]), "{vrs:?}");
+    }
+    // A setter's refusal stops the loop there: the value before it is written.
+    let rec = Recorder::new();
+    let s = stepping(&api, &rec, false);
+    assert_eq!(set(&s, &[vr::A, vr::CHECKED], &[6.0, -1.0]), fmi2Error);
+    assert_eq!(
+        messages(&rec),
+        vec!["fmi2SetReal: `checked`: -1 is negative".to_string()]
+    );
+    assert_eq!(s.get_reals(&[vr::A, vr::CHECKED]), Ok(vec![6.0, 4.0]));
+}
+
+#[test]
+fn null_arguments_states_and_logging_take_the_full_path() {
+    let api = fmu_api!(crate);
+    let rec = Recorder::new();
+    let s = stepping(&api, &rec, false);
+    let x = [1.0, 2.0];
+    let v = [vr::A, vr::B];
+    let null_vr = unsafe { (api.set_real)(s.c, std::ptr::null(), 2, x.as_ptr()) };
+    assert_eq!(null_vr, fmi2Error);
+    let logged = messages(&rec);
+    assert!(logged[0].contains("NULL"), "{logged:?}");
+    let rec = Recorder::new();
+    let s = stepping(&api, &rec, false);
+    let null_value = unsafe { (api.set_real)(s.c, v.as_ptr(), 2, std::ptr::null()) };
+    assert_eq!(null_value, fmi2Error);
+    assert!(messages(&rec)[0].contains("NULL"));
+    let mut out = [0.0];
+    let null_out = unsafe { (api.get_real)(s.c, v.as_ptr(), 1, std::ptr::null_mut()) };
+    assert_eq!(null_out, fmi2Error, "in the error state or for the NULL");
+    let null_c = unsafe { (api.set_real)(std::ptr::null_mut(), v.as_ptr(), 2, x.as_ptr()) };
+    assert_eq!(null_c, fmi2Error);
+    let null_c = unsafe { (api.get_real)(std::ptr::null_mut(), v.as_ptr(), 1, out.as_mut_ptr()) };
+    assert_eq!(null_c, fmi2Error);
+
+    // Terminated: no set (FMI 2.0 section 4.2.4), a get still answers.
+    let rec = Recorder::new();
+    let s = stepping(&api, &rec, false);
+    assert_eq!(s.terminate(), fmi2OK);
+    assert_eq!(set(&s, &[vr::A], &[9.0]), fmi2Error);
+    let logged = messages(&rec);
+    assert!(
+        logged[0].contains("not allowed in state terminated"),
+        "{logged:?}"
+    );
+    assert_eq!(s.get_real(vr::A), Ok(1.0));
+
+    // With logging on, each call leaves its trace line and still writes.
+    let rec = Recorder::new();
+    let s = stepping(&api, &rec, true);
+    let _ = rec.take();
+    assert_eq!(set(&s, &[vr::A, vr::B], &[3.0, 4.0]), fmi2OK);
+    assert_eq!(s.get_real(vr::SUM), Ok(7.0));
+    assert_eq!(
+        messages(&rec),
+        vec![
+            "fmi2SetReal (state stepComplete)".to_string(),
+            "fmi2GetReal (state stepComplete)".to_string()
+        ]
+    );
+}
+
+#[test]
+fn a_panic_in_a_getter_is_fatal_and_logged() {
+    let api = fmu_api!(crate);
+    let rec = Recorder::new();
+    let s = stepping(&api, &rec, false);
+    assert_eq!(s.get_real(vr::FRAGILE), Ok(1.0));
+    assert_eq!(set(&s, &[vr::A], &[13.0]), fmi2OK);
+    assert_eq!(s.get_real(vr::FRAGILE), Err(fmi2Fatal));
+    let logged = rec.take();
+    assert_eq!(logged.len(), 1, "{logged:?}");
+    assert_eq!(logged[0].status, fmi2Fatal as std::os::raw::c_int);
+    assert!(
+        logged[0]
+            .message
+            .starts_with("fmi2GetReal: internal error (panic): fragile read at a = 13"),
+        "{logged:?}"
+    );
+    // Fatal: nothing more is allowed.
+    assert_eq!(set(&s, &[vr::A], &[1.0]), fmi2Error);
+}
