@@ -177,14 +177,17 @@ fn install_panic_hook() {
 /// its message with its location.
 #[inline(always)]
 fn guarded<T>(body: impl FnOnce() -> T) -> Result<T, String> {
-    guarded_if(true, body)
+    guarded_if(true, body).map_err(panic_report)
 }
 
 /// [`guarded`], keeping the thread-local depth for the hook only if `keep_depth` (the
 /// instance's [`Instance::keep_depth`], module documentation). The depth is reached once per
 /// call: the address of a thread-local in a shared library costs a `__tls_get_addr` call.
 #[inline(always)]
-fn guarded_if<T>(keep_depth: bool, body: impl FnOnce() -> T) -> Result<T, String> {
+///
+/// A panic comes back as its payload, for [`report_panic`] to turn into the message out of
+/// line: a `Result` with a `String` in it would be assembled on every call's way out.
+fn guarded_if<T>(keep_depth: bool, body: impl FnOnce() -> T) -> Result<T, Box<dyn Any + Send>> {
     // The address is taken out of `with` so that this function (and with it the whole call)
     // stays inline in the entry point: a closure through `LocalKey::with` was not inlined,
     // and the constants of the call (its `Function`) were lost in it.
@@ -204,7 +207,7 @@ fn guarded_if<T>(keep_depth: bool, body: impl FnOnce() -> T) -> Result<T, String
         // At least 1: this call added it, and every call takes back only its own.
         depth.set(depth.get().wrapping_sub(1));
     }
-    result.map_err(panic_report)
+    result
 }
 
 /// The message of a caught panic: the one the hook stored, else the payload's own.
@@ -260,14 +263,20 @@ unsafe fn with<M: Model>(
     match outcome {
         Ok(status) => status.into(),
         // SAFETY: `c` was checked to be a live instance before `body` ran.
-        Err(reason) => unsafe { report_panic::<M>(c, f, &reason) },
+        Err(payload) => unsafe { report_panic::<M>(c, f, payload) },
     }
 }
 
 /// A panic was caught in `f` on the instance behind `c`: logged with `fmi2Fatal`.
 #[cold]
 #[inline(never)]
-unsafe fn report_panic<M: Model>(c: fmi2Component, f: Function, reason: &str) -> fmi2StatusRaw {
+unsafe fn report_panic<M: Model>(
+    c: fmi2Component,
+    f: Function,
+    payload: Box<dyn Any + Send>,
+) -> fmi2StatusRaw {
+    let reason = panic_report(payload);
+    let reason = reason.as_str();
     // SAFETY: `c` is checked again by `instance` (NULL and tag).
     let logged = guarded(|| unsafe {
         match instance::<M>(c) {
@@ -546,7 +555,7 @@ pub unsafe fn get_real<M: Model>(
                         return fmi2Status::fmi2OK.into();
                     }
                     // SAFETY: `c` is a live instance (checked above).
-                    Err(reason) => return unsafe { report_panic::<M>(c, f, &reason) },
+                    Err(payload) => return unsafe { report_panic::<M>(c, f, payload) },
                 }
             }
         }
@@ -557,7 +566,7 @@ pub unsafe fn get_real<M: Model>(
 
 /// The full path: every case, with the message of every failure.
 #[inline(never)]
-unsafe fn get_real_full<M: Model>(
+unsafe extern "C" fn get_real_full<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -666,7 +675,7 @@ pub unsafe fn set_real<M: Model>(
 /// off: the checks without messages, then the writes under the panic guard; any other call
 /// (or a failed check) takes the full path.
 #[inline(never)]
-unsafe fn set_real_setters<M: Model>(
+unsafe extern "C" fn set_real_setters<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -680,7 +689,7 @@ unsafe fn set_real_setters<M: Model>(
             return match guarded_if(inst.keep_depth, || inst.write_reals(vrs, values)) {
                 Ok(status) => status.into(),
                 // SAFETY: `c` is a live instance (checked above).
-                Err(reason) => unsafe { report_panic::<M>(c, Function::SetReal, &reason) },
+                Err(payload) => unsafe { report_panic::<M>(c, Function::SetReal, payload) },
             };
         }
     }
@@ -690,7 +699,7 @@ unsafe fn set_real_setters<M: Model>(
 
 /// The full path: every case, with the message of every failure.
 #[inline(never)]
-unsafe fn set_real_full<M: Model>(
+unsafe extern "C" fn set_real_full<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,

@@ -21,12 +21,25 @@ use crate::{Model, StepError, StepReport};
 /// any real mistake (a skipped or repeated step of 1 us at t = 1000 s is 1e-9 relative).
 pub const TIME_TOLERANCE: f64 = 1e-12;
 
+/// The end of a step beyond which `fmi2DoStep` refuses it: `stopTime` and its tolerance
+/// (the computation the step's check did on every call), infinite without a stop time.
+fn stop_limit(stop_time: Option<f64>) -> f64 {
+    match stop_time {
+        Some(stop) => stop + TIME_TOLERANCE * stop.abs().max(1.0),
+        None => f64::INFINITY,
+    }
+}
+
 /// One instance of model `M` behind an `fmi2Component`.
 pub struct Instance<M: Model> {
     pub(crate) tag: u64,
     /// Whether the calls on this instance keep the thread-local call depth for the panic hook
     /// (`ffi`'s module documentation: not when the library's standard library is private).
     pub(crate) keep_depth: bool,
+    /// The last end of a step that `fmi2DoStep` accepts: [`stop_limit`] of the snapshot's
+    /// stop time, kept with it (set where the snapshot's stop time changes: setup, reset,
+    /// restore), so that a step compares one number.
+    stop_limit: f64,
     pub(crate) name: CString,
     logger: Logger,
     logging_on: bool,
@@ -298,6 +311,7 @@ impl<M: Model> Instance<M> {
         Ok(Self {
             tag: INSTANCE_TAG,
             keep_depth: true,
+            stop_limit: stop_limit(None),
             name,
             logger,
             logging_on,
@@ -510,6 +524,7 @@ impl<M: Model> Instance<M> {
         }
         self.snapshot.start_time = start_time;
         self.snapshot.stop_time = stop_time;
+        self.stop_limit = stop_limit(stop_time);
         self.snapshot.time = start_time;
         self.snapshot.last_successful_time = start_time;
         fmi2Status::fmi2OK
@@ -556,6 +571,7 @@ impl<M: Model> Instance<M> {
 
     pub fn reset(&mut self) -> fmi2Status {
         self.snapshot = fresh_snapshot();
+        self.stop_limit = stop_limit(self.snapshot.stop_time);
         self.string_buffer.clear();
         fmi2Status::fmi2OK
     }
@@ -960,6 +976,7 @@ impl<M: Model> Instance<M> {
 
     pub fn restore_state(&mut self, state: &FmuState<M>) {
         self.snapshot.clone_from(&state.snapshot);
+        self.stop_limit = stop_limit(self.snapshot.stop_time);
     }
 
     pub fn serialize_state(&self, state: &FmuState<M>) -> Result<Vec<u8>, String> {
@@ -979,10 +996,7 @@ impl<M: Model> Instance<M> {
         let expected = self.snapshot.time;
         // FMI 2.0 (fmi2SetupExperiment): "if the environment tries to compute past stopTime
         // the FMU has to return fmi2Error".
-        let past_stop = match self.snapshot.stop_time {
-            Some(stop) => t + h > stop + TIME_TOLERANCE * stop.abs().max(1.0),
-            None => false,
-        };
+        let past_stop = t + h > self.stop_limit;
         // Floating-point comparisons only, each false for NaN, so that a NaN or infinite
         // argument fails them: `h` finite and positive; `t` within the tolerance of the
         // instance's time, which also refuses a non-finite `t` (the time is finite: the start

@@ -237,3 +237,51 @@ fn a_panic_in_a_getter_is_fatal_and_logged() {
     // Fatal: nothing more is allowed.
     assert_eq!(set(&s, &[vr::A], &[1.0]), fmi2Error);
 }
+
+/// `fmi2DoStep` compares the end of a step with a stop limit kept beside the snapshot: it
+/// follows the stop time through fmi2SetupExperiment, fmi2Reset and fmi2SetFMUstate (a state
+/// saved under stopTime = 1 refuses a step past 1 after a reset to no stop time).
+#[test]
+fn the_stop_time_follows_setup_reset_and_restore() {
+    let api = fmu_api!(crate);
+    let rec = Recorder::new();
+    let guid = description::guid::<Quick>().expect("guid");
+    let s = Slave::instantiate(&api, "quick", &guid, &rec, false).expect("instantiate");
+    let setup = |stop: Option<f64>| {
+        let (defined, stop) = match stop {
+            Some(t) => (fmi2_export::fmi2::fmi2True, t),
+            None => (fmi2_export::fmi2::fmi2False, 0.0),
+        };
+        known(unsafe {
+            (api.setup_experiment)(s.c, fmi2_export::fmi2::fmi2False, 0.0, 0.0, defined, stop)
+        })
+    };
+    assert_eq!(setup(Some(1.0)), fmi2OK);
+    assert_eq!(s.enter_init(), fmi2OK);
+    assert_eq!(s.exit_init(), fmi2OK);
+    assert_eq!(s.do_step(0.0, 0.5), fmi2OK);
+    let saved = s.get_state().expect("state");
+    // Up to the stop time, within its tolerance, and not past it.
+    assert_eq!(s.do_step(0.5, 0.5 + 1e-13), fmi2OK);
+    assert_eq!(s.set_state(saved), fmi2OK);
+    assert_eq!(s.do_step(0.5, 0.6), fmi2Error);
+    assert!(messages(&rec)
+        .iter()
+        .any(|m| m.contains("past stopTime = 1")));
+
+    // Reset: no stop time until the next setup.
+    assert_eq!(s.reset(), fmi2OK);
+    assert_eq!(setup(None), fmi2OK);
+    assert_eq!(s.enter_init(), fmi2OK);
+    assert_eq!(s.exit_init(), fmi2OK);
+    assert_eq!(s.do_step(0.0, 5.0), fmi2OK);
+    // The saved state brings its stop time back.
+    assert_eq!(s.set_state(saved), fmi2OK);
+    assert_eq!(s.do_step(0.5, 0.6), fmi2Error);
+    assert!(messages(&rec)
+        .iter()
+        .any(|m| m.contains("past stopTime = 1")));
+    assert_eq!(s.set_state(saved), fmi2OK);
+    assert_eq!(s.do_step(0.5, 0.5), fmi2OK);
+    assert_eq!(s.free_state(saved), fmi2OK);
+}
