@@ -51,6 +51,9 @@ pub struct Instance<M: Model> {
     /// The Real variables again, by value reference, in the plain form of [`RealEntry`]:
     /// `fmi2SetReal` and `fmi2GetReal` run every communication step.
     reals: Vec<RealEntry<M>>,
+    /// The plain fields among them, eight bytes per value reference, for the quick path of
+    /// `fmi2SetReal` ([`Instance::quick_set_real`]): a scaled load reaches an entry.
+    plain: Vec<PlainField>,
     /// Strings handed out by the last `fmi2GetString`; valid until the next call (FMI 2.0).
     pub(crate) string_buffer: Vec<CString>,
     pub(crate) snapshot: Snapshot<M>,
@@ -122,6 +125,15 @@ impl<M> Clone for RealEntry<M> {
     }
 }
 impl<M> Copy for RealEntry<M> {}
+
+/// A Real by value reference as the quick path of `fmi2SetReal` sees it: the states in which
+/// it may be set if it is a plain field ([`RealEntry::plain`]; 0 otherwise), and the field's
+/// offset in the model.
+#[derive(Clone, Copy)]
+struct PlainField {
+    states: u32,
+    offset: u32,
+}
 
 /// [`RealEntry::field`] of a Real that is not a plain field.
 const NO_FIELD: usize = usize::MAX;
@@ -308,6 +320,19 @@ impl<M: Model> Instance<M> {
                 *real = RealEntry::new(e.var, e.settable, &mut snapshot.model, model_exchange);
             }
         }
+        let plain = reals
+            .iter()
+            .map(|e| match u32::try_from(e.field) {
+                Ok(offset) if e.field != NO_FIELD => PlainField {
+                    states: e.plain,
+                    offset,
+                },
+                _ => PlainField {
+                    states: 0,
+                    offset: 0,
+                },
+            })
+            .collect();
         Ok(Self {
             tag: INSTANCE_TAG,
             keep_depth: true,
@@ -319,6 +344,7 @@ impl<M: Model> Instance<M> {
             guid,
             lookup,
             reals,
+            plain,
             string_buffer: Vec::new(),
             snapshot,
             model_exchange,
@@ -653,26 +679,35 @@ impl<M: Model> Instance<M> {
     pub unsafe fn quick_set_real(&mut self, vr: *const u32, n: usize, value: *const f64) -> bool {
         // The state masks of `plain` lie inside fmi2SetReal's own mask (`Function::allowed`),
         // and fmi2SetReal belongs to both interfaces: the state check is the mask test.
-        if self.logging_on || n.wrapping_sub(1) > 1 || vr.is_null() || value.is_null() {
+        if self.logging_on || vr.is_null() || value.is_null() {
             return false;
         }
         let state = self.snapshot.machine.bit();
-        let plain = |vr: u32| match self.reals.get(vr as usize) {
-            Some(e) if e.plain & state != 0 => Some(e.field),
+        let plain = |vr: u32| match self.plain.get(vr as usize) {
+            Some(e) if e.states & state != 0 => Some(e.offset as usize),
             _ => None,
         };
-        // SAFETY: n >= 1 elements behind non-null pointers.
-        let (vr0, x0) = unsafe { (*vr, *value) };
-        let Some(f0) = plain(vr0) else {
-            return false;
-        };
+        // Tested as 1, then 2: the one-value call pays one comparison.
         if n == 1 {
+            // SAFETY: one element behind each non-null pointer.
+            let (vr0, x0) = unsafe { (*vr, *value) };
+            let Some(f0) = plain(vr0) else {
+                return false;
+            };
             // SAFETY: `f0` is the offset of an aligned `f64` inside the model
             // ([`RealEntry::new`]).
             unsafe { self.real_field(f0).write(x0) };
             return true;
         }
-        // SAFETY: n == 2 elements.
+        if n != 2 {
+            return false;
+        }
+        // SAFETY: two elements behind each non-null pointer.
+        let (vr0, x0) = unsafe { (*vr, *value) };
+        let Some(f0) = plain(vr0) else {
+            return false;
+        };
+        // SAFETY: as above.
         let (vr1, x1) = unsafe { (*vr.add(1), *value.add(1)) };
         let Some(f1) = plain(vr1) else {
             return false;
