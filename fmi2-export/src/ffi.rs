@@ -183,10 +183,10 @@ fn guarded<T>(body: impl FnOnce() -> T) -> Result<T, String> {
 /// [`guarded`], keeping the thread-local depth for the hook only if `keep_depth` (the
 /// instance's [`Instance::keep_depth`], module documentation). The depth is reached once per
 /// call: the address of a thread-local in a shared library costs a `__tls_get_addr` call.
-#[inline(always)]
 ///
 /// A panic comes back as its payload, for [`report_panic`] to turn into the message out of
 /// line: a `Result` with a `String` in it would be assembled on every call's way out.
+#[inline(always)]
 fn guarded_if<T>(keep_depth: bool, body: impl FnOnce() -> T) -> Result<T, Box<dyn Any + Send>> {
     // The address is taken out of `with` so that this function (and with it the whole call)
     // stays inline in the entry point: a closure through `LocalKey::with` was not inlined,
