@@ -7,7 +7,7 @@ use fmi2_import::{FmuError, StepOutcome, VariableType};
 use crate::connections::{ExternalRoute, Layout, Route};
 use crate::error::RunError;
 use crate::input::InputTable;
-use crate::slave::{Batch, Slave};
+use crate::slave::{Batch, Calls, Slave};
 
 /// A slave with its exchange buffers, side by side in memory: the stepping loop reaches all
 /// four with one index (keeping them in separate vectors cost 1.4% more instructions per
@@ -20,6 +20,22 @@ pub(crate) struct Simulator<S> {
     pub(crate) inputs: Batch,
     /// Read only when a row is recorded: observed variables that feed no connection.
     pub(crate) observed: Batch,
+    /// The calls that move `inputs`, `outputs` and `observed` ([`Batch::calls`]; the
+    /// batches' layout is fixed when the coupling is built, only their values change).
+    set_inputs: Calls,
+    get_outputs: Calls,
+    get_observed: Calls,
+}
+
+/// A connection from a Real output to a Real input without a linear transformation, what
+/// nearly every connection is: Jacobi's exchange copies them all in one flat pass
+/// ([`Coupling::feed_all`]).
+#[derive(Debug, Clone, Copy)]
+struct RealCopy {
+    from_slave: u32,
+    from_index: u32,
+    to_slave: u32,
+    to_index: u32,
 }
 
 pub(crate) struct Coupling<'a, S: Slave> {
@@ -27,6 +43,10 @@ pub(crate) struct Coupling<'a, S: Slave> {
     pub(crate) simulators: Vec<Simulator<S>>,
     /// routes[s]: the values copied into slave s's inputs.
     routes: Vec<Vec<Route>>,
+    /// The same routes for the exchange of all slaves at once: the plain Real ones, and
+    /// the others (transformed, or of another type) with the slave they feed.
+    copies: Vec<RealCopy>,
+    other_routes: Vec<(usize, Route)>,
     external: Vec<Vec<ExternalRoute>>,
     table: Option<&'a InputTable>,
     /// The Gauss–Seidel stepping order.
@@ -54,14 +74,37 @@ impl<'a, S: Slave> Coupling<'a, S> {
             .zip(buffers)
             .map(|(slave, ((outputs, inputs), observed))| Simulator {
                 slave,
+                set_inputs: inputs.calls(),
+                get_outputs: outputs.calls(),
+                get_observed: observed.calls(),
                 outputs,
                 inputs,
                 observed,
             })
             .collect();
+        let routes = std::mem::take(&mut layout.routes);
+        let mut copies = Vec::new();
+        let mut other_routes = Vec::new();
+        for (s, slave_routes) in routes.iter().enumerate() {
+            for r in slave_routes {
+                let index = |i: usize| u32::try_from(i).expect("fewer than 2^32 variables");
+                if r.ty == VariableType::Real && r.transformation.is_none() {
+                    copies.push(RealCopy {
+                        from_slave: index(r.from_slave),
+                        from_index: index(r.from_index),
+                        to_slave: index(s),
+                        to_index: index(r.to_index),
+                    });
+                } else {
+                    other_routes.push((s, *r));
+                }
+            }
+        }
         Coupling {
             simulators,
-            routes: std::mem::take(&mut layout.routes),
+            copies,
+            other_routes,
+            routes,
             external: std::mem::take(&mut layout.external),
             table,
             order,
@@ -91,10 +134,12 @@ impl<'a, S: Slave> Coupling<'a, S> {
     /// same outputs; one call per slave cost about 40 instructions each, callgrind).
     #[inline]
     pub(crate) fn feed_all(&mut self, t: f64) {
-        for (s, routes) in self.routes.iter().enumerate() {
-            for r in routes {
-                copy_route(&mut self.simulators, s, r);
-            }
+        for c in &self.copies {
+            let value = self.simulators[c.from_slave as usize].outputs.real[c.from_index as usize];
+            self.simulators[c.to_slave as usize].inputs.real[c.to_index as usize] = value;
+        }
+        for (s, r) in &self.other_routes {
+            copy_route(&mut self.simulators, *s, r);
         }
         if let Some(table) = self.table {
             for (s, routes) in self.external.iter().enumerate() {
@@ -120,25 +165,22 @@ impl<'a, S: Slave> Coupling<'a, S> {
 
     pub(crate) fn set_inputs(&mut self, s: usize, t: f64) -> Result<(), RunError> {
         let simulator = &mut self.simulators[s];
-        simulator
-            .slave
-            .set_values(&simulator.inputs)
+        (simulator.set_inputs)
+            .set(&mut simulator.slave, &simulator.inputs)
             .map_err(|e| self.fmu_error(t, s, e))
     }
 
     pub(crate) fn get_outputs(&mut self, s: usize, t: f64) -> Result<(), RunError> {
         let simulator = &mut self.simulators[s];
-        simulator
-            .slave
-            .get_values(&mut simulator.outputs)
+        (simulator.get_outputs)
+            .get(&mut simulator.slave, &mut simulator.outputs)
             .map_err(|e| self.fmu_error(t, s, e))
     }
 
     pub(crate) fn get_observed(&mut self, s: usize, t: f64) -> Result<(), RunError> {
         let simulator = &mut self.simulators[s];
-        simulator
-            .slave
-            .get_values(&mut simulator.observed)
+        (simulator.get_observed)
+            .get(&mut simulator.slave, &mut simulator.observed)
             .map_err(|e| self.fmu_error(t, s, e))
     }
 
@@ -155,8 +197,16 @@ impl<'a, S: Slave> Coupling<'a, S> {
         no_set_state_prior: bool,
     ) -> Result<Option<usize>, RunError> {
         self.feed_all(t);
-        for Simulator { slave, inputs, .. } in &mut self.simulators {
-            slave.set_values(inputs).map_err(|e| failure(slave, t, e))?;
+        for Simulator {
+            slave,
+            inputs,
+            set_inputs,
+            ..
+        } in &mut self.simulators
+        {
+            set_inputs
+                .set(slave, inputs)
+                .map_err(|e| failure(slave, t, e))?;
         }
         let mut discarded = None;
         for (s, Simulator { slave, .. }) in self.simulators.iter_mut().enumerate() {
@@ -170,9 +220,15 @@ impl<'a, S: Slave> Coupling<'a, S> {
             return Ok(discarded);
         }
         // The outputs are those at the end of the step: a failure to read them is at t + h.
-        for Simulator { slave, outputs, .. } in &mut self.simulators {
-            slave
-                .get_values(outputs)
+        for Simulator {
+            slave,
+            outputs,
+            get_outputs,
+            ..
+        } in &mut self.simulators
+        {
+            get_outputs
+                .get(slave, outputs)
                 .map_err(|e| failure(slave, t + h, e))?;
         }
         Ok(None)
@@ -191,16 +247,20 @@ impl<'a, S: Slave> Coupling<'a, S> {
                 slave,
                 inputs,
                 outputs,
+                set_inputs,
+                get_outputs,
                 ..
             } = &mut self.simulators[s];
-            slave.set_values(inputs).map_err(|e| failure(slave, t, e))?;
+            set_inputs
+                .set(slave, inputs)
+                .map_err(|e| failure(slave, t, e))?;
             match slave.do_step(t, h, true) {
                 Ok(StepOutcome::Completed) => {}
                 Ok(StepOutcome::Discarded) => return Ok(Some(s)),
                 Err(e) => return Err(failure(slave, t, e)),
             }
-            slave
-                .get_values(outputs)
+            get_outputs
+                .get(slave, outputs)
                 .map_err(|e| failure(slave, t + h, e))?;
         }
         Ok(None)

@@ -379,6 +379,9 @@ impl Observer for Observers<'_> {
     }
 }
 
+/// The stop flag of a run that nobody can stop (no signal handler): never set.
+static NEVER: AtomicBool = AtomicBool::new(false);
+
 /// The master's side of observing: reads the observed variables into one row and tells the
 /// observer, counting the rows.
 pub(crate) struct Recorder<'o> {
@@ -392,8 +395,9 @@ pub(crate) struct Recorder<'o> {
     /// before a row is read (`connections.rs`, module doc).
     feedthrough: Vec<usize>,
     pub(crate) rows: u64,
-    /// Set (by a signal handler) to end the run after the current step.
-    stop: Option<&'o AtomicBool>,
+    /// Set (by a signal handler) to end the run after the current step; [`NEVER`] when
+    /// nothing can set it, so the test per step is a load and a branch.
+    stop: &'o AtomicBool,
     /// Where the run was stopped, if it was.
     pub(crate) interrupted_at: Option<f64>,
     /// Set when an FMU ended the simulation (fmi2Terminated after fmi2Discard).
@@ -425,7 +429,7 @@ impl<'o> Recorder<'o> {
             strings,
             feedthrough,
             rows: 0,
-            stop: None,
+            stop: &NEVER,
             interrupted_at: None,
             ended: None,
         }
@@ -433,20 +437,18 @@ impl<'o> Recorder<'o> {
 
     /// The run ends after the step during which `stop` became true.
     pub(crate) fn stop_on(&mut self, stop: Option<&'o AtomicBool>) {
-        self.stop = stop;
+        self.stop = stop.unwrap_or(&NEVER);
     }
 
     /// Whether the run is to end now, the last step having reached `t` (then remembered).
     /// One relaxed load per step: no system call, no fence.
     #[inline(always)]
     pub(crate) fn interrupted(&mut self, t: f64) -> bool {
-        match self.stop {
-            Some(flag) if flag.load(Ordering::Relaxed) => {
-                self.interrupted_at = Some(t);
-                true
-            }
-            _ => false,
+        if self.stop.load(Ordering::Relaxed) {
+            self.interrupted_at = Some(t);
+            return true;
         }
+        false
     }
 
     /// Writes the row at `t`: the coupled outputs as the last step left them, the other

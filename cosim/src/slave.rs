@@ -52,6 +52,22 @@ impl Batch {
         vrs.iter().position(|&v| v == vr)
     }
 
+    /// Which calls move this batch: decided once, when the coupling is built, so that the
+    /// stepping loop makes one `fmi2GetReal`/`fmi2SetReal` for a batch of Reals without
+    /// testing the other three types at every step.
+    pub fn calls(&self) -> Calls {
+        if self.integer_vrs.is_empty() && self.boolean_vrs.is_empty() && self.string_vrs.is_empty()
+        {
+            if self.real_vrs.is_empty() {
+                Calls::None
+            } else {
+                Calls::Reals
+            }
+        } else {
+            Calls::All
+        }
+    }
+
     pub fn is_empty(&self) -> bool {
         self.real_vrs.is_empty()
             && self.integer_vrs.is_empty()
@@ -96,6 +112,39 @@ impl Batch {
     }
 }
 
+/// The FMI calls that move a [`Batch`] ([`Batch::calls`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Calls {
+    /// An empty batch: no call.
+    None,
+    /// Reals only: one `fmi2GetReal` or `fmi2SetReal` ([`Slave::get_reals`], [`Slave::set_reals`]).
+    Reals,
+    /// Other types too: [`Slave::get_values`], [`Slave::set_values`].
+    All,
+}
+
+impl Calls {
+    /// `slave.set_values(batch)`, by the calls this batch needs (`self` is `batch.calls()`).
+    #[inline(always)]
+    pub fn set<S: Slave>(self, slave: &mut S, batch: &Batch) -> Result<(), FmuError> {
+        match self {
+            Calls::None => Ok(()),
+            Calls::Reals => slave.set_reals(&batch.real_vrs, &batch.real),
+            Calls::All => slave.set_values(batch),
+        }
+    }
+
+    /// `slave.get_values(batch)`, by the calls this batch needs (`self` is `batch.calls()`).
+    #[inline(always)]
+    pub fn get<S: Slave>(self, slave: &mut S, batch: &mut Batch) -> Result<(), FmuError> {
+        match self {
+            Calls::None => Ok(()),
+            Calls::Reals => slave.get_reals(&batch.real_vrs, &mut batch.real),
+            Calls::All => slave.get_values(batch),
+        }
+    }
+}
+
 fn index_in<T: Default>(vrs: &mut Vec<u32>, values: &mut Vec<T>, vr: u32) -> usize {
     if let Some(i) = vrs.iter().position(|&v| v == vr) {
         return i;
@@ -116,6 +165,10 @@ pub trait Slave {
     /// Gets the batch's values (`fmi2GetReal`, `fmi2GetInteger`, `fmi2GetBoolean`,
     /// `fmi2GetString`).
     fn get_values(&mut self, batch: &mut Batch) -> Result<(), FmuError>;
+    /// `fmi2SetReal` alone: what [`Self::set_values`] does for a batch of Reals only.
+    fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmuError>;
+    /// `fmi2GetReal` alone: what [`Self::get_values`] does for a batch of Reals only.
+    fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmuError>;
     /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint)`.
     fn do_step(
         &mut self,
@@ -220,6 +273,20 @@ impl Slave for FmuSlave {
         Ok(())
     }
 
+    // The three calls of the stepping loop are inline down to the FMU's function
+    // (`fmi2_import::Instance`'s are too): a call through each layer cost about 40
+    // instructions per FMI call (docs/speed.md, "master side").
+    #[inline]
+    fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmuError> {
+        self.instance.set_real(vrs, values)
+    }
+
+    #[inline]
+    fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmuError> {
+        self.instance.get_real(vrs, values)
+    }
+
+    #[inline]
     fn do_step(
         &mut self,
         t: f64,

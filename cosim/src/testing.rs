@@ -90,15 +90,7 @@ impl Slave for MockSlave {
     }
 
     fn set_values(&mut self, batch: &Batch) -> Result<(), FmuError> {
-        if self.step_failed {
-            return Err(self.refuse("fmi2SetReal", "in stepFailed".into()));
-        }
-        for (&vr, &value) in batch.real_vrs.iter().zip(&batch.real) {
-            match vr {
-                U => self.u = value,
-                _ => return Err(self.refuse("fmi2SetReal", format!("vr {vr} is no input"))),
-            }
-        }
+        self.set_reals(&batch.real_vrs, &batch.real)?;
         for (&vr, value) in batch.string_vrs.iter().zip(&batch.string) {
             match vr {
                 TEXT_IN => self.text.clone_from(value),
@@ -108,14 +100,32 @@ impl Slave for MockSlave {
         Ok(())
     }
 
-    fn get_values(&mut self, batch: &mut Batch) -> Result<(), FmuError> {
-        for (&vr, value) in batch.real_vrs.iter().zip(&mut batch.real) {
+    fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmuError> {
+        if self.step_failed {
+            return Err(self.refuse("fmi2SetReal", "in stepFailed".into()));
+        }
+        for (&vr, &value) in vrs.iter().zip(values) {
+            match vr {
+                U => self.u = value,
+                _ => return Err(self.refuse("fmi2SetReal", format!("vr {vr} is no input"))),
+            }
+        }
+        Ok(())
+    }
+
+    fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmuError> {
+        for (&vr, value) in vrs.iter().zip(values) {
             *value = match vr {
                 Y => self.now.x,
                 U | Z => self.u,
                 _ => return Err(self.refuse("fmi2GetReal", format!("vr {vr} is unknown"))),
             };
         }
+        Ok(())
+    }
+
+    fn get_values(&mut self, batch: &mut Batch) -> Result<(), FmuError> {
+        self.get_reals(&batch.real_vrs, &mut batch.real)?;
         for (&vr, value) in batch.string_vrs.iter().zip(&mut batch.string) {
             *value = match vr {
                 TEXT_IN | ECHO => self.text.clone(),

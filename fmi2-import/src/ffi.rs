@@ -616,19 +616,45 @@ impl Instance {
         })
     }
 
+    #[inline]
     fn usable(&self, function: &'static str) -> Result<(), FmuError> {
         if self.fatal {
-            return Err(self.error(
-                function,
-                None,
-                Some("the FMU returned fmi2Fatal before; it may not be called again".into()),
-            ));
+            return Err(self.after_fatal(function));
         }
         Ok(())
     }
 
-    /// Maps a status; `discard_ok` lets fmi2Discard through (fmi2DoStep only).
+    /// The refusal of a call after fmi2Fatal. Cold, like every message of this type: the
+    /// calls of the stepping path are their tests alone (docs/speed.md, "master side").
+    #[cold]
+    #[inline(never)]
+    fn after_fatal(&self, function: &'static str) -> FmuError {
+        self.error(
+            function,
+            None,
+            Some("the FMU returned fmi2Fatal before; it may not be called again".into()),
+        )
+    }
+
+    /// Maps a status; `discard_ok` lets fmi2Discard through (fmi2DoStep only). fmi2OK, what
+    /// nearly every call returns, is one comparison inline; the rest is out of line.
+    #[inline(always)]
     fn check(
+        &mut self,
+        function: &'static str,
+        raw: fmi2StatusRaw,
+        discard_ok: bool,
+    ) -> Result<fmi2Status, FmuError> {
+        if raw == fmi2Status::fmi2OK {
+            return Ok(fmi2Status::fmi2OK);
+        }
+        self.check_not_ok(function, raw, discard_ok)
+    }
+
+    /// [`Self::check`] of any status but fmi2OK.
+    #[cold]
+    #[inline(never)]
+    fn check_not_ok(
         &mut self,
         function: &'static str,
         raw: fmi2StatusRaw,
@@ -650,6 +676,7 @@ impl Instance {
         }
     }
 
+    #[inline]
     fn check_lengths(
         &self,
         function: &'static str,
@@ -657,15 +684,21 @@ impl Instance {
         values: usize,
     ) -> Result<(), FmuError> {
         if vrs != values {
-            return Err(self.error(
-                function,
-                None,
-                Some(format!(
-                    "{vrs} value references but {values} values (not called)"
-                )),
-            ));
+            return Err(self.unequal_lengths(function, vrs, values));
         }
         Ok(())
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn unequal_lengths(&self, function: &'static str, vrs: usize, values: usize) -> FmuError {
+        self.error(
+            function,
+            None,
+            Some(format!(
+                "{vrs} value references but {values} values (not called)"
+            )),
+        )
     }
 
     pub fn setup_experiment(
@@ -713,7 +746,9 @@ impl Instance {
     }
 
     /// `fmi2GetReal`/`Integer`/`Boolean`/`String` into `values` (one element per value
-    /// reference).
+    /// reference). Inline, with its messages out of line: on the stepping path it is the
+    /// fatal flag, the length test, the call and the status test.
+    #[inline]
     fn get<K: Scalar>(&mut self, vrs: &[u32], values: &mut [K::C]) -> Result<(), FmuError> {
         self.usable(K::GET)?;
         self.check_lengths(K::GET, vrs.len(), values.len())?;
@@ -730,7 +765,8 @@ impl Instance {
         self.check(K::GET, raw, false).map(drop)
     }
 
-    /// `fmi2SetReal`/`Integer`/`Boolean`/`String` from `values`.
+    /// `fmi2SetReal`/`Integer`/`Boolean`/`String` from `values` (inline, as [`Self::get`]).
+    #[inline]
     fn set<K: Scalar>(&mut self, vrs: &[u32], values: &[K::C]) -> Result<(), FmuError> {
         self.usable(K::SET)?;
         self.check_lengths(K::SET, vrs.len(), values.len())?;
@@ -747,15 +783,18 @@ impl Instance {
         self.check(K::SET, raw, false).map(drop)
     }
 
+    #[inline]
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmuError> {
         self.get::<Real>(vrs, values)
     }
 
+    #[inline]
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), FmuError> {
         self.get::<Integer>(vrs, values)
     }
 
     /// Booleans as FMI passes them: 0 is false, anything else true.
+    #[inline]
     pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), FmuError> {
         self.get::<Boolean>(vrs, values)
     }
@@ -777,15 +816,18 @@ impl Instance {
             .collect())
     }
 
+    #[inline]
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmuError> {
         self.set::<Real>(vrs, values)
     }
 
+    #[inline]
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmuError> {
         self.set::<Integer>(vrs, values)
     }
 
     /// Booleans as FMI passes them: 0 is false, 1 true.
+    #[inline]
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmuError> {
         self.set::<Boolean>(vrs, values)
     }
@@ -808,20 +850,18 @@ impl Instance {
         self.set::<Text>(vrs, &pointers)
     }
 
-    /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint)`.
+    /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint)`. Inline, with its messages out
+    /// of line, as [`Self::get`].
+    #[inline]
     pub fn do_step(
         &mut self,
         t: f64,
         h: f64,
         no_set_state_prior: bool,
     ) -> Result<StepOutcome, FmuError> {
-        self.usable("fmi2DoStep")?;
-        let Some(do_step) = self.binary.functions.do_step else {
-            return Err(self.error(
-                "fmi2DoStep",
-                None,
-                Some("not called: the binary does not export it (a Model Exchange FMU)".into()),
-            ));
+        let do_step = match self.binary.functions.do_step {
+            Some(do_step) if !self.fatal => do_step,
+            _ => return Err(self.do_step_refused()),
         };
         // SAFETY: a live component and plain values.
         let raw = unsafe { do_step(self.component, t, h, no_set_state_prior as fmi2Boolean) };
@@ -829,6 +869,20 @@ impl Instance {
             fmi2Status::fmi2Discard => Ok(StepOutcome::Discarded),
             _ => Ok(StepOutcome::Completed),
         }
+    }
+
+    /// Why fmi2DoStep was not called: fmi2Fatal before, or no such function.
+    #[cold]
+    #[inline(never)]
+    fn do_step_refused(&self) -> FmuError {
+        if self.fatal {
+            return self.after_fatal("fmi2DoStep");
+        }
+        self.error(
+            "fmi2DoStep",
+            None,
+            Some("not called: the binary does not export it (a Model Exchange FMU)".into()),
+        )
     }
 
     /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)` after a discarded step, if the FMU has it.
