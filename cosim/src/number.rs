@@ -4,7 +4,8 @@
 //! fractional part (`800`, `0.001`, `1.5e-7`).
 //!
 //! The CSV observer writes each Real as [`push_real_field`] does: exactly the text of Rust's
-//! `{:?}` (`Debug`) of the f64, produced by `ryu` instead of `core::fmt`.
+//! `{:?}` (`Debug`) of the f64, produced by `zmij` and `ryu` instead of `core::fmt`, and each
+//! Integer as [`push_integer`] does, the text of `{}`.
 
 use std::fmt::{self, Write as _};
 
@@ -36,27 +37,76 @@ impl fmt::Display for Number {
 /// shortest digits that read back to the same f64, as decimals for 1e-4 <= |x| < 1e16 (with
 /// `.0` on whole numbers) and with an exponent outside (`1e16`, `1.5e-7`), `NaN`, `inf`.
 ///
-/// `ryu` computes the shortest digits in the rounding interval of `x`, the nearest to `x`
-/// among them, and lays them out as `{:?}` does, with two exceptions that go to `core::fmt`:
+/// `zmij` and `ryu` compute the shortest digits in the rounding interval of `x`, the nearest
+/// to `x` among them. `zmij` (about half the instructions of `ryu`) lays them out as `{:?}`
+/// does for zero and 1e-4 <= |x| < 1e16, where `{:?}` writes decimals; `ryu` for the
+/// exponents, NaN and the infinities. Two cases go to `core::fmt`:
 ///
-/// - 1e-5 <= |x| < 1e-4, which `ryu` writes as decimals (`0.00001234`) where `{:?}` writes
+/// - 1e-5 <= |x| < 1e-4, which both write as decimals (`0.00001234`) where `{:?}` writes
 ///   `1.234e-5`;
 /// - a tie: `x` exactly halfway between the two nearest candidates of the shortest length
 ///   (2146769116058698.25 between ...698.2 and ...698.3, 1.00000762939453125 between
-///   ...5312 and ...5313), where `ryu` takes the even digit and `core::fmt` rounds the half
+///   ...5312 and ...5313), where both take the even digit and `core::fmt` rounds the half
 ///   up. See [`may_tie`].
 ///
-/// A tenth of the instructions of `{:?}` (the CSV rows were the master's largest own cost at
-/// a row every 50 steps, docs/speed.md).
+/// A twentieth of the instructions of `{:?}` (the CSV rows were the master's largest own
+/// cost at a row every 50 steps, docs/speed.md).
 #[inline]
 pub fn push_real_field(line: &mut String, x: f64) {
     line.push(',');
+    let magnitude = x.abs();
+    if (1e-4..1e16).contains(&magnitude) || x == 0.0 {
+        let mut buffer = zmij::Buffer::new();
+        let text = buffer.format_finite(x);
+        if may_tie(x, text) {
+            let _ = write!(line, "{x:?}");
+        } else {
+            line.push_str(text);
+        }
+        return;
+    }
     let mut buffer = ryu::Buffer::new();
     let text = buffer.format(x);
-    if (1e-5..1e-4).contains(&x.abs()) || may_tie(x, text) {
+    if (1e-5..1e-4).contains(&magnitude) || may_tie(x, text) {
         let _ = write!(line, "{x:?}");
     } else {
         line.push_str(text);
+    }
+}
+
+/// Appends `x` as `format!("{x}")` writes it: the CSV's Integer columns.
+#[inline]
+pub fn push_integer(line: &mut String, x: i64) {
+    if x < 0 {
+        line.push('-');
+    }
+    push_digits(line, u128::from(x.unsigned_abs()), 1);
+}
+
+/// Appends the decimal digits of `value`, with leading zeros to at least `width` digits (at
+/// most 39), as `format!("{value:0width$}")` writes it.
+pub fn push_digits(line: &mut String, value: u128, width: usize) {
+    let mut digits = [b'0'; 39];
+    let mut end = digits.len();
+    let mut rest = value;
+    // In u64 once it fits: a u128 division is a call into the compiler's runtime.
+    while rest > u128::from(u64::MAX) {
+        end -= 1;
+        digits[end] = b'0' + (rest % 10) as u8;
+        rest /= 10;
+    }
+    let mut small = rest as u64;
+    loop {
+        end -= 1;
+        digits[end] = b'0' + (small % 10) as u8;
+        small /= 10;
+        if small == 0 {
+            break;
+        }
+    }
+    let start = end.min(digits.len().saturating_sub(width));
+    for &digit in &digits[start..] {
+        line.push(char::from(digit));
     }
 }
 
@@ -115,7 +165,7 @@ fn fractional_digits(text: &str) -> i32 {
 
 #[cfg(test)]
 mod tests {
-    use super::{number, push_real_field};
+    use super::{number, push_digits, push_integer, push_real_field};
 
     fn field(x: f64) -> String {
         let mut line = String::new();
@@ -210,6 +260,47 @@ mod tests {
             assert_eq!(text, format!(",{x:?}"), "bits {bits:#x}");
             if !x.is_nan() {
                 assert_eq!(text[1..].parse::<f64>().unwrap().to_bits(), x.to_bits());
+            }
+        }
+    }
+
+    /// Integers and zero-padded digits: the text of `{}` and `{:0width$}`, at every power of
+    /// ten and its neighbours, the ends of the types, and random values.
+    #[test]
+    fn integers_are_the_display_text() {
+        let mut cases = vec![0i64, 1, -1, i64::MAX, i64::MIN, i64::MAX - 1, i64::MIN + 1];
+        let mut p = 1i64;
+        while let Some(next) = p.checked_mul(10) {
+            cases.extend([p - 1, p, p + 1, -p + 1, -p, -p - 1]);
+            p = next;
+        }
+        let mut state = 0x4353_5649_4e54_u64;
+        for _ in 0..100_000 {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            cases.push((state as i64) >> (state % 64));
+        }
+        for x in cases {
+            let mut line = String::from(",");
+            push_integer(&mut line, x);
+            assert_eq!(line, format!(",{x}"));
+        }
+        let wide = [
+            0u128,
+            7,
+            10,
+            123,
+            99999,
+            u64::MAX as u128,
+            u64::MAX as u128 + 1,
+            u128::MAX,
+        ];
+        for value in wide {
+            for width in [0, 1, 2, 5, 20, 25, 39] {
+                let mut line = String::new();
+                push_digits(&mut line, value, width);
+                assert_eq!(line, format!("{value:0width$}"), "{value} {width}");
             }
         }
     }

@@ -133,14 +133,15 @@ impl DecimalGrid {
         if units < 0 {
             line.push('-');
         }
-        let _ = write!(line, "{whole}.");
+        crate::number::push_digits(line, whole, 1);
+        line.push('.');
         // At least one decimal ("1.0", as `{:?}` prints a whole f64), no trailing zeros.
         let mut digits = self.decimals.max(1);
         while digits > 1 && fraction % 10 == 0 {
             fraction /= 10;
             digits -= 1;
         }
-        let _ = write!(line, "{fraction:0width$}", width = digits as usize);
+        crate::number::push_digits(line, fraction, digits as usize);
         true
     }
 }
@@ -244,10 +245,11 @@ impl<W: Write> Observer for CsvObserver<W> {
         for (i, v) in values.iter().enumerate() {
             match self.types.get(i) {
                 Some(VariableType::Integer | VariableType::Enumeration) => {
-                    let _ = write!(self.line, ",{}", *v as i64);
+                    self.line.push(',');
+                    crate::number::push_integer(&mut self.line, *v as i64);
                 }
                 Some(VariableType::Boolean) => {
-                    let _ = write!(self.line, ",{}", u8::from(*v != 0.0));
+                    self.line.push_str(if *v != 0.0 { ",1" } else { ",0" });
                 }
                 Some(VariableType::String) => {
                     self.line.push(',');
