@@ -196,20 +196,24 @@ impl<'a, S: Slave> Coupling<'a, S> {
         h: f64,
         no_set_state_prior: bool,
     ) -> Result<Option<usize>, RunError> {
+        // Every input is copied from the outputs at t before any call, so each slave's set
+        // and step can follow each other in one pass (one loop fewer per step; the FMUs do
+        // not see one another's calls).
         self.feed_all(t);
-        for Simulator {
-            slave,
-            inputs,
-            set_inputs,
-            ..
-        } in &mut self.simulators
+        let mut discarded = None;
+        for (
+            s,
+            Simulator {
+                slave,
+                inputs,
+                set_inputs,
+                ..
+            },
+        ) in self.simulators.iter_mut().enumerate()
         {
             set_inputs
                 .set(slave, inputs)
                 .map_err(|e| failure(slave, t, e))?;
-        }
-        let mut discarded = None;
-        for (s, Simulator { slave, .. }) in self.simulators.iter_mut().enumerate() {
             match slave.do_step(t, h, no_set_state_prior) {
                 Ok(StepOutcome::Completed) => {}
                 Ok(StepOutcome::Discarded) => discarded = discarded.or(Some(s)),
@@ -350,4 +354,158 @@ fn copy_external<S>(simulator: &mut Simulator<S>, table: &InputTable, r: &Extern
         value = tr.factor * value + tr.offset;
     }
     simulator.inputs.set(r.ty, r.to_index, value);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::connections::Layout;
+    use crate::ssd::LinearTransformation;
+    use crate::testing::MockSlave;
+
+    /// Three slaves wired with every kind of route: plain Real connections (one of a slave
+    /// into itself), a transformed Real, an Integer, a Boolean and a String. The
+    /// outputs hold distinct values, so a value copied to the wrong place shows.
+    fn wired() -> Coupling<'static, MockSlave> {
+        let mut layout = Layout {
+            outputs: vec![Batch::default(); 3],
+            inputs: vec![Batch::default(); 3],
+            observed: vec![Batch::default(); 3],
+            routes: vec![Vec::new(); 3],
+            external: vec![Vec::new(); 3],
+            edges: Vec::new(),
+            coupled: Vec::new(),
+            probes: Vec::new(),
+            columns: Vec::new(),
+        };
+        let doubled = Some(LinearTransformation {
+            factor: 2.0,
+            offset: 1.0,
+        });
+        // (from slave, type, from vr, to slave, type, to vr, transformation)
+        let connections = [
+            (1, VariableType::Real, 10, 0, VariableType::Real, 20, None),
+            (
+                0,
+                VariableType::Real,
+                11,
+                1,
+                VariableType::Real,
+                21,
+                doubled,
+            ),
+            (2, VariableType::Real, 12, 1, VariableType::Real, 22, None),
+            (0, VariableType::Real, 13, 0, VariableType::Real, 23, None),
+            (
+                1,
+                VariableType::Integer,
+                14,
+                2,
+                VariableType::Integer,
+                24,
+                None,
+            ),
+            (
+                2,
+                VariableType::Boolean,
+                15,
+                0,
+                VariableType::Boolean,
+                25,
+                None,
+            ),
+            (
+                1,
+                VariableType::String,
+                16,
+                2,
+                VariableType::String,
+                26,
+                None,
+            ),
+            (2, VariableType::Real, 17, 2, VariableType::Real, 27, None),
+        ];
+        for (from, from_ty, from_vr, to, to_ty, to_vr, transformation) in connections {
+            let from_index = layout.outputs[from].index(from_ty, from_vr);
+            let to_index = layout.inputs[to].index(to_ty, to_vr);
+            // The route's type is the input's, as connections.rs makes it.
+            layout.routes[to].push(Route {
+                ty: to_ty,
+                transformation,
+                from_slave: from,
+                from_index,
+                to_index,
+            });
+        }
+        let slaves = (0..3)
+            .map(|i| MockSlave::new(&format!("s{i}"), 1.0, 0.0, 0.0))
+            .collect();
+        let mut coupling = Coupling::new(slaves, &mut layout, None, vec![0, 1, 2]);
+        let mut x = 0.1;
+        for simulator in &mut coupling.simulators {
+            for value in &mut simulator.outputs.real {
+                x = x * 7.3 + 0.37;
+                *value = x;
+            }
+            for value in &mut simulator.outputs.integer {
+                *value = -17;
+            }
+            for value in &mut simulator.outputs.boolean {
+                *value = 1;
+            }
+            for value in &mut simulator.outputs.string {
+                *value = "a, \"label\"".into();
+            }
+        }
+        coupling
+    }
+
+    /// Jacobi's exchange of all slaves in one pass (plain Real connections flat, the others
+    /// as routes) writes every input exactly as the exchange slave by slave does.
+    #[test]
+    fn the_flat_exchange_is_the_exchange_slave_by_slave() {
+        let mut flat = wired();
+        let mut by_slave = wired();
+        assert_eq!(flat.copies.len(), 4, "the plain Real connections");
+        assert_eq!(flat.other_routes.len(), 4);
+        flat.feed_all(0.0);
+        for s in 0..3 {
+            by_slave.feed(s, 0.0);
+        }
+        for (a, b) in flat.simulators.iter().zip(&by_slave.simulators) {
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a.inputs.real), bits(&b.inputs.real));
+            assert_eq!(a.inputs.integer, b.inputs.integer);
+            assert_eq!(a.inputs.boolean, b.inputs.boolean);
+            assert_eq!(a.inputs.string, b.inputs.string);
+        }
+        // And the values are the outputs': spot checks of each kind.
+        let out = |s: usize, i: usize| flat.simulators[s].outputs.real[i];
+        let inputs = &flat.simulators;
+        assert_eq!(inputs[0].inputs.real, [out(1, 0), out(0, 1)]);
+        assert_eq!(inputs[1].inputs.real, [2.0 * out(0, 0) + 1.0, out(2, 0)]);
+        assert_eq!(inputs[2].inputs.integer, [-17]);
+        assert_eq!(inputs[0].inputs.boolean, [1]);
+        assert_eq!(inputs[2].inputs.string, ["a, \"label\""]);
+        assert_eq!(inputs[2].inputs.real, [out(2, 1)]);
+    }
+
+    /// The calls of a batch: none when empty, one fmi2GetReal/fmi2SetReal for Reals alone,
+    /// all four types' otherwise.
+    #[test]
+    fn a_batch_of_reals_alone_needs_one_call() {
+        let coupling = wired();
+        let calls = |s: usize| {
+            let simulator = &coupling.simulators[s];
+            (
+                simulator.set_inputs,
+                simulator.get_outputs,
+                simulator.get_observed,
+            )
+        };
+        assert_eq!(calls(0), (Calls::All, Calls::Reals, Calls::None));
+        assert_eq!(calls(1), (Calls::Reals, Calls::All, Calls::None));
+        assert_eq!(calls(2), (Calls::All, Calls::All, Calls::None));
+        assert_eq!(Batch::default().calls(), Calls::None);
+    }
 }

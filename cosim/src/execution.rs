@@ -10,8 +10,9 @@
 //!    its outputs;
 //! 4. every FMU: `fmi2ExitInitializationMode`; the same N sweeps again (an FMU may compute
 //!    its outputs only on leaving initialization); the row at t0 is written;
-//! 5. Jacobi, per step: set every FMU's inputs from the outputs at t_n, `fmi2DoStep(t_n, h)`
-//!    for every FMU in declaration order, get every FMU's coupled outputs;
+//! 5. Jacobi, per step: every FMU in declaration order gets its inputs from the outputs at
+//!    t_n (`fmi2Set*`, all copied from the outputs before the first call) and
+//!    `fmi2DoStep(t_n, h)`; then every FMU's coupled outputs are read;
 //! 6. at the end: `fmi2Terminate`, `fmi2FreeInstance`.
 
 use std::sync::atomic::AtomicBool;

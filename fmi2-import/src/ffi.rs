@@ -42,6 +42,7 @@ extern "C" {
 
 /// The functions of one loaded binary. Required ones are plain pointers; those only some
 /// FMUs implement (`canGetAndSetFMUstate`, `canSerializeFMUstate`) are options.
+#[derive(Clone, Copy)]
 struct Functions {
     instantiate: fmi2InstantiateTYPE,
     free_instance: fmi2FreeInstanceTYPE,
@@ -480,6 +481,9 @@ pub struct FmuState(usize);
 /// from `do_step`, and fmi2Error/fmi2Fatal are errors carrying the FMU's last log lines.
 /// Dropping the instance frees its saved states and the instance itself.
 pub struct Instance {
+    /// The binary's functions, copied: a call loads its pointer from the instance itself.
+    functions: Functions,
+    /// Keeps the library loaded while the instance lives.
     binary: Arc<Binary>,
     component: fmi2Component,
     fmu: String,
@@ -575,6 +579,7 @@ impl Instance {
             return Err(error);
         }
         Ok(Instance {
+            functions: binary.functions,
             binary,
             component,
             fmu: fmu.into(),
@@ -710,7 +715,7 @@ impl Instance {
         self.usable("fmi2SetupExperiment")?;
         // SAFETY: a live component and plain values.
         let raw = unsafe {
-            (self.binary.functions.setup_experiment)(
+            (self.functions.setup_experiment)(
                 self.component,
                 tolerance.is_some() as fmi2Boolean,
                 tolerance.unwrap_or(0.0),
@@ -725,7 +730,7 @@ impl Instance {
     pub fn enter_initialization_mode(&mut self) -> Result<(), FmuError> {
         self.usable("fmi2EnterInitializationMode")?;
         // SAFETY: a live component.
-        let raw = unsafe { (self.binary.functions.enter_initialization_mode)(self.component) };
+        let raw = unsafe { (self.functions.enter_initialization_mode)(self.component) };
         self.check("fmi2EnterInitializationMode", raw, false)
             .map(drop)
     }
@@ -733,7 +738,7 @@ impl Instance {
     pub fn exit_initialization_mode(&mut self) -> Result<(), FmuError> {
         self.usable("fmi2ExitInitializationMode")?;
         // SAFETY: a live component.
-        let raw = unsafe { (self.binary.functions.exit_initialization_mode)(self.component) };
+        let raw = unsafe { (self.functions.exit_initialization_mode)(self.component) };
         self.check("fmi2ExitInitializationMode", raw, false)
             .map(drop)
     }
@@ -741,7 +746,7 @@ impl Instance {
     pub fn terminate(&mut self) -> Result<(), FmuError> {
         self.usable("fmi2Terminate")?;
         // SAFETY: a live component.
-        let raw = unsafe { (self.binary.functions.terminate)(self.component) };
+        let raw = unsafe { (self.functions.terminate)(self.component) };
         self.check("fmi2Terminate", raw, false).map(drop)
     }
 
@@ -755,12 +760,7 @@ impl Instance {
         // SAFETY: a live component, and both arrays have vrs.len() elements, as the
         // function's nvr argument says (FMI 2.0 section 2.1.7).
         let raw = unsafe {
-            K::getter(&self.binary.functions)(
-                self.component,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_mut_ptr(),
-            )
+            K::getter(&self.functions)(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
         };
         self.check(K::GET, raw, false).map(drop)
     }
@@ -773,12 +773,7 @@ impl Instance {
         // SAFETY: a live component, and both arrays have vrs.len() elements, as the
         // function's nvr argument says (FMI 2.0 section 2.1.7).
         let raw = unsafe {
-            K::setter(&self.binary.functions)(
-                self.component,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_ptr(),
-            )
+            K::setter(&self.functions)(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
         };
         self.check(K::SET, raw, false).map(drop)
     }
@@ -859,7 +854,7 @@ impl Instance {
         h: f64,
         no_set_state_prior: bool,
     ) -> Result<StepOutcome, FmuError> {
-        let do_step = match self.binary.functions.do_step {
+        let do_step = match self.functions.do_step {
             Some(do_step) if !self.fatal => do_step,
             _ => return Err(self.do_step_refused()),
         };
@@ -887,7 +882,7 @@ impl Instance {
 
     /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)` after a discarded step, if the FMU has it.
     pub fn last_successful_time(&mut self) -> Option<f64> {
-        let function = self.binary.functions.get_real_status?;
+        let function = self.functions.get_real_status?;
         if self.fatal {
             return None;
         }
@@ -908,7 +903,7 @@ impl Instance {
     /// simulation", e.g. its model reached an end condition). `None` when the FMU does not
     /// export the function or does not answer with fmi2OK (it need not support the query).
     pub fn terminated(&mut self) -> Option<bool> {
-        let function = self.binary.functions.get_boolean_status?;
+        let function = self.functions.get_boolean_status?;
         if self.fatal {
             return None;
         }
@@ -946,8 +941,7 @@ impl Instance {
     /// Saves the current state in a new slot.
     pub fn get_fmu_state(&mut self) -> Result<FmuState, FmuError> {
         self.usable("fmi2GetFMUstate")?;
-        let function =
-            self.state_function("fmi2GetFMUstate", self.binary.functions.get_fmu_state)?;
+        let function = self.state_function("fmi2GetFMUstate", self.functions.get_fmu_state)?;
         let mut state: fmi2FMUstate = ptr::null_mut();
         // SAFETY: a live component; a NULL state asks the FMU to allocate a new one.
         let raw = unsafe { function(self.component, &mut state) };
@@ -969,8 +963,7 @@ impl Instance {
     /// master that saves every step allocates nothing after the first save.
     pub fn update_fmu_state(&mut self, state: FmuState) -> Result<(), FmuError> {
         self.usable("fmi2GetFMUstate")?;
-        let function =
-            self.state_function("fmi2GetFMUstate", self.binary.functions.get_fmu_state)?;
+        let function = self.state_function("fmi2GetFMUstate", self.functions.get_fmu_state)?;
         let mut pointer = self.state_pointer("fmi2GetFMUstate", state)?;
         // SAFETY: a live component and a state it returned before.
         let raw = unsafe { function(self.component, &mut pointer) };
@@ -981,8 +974,7 @@ impl Instance {
     /// Restores a saved state.
     pub fn set_fmu_state(&mut self, state: FmuState) -> Result<(), FmuError> {
         self.usable("fmi2SetFMUstate")?;
-        let function =
-            self.state_function("fmi2SetFMUstate", self.binary.functions.set_fmu_state)?;
+        let function = self.state_function("fmi2SetFMUstate", self.functions.set_fmu_state)?;
         let pointer = self.state_pointer("fmi2SetFMUstate", state)?;
         // SAFETY: a live component and a state it returned before.
         let raw = unsafe { function(self.component, pointer) };
@@ -992,8 +984,7 @@ impl Instance {
     /// Frees a saved state; its handle is invalid afterwards.
     pub fn free_fmu_state(&mut self, state: FmuState) -> Result<(), FmuError> {
         self.usable("fmi2FreeFMUstate")?;
-        let function =
-            self.state_function("fmi2FreeFMUstate", self.binary.functions.free_fmu_state)?;
+        let function = self.state_function("fmi2FreeFMUstate", self.functions.free_fmu_state)?;
         let mut pointer = self.state_pointer("fmi2FreeFMUstate", state)?;
         // SAFETY: a live component and a state it returned before, freed once.
         let raw = unsafe { function(self.component, &mut pointer) };
@@ -1006,12 +997,10 @@ impl Instance {
         self.usable("fmi2SerializeFMUstate")?;
         let size_fn = self.state_function(
             "fmi2SerializedFMUstateSize",
-            self.binary.functions.serialized_fmu_state_size,
+            self.functions.serialized_fmu_state_size,
         )?;
-        let serialize = self.state_function(
-            "fmi2SerializeFMUstate",
-            self.binary.functions.serialize_fmu_state,
-        )?;
+        let serialize =
+            self.state_function("fmi2SerializeFMUstate", self.functions.serialize_fmu_state)?;
         let pointer = self.state_pointer("fmi2SerializeFMUstate", state)?;
         let mut size = 0usize;
         // SAFETY: a live component, a state of it and a valid out pointer.
@@ -1171,7 +1160,7 @@ impl Drop for Instance {
             // The standard allows no call after fmi2Fatal: leak rather than crash.
             return;
         }
-        if let Some(free_state) = self.binary.functions.free_fmu_state {
+        if let Some(free_state) = self.functions.free_fmu_state {
             for pointer in self.states.iter_mut().filter(|p| !p.is_null()) {
                 // SAFETY: a live component and a state it returned; each freed once.
                 unsafe { free_state(self.component, pointer) };
@@ -1179,7 +1168,7 @@ impl Drop for Instance {
         }
         // SAFETY: the component is live and freed exactly once; the callbacks and the log
         // environment it may use are dropped only after this call.
-        unsafe { (self.binary.functions.free_instance)(self.component) };
+        unsafe { (self.functions.free_instance)(self.component) };
     }
 }
 
