@@ -133,14 +133,15 @@ impl DecimalGrid {
         if units < 0 {
             line.push('-');
         }
-        let _ = write!(line, "{whole}.");
+        crate::number::push_digits(line, whole, 1);
+        line.push('.');
         // At least one decimal ("1.0", as `{:?}` prints a whole f64), no trailing zeros.
         let mut digits = self.decimals.max(1);
         while digits > 1 && fraction % 10 == 0 {
             fraction /= 10;
             digits -= 1;
         }
-        let _ = write!(line, "{fraction:0width$}", width = digits as usize);
+        crate::number::push_digits(line, fraction, digits as usize);
         true
     }
 }
@@ -244,10 +245,11 @@ impl<W: Write> Observer for CsvObserver<W> {
         for (i, v) in values.iter().enumerate() {
             match self.types.get(i) {
                 Some(VariableType::Integer | VariableType::Enumeration) => {
-                    let _ = write!(self.line, ",{}", *v as i64);
+                    self.line.push(',');
+                    crate::number::push_integer(&mut self.line, *v as i64);
                 }
                 Some(VariableType::Boolean) => {
-                    let _ = write!(self.line, ",{}", u8::from(*v != 0.0));
+                    self.line.push_str(if *v != 0.0 { ",1" } else { ",0" });
                 }
                 Some(VariableType::String) => {
                     self.line.push(',');
@@ -379,6 +381,9 @@ impl Observer for Observers<'_> {
     }
 }
 
+/// The stop flag of a run that nobody can stop (no signal handler): never set.
+static NEVER: AtomicBool = AtomicBool::new(false);
+
 /// The master's side of observing: reads the observed variables into one row and tells the
 /// observer, counting the rows.
 pub(crate) struct Recorder<'o> {
@@ -392,8 +397,9 @@ pub(crate) struct Recorder<'o> {
     /// before a row is read (`connections.rs`, module doc).
     feedthrough: Vec<usize>,
     pub(crate) rows: u64,
-    /// Set (by a signal handler) to end the run after the current step.
-    stop: Option<&'o AtomicBool>,
+    /// Set (by a signal handler) to end the run after the current step; [`NEVER`] when
+    /// nothing can set it, so the test per step is a load and a branch.
+    stop: &'o AtomicBool,
     /// Where the run was stopped, if it was.
     pub(crate) interrupted_at: Option<f64>,
     /// Set when an FMU ended the simulation (fmi2Terminated after fmi2Discard).
@@ -425,7 +431,7 @@ impl<'o> Recorder<'o> {
             strings,
             feedthrough,
             rows: 0,
-            stop: None,
+            stop: &NEVER,
             interrupted_at: None,
             ended: None,
         }
@@ -433,20 +439,18 @@ impl<'o> Recorder<'o> {
 
     /// The run ends after the step during which `stop` became true.
     pub(crate) fn stop_on(&mut self, stop: Option<&'o AtomicBool>) {
-        self.stop = stop;
+        self.stop = stop.unwrap_or(&NEVER);
     }
 
     /// Whether the run is to end now, the last step having reached `t` (then remembered).
     /// One relaxed load per step: no system call, no fence.
     #[inline(always)]
     pub(crate) fn interrupted(&mut self, t: f64) -> bool {
-        match self.stop {
-            Some(flag) if flag.load(Ordering::Relaxed) => {
-                self.interrupted_at = Some(t);
-                true
-            }
-            _ => false,
+        if self.stop.load(Ordering::Relaxed) {
+            self.interrupted_at = Some(t);
+            return true;
         }
+        false
     }
 
     /// Writes the row at `t`: the coupled outputs as the last step left them, the other
