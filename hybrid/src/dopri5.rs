@@ -132,6 +132,7 @@ impl<S: State> Dense<S> {
 
 /// One attempted step: the 5th-order solution, the derivative there (the next step's first
 /// stage), the weighted RMS error estimate, and the continuous extension.
+#[derive(Debug, Clone)]
 pub struct Step<S> {
     pub y1: S,
     pub k7: S,
@@ -140,21 +141,58 @@ pub struct Step<S> {
     pub dense: Dense<S>,
 }
 
+impl<S: State> Step<S> {
+    /// A step of the length of `like`, every number 0: the buffer [`step_in`] writes.
+    pub fn zeros_like(like: &S) -> Self {
+        Step {
+            y1: like.zeros_like(),
+            k7: like.zeros_like(),
+            error: 0.0,
+            dense: Dense {
+                t0: 0.0,
+                h: 0.0,
+                r: std::array::from_fn(|_| like.zeros_like()),
+            },
+        }
+    }
+}
+
+/// The intermediate stages of a step ([`step_in`]) and of the starting-step heuristic
+/// ([`initial_step_in`]): kept by a caller between steps, so that a run-time sized state
+/// allocates nothing per step.
+#[derive(Debug, Clone)]
+pub struct Stages<S> {
+    k: [S; 5],
+    /// The point at which the next stage is evaluated.
+    y: S,
+}
+
+impl<S: State> Stages<S> {
+    /// Stages of the length of `like`.
+    pub fn zeros_like(like: &S) -> Self {
+        Stages {
+            k: std::array::from_fn(|_| like.zeros_like()),
+            y: like.zeros_like(),
+        }
+    }
+}
+
+/// `out = y + h * sum(a_j * k_j)`, the sum in the order of `terms`.
 #[inline(always)]
-fn combine<S: State>(y: &S, h: f64, terms: &[(f64, &S)]) -> S {
-    let mut out = y.clone();
+fn combine<S: State>(out: &mut S, y: &S, h: f64, terms: &[(f64, &S)]) {
+    let y = y.as_slice();
     for (i, o) in out.as_mut_slice().iter_mut().enumerate() {
         let mut s = 0.0;
         for (a, k) in terms {
             s += a * k.as_slice()[i];
         }
-        *o += h * s;
+        *o = y[i] + h * s;
     }
-    out
 }
 
 /// Takes one Dormand–Prince step of size `h` from `(t, y)`, where `k1 = f(t, y)`.
 /// Costs six evaluations of `f`.
+#[inline]
 pub fn step<S: State>(
     f: &mut impl FnMut(f64, &S) -> S,
     t: f64,
@@ -164,37 +202,78 @@ pub fn step<S: State>(
     rtol: f64,
     atol: f64,
 ) -> Step<S> {
-    let k2 = f(t + C2 * h, &combine(y, h, &[(A21, k1)]));
-    let k3 = f(t + C3 * h, &combine(y, h, &[(A31, k1), (A32, &k2)]));
-    let k4 = f(
-        t + C4 * h,
-        &combine(y, h, &[(A41, k1), (A42, &k2), (A43, &k3)]),
+    let mut out = Step::zeros_like(y);
+    let mut stages = Stages::zeros_like(y);
+    let done: Result<(), std::convert::Infallible> = step_in(
+        &mut |t, x: &S, dx: &mut S| {
+            *dx = f(t, x);
+            Ok(())
+        },
+        t,
+        y,
+        k1,
+        h,
+        rtol,
+        atol,
+        &mut out,
+        &mut stages,
     );
-    let k5 = f(
-        t + C5 * h,
-        &combine(y, h, &[(A51, k1), (A52, &k2), (A53, &k3), (A54, &k4)]),
-    );
+    match done {
+        Ok(()) => out,
+    }
+}
+
+/// [`step`] into the caller's buffers, with a right-hand side `f(t, x, dx)` that writes
+/// `dx` and may fail: its first failure ends the step (the buffers then hold no step).
+/// The same operations in the same order as [`step`] (which is this function).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn step_in<S: State, E>(
+    f: &mut impl FnMut(f64, &S, &mut S) -> Result<(), E>,
+    t: f64,
+    y: &S,
+    k1: &S,
+    h: f64,
+    rtol: f64,
+    atol: f64,
+    out: &mut Step<S>,
+    stages: &mut Stages<S>,
+) -> Result<(), E> {
+    let Stages { k, y: yt } = stages;
+    let [k2, k3, k4, k5, k6] = k;
+    combine(yt, y, h, &[(A21, k1)]);
+    f(t + C2 * h, yt, k2)?;
+    combine(yt, y, h, &[(A31, k1), (A32, k2)]);
+    f(t + C3 * h, yt, k3)?;
+    combine(yt, y, h, &[(A41, k1), (A42, k2), (A43, k3)]);
+    f(t + C4 * h, yt, k4)?;
+    combine(yt, y, h, &[(A51, k1), (A52, k2), (A53, k3), (A54, k4)]);
+    f(t + C5 * h, yt, k5)?;
     let t1 = t + h;
-    let k6 = f(
-        t1,
-        &combine(
-            y,
-            h,
-            &[(A61, k1), (A62, &k2), (A63, &k3), (A64, &k4), (A65, &k5)],
-        ),
-    );
-    let y1 = combine(
+    combine(
+        yt,
         y,
         h,
-        &[(A71, k1), (A73, &k3), (A74, &k4), (A75, &k5), (A76, &k6)],
+        &[(A61, k1), (A62, k2), (A63, k3), (A64, k4), (A65, k5)],
     );
-    let k7 = f(t1, &y1);
+    f(t1, yt, k6)?;
+    let Step {
+        y1,
+        k7,
+        error,
+        dense,
+    } = out;
+    combine(
+        y1,
+        y,
+        h,
+        &[(A71, k1), (A73, k3), (A74, k4), (A75, k5), (A76, k6)],
+    );
+    f(t1, y1, k7)?;
 
     let mut sum = 0.0;
-    let mut r1 = y.zeros_like();
-    let mut r2 = y.zeros_like();
-    let mut r3 = y.zeros_like();
-    let mut r4 = y.zeros_like();
+    let [r0, r1, r2, r3, r4] = &mut dense.r;
+    r0.clone_from(y);
     {
         let (yv, y1v) = (y.as_slice(), y1.as_slice());
         let (k1, k3, k4, k5, k6, k7) = (
@@ -225,17 +304,10 @@ pub fn step<S: State>(
                 h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
         }
     }
-    let error = (sum / y.as_slice().len() as f64).sqrt();
-    Step {
-        y1,
-        k7,
-        error,
-        dense: Dense {
-            t0: t,
-            h,
-            r: [y.clone(), r1, r2, r3, r4],
-        },
-    }
+    *error = (sum / y.as_slice().len() as f64).sqrt();
+    dense.t0 = t;
+    dense.h = h;
+    Ok(())
 }
 
 /// Hairer's starting step heuristic (`HINIT` of DOPRI5, order 5): from `f0 = f(t, y)` and one
@@ -250,6 +322,37 @@ pub fn initial_step<S: State>(
     atol: f64,
     max_step: f64,
 ) -> f64 {
+    let mut stages = Stages::zeros_like(y);
+    let h: Result<f64, std::convert::Infallible> = initial_step_in(
+        &mut |t, x: &S, dx: &mut S| {
+            *dx = f(t, x);
+            Ok(())
+        },
+        t,
+        y,
+        f0,
+        rtol,
+        atol,
+        max_step,
+        &mut stages,
+    );
+    match h {
+        Ok(h) => h,
+    }
+}
+
+/// [`initial_step`] with the buffers and the fallible right-hand side of [`step_in`].
+#[allow(clippy::too_many_arguments)]
+pub fn initial_step_in<S: State, E>(
+    f: &mut impl FnMut(f64, &S, &mut S) -> Result<(), E>,
+    t: f64,
+    y: &S,
+    f0: &S,
+    rtol: f64,
+    atol: f64,
+    max_step: f64,
+    stages: &mut Stages<S>,
+) -> Result<f64, E> {
     let (yv, f0v) = (y.as_slice(), f0.as_slice());
     let n = yv.len();
     let mut dnf = 0.0;
@@ -265,11 +368,12 @@ pub fn initial_step<S: State>(
         0.01 * (dny / dnf).sqrt()
     };
     h = h.min(max_step);
-    let mut y1 = y.clone();
-    for (y1, f0) in y1.as_mut_slice().iter_mut().zip(f0v) {
-        *y1 += h * f0;
+    let Stages { k, y: y1 } = stages;
+    for ((y1, y), f0) in y1.as_mut_slice().iter_mut().zip(yv).zip(f0v) {
+        *y1 = y + h * f0;
     }
-    let f1 = f(t + h, &y1);
+    let f1 = &mut k[0];
+    f(t + h, y1, f1)?;
     let f1v = f1.as_slice();
     let mut der2 = 0.0;
     for i in 0..n {
@@ -284,7 +388,7 @@ pub fn initial_step<S: State>(
     } else {
         (0.01 / der12).powf(1.0 / 5.0)
     };
-    (100.0 * h).min(h1).min(max_step)
+    Ok((100.0 * h).min(h1).min(max_step))
 }
 
 #[cfg(test)]

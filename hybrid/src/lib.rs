@@ -39,10 +39,14 @@
 //! - The hot path allocates nothing: states and stages are `[f64; N]` arrays on the stack.
 //!
 //! The Dormand–Prince arithmetic ([`dopri5`]: stages, error norm, dense output, starting
-//! step), the step-size controller ([`control`]) and the root finder ([`root`]) are also used
-//! on their own, over a run-time sized state (`Vec<f64>`, [`dopri5::State`]), by a master
-//! that integrates FMI Model Exchange FMUs, whose dimension and events are known only at run
-//! time (package cosim, `model_exchange`): one implementation for both.
+//! step), the step loop ([`attempt`]: the step tried, rejected and retried smaller until
+//! accepted), the step-size controller ([`control`]) and the root finder ([`root`]) are also
+//! used on their own, over a run-time sized state (`Vec<f64>`, [`dopri5::State`]), by a
+//! master that integrates FMI Model Exchange FMUs, whose dimension and events are known only
+//! at run time (package cosim, `model_exchange`): one implementation for both. Such a caller
+//! keeps the step's buffers ([`dopri5::Step`], [`dopri5::Stages`]) between steps and gives a
+//! right-hand side that writes into a buffer and may fail ([`dopri5::step_in`]), so that its
+//! steps allocate nothing either.
 //!
 //! A crossing that enters and leaves the jump set within one step (the guard is negative at
 //! both ends) is not seen, as in every step-end sign test; `max_step` bounds how long such an
@@ -257,6 +261,82 @@ pub mod control {
 }
 use control::RESTART_RATIO;
 
+/// An accepted step of [`attempt`]; the step itself is in the caller's [`dopri5::Step`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Accepted {
+    /// Its size.
+    pub h: f64,
+    /// Its end: `t + h`, or the target itself when the step was cut to land on it.
+    pub t1: f64,
+    /// Whether it ends on the target.
+    pub last: bool,
+    /// The size proposed for the next step (the PI controller, [`control::accepted`]).
+    pub h_next: f64,
+    /// The attempts rejected before it.
+    pub rejected: u64,
+}
+
+/// Why [`attempt`] took no step.
+#[derive(Debug, Clone, PartialEq)]
+pub enum AttemptError<E> {
+    /// The right-hand side failed.
+    Flow(E),
+    /// The step fell below the resolution of t ([`control::too_small`]).
+    StepTooSmall { t: f64, h: f64 },
+}
+
+/// One accepted Dormand–Prince step from `(t, y)` (`k1 = f(t, y)`) towards `target`: the
+/// step loop of [`Integrator`], shared with other loops over [`dopri5::step_in`] (the Model
+/// Exchange master of package cosim). It tries `proposal`, or the rest of the way when that
+/// is within 1% of it (so that no sliver of a step is left), and retries smaller steps
+/// ([`control::rejected`]) until the error estimate is at most 1; a rejected step is never
+/// the last one. `facold` is the PI controller's memory; the step is left in `step`.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn attempt<S: dopri5::State, E>(
+    f: &mut impl FnMut(f64, &S, &mut S) -> Result<(), E>,
+    t: f64,
+    y: &S,
+    k1: &S,
+    target: f64,
+    proposal: f64,
+    rtol: f64,
+    atol: f64,
+    facold: &mut f64,
+    step: &mut dopri5::Step<S>,
+    stages: &mut dopri5::Stages<S>,
+) -> Result<Accepted, AttemptError<E>> {
+    let remaining = target - t;
+    let mut h = proposal;
+    let mut last = false;
+    if 1.01 * h >= remaining {
+        h = remaining;
+        last = true;
+    }
+    let mut rejected = 0;
+    loop {
+        dopri5::step_in(f, t, y, k1, h, rtol, atol, step, stages).map_err(AttemptError::Flow)?;
+        let err = step.error;
+        if err <= 1.0 {
+            let h_next = control::accepted(h, err, facold, rejected > 0);
+            let t1 = if last { target } else { t + h };
+            return Ok(Accepted {
+                h,
+                t1,
+                last,
+                h_next,
+                rejected,
+            });
+        }
+        rejected += 1;
+        last = false;
+        h = control::rejected(h, err);
+        if control::too_small(h, t) {
+            return Err(AttemptError::StepTooSmall { t, h });
+        }
+    }
+}
+
 /// Solves a [`HybridSystem`] forward in time; can be advanced piecewise.
 pub struct Integrator<const N: usize, S: HybridSystem<N>> {
     system: S,
@@ -413,48 +493,47 @@ impl<const N: usize, S: HybridSystem<N>> Integrator<N, S> {
             event_tol,
             ..
         } = self.options;
+        // The buffers of a step, on the stack.
+        let mut step = dopri5::Step::zeros_like(&self.x);
+        let mut stages = dopri5::Stages::zeros_like(&self.x);
         while self.t < t_end {
             let t = self.t;
-            let remaining = t_end - t;
             let proposal = self.h.min(max_step);
-            let mut h = proposal;
-            let mut last = false;
-            if 1.01 * h >= remaining {
-                h = remaining;
-                last = true;
-            }
-            let mut rejected = false;
-            let (step, h_next) = loop {
-                let (system, d) = (&self.system, self.d);
-                let mut evals = 0;
-                let step = dopri5::step(
-                    &mut |t, x| {
-                        evals += 1;
-                        system.flow(t, x, &d)
-                    },
-                    t,
-                    &self.x,
-                    &self.k1,
-                    h,
-                    rtol,
-                    atol,
-                );
-                self.stats.flow_evals += evals;
-                let err = step.error;
-                if err <= 1.0 {
-                    let h_next = control::accepted(h, err, &mut self.facold, rejected);
-                    break (step, h_next);
+            let (system, d) = (&self.system, self.d);
+            let mut evals = 0;
+            let accepted = attempt(
+                &mut |t, x: &[f64; N], dx: &mut [f64; N]| {
+                    evals += 1;
+                    *dx = system.flow(t, x, &d);
+                    Ok::<(), std::convert::Infallible>(())
+                },
+                t,
+                &self.x,
+                &self.k1,
+                t_end,
+                proposal,
+                rtol,
+                atol,
+                &mut self.facold,
+                &mut step,
+                &mut stages,
+            );
+            self.stats.flow_evals += evals;
+            let Accepted {
+                t1,
+                last,
+                h_next,
+                rejected,
+                ..
+            } = match accepted {
+                Ok(a) => a,
+                Err(AttemptError::StepTooSmall { t, h }) => {
+                    return Err(HybridError::StepTooSmall { t, h })
                 }
-                self.stats.rejected_steps += 1;
-                rejected = true;
-                last = false;
-                h = control::rejected(h, err);
-                if control::too_small(h, t) {
-                    return Err(HybridError::StepTooSmall { t, h });
-                }
+                Err(AttemptError::Flow(never)) => match never {},
             };
+            self.stats.rejected_steps += rejected;
             self.stats.accepted_steps += 1;
-            let t1 = if last { t_end } else { t + h };
 
             // Event location: the earliest crossing of any guard in (t, t1]. The state at the
             // step's end is the RK solution itself, elsewhere the dense output.
