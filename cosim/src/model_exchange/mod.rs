@@ -12,7 +12,8 @@
 //!   dependencies (`fmi2SetReal/...` of the inputs, `fmi2GetReal/...` of the outputs; an
 //!   algebraic loop is refused before the run), then `fmi2GetDerivatives`. Only continuous
 //!   Real inputs are set here: FMI 2.0 section 3.2.3 allows no other input to be set in
-//!   continuous-time mode. Discrete inputs take their values in event mode: in the event
+//!   continuous-time mode. Likewise only the continuous Real outputs are read here: a
+//!   discrete output changes only at events (section 2.2.7), where all are read. Discrete inputs take their values in event mode: in the event
 //!   iteration, at the time events where a held column of the input table changes, and at a
 //!   communication point where a Co-Simulation output that feeds one changed.
 //! - **Guards**: the event indicators of every ME FMU. An FMI event is a change of sign of an
@@ -20,7 +21,9 @@
 //!   the start of a step triggers when it becomes <= 0, one that was <= 0 when it becomes
 //!   positive. Written as a guard >= 0 of the hybrid integrator (jump set `g >= 0`, flow set
 //!   `g < 0` at the step's start), located on the dense output to `event_tol`; the event time
-//!   is the bracket's right end, where the indicator has changed sign.
+//!   is the bracket's right end, where the indicator has changed sign. A probe of the
+//!   bracket sets the point only on the FMU that has the indicator and on the FMUs whose
+//!   outputs reach its inputs ([`plan::Plan::upstream`]), and reads that FMU's indicators.
 //! - **Events** (FMI 2.0 section 3.2.2): state events (an indicator), time events (the
 //!   earliest `nextEventTime` of the FMUs, a step ends exactly there) and step events
 //!   (`fmi2CompletedIntegratorStep` returns `enterEventMode`). At an event every ME FMU gets
@@ -38,8 +41,13 @@
 //!   inputs of the event instant whatever the order of the components.
 //! - After each accepted step, `fmi2CompletedIntegratorStep(noSetFMUStatePriorToCurrentPoint
 //!   = true)` on each ME FMU that does not declare `completedIntegratorStepNotNeeded`.
-//! - Step-size control as in the monolithic models: Hairer's PI controller, and after an
-//!   event a fresh starting step when the flow became more than 4 times faster.
+//! - Step-size control as in the monolithic models: Hairer's PI controller (the step loop of
+//!   package thermoreg-hybrid, `attempt`), and after an event a fresh starting step when the
+//!   flow became more than 4 times faster. A step cut short to land on a time event or on
+//!   the end of an interval is followed by the step proposed before the cut (or the
+//!   controller's, if larger), not by one grown from the cut step.
+//! - A step allocates nothing once the run is warm (the stages, the dense output, the
+//!   indicator and input buffers are kept between steps; `tests/allocations_model_exchange.rs`).
 //!   An FMU without continuous states (a time-event source) is integrated with one dummy
 //!   state whose derivative is 0, so that the same loop locates its indicators and time
 //!   events.
@@ -82,7 +90,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use fmi2_import::{FmuError, Instance, StepOutcome};
-use thermoreg_hybrid::{control, dopri5, root};
+use thermoreg_hybrid::{attempt, control, dopri5, root, Accepted, AttemptError};
 
 use crate::algorithm::{end_here, Grid, PROGRESS_EVERY};
 use crate::connections::{gauss_seidel_order, Layout, Probe};
@@ -132,6 +140,15 @@ struct Ode<'c, 'a> {
     /// The values of one component's continuous inputs ([`plan::ContinuousInputs`]), kept
     /// for the same reason.
     continuous: Vec<f64>,
+    /// The values of one component's continuous outputs ([`plan::ContinuousOutputs`]).
+    outputs: Vec<f64>,
+    /// The event iteration's buffers, kept so that an event allocates nothing once warm:
+    /// per component whether its states are to be read back, the components asking for
+    /// another round, the inputs before and after a round.
+    changed: Vec<bool>,
+    asking: Vec<usize>,
+    before: Vec<InputValues>,
+    after: Vec<InputValues>,
 }
 
 impl<'c, 'a> Ode<'c, 'a> {
@@ -142,7 +159,6 @@ impl<'c, 'a> Ode<'c, 'a> {
         scaled: bool,
     ) -> Self {
         Ode {
-            coupling,
             plan,
             at: None,
             scaled,
@@ -156,6 +172,20 @@ impl<'c, 'a> Ode<'c, 'a> {
                     .max()
                     .unwrap_or(0),
             ),
+            outputs: vec![
+                0.0;
+                plan.continuous_outputs
+                    .iter()
+                    .flatten()
+                    .map(|c| c.vrs.len())
+                    .max()
+                    .unwrap_or(0)
+            ],
+            changed: vec![false; coupling.simulators.len()],
+            asking: Vec::with_capacity(coupling.simulators.len()),
+            before: Vec::new(),
+            after: Vec::new(),
+            coupling,
         }
     }
 }
@@ -168,11 +198,23 @@ impl Ode<'_, '_> {
     /// Sets time and states (the solver's `x` times the nominals) of every ME FMU and
     /// propagates the connections.
     fn set_point(&mut self, t: f64, x: &[f64]) -> Result<(), RunError> {
+        self.set_point_for(t, x, None)
+    }
+
+    /// [`Ode::set_point`]; with `only = Some(s)` just what the event indicators of FMU `s`
+    /// need ([`Plan::upstream`]): time and states of `s` and of the FMUs upstream of it, their
+    /// outputs and `s`'s inputs. The others keep the point they had, so the FMUs then hold
+    /// no one point (`at` is `None`).
+    fn set_point_for(&mut self, t: f64, x: &[f64], only: Option<usize>) -> Result<(), RunError> {
         for (u, (x, n)) in self.unscaled.iter_mut().zip(x.iter().zip(&self.nominal)) {
             *u = x * n;
         }
-        for k in 0..self.plan.order.len() {
-            let s = self.plan.order[k];
+        let plan = self.plan;
+        for k in 0..plan.order.len() {
+            let s = plan.order[k];
+            if only.is_some_and(|o| s != o && !plan.upstream[o][s]) {
+                continue;
+            }
             let range = self.plan.states[s].clone();
             let instance = &mut self.coupling.simulators[s].slave.instance;
             let unscaled = &self.unscaled;
@@ -185,8 +227,8 @@ impl Ode<'_, '_> {
             });
             result.map_err(|e| self.fmu(t, s, e))?;
         }
-        self.propagate(t, Mode::ContinuousTime)?;
-        self.at = Some(t);
+        self.propagate(t, Mode::ContinuousTime, only)?;
+        self.at = if only.is_none() { Some(t) } else { None };
         Ok(())
     }
 
@@ -196,21 +238,58 @@ impl Ode<'_, '_> {
     /// outputs feed through from its inputs.
     /// In continuous-time mode only the continuous Real inputs reach the FMUs (FMI 2.0
     /// section 3.2.3); the others are fed to the exchange buffers and set at the next event.
-    fn propagate(&mut self, t: f64, mode: Mode) -> Result<(), RunError> {
-        for k in 0..self.plan.order.len() {
-            self.coupling.get_outputs(self.plan.order[k], t)?;
+    /// And only the continuous Real outputs are read there: the others change at events only.
+    /// `only = Some(s)`: the outputs of the FMUs upstream of `s`, and the inputs of `s` and
+    /// of those of them whose outputs feed through ([`Ode::set_point_for`]).
+    fn propagate(&mut self, t: f64, mode: Mode, only: Option<usize>) -> Result<(), RunError> {
+        let plan = self.plan;
+        let read = |s: usize| only.map_or(true, |o| plan.upstream[o][s]);
+        let set = |s: usize| {
+            only.map_or(true, |o| {
+                s == o || (plan.upstream[o][s] && plan.feeds_through[s])
+            })
+        };
+        for k in 0..plan.order.len() {
+            let s = plan.order[k];
+            if read(s) {
+                self.get_outputs(s, t, mode)?;
+            }
         }
-        for _ in 0..self.plan.sweeps {
-            for k in 0..self.plan.order.len() {
-                let s = self.plan.order[k];
+        for _ in 0..plan.sweeps {
+            for k in 0..plan.order.len() {
+                let s = plan.order[k];
+                if !set(s) {
+                    continue;
+                }
                 self.coupling.feed(s, t);
                 self.set_inputs(s, t, mode)?;
-                if self.plan.feeds_through[s] {
-                    self.coupling.get_outputs(s, t)?;
+                if plan.feeds_through[s] && read(s) {
+                    self.get_outputs(s, t, mode)?;
                 }
             }
         }
         Ok(())
+    }
+
+    /// Reads component `s`'s connected outputs into its exchange buffer: all of them in
+    /// event mode, the continuous Reals only in continuous-time mode.
+    fn get_outputs(&mut self, s: usize, t: f64, mode: Mode) -> Result<(), RunError> {
+        let Some(c) = self.plan.continuous_outputs[s].as_ref() else {
+            return self.coupling.get_outputs(s, t);
+        };
+        if mode == Mode::Event {
+            return self.coupling.get_outputs(s, t);
+        }
+        if c.vrs.is_empty() {
+            return Ok(());
+        }
+        let simulator = &mut self.coupling.simulators[s];
+        let values = &mut self.outputs[..c.vrs.len()];
+        let result = simulator.slave.instance.get_real(&c.vrs, values);
+        for (&i, &v) in c.index.iter().zip(values.iter()) {
+            simulator.outputs.real[i] = v;
+        }
+        result.map_err(|e| self.fmu(t, s, e))
     }
 
     /// Sets component `s`'s connected inputs from its exchange buffer: all of them in event
@@ -292,12 +371,36 @@ impl Ode<'_, '_> {
         Ok(())
     }
 
+    /// The event indicators of FMU `s` alone at `(t, x)`, into its part of `z`: the point
+    /// set only as far as they need it ([`Ode::set_point_for`]).
+    fn indicators_of(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        s: usize,
+        z: &mut [f64],
+    ) -> Result<(), RunError> {
+        if self.at != Some(t) {
+            self.set_point_for(t, x, Some(s))?;
+        }
+        let range = self.plan.indicators[s].clone();
+        let instance = &mut self.coupling.simulators[s].slave.instance;
+        instance
+            .get_event_indicators(&mut z[range])
+            .map_err(|e| self.fmu(t, s, e))
+    }
+
+    /// The component whose event indicators include number `k` of all.
+    fn owner(&self, k: usize) -> usize {
+        (0..self.plan.indicators.len())
+            .find(|&s| self.plan.indicators[s].contains(&k))
+            .unwrap_or(0)
+    }
+
     /// The error for indicator `k` (of all) being NaN at `t`: its sign, and so its events,
     /// would be lost.
     fn nan_indicator(&self, t: f64, k: usize) -> RunError {
-        let s = (0..self.plan.indicators.len())
-            .find(|&s| self.plan.indicators[s].contains(&k))
-            .unwrap_or(0);
+        let s = self.owner(k);
         RunError::Step {
             time: t,
             message: format!(
@@ -359,21 +462,18 @@ impl Ode<'_, '_> {
     }
 
     /// The values last set on the ME FMUs' inputs (Reals by their bits, so that a NaN
-    /// equals itself), to tell whether a propagation changed any.
-    fn input_values(&self) -> Vec<InputValues> {
-        self.plan
-            .order
-            .iter()
-            .map(|&s| {
-                let b = &self.coupling.simulators[s].inputs;
-                InputValues {
-                    real: b.real.iter().map(|v| v.to_bits()).collect(),
-                    integer: b.integer.clone(),
-                    boolean: b.boolean.clone(),
-                    string: b.string.clone(),
-                }
-            })
-            .collect()
+    /// equals itself), to tell whether a propagation changed any; into `out`, whose
+    /// buffers are reused.
+    fn input_values(&self, out: &mut Vec<InputValues>) {
+        out.resize_with(self.plan.order.len(), InputValues::default);
+        for (o, &s) in out.iter_mut().zip(&self.plan.order) {
+            let b = &self.coupling.simulators[s].inputs;
+            o.real.clear();
+            o.real.extend(b.real.iter().map(|v| v.to_bits()));
+            o.integer.clone_from(&b.integer);
+            o.boolean.clone_from(&b.boolean);
+            o.string.clone_from(&b.string);
+        }
     }
 
     /// Calls `f` on every ME FMU in order.
@@ -398,20 +498,52 @@ impl Ode<'_, '_> {
         x: &mut [f64],
         max_iterations: u32,
     ) -> Result<(Option<f64>, Option<usize>), RunError> {
+        let mut changed = std::mem::take(&mut self.changed);
+        changed.fill(false);
+        let mut asking = std::mem::take(&mut self.asking);
+        let mut before = std::mem::take(&mut self.before);
+        let mut after = std::mem::take(&mut self.after);
+        let result = self.event_rounds(
+            t,
+            x,
+            max_iterations,
+            &mut changed,
+            &mut asking,
+            &mut before,
+            &mut after,
+        );
+        self.changed = changed;
+        self.asking = asking;
+        self.before = before;
+        self.after = after;
+        result
+    }
+
+    /// [`Ode::event_iteration`] with its buffers.
+    #[allow(clippy::too_many_arguments)]
+    fn event_rounds(
+        &mut self,
+        t: f64,
+        x: &mut [f64],
+        max_iterations: u32,
+        changed: &mut [bool],
+        asking: &mut Vec<usize>,
+        before: &mut Vec<InputValues>,
+        after: &mut Vec<InputValues>,
+    ) -> Result<(Option<f64>, Option<usize>), RunError> {
         let mut next_event: Option<f64>;
-        let mut changed = vec![false; self.coupling.simulators.len()];
         let mut rounds = 0;
         // Discrete inputs fed in continuous-time mode reached the buffers only (section
         // 3.2.3): they are set now, before the first fmi2NewDiscreteStates computes from them.
         if self.plan.continuous_inputs.iter().any(Option::is_some) {
-            self.propagate(t, Mode::Event)?;
+            self.propagate(t, Mode::Event, None)?;
         }
         loop {
             rounds += 1;
             // The FMUs that ask for another round: by newDiscreteStatesNeeded, or by inputs
             // that changed in this one.
-            let mut asking: Vec<usize> = Vec::new();
-            let before = self.input_values();
+            asking.clear();
+            self.input_values(before);
             next_event = None;
             for k in 0..self.plan.order.len() {
                 let s = self.plan.order[k];
@@ -445,9 +577,9 @@ impl Ode<'_, '_> {
             // whose inputs changed in event mode computes its discrete states again
             // (fmi2NewDiscreteStates, FMI 2.0 section 3.2.2), so the round is repeated; the
             // order of the components within a round does not matter then.
-            self.propagate(t, Mode::Event)?;
-            let after = self.input_values();
-            for (k, (b, a)) in before.iter().zip(&after).enumerate() {
+            self.propagate(t, Mode::Event, None)?;
+            self.input_values(after);
+            for (k, (b, a)) in before.iter().zip(after.iter()).enumerate() {
                 let s = self.plan.order[k];
                 if a != b && !asking.contains(&s) {
                     asking.push(s);
@@ -491,7 +623,7 @@ enum Mode {
 }
 
 /// A copy of one FMU's input values ([`Ode::input_values`]).
-#[derive(PartialEq)]
+#[derive(PartialEq, Default)]
 struct InputValues {
     real: Vec<u64>,
     integer: Vec<i32>,
@@ -554,6 +686,16 @@ struct Solver {
     counts: Counts,
     /// Output rows: the next one is at `grid.time(next_row * grid.every)`.
     next_row: u64,
+    /// The last step and its stages: buffers kept between steps, as are the ones below,
+    /// so that a step allocates nothing.
+    step: dopri5::Step<Vec<f64>>,
+    stages: dopri5::Stages<Vec<f64>>,
+    /// A state on the step's dense output (a bracket's probe, a row).
+    probe: Vec<f64>,
+    /// The indicators at the step's end, at the located event, at a bracket's probe.
+    z1: Vec<f64>,
+    z_event: Vec<f64>,
+    z: Vec<f64>,
 }
 
 /// Why [`Solver::advance`] returned before its end time.
@@ -613,6 +755,8 @@ impl<'a> Execution<'a> {
         let batches: Vec<&Batch> = coupling.simulators.iter().map(|u| &u.inputs).collect();
         let held: Vec<Vec<usize>> = (0..n).map(|s| coupling.held_columns(s)).collect();
         plan.split_inputs(system, &batches, &held, coupling.input_table());
+        let outputs: Vec<&Batch> = coupling.simulators.iter().map(|u| &u.outputs).collect();
+        plan.split_outputs(system, &outputs);
         let mut execution = Execution {
             coupling,
             row: vec![0.0; layout.probes.len()],
@@ -712,6 +856,12 @@ impl<'a> Execution<'a> {
                 ..Counts::default()
             },
             next_row: 0,
+            step: dopri5::Step::zeros_like(&self.x0),
+            stages: dopri5::Stages::zeros_like(&self.x0),
+            probe: vec![0.0; self.x0.len()],
+            z1: vec![0.0; self.plan.nz],
+            z_event: vec![0.0; self.plan.nz],
+            z: vec![0.0; self.plan.nz],
         };
         let result = run(
             &mut self.coupling,
@@ -925,26 +1075,27 @@ impl Solver {
         cs: &[usize],
         t1: f64,
     ) -> Result<Option<usize>, RunError> {
-        let nz = ode.plan.nz;
-        let mut before = vec![0.0; nz];
-        ode.indicators(t1, &self.x, &mut before)?;
-        let inputs_before = ode.input_values();
+        let (before, after) = (&mut self.z, &mut self.z_event);
+        ode.indicators(t1, &self.x, before)?;
+        let mut inputs_before = std::mem::take(&mut ode.before);
+        ode.input_values(&mut inputs_before);
         for &s in cs {
             ode.coupling.get_outputs(s, t1)?;
         }
         ode.at = None;
-        let mut after = vec![0.0; nz];
-        ode.indicators(t1, &self.x, &mut after)?;
+        ode.indicators(t1, &self.x, after)?;
         // A discrete input that changed can only be set in event mode (section 3.2.3).
-        if before.iter().zip(&after).any(|(&b, &a)| sign_changed(b, a))
-            || ode.discrete_inputs_changed(&inputs_before)
-        {
+        let jumped = before
+            .iter()
+            .zip(after.iter())
+            .any(|(&b, &a)| sign_changed(b, a))
+            || ode.discrete_inputs_changed(&inputs_before);
+        ode.before = inputs_before;
+        if jumped {
             self.counts.events += 1;
             ode.each(t1, |i| i.enter_event_mode())?;
-            let mut x = self.x.clone();
             let (next, terminated) =
-                ode.event_iteration(t1, &mut x, options.max_event_iterations)?;
-            self.x = x;
+                ode.event_iteration(t1, &mut self.x, options.max_event_iterations)?;
             if let Some(s) = terminated {
                 return Ok(Some(s));
             }
@@ -968,11 +1119,9 @@ impl Solver {
     ) -> Result<(), RunError> {
         let (rtol, atol) = (options.rtol, options.atol);
         let before = control::weighted_rms(&self.k1, &self.x, rtol, atol);
-        let mut k1 = vec![0.0; self.x.len()];
         ode.at = None;
-        ode.derivatives(self.t, &self.x, &mut k1)?;
+        ode.derivatives(self.t, &self.x, &mut self.k1)?;
         ode.indicators(self.t, &self.x, &mut self.z0)?;
-        self.k1 = k1;
         self.facold = control::FACOLD_START;
         let after = control::weighted_rms(&self.k1, &self.x, rtol, atol);
         if first || after > control::RESTART_RATIO * before {
@@ -987,17 +1136,16 @@ impl Solver {
         ode: &mut Ode<'_, '_>,
         options: &ModelExchangeOptions,
     ) -> Result<f64, RunError> {
-        let mut failure = None;
-        let h = dopri5::initial_step(
-            &mut |t, x: &Vec<f64>| evaluate(ode, &mut failure, t, x),
+        dopri5::initial_step_in(
+            &mut |t, x: &Vec<f64>, dx: &mut Vec<f64>| ode.derivatives(t, x, dx),
             self.t,
             &self.x,
             &self.k1,
             options.rtol,
             options.atol,
             options.max_step,
-        );
-        failure.map_or(Ok(h), Err)
+            &mut self.stages,
+        )
     }
 
     /// Integrates to `t_end`, recording the rows that fall before it from the dense output
@@ -1019,47 +1167,34 @@ impl Solver {
             ..
         } = *options;
         let nz = ode.plan.nz;
-        let mut z1 = vec![0.0; nz];
-        let mut z_event = vec![0.0; nz];
-        // The indicators at the bracket's points.
-        let mut z = vec![0.0; nz];
         while self.t < t_end {
             let t = self.t;
             // A time event ends a step exactly, as the end of the interval does.
             let target = self.next_event.filter(|&te| te < t_end).unwrap_or(t_end);
-            let remaining = target - t;
             let proposal = self.h.min(max_step);
-            let mut h = proposal;
-            let mut last = false;
-            if 1.01 * h >= remaining {
-                h = remaining;
-                last = true;
-            }
-            let mut rejected = false;
-            let mut failure = None;
-            let (step, h_next) = loop {
-                let step = dopri5::step(
-                    &mut |s, x: &Vec<f64>| evaluate(ode, &mut failure, s, x),
-                    t,
-                    &self.x,
-                    &self.k1,
-                    h,
-                    rtol,
-                    atol,
-                );
-                if let Some(e) = failure.take() {
-                    return Err(e);
-                }
-                let err = step.error;
-                if err <= 1.0 {
-                    let h_next = control::accepted(h, err, &mut self.facold, rejected);
-                    break (step, h_next);
-                }
-                self.counts.rejected += 1;
-                rejected = true;
-                last = false;
-                h = control::rejected(h, err);
-                if control::too_small(h, t) {
+            let accepted = attempt(
+                &mut |s, x: &Vec<f64>, dx: &mut Vec<f64>| ode.derivatives(s, x, dx),
+                t,
+                &self.x,
+                &self.k1,
+                target,
+                proposal,
+                rtol,
+                atol,
+                &mut self.facold,
+                &mut self.step,
+                &mut self.stages,
+            );
+            let Accepted {
+                h,
+                t1,
+                last,
+                h_next,
+                rejected,
+            } = match accepted {
+                Ok(a) => a,
+                Err(AttemptError::Flow(e)) => return Err(e),
+                Err(AttemptError::StepTooSmall { t, h }) => {
                     return Err(RunError::Step {
                         time: t,
                         message: format!(
@@ -1072,41 +1207,51 @@ impl Solver {
                     });
                 }
             };
+            self.counts.rejected += rejected;
             self.counts.accepted += 1;
             self.counts.smallest = self.counts.smallest.min(h);
             self.counts.largest = self.counts.largest.max(h);
-            let t1 = if last { target } else { t + h };
 
-            // Event location: the earliest sign change of any indicator in (t, t1].
-            let state_at = |s: f64| {
+            // Event location: the earliest sign change of any indicator in (t, t1]. The
+            // state at the step's end is the RK solution itself, elsewhere the dense output.
+            let step = &self.step;
+            let state_at = |s: f64, x: &mut Vec<f64>| {
                 if s == t1 {
-                    step.y1.clone()
+                    x.copy_from_slice(&step.y1);
                 } else {
-                    step.dense.eval(s)
+                    step.dense.eval_into(s, x);
                 }
             };
             let mut event: Option<f64> = None;
             if nz > 0 {
-                ode.indicators(t1, &step.y1, &mut z1)?;
-                if let Some(k) = z1.iter().position(|z| z.is_nan()) {
+                ode.indicators(t1, &step.y1, &mut self.z1)?;
+                if let Some(k) = self.z1.iter().position(|z| z.is_nan()) {
                     return Err(ode.nan_indicator(t1, k));
                 }
                 for k in 0..nz {
                     let upper = event.unwrap_or(t1);
-                    let zk = if event.is_some() { z_event[k] } else { z1[k] };
+                    let zk = if event.is_some() {
+                        self.z_event[k]
+                    } else {
+                        self.z1[k]
+                    };
                     let g1 = guard(self.z0[k], zk);
                     if g1.is_nan() || g1 < 0.0 {
                         continue;
                     }
                     let g0 = guard(self.z0[k], self.z0[k]);
                     let z0k = self.z0[k];
+                    // A probe needs only the indicators of the FMU that has indicator k.
+                    let owner = ode.owner(k);
+                    let (probe, z) = (&mut self.probe, &mut self.z);
                     let mut failure = None;
                     let (_, te) = root::bracket(
                         |s| {
                             if failure.is_some() {
                                 return 0.0;
                             }
-                            match ode.indicators(s, &state_at(s), &mut z) {
+                            state_at(s, probe);
+                            match ode.indicators_of(s, probe, owner, z) {
                                 Ok(()) => guard(z0k, z[k]),
                                 Err(e) => {
                                     failure = Some(e);
@@ -1123,7 +1268,8 @@ impl Solver {
                     if let Some(e) = failure {
                         return Err(e);
                     }
-                    ode.indicators(te, &state_at(te), &mut z_event)?;
+                    state_at(te, probe);
+                    ode.indicators(te, probe, &mut self.z_event)?;
                     event = Some(te);
                 }
             }
@@ -1138,13 +1284,16 @@ impl Solver {
                 if tr >= t_seg {
                     break;
                 }
-                ode.set_point(tr, &step.dense.eval(tr))?;
+                step.dense.eval_into(tr, &mut self.probe);
+                ode.set_point(tr, &self.probe)?;
                 recorder.record_mixed(ode.coupling, tr, &ode.plan.me)?;
                 self.next_row += 1;
             }
-            let x_end = state_at(t_seg);
+            // The step's start state is no longer needed: the state at the segment's end
+            // takes its place.
+            state_at(t_seg, &mut self.x);
             if ode.at != Some(t_seg) {
-                ode.set_point(t_seg, &x_end)?;
+                ode.set_point(t_seg, &self.x)?;
             }
             let mut step_event = false;
             for k in 0..ode.plan.order.len() {
@@ -1159,36 +1308,35 @@ impl Solver {
                     .map_err(|e| ode.fmu(t_seg, s, e))?;
                 if done.terminate_simulation {
                     self.t = t_seg;
-                    self.x = x_end;
                     return Ok(Some(Stopped::Terminated(t_seg, s)));
                 }
                 step_event |= done.enter_event_mode;
             }
             self.t = t_seg;
-            self.x = x_end;
             let time_event = self.next_event == Some(t_seg);
             if event.is_some() || time_event || step_event {
                 self.counts.events += 1;
                 ode.each(t_seg, |i| i.enter_event_mode())?;
-                let mut x = self.x.clone();
                 let (next, terminated) =
-                    ode.event_iteration(t_seg, &mut x, max_event_iterations)?;
+                    ode.event_iteration(t_seg, &mut self.x, max_event_iterations)?;
                 if let Some(s) = terminated {
                     return Ok(Some(Stopped::Terminated(t_seg, s)));
                 }
-                self.x = x;
                 self.next_event = earliest(
                     next.or(self.next_event.filter(|&te| te > t_seg)),
                     ode.plan.next_input_event(t_seg),
                 );
-                self.h = h_next;
+                // A step cut to land on a time event says little about the next one, as
+                // below; after a state event the controller's proposal stands (the
+                // monolithic integrator's rule).
+                self.h = if last { h_next.max(proposal) } else { h_next };
                 self.restart(ode, options, false)?;
             } else {
-                self.k1 = step.k7;
+                std::mem::swap(&mut self.k1, &mut self.step.k7);
                 // No sign changed: the indicators at the step's end are those the next
                 // step's bracket starts from (the guards' values g0 at its left end).
                 if nz > 0 {
-                    self.z0.copy_from_slice(&z1);
+                    self.z0.copy_from_slice(&self.z1);
                 }
                 // A step shortened to land on t_end says little about the next one.
                 self.h = if last { h_next.max(proposal) } else { h_next };
@@ -1202,18 +1350,4 @@ impl Solver {
         }
         Ok(None)
     }
-}
-
-/// The right-hand side for the DOPRI5 arithmetic, which cannot fail: a failure is kept in
-/// `failure` (the first one) and the derivatives are NaN, which rejects the step; the caller
-/// returns the failure after the step.
-fn evaluate(ode: &mut Ode<'_, '_>, failure: &mut Option<RunError>, t: f64, x: &[f64]) -> Vec<f64> {
-    let mut dx = vec![f64::NAN; x.len()];
-    if failure.is_none() {
-        if let Err(e) = ode.derivatives(t, x, &mut dx) {
-            *failure = Some(e);
-            dx.fill(f64::NAN);
-        }
-    }
-    dx
 }

@@ -51,6 +51,24 @@ pub(crate) struct Plan {
     /// The times at which an input-table column held into an ME component's discrete
     /// input changes value, in order: time events of the system (module doc).
     pub(crate) input_events: Vec<f64>,
+    /// Per ME component whose connected outputs are not all continuous Reals: the ones that
+    /// are ([`ContinuousOutputs`]); `None` where all are (filled by [`Plan::split_outputs`]).
+    pub(crate) continuous_outputs: Vec<Option<ContinuousOutputs>>,
+    /// Per component `s`: the ME components whose outputs reach the inputs of `s` (directly,
+    /// or through components whose outputs feed through from their inputs): what must be at
+    /// the point for `s`'s event indicators to be current. `s` itself only when it feeds
+    /// itself.
+    pub(crate) upstream: Vec<Vec<bool>>,
+}
+
+/// The connected outputs of one component that may change between events: the Reals of
+/// variability continuous (FMI 2.0 section 2.2.7: a discrete variable changes only at events).
+#[derive(Debug, Clone)]
+pub(crate) struct ContinuousOutputs {
+    /// Their positions in the component's output batch of Reals.
+    pub(crate) index: Vec<usize>,
+    /// Their value references, in the same order.
+    pub(crate) vrs: Vec<u32>,
 }
 
 /// The continuous Real inputs of one component: what may be set in continuous-time mode
@@ -171,6 +189,31 @@ impl Plan {
                 edges.push((a, b));
             }
         }
+        // Every connection between ME components, feedthrough or not: whose outputs an
+        // FMU's event indicators wait for.
+        let mut sources = vec![Vec::new(); n];
+        for c in &system.connections {
+            if let Source::Output { component: a, .. } = &c.from {
+                if me[*a] && me[c.component] {
+                    sources[c.component].push(*a);
+                }
+            }
+        }
+        let upstream = (0..n)
+            .map(|s| {
+                let mut reach = vec![false; n];
+                let mut stack = sources[s].clone();
+                while let Some(a) = stack.pop() {
+                    if !reach[a] {
+                        reach[a] = true;
+                        if through[a] {
+                            stack.extend(&sources[a]);
+                        }
+                    }
+                }
+                reach
+            })
+            .collect();
         let order: Vec<usize> = gauss_seidel_order(n, &edges)
             .into_iter()
             .filter(|&s| me[s])
@@ -214,6 +257,8 @@ impl Plan {
             completed_step_needed,
             continuous_inputs: vec![None; n],
             input_events: Vec::new(),
+            continuous_outputs: vec![None; n],
+            upstream,
         })
     }
 
@@ -270,6 +315,36 @@ impl Plan {
         events.sort_by(f64::total_cmp);
         events.dedup();
         self.input_events = events;
+    }
+
+    /// Splits each ME component's connected outputs (its output batch `outputs[s]`) into the
+    /// continuous Reals, read at every evaluation of the right-hand side, and the others,
+    /// read in event mode only ([`ContinuousOutputs`]).
+    pub(crate) fn split_outputs(&mut self, system: &SystemStructure, outputs: &[&Batch]) {
+        for (s, batch) in outputs.iter().enumerate() {
+            if !self.me[s] {
+                continue;
+            }
+            let md = system.components[s].fmu.model_description();
+            let continuous = |vr: u32| {
+                md.variables.iter().any(|v| {
+                    v.value_reference == vr
+                        && v.ty == VariableType::Real
+                        && v.variability == Variability::Continuous
+                })
+            };
+            let index: Vec<usize> = (0..batch.real_vrs.len())
+                .filter(|&i| continuous(batch.real_vrs[i]))
+                .collect();
+            let all = index.len() == batch.real_vrs.len()
+                && batch.integer_vrs.is_empty()
+                && batch.boolean_vrs.is_empty()
+                && batch.string_vrs.is_empty();
+            if !all {
+                let vrs = index.iter().map(|&i| batch.real_vrs[i]).collect();
+                self.continuous_outputs[s] = Some(ContinuousOutputs { index, vrs });
+            }
+        }
     }
 
     /// The first input-table event after `t` ([`Plan::input_events`]).
