@@ -130,6 +130,9 @@ struct Ode<'c, 'a> {
     plan: &'c Plan,
     /// The time whose point the FMUs hold (set and propagated), if known.
     at: Option<f64>,
+    /// The time and the FMU of the last probe ([`Ode::indicators_of`]) when the FMUs hold
+    /// that FMU's point and no full one.
+    probed: Option<(f64, usize)>,
     /// Whether the states are scaled by their nominals ([`ModelExchangeOptions::nominals`]).
     scaled: bool,
     /// The nominal of each state (module doc, "Scaled states"); 1 when not scaled.
@@ -161,6 +164,7 @@ impl<'c, 'a> Ode<'c, 'a> {
         Ode {
             plan,
             at: None,
+            probed: None,
             scaled,
             unscaled: vec![0.0; nominal.len()],
             nominal,
@@ -229,6 +233,7 @@ impl Ode<'_, '_> {
         }
         self.propagate(t, Mode::ContinuousTime, only)?;
         self.at = if only.is_none() { Some(t) } else { None };
+        self.probed = only.map(|s| (t, s));
         Ok(())
     }
 
@@ -380,7 +385,7 @@ impl Ode<'_, '_> {
         s: usize,
         z: &mut [f64],
     ) -> Result<(), RunError> {
-        if self.at != Some(t) {
+        if self.at != Some(t) && self.probed != Some((t, s)) {
             self.set_point_for(t, x, Some(s))?;
         }
         let range = self.plan.indicators[s].clone();
@@ -388,6 +393,12 @@ impl Ode<'_, '_> {
         instance
             .get_event_indicators(&mut z[range])
             .map_err(|e| self.fmu(t, s, e))
+    }
+
+    /// The FMUs' states or inputs changed: they hold no point the solver knows.
+    fn forget(&mut self) {
+        self.at = None;
+        self.probed = None;
     }
 
     /// The component whose event indicators include number `k` of all.
@@ -610,7 +621,7 @@ impl Ode<'_, '_> {
                 self.read_states(t, s, x)?;
             }
         }
-        self.at = None;
+        self.forget();
         Ok((next_event.filter(|&te| te > t), None))
     }
 }
@@ -1082,7 +1093,7 @@ impl Solver {
         for &s in cs {
             ode.coupling.get_outputs(s, t1)?;
         }
-        ode.at = None;
+        ode.forget();
         ode.indicators(t1, &self.x, after)?;
         // A discrete input that changed can only be set in event mode (section 3.2.3).
         let jumped = before
@@ -1119,7 +1130,7 @@ impl Solver {
     ) -> Result<(), RunError> {
         let (rtol, atol) = (options.rtol, options.atol);
         let before = control::weighted_rms(&self.k1, &self.x, rtol, atol);
-        ode.at = None;
+        ode.forget();
         ode.derivatives(self.t, &self.x, &mut self.k1)?;
         ode.indicators(self.t, &self.x, &mut self.z0)?;
         self.facold = control::FACOLD_START;
@@ -1268,8 +1279,21 @@ impl Solver {
                     if let Some(e) = failure {
                         return Err(e);
                     }
+                    // The indicators at the event so far, for the guards after k. When te
+                    // was the bracket's last probe, the FMU of indicator k holds its point
+                    // there and each FMU's indicators are read as a probe reads them (a
+                    // later guard may locate an earlier event; the event's full point is set
+                    // once it is known); else the full point is set, as the event needs.
                     state_at(te, probe);
-                    ode.indicators(te, probe, &mut self.z_event)?;
+                    if ode.probed == Some((te, owner)) {
+                        for s in 0..ode.plan.indicators.len() {
+                            if !ode.plan.indicators[s].is_empty() {
+                                ode.indicators_of(te, probe, s, &mut self.z_event)?;
+                            }
+                        }
+                    } else {
+                        ode.indicators(te, probe, &mut self.z_event)?;
+                    }
                     event = Some(te);
                 }
             }
