@@ -707,6 +707,9 @@ struct Solver {
     z1: Vec<f64>,
     z_event: Vec<f64>,
     z: Vec<f64>,
+    /// The indicators that changed sign in the step, with their estimated crossing (the
+    /// fraction of the step).
+    crossed: Vec<(f64, usize)>,
 }
 
 /// Why [`Solver::advance`] returned before its end time.
@@ -873,6 +876,7 @@ impl<'a> Execution<'a> {
             z1: vec![0.0; self.plan.nz],
             z_event: vec![0.0; self.plan.nz],
             z: vec![0.0; self.plan.nz],
+            crossed: Vec::with_capacity(self.plan.nz),
         };
         let result = run(
             &mut self.coupling,
@@ -1239,7 +1243,20 @@ impl Solver {
                 if let Some(k) = self.z1.iter().position(|z| z.is_nan()) {
                     return Err(ode.nan_indicator(t1, k));
                 }
+                // The indicators that changed sign, earliest estimated crossing first (the
+                // secant between the step's ends): once the earliest crossing is located,
+                // the others are seen not to have crossed yet at it and need no bracket.
+                let crossed = &mut self.crossed;
+                crossed.clear();
                 for k in 0..nz {
+                    let g1 = guard(self.z0[k], self.z1[k]);
+                    if g1 >= 0.0 {
+                        let g0 = guard(self.z0[k], self.z0[k]);
+                        crossed.push((g0 / (g0 - g1), k));
+                    }
+                }
+                crossed.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                for &(_, k) in crossed.iter() {
                     let upper = event.unwrap_or(t1);
                     let zk = if event.is_some() {
                         self.z_event[k]
