@@ -708,3 +708,89 @@ fn discrete_inputs_are_set_in_event_mode_at_the_table_s_times() {
         );
     }
 }
+
+/// Dahlquist and AmbientProfile (steps at 23 irregular times: time events) in one system, not
+/// connected: each time event cuts a step of Dahlquist's short. The step after the cut is the
+/// one proposed before it (module doc of `model_exchange`), so each event costs at most one
+/// step more than Dahlquist alone takes (measured: 244 steps, 221 alone); a step grown again
+/// from the cut one (the controller grows a step at most tenfold) costs more wherever the cut
+/// is short: 248 steps with that rule. And x still follows exp(-t) within the bound of the
+/// test above.
+#[test]
+fn a_time_event_costs_one_step_and_the_step_before_it_goes_on() {
+    let (Some(dahlquist), Some(ambient)) = (reference("Dahlquist"), ambient_profile()) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let ssd = format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" version="1.0" name="events">
+  <ssd:System name="events">
+    <ssd:Elements>
+      <ssd:Component name="ambient" type="application/x-fmu-sharedlibrary" source="file://{}">
+        <ssd:Connectors><ssd:Connector name="T_amb" kind="output"><ssc:Real/></ssd:Connector></ssd:Connectors>
+      </ssd:Component>
+      <ssd:Component name="Dahlquist" type="application/x-fmu-sharedlibrary" source="file://{}">
+        <ssd:Connectors><ssd:Connector name="x" kind="output"><ssc:Real/></ssd:Connector></ssd:Connectors>
+      </ssd:Component>
+    </ssd:Elements>
+  </ssd:System>
+</ssd:SystemStructureDescription>
+"#,
+        ambient.display(),
+        dahlquist.display()
+    );
+    let file = dir.path().join("events.ssd");
+    std::fs::write(&file, ssd).unwrap();
+    let description = SystemDescription::open(&file).unwrap_or_else(|e| panic!("{e}"));
+    // 23 steps of the table at irregular times (0.4123 s apart and 0.0014 s more each).
+    let events: Vec<f64> = (1..=23)
+        .map(|k| f64::from(k) * 0.4123 + f64::from(k * k) * 0.0007)
+        .collect();
+    assert!(events[22] < 10.0);
+    let table: Vec<String> = std::iter::once("0:0".to_string())
+        .chain(
+            events
+                .iter()
+                .enumerate()
+                .map(|(k, t)| format!("{t}:{}", k % 2 + 1)),
+        )
+        .collect();
+    let overrides: Vec<cosim::system_structure::Override> = [
+        "ambient.mode=2".to_string(),
+        format!("ambient.table={}", table.join("; ")),
+    ]
+    .iter()
+    .map(|o| o.parse().unwrap())
+    .collect();
+    let system =
+        SystemStructure::load(&description, None, &overrides).unwrap_or_else(|e| panic!("{e}"));
+    let (memory, summary) = run(&system, options(10.0, 0.1));
+    let (_, alone) = run(&single(&dahlquist), options(10.0, 0.1));
+    // The table's steps are seen: at least 0.41 s apart, each is a change between rows.
+    let t_amb = memory.column("ambient.T_amb").unwrap();
+    let changes = t_amb.windows(2).filter(|w| w[0] != w[1]).count();
+    assert_eq!(changes, events.len(), "{t_amb:?}");
+    eprintln!(
+        "Dahlquist alone {} steps, with {} time events {} steps",
+        alone.steps,
+        events.len(),
+        summary.steps
+    );
+    assert!(
+        summary.steps <= alone.steps + events.len() as u64,
+        "{} steps with {} time events, {} without",
+        summary.steps,
+        events.len(),
+        alone.steps
+    );
+    let x = memory.column("Dahlquist.x").unwrap();
+    let bound = summary.steps as f64 * (TIGHT.atol + TIGHT.rtol);
+    let worst = memory
+        .times
+        .iter()
+        .zip(&x)
+        .map(|(t, x)| (x - (-t).exp()).abs())
+        .fold(0.0, f64::max);
+    assert!(worst <= bound, "{worst:e} > {bound:e}");
+}
