@@ -21,7 +21,10 @@
 //!   the start of a step triggers when it becomes <= 0, one that was <= 0 when it becomes
 //!   positive. Written as a guard >= 0 of the hybrid integrator (jump set `g >= 0`, flow set
 //!   `g < 0` at the step's start), located on the dense output to `event_tol`; the event time
-//!   is the bracket's right end, where the indicator has changed sign. A probe of the
+//!   is the bracket's right end, where the indicator has changed sign. The indicators that
+//!   changed sign in a step are bracketed earliest estimated crossing first (the secant
+//!   between the step's ends), each on what is left of the step before the earliest event
+//!   located so far, so that usually one bracket per step is needed. A probe of the
 //!   bracket sets the point only on the FMU that has the indicator and on the FMUs whose
 //!   outputs reach its inputs ([`plan::Plan::upstream`]), and reads that FMU's indicators.
 //! - **Events** (FMI 2.0 section 3.2.2): state events (an indicator), time events (the
