@@ -9,7 +9,8 @@
 //! |T - T_mono| on the 0.1 s grid, and the coupling study's `d50`: the largest difference of
 //! the sixteen 50 s means of T from the monolithic ones (docs/coupling.md).
 //!
-//! cargo run --release -p thermoreg-cli --example model_exchange_speed [-- --runs N --stop S]
+//! cargo run --release -p thermoreg-cli --example model_exchange_speed [-- --runs N --stop S
+//! --nominals 0]
 //! (the FMUs of `cargo run --release -p fmu-build`, from $THERMOREG_FMU_DIR or target/fmu)
 
 use std::path::{Path, PathBuf};
@@ -47,6 +48,8 @@ fn means_50(times: &[f64], t: &[f64]) -> Vec<f64> {
 fn main() {
     let runs = arg("--runs", 3.0) as usize;
     let stop = arg("--stop", 800.0);
+    // `--nominals 0`: every state gets atol, as in the monolithic model (docs/coupling.md).
+    let nominals = arg("--nominals", 1.0) != 0.0;
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let fmu_dir = std::env::var_os("THERMOREG_FMU_DIR")
         .map(PathBuf::from)
@@ -91,7 +94,10 @@ fn main() {
             &system,
             None,
             options(0.1),
-            ModelExchangeOptions::default(),
+            ModelExchangeOptions {
+                nominals,
+                ..ModelExchangeOptions::default()
+            },
             &mut memory,
         )
         .unwrap();
