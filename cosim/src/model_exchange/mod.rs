@@ -340,6 +340,11 @@ impl Ode<'_, '_> {
 
     fn derivatives(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), RunError> {
         self.set_point(t, x)?;
+        self.derivatives_here(t, dx)
+    }
+
+    /// The derivatives at the point the FMUs hold (`at`), scaled.
+    fn derivatives_here(&mut self, t: f64, dx: &mut [f64]) -> Result<(), RunError> {
         for k in 0..self.plan.order.len() {
             let s = self.plan.order[k];
             let range = self.plan.states[s].clone();
@@ -624,7 +629,11 @@ impl Ode<'_, '_> {
                 self.read_states(t, s, x)?;
             }
         }
-        self.forget();
+        // The FMUs hold the point (t, x): the last round propagated every output to the
+        // inputs and changed none, and x has the states they have (read back where they
+        // changed; there the FMU holds x times the nominal before its rounding).
+        self.at = Some(t);
+        self.probed = None;
         Ok((next_event.filter(|&te| te > t), None))
     }
 }
@@ -1137,8 +1146,13 @@ impl Solver {
     ) -> Result<(), RunError> {
         let (rtol, atol) = (options.rtol, options.atol);
         let before = control::weighted_rms(&self.k1, &self.x, rtol, atol);
-        ode.forget();
-        ode.derivatives(self.t, &self.x, &mut self.k1)?;
+        // After an event iteration, or after the inputs' jump at a communication point, the
+        // FMUs hold the point already.
+        if ode.at == Some(self.t) {
+            ode.derivatives_here(self.t, &mut self.k1)?;
+        } else {
+            ode.derivatives(self.t, &self.x, &mut self.k1)?;
+        }
         ode.indicators(self.t, &self.x, &mut self.z0)?;
         self.facold = control::FACOLD_START;
         let after = control::weighted_rms(&self.k1, &self.x, rtol, atol);
