@@ -630,8 +630,9 @@ impl Ode<'_, '_> {
             }
         }
         // The FMUs hold the point (t, x): the last round propagated every output to the
-        // inputs and changed none, and x has the states they have (read back where they
-        // changed; there the FMU holds x times the nominal before its rounding).
+        // inputs and changed none, and x has the states they have (where they changed, x
+        // is what was read back over the nominals: the FMU holds x times the nominals up
+        // to the rounding of that division).
         self.at = Some(t);
         self.probed = None;
         Ok((next_event.filter(|&te| te > t), None))
