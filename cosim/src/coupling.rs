@@ -184,8 +184,8 @@ impl<'a, S: Slave> Coupling<'a, S> {
             .map_err(|e| self.fmu_error(t, s, e))
     }
 
-    /// One Jacobi step from t: all inputs from the outputs at t, then all slaves step in
-    /// declaration order. Returns the first slave that discarded the step, if one did; then
+    /// One Jacobi step from t: every input is copied from the outputs at t first, then each
+    /// slave, in declaration order, has its inputs set and steps. Returns the first slave that discarded the step, if one did; then
     /// no outputs are read (a slave in FMI's stepFailed state answers no fmi2Get).
     // Inlined into the loops that call it: a call per step cost 0.7% of the instructions
     // (callgrind).

@@ -416,6 +416,46 @@ impl Ode<'_, '_> {
             .unwrap_or(0)
     }
 
+    /// Where in (t, upper] indicator `k` crosses zero, its guard being g0 at t and g1 >= 0 at
+    /// upper (`state_at` gives the state anywhere in the step): a bracket whose probes set
+    /// only the point the FMU of indicator k needs, and read only its indicators into `z`.
+    #[allow(clippy::too_many_arguments)]
+    fn locate(
+        &mut self,
+        k: usize,
+        z0k: f64,
+        (t, upper): (f64, f64),
+        (g0, g1): (f64, f64),
+        event_tol: f64,
+        state_at: &impl Fn(f64, &mut Vec<f64>),
+        probe: &mut Vec<f64>,
+        z: &mut [f64],
+    ) -> Result<f64, RunError> {
+        let owner = self.owner(k);
+        let mut failure = None;
+        let (_, te) = root::bracket(
+            |s| {
+                if failure.is_some() {
+                    return 0.0;
+                }
+                state_at(s, probe);
+                match self.indicators_of(s, probe, owner, z) {
+                    Ok(()) => guard(z0k, z[k]),
+                    Err(e) => {
+                        failure = Some(e);
+                        0.0
+                    }
+                }
+            },
+            t,
+            upper,
+            g0,
+            g1,
+            event_tol,
+        );
+        failure.map_or(Ok(te), Err)
+    }
+
     /// The error for indicator `k` (of all) being NaN at `t`: its sign, and so its events,
     /// would be lost.
     fn nan_indicator(&self, t: f64, k: usize) -> RunError {
@@ -623,17 +663,22 @@ impl Ode<'_, '_> {
             }
         }
         self.each(t, |i| i.enter_continuous_time_mode())?;
+        // Whether the FMUs hold exactly the point (t, x): the last round propagated every
+        // output to the inputs and changed none, and x has the states they have, except
+        // where a state was read back over a nominal other than 1: (S / n) * n need not be
+        // S, and the next set_point would give the FMU (S / n) * n. Then the point is set
+        // again, so that the restart evaluates what every later stage evaluates.
+        let mut exact = true;
         for k in 0..self.plan.order.len() {
             let s = self.plan.order[k];
             if changed[s] {
                 self.read_states(t, s, x)?;
+                exact &= self.nominal[self.plan.states[s].clone()]
+                    .iter()
+                    .all(|&n| n == 1.0);
             }
         }
-        // The FMUs hold the point (t, x): the last round propagated every output to the
-        // inputs and changed none, and x has the states they have (where they changed, x
-        // is what was read back over the nominals: the FMU holds x times the nominals up
-        // to the rounding of that division).
-        self.at = Some(t);
+        self.at = exact.then_some(t);
         self.probed = None;
         Ok((next_event.filter(|&te| te > t), None))
     }
@@ -1286,50 +1331,61 @@ impl Solver {
                         continue;
                     }
                     let g0 = guard(self.z0[k], self.z0[k]);
-                    let z0k = self.z0[k];
-                    // A probe needs only the indicators of the FMU that has indicator k.
-                    let owner = ode.owner(k);
-                    let (probe, z) = (&mut self.probe, &mut self.z);
-                    let mut failure = None;
-                    let (_, te) = root::bracket(
-                        |s| {
-                            if failure.is_some() {
-                                return 0.0;
-                            }
-                            state_at(s, probe);
-                            match ode.indicators_of(s, probe, owner, z) {
-                                Ok(()) => guard(z0k, z[k]),
-                                Err(e) => {
-                                    failure = Some(e);
-                                    0.0
-                                }
-                            }
-                        },
-                        t,
-                        upper,
-                        g0,
-                        g1,
+                    let (z0k, owner) = (self.z0[k], ode.owner(k));
+                    let te = ode.locate(
+                        k,
+                        z0k,
+                        (t, upper),
+                        (g0, g1),
                         event_tol,
-                    );
-                    if let Some(e) = failure {
-                        return Err(e);
-                    }
+                        &state_at,
+                        &mut self.probe,
+                        &mut self.z,
+                    )?;
                     // The indicators at the event so far, for the guards after k. When te
                     // was the bracket's last probe, the FMU of indicator k holds its point
                     // there and each FMU's indicators are read as a probe reads them (a
                     // later guard may locate an earlier event; the event's full point is set
                     // once it is known); else the full point is set, as the event needs.
-                    state_at(te, probe);
+                    state_at(te, &mut self.probe);
                     if ode.probed == Some((te, owner)) {
                         for s in 0..ode.plan.indicators.len() {
                             if !ode.plan.indicators[s].is_empty() {
-                                ode.indicators_of(te, probe, s, &mut self.z_event)?;
+                                ode.indicators_of(te, &self.probe, s, &mut self.z_event)?;
                             }
                         }
                     } else {
-                        ode.indicators(te, probe, &mut self.z_event)?;
+                        ode.indicators(te, &self.probe, &mut self.z_event)?;
                     }
                     event = Some(te);
+                }
+                // An indicator whose sign is back at t1 (two crossings in the step) is not
+                // in `crossed`, yet may have crossed before the event found: every one is
+                // tested at the event, and a crossing before it moves the event earlier
+                // (each pass moves it strictly earlier, so this ends).
+                while let Some(te) = event {
+                    let Some(k) = (0..nz).find(|&k| {
+                        guard(self.z0[k], self.z_event[k]) >= 0.0
+                            && !self.crossed.iter().any(|&(_, c)| c == k)
+                    }) else {
+                        break;
+                    };
+                    let z0k = self.z0[k];
+                    let (g0, g1) = (guard(z0k, z0k), guard(z0k, self.z_event[k]));
+                    let earlier = ode.locate(
+                        k,
+                        z0k,
+                        (t, te),
+                        (g0, g1),
+                        event_tol,
+                        &state_at,
+                        &mut self.probe,
+                        &mut self.z,
+                    )?;
+                    state_at(earlier, &mut self.probe);
+                    ode.indicators(earlier, &self.probe, &mut self.z_event)?;
+                    self.crossed.push((0.0, k));
+                    event = Some(earlier);
                 }
             }
             let t_seg = event.unwrap_or(t1);
@@ -1386,9 +1442,13 @@ impl Solver {
                     ode.plan.next_input_event(t_seg),
                 );
                 // A step cut to land on a time event says little about the next one, as
-                // below; after a state event the controller's proposal stands (the
-                // monolithic integrator's rule).
-                self.h = if last { h_next.max(proposal) } else { h_next };
+                // below; after a state event (even inside a step so cut) the controller's
+                // proposal stands (the monolithic integrator's rule).
+                self.h = if last && event.is_none() {
+                    h_next.max(proposal)
+                } else {
+                    h_next
+                };
                 self.restart(ode, options, false)?;
             } else {
                 std::mem::swap(&mut self.k1, &mut self.step.k7);
