@@ -19,14 +19,16 @@
 //! installed before, unchanged. Everything is per thread, so instances on many threads do not
 //! see each other's panics.
 //!
-//! Which panics are inside an FMU call: an FMU built as a shared library (`cdylib`) links its
-//! own private copy of the standard library, so its hook only ever sees the library's own
-//! panics, and all of the library's code runs inside a guarded FMU call; there the hook is
-//! quiet about every panic and the calls keep no count ([`std_is_private`], decided once per
-//! process). Linked into a Rust program (the `rlib` of the tests and of a Rust host), the
-//! standard library and its hook are shared with the host, and each call keeps a thread-local
-//! depth that the hook reads ([`guarded`]). The difference matters for speed only: the address
-//! of a thread-local in a shared library costs a `__tls_get_addr` call on every FMU call.
+//! Which panics are inside an FMU call: an FMU built as a shared library (`cdylib`) links its own
+//! private copy of the standard library, so its hook only ever sees the library's own panics, and
+//! all of the library's code runs inside a guarded FMU call; there the hook is quiet about every
+//! panic and the calls keep no count ([`std_is_private`], decided once per process: the library's
+//! code and its standard library's code lie in one loaded object, not the program's; a `cdylib`
+//! built with `-C prefer-dynamic` shares `libstd-*.so`, and its hook, with a Rust host, and keeps
+//! the count). Linked into a Rust program (the `rlib` of the tests and of a Rust host), the
+//! standard library and its hook are shared with the host, and each call keeps a thread-local depth
+//! that the hook reads ([`guarded`]). The difference matters for speed only: the address of a
+//! thread-local in a shared library costs a `__tls_get_addr` call on every FMU call.
 //!
 //! Not checkable and so not checked: that a non-null pointer points to as many elements as the
 //! count says, and that a component or FMU-state pointer is not dangling. A live instance or
@@ -81,14 +83,27 @@ static PANIC_HOOK: Once = Once::new();
 /// the host: set once by [`install_panic_hook`], read by the hook and by `fmi2Instantiate`.
 static PRIVATE_STD: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
 
-/// Whether the code of this library is in a shared object other than the main program's: then
-/// it is a `cdylib` the host loaded, with its own copy of the standard library (a Rust
-/// `cdylib` links std statically and exports none of it). Compared by the object that holds
-/// this function and the one that holds the program's entry point (`AT_ENTRY`). Anything
+/// Whether this library's standard library is its own: the code of this library is in a
+/// shared object other than the main program's (a `cdylib` the host loaded), and so is the
+/// code of its standard library (a Rust `cdylib` links std statically and exports none of it;
+/// one built with `-C prefer-dynamic` shares `libstd-*.so`, and with it the panic hook, with a
+/// Rust host). Compared by the loaded objects that hold this library's code, the code of
+/// `std::panic::set_hook` (the function that installs the hook; a pointer to a function of
+/// another object is read from the GOT, so it is the function's address, not a PLT stub) and
+/// the program's entry point (`AT_ENTRY`), [`objects_of_code`]; decided by
+/// [`private_std_of`]. Anything
 /// uncertain (the lookups fail, another operating system) answers `false`, which keeps the
 /// thread-local depth: correct everywhere, only slower.
 #[cfg(target_os = "linux")]
 fn std_is_private() -> bool {
+    let (ours, std, main) = objects_of_code();
+    private_std_of(ours, std, main)
+}
+
+/// The base addresses of the loaded objects that hold this function, `std::panic::set_hook`
+/// and the program's entry point, for [`std_is_private`]; `None` where a lookup fails.
+#[cfg(target_os = "linux")]
+fn objects_of_code() -> (Option<usize>, Option<usize>, Option<usize>) {
     use std::os::raw::{c_int, c_ulong, c_void};
     #[repr(C)]
     struct DlInfo {
@@ -103,6 +118,9 @@ fn std_is_private() -> bool {
     }
     const AT_ENTRY: c_ulong = 9;
     let object_of = |addr: *const c_void| {
+        if addr.is_null() {
+            return None;
+        }
         let mut info = DlInfo {
             fname: ptr::null(),
             fbase: ptr::null_mut(),
@@ -116,11 +134,22 @@ fn std_is_private() -> bool {
     };
     // SAFETY: getauxval reads the auxiliary vector the kernel passed; 0 if there is no entry.
     let entry = unsafe { getauxval(AT_ENTRY) } as *const c_void;
-    if entry.is_null() {
-        return false;
-    }
-    match (object_of(std_is_private as *const c_void), object_of(entry)) {
-        (Some(ours), Some(main)) => ours != main,
+    let set_hook: fn(PanicHook) = std::panic::set_hook;
+    (
+        object_of(objects_of_code as *const c_void),
+        object_of(set_hook as *const c_void),
+        object_of(entry),
+    )
+}
+
+/// The decision of [`std_is_private`] from the base addresses of the loaded objects that hold
+/// this library's code (`ours`), its standard library's code (`std`) and the program's entry
+/// point (`main`), `None` where the lookup failed: private only if std is in our object and
+/// that is not the program.
+#[cfg_attr(not(target_os = "linux"), allow(dead_code))]
+fn private_std_of(ours: Option<usize>, std: Option<usize>, main: Option<usize>) -> bool {
+    match (ours, std, main) {
+        (Some(ours), Some(std), Some(main)) => ours == std && ours != main,
         _ => false,
     }
 }
@@ -1340,5 +1369,38 @@ mod tests {
         assert!(!std_is_private());
         install_panic_hook();
         assert!(calls_keep_depth());
+    }
+
+    /// Every combination of the three objects: private only for a library (not the program)
+    /// that holds its own std; a shared `libstd-*.so` (`-C prefer-dynamic`), the program
+    /// itself, or any failed lookup keeps the depth.
+    #[test]
+    fn std_is_private_only_inside_a_library_with_its_own_std() {
+        let (program, library, libstd) = (0x5555_0000, 0x7f00_0000, 0x7f10_0000);
+        // A cdylib with std linked in, loaded by any host.
+        assert!(private_std_of(Some(library), Some(library), Some(program)));
+        // A cdylib that shares libstd-*.so with a Rust host.
+        assert!(!private_std_of(Some(library), Some(libstd), Some(program)));
+        // The rlib linked into the program (the tests, a Rust host), std static or shared.
+        assert!(!private_std_of(Some(program), Some(program), Some(program)));
+        assert!(!private_std_of(Some(program), Some(libstd), Some(program)));
+        // Uncertain: any lookup that failed.
+        for missing in 0..3 {
+            let mut objects = [Some(library), Some(library), Some(program)];
+            objects[missing] = None;
+            let [ours, std, main] = objects;
+            assert!(!private_std_of(ours, std, main), "{objects:?}");
+        }
+    }
+
+    /// In this test program the lookups of [`std_is_private`] succeed and find the three
+    /// objects to be one, the program: the decision is made from real addresses, not from a
+    /// failed lookup, and the address of `set_hook` is in std's code linked into the program.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn the_three_objects_of_a_test_program_are_the_program() {
+        let (ours, std, main) = objects_of_code();
+        assert!(ours.is_some(), "dladdr of our code failed");
+        assert_eq!((std, main), (ours, ours));
     }
 }
