@@ -29,6 +29,8 @@
 //! standard library and its hook are shared with the host, and each call keeps a thread-local depth
 //! that the hook reads ([`guarded`]). The difference matters for speed only: the address of a
 //! thread-local in a shared library costs a `__tls_get_addr` call on every FMU call.
+//! `fmi2-export/tests/panicking-fmu` tests the first case: a real `cdylib` whose model panics on
+//! demand, loaded with dlopen through fmi2-import.
 //!
 //! Not checkable and so not checked: that a non-null pointer points to as many elements as the
 //! count says, and that a component or FMU-state pointer is not dangling. A live instance or
