@@ -21,7 +21,9 @@
 //!
 //! Which panics are inside an FMU call: an FMU built as a shared library (`cdylib`) links its own
 //! private copy of the standard library, so its hook only ever sees the library's own panics, and
-//! all of the library's code runs inside a guarded FMU call; there the hook is quiet about every
+//! all of the library's code that can panic runs inside a guarded FMU call (what runs outside a
+//! guard, the component's tag check and the quick path of `fmi2SetReal`, cannot panic: loads,
+//! comparisons and stores); there the hook is quiet about every
 //! panic and the calls keep no count ([`std_is_private`], decided once per process: the library's
 //! code and its standard library's code lie in one loaded object, not the program's; a `cdylib`
 //! built with `-C prefer-dynamic` shares `libstd-*.so`, and its hook, with a Rust host, and keeps
