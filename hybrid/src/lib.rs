@@ -281,8 +281,10 @@ pub struct Accepted {
 pub enum AttemptError<E> {
     /// The right-hand side failed.
     Flow(E),
-    /// The step fell below the resolution of t ([`control::too_small`]).
-    StepTooSmall { t: f64, h: f64 },
+    /// The step fell below the resolution of t ([`control::too_small`]) after `rejected`
+    /// attempts, every one rejected (the caller counts them as it counts those before an
+    /// accepted step).
+    StepTooSmall { t: f64, h: f64, rejected: u64 },
 }
 
 /// One accepted Dormand–Prince step from `(t, y)` (`k1 = f(t, y)`) towards `target`: the
@@ -332,7 +334,7 @@ pub fn attempt<S: dopri5::State, E>(
         last = false;
         h = control::rejected(h, err);
         if control::too_small(h, t) {
-            return Err(AttemptError::StepTooSmall { t, h });
+            return Err(AttemptError::StepTooSmall { t, h, rejected });
         }
     }
 }
@@ -527,8 +529,9 @@ impl<const N: usize, S: HybridSystem<N>> Integrator<N, S> {
                 ..
             } = match accepted {
                 Ok(a) => a,
-                Err(AttemptError::StepTooSmall { t, h }) => {
-                    return Err(HybridError::StepTooSmall { t, h })
+                Err(AttemptError::StepTooSmall { t, h, rejected }) => {
+                    self.stats.rejected_steps += rejected;
+                    return Err(HybridError::StepTooSmall { t, h });
                 }
                 Err(AttemptError::Flow(never)) => match never {},
             };
@@ -592,5 +595,57 @@ impl<const N: usize, S: HybridSystem<N>> Integrator<N, S> {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::cell::Cell;
+
+    /// x' = -x at t0 = 1 s only, NaN at every later time: every attempt of the first step
+    /// has a stage after t0 (the smallest stage offset, h / 5 with h above 16 eps, is
+    /// more than an ulp of 1), so its error is NaN and it is rejected, until the step
+    /// falls below the resolution of t. `calls` counts the evaluations after t0.
+    struct NanAfterStart {
+        calls: Cell<u64>,
+    }
+
+    impl HybridSystem<1> for NanAfterStart {
+        type Discrete = ();
+        fn flow(&self, t: f64, x: &[f64; 1], _: &()) -> [f64; 1] {
+            if t == 1.0 {
+                [-x[0]]
+            } else {
+                self.calls.set(self.calls.get() + 1);
+                [f64::NAN]
+            }
+        }
+        fn guard_count(&self) -> usize {
+            0
+        }
+        fn guard(&self, _: usize, _: f64, _: &[f64; 1], _: &()) -> f64 {
+            -1.0
+        }
+        fn jump(&self, _: usize, _: f64, _: &mut [f64; 1], _: &mut ()) {}
+    }
+
+    #[test]
+    fn the_attempts_rejected_before_the_step_falls_too_small_are_counted() {
+        let system = NanAfterStart {
+            calls: Cell::new(0),
+        };
+        let mut it = Integrator::new(system, 1.0, [1.0], (), Options::default()).unwrap();
+        // The initial step estimate evaluated the flow after t0 too.
+        let before = it.system().calls.get();
+        let e = it.advance_to(2.0, &mut ()).unwrap_err();
+        assert!(matches!(e, HybridError::StepTooSmall { .. }), "{e}");
+        // Each attempt evaluates the six stages after the first (first same as last: k1 is
+        // the flow at t0); none was accepted.
+        let attempts = it.system().calls.get() - before;
+        assert_eq!(attempts % 6, 0, "{attempts} evaluations");
+        assert!(attempts / 6 > 1, "{attempts} evaluations");
+        assert_eq!(it.stats().accepted_steps, 0);
+        assert_eq!(it.stats().rejected_steps, attempts / 6);
     }
 }

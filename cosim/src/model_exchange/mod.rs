@@ -1272,7 +1272,8 @@ impl Solver {
             } = match accepted {
                 Ok(a) => a,
                 Err(AttemptError::Flow(e)) => return Err(e),
-                Err(AttemptError::StepTooSmall { t, h }) => {
+                Err(AttemptError::StepTooSmall { t, h, rejected }) => {
+                    self.counts.rejected += rejected;
                     return Err(RunError::Step {
                         time: t,
                         message: format!(
