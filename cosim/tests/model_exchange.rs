@@ -6,6 +6,9 @@
 //!   times;
 //! - VanDerPol (mu = 1) against a classical Runge–Kutta run with a step of 1e-4 s;
 //! - Stair (a counter incremented by time events every second, then terminateSimulation);
+//! - the C test FMU of events.c: an indicator crossing twice in a step before another's
+//!   event, a state reset read back over a nominal of 10, a state event inside a step cut
+//!   for a time event (the step that follows);
 //!
 //! and the refusals: an FMU without Model Exchange, an algebraic loop.
 //! The comparison with fmpy's CVode is tests/python/test_master_model_exchange.py.
@@ -793,4 +796,180 @@ fn a_time_event_costs_one_step_and_the_step_before_it_goes_on() {
         .map(|(t, x)| (x - (-t).exp()).abs())
         .fold(0.0, f64::max);
     assert!(worst <= bound, "{worst:e} > {bound:e}");
+}
+
+/// A run of the FMU of events.c (support::events_fmu) alone, its parameters set.
+fn events_run(
+    fmu: &Path,
+    parameters: &[(&str, f64)],
+    options: Options,
+    solver: ModelExchangeOptions,
+) -> (MemoryObserver, cosim::Summary) {
+    let settings: Vec<(String, String)> = parameters
+        .iter()
+        .map(|(name, value)| (name.to_string(), format!("{value:?}")))
+        .collect();
+    let system = cosim::loading::load_fmu(fmu, &settings).unwrap_or_else(|e| panic!("{e}"));
+    let mut memory = MemoryObserver::default();
+    let summary = model_exchange::simulate(&system, None, options, solver, &mut memory)
+        .unwrap_or_else(|e| panic!("{e}"));
+    (memory, summary)
+}
+
+/// Long steps: x' = 0 has no error, so the controller grows each step tenfold (its largest
+/// factor) up to max_step.
+const LONG_STEPS: ModelExchangeOptions = ModelExchangeOptions {
+    max_step: 100.0,
+    ..TIGHT
+};
+
+/// Indicator a = t - 5 crosses once; indicator b = |t - 5| - 2 crosses down at 3 and back up
+/// at 7. With x' = 0 the solver steps from 1.111111 s to 11.111111 s (steps 1e-6, 1e-5, ...,
+/// 10 s): a's sign changed by the step's end, b's is back. b's first crossing, before a's,
+/// is the step's first event all the same: b_time latches there (to event_tol: t - 5 and
+/// |t - 5| - 2 are exact near t = 3 and 5, so each latch lies in [root, root + event_tol]).
+#[test]
+fn an_indicator_that_crosses_twice_in_a_step_before_another_s_event_is_located() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = support::events_fmu(dir.path());
+    let options = Options {
+        variables: vec!["Events.a_time".into(), "Events.b_time".into()],
+        ..options(20.0, 0.5)
+    };
+    let parameters = [("t_a", 5.0), ("c_b", 5.0), ("r_b", 2.0)];
+    let (memory, summary) = events_run(&fmu, &parameters, options, LONG_STEPS);
+    let last = |name: &str| *memory.column(name).unwrap().last().unwrap();
+    let (a, b) = (last("Events.a_time"), last("Events.b_time"));
+    eprintln!("a at {a}, b at {b}: {} steps", summary.steps);
+    assert!((3.0..=3.0 + TIGHT.event_tol).contains(&b), "b_time = {b}");
+    assert!((5.0..=5.0 + TIGHT.event_tol).contains(&a), "a_time = {a}");
+}
+
+/// The time event at 1.05 s resets x' = -0.3 x (nominal 10) to S. The solver's state is
+/// S / 10, read back over the nominal; what the FMU is given from then on is (S / 10) * 10,
+/// which for S = 0.41 is not S. A reset to S' = (S / 10) * 10 instead has the same solver
+/// state (S' / 10 = S / 10), so the two runs are the same run to the bit: the FMU's own S
+/// after the event iteration must not enter the integration. So the restart evaluates the
+/// derivatives at the point every later stage sets, S' (the FMU's x_restart), not at S.
+#[test]
+fn after_a_reset_read_back_over_a_nominal_the_restart_is_at_the_solver_s_point() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = support::events_fmu(dir.path());
+    let (nominal, k, t_event) = (10.0, 0.3, 1.05);
+    let s: f64 = 0.41;
+    let scaled = s / nominal;
+    let s_back = scaled * nominal;
+    // The case: the round trip changes S, keeps the solver's state, and changes the
+    // solver's right-hand side f / nominal = -k x / nominal.
+    assert_ne!(s_back, s);
+    assert_eq!(s_back / nominal, scaled);
+    assert_ne!(-k * s_back / nominal, -k * s / nominal);
+    let run_with = |x_reset: f64| {
+        let parameters = [
+            ("k", k),
+            ("nominal", nominal),
+            ("t_event", t_event),
+            ("reset", 1.0),
+            ("x_reset", x_reset),
+        ];
+        let options = Options {
+            variables: vec!["Events.x".into(), "Events.x_restart".into()],
+            ..options(3.0, 0.1)
+        };
+        events_run(&fmu, &parameters, options, TIGHT)
+    };
+    let ((to_s, summary), (to_s_back, _)) = (run_with(s), run_with(s_back));
+    let restarts = to_s.column("Events.x_restart").unwrap();
+    // Row 0 is recorded before the first restart; then x(0) = 1 until the event.
+    for (t, restart) in to_s.times.iter().zip(&restarts).skip(1) {
+        let at = if *t < t_event { 1.0 } else { s_back };
+        assert_eq!(*restart, at, "t = {t}");
+    }
+    assert_eq!(to_s.times, to_s_back.times);
+    assert_eq!(to_s.rows, to_s_back.rows);
+    assert_eq!(to_s.times.len(), 31);
+    // And the run is the decay reset at the event: e^(-0.3 t), then S e^(-0.3 (t - 1.05)),
+    // to the tolerances: each step's local error is below atol + rtol |x / 10| (x <= 1) in
+    // the scaled state, 10 times that in x; x' = -0.3 x contracts, so their sum bounds it.
+    let bound = summary.steps as f64 * (TIGHT.atol + TIGHT.rtol * 0.1) * nominal;
+    let x = to_s.column("Events.x").unwrap();
+    eprintln!("{} steps, bound {bound:e}", summary.steps);
+    for (t, x) in to_s.times.iter().zip(&x) {
+        let exact = if *t < t_event {
+            (-k * t).exp()
+        } else {
+            s * (-k * (t - t_event)).exp()
+        };
+        assert!(
+            (x - exact).abs() <= bound,
+            "t = {t}: {x} vs {exact} (bound {bound:e})"
+        );
+    }
+}
+
+/// The steps of the run below by the master's rule, for x' = 0 (no error: each step
+/// proposes ten times itself, the controller's largest growth): from DOPRI5's starting step
+/// for a zero right-hand side (1e-6 s, dopri5::initial_step_in), each step is the proposal
+/// or, within 1% of the target (the next time event or the stop), the rest of the way. After
+/// a step so cut the proposal before the cut stands if larger, unless a state event inside
+/// it ended the step (`state_event_keeps_the_cut`: the rule before the fix).
+fn steps_by_the_rule(
+    state_event: f64,
+    time_event: f64,
+    stop: f64,
+    max_step: f64,
+    state_event_keeps_the_cut: bool,
+) -> u64 {
+    let (mut t, mut h, mut steps) = (0.0_f64, 1e-6_f64, 0);
+    while t < stop {
+        let target = if time_event > t { time_event } else { stop };
+        let proposal = h.min(max_step);
+        let last = 1.01 * proposal >= target - t;
+        let (size, t1) = if last {
+            (target - t, target)
+        } else {
+            (proposal, t + proposal)
+        };
+        let h_next = size / 0.1;
+        steps += 1;
+        let event = t < state_event && state_event <= t1;
+        t = if event { state_event } else { t1 };
+        h = if last && (!event || state_event_keeps_the_cut) {
+            h_next.max(proposal)
+        } else {
+            h_next
+        };
+    }
+    steps
+}
+
+/// A state event at 1.5 s inside the step cut to land on the time event at 2 s (the step from
+/// 1.111111 s proposed 10 s): the next step is the controller's proposal for the cut step,
+/// 8.89 s, not the 10 s proposed before the cut; from the time event at 2 s on, the step
+/// proposed before it (8.89 s) goes on. The run's steps are the rule's count, and the rule
+/// before the fix gives another (so the count tells them apart).
+#[test]
+fn after_a_state_event_inside_a_step_cut_for_a_time_event_the_controller_s_step_follows() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = support::events_fmu(dir.path());
+    let (state_event, time_event, stop) = (1.5, 2.0, 11.5);
+    let parameters = [("t_a", state_event), ("t_event", time_event)];
+    let options = Options {
+        variables: vec!["Events.a_time".into()],
+        ..options(stop, 0.5)
+    };
+    let (memory, summary) = events_run(&fmu, &parameters, options, LONG_STEPS);
+    let a = *memory.column("Events.a_time").unwrap().last().unwrap();
+    assert!(
+        (state_event..=state_event + TIGHT.event_tol).contains(&a),
+        "a_time = {a}"
+    );
+    let expected = steps_by_the_rule(state_event, time_event, stop, LONG_STEPS.max_step, false);
+    let before = steps_by_the_rule(state_event, time_event, stop, LONG_STEPS.max_step, true);
+    eprintln!(
+        "{} steps, {} rejected; the rule: {expected}, the rule before the fix: {before}",
+        summary.steps, summary.rejected_steps
+    );
+    assert_ne!(expected, before);
+    assert_eq!((summary.steps, summary.rejected_steps), (expected, 0));
 }

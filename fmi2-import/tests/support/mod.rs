@@ -197,3 +197,71 @@ pub fn threshold_fmu(dir: &Path) -> PathBuf {
     );
     path
 }
+
+/// `dir/Events.fmu`: the Model-Exchange-only FMU of `events.c` (one state x' = -k x with a
+/// settable nominal; indicators t - t_a and |t - c_b| - r_b; a time event at t_event that may
+/// reset x; a_time and b_time latch the first event instant each indicator is seen crossed;
+/// x_restart is the state of the first derivatives asked for after each event).
+pub fn events_fmu(dir: &Path) -> PathBuf {
+    let so = build_so(dir, "events.c", "Events", &[]);
+    let parameter = |name: &str, vr: u32, start: &str| {
+        format!(
+            r#"    <ScalarVariable name="{name}" valueReference="{vr}" causality="parameter" variability="fixed">
+      <Real start="{start}"/>
+    </ScalarVariable>
+"#
+        )
+    };
+    let parameters: String = [
+        ("k", 2, "0"),
+        ("nominal", 3, "1"),
+        ("t_a", 4, "1e6"),
+        ("c_b", 5, "1e6"),
+        ("r_b", 6, "1"),
+        ("t_event", 7, "1e300"),
+        ("reset", 8, "0"),
+        ("x_reset", 9, "0"),
+    ]
+    .iter()
+    .map(|&(name, vr, start)| parameter(name, vr, start))
+    .collect();
+    let description = format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="Events" guid="{{events-guid}}" generationTool="events.c" numberOfEventIndicators="2">
+  <ModelExchange modelIdentifier="Events" completedIntegratorStepNotNeeded="true"/>
+  <ModelVariables>
+    <ScalarVariable name="x" valueReference="0" causality="output" variability="continuous" initial="exact">
+      <Real start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(x)" valueReference="1" causality="local" variability="continuous" initial="calculated">
+      <Real derivative="1"/>
+    </ScalarVariable>
+{parameters}    <ScalarVariable name="a_time" valueReference="10" causality="output" variability="discrete" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="b_time" valueReference="11" causality="output" variability="discrete" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="x_restart" valueReference="12" causality="output" variability="continuous" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs><Unknown index="1" dependencies=""/><Unknown index="11" dependencies=""/><Unknown index="12" dependencies=""/><Unknown index="13" dependencies=""/></Outputs>
+    <Derivatives><Unknown index="2" dependencies="1"/></Derivatives>
+    <InitialUnknowns><Unknown index="2"/><Unknown index="11"/><Unknown index="12"/><Unknown index="13"/></InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
+"#
+    );
+    let binary = std::fs::read(&so).expect("read .so");
+    let path = dir.join("Events.fmu");
+    write_zip(
+        &path,
+        &[
+            Entry::File("modelDescription.xml", description.into_bytes()),
+            Entry::File("binaries/linux64/Events.so", binary),
+        ],
+    );
+    path
+}
