@@ -24,7 +24,12 @@
 //!   is the bracket's right end, where the indicator has changed sign. The indicators that
 //!   changed sign in a step are bracketed earliest estimated crossing first (the secant
 //!   between the step's ends), each on what is left of the step before the earliest event
-//!   located so far, so that usually one bracket per step is needed. A probe of the
+//!   located so far, so that usually one bracket per step is needed. Then every other
+//!   indicator is tested at the event found: one whose sign is back at the step's end
+//!   (two crossings in the step) but crossed before the event is bracketed there too, and
+//!   moves the event earlier (an indicator that crosses an even number of times within a
+//!   step, with no other event in it, is not seen: the solver's step is the resolution of
+//!   the sign test, as in CVode and the hybrid crate). A probe of the
 //!   bracket sets the point only on the FMU that has the indicator and on the FMUs whose
 //!   outputs reach its inputs ([`plan::Plan::upstream`]), and reads that FMU's indicators.
 //! - **Events** (FMI 2.0 section 3.2.2): state events (an indicator), time events (the
