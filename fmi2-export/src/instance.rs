@@ -21,12 +21,13 @@ use crate::{Model, StepError, StepReport};
 /// any real mistake (a skipped or repeated step of 1 us at t = 1000 s is 1e-9 relative).
 pub const TIME_TOLERANCE: f64 = 1e-12;
 
-/// The end of a step beyond which `fmi2DoStep` refuses it: `stopTime` and its tolerance
-/// (the computation the step's check did on every call), infinite without a stop time.
+/// The last end of a step that `fmi2DoStep` accepts: `stopTime` and its tolerance (the
+/// computation the step's check did on every call), the largest finite time without a stop
+/// time, so that a step whose end `t + h` overflows to infinity is refused either way.
 fn stop_limit(stop_time: Option<f64>) -> f64 {
     match stop_time {
-        Some(stop) => stop + TIME_TOLERANCE * stop.abs().max(1.0),
-        None => f64::INFINITY,
+        Some(stop) => (stop + TIME_TOLERANCE * stop.abs().max(1.0)).min(f64::MAX),
+        None => f64::MAX,
     }
 }
 
@@ -147,10 +148,10 @@ impl<M> RealEntry<M> {
         set: None,
     };
 
-    /// The entry of the Real `var` (`settable` as [`Entry::new`]); its `place`, if any,
-    /// becomes the offset of the field in `model`, checked to lie inside the model's own
-    /// bytes, aligned for an `f64` (else the setter and getter are used).
-    fn new(var: &'static Variable<M>, settable: u32, model: &mut M, model_exchange: bool) -> Self {
+    /// The entry of the Real `var` (`settable` as [`Entry::new`]); its `place`, if any, gives
+    /// the offset of the field (a Model Exchange instance leaves out a place that is for
+    /// Co-Simulation only, and calls the setter).
+    fn new(var: &'static Variable<M>, settable: u32, model_exchange: bool) -> Self {
         let Value::Real {
             get,
             set,
@@ -160,16 +161,9 @@ impl<M> RealEntry<M> {
         else {
             return Self::UNKNOWN;
         };
-        let place = place.filter(|_| !(model_exchange && place_co_simulation_only));
-        let base = model as *mut M as usize;
         let field = place
-            .map(|place| (place(model) as *mut f64 as usize).wrapping_sub(base))
-            .filter(|&offset| {
-                offset <= std::mem::size_of::<M>().saturating_sub(std::mem::size_of::<f64>())
-                    && std::mem::size_of::<M>() >= std::mem::size_of::<f64>()
-                    && offset % std::mem::align_of::<f64>() == 0
-            })
-            .unwrap_or(NO_FIELD);
+            .filter(|_| !(model_exchange && place_co_simulation_only))
+            .map_or(NO_FIELD, |place| place.offset());
         RealEntry {
             settable,
             plain: if field == NO_FIELD { 0 } else { settable },
@@ -313,11 +307,11 @@ impl<M: Model> Instance<M> {
             }
             slot[vr] = Some(Entry::new(v));
         }
-        let mut snapshot = fresh_snapshot::<M>();
+        let snapshot = fresh_snapshot::<M>();
         let mut reals = vec![RealEntry::UNKNOWN; lookup[0].len()];
         for (entry, real) in lookup[0].iter().zip(reals.iter_mut()) {
             if let Some(e) = entry {
-                *real = RealEntry::new(e.var, e.settable, &mut snapshot.model, model_exchange);
+                *real = RealEntry::new(e.var, e.settable, model_exchange);
             }
         }
         let plain = reals
@@ -650,9 +644,10 @@ impl<M: Model> Instance<M> {
                 _ => return self.fail_unknown(Function::GetReal, VarType::Real, vr),
             };
             *value = if e.field != NO_FIELD {
-                // SAFETY: `field` is the offset of an aligned `f64` inside `M`'s own bytes,
-                // taken from the `real!` place (a field path) of this variable
-                // ([`RealEntry::new`]); the model is borrowed for the read.
+                // SAFETY: `field` is the offset of an aligned `f64` field of `M` that may hold
+                // any value, fixed for every value of `M` (the contract of
+                // [`variables::Place`], made by `real!` from `offset_of!` of a field path);
+                // the model is borrowed for the read.
                 unsafe { self.real_field(e.field).read() }
             } else {
                 match e.get {
@@ -694,8 +689,8 @@ impl<M: Model> Instance<M> {
             let Some(f0) = plain(vr0) else {
                 return false;
             };
-            // SAFETY: `f0` is the offset of an aligned `f64` inside the model
-            // ([`RealEntry::new`]).
+            // SAFETY: `f0` is the offset of an aligned `f64` field of the model, fixed for
+            // every value of it ([`variables::Place`]), as in `get_real`.
             unsafe { self.real_field(f0).write(x0) };
             return true;
         }
@@ -1030,17 +1025,18 @@ impl<M: Model> Instance<M> {
     pub fn do_step(&mut self, t: f64, h: f64) -> fmi2Status {
         let expected = self.snapshot.time;
         // FMI 2.0 (fmi2SetupExperiment): "if the environment tries to compute past stopTime
-        // the FMU has to return fmi2Error".
-        let past_stop = t + h > self.stop_limit;
+        // the FMU has to return fmi2Error". Without a stop time the limit is `f64::MAX`: a
+        // step whose end overflows to infinity is refused too, so the time stays finite.
+        let within_stop = t + h <= self.stop_limit;
         // Floating-point comparisons only, each false for NaN, so that a NaN or infinite
         // argument fails them: `h` finite and positive; `t` within the tolerance of the
         // instance's time, which also refuses a non-finite `t` (the time is finite: the start
-        // time is checked, and each step adds a finite step to it). The same calls fail as
-        // with `is_finite` tests, which cost twice the instructions (an integer
-        // classification of the bits); `refuse_step` says which check failed.
+        // time is checked, and each accepted step ends at a finite `t + h`, `within_stop`).
+        // The same calls fail as with `is_finite` tests, which cost twice the instructions
+        // (an integer classification of the bits); `refuse_step` says which check failed.
         let step_valid = h > 0.0 && h <= f64::MAX;
         let on_time = (t - expected).abs() <= TIME_TOLERANCE * expected.abs().max(1.0);
-        if !(step_valid && on_time) || past_stop {
+        if !(step_valid && on_time && within_stop) {
             return self.refuse_step(t, h);
         }
         match self.snapshot.model.do_step(t, h) {
@@ -1080,11 +1076,19 @@ impl<M: Model> Instance<M> {
                 ),
             );
         }
-        let stop = self.snapshot.stop_time.unwrap_or(f64::NAN);
-        self.fail(
-            f,
-            &format!("the step to t = {} goes past stopTime = {stop}", t + h),
-        )
+        match self.snapshot.stop_time {
+            Some(stop) => self.fail(
+                f,
+                &format!("the step to t = {} goes past stopTime = {stop}", t + h),
+            ),
+            None => self.fail(
+                f,
+                &format!(
+                    "the step from t = {t} by h = {h} ends past the largest finite time {}",
+                    f64::MAX
+                ),
+            ),
+        }
     }
 
     #[cold]

@@ -58,7 +58,7 @@ mod export;
 
 pub use fmi2;
 pub use variables::{
-    Causality, Dependencies, Initial, SetPhase, Value, VarType, Variability, Variable,
+    Causality, Dependencies, Initial, Place, SetPhase, Value, VarType, Variability, Variable,
 };
 
 use serde::{de::DeserializeOwned, Serialize};

@@ -7,6 +7,8 @@
 //! are read through the getter from a freshly instantiated model, so the XML cannot disagree
 //! with what the binary starts from.
 
+use std::marker::PhantomData;
+
 /// FMI 2.0 `causality`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Causality {
@@ -93,6 +95,97 @@ impl VarType {
 /// reaches the host's logger and the call returns `fmi2Error`.
 pub type SetResult = Result<(), String>;
 
+/// Where a Real that is a plain field lies in the model `M`: the byte offset of an `f64`
+/// inside `M`'s own bytes, at which `fmi2SetReal` stores and `fmi2GetReal` loads it directly
+/// (`Instance::quick_set_real`). Made by [`real!`] from a field path, as
+/// `core::mem::offset_of!` of that path (fixed at compile time: no enum variant, no index
+/// computed at run time, nothing behind a pointer), or by the `unsafe`
+/// [`Place::from_offset`].
+pub struct Place<M> {
+    offset: usize,
+    model: PhantomData<fn(&M)>,
+}
+
+impl<M> Clone for Place<M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<M> Copy for Place<M> {}
+
+impl<M> std::fmt::Debug for Place<M> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Place")
+            .field("offset", &self.offset)
+            .finish()
+    }
+}
+
+impl<M> Place<M> {
+    /// The place at byte `offset` of `M`. Panics (at compile time in a `const`) unless an
+    /// `f64` there lies inside `M`'s bytes and is aligned (`M` aligned for an `f64`, the
+    /// offset a multiple of eight).
+    ///
+    /// # Safety
+    /// The eight bytes at `offset` are an `f64` field of `M` that may hold any value and is
+    /// always there: reached from `M` through struct, tuple and array fields only (no enum
+    /// variant, no union, no `UnsafeCell`), so that a store of any `f64` there through
+    /// `&mut M`, at any time, writes that field and nothing else.
+    pub const unsafe fn from_offset(offset: usize) -> Self {
+        let size = std::mem::size_of::<f64>();
+        assert!(
+            std::mem::size_of::<M>() >= size && offset <= std::mem::size_of::<M>() - size,
+            "an f64 at this offset is not inside the model"
+        );
+        assert!(
+            std::mem::align_of::<M>() >= std::mem::align_of::<f64>()
+                && offset.is_multiple_of(std::mem::align_of::<f64>()),
+            "an f64 at this offset of the model is not aligned"
+        );
+        Place {
+            offset,
+            model: PhantomData,
+        }
+    }
+
+    /// The byte offset of the `f64` in `M`.
+    pub const fn offset(self) -> usize {
+        self.offset
+    }
+
+    /// [`real!`] of a field path: `offset` is `offset_of!` of the path `field` borrows, which
+    /// the compiler checks is an `f64`.
+    ///
+    /// # Safety
+    /// `offset` is `core::mem::offset_of!(M, path)` of the path `field` returns.
+    #[doc(hidden)]
+    pub const unsafe fn __field(offset: usize, field: fn(&M) -> &f64) -> Self {
+        let _ = field;
+        // SAFETY: `offset_of!` admits struct and tuple fields only; `field` borrows the path
+        // in safe code, so it is an `f64` outside any union (whose fields need `unsafe`) and
+        // not packed (a reference to a packed field does not compile).
+        unsafe { Self::from_offset(offset) }
+    }
+
+    /// [`real!`] of a field path ending in a constant index: `offset` is `offset_of!` of the
+    /// array `array` borrows, which the compiler checks is an `[f64; N]`; `index < N`.
+    ///
+    /// # Safety
+    /// `offset` is `core::mem::offset_of!(M, path)` of the path `array` returns.
+    #[doc(hidden)]
+    pub const unsafe fn __element<const N: usize>(
+        offset: usize,
+        array: fn(&M) -> &[f64; N],
+        index: usize,
+    ) -> Self {
+        let _ = array;
+        assert!(index < N, "the index is past the end of the array");
+        // SAFETY: as in `__field`; element `index` of an `[f64; N]` lies `index` f64s after
+        // its start (arrays have no padding).
+        unsafe { Self::from_offset(offset + index * std::mem::size_of::<f64>()) }
+    }
+}
+
 /// Type, getter and optional setter of a variable. Plain function pointers, so a table is a
 /// `const` and costs nothing at run time.
 pub enum Value<M> {
@@ -100,11 +193,11 @@ pub enum Value<M> {
         get: fn(&M) -> f64,
         set: Option<fn(&mut M, f64) -> SetResult>,
         /// For a Real that is a plain field of the model, read and written with no side
-        /// effect ([`real!`]): the field itself. The instance turns it into the field's offset
-        /// at instantiation, so that `fmi2SetReal`/`fmi2GetReal` move the value by one load
-        /// and one store instead of an indirect call (a setter with side effects or a check
-        /// leaves it `None` and is called).
-        place: Option<fn(&mut M) -> &mut f64>,
+        /// effect ([`real!`]): the field's offset in the model, so that
+        /// `fmi2SetReal`/`fmi2GetReal` move the value by one load and one store instead of an
+        /// indirect call (a setter with side effects or a check leaves it `None` and is
+        /// called). [`real!`] makes `get`, `set` and the place from one field path.
+        place: Option<Place<M>>,
         /// The place is written directly by Co-Simulation instances only; Model Exchange
         /// instances call `set` ([`Value::real_checked_in_model_exchange`]).
         place_co_simulation_only: bool,
@@ -153,20 +246,27 @@ impl<M> Value<M> {
         }
     }
 
-    /// A Real input that a Co-Simulation instance stores in `place` (a field path, as in
-    /// [`real!`]) and a Model Exchange instance sets through `set`, which may check the value
-    /// there (Model Exchange has no step at which to check inputs). `set` must do nothing in
-    /// a Co-Simulation instance but store the value in `place`.
+    /// A Real input that a Co-Simulation instance stores in its field and a Model Exchange
+    /// instance sets through `set`, which may check the value there (Model Exchange has no
+    /// step at which to check inputs): `plain` is the [`real!`] of the field, whose getter and
+    /// place stay. `set` must do nothing in a Co-Simulation instance but store the value in
+    /// that field. A `plain` without a place is refused (at compile time in a `const` table).
     pub const fn real_checked_in_model_exchange(
-        get: fn(&M) -> f64,
+        plain: Self,
         set: fn(&mut M, f64) -> SetResult,
-        place: fn(&mut M) -> &mut f64,
     ) -> Self {
-        Self::Real {
-            get,
-            set: Some(set),
-            place: Some(place),
-            place_co_simulation_only: true,
+        match plain {
+            Self::Real {
+                get,
+                place: Some(place),
+                ..
+            } => Self::Real {
+                get,
+                set: Some(set),
+                place: Some(place),
+                place_co_simulation_only: true,
+            },
+            _ => panic!("real_checked_in_model_exchange takes the `real!` of a field"),
         }
     }
 
@@ -352,23 +452,87 @@ pub enum SetPhase {
     ContinuousTime,
 }
 
-/// `real!(Model, |m| m.place)`: a Real read from and written to a place of the model.
-/// Read-only variables use [`Value::real`] and friends instead.
+/// `real!(Model, |m| m.a.b)` or `real!(Model, |m| m.a.r[I])`: a Real read from and written
+/// to a field of the model, directly at the field's offset by `fmi2SetReal`/`fmi2GetReal`
+/// ([`Place`]). Read-only variables use [`Value::real`] and friends instead.
 ///
-/// `place` is a field path of the model (fields and constant array indices, no method call,
-/// no pointer or `Box` on the way): the instance reads and writes it at its offset in the
-/// model, taken once at instantiation. A place outside the model's own bytes (behind a
-/// pointer) is found at instantiation and goes through the setter instead.
+/// The place is a field path: struct and tuple fields, optionally ending in one index that is
+/// a constant into an array `[f64; N]`. The getter, the setter and the offset are all made
+/// from that one path (the offset by `core::mem::offset_of!`, in a `const`), so they cannot
+/// disagree; the compiler refuses anything else, e.g. an index read from the model, or a
+/// field behind a `Box` or another pointer (`offset_of!` does not go through `Deref`):
+///
+/// ```
+/// use fmi2_export::{real, Value};
+/// struct Params { r: [f64; 3], k: f64 }
+/// struct M { params: Params, v: [f64; 2], i: usize, boxed: Box<Params> }
+/// const I: usize = 2;
+/// const K: Value<M> = real!(M, |m| m.params.k);
+/// const R: Value<M> = real!(M, |m| m.params.r[I]);
+/// ```
+///
+/// ```compile_fail
+/// # use fmi2_export::{real, Value};
+/// # struct Params { r: [f64; 3], k: f64 }
+/// # struct M { params: Params, v: [f64; 2], i: usize, boxed: Box<Params> }
+/// // The element chosen at run time: refused.
+/// const V: Value<M> = real!(M, |m| m.v[m.i]);
+/// ```
+///
+/// ```compile_fail
+/// # use fmi2_export::{real, Value};
+/// # struct Params { r: [f64; 3], k: f64 }
+/// # struct M { params: Params, v: [f64; 2], i: usize, boxed: Box<Params> }
+/// // Behind a pointer (through `Deref`): refused.
+/// const B: Value<M> = real!(M, |m| m.boxed.k);
+/// ```
+///
+/// ```compile_fail
+/// # use fmi2_export::{real, Value};
+/// # struct Params { r: [f64; 3], k: f64 }
+/// # struct M { params: Params, v: [f64; 2], i: usize, boxed: Box<Params> }
+/// // Past the end of the array: refused.
+/// const R: Value<M> = real!(M, |m| m.params.r[3]);
+/// ```
 #[macro_export]
 macro_rules! real {
-    ($m:ty, |$x:ident| $place:expr) => {
+    ($m:ty, |$x:ident| $base:ident $(. $field:tt)+ [$index:expr]) => {
         $crate::Value::Real {
-            get: |$x: &$m| $place,
+            get: |$x: &$m| $x $(. $field)+ [$index],
             set: Some(|$x: &mut $m, v: f64| {
-                $place = v;
+                $x $(. $field)+ [$index] = v;
                 Ok(())
             }),
-            place: Some(|$x: &mut $m| &mut $place),
+            // SAFETY: the offset of the path the closure borrows (`Place::__element`).
+            place: Some(const {
+                const INDEX: usize = $index;
+                unsafe {
+                    $crate::variables::Place::<$m>::__element(
+                        ::core::mem::offset_of!($m, $($field).+),
+                        |$x: &$m| &$x $(. $field)+,
+                        INDEX,
+                    )
+                }
+            }),
+            place_co_simulation_only: false,
+        }
+    };
+    ($m:ty, |$x:ident| $base:ident $(. $field:tt)+) => {
+        $crate::Value::Real {
+            get: |$x: &$m| $x $(. $field)+,
+            set: Some(|$x: &mut $m, v: f64| {
+                $x $(. $field)+ = v;
+                Ok(())
+            }),
+            // SAFETY: the offset of the path the closure borrows (`Place::__field`).
+            place: Some(const {
+                unsafe {
+                    $crate::variables::Place::<$m>::__field(
+                        ::core::mem::offset_of!($m, $($field).+),
+                        |$x: &$m| &$x $(. $field)+,
+                    )
+                }
+            }),
             place_co_simulation_only: false,
         }
     };
@@ -439,4 +603,133 @@ pub fn continuous_states<M>(vars: &[Variable<M>]) -> Result<Vec<(usize, usize)>,
         pairs.push((i, j));
     }
     Ok(pairs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Inner {
+        _flag: u8,
+        k: f64,
+        r: [f64; 3],
+    }
+
+    struct Pair(f64, f64);
+
+    struct M {
+        _n: u16,
+        a: f64,
+        inner: Inner,
+        pair: Pair,
+        _tail: u8,
+    }
+
+    const I: usize = 2;
+    const A: Value<M> = real!(M, |m| m.a);
+    const K: Value<M> = real!(M, |m| m.inner.k);
+    const R0: Value<M> = real!(M, |m| m.inner.r[0]);
+    const RI: Value<M> = real!(M, |m| m.inner.r[I]);
+    const P0: Value<M> = real!(M, |m| m.pair.0);
+    const P1: Value<M> = real!(M, |m| m.pair.1);
+
+    fn model() -> M {
+        M {
+            _n: 0,
+            a: 1.0,
+            inner: Inner {
+                _flag: 0,
+                k: 2.0,
+                r: [3.0, 4.0, 5.0],
+            },
+            pair: Pair(-8.0, 6.0),
+            _tail: 0,
+        }
+    }
+
+    fn place(value: &Value<M>) -> Place<M> {
+        match value {
+            Value::Real {
+                place: Some(place), ..
+            } => *place,
+            _ => panic!("no place"),
+        }
+    }
+
+    /// The offset `real!` computes is where the field lies: the field's address minus the
+    /// model's, taken from a value of the model; and the getter and setter reach that field.
+    #[test]
+    fn the_offsets_are_the_fields_addresses() {
+        let mut m = model();
+        let base = &m as *const M as usize;
+        let at = |field: &f64| field as *const f64 as usize - base;
+        let cases: [(&Value<M>, usize, f64); 6] = [
+            (&A, at(&m.a), 1.0),
+            (&K, at(&m.inner.k), 2.0),
+            (&R0, at(&m.inner.r[0]), 3.0),
+            (&RI, at(&m.inner.r[2]), 5.0),
+            (&P0, at(&m.pair.0), -8.0),
+            (&P1, at(&m.pair.1), 6.0),
+        ];
+        for (i, (value, offset, start)) in cases.into_iter().enumerate() {
+            assert_eq!(place(value).offset(), offset, "case {i}");
+            let Value::Real {
+                get,
+                set: Some(set),
+                ..
+            } = value
+            else {
+                panic!("case {i}: no setter");
+            };
+            assert_eq!(get(&m), start, "case {i}");
+            set(&mut m, -start).expect("set");
+            // SAFETY: `offset` is the offset of an `f64` field of `m`, from its addresses.
+            let stored = unsafe { *((&m as *const M as *const u8).add(offset) as *const f64) };
+            assert_eq!(stored, -start, "case {i}");
+        }
+    }
+
+    /// `real_checked_in_model_exchange` keeps the place and getter of the `real!` it takes,
+    /// with the checking setter, for Co-Simulation only.
+    #[test]
+    fn a_checked_input_keeps_its_place() {
+        fn check(m: &mut M, x: f64) -> SetResult {
+            if x < 0.0 {
+                return Err("negative".into());
+            }
+            m.inner.k = x;
+            Ok(())
+        }
+        const CHECKED: Value<M> = Value::real_checked_in_model_exchange(K, check);
+        let Value::Real {
+            get,
+            set: Some(set),
+            place: Some(p),
+            place_co_simulation_only: true,
+        } = CHECKED
+        else {
+            panic!("not a checked input with a place");
+        };
+        assert_eq!(p.offset(), place(&K).offset());
+        let mut m = model();
+        assert_eq!(set(&mut m, -1.0), Err("negative".to_string()));
+        assert_eq!(set(&mut m, 7.0), Ok(()));
+        assert_eq!(get(&m), 7.0);
+    }
+
+    /// The checks of `Place::from_offset`: inside the model and aligned.
+    #[test]
+    fn a_place_outside_the_model_or_unaligned_is_refused() {
+        let size = std::mem::size_of::<M>();
+        // SAFETY (all three): only the checks run; no place is used.
+        let last = unsafe { Place::<M>::from_offset(size - 8) };
+        assert_eq!(last.offset(), size - 8);
+        for offset in [size - 7, size, 4, usize::MAX] {
+            let refused = std::panic::catch_unwind(|| unsafe { Place::<M>::from_offset(offset) });
+            assert!(refused.is_err(), "offset {offset}");
+        }
+        // A model too small for an f64 has no place at all.
+        let refused = std::panic::catch_unwind(|| unsafe { Place::<u32>::from_offset(0) });
+        assert!(refused.is_err());
+    }
 }

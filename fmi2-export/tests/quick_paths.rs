@@ -10,7 +10,7 @@ use fmi2_export::{description, fmu_api, real, Model, StepError, StepReport, Valu
 use serde::{Deserialize, Serialize};
 
 /// Inputs `a`, `b` (plain fields), `boxed` (behind a `Box`: outside the model's own bytes, so
-/// it goes through its setter), `checked` (a setter that refuses negative values), the
+/// it has a setter), `checked` (a setter that refuses negative values), the
 /// parameter `p` and the outputs `sum = a + b` and `fragile` (its getter panics while
 /// `a` is 13).
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -38,7 +38,18 @@ impl Model for Quick {
     const VARIABLES: &'static [Variable<Self>] = &[
         Variable::input("a", vr::A, real!(Quick, |m| m.a)),
         Variable::input("b", vr::B, real!(Quick, |m| m.b)),
-        Variable::input("boxed", vr::BOXED, real!(Quick, |m| *m.boxed)),
+        // Behind a pointer: `real!` refuses it (its doc test), so it has a setter.
+        Variable::input(
+            "boxed",
+            vr::BOXED,
+            Value::real_with_setter(
+                |m: &Quick| *m.boxed,
+                |m: &mut Quick, x: f64| {
+                    *m.boxed = x;
+                    Ok(())
+                },
+            ),
+        ),
         Variable::input(
             "checked",
             vr::CHECKED,
@@ -122,7 +133,7 @@ fn one_and_two_plain_fields_are_written_and_read_back() {
     let back = s.get_reals(&[vr::A, vr::B]).expect("get");
     assert_eq!(back[0].to_bits(), odd.to_bits());
     assert_eq!(back[1].to_bits(), (-0.0f64).to_bits());
-    // A place behind a Box and a setter with a check: through the setter.
+    // A value behind a Box and a setter with a check: through the setter.
     assert_eq!(set(&s, &[vr::BOXED, vr::A], &[8.5, 3.0]), fmi2OK);
     assert_eq!(s.get_reals(&[vr::BOXED, vr::A]), Ok(vec![8.5, 3.0]));
     assert_eq!(set(&s, &[vr::A, vr::CHECKED], &[4.0, 9.0]), fmi2OK);
@@ -182,9 +193,13 @@ fn null_arguments_states_and_logging_take_the_full_path() {
     let null_value = unsafe { (api.set_real)(s.c, v.as_ptr(), 2, std::ptr::null()) };
     assert_eq!(null_value, fmi2Error);
     assert!(messages(&rec)[0].contains("NULL"));
+    // A fresh instance, so that the NULL is the only reason to refuse.
+    let rec = Recorder::new();
+    let s = stepping(&api, &rec, false);
     let mut out = [0.0];
     let null_out = unsafe { (api.get_real)(s.c, v.as_ptr(), 1, std::ptr::null_mut()) };
-    assert_eq!(null_out, fmi2Error, "in the error state or for the NULL");
+    assert_eq!(null_out, fmi2Error);
+    assert!(messages(&rec)[0].contains("NULL"));
     let null_c = unsafe { (api.set_real)(std::ptr::null_mut(), v.as_ptr(), 2, x.as_ptr()) };
     assert_eq!(null_c, fmi2Error);
     let null_c = unsafe { (api.get_real)(std::ptr::null_mut(), v.as_ptr(), 1, out.as_mut_ptr()) };
@@ -240,48 +255,103 @@ fn a_panic_in_a_getter_is_fatal_and_logged() {
 
 /// `fmi2DoStep` compares the end of a step with a stop limit kept beside the snapshot: it
 /// follows the stop time through fmi2SetupExperiment, fmi2Reset and fmi2SetFMUstate (a state
-/// saved under stopTime = 1 refuses a step past 1 after a reset to no stop time).
+/// saved under stopTime = 1 refuses a step past 1 after a reset to no stop time, also after
+/// fmi2SerializeFMUstate and fmi2DeSerializeFMUstate; a state saved without one accepts it).
+/// Each phase starts from a limit other than the one it must set, so each assignment of the
+/// limit is needed.
 #[test]
 fn the_stop_time_follows_setup_reset_and_restore() {
     let api = fmu_api!(crate);
     let rec = Recorder::new();
     let guid = description::guid::<Quick>().expect("guid");
     let s = Slave::instantiate(&api, "quick", &guid, &rec, false).expect("instantiate");
-    let setup = |stop: Option<f64>| {
-        let (defined, stop) = match stop {
-            Some(t) => (fmi2_export::fmi2::fmi2True, t),
-            None => (fmi2_export::fmi2::fmi2False, 0.0),
-        };
-        known(unsafe {
-            (api.setup_experiment)(s.c, fmi2_export::fmi2::fmi2False, 0.0, 0.0, defined, stop)
-        })
+    let past_stop = |rec: &Recorder| {
+        messages(rec)
+            .iter()
+            .any(|m| m.contains("past stopTime = 1"))
     };
-    assert_eq!(setup(Some(1.0)), fmi2OK);
+    assert_eq!(setup(&api, &s, 0.0, Some(1.0)), fmi2OK);
     assert_eq!(s.enter_init(), fmi2OK);
     assert_eq!(s.exit_init(), fmi2OK);
     assert_eq!(s.do_step(0.0, 0.5), fmi2OK);
     let saved = s.get_state().expect("state");
+    let bytes = s.serialize(saved).expect("serialize");
     // Up to the stop time, within its tolerance, and not past it.
     assert_eq!(s.do_step(0.5, 0.5 + 1e-13), fmi2OK);
     assert_eq!(s.set_state(saved), fmi2OK);
     assert_eq!(s.do_step(0.5, 0.6), fmi2Error);
-    assert!(messages(&rec)
-        .iter()
-        .any(|m| m.contains("past stopTime = 1")));
+    assert!(past_stop(&rec));
 
-    // Reset: no stop time until the next setup.
+    // Reset (from the limit of stopTime = 1): no stop time, straight into initialization
+    // without fmi2SetupExperiment.
     assert_eq!(s.reset(), fmi2OK);
-    assert_eq!(setup(None), fmi2OK);
     assert_eq!(s.enter_init(), fmi2OK);
     assert_eq!(s.exit_init(), fmi2OK);
     assert_eq!(s.do_step(0.0, 5.0), fmi2OK);
+    let unlimited = s.get_state().expect("state");
     // The saved state brings its stop time back.
     assert_eq!(s.set_state(saved), fmi2OK);
     assert_eq!(s.do_step(0.5, 0.6), fmi2Error);
-    assert!(messages(&rec)
-        .iter()
-        .any(|m| m.contains("past stopTime = 1")));
+    assert!(past_stop(&rec));
     assert_eq!(s.set_state(saved), fmi2OK);
     assert_eq!(s.do_step(0.5, 0.5), fmi2OK);
-    assert_eq!(s.free_state(saved), fmi2OK);
+    // A state without a stop time takes the limit of stopTime = 1 away.
+    assert_eq!(s.set_state(unlimited), fmi2OK);
+    assert_eq!(s.do_step(5.0, 1.0), fmi2OK);
+    // So does the serialized state, read back while the instance has no limit.
+    assert_eq!(s.reset(), fmi2OK);
+    assert_eq!(s.enter_init(), fmi2OK);
+    assert_eq!(s.exit_init(), fmi2OK);
+    let read_back = s.deserialize(&bytes).expect("deserialize");
+    assert_eq!(s.set_state(read_back), fmi2OK);
+    assert_eq!(s.do_step(0.5, 0.6), fmi2Error);
+    assert!(past_stop(&rec));
+    for state in [saved, unlimited, read_back] {
+        assert_eq!(s.free_state(state), fmi2OK);
+    }
+}
+
+/// fmi2SetupExperiment with `startTime` and, if given, `stopTime`.
+fn setup(
+    api: &fmi2_export::testing::Api,
+    s: &Slave,
+    start: f64,
+    stop: Option<f64>,
+) -> fmi2_export::fmi2::fmi2Status {
+    let (defined, stop) = match stop {
+        Some(t) => (fmi2_export::fmi2::fmi2True, t),
+        None => (fmi2_export::fmi2::fmi2False, 0.0),
+    };
+    known(unsafe {
+        (api.setup_experiment)(s.c, fmi2_export::fmi2::fmi2False, 0.0, start, defined, stop)
+    })
+}
+
+/// A step whose end `t + h` overflows to infinity is refused (fmi2Error), with no stop time
+/// as with the largest ones: accepting it would put the instance at t = inf, where the time
+/// check `|t - inf| <= tol * inf` holds for any `t`, -inf included.
+#[test]
+fn a_step_that_ends_at_infinity_is_refused() {
+    let api = fmu_api!(crate);
+    let guid = description::guid::<Quick>().expect("guid");
+    for stop in [None, Some(f64::MAX), Some(f64::INFINITY)] {
+        let rec = Recorder::new();
+        let s = Slave::instantiate(&api, "quick", &guid, &rec, false).expect("instantiate");
+        assert_eq!(setup(&api, &s, 1.7e308, stop), fmi2OK, "{stop:?}");
+        assert_eq!(s.enter_init(), fmi2OK);
+        assert_eq!(s.exit_init(), fmi2OK);
+        // Up to a finite end: 1.7e308 + 1e307 = 1.8e308 > f64::MAX overflows, 1e306 not.
+        assert_eq!(s.do_step(1.7e308, 1e306), fmi2OK, "{stop:?}");
+        let t: f64 = 1.7e308 + 1e306;
+        assert!(t.is_finite() && (t + 1.7e308).is_infinite());
+        assert_eq!(s.do_step(t, 1.7e308), fmi2Error, "{stop:?}");
+        let logged = messages(&rec);
+        assert_eq!(logged.len(), 1, "{stop:?}: {logged:?}");
+        let why = if stop.is_some() {
+            "past stopTime"
+        } else {
+            "past the largest finite time"
+        };
+        assert!(logged[0].contains(why), "{stop:?}: {logged:?}");
+    }
 }

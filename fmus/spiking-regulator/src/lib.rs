@@ -282,10 +282,10 @@ impl Model for SpikingRegulator {
 
     const VARIABLES: &'static [Variable<Self>] = variable_table![
         // Inputs.
-        Variable::input("T_core", vr::T_CORE, Value::real_checked_in_model_exchange(|m: &R| m.t_core, R::set_t_core, |m: &mut R| &mut m.t_core))
+        Variable::input("T_core", vr::T_CORE, Value::real_checked_in_model_exchange(real!(R, |m| m.t_core), R::set_t_core))
             .unit("degC")
             .describe("Core temperature T sensed by neurons 1 (warm) and 2 (cold); range [-55, 150] degC (the circuit's rated range), outside it fmi2DoStep (Model Exchange: fmi2SetReal) returns fmi2Error"),
-        Variable::input("T_amb", vr::T_AMB, Value::real_checked_in_model_exchange(|m: &R| m.t_amb, R::set_t_amb, |m: &mut R| &mut m.t_amb))
+        Variable::input("T_amb", vr::T_AMB, Value::real_checked_in_model_exchange(real!(R, |m| m.t_amb), R::set_t_amb))
             .unit("degC")
             .describe("Ambient temperature T_amb sensed by neurons 3 (warm) and 4 (cold); range [-55, 150] degC (the circuit's rated range), outside it fmi2DoStep (Model Exchange: fmi2SetReal) returns fmi2Error"),
         // Outputs: functions of the state only (no direct feedthrough from the inputs).
