@@ -1025,18 +1025,19 @@ impl<M: Model> Instance<M> {
     pub fn do_step(&mut self, t: f64, h: f64) -> fmi2Status {
         let expected = self.snapshot.time;
         // FMI 2.0 (fmi2SetupExperiment): "if the environment tries to compute past stopTime
-        // the FMU has to return fmi2Error". Without a stop time the limit is `f64::MAX`: a
-        // step whose end overflows to infinity is refused too, so the time stays finite.
-        let within_stop = t + h <= self.stop_limit;
+        // the FMU has to return fmi2Error". The limit is at most `f64::MAX`, so a step whose
+        // end overflows to infinity is refused too, with or without a stop time (a NaN end
+        // comes only from a NaN or infinite argument, which the checks below refuse).
+        let past_stop = t + h > self.stop_limit;
         // Floating-point comparisons only, each false for NaN, so that a NaN or infinite
         // argument fails them: `h` finite and positive; `t` within the tolerance of the
         // instance's time, which also refuses a non-finite `t` (the time is finite: the start
-        // time is checked, and each accepted step ends at a finite `t + h`, `within_stop`).
+        // time is checked, and each accepted step ends at a finite `t + h`, not `past_stop`).
         // The same calls fail as with `is_finite` tests, which cost twice the instructions
         // (an integer classification of the bits); `refuse_step` says which check failed.
         let step_valid = h > 0.0 && h <= f64::MAX;
         let on_time = (t - expected).abs() <= TIME_TOLERANCE * expected.abs().max(1.0);
-        if !(step_valid && on_time && within_stop) {
+        if !(step_valid && on_time) || past_stop {
             return self.refuse_step(t, h);
         }
         match self.snapshot.model.do_step(t, h) {
