@@ -3,9 +3,11 @@ the KeyboardInterrupt, the FMUs terminated, and the interpreter still usable.
 
 Each test runs a child interpreter whose run would take hours (stop = 1e7 s at 1 ms), so a
 SIGINT that does not stop it makes the child miss the test's timeout: the test can fail.
-The child's signalling thread sends SIGINT until the call has returned: a SIGINT that lands
-in Python's own bytecode just before the call enters the master raises there, without
-rows, and the child simply calls again, so no timing of the machine decides the outcome.
+The child's signalling thread sends one SIGINT, and another only if the call has not
+returned RESEND seconds later: a SIGINT that lands in Python's own bytecode just before the
+call enters the master raises there, without rows, and the child calls again. pandas is
+imported before, so that nothing slow runs between the master's return and the child's
+report, where a second SIGINT would land in Python code.
 """
 
 import subprocess
@@ -17,15 +19,19 @@ import pytest
 CHILD = textwrap.dedent(
     """
     import os, signal, sys, threading
+    import pandas
     import thermoreg
 
+    RESEND = 10.0
     returned = threading.Event()
 
     def interrupt_until_returned():
-        # The first SIGINT after the master started its run stops it; until the call
-        # returns, one every 0.2 s.
-        while not returned.wait(0.2):
+        # The first SIGINT after the master started its run stops it; the master looks
+        # every 50 ms, so the call returns well within RESEND.
+        returned.wait(0.5)
+        while not returned.is_set():
             os.kill(os.getpid(), signal.SIGINT)
+            returned.wait(RESEND)
 
     threading.Thread(target=interrupt_until_returned, daemon=True).start()
     for attempt in range(100):
