@@ -148,10 +148,10 @@ struct Ode<'c, 'a> {
     /// The FMUs' states of the point being set: the solver's scaled states times the
     /// nominals (kept, so that an evaluation does not allocate).
     unscaled: Vec<f64>,
-    /// The values of one component's continuous inputs ([`plan::ContinuousInputs`]), kept
+    /// The values of one component's continuous inputs ([`plan::ContinuousReals`]), kept
     /// for the same reason.
     continuous: Vec<f64>,
-    /// The values of one component's continuous outputs ([`plan::ContinuousOutputs`]).
+    /// The values of one component's continuous outputs ([`plan::ContinuousReals`]).
     outputs: Vec<f64>,
     /// The event iteration's buffers, kept so that an event allocates nothing once warm:
     /// per component whether its states are to be read back, the components asking for

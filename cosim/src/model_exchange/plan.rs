@@ -45,15 +45,15 @@ pub(crate) struct Plan {
     /// (`completedIntegratorStepNotNeeded` is not declared).
     pub(crate) completed_step_needed: Vec<bool>,
     /// Per ME component whose connected inputs are not all continuous Reals: the ones that
-    /// are ([`ContinuousInputs`]); `None` where every input may be set in continuous-time
+    /// are ([`ContinuousReals`]); `None` where every input may be set in continuous-time
     /// mode (filled by [`Plan::split_inputs`] once the exchange buffers exist).
-    pub(crate) continuous_inputs: Vec<Option<ContinuousInputs>>,
+    pub(crate) continuous_inputs: Vec<Option<ContinuousReals>>,
     /// The times at which an input-table column held into an ME component's discrete
     /// input changes value, in order: time events of the system (module doc).
     pub(crate) input_events: Vec<f64>,
     /// Per ME component whose connected outputs are not all continuous Reals: the ones that
-    /// are ([`ContinuousOutputs`]); `None` where all are (filled by [`Plan::split_outputs`]).
-    pub(crate) continuous_outputs: Vec<Option<ContinuousOutputs>>,
+    /// are ([`ContinuousReals`]); `None` where all are (filled by [`Plan::split_outputs`]).
+    pub(crate) continuous_outputs: Vec<Option<ContinuousReals>>,
     /// Per component `s`: the ME components whose outputs reach the inputs of `s` (directly,
     /// or through components whose outputs feed through from their inputs): what must be at
     /// the point for `s`'s event indicators to be current. `s` itself only when it feeds
@@ -61,25 +61,36 @@ pub(crate) struct Plan {
     pub(crate) upstream: Vec<Vec<bool>>,
 }
 
-/// The connected outputs of one component that may change between events: the Reals of
-/// variability continuous (FMI 2.0 section 2.2.7: a discrete variable changes only at events).
+/// The part of one component's batch of Reals that is exchanged between events, when it is
+/// not the whole batch: the connected outputs that may change between events (the Reals of
+/// variability continuous: FMI 2.0 section 2.2.7, a discrete variable changes only at
+/// events), or the inputs that may be set in continuous-time mode (FMI 2.0 section 3.2.3:
+/// only Reals of causality input and variability continuous; discrete inputs, Integers,
+/// Booleans, Strings and tunable parameters only in event mode).
 #[derive(Debug, Clone)]
-pub(crate) struct ContinuousOutputs {
-    /// Their positions in the component's output batch of Reals.
+pub(crate) struct ContinuousReals {
+    /// Their positions in the component's batch of Reals.
     pub(crate) index: Vec<usize>,
     /// Their value references, in the same order.
     pub(crate) vrs: Vec<u32>,
 }
 
-/// The continuous Real inputs of one component: what may be set in continuous-time mode
-/// (FMI 2.0 section 3.2.3: there only Reals of causality input and variability continuous;
-/// discrete inputs, Integers, Booleans, Strings and tunable parameters only in event mode).
-#[derive(Debug, Clone)]
-pub(crate) struct ContinuousInputs {
-    /// Their positions in the component's input batch of Reals.
-    pub(crate) index: Vec<usize>,
-    /// Their value references, in the same order.
-    pub(crate) vrs: Vec<u32>,
+impl ContinuousReals {
+    /// The Reals of `batch` that `continuous` accepts, or None when they are the whole batch
+    /// (then the batch's own calls serve).
+    fn of(batch: &Batch, continuous: impl Fn(u32) -> bool) -> Option<Self> {
+        let index: Vec<usize> = (0..batch.real_vrs.len())
+            .filter(|&i| continuous(batch.real_vrs[i]))
+            .collect();
+        let all = index.len() == batch.real_vrs.len()
+            && batch.integer_vrs.is_empty()
+            && batch.boolean_vrs.is_empty()
+            && batch.string_vrs.is_empty();
+        (!all).then(|| {
+            let vrs = index.iter().map(|&i| batch.real_vrs[i]).collect();
+            ContinuousReals { index, vrs }
+        })
+    }
 }
 
 /// The 0-based index of variable `name` in `ModelVariables`.
@@ -285,17 +296,7 @@ impl Plan {
                         && v.variability == Variability::Continuous
                 })
             };
-            let index: Vec<usize> = (0..batch.real_vrs.len())
-                .filter(|&i| continuous(batch.real_vrs[i]))
-                .collect();
-            let all = index.len() == batch.real_vrs.len()
-                && batch.integer_vrs.is_empty()
-                && batch.boolean_vrs.is_empty()
-                && batch.string_vrs.is_empty();
-            if !all {
-                let vrs = index.iter().map(|&i| batch.real_vrs[i]).collect();
-                self.continuous_inputs[s] = Some(ContinuousInputs { index, vrs });
-            }
+            self.continuous_inputs[s] = ContinuousReals::of(batch, continuous);
         }
         let Some(table) = table else { return };
         let mut events = Vec::new();
@@ -319,7 +320,7 @@ impl Plan {
 
     /// Splits each ME component's connected outputs (its output batch `outputs[s]`) into the
     /// continuous Reals, read at every evaluation of the right-hand side, and the others,
-    /// read in event mode only ([`ContinuousOutputs`]).
+    /// read in event mode only ([`ContinuousReals`]).
     pub(crate) fn split_outputs(&mut self, system: &SystemStructure, outputs: &[&Batch]) {
         for (s, batch) in outputs.iter().enumerate() {
             if !self.me[s] {
@@ -333,17 +334,7 @@ impl Plan {
                         && v.variability == Variability::Continuous
                 })
             };
-            let index: Vec<usize> = (0..batch.real_vrs.len())
-                .filter(|&i| continuous(batch.real_vrs[i]))
-                .collect();
-            let all = index.len() == batch.real_vrs.len()
-                && batch.integer_vrs.is_empty()
-                && batch.boolean_vrs.is_empty()
-                && batch.string_vrs.is_empty();
-            if !all {
-                let vrs = index.iter().map(|&i| batch.real_vrs[i]).collect();
-                self.continuous_outputs[s] = Some(ContinuousOutputs { index, vrs });
-            }
+            self.continuous_outputs[s] = ContinuousReals::of(batch, continuous);
         }
     }
 
