@@ -5,67 +5,18 @@ unzipping and instantiation cancel out.
 
     python3 benches/cg_split.py SHORT.out LONG.out STEPS [--inclusive] [--min N]
 
-Reads the callgrind format itself instead of calling callgrind_annotate, which merges
-functions of the same name in different objects (the FMU libraries all instantiate the same
-generic fmi2-export glue, so their costs would be added up under one object's name).
+The profiles are read by callgrind.py (why not callgrind_annotate: there).
 """
-import collections
 import os
-import re
 import sys
+
+import callgrind
 
 
 def load(path):
     """Self and inclusive cost per (object, function)."""
-    names = {"ob": {}, "fn": {}, "fl": {}}
-    self_cost = collections.Counter()
-    incl_calls = collections.Counter()
-    ob = fn = cob = None
-    pending_call = False
-    # Compressed names: "(id) name" defines, "(id)" refers.
-    def name(kind, text):
-        m = re.match(r"\((\d+)\)(?: (.*))?$", text)
-        if not m:
-            return text
-        if m.group(2) is not None:
-            names[kind][m.group(1)] = m.group(2)
-        return names[kind].get(m.group(1), text)
-    with open(path) as f:
-        for line in f:
-            line = line.rstrip("\n")
-            if not line:
-                continue
-            c = line[0]
-            if c.isdigit() or c in "+-*":
-                parts = line.split()
-                if len(parts) < 2:
-                    continue
-                ir = int(parts[1])
-                if pending_call:
-                    incl_calls[(ob, fn)] += ir
-                    pending_call = False
-                else:
-                    self_cost[(ob, fn)] += ir
-                continue
-            key, _, val = line.partition("=")
-            if key == "ob":
-                # By file name: each run unzips the FMUs into a fresh temporary directory.
-                ob = os.path.basename(name("ob", val))
-                cob = None
-            elif key == "fn":
-                fn = name("fn", val)
-            elif key in ("fl", "fi", "fe", "cfi", "cfl"):
-                name("fl", val)
-            elif key == "cob":
-                cob = os.path.basename(name("ob", val))
-            elif key == "cfn":
-                name("fn", val)
-            elif key == "calls":
-                pending_call = True
-    incl = collections.Counter(self_cost)
-    for k, v in incl_calls.items():
-        incl[k] += v
-    return self_cost, incl
+    self_cost, edges = callgrind.load(path)
+    return self_cost, callgrind.inclusive_by_function(self_cost, edges)
 
 
 def short(obj):
