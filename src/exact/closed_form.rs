@@ -80,35 +80,184 @@ pub fn flow(
     half_va: f64,
     t: f64,
 ) {
-    let i_lp = integral_exp(lp.lambda, t);
-    // e^{lambda_LP t} = 1 + lambda_LP I(lambda_LP, t).
-    let e_lp = 1.0 + lp.lambda * i_lp;
-    // u(s) = c0 + sum_j weight_j (V_j(0) - V_eq,j) e^{lambda_j s}.
-    let mut c0 = 0.0;
-    let mut forced = 0.0;
-    let mut last: Option<(f64, f64, f64)> = None;
-    for j in 0..2 {
-        if !present[j] {
-            continue;
+    FlowPlan::new(*coef, *weight, *present, *lp, half_va).advance(v, v_lp, t);
+}
+
+/// [`flow`] with the parts that depend only on the coefficients computed once, when they
+/// change (the engine keeps one per switch state; model B's never changes): the constant
+/// part `c0` of `u(s)` and whether the two buffers share a rate. [`Self::advance`] then
+/// takes the same operations in the same order as the flow written out in full, so the
+/// same bits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlowPlan {
+    coef: [Affine; 2],
+    weight: [f64; 2],
+    present: [bool; 2],
+    lp: LowPass,
+    /// `c0 = sum_j weight_j (V_eq,j - V_A/2)` over the present buffers, summed from 0 in
+    /// index order.
+    c0: f64,
+    /// Whether buffer 1 takes buffer 0's factors: both present with equal rates (equal
+    /// capacitances, same switches).
+    shared: bool,
+}
+
+impl FlowPlan {
+    pub fn new(
+        coef: [Affine; 2],
+        weight: [f64; 2],
+        present: [bool; 2],
+        lp: LowPass,
+        half_va: f64,
+    ) -> Self {
+        let mut c0 = 0.0;
+        for j in (0..2).filter(|&j| present[j]) {
+            c0 += weight[j] * (coef[j].v_eq - half_va);
         }
-        let Affine { lambda, v_eq } = coef[j];
-        let (e, dd) = match last {
-            // Both buffers share a rate (equal capacitances, same switches): reuse.
-            Some((l, e, dd)) if l == lambda => (e, dd),
-            _ => buffer_factors(lambda, lp.lambda, e_lp, t),
-        };
-        last = Some((lambda, e, dd));
-        let dv0 = v[j] - v_eq;
-        v[j] = v_eq + dv0 * e;
-        c0 += weight[j] * (v_eq - half_va);
-        forced += weight[j] * dv0 * dd;
+        Self {
+            coef,
+            weight,
+            present,
+            lp,
+            c0,
+            shared: present[0] && present[1] && coef[0].lambda == coef[1].lambda,
+        }
     }
-    *v_lp = *v_lp * e_lp + lp.b * (c0 * i_lp + forced);
+
+    /// Advances the buffers `v` and the filter `v_lp` by `t >= 0`.
+    #[inline(always)]
+    pub fn advance(&self, v: &mut [f64; 2], v_lp: &mut f64, t: f64) {
+        let lp = &self.lp;
+        let i_lp = integral_exp(lp.lambda, t);
+        // e^{lambda_LP t} = 1 + lambda_LP I(lambda_LP, t).
+        let e_lp = 1.0 + lp.lambda * i_lp;
+        // u(s) = c0 + sum_j weight_j (V_j(0) - V_eq,j) e^{lambda_j s}.
+        // Buffer j over t with its factors (e^{lambda_j t}, D(lambda_j, lambda_LP, t)): its
+        // voltage and its term of the forced response. The two buffers are written out (not a
+        // loop over j) so that `v` stays in registers.
+        let term = |j: usize, v: &mut f64, (e, dd): (f64, f64)| {
+            let Affine { v_eq, .. } = self.coef[j];
+            let dv0 = *v - v_eq;
+            *v = v_eq + dv0 * e;
+            self.weight[j] * dv0 * dd
+        };
+        let factors = |j: usize| buffer_factors(self.coef[j].lambda, lp.lambda, e_lp, t);
+        let [v0, v1] = v;
+        let mut forced = 0.0;
+        let mut shared = (0.0, 0.0);
+        if self.present[0] {
+            shared = factors(0);
+            forced += term(0, v0, shared);
+        }
+        if self.present[1] {
+            let f = if self.shared { shared } else { factors(1) };
+            forced += term(1, v1, f);
+        }
+        *v_lp = *v_lp * e_lp + lp.b * (self.c0 * i_lp + forced);
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The flow as it was written out in full before [`FlowPlan`] (every coefficient-only
+    /// part recomputed per call), kept as the reference of the plan's bits.
+    #[allow(clippy::too_many_arguments)]
+    fn flow_written_out(
+        v: &mut [f64; 2],
+        v_lp: &mut f64,
+        coef: &[Affine; 2],
+        weight: &[f64; 2],
+        present: &[bool; 2],
+        lp: &LowPass,
+        half_va: f64,
+        t: f64,
+    ) {
+        let i_lp = integral_exp(lp.lambda, t);
+        // e^{lambda_LP t} = 1 + lambda_LP I(lambda_LP, t).
+        let e_lp = 1.0 + lp.lambda * i_lp;
+        // u(s) = c0 + sum_j weight_j (V_j(0) - V_eq,j) e^{lambda_j s}.
+        let mut c0 = 0.0;
+        let mut forced = 0.0;
+        let mut last: Option<(f64, f64, f64)> = None;
+        for j in 0..2 {
+            if !present[j] {
+                continue;
+            }
+            let Affine { lambda, v_eq } = coef[j];
+            let (e, dd) = match last {
+                // Both buffers share a rate (equal capacitances, same switches): reuse.
+                Some((l, e, dd)) if l == lambda => (e, dd),
+                _ => buffer_factors(lambda, lp.lambda, e_lp, t),
+            };
+            last = Some((lambda, e, dd));
+            let dv0 = v[j] - v_eq;
+            v[j] = v_eq + dv0 * e;
+            c0 += weight[j] * (v_eq - half_va);
+            forced += weight[j] * dv0 * dd;
+        }
+        *v_lp = *v_lp * e_lp + lp.b * (c0 * i_lp + forced);
+    }
+
+    /// [`FlowPlan::advance`] gives the bits of the flow written out in full: random
+    /// coefficients (shared and distinct rates, rates above and below the filter's, zero),
+    /// weights, either buffer absent, intervals from 0 to 1e3 s.
+    #[test]
+    fn the_flow_plan_has_the_bits_of_the_written_out_flow() {
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut shared = 0;
+        for case in 0..100_000 {
+            let lambda0 = -10f64.powf(4.0 * next() - 2.0);
+            let lambda1 = match case % 4 {
+                0 => lambda0,
+                1 => 0.0,
+                _ => -10f64.powf(4.0 * next() - 2.0),
+            };
+            let coef = [
+                Affine {
+                    lambda: lambda0,
+                    v_eq: 10.0 * next(),
+                },
+                Affine {
+                    lambda: lambda1,
+                    v_eq: 10.0 * next(),
+                },
+            ];
+            let weight = [1.0, 20.0 * next() - 10.0];
+            let present = [case % 7 != 3, case % 5 != 2];
+            let lp = LowPass {
+                lambda: -10f64.powf(3.0 * next() - 1.5),
+                b: 10.0 * next() - 5.0,
+            };
+            let half_va = 5.0 * next();
+            let t = match case % 3 {
+                0 => 1e-3 * next(),
+                1 => 0.0,
+                _ => 1e3 * next(),
+            };
+            let v0 = [10.0 * next(), 10.0 * next()];
+            let lp0 = 10.0 * next() - 5.0;
+            let (mut v, mut v_lp) = (v0, lp0);
+            flow_written_out(&mut v, &mut v_lp, &coef, &weight, &present, &lp, half_va, t);
+            let plan = FlowPlan::new(coef, weight, present, lp, half_va);
+            shared += usize::from(plan.shared);
+            let (mut w, mut w_lp) = (v0, lp0);
+            plan.advance(&mut w, &mut w_lp, t);
+            assert_eq!(
+                [v[0], v[1], v_lp].map(f64::to_bits),
+                [w[0], w[1], w_lp].map(f64::to_bits),
+                "{coef:?} {weight:?} {present:?} {lp:?} {half_va} {t}"
+            );
+        }
+        assert!(shared > 10_000, "{shared}");
+    }
 
     #[test]
     fn integral_exp_matches_series_for_tiny_arguments() {

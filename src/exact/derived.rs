@@ -3,7 +3,7 @@
 //! switches), so recomputing them after a restore gives the same bits and the run continues
 //! bit-identically.
 
-use super::closed_form::{self, Affine, LowPass};
+use super::closed_form::{Affine, FlowPlan, LowPass};
 use super::neuron::{
     charge_time, discharge_duration, phase_end, NeuronMode, NeuronPhase, NeuronRates,
 };
@@ -100,6 +100,33 @@ impl SensorConstants {
     /// (degC): [`sensor_currents`] then [`NeuronRates::for_model`], operation for operation.
     #[inline]
     pub fn rates(&self, t: f64, first: usize) -> [NeuronRates; 2] {
+        let [warm, cold] = self.currents(t);
+        [self.neuron(first, warm), self.neuron(first + 1, cold)]
+    }
+
+    /// Model B's [`Self::rates`] written into `rates[first]`, `rates[first + 1]` in place:
+    /// only the fields that depend on the temperature (slope, charge time, `V_inf`), with the
+    /// same operations, so the same bits; `tau` (`R5 C_i`) and `discharge_from_on` (infinite
+    /// in model B) are the same for every temperature and stay as they are. No copy of a
+    /// `NeuronRates` on the way (DESIGN.md's exact engine re-derives the rates every step of
+    /// the ramp).
+    #[inline(always)]
+    pub fn update_b(&self, t: f64, first: usize, rates: &mut [NeuronRates; 4]) {
+        debug_assert_eq!(self.model, SpikeModel::B);
+        let [warm, cold] = self.currents(t);
+        for (k, i_fet) in [(0, warm), (1, cold)] {
+            let i = first + k;
+            let r = &mut rates[i];
+            r.slope = i_fet / self.c[i];
+            r.charge_from_off = charge_time(r.slope, self.span, self.v_off, self.v_on);
+            r.v_inf = i_fet * self.r5;
+        }
+    }
+
+    /// The charge currents `[warm, cold]` at temperature `t` (degC): eqs. thermistor,
+    /// gate1..gate4 and ifet, the operations of [`sensor_currents`] in its order.
+    #[inline(always)]
+    fn currents(&self, t: f64) -> [f64; 2] {
         // circuit::thermistor::r_ntc
         let r = self.r25 * (self.b * (1.0 / (t + KELVIN_OFFSET) - self.inv_t_ref_k)).exp();
         // circuit::gate::v_g_warm, v_g_cold
@@ -111,10 +138,62 @@ impl SensorConstants {
             let overdrive = v_g - self.vcc - self.v_th;
             self.kp * overdrive * overdrive
         };
-        [
-            self.neuron(first, i_fet(v_warm)),
-            self.neuron(first + 1, i_fet(v_cold)),
-        ]
+        [i_fet(v_warm), i_fet(v_cold)]
+    }
+
+    /// Event-rate bounds that hold for the rates of every input temperature (model B; for
+    /// model A none, NaN: its check uses the bounds of the current rates). They let an
+    /// advance with changed inputs take the new rates in place without first checking them.
+    ///
+    /// A lower bound of `charge_from_off = (V_on - V_off) / slope` over all T: with every
+    /// resistance, `R25`, B, `Kp` and `C_i` positive, each gate voltage of eqs. gate1..gate4
+    /// is `Vcc` divided by at least one (`|V_g| <= |Vcc|`; the cold gate within two
+    /// roundings of it), so the overdrive of eq. ifet is at most `A = 2|Vcc| + |V_th|` in
+    /// magnitude, the current at most `Kp A^2` and the slope at most `Kp A^2 / C_i`, each
+    /// within a few roundings (rounding is monotone). Then `charge_from_off >= (V_on - V_off)
+    /// C_i / (Kp A^2) (1 - 16 eps)`, and half of that computed (six roundings, each of
+    /// relative size eps) is below it. No NaN arises on the way for any T above absolute
+    /// zero (a thermistor resistance of 0 or infinity gives finite gate voltages), and the
+    /// bound is only used when every intermediate is a normal number (far from underflow, so
+    /// each rounding is relative), otherwise it is NaN and never admits.
+    pub fn input_bounds(&self) -> RateBounds {
+        let none = RateBounds::NONE;
+        // Normal numbers far from both ends, so that no product or quotient below leaves the
+        // normal range (relative roundings only) and no `0 * inf` can occur.
+        let normal = |x: f64| (1e-100..=1e100).contains(&x);
+        let constants = [
+            self.r25,
+            self.b,
+            self.half_r1,
+            self.inv_r3,
+            self.r2,
+            self.inv_r2_r7,
+            self.r8,
+            self.r9,
+            self.kp,
+            self.span,
+        ];
+        if self.model != SpikeModel::B
+            || !constants.into_iter().chain(self.c).all(normal)
+            || !(self.vcc == 0.0 || normal(self.vcc.abs()))
+            || !(self.v_th.is_finite() && self.inv_t_ref_k.is_finite())
+        {
+            return none;
+        }
+        let a = 2.0 * self.vcc.abs() + self.v_th.abs();
+        let i_max = self.kp * a * a;
+        if !normal(a) || !normal(i_max) {
+            return none;
+        }
+        let c_min = self.c.into_iter().fold(f64::INFINITY, f64::min);
+        let bound = 0.5 * (self.span * c_min / i_max);
+        if !normal(bound) {
+            return none;
+        }
+        RateBounds {
+            min_interval: bound,
+            min_cycle: bound,
+        }
     }
 
     /// [`NeuronRates::for_model`] of neuron `i` with its parameter-only parts cached.
@@ -142,8 +221,10 @@ pub struct Derived {
     /// The inputs `rates` were computed for.
     pub inputs: HeldInputs,
     pub rates: [NeuronRates; 4],
-    /// The event-rate bounds of `rates`.
+    /// The event-rate bounds of `rates` ([`RateBounds::NONE`] when not recomputed for them).
     pub bounds: RateBounds,
+    /// Event-rate bounds that hold for every input ([`SensorConstants::input_bounds`]).
+    pub input_bounds: RateBounds,
     /// Next event instant of each neuron (infinite: none), kept current by the event loop.
     pub t_event: [f64; 4],
     /// Model B's jump ratio of neuron i on its own buffer.
@@ -158,6 +239,9 @@ pub struct Derived {
     pub present: [bool; 2],
     pub lp: LowPass,
     pub half_va: f64,
+    /// The flow's coefficient-only parts for `coef`, `weight`, `present`, `lp`, `half_va`;
+    /// rebuilt ([`Self::refresh_plan`]) whenever one of them changes.
+    pub plan: FlowPlan,
 }
 
 impl Derived {
@@ -193,24 +277,29 @@ impl Derived {
             })
         });
         let (lambda, b) = lowpass::coefficients(p);
-        let mut d = Self {
-            sensor: SensorConstants::new(p, model),
+        let lp = LowPass { lambda, b };
+        let coef: [Affine; 2] =
+            std::array::from_fn(|j| table[j][switch_index(state.s_b[2 * j], state.s_b[2 * j + 1])]);
+        let weight = [1.0, if p.feedforward { p.k } else { 0.0 }];
+        let present = [true, p.feedforward];
+        let half_va = 0.5 * p.v_a;
+        let sensor = SensorConstants::new(p, model);
+        Self {
+            input_bounds: sensor.input_bounds(),
+            sensor,
             inputs,
             rates,
             bounds,
             t_event,
             jump_ratio,
             table,
-            coef: [table[0][0], table[1][0]],
-            weight: [1.0, if p.feedforward { p.k } else { 0.0 }],
-            present: [true, p.feedforward],
-            lp: LowPass { lambda, b },
-            half_va: 0.5 * p.v_a,
-        };
-        for j in 0..2 {
-            d.update_coef(state, j);
+            coef,
+            weight,
+            present,
+            lp,
+            half_va,
+            plan: FlowPlan::new(coef, weight, present, lp, half_va),
         }
-        d
     }
 
     /// The rates `[warm, cold]` of the neurons sensing T (`first` = 0, neurons 1, 2) or
@@ -260,25 +349,50 @@ impl Derived {
         }
     }
 
+    /// Model B, the held temperature of neurons `first`, `first + 1` changed to `t`: their
+    /// rates for `t` ([`SensorConstants::update_b`]), their phases re-anchored at `time` with
+    /// the voltages `v` there, and their next event instants from the new anchors, as
+    /// [`Self::commit_pair`] computes them.
+    #[inline(always)]
+    pub fn reanchor_b(
+        &mut self,
+        t: f64,
+        first: usize,
+        time: f64,
+        v: &[f64; 4],
+        phases: &mut [NeuronPhase; 4],
+    ) {
+        self.sensor.update_b(t, first, &mut self.rates);
+        for i in first..first + 2 {
+            let ph = &mut phases[i];
+            ph.t_anchor = time;
+            ph.v_anchor = v[i];
+            self.t_event[i] = phase_end(ph, &self.rates[i], self.sensor.v_on, self.sensor.v_off);
+        }
+    }
+
     /// Advances the buffers `v` and the filter `v_lp` by `t` under the current switches
-    /// ([`closed_form::flow`]).
-    #[inline]
+    /// ([`closed_form::flow`](super::closed_form::flow), through [`Self::plan`]).
+    #[inline(never)]
     pub fn flow(&self, v: &mut [f64; 2], v_lp: &mut f64, t: f64) {
-        closed_form::flow(
-            v,
-            v_lp,
-            &self.coef,
-            &self.weight,
-            &self.present,
-            &self.lp,
-            self.half_va,
-            t,
-        );
+        self.plan.advance(v, v_lp, t);
     }
 
     /// Re-reads buffer j's coefficients from the switches S_b of its warm and cold neuron.
     pub fn update_coef(&mut self, state: &RegulatorState, j: usize) {
         self.coef[j] = self.table[j][switch_index(state.s_b[2 * j], state.s_b[2 * j + 1])];
+        self.refresh_plan();
+    }
+
+    /// Sets the weight of the feedforward buffer (K, or 0 without feedforward).
+    pub fn set_weight_ff(&mut self, w: f64) {
+        self.weight[1] = w;
+        self.refresh_plan();
+    }
+
+    /// Rebuilds [`Self::plan`] from the flow's coefficients.
+    fn refresh_plan(&mut self) {
+        self.plan = FlowPlan::new(self.coef, self.weight, self.present, self.lp, self.half_va);
     }
 }
 
@@ -324,6 +438,12 @@ pub struct RateBounds {
 }
 
 impl RateBounds {
+    /// Bounds that admit nothing (NaN), for rates whose bounds were not computed.
+    pub const NONE: Self = Self {
+        min_interval: f64::NAN,
+        min_cycle: f64::NAN,
+    };
+
     pub fn new(p: &RegulatorParams, model: SpikeModel, rates: [&NeuronRates; 4]) -> Self {
         // Takes a NaN in and keeps it (`x < NaN` is false).
         let nan_min = |min: f64, x: f64| if x < min || x.is_nan() { x } else { min };
@@ -379,13 +499,9 @@ mod tests {
         .map(f64::to_bits)
     }
 
-    /// [`SensorConstants::rates`] against the uncached path (`circuit`'s thermistor, gates and
-    /// MOSFET, then [`NeuronRates::for_model`]) bit for bit: for both models, the paper's
-    /// parameters and perturbed ones (every resistor, the thermistor, the capacitances and the
-    /// thresholds moved, so no cached value can stand in for another), and temperatures from
-    /// near absolute zero to far above the range, the steps of the ramp among them.
-    #[test]
-    fn cached_rates_are_the_uncached_ones_bit_for_bit() {
+    /// The paper's parameters and a set with every resistor, the thermistor, the capacitances
+    /// and the thresholds moved, so that no cached value can stand in for another.
+    fn paper_and_moved() -> [RegulatorParams; 2] {
         let paper = RegulatorParams::default();
         let mut moved = paper;
         for (n, r) in moved.r.iter_mut().enumerate() {
@@ -399,9 +515,119 @@ mod tests {
         moved.v_off *= 0.97;
         moved.v_th *= 1.05;
         moved.kp *= 0.9;
-        let mut temperatures: Vec<f64> = (0..=2000).map(|k| -60.0 + 0.1 * k as f64).collect();
-        temperatures.extend((0..800).map(|k| k as f64 * 0.1 * (80.0 / 800.0)));
-        temperatures.extend([-273.0, -200.0, 0.0, -0.0, 25.0, 37.0, 500.0, 999.0]);
+        [paper, moved]
+    }
+
+    /// Temperatures from near absolute zero to far above the range, the steps of the ramp
+    /// among them.
+    fn temperatures() -> Vec<f64> {
+        let mut t: Vec<f64> = (0..=2000).map(|k| -60.0 + 0.1 * k as f64).collect();
+        t.extend((0..800).map(|k| k as f64 * 0.1 * (80.0 / 800.0)));
+        t.extend([
+            -273.0,
+            -273.15 + 1e-13,
+            -200.0,
+            0.0,
+            -0.0,
+            25.0,
+            37.0,
+            500.0,
+            999.0,
+            1e30,
+        ]);
+        t
+    }
+
+    /// Model B's in-place update ([`SensorConstants::update_b`]) leaves every field of the
+    /// two neurons with the bits of [`SensorConstants::rates`] and the other two untouched,
+    /// starting from the rates of another temperature.
+    #[test]
+    fn the_in_place_update_has_the_bits_of_the_rates() {
+        for p in &paper_and_moved() {
+            let sensor = SensorConstants::new(p, SpikeModel::B);
+            let temps = temperatures();
+            for (k, &t) in temps.iter().enumerate() {
+                let before = temps[(k * 7 + 3) % temps.len()];
+                let [a, b] = sensor.rates(before, 0);
+                let [c, d] = sensor.rates(before, 2);
+                let mut rates = [a, b, c, d];
+                for first in [0, 2] {
+                    let untouched = rates[2 - first..4 - first].to_vec();
+                    sensor.update_b(t, first, &mut rates);
+                    let want = sensor.rates(t, first);
+                    for k in 0..2 {
+                        assert_eq!(bits(&rates[first + k]), bits(&want[k]), "T = {t}");
+                        assert_eq!(bits(&rates[2 - first + k]), bits(&untouched[k]));
+                    }
+                }
+            }
+        }
+    }
+
+    /// [`SensorConstants::input_bounds`] bounds the charge time of every neuron from below at
+    /// every temperature (the extremes of the thermistor, 0 and infinite resistance, among
+    /// them), for the paper's parameters, moved ones, and ones with a far larger transistor
+    /// gain or supply; it admits the 1 ms steps of a run of days and the 10 s advances of the
+    /// benchmarks, and it is NaN (admits nothing) for model A and for parameters outside
+    /// its proof (a zero or infinite constant).
+    #[test]
+    fn the_input_bounds_hold_at_every_temperature() {
+        let [paper, moved] = paper_and_moved();
+        let mut strong = moved;
+        strong.kp *= 1e6;
+        strong.vcc *= 3.0;
+        strong.v_th = -strong.v_th;
+        for p in [&paper, &moved, &strong] {
+            let sensor = SensorConstants::new(p, SpikeModel::B);
+            let bound = sensor.input_bounds();
+            assert!(bound.min_interval > 0.0 && bound.min_interval == bound.min_cycle);
+            let mut tightest = f64::INFINITY;
+            for &t in &temperatures() {
+                for first in [0, 2] {
+                    for r in sensor.rates(t, first) {
+                        assert!(!r.charge_from_off.is_nan(), "T = {t}");
+                        assert!(r.charge_from_off >= bound.min_interval, "T = {t}: {r:?}");
+                        tightest = tightest.min(r.charge_from_off / bound.min_interval);
+                    }
+                }
+            }
+            // Not vacuous: within a few orders of magnitude of the charge times.
+            assert!(tightest < 1e4, "{tightest}");
+        }
+        let b = SensorConstants::new(&paper, SpikeModel::B).input_bounds();
+        assert!(b.admits(1e6, 1e6 + 1e-3), "{b:?}");
+        assert!(b.admits(0.0, 10.0), "{b:?}");
+        assert!(!b.admits(0.0, 1e12), "{b:?}");
+        let nan = |r: RateBounds| r.min_interval.is_nan() && r.min_cycle.is_nan();
+        assert!(nan(
+            SensorConstants::new(&paper, SpikeModel::A).input_bounds()
+        ));
+        for broken in [
+            |s: &mut SensorConstants| s.b = 0.0,
+            |s: &mut SensorConstants| s.r25 = f64::INFINITY,
+            |s: &mut SensorConstants| s.half_r1 = 0.0,
+            |s: &mut SensorConstants| s.kp = 1e-300,
+            |s: &mut SensorConstants| s.c[2] = 0.0,
+            |s: &mut SensorConstants| s.vcc = f64::NAN,
+            |s: &mut SensorConstants| s.vcc = 1e-200,
+            |s: &mut SensorConstants| s.v_th = f64::INFINITY,
+            |s: &mut SensorConstants| s.span = -1.0,
+        ] {
+            let mut s = SensorConstants::new(&paper, SpikeModel::B);
+            broken(&mut s);
+            assert!(nan(s.input_bounds()), "{s:?}");
+        }
+    }
+
+    /// [`SensorConstants::rates`] against the uncached path (`circuit`'s thermistor, gates and
+    /// MOSFET, then [`NeuronRates::for_model`]) bit for bit: for both models, the paper's
+    /// parameters and perturbed ones (every resistor, the thermistor, the capacitances and the
+    /// thresholds moved, so no cached value can stand in for another), and temperatures from
+    /// near absolute zero to far above the range, the steps of the ramp among them.
+    #[test]
+    fn cached_rates_are_the_uncached_ones_bit_for_bit() {
+        let [paper, moved] = paper_and_moved();
+        let temperatures = temperatures();
         for p in [&paper, &moved] {
             for model in [SpikeModel::A, SpikeModel::B] {
                 let sensor = SensorConstants::new(p, model);

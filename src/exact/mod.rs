@@ -146,7 +146,7 @@ impl ExactEngine {
         }
         self.params.k = k;
         if let Some(d) = self.derived.as_mut() {
-            d.weight[1] = if self.params.feedforward { k } else { 0.0 };
+            d.set_weight_ff(if self.params.feedforward { k } else { 0.0 });
         }
         Ok(())
     }
@@ -202,10 +202,17 @@ impl ExactEngine {
     /// knows its communication points (`t_n = t_0 + n dt`) should prefer this to
     /// [`advance`](Self::advance): time then does not drift by the rounding of `time + h`.
     pub fn advance_to(&mut self, t_core: f64, t_amb: f64, t_end: f64) -> Result<u64, EngineError> {
-        check_input("T_core", t_core)?;
-        check_input("T_amb", t_amb)?;
-        if !(t_end.is_finite() && t_end >= self.time) {
-            return Err(EngineError::BadStep(t_end - self.time));
+        // The checks of `check_input` (finite, above absolute zero) and of `t_end` (finite,
+        // not before `time`) as four comparisons, NaN failing each; the errors out of line.
+        let above = -params::KELVIN_OFFSET;
+        if !(t_core > above
+            && t_core < f64::INFINITY
+            && t_amb > above
+            && t_amb < f64::INFINITY
+            && t_end >= self.time
+            && t_end.abs() < f64::INFINITY)
+        {
+            return Err(self.advance_error(t_core, t_amb, t_end));
         }
         let jumps_before = self.jumps;
         self.prepare(HeldInputs { t_core, t_amb }, t_end)?;
@@ -214,6 +221,16 @@ impl ExactEngine {
             SpikeModel::A => self.run_a(t_end),
         }
         Ok(self.jumps - jumps_before)
+    }
+
+    /// The error [`Self::advance_to`] returns for inputs its checks refuse.
+    #[cold]
+    #[inline(never)]
+    fn advance_error(&self, t_core: f64, t_amb: f64, t_end: f64) -> EngineError {
+        check_input("T_core", t_core)
+            .and(check_input("T_amb", t_amb))
+            .err()
+            .unwrap_or(EngineError::BadStep(t_end - self.time))
     }
 
     /// The instant of the next event if the inputs were held at `(t_core, t_amb)` from now on
@@ -231,7 +248,57 @@ impl ExactEngine {
     /// Brings `phases` and `derived` in line with `inputs`, checking that the event loop can
     /// reach `t_end`. On error nothing observable has changed (at most `derived` was rebuilt
     /// for the old inputs, which gives the same bits).
+    ///
+    /// The common cases inline: the inputs held (only the event-rate check), and in model B
+    /// a changed input on an interval that [`Derived::input_bounds`] admits for every rate,
+    /// where the new rates cannot fail the check and are written in place. Everything else
+    /// (a first advance, a restore, model A's changes, huge intervals) goes to
+    /// [`Self::prepare_full`].
+    #[inline(always)]
     fn prepare(&mut self, inputs: HeldInputs, t_end: f64) -> Result<(), EngineError> {
+        if let (Some(old), Some(d)) = (self.phase_inputs, self.derived.as_mut()) {
+            // Bits, not `==`: a mismatch of any kind is left to `prepare_full`.
+            if d.inputs.t_core.to_bits() == old.t_core.to_bits()
+                && d.inputs.t_amb.to_bits() == old.t_amb.to_bits()
+            {
+                let p = &self.params;
+                let changed_core = old.t_core.to_bits() != inputs.t_core.to_bits();
+                let changed_amb = p.feedforward && old.t_amb.to_bits() != inputs.t_amb.to_bits();
+                if !(changed_core || changed_amb) {
+                    return check_event_rate(
+                        p,
+                        self.model,
+                        self.time,
+                        d.rates.each_ref(),
+                        [&d.input_bounds, &d.bounds],
+                        t_end,
+                    );
+                }
+                if d.input_bounds.admits(self.time, t_end) {
+                    // Model B (the only model with input bounds): the same rates, re-anchoring
+                    // and event instants as `prepare_full` computes, without its staging copy.
+                    let (time, v, phases) = (self.time, &self.state.v, &mut self.phases);
+                    if changed_core {
+                        d.reanchor_b(inputs.t_core, 0, time, v, phases);
+                    }
+                    if changed_amb {
+                        d.reanchor_b(inputs.t_amb, 2, time, v, phases);
+                    }
+                    // Not recomputed for the new rates: never admits, so that a later check
+                    // that the input bounds do not decide runs in full.
+                    d.bounds = RateBounds::NONE;
+                    d.inputs = inputs;
+                    self.phase_inputs = Some(inputs);
+                    return Ok(());
+                }
+            }
+        }
+        self.prepare_full(inputs, t_end)
+    }
+
+    /// [`Self::prepare`] in every case: stages the new rates, checks them, then commits.
+    #[inline(never)]
+    fn prepare_full(&mut self, inputs: HeldInputs, t_end: f64) -> Result<(), EngineError> {
         // Borrowed, not copied: the fields below are disjoint from `params`.
         let p = &self.params;
         match self.phase_inputs {
@@ -251,7 +318,14 @@ impl ExactEngine {
                     let amb = changed_amb.then(|| d.rates_for(inputs.t_amb, 2));
                     let rates = d.rates_with(&core, &amb);
                     let bounds = RateBounds::new(p, self.model, rates);
-                    check_event_rate(p, self.model, self.time, rates, &bounds, t_end)?;
+                    check_event_rate(
+                        p,
+                        self.model,
+                        self.time,
+                        rates,
+                        [&d.input_bounds, &bounds],
+                        t_end,
+                    )?;
                     for (first, pair) in [(0, &core), (2, &amb)] {
                         if let Some(pair) = pair {
                             for i in first..first + 2 {
@@ -274,7 +348,7 @@ impl ExactEngine {
                         self.model,
                         self.time,
                         d.rates.each_ref(),
-                        &d.bounds,
+                        [&d.input_bounds, &d.bounds],
                         t_end,
                     )?;
                 }
@@ -304,7 +378,7 @@ impl ExactEngine {
                     self.model,
                     self.time,
                     cand.rates.each_ref(),
-                    &cand.bounds,
+                    [&cand.input_bounds, &cand.bounds],
                     t_end,
                 )?;
                 self.state = state;
@@ -319,6 +393,7 @@ impl ExactEngine {
 
     /// Model B's event loop: flow in closed form to the next spike, apply the jump map
     /// G_i (V_i = V_off, buffer jump V_b), repeat; then flow to `t_end`.
+    #[inline(always)]
     fn run_b(&mut self, t_end: f64) {
         let Some(d) = self.derived.as_mut() else {
             return;
@@ -417,6 +492,7 @@ impl ExactEngine {
     }
 
     /// Sets the time and evaluates the neuron voltages there from their phases.
+    #[inline(always)]
     fn finish(&mut self, t_end: f64) {
         self.time = t_end;
         if let Some(d) = self.derived.as_ref() {
@@ -434,18 +510,19 @@ impl ExactEngine {
 /// at once instead of a call that cannot be cancelled.
 pub const MAX_EVENTS_PER_ADVANCE: f64 = 1e8;
 
-/// [`check_event_rate_exact`], its common case decided by `bounds` (the [`RateBounds`] of
-/// `rates`): the same result for every input.
-#[inline]
+/// [`check_event_rate_exact`], its common case decided by `bounds` (each a [`RateBounds`]
+/// that holds for `rates`: the input bounds, those of `rates` themselves): the same result
+/// for every input.
+#[inline(always)]
 fn check_event_rate(
     p: &RegulatorParams,
     model: SpikeModel,
     time: f64,
     rates: [&NeuronRates; 4],
-    bounds: &RateBounds,
+    bounds: [&RateBounds; 2],
     t_end: f64,
 ) -> Result<(), EngineError> {
-    if bounds.admits(time, t_end) {
+    if bounds[0].admits(time, t_end) || bounds[1].admits(time, t_end) {
         Ok(())
     } else {
         check_event_rate_exact(p, model, time, rates, t_end)
@@ -540,6 +617,55 @@ fn toggle_buffer_switch(s_b: &mut bool, v_out: f64, v_switch: f64) -> bool {
 mod tests {
     use super::*;
 
+    /// The in-place path of `prepare` (model B, input bounds admitting) leaves the engine
+    /// with the bits of the staged path of `prepare_full`: two engines over 20 s of 1 ms
+    /// steps with both temperatures moving (every fourth step held, every seventh with only
+    /// one changed), one of them with its input bounds removed so that it always stages,
+    /// agree on the state, the phases, the counters, the rates and the event instants after
+    /// every step, with and without feedforward, and with spikes among the steps.
+    #[test]
+    fn the_in_place_path_has_the_bits_of_the_staged_one() {
+        for feedforward in [false, true] {
+            let p = RegulatorParams {
+                feedforward,
+                k: 0.9,
+                ..RegulatorParams::default()
+            };
+            let mut fast = ExactEngine::new(p, SpikeModel::B).unwrap();
+            let mut staged = fast.clone();
+            let (mut in_place, mut jumps) = (0, 0);
+            let (mut t_core, mut t_amb) = (37.0, 25.0);
+            for n in 0..20_000u32 {
+                let t = f64::from(n) * 1e-3;
+                if n % 4 != 0 {
+                    t_core = 37.0 + 6.0 * (t / 3.0).sin();
+                    if n % 7 != 0 {
+                        t_amb = 25.0 + 20.0 * (t / 5.0).cos();
+                    }
+                }
+                let t_end = f64::from(n + 1) * 1e-3;
+                jumps += fast.advance_to(t_core, t_amb, t_end).unwrap();
+                if let Some(d) = staged.derived.as_mut() {
+                    d.input_bounds = RateBounds::NONE;
+                }
+                staged.advance_to(t_core, t_amb, t_end).unwrap();
+                let view = |e: &ExactEngine| {
+                    let d = e.derived.as_ref().unwrap();
+                    format!(
+                        "{:?}",
+                        (e.time, e.state, e.phases, e.stats, e.jumps, d.rates, d.t_event)
+                    )
+                };
+                assert_eq!(view(&fast), view(&staged), "step {n}");
+                if !fast.derived.as_ref().unwrap().bounds.admits(0.0, 0.0) {
+                    in_place += 1;
+                }
+            }
+            assert!(in_place > 10_000, "{in_place}");
+            assert!(jumps > 1_000, "{jumps}");
+        }
+    }
+
     /// The fast decision of [`check_event_rate`] never differs from the full check: over rates
     /// from far below to far above the time resolution (zero, subnormal, infinite, NaN among
     /// them), times from 0 to 1e300 and intervals from 0 to beyond 1e6 cycles, both models,
@@ -603,7 +729,8 @@ mod tests {
                     let refs = rates.each_ref();
                     let bounds = RateBounds::new(&p, model, refs);
                     let full = check_event_rate_exact(&p, model, time, refs, t_end);
-                    let both = check_event_rate(&p, model, time, refs, &bounds, t_end);
+                    let none = RateBounds::NONE;
+                    let both = check_event_rate(&p, model, time, refs, [&none, &bounds], t_end);
                     assert_eq!(
                         format!("{both:?}"),
                         format!("{full:?}"),

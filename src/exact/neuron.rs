@@ -152,12 +152,17 @@ pub fn phase_end(ph: &NeuronPhase, r: &NeuronRates, v_on: f64, v_off: f64) -> f6
 }
 
 /// Capacitor voltage at time `t >= t_anchor` (eq. neuron in closed form).
+#[inline]
 pub fn voltage(ph: &NeuronPhase, r: &NeuronRates, t: f64) -> f64 {
     let dt = t - ph.t_anchor;
     match ph.mode {
         NeuronMode::Absent => ph.v_anchor,
         NeuronMode::Charging => {
-            if r.slope.is_finite() {
+            // `is_finite` as a subtraction and a comparison: `x - x` is 0 exactly for a
+            // finite x and NaN for an infinite or NaN one. LLVM makes `is_finite` (and
+            // `abs() < inf`) an integer test of the bits with two 64-bit constants per call.
+            #[allow(clippy::eq_op)]
+            if r.slope - r.slope == 0.0 {
                 ph.v_anchor + r.slope * dt
             } else {
                 ph.v_anchor
