@@ -190,10 +190,7 @@ impl SensorConstants {
         if !normal(bound) {
             return none;
         }
-        RateBounds {
-            min_interval: bound,
-            min_cycle: bound,
-        }
+        RateBounds::from_minima(bound, bound)
     }
 
     /// [`NeuronRates::for_model`] of neuron `i` with its parameter-only parts cached.
@@ -428,13 +425,19 @@ pub fn phase_from_state(
     }
 }
 
-/// What the engine's event-rate check (`check_event_rate` in the parent module) needs of a set of rates to pass most advances without its
-/// divisions: the shortest inter-event interval and the shortest cycle of the present neurons
-/// (NaN if any is NaN). Computed when the rates change, kept in [`Derived`].
+/// What the engine's event-rate check (`check_event_rate` in the parent module) needs of a
+/// set of rates to pass most advances without its divisions: the shortest inter-event
+/// interval and the shortest cycle of the present neurons (NaN if any is NaN), and the two
+/// limits [`Self::admits`] compares with, computed from them once. Computed when the rates
+/// change, kept in [`Derived`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RateBounds {
     min_interval: f64,
     min_cycle: f64,
+    /// `min_interval 2^51` if `min_interval > 0`, otherwise NaN (never admits).
+    time_limit: f64,
+    /// `1e6 min_cycle`.
+    span_limit: f64,
 }
 
 impl RateBounds {
@@ -442,15 +445,14 @@ impl RateBounds {
     pub const NONE: Self = Self {
         min_interval: f64::NAN,
         min_cycle: f64::NAN,
+        time_limit: f64::NAN,
+        span_limit: f64::NAN,
     };
 
     pub fn new(p: &RegulatorParams, model: SpikeModel, rates: [&NeuronRates; 4]) -> Self {
         // Takes a NaN in and keeps it (`x < NaN` is false).
         let nan_min = |min: f64, x: f64| if x < min || x.is_nan() { x } else { min };
-        let mut b = Self {
-            min_interval: f64::INFINITY,
-            min_cycle: f64::INFINITY,
-        };
+        let (mut min_interval, mut min_cycle) = (f64::INFINITY, f64::INFINITY);
         for i in (0..4).filter(|&i| neuron_present(p, i)) {
             let r = rates[i];
             let (interval, cycle) = match model {
@@ -460,26 +462,42 @@ impl RateBounds {
                     r.charge_from_off + r.discharge_from_on,
                 ),
             };
-            b.min_interval = nan_min(b.min_interval, interval);
-            b.min_cycle = nan_min(b.min_cycle, cycle);
+            min_interval = nan_min(min_interval, interval);
+            min_cycle = nan_min(min_cycle, cycle);
         }
-        b
+        Self::from_minima(min_interval, min_cycle)
+    }
+
+    /// The bounds of a shortest interval and a shortest cycle.
+    pub fn from_minima(min_interval: f64, min_cycle: f64) -> Self {
+        const TWO_51: f64 = (1u64 << 51) as f64;
+        Self {
+            min_interval,
+            min_cycle,
+            time_limit: if min_interval > 0.0 {
+                min_interval * TWO_51
+            } else {
+                f64::NAN
+            },
+            span_limit: 1e6 * min_cycle,
+        }
     }
 
     /// Whether the event-rate check certainly passes on `[time, t_end]`, decided with two
-    /// multiplications and three comparisons (false: it must run in full, and decides).
+    /// comparisons against the precomputed limits (false: it must run in full, and decides).
     /// - Time moves: for `m >= 0` and `0 < x`, `x 2^51 >= m` gives `x >= 2 ulp(m)` (an ulp of
     ///   a normal m is at most `m 2^-52`; for a subnormal m any positive x is at least one
     ///   ulp), so `m + x` rounds above m; `x 2^51` is exact or overflows to infinity.
     /// - Few events: with `t_end - time <= 1e6` shortest cycles each of at most four neurons
     ///   counts at most `4 (1 + 1e6)` jumps, far below `MAX_EVENTS_PER_ADVANCE` (1e8).
+    ///
+    /// `m = max(|time|, |t_end|)` is taken with one comparison: a NaN `time` gives a NaN m,
+    /// which admits nothing, where `f64::max` would ignore it (both are sound).
     #[inline]
     pub fn admits(&self, time: f64, t_end: f64) -> bool {
-        const TWO_51: f64 = (1u64 << 51) as f64;
-        let m = time.abs().max(t_end.abs());
-        self.min_interval > 0.0
-            && self.min_interval * TWO_51 >= m
-            && t_end - time <= 1e6 * self.min_cycle
+        let (a, b) = (t_end.abs(), time.abs());
+        let m = if a >= b { a } else { b };
+        m <= self.time_limit && t_end - time <= self.span_limit
     }
 }
 
