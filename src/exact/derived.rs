@@ -491,12 +491,13 @@ impl RateBounds {
     /// - Few events: with `t_end - time <= 1e6` shortest cycles each of at most four neurons
     ///   counts at most `4 (1 + 1e6)` jumps, far below `MAX_EVENTS_PER_ADVANCE` (1e8).
     ///
-    /// `m = max(|time|, |t_end|)` is taken with one comparison: a NaN `time` gives a NaN m,
-    /// which admits nothing, where `f64::max` would ignore it (both are sound).
+    /// `m = max(|time|, |t_end|)` is taken with one comparison (one `maxsd`): a NaN `time`
+    /// gives a NaN m, which admits nothing, where `f64::max` would ignore it (both are
+    /// sound; a NaN `t_end` fails the second test).
     #[inline]
     pub fn admits(&self, time: f64, t_end: f64) -> bool {
         let (a, b) = (t_end.abs(), time.abs());
-        let m = if a >= b { a } else { b };
+        let m = if a > b { a } else { b };
         m <= self.time_limit && t_end - time <= self.span_limit
     }
 }

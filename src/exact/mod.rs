@@ -265,14 +265,20 @@ impl ExactEngine {
                 let changed_core = old.t_core.to_bits() != inputs.t_core.to_bits();
                 let changed_amb = p.feedforward && old.t_amb.to_bits() != inputs.t_amb.to_bits();
                 if !(changed_core || changed_amb) {
-                    return check_event_rate(
-                        p,
-                        self.model,
-                        self.time,
-                        d.rates.each_ref(),
-                        [&d.input_bounds, &d.bounds],
-                        t_end,
-                    );
+                    // `check_event_rate` with the references to the rates taken only on its
+                    // cold path.
+                    if !(d.input_bounds.admits(self.time, t_end)
+                        || d.bounds.admits(self.time, t_end))
+                    {
+                        check_event_rate_exact(
+                            p,
+                            self.model,
+                            self.time,
+                            d.rates.each_ref(),
+                            t_end,
+                        )?;
+                    }
+                    return Ok(());
                 }
                 if d.input_bounds.admits(self.time, t_end) {
                     // Model B (the only model with input bounds): the same rates, re-anchoring
@@ -430,7 +436,8 @@ impl ExactEngine {
         self.state.v_fb = v[0];
         self.state.v_ff = v[1];
         self.state.v_lp = v_lp;
-        self.finish(t_end);
+        self.time = t_end;
+        finish(&mut self.state.v, &self.phases, &d.rates, t_end);
     }
 
     /// Model A's event loop: S_out on when V_i reaches V_on (and S_b on with it, V_out = V_on
@@ -488,19 +495,18 @@ impl ExactEngine {
         self.state.v_fb = v[0];
         self.state.v_ff = v[1];
         self.state.v_lp = v_lp;
-        self.finish(t_end);
+        self.time = t_end;
+        finish(&mut self.state.v, &self.phases, &d.rates, t_end);
     }
 
-    /// Sets the time and evaluates the neuron voltages there from their phases.
-    #[inline(always)]
-    fn finish(&mut self, t_end: f64) {
-        self.time = t_end;
-        if let Some(d) = self.derived.as_ref() {
-            for i in 0..4 {
-                if self.phases[i].mode != NeuronMode::Absent {
-                    self.state.v[i] = neuron::voltage(&self.phases[i], &d.rates[i], t_end);
-                }
-            }
+}
+
+/// The end of an advance: each neuron's voltage at `t_end` from its phase.
+#[inline(always)]
+fn finish(v: &mut [f64; 4], phases: &[NeuronPhase; 4], rates: &[NeuronRates; 4], t_end: f64) {
+    for i in 0..4 {
+        if phases[i].mode != NeuronMode::Absent {
+            v[i] = neuron::voltage(&phases[i], &rates[i], t_end);
         }
     }
 }
