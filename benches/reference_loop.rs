@@ -28,7 +28,8 @@ use thermoreg::circuit::plant;
 use thermoreg::exact::ExactEngine;
 use thermoreg::{PlantParams, RegulatorParams, SpikeModel};
 
-/// Communication step (s) and output interval in steps (0.05 s).
+/// Communication step (s; `compare` uses its decimal, 10^-3) and output interval in steps
+/// (0.05 s).
 const H: f64 = 1e-3;
 const EVERY: u64 = 50;
 /// The ssd's ramp: AmbientProfile mode 1 with T_start = 0, T_end = 80 degC, t_start = 0,
@@ -127,7 +128,13 @@ fn compare(rows: &[Row], path: &str) -> Result<usize, String> {
                 .map_err(|e| format!("{path}: `{}`: {e}", fields[c]))
         };
         let (t, temp) = (parse(c_time)?, parse(c_t)?);
-        if t.to_bits() != row.t.to_bits() || temp.to_bits() != row.t_core.to_bits() {
+        // The master writes a row's time as its decimal grid point (`cosim::observer`: 0.35,
+        // not 350 * 0.001 = 0.35000000000000003), so the time is compared with the f64
+        // nearest to that decimal, n h with h = 10^-3; T bit for bit.
+        let grid_point: f64 = format!("{}e-3", (row.t / H).round())
+            .parse()
+            .map_err(|e| format!("grid point of {}: {e}", row.t))?;
+        if t.to_bits() != grid_point.to_bits() || temp.to_bits() != row.t_core.to_bits() {
             return Err(format!(
                 "row {n}: master t = {t:?}, T = {temp:?}; reference t = {:?}, T = {:?}",
                 row.t, row.t_core

@@ -498,7 +498,6 @@ impl ExactEngine {
         self.time = t_end;
         finish(&mut self.state.v, &self.phases, &d.rates, t_end);
     }
-
 }
 
 /// The end of an advance: each neuron's voltage at `t_end` from its phase.
