@@ -108,8 +108,7 @@ impl SensorConstants {
     /// only the fields that depend on the temperature (slope, charge time, `V_inf`), with the
     /// same operations, so the same bits; `tau` (`R5 C_i`) and `discharge_from_on` (infinite
     /// in model B) are the same for every temperature and stay as they are. No copy of a
-    /// `NeuronRates` on the way (DESIGN.md's exact engine re-derives the rates every step of
-    /// the ramp).
+    /// `NeuronRates` on the way: on the ramp both temperatures change at every step.
     #[inline(always)]
     pub fn update_b(&self, t: f64, first: usize, rates: &mut [NeuronRates; 4]) {
         debug_assert_eq!(self.model, SpikeModel::B);

@@ -203,7 +203,7 @@ impl ExactEngine {
     /// [`advance`](Self::advance): time then does not drift by the rounding of `time + h`.
     pub fn advance_to(&mut self, t_core: f64, t_amb: f64, t_end: f64) -> Result<u64, EngineError> {
         // The checks of `check_input` (finite, above absolute zero) and of `t_end` (finite,
-        // not before `time`) as four comparisons, NaN failing each; the errors out of line.
+        // not before `time`) as six comparisons, NaN failing each; the errors out of line.
         let above = -params::KELVIN_OFFSET;
         if !(t_core > above
             && t_core < f64::INFINITY
