@@ -583,9 +583,11 @@ mod tests {
     }
 
     /// [`SensorConstants::input_bounds`] bounds the charge time of every neuron from below at
-    /// every temperature (the extremes of the thermistor, 0 and infinite resistance, among
-    /// them), for the paper's parameters, moved ones, and ones with a far larger transistor
-    /// gain or supply; it admits the 1 ms steps of a run of days and the 10 s advances of the
+    /// every temperature (from just above absolute zero, where the resistance is infinite,
+    /// to 1e30 degC), for the paper's parameters, moved ones, ones with a far larger
+    /// transistor gain or supply, and ones where the bound is tight (V_th = 20 V against a
+    /// 1 mV supply: the overdrive is then close to `A` at every temperature, and the charge
+    /// times are about twice the bound, so a bound a few times too large fails); it admits the 1 ms steps of a run of days and the 10 s advances of the
     /// benchmarks, and it is NaN (admits nothing) for model A and for parameters outside
     /// its proof (a zero or infinite constant).
     #[test]
@@ -595,7 +597,10 @@ mod tests {
         strong.kp *= 1e6;
         strong.vcc *= 3.0;
         strong.v_th = -strong.v_th;
-        for p in [&paper, &moved, &strong] {
+        let mut tight = paper;
+        tight.v_th = 20.0;
+        tight.vcc = 1e-3;
+        for (p, within) in [(&paper, 1e4), (&moved, 1e4), (&strong, 1e4), (&tight, 2.5)] {
             let sensor = SensorConstants::new(p, SpikeModel::B);
             let bound = sensor.input_bounds();
             assert!(bound.min_interval > 0.0 && bound.min_interval == bound.min_cycle);
@@ -609,8 +614,9 @@ mod tests {
                     }
                 }
             }
-            // Not vacuous: within a few orders of magnitude of the charge times.
-            assert!(tightest < 1e4, "{tightest}");
+            // Not vacuous: within a few orders of magnitude of the charge times, and for the
+            // tight set within a factor 2.5 (the proof's factor 2 and the rounding).
+            assert!(tightest < within, "{tightest}");
         }
         let b = SensorConstants::new(&paper, SpikeModel::B).input_bounds();
         assert!(b.admits(1e6, 1e6 + 1e-3), "{b:?}");
