@@ -627,7 +627,8 @@ mod tests {
     /// steps with both temperatures moving (every fourth step held, every seventh with only
     /// one changed), one of them with its input bounds removed so that it always stages,
     /// agree on the state, the phases, the counters, the rates and the event instants after
-    /// every step, with and without feedforward, and with spikes among the steps.
+    /// every step, with and without feedforward, and with spikes among the steps; also
+    /// where the paths switch on one engine (comment in the loop).
     #[test]
     fn the_in_place_path_has_the_bits_of_the_staged_one() {
         for feedforward in [false, true] {
@@ -640,6 +641,18 @@ mod tests {
             let mut staged = fast.clone();
             let (mut in_place, mut jumps) = (0, 0);
             let (mut t_core, mut t_amb) = (37.0, 25.0);
+            let view = |e: &ExactEngine| {
+                let d = e.derived.as_ref().unwrap();
+                format!(
+                    "{:?}",
+                    (e.time, e.state, e.phases, e.stats, e.jumps, d.rates, d.t_event)
+                )
+            };
+            // Where the paths switch on one engine: a held advance of 100 s (beyond the input
+            // bounds' span, so the full check runs with the bounds the in-place path left
+            // unset) and a changed input with such a long advance (the staged path from
+            // there), a new K (the flow's plan), and a save and restore through serde.
+            let mut offset = 0.0;
             for n in 0..20_000u32 {
                 let t = f64::from(n) * 1e-3;
                 if n % 4 != 0 {
@@ -648,19 +661,31 @@ mod tests {
                         t_amb = 25.0 + 20.0 * (t / 5.0).cos();
                     }
                 }
-                let t_end = f64::from(n + 1) * 1e-3;
+                let t_end = offset + f64::from(n + 1) * 1e-3;
+                if n % 1000 == 500 || n % 1000 == 900 {
+                    offset += 100.0;
+                    let long = t_end + 100.0;
+                    let held = n % 1000 == 500;
+                    let t_c = if held { t_core } else { t_core + 0.5 };
+                    jumps += fast.advance_to(t_c, t_amb, long).unwrap();
+                    staged.advance_to(t_c, t_amb, long).unwrap();
+                    assert_eq!(view(&fast), view(&staged), "long advance at step {n}");
+                    continue;
+                }
+                if n % 3000 == 1500 {
+                    let k = 0.9 + f64::from(n) * 1e-4;
+                    fast.set_k(k).unwrap();
+                    staged.set_k(k).unwrap();
+                }
+                if n % 5000 == 2500 {
+                    let saved = serde_json::to_string(&fast).unwrap();
+                    fast = serde_json::from_str(&saved).unwrap();
+                }
                 jumps += fast.advance_to(t_core, t_amb, t_end).unwrap();
                 if let Some(d) = staged.derived.as_mut() {
                     d.input_bounds = RateBounds::NONE;
                 }
                 staged.advance_to(t_core, t_amb, t_end).unwrap();
-                let view = |e: &ExactEngine| {
-                    let d = e.derived.as_ref().unwrap();
-                    format!(
-                        "{:?}",
-                        (e.time, e.state, e.phases, e.stats, e.jumps, d.rates, d.t_event)
-                    )
-                };
                 assert_eq!(view(&fast), view(&staged), "step {n}");
                 if !fast.derived.as_ref().unwrap().bounds.admits(0.0, 0.0) {
                     in_place += 1;
