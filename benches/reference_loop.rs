@@ -51,9 +51,10 @@ fn ramp(t: f64) -> f64 {
     }
 }
 
-/// One output row: time, T (degC), V_out (V).
+/// One output row: the step count n and t = n h, T (degC), V_out (V).
 #[derive(Debug, Clone, Copy, Default)]
 struct Row {
+    step: u64,
     t: f64,
     t_core: f64,
     v_out: f64,
@@ -75,6 +76,7 @@ fn run(k: f64, stop: f64, rows: &mut Vec<Row>) -> u64 {
     let mut v_out = engine.outputs().v_out;
     rows.clear();
     rows.push(Row {
+        step: 0,
         t: 0.0,
         t_core,
         v_out,
@@ -98,6 +100,7 @@ fn run(k: f64, stop: f64, rows: &mut Vec<Row>) -> u64 {
         if (n + 1) % EVERY == 0 || n + 1 == steps {
             debug_assert!(rows.len() < rows.capacity());
             rows.push(Row {
+                step: n + 1,
                 t: (n + 1) as f64 * H,
                 t_core,
                 v_out,
@@ -130,8 +133,8 @@ fn compare(rows: &[Row], path: &str) -> Result<usize, String> {
         let (t, temp) = (parse(c_time)?, parse(c_t)?);
         // The master writes a row's time as its decimal grid point (`cosim::observer`: 0.35,
         // not 350 * 0.001 = 0.35000000000000003), so the time is compared with the f64
-        // nearest to that decimal, n h with h = 10^-3; T bit for bit.
-        let grid_point: f64 = format!("{}e-3", (row.t / H).round())
+        // nearest to that decimal, n h with h = 10^-3 (n the row's step count); T bit for bit.
+        let grid_point: f64 = format!("{}e-3", row.step)
             .parse()
             .map_err(|e| format!("grid point of {}: {e}", row.t))?;
         if t.to_bits() != grid_point.to_bits() || temp.to_bits() != row.t_core.to_bits() {
