@@ -15,6 +15,9 @@ cargo fmt --all -- --check
 echo "== cargo clippy"
 cargo clippy --workspace --all-targets --release -q -- -D warnings
 
+echo "== cargo doc (every intra-doc link resolves)"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps -q
+
 echo "== cross toolchain for the win64 and valgrind tests (.ci/install_cross.sh)"
 if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
     bash .ci/install_cross.sh

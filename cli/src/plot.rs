@@ -2,7 +2,7 @@
 //! written as PNG and as SVG beside it (for papers and slides).
 //!
 //! A figure is described by a [`Figure`] (data and labels), laid out by the pure function
-//! [`layout::layout`](crate::layout::layout) (every pixel position: panel and plot rectangles,
+//! [`layout::layout`] (every pixel position: panel and plot rectangles,
 //! ticks, tick labels, legend box, the plotted polylines) and then only painted here. The
 //! tests check the layout that is painted (cli/tests/figures.rs).
 //!

@@ -1,4 +1,4 @@
-//! `thermoreg tune`: the tuned feedforward gain K = alpha/c, printed by [`reproduce::tune`],
+//! `thermoreg tune`: the tuned feedforward gain K = alpha/c, printed by [`print_tuning`],
 //! and with `--write-system FILE` written into SSP system files as the regulator's K binding.
 //! That is how `systems/thermoregulator.ssd` gets its K (DESIGN.md 3.6: the tuned value is
 //! derived, never typed in): `thermoreg tune --write-system systems/thermoregulator.ssd`.

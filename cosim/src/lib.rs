@@ -19,7 +19,7 @@
 //! - [`observer`]: recording (CSV, memory);
 //! - [`error`]: why a run stopped;
 //! - [`input`]: top-level inputs from a CSV file in fmpy's format;
-//! - [`number`]: the one way every message prints an f64;
+//! - [`mod@number`]: the one way every message prints an f64;
 //! - [`logging`]: a small stderr backend for the `log` messages (FMU logs arrive there).
 //!
 //! ```no_run
@@ -41,6 +41,11 @@
 //! println!("{} steps, {:.0}x real time", summary.steps, summary.real_time_factor());
 //! # Ok(()) }
 //! ```
+
+// The documentation is written for the maintainers too: it links private items, which
+// `cargo doc --document-private-items` resolves (a link from public docs to a private
+// item is then wanted, not a mistake).
+#![allow(rustdoc::private_intra_doc_links)]
 
 mod adaptive;
 pub mod algorithm;

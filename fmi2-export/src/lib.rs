@@ -40,6 +40,11 @@
 //! 7. `testing` (feature `testing`): drives an FMU through its C symbols (uses `description`,
 //!    `variables`, the root).
 
+// The documentation is written for the maintainers too: it links private items, which
+// `cargo doc --document-private-items` resolves (a link from public docs to a private
+// item is then wanted, not a mistake).
+#![allow(rustdoc::private_intra_doc_links)]
+
 pub mod description;
 pub mod exchange;
 pub mod ffi;

@@ -97,7 +97,7 @@ pub type SetResult = Result<(), String>;
 
 /// Where a Real that is a plain field lies in the model `M`: the byte offset of an `f64`
 /// inside `M`'s own bytes, at which `fmi2SetReal` stores and `fmi2GetReal` loads it directly
-/// (`Instance::quick_set_real`). Made by [`real!`] from a field path, as
+/// (`Instance::quick_set_real`). Made by [`real!`](crate::real!) from a field path, as
 /// `core::mem::offset_of!` of that path (fixed at compile time: no enum variant, no index
 /// computed at run time, nothing behind a pointer), or by the `unsafe`
 /// [`Place::from_offset`].
@@ -153,7 +153,7 @@ impl<M> Place<M> {
         self.offset
     }
 
-    /// [`real!`] of a field path: `offset` is `offset_of!` of the path `field` borrows, which
+    /// [`real!`](crate::real!) of a field path: `offset` is `offset_of!` of the path `field` borrows, which
     /// the compiler checks is an `f64`.
     ///
     /// # Safety
@@ -167,7 +167,7 @@ impl<M> Place<M> {
         unsafe { Self::from_offset(offset) }
     }
 
-    /// [`real!`] of a field path ending in a constant index: `offset` is `offset_of!` of the
+    /// [`real!`](crate::real!) of a field path ending in a constant index: `offset` is `offset_of!` of the
     /// array `array` borrows, which the compiler checks is an `[f64; N]`; `index < N`.
     ///
     /// # Safety
@@ -193,10 +193,10 @@ pub enum Value<M> {
         get: fn(&M) -> f64,
         set: Option<fn(&mut M, f64) -> SetResult>,
         /// For a Real that is a plain field of the model, read and written with no side
-        /// effect ([`real!`]): the field's offset in the model, so that
+        /// effect ([`real!`](crate::real!)): the field's offset in the model, so that
         /// `fmi2SetReal`/`fmi2GetReal` move the value by one load and one store instead of an
         /// indirect call (a setter with side effects or a check leaves it `None` and is
-        /// called). [`real!`] makes `get`, `set` and the place from one field path.
+        /// called). [`real!`](crate::real!) makes `get`, `set` and the place from one field path.
         place: Option<Place<M>>,
         /// The place is written directly by Co-Simulation instances only; Model Exchange
         /// instances call `set` ([`Value::real_checked_in_model_exchange`]).
@@ -248,7 +248,7 @@ impl<M> Value<M> {
 
     /// A Real input that a Co-Simulation instance stores in its field and a Model Exchange
     /// instance sets through `set`, which may check the value there (Model Exchange has no
-    /// step at which to check inputs): `plain` is the [`real!`] of the field, whose getter and
+    /// step at which to check inputs): `plain` is the [`real!`](crate::real!) of the field, whose getter and
     /// place stay. `set` must do nothing in a Co-Simulation instance but store the value in
     /// that field. A `plain` without a place is refused (at compile time in a `const` table).
     pub const fn real_checked_in_model_exchange(
@@ -538,7 +538,7 @@ macro_rules! real {
     };
 }
 
-/// `integer!(Model, |m| m.place)`, like [`real!`].
+/// `integer!(Model, |m| m.place)`, like [`real!`](crate::real!).
 #[macro_export]
 macro_rules! integer {
     ($m:ty, |$x:ident| $place:expr) => {
@@ -552,7 +552,7 @@ macro_rules! integer {
     };
 }
 
-/// `boolean!(Model, |m| m.place)`, like [`real!`].
+/// `boolean!(Model, |m| m.place)`, like [`real!`](crate::real!).
 #[macro_export]
 macro_rules! boolean {
     ($m:ty, |$x:ident| $place:expr) => {

@@ -21,6 +21,11 @@
 //! variadic function, which stable Rust cannot define; it lives in `csrc/logger.c`, compiled
 //! by the `cc` crate, formats the message and passes it to Rust (see that file).
 
+// The documentation is written for the maintainers too: it links private items, which
+// `cargo doc --document-private-items` resolves (a link from public docs to a private
+// item is then wanted, not a mistake).
+#![allow(rustdoc::private_intra_doc_links)]
+
 pub mod archive;
 mod elf;
 mod error;

@@ -21,6 +21,11 @@
 //! Model Exchange ([`me`]): no continuous state; the output is the profile at the importer's
 //! time, and the profile's steps and breakpoints are time events (`nextEventTime`).
 
+// The documentation is written for the maintainers too: it links private items, which
+// `cargo doc --document-private-items` resolves (a link from public docs to a private
+// item is then wanted, not a mistake).
+#![allow(rustdoc::private_intra_doc_links)]
+
 mod me;
 
 use fmi2_export::{

@@ -12,6 +12,11 @@
 //! applies their exact solution ([`physics::advance_exact`]): results do not depend on the
 //! communication step size beyond rounding.
 
+// The documentation is written for the maintainers too: it links private items, which
+// `cargo doc --document-private-items` resolves (a link from public docs to a private
+// item is then wanted, not a mistake).
+#![allow(rustdoc::private_intra_doc_links)]
+
 //!
 //! Model Exchange ([`me`]): the states `T`, `T_hs` with their derivatives `der(T)`, `der(T_hs)`.
 

@@ -8,6 +8,11 @@
 //! by the Integer parameter `model` (0 = A, 1 = B), the feedforward path by the Boolean
 //! `feedforward`, its gain by the tunable `K` (DESIGN.md 5).
 
+// The documentation is written for the maintainers too: it links private items, which
+// `cargo doc --document-private-items` resolves (a link from public docs to a private
+// item is then wanted, not a mistake).
+#![allow(rustdoc::private_intra_doc_links)]
+
 mod me;
 
 use fmi2_export::{

@@ -13,6 +13,11 @@
 //! Model Exchange ([`me`]): the continuous state `T` with its derivative `der(T)`, declared in
 //! the same variable table.
 
+// The documentation is written for the maintainers too: it links private items, which
+// `cargo doc --document-private-items` resolves (a link from public docs to a private
+// item is then wanted, not a mistake).
+#![allow(rustdoc::private_intra_doc_links)]
+
 mod me;
 
 use fmi2_export::{real, DefaultExperiment, Model, ModelExchangeInfo, StepReport, Value, Variable};
