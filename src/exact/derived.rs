@@ -374,6 +374,15 @@ impl Derived {
         self.plan.advance(v, v_lp, t);
     }
 
+    /// [`Self::flow`] through the plan's memo of the last two intervals
+    /// ([`FlowPlan::advance_memo`]), the same bits: for the flow over a whole communication
+    /// step, whose interval repeats from step to step; an interval that ends at an event
+    /// takes [`Self::flow`] and leaves the memo alone.
+    #[inline(never)]
+    pub fn flow_memo(&mut self, v: &mut [f64; 2], v_lp: &mut f64, t: f64) {
+        self.plan.advance_memo(v, v_lp, t);
+    }
+
     /// Re-reads buffer j's coefficients from the switches S_b of its warm and cold neuron.
     pub fn update_coef(&mut self, state: &RegulatorState, j: usize) {
         self.coef[j] = self.table[j][switch_index(state.s_b[2 * j], state.s_b[2 * j + 1])];
@@ -676,6 +685,59 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// The flow's memo dies with its plan: after a switch of model A changes a buffer's rate
+    /// ([`Derived::update_coef`]) and after a new K ([`Derived::set_weight_ff`]), a flow over
+    /// an interval the memo held before gives the bits of the flow without the memo (a memo
+    /// kept across the change would give the factors of the old rate), and so does a clone.
+    #[test]
+    fn the_flow_memo_dies_with_the_plan() {
+        let p = RegulatorParams {
+            feedforward: true,
+            k: 0.9,
+            ..RegulatorParams::default()
+        };
+        let mut state = RegulatorState::initial(&p);
+        let inputs = HeldInputs {
+            t_core: 37.0,
+            t_amb: 25.0,
+        };
+        let phases = std::array::from_fn(|i| phase_from_state(&p, SpikeModel::A, &state, i, 0.0));
+        let mut d = Derived::new(&p, SpikeModel::A, inputs, &phases, &state);
+        let (t1, t2) = (1e-3, 0.001_000_000_000_000_2);
+        let (mut v, mut v_lp) = ([1.0, 2.0], 0.5);
+        let check = |d: &mut Derived, v: &mut [f64; 2], v_lp: &mut f64, t: f64| {
+            let (mut w, mut w_lp) = (*v, *v_lp);
+            d.flow_memo(v, v_lp, t);
+            d.flow(&mut w, &mut w_lp, t);
+            assert_eq!(
+                [v[0], v[1], *v_lp].map(f64::to_bits),
+                [w[0], w[1], w_lp].map(f64::to_bits),
+                "t = {t}"
+            );
+        };
+        for t in [t1, t2, t1, t2] {
+            check(&mut d, &mut v, &mut v_lp, t);
+        }
+        let lambda_before = d.coef[0].lambda;
+        state.s_b[0] = true;
+        d.update_coef(&state, 0);
+        assert_ne!(lambda_before, d.coef[0].lambda);
+        for t in [t1, t2] {
+            check(&mut d, &mut v, &mut v_lp, t);
+        }
+        d.set_weight_ff(1.7);
+        for t in [t2, t1] {
+            check(&mut d, &mut v, &mut v_lp, t);
+        }
+        let mut e = d.clone();
+        state.s_b[3] = true;
+        e.update_coef(&state, 1);
+        for t in [t1, t2] {
+            check(&mut e, &mut v, &mut v_lp, t);
+            check(&mut d, &mut v, &mut v_lp, t);
         }
     }
 }

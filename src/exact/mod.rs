@@ -431,7 +431,7 @@ impl ExactEngine {
             v[j] = buffer::jump_b(p, v[j], d.jump_ratio[k], WARM[k]);
         }
         if t_end > t_flow {
-            d.flow(&mut v, &mut v_lp, t_end - t_flow);
+            flow_to_end(d, &mut v, &mut v_lp, t_end, t_flow, self.time);
         }
         self.state.v_fb = v[0];
         self.state.v_ff = v[1];
@@ -490,13 +490,33 @@ impl ExactEngine {
             d.t_event[k] = neuron::phase_end(&self.phases[k], &d.rates[k], p.v_on, p.v_off);
         }
         if t_end > t_flow {
-            d.flow(&mut v, &mut v_lp, t_end - t_flow);
+            flow_to_end(d, &mut v, &mut v_lp, t_end, t_flow, self.time);
         }
         self.state.v_fb = v[0];
         self.state.v_ff = v[1];
         self.state.v_lp = v_lp;
         self.time = t_end;
         finish(&mut self.state.v, &self.phases, &d.rates, t_end);
+    }
+}
+
+/// The flow from `t_flow` to `t_end`, the last of an advance that began at `time`: through the
+/// flow's memo when no event came first (the interval is then the whole step, which repeats),
+/// directly otherwise (an interval from an event instant rarely does, and would evict one
+/// that will).
+#[inline(always)]
+fn flow_to_end(
+    d: &mut Derived,
+    v: &mut [f64; 2],
+    v_lp: &mut f64,
+    t_end: f64,
+    t_flow: f64,
+    time: f64,
+) {
+    if t_flow == time {
+        d.flow_memo(v, v_lp, t_end - t_flow);
+    } else {
+        d.flow(v, v_lp, t_end - t_flow);
     }
 }
 
