@@ -5,7 +5,8 @@
 
 use super::closed_form::{Affine, FlowPlan, LowPass};
 use super::neuron::{
-    charge_time, discharge_duration, phase_end, NeuronMode, NeuronPhase, NeuronRates,
+    charge_time, discharge_duration, phase_end, phase_end_reanchored, NeuronMode, NeuronPhase,
+    NeuronRates,
 };
 use crate::circuit::{self, buffer, buffer_of, lowpass, neuron_present};
 use crate::params::{RegulatorParams, SpikeModel, KELVIN_OFFSET};
@@ -363,7 +364,8 @@ impl Derived {
             let ph = &mut phases[i];
             ph.t_anchor = time;
             ph.v_anchor = v[i];
-            self.t_event[i] = phase_end(ph, &self.rates[i], self.sensor.v_on, self.sensor.v_off);
+            self.t_event[i] =
+                phase_end_reanchored(ph, &self.rates[i], self.sensor.v_on, self.sensor.v_off);
         }
     }
 

@@ -524,9 +524,22 @@ fn flow_to_end(
 #[inline(always)]
 fn finish(v: &mut [f64; 4], phases: &[NeuronPhase; 4], rates: &[NeuronRates; 4], t_end: f64) {
     for i in 0..4 {
-        if phases[i].mode != NeuronMode::Absent {
-            v[i] = neuron::voltage(&phases[i], &rates[i], t_end);
+        // The commonest mode (model B's only one) with one comparison, the others out of line.
+        let ph = &phases[i];
+        if ph.mode == NeuronMode::Charging {
+            v[i] = neuron::charging_voltage(ph, &rates[i], t_end - ph.t_anchor);
+        } else {
+            finish_other(&mut v[i], ph, &rates[i], t_end);
         }
+    }
+}
+
+/// [`finish`] for a neuron that is not charging: an absent one keeps its voltage.
+#[cold]
+#[inline(never)]
+fn finish_other(v: &mut f64, ph: &NeuronPhase, r: &NeuronRates, t_end: f64) {
+    if ph.mode != NeuronMode::Absent {
+        *v = neuron::voltage(ph, r, t_end);
     }
 }
 

@@ -151,23 +151,48 @@ pub fn phase_end(ph: &NeuronPhase, r: &NeuronRates, v_on: f64, v_off: f64) -> f6
     }
 }
 
+/// [`phase_end`] of a phase just re-anchored at an arbitrary voltage (a change of input):
+/// the same bits, with the test for the commonest mode first and without the shortcut for
+/// `V_anchor = V_off`, which such an anchor rarely has (the shortcut's
+/// `charge_from_off` is [`charge_duration`] at `V_off`, so both give the same bits).
+/// The other modes out of line, so that the test is one comparison.
+#[inline(always)]
+pub fn phase_end_reanchored(ph: &NeuronPhase, r: &NeuronRates, v_on: f64, v_off: f64) -> f64 {
+    if ph.mode == NeuronMode::Charging {
+        ph.t_anchor + charge_duration(r, ph.v_anchor, v_on)
+    } else {
+        phase_end_cold(ph, r, v_on, v_off)
+    }
+}
+
+/// [`phase_end`] out of line.
+#[cold]
+#[inline(never)]
+fn phase_end_cold(ph: &NeuronPhase, r: &NeuronRates, v_on: f64, v_off: f64) -> f64 {
+    phase_end(ph, r, v_on, v_off)
+}
+
 /// Capacitor voltage at time `t >= t_anchor` (eq. neuron in closed form).
 #[inline]
 pub fn voltage(ph: &NeuronPhase, r: &NeuronRates, t: f64) -> f64 {
     let dt = t - ph.t_anchor;
     match ph.mode {
         NeuronMode::Absent => ph.v_anchor,
-        NeuronMode::Charging => {
-            // `is_finite` as a subtraction and a comparison: `x - x` is 0 exactly for a
-            // finite x and NaN for an infinite or NaN one. LLVM makes `is_finite` (and
-            // `abs() < inf`) an integer test of the bits with two 64-bit constants per call.
-            #[allow(clippy::eq_op)]
-            if r.slope - r.slope == 0.0 {
-                ph.v_anchor + r.slope * dt
-            } else {
-                ph.v_anchor
-            }
-        }
+        NeuronMode::Charging => charging_voltage(ph, r, dt),
         NeuronMode::Discharging => r.v_inf + (ph.v_anchor - r.v_inf) * (-dt / r.tau).exp(),
+    }
+}
+
+/// [`voltage`] of a charging phase, `dt = t - t_anchor` after its anchor.
+#[inline(always)]
+pub fn charging_voltage(ph: &NeuronPhase, r: &NeuronRates, dt: f64) -> f64 {
+    // `is_finite` as a subtraction and a comparison: `x - x` is 0 exactly for a finite x and
+    // NaN for an infinite or NaN one. LLVM makes `is_finite` (and `abs() < inf`) an integer
+    // test of the bits with two 64-bit constants per call.
+    #[allow(clippy::eq_op)]
+    if r.slope - r.slope == 0.0 {
+        ph.v_anchor + r.slope * dt
+    } else {
+        ph.v_anchor
     }
 }
