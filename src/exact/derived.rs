@@ -380,7 +380,7 @@ impl Derived {
     /// ([`FlowPlan::advance_memo`]), the same bits: for the flow over a whole communication
     /// step, whose interval repeats from step to step; an interval that ends at an event
     /// takes [`Self::flow`] and leaves the memo alone.
-    #[inline(never)]
+    #[inline(always)]
     pub fn flow_memo(&mut self, v: &mut [f64; 2], v_lp: &mut f64, t: f64) {
         self.plan.advance_memo(v, v_lp, t);
     }

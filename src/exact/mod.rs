@@ -97,7 +97,10 @@ pub struct ExactEngine {
     /// The inputs the phases were anchored for; `None` after a (re)start from a plain state:
     /// the next `advance` anchors the phases at `time` from `state`.
     phase_inputs: Option<HeldInputs>,
-    /// Derived quantities for `phase_inputs`, rebuilt when absent (after a restore).
+    /// Derived quantities for `phase_inputs`, rebuilt when absent (after a restore). Present
+    /// only with `phase_inputs`, its `inputs` then the bits of `phase_inputs`: every method
+    /// sets the two together or clears `derived` (`set_state`), and a refused advance leaves
+    /// both as they were (at most `derived` rebuilt for the same inputs).
     #[serde(skip)]
     derived: Option<Derived>,
 }
@@ -204,13 +207,19 @@ impl ExactEngine {
     pub fn advance_to(&mut self, t_core: f64, t_amb: f64, t_end: f64) -> Result<u64, EngineError> {
         // The checks of `check_input` (finite, above absolute zero) and of `t_end` (finite,
         // not before `time`) as six comparisons, NaN failing each; the errors out of line.
+        // `t_end` is finite where `t_end - t_end` is not NaN (it is 0 then), which is one
+        // comparison of that difference with itself (`abs() < inf` becomes an integer test of
+        // the bits with two 64-bit constants).
         let above = -params::KELVIN_OFFSET;
+        #[allow(clippy::eq_op)]
+        let zero_if_finite = t_end - t_end;
+        #[allow(clippy::eq_op)]
         if !(t_core > above
             && t_core < f64::INFINITY
             && t_amb > above
             && t_amb < f64::INFINITY
             && t_end >= self.time
-            && t_end.abs() < f64::INFINITY)
+            && zero_if_finite == zero_if_finite)
         {
             return Err(self.advance_error(t_core, t_amb, t_end));
         }
@@ -256,47 +265,40 @@ impl ExactEngine {
     /// [`Self::prepare_full`].
     #[inline(always)]
     fn prepare(&mut self, inputs: HeldInputs, t_end: f64) -> Result<(), EngineError> {
-        if let (Some(old), Some(d)) = (self.phase_inputs, self.derived.as_mut()) {
-            // Bits, not `==`: a mismatch of any kind is left to `prepare_full`.
-            if d.inputs.t_core.to_bits() == old.t_core.to_bits()
-                && d.inputs.t_amb.to_bits() == old.t_amb.to_bits()
-            {
-                let p = &self.params;
-                let changed_core = old.t_core.to_bits() != inputs.t_core.to_bits();
-                let changed_amb = p.feedforward && old.t_amb.to_bits() != inputs.t_amb.to_bits();
-                if !(changed_core || changed_amb) {
-                    // `check_event_rate` with the references to the rates taken only on its
-                    // cold path.
-                    if !(d.input_bounds.admits(self.time, t_end)
-                        || d.bounds.admits(self.time, t_end))
-                    {
-                        check_event_rate_exact(
-                            p,
-                            self.model,
-                            self.time,
-                            d.rates.each_ref(),
-                            t_end,
-                        )?;
-                    }
-                    return Ok(());
+        if let Some(d) = self.derived.as_mut() {
+            // `derived` is present only with `phase_inputs`, for its bits (the field's doc).
+            let old = d.inputs;
+            debug_assert!(self.phase_inputs.is_some_and(|p| {
+                p.t_core.to_bits() == old.t_core.to_bits()
+                    && p.t_amb.to_bits() == old.t_amb.to_bits()
+            }));
+            let p = &self.params;
+            let changed_core = old.t_core.to_bits() != inputs.t_core.to_bits();
+            let changed_amb = p.feedforward && old.t_amb.to_bits() != inputs.t_amb.to_bits();
+            if !(changed_core || changed_amb) {
+                // `check_event_rate` with the references to the rates taken only on its
+                // cold path.
+                if !(d.input_bounds.admits(self.time, t_end) || d.bounds.admits(self.time, t_end)) {
+                    check_event_rate_exact(p, self.model, self.time, d.rates.each_ref(), t_end)?;
                 }
-                if d.input_bounds.admits(self.time, t_end) {
-                    // Model B (the only model with input bounds): the same rates, re-anchoring
-                    // and event instants as `prepare_full` computes, without its staging copy.
-                    let (time, v, phases) = (self.time, &self.state.v, &mut self.phases);
-                    if changed_core {
-                        d.reanchor_b(inputs.t_core, 0, time, v, phases);
-                    }
-                    if changed_amb {
-                        d.reanchor_b(inputs.t_amb, 2, time, v, phases);
-                    }
-                    // Not recomputed for the new rates: never admits, so that a later check
-                    // that the input bounds do not decide runs in full.
-                    d.bounds = RateBounds::NONE;
-                    d.inputs = inputs;
-                    self.phase_inputs = Some(inputs);
-                    return Ok(());
+                return Ok(());
+            }
+            if d.input_bounds.admits(self.time, t_end) {
+                // Model B (the only model with input bounds): the same rates, re-anchoring
+                // and event instants as `prepare_full` computes, without its staging copy.
+                let (time, v, phases) = (self.time, &self.state.v, &mut self.phases);
+                if changed_core {
+                    d.reanchor_b(inputs.t_core, 0, time, v, phases);
                 }
+                if changed_amb {
+                    d.reanchor_b(inputs.t_amb, 2, time, v, phases);
+                }
+                // Not recomputed for the new rates: never admits, so that a later check
+                // that the input bounds do not decide runs in full.
+                d.bounds = RateBounds::NONE;
+                d.inputs = inputs;
+                self.phase_inputs = Some(inputs);
+                return Ok(());
             }
         }
         self.prepare_full(inputs, t_end)

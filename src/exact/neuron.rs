@@ -186,11 +186,14 @@ pub fn voltage(ph: &NeuronPhase, r: &NeuronRates, t: f64) -> f64 {
 /// [`voltage`] of a charging phase, `dt = t - t_anchor` after its anchor.
 #[inline(always)]
 pub fn charging_voltage(ph: &NeuronPhase, r: &NeuronRates, dt: f64) -> f64 {
-    // `is_finite` as a subtraction and a comparison: `x - x` is 0 exactly for a finite x and
-    // NaN for an infinite or NaN one. LLVM makes `is_finite` (and `abs() < inf`) an integer
-    // test of the bits with two 64-bit constants per call.
+    // `is_finite` as a subtraction and a test for NaN: `x - x` is 0 exactly for a finite x
+    // and NaN for an infinite or NaN one, and `y == y` is false only for a NaN y (one
+    // comparison of y with itself, no zero to compare with). LLVM makes `is_finite` (and
+    // `abs() < inf`) an integer test of the bits with two 64-bit constants per call.
     #[allow(clippy::eq_op)]
-    if r.slope - r.slope == 0.0 {
+    let zero_if_finite = r.slope - r.slope;
+    #[allow(clippy::eq_op)]
+    if zero_if_finite == zero_if_finite {
         ph.v_anchor + r.slope * dt
     } else {
         ph.v_anchor
