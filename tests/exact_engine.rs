@@ -254,6 +254,13 @@ fn refused_advance_changes_nothing() {
             e.advance_to(38.0, 25.0, e.time() - 1e-9),
             Err(EngineError::BadStep(_))
         ));
+        // An end that is not finite, passed directly (`advance` refuses such an h first).
+        for t_end in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            assert!(matches!(
+                e.advance_to(38.0, 25.0, t_end),
+                Err(EngineError::BadStep(_))
+            ));
+        }
         assert!(matches!(
             e.set_k(f64::NAN),
             Err(EngineError::NonFiniteParameter { name: "K", .. })

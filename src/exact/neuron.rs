@@ -199,3 +199,102 @@ pub fn charging_voltage(ph: &NeuronPhase, r: &NeuronRates, dt: f64) -> f64 {
         ph.v_anchor
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The same bits, NaN as NaN (Rust does not fix the payload of a NaN an operation makes).
+    fn same(a: f64, b: f64) -> bool {
+        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+    }
+
+    /// Values where the tests of the closed forms switch: zeros of both signs, V_off and V_on
+    /// themselves and their neighbours, the infinities, NaN, subnormals, and ordinary values.
+    fn specials(v_on: f64, v_off: f64) -> Vec<f64> {
+        let mut x = vec![
+            0.0,
+            -0.0,
+            5e-324,
+            -5e-324,
+            f64::MIN_POSITIVE,
+            1e-300,
+            1e300,
+            f64::MAX,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            1.0,
+            -1.0,
+            0.37,
+            12.5,
+        ];
+        for v in [v_on, v_off] {
+            x.extend([
+                v,
+                f64::from_bits(v.to_bits() + 1),
+                f64::from_bits(v.to_bits() - 1),
+            ]);
+        }
+        x
+    }
+
+    /// [`phase_end_reanchored`] and the charging branch of [`voltage`] as the engine now
+    /// writes them ([`charging_voltage`], with its NaN test of `slope - slope`) against
+    /// [`phase_end`] and the voltage as written before (`slope - slope == 0.0`), bit for bit:
+    /// every mode, anchors and slopes among the special values (V_off exactly, where
+    /// `phase_end` takes `charge_from_off`, with both signs of a zero V_off; infinite and
+    /// NaN slopes), `charge_from_off` computed as the engine computes it.
+    #[test]
+    fn the_reanchored_end_and_the_charging_voltage_have_the_old_bits() {
+        for (v_on, v_off) in [(5.0, 0.0), (5.0, -0.0), (3.3, 0.7), (0.7, 3.3)] {
+            let values = specials(v_on, v_off);
+            let mut cases = 0;
+            for mode in [
+                NeuronMode::Absent,
+                NeuronMode::Charging,
+                NeuronMode::Discharging,
+            ] {
+                for &slope in &values {
+                    let mut r = NeuronRates {
+                        slope,
+                        charge_from_off: 0.0,
+                        v_inf: 0.25 * v_off,
+                        tau: 0.01,
+                        discharge_from_on: 0.02,
+                    };
+                    r.charge_from_off = charge_time(slope, v_on - v_off, v_off, v_on);
+                    for &v_anchor in &values {
+                        for &t_anchor in &[0.0, 1.5, 1e9] {
+                            let ph = NeuronPhase {
+                                mode,
+                                t_anchor,
+                                v_anchor,
+                            };
+                            let end = phase_end_reanchored(&ph, &r, v_on, v_off);
+                            let want = phase_end(&ph, &r, v_on, v_off);
+                            assert!(same(end, want), "{ph:?} {r:?}: {end} against {want}");
+                            if mode == NeuronMode::Charging {
+                                for dt in [0.0, 1e-3, 0.5, 1e300] {
+                                    let dv = charging_voltage(&ph, &r, dt);
+                                    #[allow(clippy::eq_op)]
+                                    let before = if r.slope - r.slope == 0.0 {
+                                        ph.v_anchor + r.slope * dt
+                                    } else {
+                                        ph.v_anchor
+                                    };
+                                    assert!(same(dv, before), "{ph:?} {r:?} {dt}");
+                                    let full = voltage(&ph, &r, t_anchor + dt);
+                                    let by_dt = charging_voltage(&ph, &r, t_anchor + dt - t_anchor);
+                                    assert!(same(full, by_dt), "{ph:?} {r:?} {dt}");
+                                }
+                            }
+                            cases += 1;
+                        }
+                    }
+                }
+            }
+            assert!(cases > 3_000, "{cases}");
+        }
+    }
+}
