@@ -154,7 +154,7 @@ pub fn phase_end(ph: &NeuronPhase, r: &NeuronRates, v_on: f64, v_off: f64) -> f6
 /// [`phase_end`] of a phase just re-anchored at an arbitrary voltage (a change of input):
 /// the same bits, with the test for the commonest mode first and without the shortcut for
 /// `V_anchor = V_off`, which such an anchor rarely has (the shortcut's
-/// `charge_from_off` is [`charge_duration`] at `V_off`, so both give the same bits).
+/// `charge_from_off` is `charge_duration` at `V_off`, so both give the same bits).
 /// The other modes out of line, so that the test is one comparison.
 #[inline(always)]
 pub fn phase_end_reanchored(ph: &NeuronPhase, r: &NeuronRates, v_on: f64, v_off: f64) -> f64 {
