@@ -97,7 +97,10 @@ pub struct ExactEngine {
     /// The inputs the phases were anchored for; `None` after a (re)start from a plain state:
     /// the next `advance` anchors the phases at `time` from `state`.
     phase_inputs: Option<HeldInputs>,
-    /// Derived quantities for `phase_inputs`, rebuilt when absent (after a restore).
+    /// Derived quantities for `phase_inputs`, rebuilt when absent (after a restore). Present
+    /// only with `phase_inputs`, its `inputs` then the bits of `phase_inputs`: every method
+    /// sets the two together or clears `derived` (`set_state`), and a refused advance leaves
+    /// both as they were (at most `derived` rebuilt for the same inputs).
     #[serde(skip)]
     derived: Option<Derived>,
 }
@@ -204,13 +207,19 @@ impl ExactEngine {
     pub fn advance_to(&mut self, t_core: f64, t_amb: f64, t_end: f64) -> Result<u64, EngineError> {
         // The checks of `check_input` (finite, above absolute zero) and of `t_end` (finite,
         // not before `time`) as six comparisons, NaN failing each; the errors out of line.
+        // `t_end` is finite where `t_end - t_end` is not NaN (it is 0 then), which is one
+        // comparison of that difference with itself (`abs() < inf` becomes an integer test of
+        // the bits with two 64-bit constants).
         let above = -params::KELVIN_OFFSET;
+        #[allow(clippy::eq_op)]
+        let zero_if_finite = t_end - t_end;
+        #[allow(clippy::eq_op)]
         if !(t_core > above
             && t_core < f64::INFINITY
             && t_amb > above
             && t_amb < f64::INFINITY
             && t_end >= self.time
-            && t_end.abs() < f64::INFINITY)
+            && zero_if_finite == zero_if_finite)
         {
             return Err(self.advance_error(t_core, t_amb, t_end));
         }
@@ -256,47 +265,40 @@ impl ExactEngine {
     /// [`Self::prepare_full`].
     #[inline(always)]
     fn prepare(&mut self, inputs: HeldInputs, t_end: f64) -> Result<(), EngineError> {
-        if let (Some(old), Some(d)) = (self.phase_inputs, self.derived.as_mut()) {
-            // Bits, not `==`: a mismatch of any kind is left to `prepare_full`.
-            if d.inputs.t_core.to_bits() == old.t_core.to_bits()
-                && d.inputs.t_amb.to_bits() == old.t_amb.to_bits()
-            {
-                let p = &self.params;
-                let changed_core = old.t_core.to_bits() != inputs.t_core.to_bits();
-                let changed_amb = p.feedforward && old.t_amb.to_bits() != inputs.t_amb.to_bits();
-                if !(changed_core || changed_amb) {
-                    // `check_event_rate` with the references to the rates taken only on its
-                    // cold path.
-                    if !(d.input_bounds.admits(self.time, t_end)
-                        || d.bounds.admits(self.time, t_end))
-                    {
-                        check_event_rate_exact(
-                            p,
-                            self.model,
-                            self.time,
-                            d.rates.each_ref(),
-                            t_end,
-                        )?;
-                    }
-                    return Ok(());
+        if let Some(d) = self.derived.as_mut() {
+            // `derived` is present only with `phase_inputs`, for its bits (the field's doc).
+            let old = d.inputs;
+            debug_assert!(self.phase_inputs.is_some_and(|p| {
+                p.t_core.to_bits() == old.t_core.to_bits()
+                    && p.t_amb.to_bits() == old.t_amb.to_bits()
+            }));
+            let p = &self.params;
+            let changed_core = old.t_core.to_bits() != inputs.t_core.to_bits();
+            let changed_amb = p.feedforward && old.t_amb.to_bits() != inputs.t_amb.to_bits();
+            if !(changed_core || changed_amb) {
+                // `check_event_rate` with the references to the rates taken only on its
+                // cold path.
+                if !(d.input_bounds.admits(self.time, t_end) || d.bounds.admits(self.time, t_end)) {
+                    check_event_rate_exact(p, self.model, self.time, d.rates.each_ref(), t_end)?;
                 }
-                if d.input_bounds.admits(self.time, t_end) {
-                    // Model B (the only model with input bounds): the same rates, re-anchoring
-                    // and event instants as `prepare_full` computes, without its staging copy.
-                    let (time, v, phases) = (self.time, &self.state.v, &mut self.phases);
-                    if changed_core {
-                        d.reanchor_b(inputs.t_core, 0, time, v, phases);
-                    }
-                    if changed_amb {
-                        d.reanchor_b(inputs.t_amb, 2, time, v, phases);
-                    }
-                    // Not recomputed for the new rates: never admits, so that a later check
-                    // that the input bounds do not decide runs in full.
-                    d.bounds = RateBounds::NONE;
-                    d.inputs = inputs;
-                    self.phase_inputs = Some(inputs);
-                    return Ok(());
+                return Ok(());
+            }
+            if d.input_bounds.admits(self.time, t_end) {
+                // Model B (the only model with input bounds): the same rates, re-anchoring
+                // and event instants as `prepare_full` computes, without its staging copy.
+                let (time, v, phases) = (self.time, &self.state.v, &mut self.phases);
+                if changed_core {
+                    d.reanchor_b(inputs.t_core, 0, time, v, phases);
                 }
+                if changed_amb {
+                    d.reanchor_b(inputs.t_amb, 2, time, v, phases);
+                }
+                // Not recomputed for the new rates: never admits, so that a later check
+                // that the input bounds do not decide runs in full.
+                d.bounds = RateBounds::NONE;
+                d.inputs = inputs;
+                self.phase_inputs = Some(inputs);
+                return Ok(());
             }
         }
         self.prepare_full(inputs, t_end)
@@ -431,7 +433,7 @@ impl ExactEngine {
             v[j] = buffer::jump_b(p, v[j], d.jump_ratio[k], WARM[k]);
         }
         if t_end > t_flow {
-            d.flow(&mut v, &mut v_lp, t_end - t_flow);
+            flow_to_end(d, &mut v, &mut v_lp, t_end, t_flow, self.time);
         }
         self.state.v_fb = v[0];
         self.state.v_ff = v[1];
@@ -490,7 +492,7 @@ impl ExactEngine {
             d.t_event[k] = neuron::phase_end(&self.phases[k], &d.rates[k], p.v_on, p.v_off);
         }
         if t_end > t_flow {
-            d.flow(&mut v, &mut v_lp, t_end - t_flow);
+            flow_to_end(d, &mut v, &mut v_lp, t_end, t_flow, self.time);
         }
         self.state.v_fb = v[0];
         self.state.v_ff = v[1];
@@ -500,13 +502,46 @@ impl ExactEngine {
     }
 }
 
+/// The flow from `t_flow` to `t_end`, the last of an advance that began at `time`: through the
+/// flow's memo when no event came first (the interval is then the whole step, which repeats),
+/// directly otherwise (an interval from an event instant rarely does, and would evict one
+/// that will).
+#[inline(always)]
+fn flow_to_end(
+    d: &mut Derived,
+    v: &mut [f64; 2],
+    v_lp: &mut f64,
+    t_end: f64,
+    t_flow: f64,
+    time: f64,
+) {
+    if t_flow == time {
+        d.flow_memo(v, v_lp, t_end - t_flow);
+    } else {
+        d.flow(v, v_lp, t_end - t_flow);
+    }
+}
+
 /// The end of an advance: each neuron's voltage at `t_end` from its phase.
 #[inline(always)]
 fn finish(v: &mut [f64; 4], phases: &[NeuronPhase; 4], rates: &[NeuronRates; 4], t_end: f64) {
     for i in 0..4 {
-        if phases[i].mode != NeuronMode::Absent {
-            v[i] = neuron::voltage(&phases[i], &rates[i], t_end);
+        // The commonest mode (model B's only one) with one comparison, the others out of line.
+        let ph = &phases[i];
+        if ph.mode == NeuronMode::Charging {
+            v[i] = neuron::charging_voltage(ph, &rates[i], t_end - ph.t_anchor);
+        } else {
+            finish_other(&mut v[i], ph, &rates[i], t_end);
         }
+    }
+}
+
+/// [`finish`] for a neuron that is not charging: an absent one keeps its voltage.
+#[cold]
+#[inline(never)]
+fn finish_other(v: &mut f64, ph: &NeuronPhase, r: &NeuronRates, t_end: f64) {
+    if ph.mode != NeuronMode::Absent {
+        *v = neuron::voltage(ph, r, t_end);
     }
 }
 
