@@ -44,6 +44,9 @@ echo "== cargo test (release: the numerical tests simulate hundreds of seconds)"
 export THERMOREG_PYTHON="${THERMOREG_PYTHON:-$(pwd)/.venv/bin/python}"
 cargo test --workspace --release
 
+echo "== the exact engine's unit tests with debug assertions (its invariants are debug_assert!s)"
+cargo test -q -p thermoreg --lib exact::
+
 echo "== the thermoreg binary (target/release/thermoreg, package thermoreg-cli)"
 cargo build --release -q -p thermoreg-cli
 

@@ -692,8 +692,9 @@ mod tests {
 
     /// The flow's memo dies with its plan: after a switch of model A changes a buffer's rate
     /// ([`Derived::update_coef`]) and after a new K ([`Derived::set_weight_ff`]), a flow over
-    /// an interval the memo held before gives the bits of the flow without the memo (a memo
-    /// kept across the change would give the factors of the old rate), and so does a clone.
+    /// an interval the memo held before gives the bits of a plan built afresh from the
+    /// current coefficients (a memo, or a plan, kept across the change would give the
+    /// factors of the old rate); and a clone's memo is its own.
     #[test]
     fn the_flow_memo_dies_with_the_plan() {
         let p = RegulatorParams {
@@ -713,7 +714,8 @@ mod tests {
         let check = |d: &mut Derived, v: &mut [f64; 2], v_lp: &mut f64, t: f64| {
             let (mut w, mut w_lp) = (*v, *v_lp);
             d.flow_memo(v, v_lp, t);
-            d.flow(&mut w, &mut w_lp, t);
+            FlowPlan::new(d.coef, d.weight, d.present, d.lp, d.half_va)
+                .advance(&mut w, &mut w_lp, t);
             assert_eq!(
                 [v[0], v[1], *v_lp].map(f64::to_bits),
                 [w[0], w[1], w_lp].map(f64::to_bits),

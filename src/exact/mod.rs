@@ -312,7 +312,12 @@ impl ExactEngine {
         match self.phase_inputs {
             Some(old) => {
                 let d: &mut Derived = match &mut self.derived {
-                    Some(d) if d.inputs == old => d,
+                    Some(d)
+                        if d.inputs.t_core.to_bits() == old.t_core.to_bits()
+                            && d.inputs.t_amb.to_bits() == old.t_amb.to_bits() =>
+                    {
+                        d
+                    }
                     slot => {
                         slot.insert(Derived::new(p, self.model, old, &self.phases, &self.state))
                     }
@@ -503,7 +508,8 @@ impl ExactEngine {
 }
 
 /// The flow from `t_flow` to `t_end`, the last of an advance that began at `time`: through the
-/// flow's memo when no event came first (the interval is then the whole step, which repeats),
+/// flow's memo when no event lay after `time` (the interval is then the whole step, which
+/// repeats; an event exactly at `time` leaves it whole),
 /// directly otherwise (an interval from an event instant rarely does, and would evict one
 /// that will).
 #[inline(always)]

@@ -230,11 +230,7 @@ mod tests {
             12.5,
         ];
         for v in [v_on, v_off] {
-            x.extend([
-                v,
-                f64::from_bits(v.to_bits() + 1),
-                f64::from_bits(v.to_bits() - 1),
-            ]);
+            x.extend([v, v.next_up(), v.next_down()]);
         }
         x
     }
