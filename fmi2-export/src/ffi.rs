@@ -22,7 +22,8 @@
 //! Which panics are inside an FMU call: an FMU built as a shared library (`cdylib`) links its own
 //! private copy of the standard library, so its hook only ever sees the library's own panics, and
 //! all of the library's code that can panic runs inside a guarded FMU call (what runs outside a
-//! guard, the component's tag check and the quick path of `fmi2SetReal`, cannot panic: loads,
+//! guard, the component's tag check and the quick paths of `fmi2SetReal` and `fmi2GetReal`, cannot
+//! panic: loads,
 //! comparisons and stores); there the hook is quiet about every
 //! panic and the calls keep no count ([`std_is_private`], decided once per process: the library's
 //! code and its standard library's code lie in one loaded object, not the program's; a `cdylib`
@@ -567,9 +568,37 @@ pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2StatusRaw {
 
 // ------------------------------------------------------------------------- get / set
 
-/// Inline in the entry point: the quick path, else the full one (out of line).
+/// Inline in the entry point: the quick path of a Real that is a field (one load, no call,
+/// no guard: [`Instance::quick_get_field`]), else the getter's (out of line), else the full
+/// one (out of line).
 #[inline(always)]
 pub unsafe fn get_real<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Real,
+) -> fmi2StatusRaw {
+    // SAFETY: see `instance`.
+    if let Some(inst) = unsafe { instance::<M>(c) } {
+        // SAFETY: `vr` points to nvr elements (FMI 2.0 section 2.1.7), or is NULL.
+        if let Some(x) = unsafe { inst.quick_get_field(vr, nvr) } {
+            if !value.is_null() {
+                // SAFETY: non-null, nvr == 1 element.
+                unsafe { *value = x };
+                return fmi2Status::fmi2OK.into();
+            }
+        }
+    }
+    // SAFETY: the caller's arguments, unchanged.
+    unsafe { get_real_getter::<M>(c, vr, nvr, value) }
+}
+
+/// `fmi2GetReal` of one value through its getter, logging off: the checks without messages,
+/// the getter under the panic guard (a getter is model code and may panic); any other call
+/// takes the full path. Out of line, so that the quick path of [`get_real`], which calls
+/// nothing, keeps its entry point free of the guard's frame.
+#[inline(never)]
+unsafe extern "C" fn get_real_getter<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,

@@ -52,8 +52,9 @@ pub struct Instance<M: Model> {
     /// The Real variables again, by value reference, in the plain form of [`RealEntry`]:
     /// `fmi2SetReal` and `fmi2GetReal` run every communication step.
     reals: Vec<RealEntry<M>>,
-    /// The plain fields among them, eight bytes per value reference, for the quick path of
-    /// `fmi2SetReal` ([`Instance::quick_set_real`]): a scaled load reaches an entry.
+    /// The plain fields among them, eight bytes per value reference, for the quick paths of
+    /// `fmi2SetReal` and `fmi2GetReal` ([`Instance::quick_set_real`],
+    /// [`Instance::quick_get_field`]): a scaled load reaches an entry.
     plain: Vec<PlainField>,
     /// Strings handed out by the last `fmi2GetString`; valid until the next call (FMI 2.0).
     pub(crate) string_buffer: Vec<CString>,
@@ -127,13 +128,25 @@ impl<M> Clone for RealEntry<M> {
 }
 impl<M> Copy for RealEntry<M> {}
 
-/// A Real by value reference as the quick path of `fmi2SetReal` sees it: the states in which
-/// it may be set if it is a plain field ([`RealEntry::plain`]; 0 otherwise), and the field's
-/// offset in the model.
+/// A Real by value reference as the quick paths of `fmi2SetReal` and `fmi2GetReal` see it:
+/// the states in which it may be set if it is a plain field ([`RealEntry::plain`]; 0
+/// otherwise), the states in which it may be read if its value is a field (`fmi2GetReal`'s
+/// mask, [`Function::allowed`], for every Real with a place, read-only outputs included; 0
+/// otherwise), and the field's offset in the model. The states are bits of
+/// [`MachineState::bit`], all below `1 << 16`.
 #[derive(Clone, Copy)]
 struct PlainField {
-    states: u32,
+    set: u16,
+    get: u16,
     offset: u32,
+}
+
+impl PlainField {
+    const NONE: Self = PlainField {
+        set: 0,
+        get: 0,
+        offset: 0,
+    };
 }
 
 /// [`RealEntry::field`] of a Real that is not a plain field.
@@ -314,17 +327,28 @@ impl<M: Model> Instance<M> {
                 *real = RealEntry::new(e.var, e.settable, model_exchange);
             }
         }
-        let plain = reals
+        let plain = lookup[0]
             .iter()
-            .map(|e| match u32::try_from(e.field) {
-                Ok(offset) if e.field != NO_FIELD => PlainField {
-                    states: e.plain,
-                    offset,
-                },
-                _ => PlainField {
-                    states: 0,
-                    offset: 0,
-                },
+            .zip(&reals)
+            .map(|(entry, e)| {
+                // The place of the variable, also where a Model Exchange instance writes
+                // through the setter (`place_co_simulation_only`): the field holds the value
+                // in both interfaces, so it is read there in both.
+                let place = entry.as_ref().and_then(|entry| match entry.var.value {
+                    Value::Real { place, .. } => place,
+                    _ => None,
+                });
+                let (Some(place), Ok(set), Ok(get)) = (
+                    place,
+                    u16::try_from(e.plain),
+                    u16::try_from(Function::GetReal.allowed()),
+                ) else {
+                    return PlainField::NONE;
+                };
+                match u32::try_from(place.offset()) {
+                    Ok(offset) => PlainField { set, get, offset },
+                    Err(_) => PlainField::NONE,
+                }
             })
             .collect();
         Ok(Self {
@@ -679,7 +703,7 @@ impl<M: Model> Instance<M> {
         }
         let state = self.snapshot.machine.bit();
         let plain = |vr: u32| match self.plain.get(vr as usize) {
-            Some(e) if e.states & state != 0 => Some(e.offset as usize),
+            Some(e) if u32::from(e.set) & state != 0 => Some(e.offset as usize),
             _ => None,
         };
         // Tested as 1, then 2: the one-value call pays one comparison.
@@ -727,6 +751,33 @@ impl<M: Model> Instance<M> {
             && vrs.iter().all(
                 |&vr| matches!(self.reals.get(vr as usize), Some(e) if e.settable & state != 0),
             )
+    }
+
+    /// `fmi2GetReal` of one value whose value is a field of the model (a [`Value::Real`] with
+    /// a place: parameters and inputs of `real!`, outputs of [`Value::output_field`]) with
+    /// logging off, the call of every communication step: the checks of the full path (the
+    /// caller has checked the component's tag; the value reference names such a Real and the
+    /// state allows `fmi2GetReal`, one mask test as in [`Self::quick_set_real`]) and one load.
+    /// `None` for anything else: the caller takes [`Self::quick_get_real`] or the full path.
+    /// Cannot panic (no call, no indexing that can fail), so it needs no panic guard.
+    ///
+    /// # Safety
+    /// `vr` is NULL or points to `n` elements (the host's promise, FMI 2.0 section 2.1.7).
+    #[inline(always)]
+    pub unsafe fn quick_get_field(&self, vr: *const u32, n: usize) -> Option<f64> {
+        if self.logging_on || n != 1 || vr.is_null() {
+            return None;
+        }
+        // SAFETY: one element behind a non-null pointer.
+        let e = self.plain.get(unsafe { *vr } as usize)?;
+        if u32::from(e.get) & self.snapshot.machine.bit() == 0 {
+            return None;
+        }
+        let field = (&self.snapshot.model as *const M as *const u8).wrapping_add(e.offset as usize);
+        // SAFETY: `offset` is the offset of an aligned `f64` field of `M` that may hold any
+        // value, fixed for every value of `M` ([`variables::Place`]), as in `get_real`; the
+        // model is borrowed for the read.
+        Some(unsafe { (field as *const f64).read() })
     }
 
     /// `fmi2GetReal` of one value with logging off: the checks of the full path, and the

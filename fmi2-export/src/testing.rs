@@ -2,7 +2,9 @@
 //! FMU binary contains it): a recording logger, the table of an FMU's C functions, a thin
 //! driver over them, and conformance checks every FMU of this layer must pass.
 //!
-//! Everything here goes through the exported `extern "C"` functions, exactly as a host would.
+//! Everything here goes through the exported `extern "C"` functions, exactly as a host would,
+//! except [`Slave::model`], which reads the model behind an instance so that a test can
+//! compare what the C functions report with the model's own formulas.
 // The FMU-state pointers a test passes go to the FMU, which checks their tag before use.
 #![allow(
     clippy::missing_safety_doc,
@@ -306,6 +308,23 @@ impl<'a> Slave<'a> {
     }
     pub fn get_real(&self, vr: u32) -> Result<f64, fmi2Status> {
         self.get_reals(&[vr]).map(|v| v[0])
+    }
+
+    /// The model behind this instance, which must be one of model `M` of an FMU linked into
+    /// the test (`fmu_api!`): for comparing what `fmi2GetReal` reports with the model's own
+    /// functions. Panics if the component does not carry the tag of a live instance.
+    pub fn model<M: Model>(&self) -> &M {
+        let inst = self.c as *const crate::instance::Instance<M>;
+        assert!(!inst.is_null());
+        // SAFETY: `c` is what fmi2Instantiate of model `M` returned (the caller's promise) and
+        // lives as long as `self`; the tag is checked before the model is borrowed.
+        let inst = unsafe { &*inst };
+        assert_eq!(
+            inst.tag,
+            crate::instance::INSTANCE_TAG,
+            "not a live instance"
+        );
+        inst.model()
     }
     pub fn get_integers(&self, vrs: &[u32]) -> Result<Vec<i32>, fmi2Status> {
         let mut out = vec![i32::MIN; vrs.len()];

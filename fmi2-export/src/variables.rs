@@ -196,7 +196,9 @@ pub enum Value<M> {
         /// effect ([`real!`](crate::real!)): the field's offset in the model, so that
         /// `fmi2SetReal`/`fmi2GetReal` move the value by one load and one store instead of an
         /// indirect call (a setter with side effects or a check leaves it `None` and is
-        /// called). [`real!`](crate::real!) makes `get`, `set` and the place from one field path.
+        /// called). [`real!`](crate::real!) makes `get`, `set` and the place from one field path;
+        /// [`Value::output_field`] keeps the place of a read-only output (no `set`), which
+        /// `fmi2GetReal` reads and nothing of the master writes.
         place: Option<Place<M>>,
         /// The place is written directly by Co-Simulation instances only; Model Exchange
         /// instances call `set` ([`Value::real_checked_in_model_exchange`]).
@@ -267,6 +269,28 @@ impl<M> Value<M> {
                 place_co_simulation_only: true,
             },
             _ => panic!("real_checked_in_model_exchange takes the `real!` of a field"),
+        }
+    }
+
+    /// A read-only Real whose value is a field of the model: `plain` is the
+    /// [`real!`](crate::real!) of the field, whose getter and place stay and whose setter is
+    /// dropped, so that `fmi2GetReal` reads the field by one load and no call of the master
+    /// can write it. For an output that the model keeps in a field of its own, equal at every
+    /// moment to what a getter would compute (every write of what it depends on updates it).
+    /// A `plain` without a place is refused (at compile time in a `const` table).
+    pub const fn output_field(plain: Self) -> Self {
+        match plain {
+            Self::Real {
+                get,
+                place: Some(place),
+                ..
+            } => Self::Real {
+                get,
+                set: None,
+                place: Some(place),
+                place_co_simulation_only: false,
+            },
+            _ => panic!("output_field takes the `real!` of a field"),
         }
     }
 
