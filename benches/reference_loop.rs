@@ -5,8 +5,9 @@
 //! - Regulator: the exact engine's model B ([`ExactEngine`], feedforward on, gain K) with
 //!   `T_core` and `T_amb` held over each 1 ms step, `advance_to(t_n + h)` exactly as the
 //!   SpikingRegulator FMU's `fmi2DoStep` calls it.
-//! - Plant: eq. 1 in closed form over the step ([`plant::advance_exact`], the function the
-//!   ThermalPlant FMU calls) with `V_out` and `T_amb` held.
+//! - Plant: eq. 1 in closed form over the step ([`plant::advance_exact_with`] and the one-entry
+//!   [`plant::StepFactor`] of its factor, as the ThermalPlant FMU calls them) with `V_out` and
+//!   `T_amb` held.
 //! - Ambient: the AmbientProfile FMU's ramp, T_amb from 0 to 80 degC over 800 s, evaluated at
 //!   the end of each step as its `fmi2DoStep` does.
 //! - Coupling: Jacobi (algorithm.rs): at t_n = n h every block takes the outputs all blocks
@@ -69,6 +70,7 @@ fn run(k: f64, stop: f64, rows: &mut Vec<Row>) -> u64 {
         ..RegulatorParams::default()
     };
     let plant_params = PlantParams::default();
+    let mut plant_factor = plant::StepFactor::default();
     let mut engine = ExactEngine::new(p, SpikeModel::B).expect("default parameters are valid");
     // The outputs at t_0 after initialization: T_start, the ramp at 0, V_out = 0 (V_LP = 0).
     let mut t_core = T_START;
@@ -93,7 +95,8 @@ fn run(k: f64, stop: f64, rows: &mut Vec<Row>) -> u64 {
         spikes += engine
             .advance_to(t_core, t_amb, t_next)
             .expect("inputs stay in range");
-        let t_core_next = plant::advance_exact(&plant_params, t_core, t_amb, v_out, H);
+        let factor = plant_factor.get(plant_params.alpha, H);
+        let t_core_next = plant::advance_exact_with(&plant_params, t_core, t_amb, v_out, factor);
         t_amb = ramp(t_next);
         t_core = t_core_next;
         v_out = engine.outputs().v_out;

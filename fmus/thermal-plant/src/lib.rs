@@ -22,23 +22,79 @@ mod me;
 
 use fmi2_export::{real, DefaultExperiment, Model, ModelExchangeInfo, StepReport, Value, Variable};
 use serde::{Deserialize, Serialize};
-use thermoreg::circuit::plant::advance_exact;
+use thermoreg::circuit::plant::{advance_exact_with, StepFactor};
 use thermoreg::params::{ACTUATOR_VOLTAGE, PLANT_TEMPERATURE};
 use thermoreg::PlantParams;
 
 /// The plant's parameters, inputs and state.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// The output `T` is kept in a field of its own, `t_out`, equal at every moment to
+/// [`ThermalPlant::temperature`] of `t` and `t_start` (the only two fields it depends on), so
+/// that `fmi2GetReal` of `T`, every communication step, is one load
+/// ([`Value::output_field`]). The two are private and every write of them goes through a
+/// method that sets `t_out` after it: `T_start`'s setter, initialization, the step and Model
+/// Exchange's `fmi2SetContinuousStates`; a reset instantiates afresh, a restored FMU state is
+/// a clone, and a deserialized one recomputes it ([`Saved`]). The serialized form is the one
+/// without it, so FMU states serialized before read back unchanged.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(from = "Saved")]
 pub struct ThermalPlant {
     pub params: PlantParams,
     /// Temperature at the start time (degC), DESIGN.md 4: 25 degC for the `models` scenario.
-    pub t_start: f64,
+    t_start: f64,
     /// Input: amplifier output V_out (V), held over a step.
     pub v_out: f64,
     /// Input: ambient temperature T_amb (degC), held over a step.
     pub t_amb: f64,
     /// State: temperature T (degC); `None` until initialization is done, while `T` reads as
     /// `T_start`.
-    pub t: Option<f64>,
+    t: Option<f64>,
+    /// The output T: [`Self::temperature`], kept by every write of `t` and `t_start`.
+    #[serde(skip_serializing)]
+    t_out: f64,
+    /// The factor of the exact step for the last `alpha` and `h` (every step of a fixed-step
+    /// master has the same): not state, its bits are those of a fresh computation.
+    #[serde(skip_serializing)]
+    factor: StepFactor,
+}
+
+/// The serialized form of [`ThermalPlant`]: its state without the fields derived from it,
+/// which deserializing computes.
+#[derive(Deserialize)]
+struct Saved {
+    params: PlantParams,
+    t_start: f64,
+    v_out: f64,
+    t_amb: f64,
+    t: Option<f64>,
+}
+
+impl From<Saved> for ThermalPlant {
+    fn from(s: Saved) -> Self {
+        let mut plant = ThermalPlant {
+            params: s.params,
+            t_start: s.t_start,
+            v_out: s.v_out,
+            t_amb: s.t_amb,
+            t: s.t,
+            t_out: 0.0,
+            factor: StepFactor::default(),
+        };
+        plant.set_output();
+        plant
+    }
+}
+
+/// Equal as models: the derived fields (`t_out`, a function of the others, and the factor's
+/// cache) are left out.
+impl PartialEq for ThermalPlant {
+    fn eq(&self, other: &Self) -> bool {
+        self.params == other.params
+            && self.t_start == other.t_start
+            && self.v_out == other.v_out
+            && self.t_amb == other.t_amb
+            && self.t == other.t
+    }
 }
 
 /// Value references, fixed here once.
@@ -66,6 +122,40 @@ impl ThermalPlant {
             None if PLANT_TEMPERATURE.contains(self.t_start) => self.t_start,
             None => DEFAULT_T_START,
         }
+    }
+
+    /// The state T (degC), `None` before initialization.
+    pub fn state(&self) -> Option<f64> {
+        self.t
+    }
+
+    /// The parameter `T_start` (degC) as set.
+    pub fn t_start(&self) -> f64 {
+        self.t_start
+    }
+
+    /// The output `T` as `fmi2GetReal` reads it: [`Self::temperature`].
+    pub fn output(&self) -> f64 {
+        self.t_out
+    }
+
+    /// Sets the state T and, with it, the output.
+    fn set_state(&mut self, t: f64) {
+        self.t = Some(t);
+        self.set_output();
+    }
+
+    /// The parameter `T_start` (any value; checked at initialization) and, with it, the
+    /// output it gives before initialization.
+    fn set_t_start(&mut self, t_start: f64) -> fmi2_export::variables::SetResult {
+        self.t_start = t_start;
+        self.set_output();
+        Ok(())
+    }
+
+    /// `t_out` from the fields it depends on.
+    fn set_output(&mut self) {
+        self.t_out = self.temperature();
     }
 }
 
@@ -100,7 +190,7 @@ Until the parameters have passed, <code>T</code> reads <code>T_start</code> if i
         Variable::input("T_amb", vr::T_AMB, real!(ThermalPlant, |m| m.t_amb))
             .unit("degC")
             .describe("Ambient temperature T_amb; range (-273.15, 1000] degC"),
-        Variable::output("T", vr::T, Value::real(ThermalPlant::temperature))
+        Variable::output("T", vr::T, Value::output_field(real!(ThermalPlant, |m| m.t_out)))
             .unit("degC")
             .describe("Plant (core) temperature T")
             .initially_depends_on(&["T_start"]),
@@ -110,7 +200,7 @@ Until the parameters have passed, <code>T</code> reads <code>T_start</code> if i
         Variable::parameter("gain", vr::GAIN, real!(ThermalPlant, |m| m.params.gain))
             .unit("K/(s.V)")
             .describe("Actuator gain: A(V_out) = gain V_out; range [-1e6, 1e6] K/(s.V)"),
-        Variable::parameter("T_start", vr::T_START, real!(ThermalPlant, |m| m.t_start))
+        Variable::parameter("T_start", vr::T_START, Value::real_with_setter(ThermalPlant::t_start, ThermalPlant::set_t_start))
             .unit("degC")
             .describe("Temperature T at the start time; range (-273.15, 1000] degC"),
         Variable::local("der(T)", vr::DER_T, Value::real(ThermalPlant::derivative))
@@ -124,13 +214,14 @@ Until the parameters have passed, <code>T</code> reads <code>T_start</code> if i
     });
 
     fn instantiate() -> Self {
-        Self {
+        Saved {
             params: PlantParams::default(),
-            t_start: 25.0,
+            t_start: DEFAULT_T_START,
             v_out: 0.0,
             t_amb: 20.0,
             t: None,
         }
+        .into()
     }
 
     fn exit_initialization_mode(&mut self, _start_time: f64) -> Result<(), String> {
@@ -138,7 +229,7 @@ Until the parameters have passed, <code>T</code> reads <code>T_start</code> if i
         PLANT_TEMPERATURE
             .check("T_start", self.t_start)
             .map_err(|e| e.to_string())?;
-        self.t = Some(self.t_start);
+        self.set_state(self.t_start);
         Ok(())
     }
 
@@ -147,12 +238,16 @@ Until the parameters have passed, <code>T</code> reads <code>T_start</code> if i
         // computing with a clamped value would hide it behind a plausible result.
         ACTUATOR_VOLTAGE.check_input("V_out", self.v_out)?;
         PLANT_TEMPERATURE.check_input("T_amb", self.t_amb)?;
-        let t0 = self.temperature();
-        let t1 = advance_exact(&self.params, t0, self.t_amb, self.v_out, h);
+        // The output is the temperature (`t_out`); the exact step of eq. 1 with the factor
+        // of this alpha and h, computed once for a fixed-step master (its bits are those of
+        // `advance_exact`).
+        let t0 = self.t_out;
+        let factor = self.factor.get(self.params.alpha, h);
+        let t1 = advance_exact_with(&self.params, t0, self.t_amb, self.v_out, factor);
         if !t1.is_finite() {
             return Err(format!("T would become {t1} (inputs too large for f64)").into());
         }
-        self.t = Some(t1);
+        self.set_state(t1);
         Ok(StepReport::default())
     }
 }

@@ -27,7 +27,7 @@ impl ModelExchange for ThermalPlant {
         PLANT_TEMPERATURE
             .check("T", x[0])
             .map_err(|e| e.to_string())?;
-        self.t = Some(x[0]);
+        self.set_state(x[0]);
         Ok(())
     }
 
