@@ -28,9 +28,8 @@
 
 mod me;
 
-use fmi2_export::{
-    integer, real, DefaultExperiment, Model, ModelExchangeInfo, StepReport, Value, Variable,
-};
+use fmi2_export::variables::SetResult;
+use fmi2_export::{real, DefaultExperiment, Model, ModelExchangeInfo, StepReport, Value, Variable};
 use serde::{Deserialize, Serialize};
 use thermoreg::params::{show, Range};
 
@@ -226,20 +225,82 @@ impl Clone for Profile {
 }
 
 /// Parameters, the validated profile and the current output.
-#[derive(Debug, PartialEq, Serialize, Deserialize)]
+///
+/// The output `T_amb` as `fmi2GetReal` reads it is a field of its own, `t_amb_out`, equal at
+/// every moment to [`AmbientProfile::output`] of the other fields, so that the read of every
+/// communication step is one load ([`Value::output_field`]). The fields it depends on are
+/// private and every write of them goes through a method that sets `t_amb_out` after it: the
+/// setters of the parameters, fmi2EnterInitializationMode (`start_time`), initialization, the
+/// step, and Model Exchange's fmi2SetTime and fmi2NewDiscreteStates; a reset instantiates
+/// afresh, a restored FMU state is a clone, and a deserialized one recomputes it
+/// ([`Saved`]). The serialized form is the one without it.
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(from = "Saved")]
 pub struct AmbientProfile {
-    pub mode: i32,
-    pub v_start: f64,
-    pub v_end: f64,
-    pub t_start: f64,
-    pub t_end: f64,
-    pub table: String,
+    mode: i32,
+    v_start: f64,
+    v_end: f64,
+    t_start: f64,
+    t_end: f64,
+    table: String,
     /// The experiment's start time, known from fmi2EnterInitializationMode.
-    pub start_time: f64,
+    start_time: f64,
     /// Built at fmi2ExitInitializationMode.
-    pub profile: Option<Profile>,
-    /// The output at the time reached.
-    pub t_amb: f64,
+    profile: Option<Profile>,
+    /// The profile at the time reached (once built).
+    t_amb: f64,
+    /// The output: [`Self::output`], kept by every write of the fields above.
+    #[serde(skip_serializing)]
+    t_amb_out: f64,
+}
+
+/// The serialized form of [`AmbientProfile`]: its fields without the derived output, which
+/// deserializing computes.
+#[derive(Deserialize)]
+struct Saved {
+    mode: i32,
+    v_start: f64,
+    v_end: f64,
+    t_start: f64,
+    t_end: f64,
+    table: String,
+    start_time: f64,
+    profile: Option<Profile>,
+    t_amb: f64,
+}
+
+impl From<Saved> for AmbientProfile {
+    fn from(s: Saved) -> Self {
+        let mut m = AmbientProfile {
+            mode: s.mode,
+            v_start: s.v_start,
+            v_end: s.v_end,
+            t_start: s.t_start,
+            t_end: s.t_end,
+            table: s.table,
+            start_time: s.start_time,
+            profile: s.profile,
+            t_amb: s.t_amb,
+            t_amb_out: 0.0,
+        };
+        m.set_output();
+        m
+    }
+}
+
+/// Equal as models: the derived output (a function of the other fields) is left out.
+impl PartialEq for AmbientProfile {
+    fn eq(&self, other: &Self) -> bool {
+        self.mode == other.mode
+            && self.v_start == other.v_start
+            && self.v_end == other.v_end
+            && self.t_start == other.t_start
+            && self.t_end == other.t_end
+            && self.table == other.table
+            && self.start_time == other.start_time
+            && self.profile == other.profile
+            && self.t_amb == other.t_amb
+    }
 }
 
 // Written out for `clone_from`: the derived one would allocate the `table` String and the
@@ -257,6 +318,7 @@ impl Clone for AmbientProfile {
             start_time: self.start_time,
             profile: self.profile.clone(),
             t_amb: self.t_amb,
+            t_amb_out: self.t_amb_out,
         }
     }
 
@@ -270,6 +332,7 @@ impl Clone for AmbientProfile {
         self.start_time = source.start_time;
         self.profile.clone_from(&source.profile);
         self.t_amb = source.t_amb;
+        self.t_amb_out = source.t_amb_out;
     }
 }
 
@@ -317,12 +380,44 @@ impl AmbientProfile {
             Some(_) => self.t_amb,
             None => self
                 .build_profile()
-                .map_or(<Self as Model>::instantiate().t_amb, |p| {
-                    p.value(self.start_time)
-                }),
+                .map_or(START_T_AMB, |p| p.value(self.start_time)),
         }
     }
+
+    /// `t_amb_out` from the fields it depends on.
+    fn set_output(&mut self) {
+        self.t_amb_out = self.output();
+    }
+
+    /// The profile at time `t` (once built) and, with it, the output.
+    fn set_time_reached(&mut self, t: f64) {
+        if let Some(profile) = &self.profile {
+            self.t_amb = profile.value(t);
+        }
+        self.set_output();
+    }
+
+    /// A parameter set by `fmi2SetReal`, `fmi2SetInteger` or `fmi2SetString` (any value;
+    /// checked at initialization), and with it the output it gives before initialization.
+    fn set_parameter(&mut self, write: impl FnOnce(&mut Self)) -> SetResult {
+        write(self);
+        self.set_output();
+        Ok(())
+    }
+
+    /// The output `T_amb` as `fmi2GetReal` reads it: [`Self::output`].
+    pub fn reported(&self) -> f64 {
+        self.t_amb_out
+    }
+
+    /// The profile, once built at fmi2ExitInitializationMode.
+    pub fn profile(&self) -> Option<&Profile> {
+        self.profile.as_ref()
+    }
 }
+
+/// `T_amb` of a fresh instance, what it reads while the parameters do not form a profile.
+const START_T_AMB: f64 = 20.0;
 
 type A = AmbientProfile;
 
@@ -351,21 +446,28 @@ Until the parameters form a valid profile, <code>T_amb</code> reads its start va
 "#;
 
     const VARIABLES: &'static [Variable<Self>] = &[
-        Variable::output("T_amb", vr::T_AMB, Value::real(A::output))
+        Variable::output("T_amb", vr::T_AMB, Value::output_field(real!(A, |m| m.t_amb_out)))
             .unit("degC")
             .describe("Ambient temperature T_amb at the time reached"),
-        Variable::parameter("mode", vr::MODE, integer!(A, |m| m.mode))
+        Variable::parameter(
+            "mode",
+            vr::MODE,
+            Value::Integer {
+                get: |m: &A| m.mode,
+                set: Some(|m: &mut A, x: i32| m.set_parameter(|m| m.mode = x)),
+            },
+        )
             .describe("Profile: 0 constant, 1 ramp, 2 steps, 3 table"),
-        Variable::parameter("T_start", vr::T_START, real!(A, |m| m.v_start))
+        Variable::parameter("T_start", vr::T_START, Value::real_with_setter(|m: &A| m.v_start, |m: &mut A, x: f64| m.set_parameter(|m| m.v_start = x)))
             .unit("degC")
             .describe("Constant value (mode 0); ramp value up to t_start (mode 1); range (-273.15, 1000] degC"),
-        Variable::parameter("T_end", vr::T_END, real!(A, |m| m.v_end))
+        Variable::parameter("T_end", vr::T_END, Value::real_with_setter(|m: &A| m.v_end, |m: &mut A, x: f64| m.set_parameter(|m| m.v_end = x)))
             .unit("degC")
             .describe("Ramp value from t_end on (mode 1); range (-273.15, 1000] degC"),
-        Variable::parameter("t_start", vr::TIME_START, real!(A, |m| m.t_start))
+        Variable::parameter("t_start", vr::TIME_START, Value::real_with_setter(|m: &A| m.t_start, |m: &mut A, x: f64| m.set_parameter(|m| m.t_start = x)))
             .unit("s")
             .describe("Ramp start time (mode 1); range [-1e12, 1e12] s"),
-        Variable::parameter("t_end", vr::TIME_END, real!(A, |m| m.t_end))
+        Variable::parameter("t_end", vr::TIME_END, Value::real_with_setter(|m: &A| m.t_end, |m: &mut A, x: f64| m.set_parameter(|m| m.t_end = x)))
             .unit("s")
             .describe("Ramp end time (mode 1); range [-1e12, 1e12] s"),
         Variable::parameter(
@@ -373,10 +475,7 @@ Until the parameters form a valid profile, <code>T_amb</code> reads its start va
             vr::TABLE,
             Value::String {
                 get: |m: &A| m.table.as_str(),
-                set: Some(|m: &mut A, s: &str| {
-                    m.table = s.to_string();
-                    Ok(())
-                }),
+                set: Some(|m: &mut A, s: &str| m.set_parameter(|m| m.table = s.to_string())),
             },
         )
         .describe("Points `time:value; time:value; ...` for modes 2 (steps) and 3 (table); times in [-1e12, 1e12] s, values in (-273.15, 1000] degC"),
@@ -388,7 +487,7 @@ Until the parameters form a valid profile, <code>T_amb</code> reads its start va
     });
 
     fn instantiate() -> Self {
-        Self {
+        Saved {
             mode: MODE_CONSTANT,
             v_start: 20.0,
             v_end: 80.0,
@@ -397,18 +496,21 @@ Until the parameters form a valid profile, <code>T_amb</code> reads its start va
             table: "0:20".to_string(),
             start_time: 0.0,
             profile: None,
-            t_amb: 20.0,
+            t_amb: START_T_AMB,
         }
+        .into()
     }
 
     fn enter_initialization_mode(&mut self, start_time: f64) {
         self.start_time = start_time;
+        self.set_output();
     }
 
     fn exit_initialization_mode(&mut self, start_time: f64) -> Result<(), String> {
         let profile = self.build_profile()?;
         self.t_amb = profile.value(start_time);
         self.profile = Some(profile);
+        self.set_output();
         Ok(())
     }
 
@@ -416,10 +518,12 @@ Until the parameters form a valid profile, <code>T_amb</code> reads its start va
         let Some(profile) = &self.profile else {
             return Err("the profile is missing (not initialized)".into());
         };
-        self.t_amb = profile.value(t + h);
-        Ok(StepReport {
-            events: profile.breakpoints_in(t, t + h),
-        })
+        let t_amb = profile.value(t + h);
+        let events = profile.breakpoints_in(t, t + h);
+        // The profile is built: the output is the profile's value (`output`).
+        self.t_amb = t_amb;
+        self.t_amb_out = t_amb;
+        Ok(StepReport { events })
     }
 }
 

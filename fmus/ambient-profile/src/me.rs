@@ -33,18 +33,17 @@ impl ModelExchange for AmbientProfile {
     }
 
     fn set_time(&mut self, t: f64) {
-        if let Some(profile) = &self.profile {
-            self.t_amb = profile.value(t);
-        }
+        self.set_time_reached(t);
     }
 
     fn update_discrete_states(&mut self, t: f64) -> Result<EventUpdate, String> {
         let Some(profile) = &self.profile else {
             return Err("the profile is missing (not initialized)".into());
         };
-        self.t_amb = profile.value(t);
+        let next_event_time = profile.next_breakpoint_after(t);
+        self.set_time_reached(t);
         Ok(EventUpdate {
-            next_event_time: profile.next_breakpoint_after(t),
+            next_event_time,
             ..EventUpdate::default()
         })
     }
