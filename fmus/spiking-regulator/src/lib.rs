@@ -25,7 +25,21 @@ use thermoreg::state::{RegulatorState, SpikeStats};
 use thermoreg::{RegulatorParams, SpikeModel};
 
 /// Parameters, inputs and (after initialization) the engine of one regulator instance.
+///
+/// The output `V_out`, which the master reads every communication step, is kept in a field of
+/// its own, `v_out_kept`, equal at every moment to [`SpikingRegulator::v_out`], so that
+/// `fmi2GetReal` of it is one load ([`Value::output_field`]). Once the engine exists it is
+/// `(1 + R4/R5) V_LP` of the engine's parameters and state, and the engine is private: every
+/// write of it goes through a method that sets `v_out_kept` after it (initialization, the
+/// step, `K`'s setter, [`SpikingRegulator::set_engine_state`], which Model Exchange's state
+/// and event updates use); a reset instantiates afresh, a restored FMU state is a clone, and a
+/// deserialized one recomputes it ([`Saved`]; the serialized form is the one without it).
+/// Before the engine exists, `v_out` is `(1 + R4/R5) 0` of a parameter set that passed
+/// validation (all resistances positive and finite), `+0.0` whatever the parameters are, so
+/// the setters of the parameters leave the field as it is (the tests set R4 and R5 there and
+/// compare).
 #[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(from = "Saved")]
 pub struct SpikingRegulator {
     pub params: RegulatorParams,
     /// The `model` parameter: 0 = hybrid model A, 1 = hybrid model B.
@@ -35,10 +49,42 @@ pub struct SpikingRegulator {
     /// Input: ambient temperature T_amb (degC), sensed by neurons 3, 4.
     pub t_amb: f64,
     /// The exact engine, built at fmi2ExitInitializationMode from the validated parameters.
-    pub engine: Option<ExactEngine>,
+    engine: Option<ExactEngine>,
     /// Model Exchange only ([`me`]): the importer's time and the spikes its events located.
     #[serde(default)]
     pub me: Option<me::MeRecord>,
+    /// The output V_out: [`Self::v_out`], kept by every write of the engine.
+    #[serde(skip_serializing)]
+    v_out_kept: f64,
+}
+
+/// The serialized form of [`SpikingRegulator`]: its fields without the derived output, which
+/// deserializing computes.
+#[derive(Deserialize)]
+struct Saved {
+    params: RegulatorParams,
+    model: i32,
+    t_core: f64,
+    t_amb: f64,
+    engine: Option<ExactEngine>,
+    #[serde(default)]
+    me: Option<me::MeRecord>,
+}
+
+impl From<Saved> for SpikingRegulator {
+    fn from(s: Saved) -> Self {
+        let mut m = SpikingRegulator {
+            params: s.params,
+            model: s.model,
+            t_core: s.t_core,
+            t_amb: s.t_amb,
+            engine: s.engine,
+            me: s.me,
+            v_out_kept: 0.0,
+        };
+        m.set_output();
+        m
+    }
 }
 
 /// Value references, fixed here once: inputs 0-1, outputs 2-20, parameters from 100.
@@ -177,6 +223,33 @@ impl SpikingRegulator {
         self.view(|p, s| amplifier::v_out(p, s.v_lp))
     }
 
+    /// The output `V_out` as `fmi2GetReal` reads it: [`Self::v_out`].
+    pub fn reported_v_out(&self) -> f64 {
+        self.v_out_kept
+    }
+
+    /// `v_out_kept` from the engine (or, before it exists, the parameters).
+    fn set_output(&mut self) {
+        self.v_out_kept = self.v_out();
+    }
+
+    /// The exact engine, once built at fmi2ExitInitializationMode.
+    pub fn engine(&self) -> Option<&ExactEngine> {
+        self.engine.as_ref()
+    }
+
+    /// Sets the engine's time and state ([`ExactEngine::set_state`]; Model Exchange's state
+    /// and event updates, a test's made-up state) and, with them, the output. `Err` before
+    /// initialization, when there is no engine.
+    pub fn set_engine_state(&mut self, t: f64, state: RegulatorState) -> Result<(), String> {
+        let Some(engine) = &mut self.engine else {
+            return Err("the regulator is not initialized".into());
+        };
+        engine.set_state(t, state);
+        self.set_output();
+        Ok(())
+    }
+
     fn v(&self, i: usize) -> f64 {
         self.view(|_, s| s.v[i])
     }
@@ -216,6 +289,8 @@ impl SpikingRegulator {
             e.set_k(k).map_err(|e| e.to_string())?;
         }
         self.params.k = k;
+        // V_out does not depend on K, but every write of the engine keeps the output.
+        self.set_output();
         Ok(())
     }
 }
@@ -294,7 +369,7 @@ impl Model for SpikingRegulator {
             .unit("degC")
             .describe("Ambient temperature T_amb sensed by neurons 3 (warm) and 4 (cold); range [-55, 150] degC (the circuit's rated range), outside it fmi2DoStep (Model Exchange: fmi2SetReal) returns fmi2Error"),
         // Outputs: functions of the state only (no direct feedthrough from the inputs).
-        Variable::output("V_out", vr::V_OUT, Value::real(R::v_out))
+        Variable::output("V_out", vr::V_OUT, Value::output_field(real!(R, |m| m.v_out_kept)))
             .unit("V")
             .describe("Amplifier output V_out = (1 + R4/R5) V_LP (eq. vout)"),
         Variable::output("u", vr::U, Value::real(R::u)).unit("V").describe("Control signal u = u_fb + K u_ff"),
@@ -430,7 +505,7 @@ impl Model for SpikingRegulator {
     });
 
     fn instantiate() -> Self {
-        Self {
+        Saved {
             params: RegulatorParams::default(),
             model: model_code(SpikeModel::default()),
             t_core: 25.0,
@@ -438,6 +513,7 @@ impl Model for SpikingRegulator {
             engine: None,
             me: None,
         }
+        .into()
     }
 
     fn exit_initialization_mode(&mut self, start_time: f64) -> Result<(), String> {
@@ -446,6 +522,7 @@ impl Model for SpikingRegulator {
         let state = RegulatorState::initial(&self.params);
         self.engine = Some(engine.with_state(start_time, state));
         self.me = None;
+        self.set_output();
         Ok(())
     }
 
@@ -494,6 +571,7 @@ impl Model for SpikingRegulator {
                 }
                 _ => fmi2_export::StepError::Error(e.to_string()),
             })?;
+        self.set_output();
         Ok(StepReport { events })
     }
 }

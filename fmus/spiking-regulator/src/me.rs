@@ -165,7 +165,7 @@ impl SpikingRegulator {
 
     /// Writes the paper's state vector and the switches back into the engine at time `t`.
     fn store(&mut self, x: &[f64; NX], d: &Switches, t: f64) -> Result<(), String> {
-        let Some(engine) = &mut self.engine else {
+        let Some(engine) = self.engine() else {
             return Err("the regulator is not initialized".into());
         };
         let mut s: RegulatorState = *engine.state();
@@ -177,8 +177,7 @@ impl SpikingRegulator {
         s.v_lp = x[V_LP];
         s.s_out = d.s_out;
         s.s_b = d.s_b;
-        engine.set_state(t, s);
-        Ok(())
+        self.set_engine_state(t, s)
     }
 
     pub(crate) fn me_stats(&self) -> Option<SpikeStats> {

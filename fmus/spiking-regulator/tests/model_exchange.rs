@@ -375,10 +375,13 @@ fn a_restored_state_with_unreachable_switches_is_refused() {
         let restored = s.deserialize(&bytes).expect("the untouched state");
         assert_eq!(s.free_state(restored), OK);
         let mut snapshot = state::deserialize::<SpikingRegulator>(&bytes, &guid).expect("decode");
-        let engine = snapshot.model.engine.as_mut().expect("initialized");
+        let engine = snapshot.model.engine().expect("initialized");
         let mut regulator = *engine.state();
         corrupt(&mut regulator);
-        engine.set_state(0.0, regulator);
+        snapshot
+            .model
+            .set_engine_state(0.0, regulator)
+            .expect("initialized");
         let bad = state::serialize(&snapshot, &guid).expect("encode");
         assert_eq!(s.deserialize(&bad).err(), Some(ERROR), "{message}");
         rec.expect_error(&["fmi2DeSerializeFMUstate", message]);
