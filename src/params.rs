@@ -109,7 +109,13 @@ impl Range {
         } else {
             x >= self.min
         };
-        x.is_finite() && above_min && x <= self.max
+        // NaN fails both comparisons, and with finite ends so do the infinities: the test of
+        // `x` itself (an integer classification of its bits) is needed only for a range with
+        // an infinite end, and folds away for the constant ranges of the inputs, whose test
+        // runs on every communication step.
+        above_min
+            && x <= self.max
+            && ((self.min.is_finite() && self.max.is_finite()) || x.is_finite())
     }
 
     /// The smallest and the largest value the range admits: its ends, or after an open `min`

@@ -305,3 +305,23 @@ fn parameters_round_trip_through_json_and_reject_unknown_fields() {
     let e = serde_json::from_str::<RegulatorParams>(r#"{"v_onn": 7.0}"#).unwrap_err();
     assert!(e.to_string().contains("unknown field `v_onn`"), "{e}");
 }
+
+/// `contains` refuses NaN and the infinities whether the range's ends are finite (where the
+/// comparisons alone refuse them) or not (where the test of `x` itself does), and admits a
+/// finite value inside.
+#[test]
+fn contains_refuses_nan_and_the_infinities_with_finite_and_infinite_ends() {
+    let ranges = [
+        Range::closed(-1.0, 1.0, "", ""),
+        Range::above(0.0, 1.0, "", ""),
+        Range::closed(f64::NEG_INFINITY, f64::INFINITY, "", ""),
+        Range::above(0.0, f64::INFINITY, "", ""),
+        Range::closed(f64::NEG_INFINITY, 1.0, "", ""),
+    ];
+    for r in ranges {
+        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert!(!r.contains(x), "{r:?} contains {x}");
+        }
+        assert!(r.contains(0.5), "{r:?}");
+    }
+}

@@ -21,6 +21,7 @@ use fmi2_export::{
 use serde::{Deserialize, Serialize};
 use thermoreg::circuit::{self, amplifier};
 use thermoreg::exact::ExactEngine;
+use thermoreg::params::SENSED_TEMPERATURE;
 use thermoreg::state::{RegulatorState, SpikeStats};
 use thermoreg::{RegulatorParams, SpikeModel};
 
@@ -552,27 +553,57 @@ impl Model for SpikingRegulator {
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport, fmi2_export::StepError> {
         let Some(engine) = &mut self.engine else {
-            return Err("the engine is missing (not initialized)".into());
+            return Err(not_initialized());
         };
         // Refused, not clamped: a sensed temperature outside the circuit's rated range
         // is a master's mistake, and a clamped one gives silently wrong outputs (T_core =
-        // 1e300 degC read as 1000 degC).
-        RegulatorParams::check_input_temperature("T_core", self.t_core)?;
-        RegulatorParams::check_input_temperature("T_amb", self.t_amb)?;
+        // 1e300 degC read as 1000 degC). The test of `check_input_temperature` here, its
+        // message out of line (`refuse_inputs`).
+        if !(SENSED_TEMPERATURE.contains(self.t_core) && SENSED_TEMPERATURE.contains(self.t_amb)) {
+            return Err(refuse_inputs(self.t_core, self.t_amb));
+        }
         // advance_to the master's communication point t + h, so that the engine's clock and
-        // the master's cannot drift apart by rounding. More events in (t, t + h] than one call
-        // handles (the engine's event cap) is a step a shorter one would manage: fmi2Discard
-        // (FMI 2.0 section 4.2.2); every other refusal is fmi2Error.
-        let events = engine
-            .advance_to(self.t_core, self.t_amb, t + h)
-            .map_err(|e| match e {
-                thermoreg::exact::EngineError::TooManyEvents { .. } => {
-                    fmi2_export::StepError::Discard(e.to_string())
-                }
-                _ => fmi2_export::StepError::Error(e.to_string()),
-            })?;
-        self.set_output();
+        // the master's cannot drift apart by rounding.
+        let events = match engine.advance_to(self.t_core, self.t_amb, t + h) {
+            Ok(events) => events,
+            Err(e) => return Err(step_error(e)),
+        };
+        // The output of the engine just advanced: `v_out`'s formula (`view` with the engine).
+        self.v_out_kept = amplifier::v_out(engine.params(), engine.state().v_lp);
         Ok(StepReport { events })
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn not_initialized() -> fmi2_export::StepError {
+    "the engine is missing (not initialized)".into()
+}
+
+/// Why the step refuses its inputs: `check_input_temperature`'s message of the first input
+/// outside the range.
+#[cold]
+#[inline(never)]
+fn refuse_inputs(t_core: f64, t_amb: f64) -> fmi2_export::StepError {
+    let checked = RegulatorParams::check_input_temperature("T_core", t_core)
+        .and_then(|()| RegulatorParams::check_input_temperature("T_amb", t_amb));
+    match checked {
+        Err(reason) => reason.into(),
+        Ok(()) => "the inputs are outside their ranges".into(),
+    }
+}
+
+/// A step the engine refused. More events in (t, t + h] than one call handles (the engine's
+/// event cap) is a step a shorter one would manage: fmi2Discard (FMI 2.0 section 4.2.2); every
+/// other refusal is fmi2Error.
+#[cold]
+#[inline(never)]
+fn step_error(e: thermoreg::exact::EngineError) -> fmi2_export::StepError {
+    match e {
+        thermoreg::exact::EngineError::TooManyEvents { .. } => {
+            fmi2_export::StepError::Discard(e.to_string())
+        }
+        _ => fmi2_export::StepError::Error(e.to_string()),
     }
 }
 

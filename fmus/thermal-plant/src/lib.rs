@@ -235,9 +235,12 @@ Until the parameters have passed, <code>T</code> reads <code>T_start</code> if i
 
     fn do_step(&mut self, _t: f64, h: f64) -> Result<StepReport, fmi2_export::StepError> {
         // Refused, not clamped: an input outside its range is a master's mistake, and
-        // computing with a clamped value would hide it behind a plausible result.
-        ACTUATOR_VOLTAGE.check_input("V_out", self.v_out)?;
-        PLANT_TEMPERATURE.check_input("T_amb", self.t_amb)?;
+        // computing with a clamped value would hide it behind a plausible result. The test
+        // of `check_input` here, its message out of line (`refuse_inputs`), so that the step
+        // calls nothing.
+        if !(ACTUATOR_VOLTAGE.contains(self.v_out) && PLANT_TEMPERATURE.contains(self.t_amb)) {
+            return Err(self.refuse_inputs());
+        }
         // The output is the temperature (`t_out`); the exact step of eq. 1 with the factor
         // of this alpha and h, computed once for a fixed-step master (its bits are those of
         // `advance_exact`).
@@ -245,11 +248,34 @@ Until the parameters have passed, <code>T</code> reads <code>T_start</code> if i
         let factor = self.factor.get(self.params.alpha, h);
         let t1 = advance_exact_with(&self.params, t0, self.t_amb, self.v_out, factor);
         if !t1.is_finite() {
-            return Err(format!("T would become {t1} (inputs too large for f64)").into());
+            return Err(not_finite(t1));
         }
         self.set_state(t1);
         Ok(StepReport::default())
     }
+}
+
+impl ThermalPlant {
+    /// Why the step refuses its inputs: `check_input`'s message of the first input outside
+    /// its range.
+    #[cold]
+    #[inline(never)]
+    fn refuse_inputs(&self) -> fmi2_export::StepError {
+        let checked = ACTUATOR_VOLTAGE
+            .check_input("V_out", self.v_out)
+            .and_then(|()| PLANT_TEMPERATURE.check_input("T_amb", self.t_amb));
+        match checked {
+            Err(reason) => reason.into(),
+            Ok(()) => "the inputs are outside their ranges".into(),
+        }
+    }
+}
+
+/// A step whose result overflowed.
+#[cold]
+#[inline(never)]
+fn not_finite(t1: f64) -> fmi2_export::StepError {
+    format!("T would become {t1} (inputs too large for f64)").into()
 }
 
 fmi2_export::export_fmu!(ThermalPlant, ModelExchange);
