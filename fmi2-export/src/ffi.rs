@@ -301,6 +301,49 @@ unsafe fn with<M: Model>(
     }
 }
 
+/// [`with`] for the call of every communication step (`fmi2DoStep`): the instance that keeps
+/// the thread-local depth (a library whose standard library is shared with the host) takes
+/// [`with`] out of line, so that the other, the `cdylib` a host loads, runs with no call but
+/// the model's on its way and its arguments stay in registers (the address of the
+/// thread-local is a `__tls_get_addr` call, across which they were kept on the stack).
+#[inline(always)]
+unsafe fn with_step<M: Model>(
+    c: fmi2Component,
+    f: Function,
+    body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
+) -> fmi2StatusRaw {
+    // SAFETY: see `instance`.
+    let Some(inst) = (unsafe { instance::<M>(c) }) else {
+        return fmi2Status::fmi2Error.into();
+    };
+    if inst.keep_depth {
+        // SAFETY: the caller's arguments, unchanged.
+        return unsafe { with_out_of_line::<M, _>(c, f, body) };
+    }
+    let outcome = guarded_if(false, || {
+        if let Err(s) = inst.enter(f) {
+            return s;
+        }
+        body(inst)
+    });
+    match outcome {
+        Ok(status) => status.into(),
+        // SAFETY: `c` was checked to be a live instance before `body` ran.
+        Err(payload) => unsafe { report_panic::<M>(c, f, payload) },
+    }
+}
+
+/// [`with`], out of line (for [`with_step`]).
+#[inline(never)]
+unsafe fn with_out_of_line<M: Model, B: FnOnce(&mut Instance<M>) -> fmi2Status>(
+    c: fmi2Component,
+    f: Function,
+    body: B,
+) -> fmi2StatusRaw {
+    // SAFETY: the caller's arguments, unchanged.
+    unsafe { with::<M>(c, f, body) }
+}
+
 /// A panic was caught in `f` on the instance behind `c`: logged with `fmi2Fatal`.
 #[cold]
 #[inline(never)]
@@ -1095,7 +1138,9 @@ pub unsafe fn do_step<M: Model>(
     communication_step_size: fmi2Real,
     _no_set_fmu_state_prior_to_current_point: fmi2Boolean,
 ) -> fmi2StatusRaw {
-    with::<M>(c, Function::DoStep, |inst| {
+    // `move`: the closure holds the two numbers, not references to them (which would keep
+    // them on the stack).
+    with_step::<M>(c, Function::DoStep, move |inst| {
         inst.do_step(current_communication_point, communication_step_size)
     })
 }

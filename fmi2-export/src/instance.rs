@@ -456,11 +456,15 @@ impl<M: Model> Instance<M> {
         if self.logging_on {
             self.trace(function);
         }
-        let other_interface = if self.model_exchange {
-            function.co_simulation_only()
-        } else {
-            function.model_exchange_only()
-        };
+        // Where the function's states imply its interface the state test refuses a call of
+        // the other interface by itself ([`Function::states_imply_interface`]); `refuse`
+        // says which test failed.
+        let other_interface = !function.states_imply_interface()
+            && if self.model_exchange {
+                function.co_simulation_only()
+            } else {
+                function.model_exchange_only()
+            };
         if other_interface || function.allowed() & self.snapshot.machine.bit() == 0 {
             return Err(self.refuse(function));
         }
@@ -1081,21 +1085,22 @@ impl<M: Model> Instance<M> {
         // comes only from a NaN or infinite argument, which the checks below refuse).
         let past_stop = t + h > self.stop_limit;
         // Floating-point comparisons only, each false for NaN, so that a NaN or infinite
-        // argument fails them: `h` finite and positive; `t` within the tolerance of the
-        // instance's time, which also refuses a non-finite `t` (the time is finite: the start
-        // time is checked, and each accepted step ends at a finite `t + h`, not `past_stop`).
-        // The same calls fail as with `is_finite` tests, which cost twice the instructions
-        // (an integer classification of the bits); `refuse_step` says which check failed.
-        let step_valid = h > 0.0 && h <= f64::MAX;
+        // argument fails them: `h` positive; `t` within the tolerance of the instance's time,
+        // which also refuses a non-finite `t` (the time is finite: the start time is checked,
+        // and each accepted step ends at a finite `t + h`, not `past_stop`). An infinite `h`
+        // with such a `t` ends at infinity, past the stop limit: `past_stop` refuses it, so
+        // `h` needs no test of its own against the largest finite f64. The same calls fail
+        // as with `is_finite` tests, which cost twice the instructions (an integer
+        // classification of the bits); `refuse_step` says which check failed.
         let on_time = (t - expected).abs() <= TIME_TOLERANCE * expected.abs().max(1.0);
-        if !(step_valid && on_time) || past_stop {
+        if !(h > 0.0 && on_time) || past_stop {
             return self.refuse_step(t, h);
         }
         match self.snapshot.model.do_step(t, h) {
             Ok(StepReport { events }) => {
                 self.snapshot.time = t + h;
                 self.snapshot.last_successful_time = self.snapshot.time;
-                if events > 0 && self.logging_on {
+                if events > 0 {
                     self.log_events(t, h, events);
                 }
                 fmi2Status::fmi2OK
@@ -1143,10 +1148,11 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    /// The `logEvents` line of a step with events (out of line: most steps have none).
     #[cold]
     #[inline(never)]
     fn log_events(&self, t: f64, h: f64, events: u64) {
-        if self.logs(Category::Events) {
+        if self.logging_on && self.logs(Category::Events) {
             self.log(
                 fmi2Status::fmi2OK,
                 Category::Events,

@@ -219,6 +219,32 @@ impl Function {
         )
     }
 
+    /// Whether every state the function may be called in belongs to the function's own
+    /// interface (a Co-Simulation function allowed in Co-Simulation's step states only, a
+    /// Model Exchange one in eventMode and continuousTimeMode only): an instance of the other
+    /// interface never reaches those states (a restored FMU state of the other interface is
+    /// refused), so the state test alone refuses the call there, and
+    /// [`Instance::enter`](crate::instance::Instance::enter) need not test the interface
+    /// first (fmi2DoStep: stepComplete only). A constant where `self` is.
+    #[inline]
+    pub fn states_imply_interface(self) -> bool {
+        const CO_SIMULATION: u32 = bits(&[
+            S::StepComplete,
+            S::StepInProgress,
+            S::StepFailed,
+            S::StepCanceled,
+        ]);
+        const MODEL_EXCHANGE: u32 = bits(&[S::EventMode, S::ContinuousTimeMode]);
+        let own = if self.co_simulation_only() {
+            CO_SIMULATION
+        } else if self.model_exchange_only() {
+            MODEL_EXCHANGE
+        } else {
+            return false;
+        };
+        self.allowed() & !own == 0
+    }
+
     /// The states in which the function may be called. The common functions' masks are the
     /// union of the two interfaces' (an instance only ever reaches the states of its own); the
     /// Model Exchange masks are the Reference FMUs' `MASK_fmi2*` of section 3.2.3.
@@ -336,5 +362,76 @@ impl Function {
                 S::Error,
             ]),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every state of a function whose states imply its interface is a state of that
+    /// interface only ([`MachineState::model_exchange_only`]); fmi2DoStep is one of them.
+    #[test]
+    fn states_that_imply_the_interface_belong_to_it() {
+        use Function as F;
+        let all = [
+            F::SetDebugLogging,
+            F::FreeInstance,
+            F::SetupExperiment,
+            F::EnterInitializationMode,
+            F::ExitInitializationMode,
+            F::Terminate,
+            F::Reset,
+            F::GetReal,
+            F::GetInteger,
+            F::GetBoolean,
+            F::GetString,
+            F::SetReal,
+            F::SetInteger,
+            F::SetBoolean,
+            F::SetString,
+            F::GetFMUstate,
+            F::SetFMUstate,
+            F::FreeFMUstate,
+            F::SerializedFMUstateSize,
+            F::SerializeFMUstate,
+            F::DeSerializeFMUstate,
+            F::GetDirectionalDerivative,
+            F::SetRealInputDerivatives,
+            F::GetRealOutputDerivatives,
+            F::DoStep,
+            F::CancelStep,
+            F::GetStatus,
+            F::GetRealStatus,
+            F::GetIntegerStatus,
+            F::GetBooleanStatus,
+            F::GetStringStatus,
+            F::SetTime,
+            F::EnterEventMode,
+            F::NewDiscreteStates,
+            F::EnterContinuousTimeMode,
+            F::SetContinuousStates,
+            F::CompletedIntegratorStep,
+            F::GetDerivatives,
+            F::GetEventIndicators,
+            F::GetContinuousStates,
+            F::GetNominalsOfContinuousStates,
+        ];
+        let mut implied = Vec::new();
+        for f in all {
+            if !f.states_imply_interface() {
+                continue;
+            }
+            implied.push(f);
+            let me = f.model_exchange_only();
+            assert!(me || f.co_simulation_only(), "{f:?} is a common function");
+            for s in MachineState::ALL {
+                if f.allowed() & s.bit() != 0 {
+                    assert_eq!(s.model_exchange_only(), Some(me), "{f:?} in {s:?}");
+                }
+            }
+        }
+        assert!(implied.contains(&F::DoStep) && implied.contains(&F::SetTime));
+        assert!(!implied.contains(&F::GetStatus), "allowed in terminated");
     }
 }

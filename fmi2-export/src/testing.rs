@@ -696,6 +696,12 @@ pub fn check_state_machine<M: Model>(api: &Api) {
         &["fmi2DoStep", "must be finite and > 0"],
     );
     step(&s);
+    // Refused by the end of the step past the stop limit (the fast test has no finiteness
+    // test of h), with the message about h.
+    for h in [f64::INFINITY, f64::NAN, f64::NEG_INFINITY] {
+        refused(s.do_step(0.0, h), &["fmi2DoStep", "must be finite and > 0"]);
+        step(&s);
+    }
     refused(s.do_step(f64::NAN, 1.0), &["fmi2DoStep", "not finite"]);
     step(&s);
     refused(
