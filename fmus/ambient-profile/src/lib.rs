@@ -182,12 +182,26 @@ impl Profile {
     }
 
     /// Breakpoints in `(t0, t1]`: the events of a step, for the `logEvents` category.
+    ///
+    /// Every step counts them (the glue logs them only with `logEvents` on): a ramp tests first
+    /// that the step lies after its start and before its end, the case of most steps, where
+    /// neither is inside; a table counts by two binary searches (its times increase
+    /// strictly), not by a pass over all its points.
     pub fn breakpoints_in(&self, t0: f64, t1: f64) -> u64 {
         let inside = |t: f64| t > t0 && t <= t1;
         match self {
             Self::Constant(_) => 0,
-            Self::Ramp { t_start, t_end, .. } => inside(*t_start) as u64 + inside(*t_end) as u64,
-            Self::Steps(p) | Self::Table(p) => p.iter().filter(|&&(t, _)| inside(t)).count() as u64,
+            Self::Ramp { t_start, t_end, .. } => {
+                if t0 >= *t_start && t1 < *t_end {
+                    0
+                } else {
+                    inside(*t_start) as u64 + inside(*t_end) as u64
+                }
+            }
+            Self::Steps(p) | Self::Table(p) => {
+                let up_to = |t: f64| p.partition_point(|&(tk, _)| tk <= t);
+                up_to(t1).saturating_sub(up_to(t0)) as u64
+            }
         }
     }
 }
