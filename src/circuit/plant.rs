@@ -58,6 +58,14 @@ impl StepFactor {
         self.factor
     }
 
+    /// The kept factor if `alpha` and `h` have the bits it was computed for (then it is
+    /// [`step_factor`]`(alpha, h)`), else `None`: for a caller that takes a miss out of line
+    /// and calls [`Self::get`] there.
+    #[inline]
+    pub fn kept(&self, alpha: f64, h: f64) -> Option<f64> {
+        ((alpha.to_bits(), h.to_bits()) == (self.alpha_bits, self.h_bits)).then_some(self.factor)
+    }
+
     #[cold]
     #[inline(never)]
     fn refill(&mut self, alpha: f64, h: f64) {
@@ -114,6 +122,9 @@ mod tests {
                 let t_amb = (rng.next() % 100_000) as f64 / 89.0 - 100.0;
                 let v_out = (rng.next() % 4001) as f64 / 7.0 - 285.0;
                 let key_before = (cache.alpha_bits, cache.h_bits);
+                if let Some(kept) = cache.kept(p.alpha, h) {
+                    assert_eq!(kept.to_bits(), step_factor(p.alpha, h).to_bits());
+                }
                 let fresh = advance_exact(&p, t0, t_amb, v_out, h);
                 let cached = advance_exact_with(&p, t0, t_amb, v_out, cache.get(p.alpha, h));
                 hits += (key_before == (p.alpha.to_bits(), h.to_bits())) as u32;

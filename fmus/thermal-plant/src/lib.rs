@@ -233,49 +233,63 @@ Until the parameters have passed, <code>T</code> reads <code>T_start</code> if i
         Ok(())
     }
 
-    fn do_step(&mut self, _t: f64, h: f64) -> Result<StepReport, fmi2_export::StepError> {
+    fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport, fmi2_export::StepError> {
         // Refused, not clamped: an input outside its range is a master's mistake, and
         // computing with a clamped value would hide it behind a plausible result. The test
         // of `check_input` here, its message out of line (`refuse_inputs`), so that the step
         // calls nothing.
         if !(ACTUATOR_VOLTAGE.contains(self.v_out) && PLANT_TEMPERATURE.contains(self.t_amb)) {
-            return Err(self.refuse_inputs());
+            return self.refuse_inputs();
         }
         // The output is the temperature (`t_out`); the exact step of eq. 1 with the factor
         // of this alpha and h, computed once for a fixed-step master (its bits are those of
-        // `advance_exact`).
-        let t0 = self.t_out;
-        let factor = self.factor.get(self.params.alpha, h);
-        let t1 = advance_exact_with(&self.params, t0, self.t_amb, self.v_out, factor);
+        // `advance_exact`; a new alpha or h computes it out of line and steps again).
+        let Some(factor) = self.factor.kept(self.params.alpha, h) else {
+            return self.step_with_new_factor(t, h);
+        };
+        let t1 = advance_exact_with(&self.params, self.t_out, self.t_amb, self.v_out, factor);
         if !t1.is_finite() {
-            return Err(not_finite(t1));
+            return not_finite(t1);
         }
         self.set_state(t1);
         Ok(StepReport::default())
     }
 }
 
+// The step's ways out other than a step taken, out of line and each the whole result, so that
+// the step itself keeps no frame of its own (they are tail calls).
 impl ThermalPlant {
     /// Why the step refuses its inputs: `check_input`'s message of the first input outside
     /// its range.
     #[cold]
     #[inline(never)]
-    fn refuse_inputs(&self) -> fmi2_export::StepError {
-        let checked = ACTUATOR_VOLTAGE
+    fn refuse_inputs(&self) -> Result<StepReport, fmi2_export::StepError> {
+        ACTUATOR_VOLTAGE
             .check_input("V_out", self.v_out)
-            .and_then(|()| PLANT_TEMPERATURE.check_input("T_amb", self.t_amb));
-        match checked {
-            Err(reason) => reason.into(),
-            Ok(()) => "the inputs are outside their ranges".into(),
-        }
+            .and_then(|()| PLANT_TEMPERATURE.check_input("T_amb", self.t_amb))
+            .and(Err("the inputs are outside their ranges".to_string()))
+            .map_err(Into::into)
+    }
+
+    /// The step with the factor of a new alpha or h (the first step, a changed step size):
+    /// computed and kept, then the step.
+    #[cold]
+    #[inline(never)]
+    fn step_with_new_factor(
+        &mut self,
+        t: f64,
+        h: f64,
+    ) -> Result<StepReport, fmi2_export::StepError> {
+        self.factor.get(self.params.alpha, h);
+        self.do_step(t, h)
     }
 }
 
 /// A step whose result overflowed.
 #[cold]
 #[inline(never)]
-fn not_finite(t1: f64) -> fmi2_export::StepError {
-    format!("T would become {t1} (inputs too large for f64)").into()
+fn not_finite(t1: f64) -> Result<StepReport, fmi2_export::StepError> {
+    Err(format!("T would become {t1} (inputs too large for f64)").into())
 }
 
 fmi2_export::export_fmu!(ThermalPlant, ModelExchange);
