@@ -10,7 +10,8 @@ fmi2DoStep: calls per step, inclusive instructions per call (the entry point's o
 calls, `__tls_get_addr` of the loader included, the host's logger excluded: it is not called
 with logging off), and for fmi2DoStep the glue alone, that minus the model's step (the callees
 named `<... as fmi2_export::Model>::do_step` or in a model or physics crate, and libm). A model
-step the compiler inlined into fmi2DoStep stays in the glue figure (AmbientProfile's).
+step the compiler inlined into fmi2DoStep stays in the glue figure (AmbientProfile's). The last
+line is the glue of all the listed calls together per communication step.
 """
 import sys
 
@@ -40,6 +41,7 @@ def main():
     sb, eb = load(b)
     objects = sorted({ob for (ob, fn) in sb if fn == "fmi2DoStep"})
     print(f"{'FMU library':<24} {'function':<12} {'calls/step':>10} {'per call':>9} {'glue/call':>9}")
+    glue_per_step = 0.0
     for ob in objects:
         for fn in FUNCTIONS:
             node = (ob, fn)
@@ -53,7 +55,9 @@ def main():
                 v[1] for (p, c), v in ea.items() if p == node and is_model(c)
             )
             glue = f"{(incl - model) / calls:9.1f}" if fn == "fmi2DoStep" else f"{incl / calls:9.1f}"
+            glue_per_step += (incl - (model if fn == "fmi2DoStep" else 0)) / steps
             print(f"{ob:<24} {fn:<12} {calls / steps:10.2f} {incl / calls:9.1f} {glue}")
+    print(f"{'glue of all these calls, per step':<58} {glue_per_step:9.1f}")
 
 
 if __name__ == "__main__":
