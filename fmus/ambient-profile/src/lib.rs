@@ -143,7 +143,8 @@ pub fn parse_table(text: &str) -> Result<Vec<(f64, f64)>, String> {
 }
 
 impl Profile {
-    /// The value at time `t`.
+    /// The value at time `t`. Inline: the step of every communication point reads it.
+    #[inline]
     pub fn value(&self, t: f64) -> f64 {
         match self {
             Self::Constant(v) => *v,
@@ -528,6 +529,9 @@ Until the parameters form a valid profile, <code>T_amb</code> reads its start va
         Ok(())
     }
 
+    // Inline into fmi2DoStep (as it was before a table's binary searches made it larger): a
+    // call of its own costs a frame and the spills around it, more than the ramp's step.
+    #[inline]
     fn do_step(&mut self, t: f64, h: f64) -> Result<StepReport, fmi2_export::StepError> {
         let Some(profile) = &self.profile else {
             return Err("the profile is missing (not initialized)".into());
