@@ -188,6 +188,7 @@ impl Profile {
     /// that the step lies after its start and before its end, the case of most steps, where
     /// neither is inside; a table counts by two binary searches (its times increase
     /// strictly), not by a pass over all its points.
+    #[inline]
     pub fn breakpoints_in(&self, t0: f64, t1: f64) -> u64 {
         let inside = |t: f64| t > t0 && t <= t1;
         match self {
@@ -199,12 +200,17 @@ impl Profile {
                     inside(*t_start) as u64 + inside(*t_end) as u64
                 }
             }
-            Self::Steps(p) | Self::Table(p) => {
-                let up_to = |t: f64| p.partition_point(|&(tk, _)| tk <= t);
-                up_to(t1).saturating_sub(up_to(t0)) as u64
-            }
+            Self::Steps(p) | Self::Table(p) => points_in(p, t0, t1),
         }
     }
+}
+
+/// How many of the `points` (times strictly increasing) lie in `(t0, t1]`, by two binary
+/// searches; out of line, so that the ramp's test stays small enough to inline.
+#[inline(never)]
+fn points_in(points: &[(f64, f64)], t0: f64, t1: f64) -> u64 {
+    let up_to = |t: f64| points.partition_point(|&(tk, _)| tk <= t);
+    up_to(t1).saturating_sub(up_to(t0)) as u64
 }
 
 // `clone_from` reuses the points' buffer, so that an in-place state save (`fmi2GetFMUstate`
