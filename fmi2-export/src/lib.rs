@@ -115,7 +115,11 @@ impl From<&str> for StepError {
 ///
 /// The whole model value is the FMU state: `fmi2GetFMUstate` clones it and
 /// `fmi2SerializeFMUstate` serializes it (with serde), so a model must keep everything that
-/// determines its future in its fields — no caches that are not restored, no pointers.
+/// determines its future in its fields — no caches that are not restored, no pointers. A field
+/// derived from the others may be left out of the serialized form if deserializing computes it
+/// again (ThermalPlant's output `T`), and a cache whose every entry has the bits a fresh
+/// computation would give may start empty (ThermalPlant's step factor): neither changes what
+/// the model computes next.
 pub trait Model: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// `modelName` and `modelIdentifier` (the shared library is `<MODEL_IDENTIFIER>.so`).
     const MODEL_IDENTIFIER: &'static str;
