@@ -22,7 +22,8 @@
 //! Which panics are inside an FMU call: an FMU built as a shared library (`cdylib`) links its own
 //! private copy of the standard library, so its hook only ever sees the library's own panics, and
 //! all of the library's code that can panic runs inside a guarded FMU call (what runs outside a
-//! guard, the component's tag check and the quick path of `fmi2SetReal`, cannot panic: loads,
+//! guard, the component's tag check and the quick paths of `fmi2SetReal` and `fmi2GetReal`, cannot
+//! panic: loads,
 //! comparisons and stores); there the hook is quiet about every
 //! panic and the calls keep no count ([`std_is_private`], decided once per process: the library's
 //! code and its standard library's code lie in one loaded object, not the program's; a `cdylib`
@@ -300,6 +301,49 @@ unsafe fn with<M: Model>(
     }
 }
 
+/// [`with`] for the call of every communication step (`fmi2DoStep`): the instance that keeps
+/// the thread-local depth (a library whose standard library is shared with the host) takes
+/// [`with`] out of line, so that the other, the `cdylib` a host loads, runs with no call but
+/// the model's on its way and its arguments stay in registers (the address of the
+/// thread-local is a `__tls_get_addr` call, across which they were kept on the stack).
+#[inline(always)]
+unsafe fn with_step<M: Model>(
+    c: fmi2Component,
+    f: Function,
+    body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
+) -> fmi2StatusRaw {
+    // SAFETY: see `instance`.
+    let Some(inst) = (unsafe { instance::<M>(c) }) else {
+        return fmi2Status::fmi2Error.into();
+    };
+    if inst.keep_depth {
+        // SAFETY: the caller's arguments, unchanged.
+        return unsafe { with_out_of_line::<M, _>(c, f, body) };
+    }
+    let outcome = guarded_if(false, || {
+        if let Err(s) = inst.enter(f) {
+            return s;
+        }
+        body(inst)
+    });
+    match outcome {
+        Ok(status) => status.into(),
+        // SAFETY: `c` was checked to be a live instance before `body` ran.
+        Err(payload) => unsafe { report_panic::<M>(c, f, payload) },
+    }
+}
+
+/// [`with`], out of line (for [`with_step`]).
+#[inline(never)]
+unsafe fn with_out_of_line<M: Model, B: FnOnce(&mut Instance<M>) -> fmi2Status>(
+    c: fmi2Component,
+    f: Function,
+    body: B,
+) -> fmi2StatusRaw {
+    // SAFETY: the caller's arguments, unchanged.
+    unsafe { with::<M>(c, f, body) }
+}
+
 /// A panic was caught in `f` on the instance behind `c`: logged with `fmi2Fatal`.
 #[cold]
 #[inline(never)]
@@ -567,9 +611,37 @@ pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2StatusRaw {
 
 // ------------------------------------------------------------------------- get / set
 
-/// Inline in the entry point: the quick path, else the full one (out of line).
+/// Inline in the entry point: the quick path of a Real that is a field (one load, no call,
+/// no guard: [`Instance::quick_get_field`]), else the getter's (out of line), else the full
+/// one (out of line).
 #[inline(always)]
 pub unsafe fn get_real<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Real,
+) -> fmi2StatusRaw {
+    // SAFETY: see `instance`.
+    if let Some(inst) = unsafe { instance::<M>(c) } {
+        // SAFETY: `vr` points to nvr elements (FMI 2.0 section 2.1.7), or is NULL.
+        if let Some(x) = unsafe { inst.quick_get_field(vr, nvr) } {
+            if !value.is_null() {
+                // SAFETY: non-null, nvr == 1 element.
+                unsafe { *value = x };
+                return fmi2Status::fmi2OK.into();
+            }
+        }
+    }
+    // SAFETY: the caller's arguments, unchanged.
+    unsafe { get_real_getter::<M>(c, vr, nvr, value) }
+}
+
+/// `fmi2GetReal` of one value through its getter, logging off: the checks without messages,
+/// the getter under the panic guard (a getter is model code and may panic); any other call
+/// takes the full path. Out of line, so that the quick path of [`get_real`], which calls
+/// nothing, keeps its entry point free of the guard's frame.
+#[inline(never)]
+unsafe extern "C" fn get_real_getter<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -1066,7 +1138,9 @@ pub unsafe fn do_step<M: Model>(
     communication_step_size: fmi2Real,
     _no_set_fmu_state_prior_to_current_point: fmi2Boolean,
 ) -> fmi2StatusRaw {
-    with::<M>(c, Function::DoStep, |inst| {
+    // `move`: the closure holds the two numbers, not references to them (which would keep
+    // them on the stack).
+    with_step::<M>(c, Function::DoStep, move |inst| {
         inst.do_step(current_communication_point, communication_step_size)
     })
 }
