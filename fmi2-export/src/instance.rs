@@ -1100,7 +1100,9 @@ impl<M: Model> Instance<M> {
             Ok(StepReport { events }) => {
                 self.snapshot.time = t + h;
                 self.snapshot.last_successful_time = self.snapshot.time;
-                if events > 0 {
+                // Logging off, a step with events (most of the regulator's, at 1 ms) calls
+                // nothing: the flag is tested here, the line built out of line.
+                if events > 0 && self.logging_on {
                     self.log_events(t, h, events);
                 }
                 fmi2Status::fmi2OK
@@ -1148,11 +1150,11 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// The `logEvents` line of a step with events (out of line: most steps have none).
+    /// The `logEvents` line of a step with events, logging on (out of line: it formats).
     #[cold]
     #[inline(never)]
     fn log_events(&self, t: f64, h: f64, events: u64) {
-        if self.logging_on && self.logs(Category::Events) {
+        if self.logs(Category::Events) {
             self.log(
                 fmi2Status::fmi2OK,
                 Category::Events,

@@ -310,10 +310,15 @@ impl<'a> Slave<'a> {
         self.get_reals(&[vr]).map(|v| v[0])
     }
 
-    /// The model behind this instance, which must be one of model `M` of an FMU linked into
-    /// the test (`fmu_api!`): for comparing what `fmi2GetReal` reports with the model's own
-    /// functions. Panics if the component does not carry the tag of a live instance.
-    pub fn model<M: Model>(&self) -> &M {
+    /// The model behind this instance: for comparing what `fmi2GetReal` reports with the
+    /// model's own functions. Panics if the component does not carry the tag of a live
+    /// instance.
+    ///
+    /// # Safety
+    /// The instance must be one of model `M` (made by the `fmi2Instantiate` of an FMU of `M`
+    /// linked into the test, `fmu_api!`): `Instance<M>` is not `repr(C)`, so even the tag is
+    /// read at `M`'s layout, and the tag check cannot catch a wrong `M`.
+    pub unsafe fn model<M: Model>(&self) -> &M {
         let inst = self.c as *const crate::instance::Instance<M>;
         assert!(!inst.is_null());
         // SAFETY: `c` is what fmi2Instantiate of model `M` returned (the caller's promise) and

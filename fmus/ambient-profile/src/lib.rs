@@ -309,7 +309,8 @@ impl From<Saved> for AmbientProfile {
     }
 }
 
-/// Equal as models: the derived output (a function of the other fields) is left out.
+/// Equal as models: every field, the derived output's bits too, so that a comparison after a
+/// restore also catches a stale output.
 impl PartialEq for AmbientProfile {
     fn eq(&self, other: &Self) -> bool {
         self.mode == other.mode
@@ -321,6 +322,7 @@ impl PartialEq for AmbientProfile {
             && self.start_time == other.start_time
             && self.profile == other.profile
             && self.t_amb == other.t_amb
+            && self.t_amb_out.to_bits() == other.t_amb_out.to_bits()
     }
 }
 
@@ -535,6 +537,21 @@ Until the parameters form a valid profile, <code>T_amb</code> reads its start va
         Ok(())
     }
 
+    /// A restored state (`fmi2SetFMUstate`, `fmi2DeSerializeFMUstate`) passes the parameters'
+    /// checks, and a profile it carries is the one its parameters build: the step counts
+    /// events and reads values on the profile alone (a hand-made state with `table = "0:20"`
+    /// and other points, or none, would otherwise be stepped on them).
+    fn validate(&self, start_time: f64) -> Result<(), String> {
+        self.clone().exit_initialization_mode(start_time)?;
+        match &self.profile {
+            Some(profile) if *profile != self.build_profile()? => Err(
+                "the state's profile is not the one its parameters (mode, table, ramp) build"
+                    .into(),
+            ),
+            _ => Ok(()),
+        }
+    }
+
     // Inline into fmi2DoStep (as it was before a table's binary searches made it larger): a
     // call of its own costs a frame and the spills around it, more than the ramp's step.
     #[inline]
@@ -552,3 +569,32 @@ Until the parameters form a valid profile, <code>T_amb</code> reads its start va
 }
 
 fmi2_export::export_fmu!(AmbientProfile, ModelExchange);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A restored state whose profile is not the one its parameters build is refused by
+    /// `validate` (the step would count events and read values on the carried profile);
+    /// the built profile, and no profile before initialization, pass.
+    #[test]
+    fn a_restored_profile_must_be_the_one_its_parameters_build() {
+        let mut m = AmbientProfile::instantiate();
+        m.mode = MODE_STEPS;
+        m.table = "0:20; 5:30".to_string();
+        assert_eq!(m.validate(0.0), Ok(()), "no profile yet");
+        m.exit_initialization_mode(0.0).unwrap();
+        assert_eq!(m.validate(0.0), Ok(()), "the built profile");
+        for carried in [
+            Profile::Steps(vec![(5.0, 30.0), (1.0, 20.0)]),
+            Profile::Steps(vec![]),
+            Profile::Table(vec![(0.0, 20.0), (5.0, 30.0)]),
+            Profile::Constant(20.0),
+        ] {
+            let mut tampered = m.clone();
+            tampered.profile = Some(carried);
+            let refused = tampered.validate(0.0).unwrap_err();
+            assert!(refused.contains("profile"), "{refused}");
+        }
+    }
+}

@@ -13,7 +13,8 @@ use fmi2_export::{description, fmu_api, fmu_me_api};
 /// `fmi2GetReal` of `T_amb` (alone, the quick path; with `T_start`, the full path) has the
 /// bits of `output()` of the model behind the instance; returns the value.
 fn agrees(s: &Slave, what: &str) -> f64 {
-    let formula = s.model::<AmbientProfile>().output();
+    // SAFETY: `s` is an instance of this crate's FMU, AmbientProfile.
+    let formula = unsafe { s.model::<AmbientProfile>() }.output();
     let quick = s
         .get_real(vr::T_AMB)
         .unwrap_or_else(|e| panic!("{what}: T_amb: {e:?}"));

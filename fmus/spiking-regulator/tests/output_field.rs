@@ -18,7 +18,8 @@ const R5: u32 = vr::R1 + 4;
 /// `fmi2GetReal` of `V_out` (alone, the quick path; with `V_LP`, the full path) has the bits
 /// of `v_out()` of the model behind the instance; returns the value.
 fn agrees(s: &Slave, what: &str) -> f64 {
-    let formula = s.model::<SpikingRegulator>().v_out();
+    // SAFETY: `s` is an instance of this crate's FMU, SpikingRegulator.
+    let formula = unsafe { s.model::<SpikingRegulator>() }.v_out();
     let quick = s
         .get_real(vr::V_OUT)
         .unwrap_or_else(|e| panic!("{what}: V_out: {e:?}"));

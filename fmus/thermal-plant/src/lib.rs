@@ -85,8 +85,9 @@ impl From<Saved> for ThermalPlant {
     }
 }
 
-/// Equal as models: the derived fields (`t_out`, a function of the others, and the factor's
-/// cache) are left out.
+/// Equal as models: the state, and the output `t_out` too, so that a comparison after a
+/// restore also catches a stale output; the factor's cache (which only saves work) is left
+/// out.
 impl PartialEq for ThermalPlant {
     fn eq(&self, other: &Self) -> bool {
         self.params == other.params
@@ -94,6 +95,7 @@ impl PartialEq for ThermalPlant {
             && self.v_out == other.v_out
             && self.t_amb == other.t_amb
             && self.t == other.t
+            && self.t_out.to_bits() == other.t_out.to_bits()
     }
 }
 

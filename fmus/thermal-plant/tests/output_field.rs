@@ -13,7 +13,8 @@ use thermal_plant::{vr, ThermalPlant};
 /// `fmi2GetReal` of `T` (alone, the quick path; with `T_start`, the full path) has the bits
 /// of `temperature()` of the model behind the instance; returns the value.
 fn agrees(s: &Slave, what: &str) -> f64 {
-    let formula = s.model::<ThermalPlant>().temperature();
+    // SAFETY: `s` is an instance of this crate's FMU, ThermalPlant.
+    let formula = unsafe { s.model::<ThermalPlant>() }.temperature();
     let quick = s
         .get_real(vr::T)
         .unwrap_or_else(|e| panic!("{what}: T: {e:?}"));
