@@ -463,6 +463,42 @@ unsafe extern "C" fn free_memory(pointer: *mut c_void) {
     unsafe { free(pointer) }
 }
 
+/// What the stubs of [`Instance::refuse_after_fatal`] answer. Never read as the FMU's
+/// status: the caller's cold path decides by the instance's state (the fatal flag, whether
+/// the binary has fmi2DoStep) that the FMU was not called.
+const REFUSED: fmi2StatusRaw = fmi2StatusRaw::fmi2Error;
+
+/// A typed get function that calls nothing (after fmi2Fatal).
+unsafe extern "C" fn refused_get<T>(
+    _: fmi2Component,
+    _: *const fmi2ValueReference,
+    _: usize,
+    _: *mut T,
+) -> fmi2StatusRaw {
+    REFUSED
+}
+
+/// A typed set function that calls nothing (after fmi2Fatal).
+unsafe extern "C" fn refused_set<T>(
+    _: fmi2Component,
+    _: *const fmi2ValueReference,
+    _: usize,
+    _: *const T,
+) -> fmi2StatusRaw {
+    REFUSED
+}
+
+/// fmi2DoStep where the binary has none (a Model Exchange FMU) or after fmi2Fatal: calls
+/// nothing.
+unsafe extern "C" fn refused_do_step(
+    _: fmi2Component,
+    _: fmi2Real,
+    _: fmi2Real,
+    _: fmi2Boolean,
+) -> fmi2StatusRaw {
+    REFUSED
+}
+
 /// What `fmi2DoStep` reported.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StepOutcome {
@@ -482,7 +518,13 @@ pub struct FmuState(usize);
 /// Dropping the instance frees its saved states and the instance itself.
 pub struct Instance {
     /// The binary's functions, copied: a call loads its pointer from the instance itself.
+    /// After fmi2Fatal the get and set functions here are replaced by stubs that call
+    /// nothing ([`Self::refuse_after_fatal`]), so that the stepping path needs no test of
+    /// the fatal flag; `binary.functions` keeps the originals.
     functions: Functions,
+    /// `fmi2DoStep`, or a stub that calls nothing when the binary has none or after
+    /// fmi2Fatal (as `functions`).
+    do_step: fmi2DoStepTYPE,
     /// Keeps the library loaded while the instance lives.
     binary: Arc<Binary>,
     component: fmi2Component,
@@ -580,6 +622,7 @@ impl Instance {
         }
         Ok(Instance {
             functions: binary.functions,
+            do_step: binary.functions.do_step.unwrap_or(refused_do_step),
             binary,
             component,
             fmu: fmu.into(),
@@ -674,11 +717,42 @@ impl Instance {
             Some(fmi2Status::fmi2Discard) if discard_ok => Ok(fmi2Status::fmi2Discard),
             status => {
                 if status == Some(fmi2Status::fmi2Fatal) {
-                    self.fatal = true;
+                    self.refuse_after_fatal();
                 }
                 Err(self.error(function, Some(raw.0), None))
             }
         }
+    }
+
+    /// FMI 2.0 section 2.1.5: after fmi2Fatal no function may be called. Sets the fatal
+    /// flag, which every call that is not on the stepping path tests, and replaces the
+    /// functions of the stepping path (the typed get and set functions, fmi2DoStep) by stubs
+    /// that call nothing: their callers learn of the refusal in the cold path of the status
+    /// test ([`Self::after_call`], [`Self::after_step`]), which looks at the flag first, so
+    /// the common path has no test of its own.
+    fn refuse_after_fatal(&mut self) {
+        self.fatal = true;
+        self.functions.get_real = refused_get;
+        self.functions.get_integer = refused_get;
+        self.functions.get_boolean = refused_get;
+        self.functions.get_string = refused_get;
+        self.functions.set_real = refused_set;
+        self.functions.set_integer = refused_set;
+        self.functions.set_boolean = refused_set;
+        self.functions.set_string = refused_set;
+        self.do_step = refused_do_step;
+    }
+
+    /// The answer of a typed get or set function that did not return fmi2OK: after
+    /// fmi2Fatal the stub answered and the FMU was not called ([`Self::refuse_after_fatal`]);
+    /// otherwise the status as [`Self::check`] maps it.
+    #[cold]
+    #[inline(never)]
+    fn after_call(&mut self, function: &'static str, raw: fmi2StatusRaw) -> Result<(), FmuError> {
+        if self.fatal {
+            return Err(self.after_fatal(function));
+        }
+        self.check_not_ok(function, raw, false).map(drop)
     }
 
     #[inline]
@@ -697,6 +771,10 @@ impl Instance {
     #[cold]
     #[inline(never)]
     fn unequal_lengths(&self, function: &'static str, vrs: usize, values: usize) -> FmuError {
+        // After fmi2Fatal that is the refusal, as it was before the lengths were looked at.
+        if self.fatal {
+            return self.after_fatal(function);
+        }
         self.error(
             function,
             None,
@@ -752,30 +830,35 @@ impl Instance {
 
     /// `fmi2GetReal`/`Integer`/`Boolean`/`String` into `values` (one element per value
     /// reference). Inline, with its messages out of line: on the stepping path it is the
-    /// fatal flag, the length test, the call and the status test.
+    /// length test, the call and one comparison of the status (after fmi2Fatal the call
+    /// reaches a stub, [`Self::refuse_after_fatal`]).
     #[inline]
     fn get<K: Scalar>(&mut self, vrs: &[u32], values: &mut [K::C]) -> Result<(), FmuError> {
-        self.usable(K::GET)?;
         self.check_lengths(K::GET, vrs.len(), values.len())?;
         // SAFETY: a live component, and both arrays have vrs.len() elements, as the
         // function's nvr argument says (FMI 2.0 section 2.1.7).
         let raw = unsafe {
             K::getter(&self.functions)(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
         };
-        self.check(K::GET, raw, false).map(drop)
+        if raw == fmi2Status::fmi2OK {
+            return Ok(());
+        }
+        self.after_call(K::GET, raw)
     }
 
     /// `fmi2SetReal`/`Integer`/`Boolean`/`String` from `values` (inline, as [`Self::get`]).
     #[inline]
     fn set<K: Scalar>(&mut self, vrs: &[u32], values: &[K::C]) -> Result<(), FmuError> {
-        self.usable(K::SET)?;
         self.check_lengths(K::SET, vrs.len(), values.len())?;
         // SAFETY: a live component, and both arrays have vrs.len() elements, as the
         // function's nvr argument says (FMI 2.0 section 2.1.7).
         let raw = unsafe {
             K::setter(&self.functions)(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
         };
-        self.check(K::SET, raw, false).map(drop)
+        if raw == fmi2Status::fmi2OK {
+            return Ok(());
+        }
+        self.after_call(K::SET, raw)
     }
 
     #[inline]
@@ -846,7 +929,7 @@ impl Instance {
     }
 
     /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint)`. Inline, with its messages out
-    /// of line, as [`Self::get`].
+    /// of line, as [`Self::get`]: the call and one comparison of the status.
     #[inline]
     pub fn do_step(
         &mut self,
@@ -854,13 +937,24 @@ impl Instance {
         h: f64,
         no_set_state_prior: bool,
     ) -> Result<StepOutcome, FmuError> {
-        let do_step = match self.functions.do_step {
-            Some(do_step) if !self.fatal => do_step,
-            _ => return Err(self.do_step_refused()),
-        };
-        // SAFETY: a live component and plain values.
-        let raw = unsafe { do_step(self.component, t, h, no_set_state_prior as fmi2Boolean) };
-        match self.check("fmi2DoStep", raw, true)? {
+        // SAFETY: a live component and plain values (or the stub, which reads nothing).
+        let raw =
+            unsafe { (self.do_step)(self.component, t, h, no_set_state_prior as fmi2Boolean) };
+        if raw == fmi2Status::fmi2OK {
+            return Ok(StepOutcome::Completed);
+        }
+        self.after_step(raw)
+    }
+
+    /// [`Self::do_step`] when the answer was not fmi2OK: the stub's (no fmi2DoStep in the
+    /// binary, or fmi2Fatal before: the FMU was not called), or the FMU's status.
+    #[cold]
+    #[inline(never)]
+    fn after_step(&mut self, raw: fmi2StatusRaw) -> Result<StepOutcome, FmuError> {
+        if self.fatal || self.functions.do_step.is_none() {
+            return Err(self.do_step_refused());
+        }
+        match self.check_not_ok("fmi2DoStep", raw, true)? {
             fmi2Status::fmi2Discard => Ok(StepOutcome::Discarded),
             _ => Ok(StepOutcome::Completed),
         }

@@ -139,6 +139,81 @@ fn an_error_status_carries_the_fmus_last_log_messages() {
     );
 }
 
+/// FMI 2.0 section 2.1.5: after fmi2Fatal no function of the FMU may be called. The calls of
+/// the stepping path (the typed get and set functions, fmi2DoStep) are not tested for it on
+/// the way in; they reach stubs instead, and each answers the refusal. The FMU built with
+/// FATAL_AT_FAIL logs every call it gets after its fmi2Fatal and answers fmi2OK, so a call
+/// that reached it would show in both.
+#[test]
+fn after_fmi2_fatal_the_fmu_is_not_called_again() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = Fmu::open(&tiny_fmu(
+        dir.path(),
+        "Tiny",
+        "Tiny",
+        &["FATAL_AT_FAIL"],
+        true,
+    ))
+    .unwrap();
+    let mut tiny = fmu.instantiate("doomed", false).unwrap();
+    tiny.setup_experiment(None, 0.0, None).unwrap();
+    tiny.enter_initialization_mode().unwrap();
+    tiny.set_real(&[5], &[0.5]).unwrap(); // fail_at
+    tiny.exit_initialization_mode().unwrap();
+    assert_eq!(
+        tiny.do_step(0.0, 0.5, true).unwrap(),
+        StepOutcome::Completed
+    );
+    let e = tiny.do_step(0.5, 0.5, true).unwrap_err();
+    assert_eq!(e.status, Some(fmi2::fmi2Status::fmi2Fatal));
+    assert!(e.to_string().contains("doomed is beyond repair"), "{e}");
+
+    let refused = |e: fmi2_import::FmuError, function: &str| {
+        assert_eq!(e.function, function);
+        assert_eq!(e.status, None, "{e}");
+        assert!(
+            e.to_string()
+                .contains("the FMU returned fmi2Fatal before; it may not be called again"),
+            "{e}"
+        );
+    };
+    let mut real = [0.0];
+    let mut int = [0];
+    refused(tiny.get_real(&[0], &mut real).unwrap_err(), "fmi2GetReal");
+    refused(tiny.set_real(&[2], &[1.0]).unwrap_err(), "fmi2SetReal");
+    refused(
+        tiny.get_integer(&[7], &mut int).unwrap_err(),
+        "fmi2GetInteger",
+    );
+    refused(tiny.set_integer(&[], &[]).unwrap_err(), "fmi2SetInteger");
+    refused(
+        tiny.get_boolean(&[8], &mut int).unwrap_err(),
+        "fmi2GetBoolean",
+    );
+    refused(tiny.set_boolean(&[8], &[1]).unwrap_err(), "fmi2SetBoolean");
+    refused(tiny.get_string(&[]).unwrap_err(), "fmi2GetString");
+    refused(tiny.set_string(&[], &[]).unwrap_err(), "fmi2SetString");
+    refused(tiny.do_step(0.5, 0.5, true).unwrap_err(), "fmi2DoStep");
+    // Arrays of unequal lengths: still the refusal, as when the flag was tested first.
+    refused(
+        tiny.get_real(&[0, 1], &mut real).unwrap_err(),
+        "fmi2GetReal",
+    );
+    refused(tiny.set_real(&[0, 1], &[1.0]).unwrap_err(), "fmi2SetReal");
+    // The other functions test the flag themselves.
+    refused(tiny.terminate().unwrap_err(), "fmi2Terminate");
+    let log = tiny.last_log();
+    assert!(
+        !log.iter()
+            .any(|line| line.contains("called after fmi2Fatal")),
+        "{log:?}"
+    );
+    assert!(
+        log.iter().any(|line| line.contains("beyond repair")),
+        "{log:?}"
+    );
+}
+
 #[test]
 fn refuses_a_zip_with_parent_directory_entries() {
     let dir = tempfile::tempdir().unwrap();

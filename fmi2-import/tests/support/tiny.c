@@ -13,7 +13,9 @@
  * -DCRASH_AT_FAIL: at t >= fail_at fmi2DoStep raises SIGSEGV instead of returning fmi2Error
  * (a crashing FMU, for the master's tests that rows reach the disk); -DSTEP_SLEEP_US=N: each
  * step sleeps N microseconds (a slow FMU); -DGET_REAL_FAILS_FROM=T: fmi2GetReal returns
- * fmi2Error once the FMU's time is T or later.
+ * fmi2Error once the FMU's time is T or later; -DFATAL_AT_FAIL: at t >= fail_at fmi2DoStep
+ * returns fmi2Fatal, and every typed get or set and fmi2DoStep called after that logs that it
+ * was called and returns fmi2OK (so a master that calls it is seen, and not refused by the FMU).
  */
 #define _POSIX_C_SOURCE 199309L
 #include <stdarg.h>
@@ -43,7 +45,23 @@ typedef struct {
     Data data;
     char name[128];
     fmi2CallbackFunctions cb;
+    int fatal;
 } Tiny;
+
+#ifdef FATAL_AT_FAIL
+/* FMI 2.0 section 2.1.5: after fmi2Fatal the master may call nothing; a call is logged. */
+#define CALLED_AFTER_FATAL(c, function)                                                          \
+    do {                                                                                         \
+        Tiny *t_ = (c);                                                                          \
+        if (t_->fatal) {                                                                         \
+            t_->cb.logger(t_->cb.componentEnvironment, t_->name, fmi2Error, "error",             \
+                          "%s called after fmi2Fatal", function);                                \
+            return fmi2OK;                                                                       \
+        }                                                                                        \
+    } while (0)
+#else
+#define CALLED_AFTER_FATAL(c, function) ((void)0)
+#endif
 
 static void update_outputs(Data *d) { d->r[VR_Y] = d->r[VR_K] * d->r[VR_U]; }
 
@@ -94,6 +112,7 @@ EXPORT fmi2Status fmi2Reset(fmi2Component c) { return fmi2OK; }
 #ifndef OMIT_GET_REAL
 EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[])
 {
+    CALLED_AFTER_FATAL(c, "fmi2GetReal");
     Tiny *t = c;
 #ifdef GET_REAL_FAILS_FROM
     if (t->data.time >= GET_REAL_FAILS_FROM) {
@@ -110,6 +129,7 @@ EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], si
 #endif
 EXPORT fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[])
 {
+    CALLED_AFTER_FATAL(c, "fmi2GetInteger");
     for (size_t i = 0; i < n; i++) {
         if (vr[i] != VR_N) return fmi2Error;
         v[i] = ((Tiny *)c)->data.n;
@@ -118,15 +138,21 @@ EXPORT fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[],
 }
 EXPORT fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[])
 {
+    CALLED_AFTER_FATAL(c, "fmi2GetBoolean");
     for (size_t i = 0; i < n; i++) {
         if (vr[i] != VR_FLAG) return fmi2Error;
         v[i] = ((Tiny *)c)->data.flag;
     }
     return fmi2OK;
 }
-EXPORT fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]) { return n ? fmi2Error : fmi2OK; }
+EXPORT fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[])
+{
+    CALLED_AFTER_FATAL(c, "fmi2GetString");
+    return n ? fmi2Error : fmi2OK;
+}
 EXPORT fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[])
 {
+    CALLED_AFTER_FATAL(c, "fmi2SetReal");
     Tiny *t = c;
     for (size_t i = 0; i < n; i++) {
         if (vr[i] >= N_REALS || vr[i] == VR_X || vr[i] == VR_Y) {
@@ -139,22 +165,32 @@ EXPORT fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], si
     update_outputs(&t->data);
     return fmi2OK;
 }
-EXPORT fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]) { return n ? fmi2Error : fmi2OK; }
+EXPORT fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[])
+{
+    CALLED_AFTER_FATAL(c, "fmi2SetInteger");
+    return n ? fmi2Error : fmi2OK;
+}
 EXPORT fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[])
 {
+    CALLED_AFTER_FATAL(c, "fmi2SetBoolean");
     for (size_t i = 0; i < n; i++) {
         if (vr[i] != VR_FLAG) return fmi2Error;
         ((Tiny *)c)->data.flag = v[i];
     }
     return fmi2OK;
 }
-EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]) { return n ? fmi2Error : fmi2OK; }
+EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[])
+{
+    CALLED_AFTER_FATAL(c, "fmi2SetString");
+    return n ? fmi2Error : fmi2OK;
+}
 
 #ifndef OMIT_DO_STEP
 EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t0, fmi2Real h, fmi2Boolean no_prior)
 {
     Tiny *t = c;
     Data *d = &t->data;
+    CALLED_AFTER_FATAL(c, "fmi2DoStep");
 #ifdef STEP_SLEEP_US
     {
         struct timespec pause = {(long)STEP_SLEEP_US / 1000000L, ((long)STEP_SLEEP_US % 1000000L) * 1000L};
@@ -166,6 +202,11 @@ EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t0, fmi2Real h, fmi2Boole
         /* A real fault, not raise(): the Rust runtime's SIGSEGV handler (stack overflow
          * detection) returns from a raised signal, and re-executing this store crashes. */
         *(volatile int *)(size_t)d->n = 0;
+#endif
+#ifdef FATAL_AT_FAIL
+        t->fatal = 1;
+        t->cb.logger(t->cb.componentEnvironment, t->name, fmi2Fatal, "error", "%s is beyond repair", t->name);
+        return fmi2Fatal;
 #endif
         t->cb.logger(t->cb.componentEnvironment, t->name, fmi2Error, "error",
                      "%s fails on purpose at t=%g (fail_at=%g), 100%% sure", t->name, t0, d->r[VR_FAIL_AT]);
