@@ -105,8 +105,13 @@ pub(crate) fn fixed_step<S: Slave>(
     // Steps left to the next row: a count down instead of `(n + 1) % every`, a 64-bit
     // division per step (`options::check` makes `every` at least 1).
     let mut to_row = grid.every;
+    // n as f64, counted in floating point: exact below 2^53 (`options::check` allows at most
+    // 1e11 steps), so t_n is `Grid::time(n)` to the bit without the integer conversion.
+    let mut steps_before = 0.0;
     for n in 0..grid.steps {
-        let t = grid.time(n);
+        let t = grid.t0 + steps_before * grid.h;
+        debug_assert_eq!(t.to_bits(), grid.time(n).to_bits());
+        steps_before += 1.0;
         let discarded = if gauss_seidel {
             coupling.gauss_seidel_step(t, grid.h)?
         } else {
@@ -127,13 +132,13 @@ pub(crate) fn fixed_step<S: Slave>(
         }
         to_row -= 1;
         if to_row == 0 || n + 1 == grid.steps {
-            recorder.record(coupling, grid.time(n + 1))?;
+            recorder.record(coupling, grid.t0 + steps_before * grid.h)?;
             to_row = grid.every;
         }
         if n % PROGRESS_EVERY == 0 {
             recorder.progress(t);
         }
-        if recorder.interrupted(grid.time(n + 1)) {
+        if recorder.interrupted(grid.t0 + steps_before * grid.h) {
             return Ok(Steps {
                 accepted: n + 1,
                 rejected: 0,

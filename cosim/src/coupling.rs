@@ -12,6 +12,10 @@ use crate::slave::{Batch, Calls, Slave};
 /// A slave with its exchange buffers, side by side in memory: the stepping loop reaches all
 /// four with one index (keeping them in separate vectors cost 1.4% more instructions per
 /// Gauss–Seidel step, callgrind).
+///
+/// The batches' layouts, and so their lengths, are fixed when the coupling is built: values
+/// are written by index or by `copy_from_slice`, nothing resizes a batch. `Coupling::feed_all`
+/// relies on it for its unchecked indexing.
 pub(crate) struct Simulator<S> {
     pub(crate) slave: S,
     /// Read after every step: the outputs that feed connections or are observed.
@@ -36,6 +40,17 @@ struct RealCopy {
     from_index: u32,
     to_slave: u32,
     to_index: u32,
+}
+
+impl RealCopy {
+    /// Whether the copy reads and writes inside `simulators`' batches: what
+    /// [`Coupling::feed_all`] relies on.
+    fn in_range<S>(&self, simulators: &[Simulator<S>]) -> bool {
+        let from = simulators.get(self.from_slave as usize);
+        let to = simulators.get(self.to_slave as usize);
+        from.is_some_and(|f| (self.from_index as usize) < f.outputs.real.len())
+            && to.is_some_and(|t| (self.to_index as usize) < t.inputs.real.len())
+    }
 }
 
 pub(crate) struct Coupling<'a, S: Slave> {
@@ -69,7 +84,7 @@ impl<'a, S: Slave> Coupling<'a, S> {
             .drain(..)
             .zip(layout.inputs.drain(..))
             .zip(layout.observed.drain(..));
-        let simulators = slaves
+        let simulators: Vec<Simulator<S>> = slaves
             .into_iter()
             .zip(buffers)
             .map(|(slave, ((outputs, inputs), observed))| Simulator {
@@ -100,6 +115,12 @@ impl<'a, S: Slave> Coupling<'a, S> {
                 }
             }
         }
+        // What `feed_all` relies on, checked once here (the batches keep their lengths:
+        // `Simulator`).
+        assert!(
+            copies.iter().all(|c| c.in_range(&simulators)),
+            "a connection outside the exchange buffers"
+        );
         Coupling {
             simulators,
             copies,
@@ -135,8 +156,27 @@ impl<'a, S: Slave> Coupling<'a, S> {
     #[inline]
     pub(crate) fn feed_all(&mut self, t: f64) {
         for c in &self.copies {
-            let value = self.simulators[c.from_slave as usize].outputs.real[c.from_index as usize];
-            self.simulators[c.to_slave as usize].inputs.real[c.to_index as usize] = value;
+            debug_assert!(c.in_range(&self.simulators), "{c:?} outside the batches");
+            // SAFETY: every index of `c` is in range: `Coupling::new` checks each copy
+            // against the batches when it builds them (`RealCopy::in_range`, asserted), and
+            // the batches' lengths are fixed from then on (`Simulator`: nothing in this
+            // crate resizes a simulator's batch; values are written by index or by
+            // `copy_from_slice` only). The bounds checks of the four indices were about half
+            // of the exchange's instructions (docs/speed.md, "master side").
+            unsafe {
+                let value = *self
+                    .simulators
+                    .get_unchecked(c.from_slave as usize)
+                    .outputs
+                    .real
+                    .get_unchecked(c.from_index as usize);
+                *self
+                    .simulators
+                    .get_unchecked_mut(c.to_slave as usize)
+                    .inputs
+                    .real
+                    .get_unchecked_mut(c.to_index as usize) = value;
+            }
         }
         for (s, r) in &self.other_routes {
             copy_route(&mut self.simulators, *s, r);
@@ -185,8 +225,10 @@ impl<'a, S: Slave> Coupling<'a, S> {
     }
 
     /// One Jacobi step from t: every input is copied from the outputs at t first, then each
-    /// slave, in declaration order, has its inputs set and steps. Returns the first slave that discarded the step, if one did; then
-    /// no outputs are read (a slave in FMI's stepFailed state answers no fmi2Get).
+    /// slave, in declaration order, has its inputs set, steps and has its outputs read.
+    /// Returns the first slave that discarded the step, if one did; its outputs are not read
+    /// (a slave in FMI's stepFailed state answers no fmi2Get), and those of the others are
+    /// not used (a fixed-step run ends; the adaptive algorithm restores them).
     // Inlined into the loops that call it: a call per step cost 0.7% of the instructions
     // (callgrind).
     #[inline(always)]
@@ -196,9 +238,9 @@ impl<'a, S: Slave> Coupling<'a, S> {
         h: f64,
         no_set_state_prior: bool,
     ) -> Result<Option<usize>, RunError> {
-        // Every input is copied from the outputs at t before any call, so each slave's set
-        // and step can follow each other in one pass (one loop fewer per step; the FMUs do
-        // not see one another's calls).
+        // Every input is copied from the outputs at t before any call, so each slave's set,
+        // step and get can follow each other in one pass (no FMU sees another's outputs
+        // of t + h; one loop over the slaves, where there were three).
         self.feed_all(t);
         let mut discarded = None;
         for (
@@ -206,7 +248,9 @@ impl<'a, S: Slave> Coupling<'a, S> {
             Simulator {
                 slave,
                 inputs,
+                outputs,
                 set_inputs,
+                get_outputs,
                 ..
             },
         ) in self.simulators.iter_mut().enumerate()
@@ -216,26 +260,19 @@ impl<'a, S: Slave> Coupling<'a, S> {
                 .map_err(|e| failure(slave, t, e))?;
             match slave.do_step(t, h, no_set_state_prior) {
                 Ok(StepOutcome::Completed) => {}
-                Ok(StepOutcome::Discarded) => discarded = discarded.or(Some(s)),
+                Ok(StepOutcome::Discarded) => {
+                    discarded = discarded.or(Some(s));
+                    continue;
+                }
                 Err(e) => return Err(failure(slave, t, e)),
             }
-        }
-        if discarded.is_some() {
-            return Ok(discarded);
-        }
-        // The outputs are those at the end of the step: a failure to read them is at t + h.
-        for Simulator {
-            slave,
-            outputs,
-            get_outputs,
-            ..
-        } in &mut self.simulators
-        {
+            // The outputs are those at the end of the step: a failure to read them is at
+            // t + h.
             get_outputs
                 .get(slave, outputs)
                 .map_err(|e| failure(slave, t + h, e))?;
         }
-        Ok(None)
+        Ok(discarded)
     }
 
     /// One Gauss–Seidel step from t in `order`: each slave takes the outputs of those before

@@ -11,8 +11,9 @@
 //! 4. every FMU: `fmi2ExitInitializationMode`; the same N sweeps again (an FMU may compute
 //!    its outputs only on leaving initialization); the row at t0 is written;
 //! 5. Jacobi, per step: every FMU in declaration order gets its inputs from the outputs at
-//!    t_n (`fmi2Set*`, all copied from the outputs before the first call) and
-//!    `fmi2DoStep(t_n, h)`; then every FMU's coupled outputs are read;
+//!    t_n (`fmi2Set*`, all copied from the outputs before the first call), does
+//!    `fmi2DoStep(t_n, h)` and has its coupled outputs read (`fmi2Get*`); the FMUs are
+//!    independent, so this order gives the values of "all set, all step, all get";
 //! 6. at the end: `fmi2Terminate`, `fmi2FreeInstance`.
 
 use std::sync::atomic::AtomicBool;
