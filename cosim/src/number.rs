@@ -7,7 +7,7 @@
 //! `{:?}` (`Debug`) of the f64, produced by `zmij` and `ryu` instead of `core::fmt`, and each
 //! Integer as [`push_integer`] does, the text of `{}`.
 
-use std::fmt::{self, Write as _};
+use std::fmt;
 
 /// `number(x)` displays `x` in the form of the module doc.
 pub fn number(x: f64) -> Number {
@@ -47,49 +47,88 @@ impl fmt::Display for Number {
 /// - a tie: `x` exactly halfway between the two nearest candidates of the shortest length
 ///   (2146769116058698.25 between ...698.2 and ...698.3, 1.00000762939453125 between
 ///   ...5312 and ...5313), where both take the even digit and `core::fmt` rounds the half
-///   up. See [`may_tie`].
+///   up. See [`may_tie`] and, for the decimal range, [`may_tie_in_decimals`].
 ///
 /// A twentieth of the instructions of `{:?}` (the CSV rows were the master's largest own
-/// cost at a row every 50 steps, docs/speed.md).
+/// cost at a row every 50 steps, docs/speed.md). The line is bytes (ASCII, and UTF-8 where a
+/// String column is copied in), so a digit is one push.
 #[inline]
-pub fn push_real_field(line: &mut String, x: f64) {
-    line.push(',');
+pub fn push_real_field(line: &mut Vec<u8>, x: f64) {
+    line.push(b',');
     let magnitude = x.abs();
     if (1e-4..1e16).contains(&magnitude) || x == 0.0 {
         let mut buffer = zmij::Buffer::new();
         let text = buffer.format_finite(x);
-        if may_tie(x, text) {
-            let _ = write!(line, "{x:?}");
+        if may_tie_in_decimals(x) && may_tie(x, text) {
+            debug_fallback(line, x);
         } else {
-            line.push_str(text);
+            line.extend_from_slice(text.as_bytes());
         }
         return;
     }
     let mut buffer = ryu::Buffer::new();
     let text = buffer.format(x);
     if (1e-5..1e-4).contains(&magnitude) || may_tie(x, text) {
-        let _ = write!(line, "{x:?}");
+        debug_fallback(line, x);
     } else {
-        line.push_str(text);
+        line.extend_from_slice(text.as_bytes());
     }
+}
+
+/// `{x:?}` through `core::fmt`, for the cases of [`push_real_field`] that `zmij` and `ryu`
+/// write differently.
+#[cold]
+#[inline(never)]
+fn debug_fallback(line: &mut Vec<u8>, x: f64) {
+    use std::io::Write as _;
+    // Writing into a Vec cannot fail.
+    let _ = write!(line, "{x:?}");
 }
 
 /// Appends `x` as `format!("{x}")` writes it: the CSV's Integer columns.
 #[inline]
-pub fn push_integer(line: &mut String, x: i64) {
+pub fn push_integer(line: &mut Vec<u8>, x: i64) {
     if x < 0 {
-        line.push('-');
+        line.push(b'-');
     }
     push_digits(line, u128::from(x.unsigned_abs()), 1);
 }
 
 /// Appends the decimal digits of `value`, with leading zeros to at least `width` digits (at
 /// most 39), as `format!("{value:0width$}")` writes it.
-pub fn push_digits(line: &mut String, value: u128, width: usize) {
+#[inline]
+pub fn push_digits(line: &mut Vec<u8>, value: u128, width: usize) {
+    // The CSV's values (Integers, the time's whole part and decimals) fit in a u64: no
+    // u128 arithmetic, and the digits pushed one by one (a row has a few of them each).
+    let Ok(small) = u64::try_from(value) else {
+        return push_wide_digits(line, value, width);
+    };
+    let mut digits = [b'0'; 20];
+    let mut end = digits.len();
+    let mut rest = small;
+    loop {
+        end -= 1;
+        digits[end] = b'0' + (rest % 10) as u8;
+        rest /= 10;
+        if rest == 0 {
+            break;
+        }
+    }
+    for _ in digits.len() - end..width {
+        line.push(b'0');
+    }
+    for &digit in &digits[end..] {
+        line.push(digit);
+    }
+}
+
+/// [`push_digits`] of a value beyond u64 (a u128 division is a call into the compiler's
+/// runtime, so it is divided in u128 only until it fits).
+#[cold]
+fn push_wide_digits(line: &mut Vec<u8>, value: u128, width: usize) {
     let mut digits = [b'0'; 39];
     let mut end = digits.len();
     let mut rest = value;
-    // In u64 once it fits: a u128 division is a call into the compiler's runtime.
     while rest > u128::from(u64::MAX) {
         end -= 1;
         digits[end] = b'0' + (rest % 10) as u8;
@@ -105,9 +144,24 @@ pub fn push_digits(line: &mut String, value: u128, width: usize) {
         }
     }
     let start = end.min(digits.len().saturating_sub(width));
-    for &digit in &digits[start..] {
-        line.push(char::from(digit));
-    }
+    line.extend_from_slice(&digits[start..]);
+}
+
+/// [`may_tie`]'s first test, for 1e-4 <= |x| < 1e16 and zero, where [`push_real_field`]
+/// writes decimals: false when `x` cannot be a tie, in ten instructions or so.
+///
+/// Write `x = odd * 2^lowest` (as [`may_tie`]). The shortest text of a normal f64 has at
+/// most 17 significant digits; for |x| >= 1e-4 the first is at 10^-4 or above, so the last
+/// at 10^-20 or above: at most f = 20 fractional digits. A tie at the last digit needs
+/// exactly f + 1 fractional digits in the exact expansion, -lowest = f + 1 <= 21. So
+/// lowest < -21 rules a tie out; values computed in floating point have low mantissa bits
+/// set and lowest near -52 + their binary exponent, far below. Zero gives lowest = -1023.
+#[inline]
+fn may_tie_in_decimals(x: f64) -> bool {
+    let bits = x.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    let mantissa = (bits & ((1 << 52) - 1)) | (1 << 52);
+    biased - 1075 + mantissa.trailing_zeros() as i32 >= -21
 }
 
 /// Whether `x` may lie exactly halfway between the two nearest decimals of the length of its
@@ -165,12 +219,12 @@ fn fractional_digits(text: &str) -> i32 {
 
 #[cfg(test)]
 mod tests {
-    use super::{number, push_digits, push_integer, push_real_field};
+    use super::{may_tie, may_tie_in_decimals, number, push_digits, push_integer, push_real_field};
 
     fn field(x: f64) -> String {
-        let mut line = String::new();
+        let mut line = Vec::new();
         push_real_field(&mut line, x);
-        line
+        String::from_utf8(line).unwrap()
     }
 
     /// The text of every f64 class and layout boundary is that of `{:?}`.
@@ -264,6 +318,46 @@ mod tests {
         }
     }
 
+    /// The quick test of the decimal range keeps every value that `may_tie` finds a tie in:
+    /// x = odd * 2^lowest for every lowest from -70 to 0 with random odd mantissas, in
+    /// 1e-4 <= |x| < 1e16 (exactly representable, so the ties among them are real ones).
+    /// And it rules out what a run writes: computed values and zero.
+    #[test]
+    fn the_decimal_tie_test_keeps_every_tie() {
+        let mut state = 0x5449_4553_u64;
+        let mut ties = 0;
+        for lowest in -70..=0 {
+            for _ in 0..20_000 {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                // An odd mantissa of 1 to 53 bits.
+                let odd = ((state >> 11) >> (state % 53)) | 1;
+                let x = odd as f64 * 2f64.powi(lowest);
+                if !(1e-4..1e16).contains(&x) {
+                    continue;
+                }
+                let mut buffer = zmij::Buffer::new();
+                let text = buffer.format_finite(x);
+                if may_tie(x, text) {
+                    ties += 1;
+                    assert!(may_tie_in_decimals(x), "{x:?} = {odd} * 2^{lowest}");
+                }
+            }
+        }
+        assert!(ties > 100, "only {ties} ties: the test tests nothing");
+        for x in [
+            0.0,
+            -0.0,
+            0.1,
+            39.83,
+            0.30000000000000004,
+            18.107015862834228,
+        ] {
+            assert!(!may_tie_in_decimals(x), "{x:?}");
+        }
+    }
+
     /// Integers and zero-padded digits: the text of `{}` and `{:0width$}`, at every power of
     /// ten and its neighbours, the ends of the types, and random values.
     #[test]
@@ -282,9 +376,9 @@ mod tests {
             cases.push((state as i64) >> (state % 64));
         }
         for x in cases {
-            let mut line = String::from(",");
+            let mut line = b",".to_vec();
             push_integer(&mut line, x);
-            assert_eq!(line, format!(",{x}"));
+            assert_eq!(line, format!(",{x}").as_bytes());
         }
         let wide = [
             0u128,
@@ -297,10 +391,14 @@ mod tests {
             u128::MAX,
         ];
         for value in wide {
-            for width in [0, 1, 2, 5, 20, 25, 39] {
-                let mut line = String::new();
+            for width in [0, 1, 2, 5, 19, 20, 21, 25, 39] {
+                let mut line = Vec::new();
                 push_digits(&mut line, value, width);
-                assert_eq!(line, format!("{value:0width$}"), "{value} {width}");
+                assert_eq!(
+                    line,
+                    format!("{value:0width$}").as_bytes(),
+                    "{value} {width}"
+                );
             }
         }
     }

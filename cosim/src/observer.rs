@@ -1,7 +1,6 @@
 //! Observers: told the values of the observed variables at each output point, as libcosim's
 //! observers are told at `step_complete`.
 
-use std::fmt::Write as _;
 use std::io::{self, Write};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -52,7 +51,9 @@ pub trait Observer {
 /// interval.
 pub struct CsvObserver<W: Write> {
     out: io::BufWriter<W>,
-    line: String,
+    /// The row being written: bytes, so that a digit or a comma is one push (UTF-8: ASCII
+    /// and the String columns' text).
+    line: Vec<u8>,
     last_flush: Instant,
     last_row: Instant,
     types: Vec<VariableType>,
@@ -112,7 +113,7 @@ impl DecimalGrid {
     /// step: the f64 arithmetic of the master is a few ulps off the decimal grid), e.g. `0.7`
     /// for 7 * 0.1 = 0.7000000000000001; the text reads back as the f64 nearest to the grid
     /// point. False if `t` is not on the grid.
-    fn write(&self, line: &mut String, t: f64) -> bool {
+    fn write(&self, line: &mut Vec<u8>, t: f64) -> bool {
         let n = ((t - self.grid.start) / self.grid.step).round();
         if n.is_nan() || n.abs() >= 9e15 {
             return false;
@@ -131,10 +132,10 @@ impl DecimalGrid {
         let magnitude = units.unsigned_abs();
         let (whole, mut fraction) = (magnitude / scale as u128, magnitude % scale as u128);
         if units < 0 {
-            line.push('-');
+            line.push(b'-');
         }
         crate::number::push_digits(line, whole, 1);
-        line.push('.');
+        line.push(b'.');
         // At least one decimal ("1.0", as `{:?}` prints a whole f64), no trailing zeros.
         let mut digits = self.decimals.max(1);
         while digits > 1 && fraction % 10 == 0 {
@@ -156,7 +157,7 @@ impl<W: Write> CsvObserver<W> {
         let now = Instant::now();
         CsvObserver {
             out: io::BufWriter::with_capacity(1 << 16, out),
-            line: String::with_capacity(256),
+            line: Vec::with_capacity(256),
             last_flush: now,
             last_row: now,
             types: Vec::new(),
@@ -176,25 +177,28 @@ impl<W: Write> CsvObserver<W> {
 
 /// Quotes a CSV header field when it needs it (RFC 4180).
 fn csv_field(name: &str) -> String {
-    let mut field = String::with_capacity(name.len());
+    let mut field = Vec::with_capacity(name.len());
     push_csv_field(&mut field, name);
-    field
+    // `name` is UTF-8 and only ASCII quotes were added around and inside it.
+    String::from_utf8_lossy(&field).into_owned()
 }
 
 /// Appends `text` as one CSV field, in double quotes (inner ones doubled) when it holds a
-/// comma, a double quote or a line break (RFC 4180 section 2), else as it is.
-fn push_csv_field(line: &mut String, text: &str) {
+/// comma, a double quote or a line break (RFC 4180 section 2), else as it is. By bytes: no
+/// byte of a multi-byte UTF-8 character is ASCII, so the quotes land where they would by
+/// characters.
+fn push_csv_field(line: &mut Vec<u8>, text: &str) {
     if text.contains([',', '"', '\n', '\r']) {
-        line.push('"');
-        for c in text.chars() {
-            if c == '"' {
-                line.push('"');
+        line.push(b'"');
+        for &b in text.as_bytes() {
+            if b == b'"' {
+                line.push(b'"');
             }
-            line.push(c);
+            line.push(b);
         }
-        line.push('"');
+        line.push(b'"');
     } else {
-        line.push_str(text);
+        line.extend_from_slice(text.as_bytes());
     }
 }
 
@@ -240,19 +244,21 @@ impl<W: Write> Observer for CsvObserver<W> {
             .as_ref()
             .is_some_and(|grid| grid.write(&mut self.line, time));
         if !on_grid {
+            // Writing into a Vec cannot fail.
             let _ = write!(self.line, "{time:?}");
         }
         for (i, v) in values.iter().enumerate() {
             match self.types.get(i) {
                 Some(VariableType::Integer | VariableType::Enumeration) => {
-                    self.line.push(',');
+                    self.line.push(b',');
                     crate::number::push_integer(&mut self.line, *v as i64);
                 }
                 Some(VariableType::Boolean) => {
-                    self.line.push_str(if *v != 0.0 { ",1" } else { ",0" });
+                    self.line
+                        .extend_from_slice(if *v != 0.0 { b",1" } else { b",0" });
                 }
                 Some(VariableType::String) => {
-                    self.line.push(',');
+                    self.line.push(b',');
                     push_csv_field(&mut self.line, strings.next().map_or("", |s| s.as_str()));
                 }
                 _ => {
@@ -260,8 +266,8 @@ impl<W: Write> Observer for CsvObserver<W> {
                 }
             }
         }
-        self.line.push('\n');
-        self.out.write_all(self.line.as_bytes())?;
+        self.line.push(b'\n');
+        self.out.write_all(&self.line)?;
         let now = Instant::now();
         if now - self.last_flush >= FLUSH_EVERY || now - self.last_row >= SLOW_ROW {
             self.out.flush()?;
