@@ -85,13 +85,12 @@ fn debug_fallback(line: &mut Vec<u8>, x: f64) {
     let _ = write!(line, "{x:?}");
 }
 
-/// Appends `x` as `format!("{x}")` writes it: the CSV's Integer columns.
+/// Appends `x` as `format!("{x}")` writes it: the CSV's Integer columns (`itoa`, already in
+/// the lock file through `serde_json`: two digits per division, about half the instructions
+/// of [`push_digits`] for the spike counts of a row).
 #[inline]
 pub fn push_integer(line: &mut Vec<u8>, x: i64) {
-    if x < 0 {
-        line.push(b'-');
-    }
-    push_digits(line, u128::from(x.unsigned_abs()), 1);
+    line.extend_from_slice(itoa::Buffer::new().format(x).as_bytes());
 }
 
 /// Appends the decimal digits of `value`, with leading zeros to at least `width` digits (at

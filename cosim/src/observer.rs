@@ -76,6 +76,8 @@ struct DecimalGrid {
     start: i128,
     step: i128,
     decimals: u32,
+    /// 10^`decimals`.
+    scale: u128,
 }
 
 /// The shortest decimal of `x` as digits and a power of ten: `x = digits * 10^exponent`.
@@ -106,6 +108,7 @@ impl DecimalGrid {
             start: scale(start, start_exp)?,
             step: scale(step, step_exp)?,
             decimals,
+            scale: 10u128.pow(decimals),
         })
     }
 
@@ -118,7 +121,9 @@ impl DecimalGrid {
         if n.is_nan() || n.abs() >= 9e15 {
             return false;
         }
-        let Some(units) = (n as i128)
+        // |n| < 9e15 < 2^63: through i64, without the f64 -> i128 conversion of the
+        // compiler's runtime.
+        let Some(units) = i128::from(n as i64)
             .checked_mul(self.step)
             .and_then(|u| u.checked_add(self.start))
         else {
@@ -128,16 +133,28 @@ impl DecimalGrid {
         if (on_grid - t).abs() > 1e-6 * self.grid.step {
             return false;
         }
-        let scale = 10i128.pow(self.decimals);
-        let magnitude = units.unsigned_abs();
-        let (whole, mut fraction) = (magnitude / scale as u128, magnitude % scale as u128);
         if units < 0 {
             line.push(b'-');
         }
-        crate::number::push_digits(line, whole, 1);
-        line.push(b'.');
+        let magnitude = units.unsigned_abs();
         // At least one decimal ("1.0", as `{:?}` prints a whole f64), no trailing zeros.
         let mut digits = self.decimals.max(1);
+        // In u64 where the time's units and 10^decimals fit, as nearly always (a u128
+        // division is a call into the compiler's runtime).
+        if let (Ok(magnitude), Ok(scale)) = (u64::try_from(magnitude), u64::try_from(self.scale)) {
+            let (whole, mut fraction) = (magnitude / scale, magnitude % scale);
+            crate::number::push_digits(line, u128::from(whole), 1);
+            line.push(b'.');
+            while digits > 1 && fraction % 10 == 0 {
+                fraction /= 10;
+                digits -= 1;
+            }
+            crate::number::push_digits(line, u128::from(fraction), digits as usize);
+            return true;
+        }
+        let (whole, mut fraction) = (magnitude / self.scale, magnitude % self.scale);
+        crate::number::push_digits(line, whole, 1);
+        line.push(b'.');
         while digits > 1 && fraction % 10 == 0 {
             fraction /= 10;
             digits -= 1;
@@ -520,12 +537,17 @@ impl<'o> Recorder<'o> {
             } else {
                 &simulator.observed
             };
-            *value = batch.get(p.ty, p.index);
-            if p.ty == VariableType::String {
-                if let Some(text) = strings.next() {
-                    text.clone_from(&batch.string[p.index]);
+            // One test of the type for each column (the String's text beside its NaN).
+            *value = match p.ty {
+                VariableType::Real => batch.real[p.index],
+                VariableType::String => {
+                    if let Some(text) = strings.next() {
+                        text.clone_from(&batch.string[p.index]);
+                    }
+                    f64::NAN
                 }
-            }
+                ty => batch.get(ty, p.index),
+            };
         }
         self.observer
             .record_row(t, self.row, &self.strings)
