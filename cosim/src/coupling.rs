@@ -161,8 +161,8 @@ impl<'a, S: Slave> Coupling<'a, S> {
             // against the batches when it builds them (`RealCopy::in_range`, asserted), and
             // the batches' lengths are fixed from then on (`Simulator`: nothing in this
             // crate resizes a simulator's batch; values are written by index or by
-            // `copy_from_slice` only). The bounds checks of the four indices were about half
-            // of the exchange's instructions (docs/speed.md, "master side").
+            // `copy_from_slice` only). With the four bounds checks a connection cost 26
+            // instructions, without them 10 (callgrind, the thermoregulator's Jacobi step).
             unsafe {
                 let value = *self
                     .simulators
