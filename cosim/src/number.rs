@@ -52,7 +52,7 @@ impl fmt::Display for Number {
 /// A twentieth of the instructions of `{:?}` (the CSV rows were the master's largest own
 /// cost at a row every 50 steps, docs/speed.md). The line is bytes (ASCII, and UTF-8 where a
 /// String column is copied in), so a digit is one push.
-#[inline]
+#[inline(always)]
 pub fn push_real_field(line: &mut Vec<u8>, x: f64) {
     line.push(b',');
     let magnitude = x.abs();
