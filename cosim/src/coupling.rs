@@ -527,6 +527,30 @@ mod tests {
         assert_eq!(inputs[2].inputs.real, [out(2, 1)]);
     }
 
+    /// A Jacobi step sets, steps and reads each slave in one pass, all from the outputs at t:
+    /// each slave's new output is its own step from the other's old output, and a slave that
+    /// discards is not read while the others still step and are read.
+    #[test]
+    fn a_jacobi_step_reads_each_slave_after_its_own_step() {
+        let a = MockSlave::new("a", 1.0, 1.0, 0.0);
+        let b = MockSlave::new("b", -1.0, 2.0, 0.0);
+        let (mut coupling, _) = crate::testing::two_plants(a, b);
+        // The outputs at t = 0 (x_a = 1, x_b = 2) as the initialization leaves them.
+        coupling.simulators[0].outputs.real[0] = 1.0;
+        coupling.simulators[1].outputs.real[0] = 2.0;
+        assert_eq!(coupling.jacobi_step(0.0, 0.5, true).unwrap(), None);
+        // x_a = 1 + 1 * x_b(0) * 0.5 and x_b = 2 - x_a(0) * 0.5: both from the old values,
+        // though b was set after a had stepped and been read.
+        assert_eq!(coupling.simulators[0].outputs.real, [2.0]);
+        assert_eq!(coupling.simulators[1].outputs.real, [1.5]);
+        assert_eq!(coupling.simulators[1].inputs.real, [1.0]);
+        // a discards the next step (longer than it takes): its output stays, b's moves on.
+        coupling.simulators[0].slave.longest_step = 0.25;
+        assert_eq!(coupling.jacobi_step(0.5, 0.5, true).unwrap(), Some(0));
+        assert_eq!(coupling.simulators[0].outputs.real, [2.0]);
+        assert_eq!(coupling.simulators[1].outputs.real, [1.5 - 2.0 * 0.5]);
+    }
+
     /// The calls of a batch: none when empty, one fmi2GetReal/fmi2SetReal for Reals alone,
     /// all four types' otherwise.
     #[test]
