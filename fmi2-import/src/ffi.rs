@@ -724,9 +724,9 @@ impl Instance {
         }
     }
 
-    /// FMI 2.0 section 2.1.5: after fmi2Fatal no function may be called. Sets the fatal
-    /// flag, which every call that is not on the stepping path tests, and replaces the
-    /// functions of the stepping path (the typed get and set functions, fmi2DoStep) by stubs
+    /// FMI 2.0 section 2.1.3 (fmi2Fatal): after fmi2Fatal no function may be called. Sets
+    /// the fatal flag, which every call that is not on the stepping path tests, and replaces
+    /// the functions of the stepping path (the typed get and set functions, fmi2DoStep) by stubs
     /// that call nothing: their callers learn of the refusal in the cold path of the status
     /// test ([`Self::after_call`], [`Self::after_step`]), which looks at the flag first, so
     /// the common path has no test of its own.
@@ -836,7 +836,8 @@ impl Instance {
     fn get<K: Scalar>(&mut self, vrs: &[u32], values: &mut [K::C]) -> Result<(), FmuError> {
         self.check_lengths(K::GET, vrs.len(), values.len())?;
         // SAFETY: a live component, and both arrays have vrs.len() elements, as the
-        // function's nvr argument says (FMI 2.0 section 2.1.7).
+        // function's nvr argument says (FMI 2.0 section 2.1.7); after fmi2Fatal the stub,
+        // which reads nothing.
         let raw = unsafe {
             K::getter(&self.functions)(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
         };
@@ -851,7 +852,8 @@ impl Instance {
     fn set<K: Scalar>(&mut self, vrs: &[u32], values: &[K::C]) -> Result<(), FmuError> {
         self.check_lengths(K::SET, vrs.len(), values.len())?;
         // SAFETY: a live component, and both arrays have vrs.len() elements, as the
-        // function's nvr argument says (FMI 2.0 section 2.1.7).
+        // function's nvr argument says (FMI 2.0 section 2.1.7); after fmi2Fatal the stub,
+        // which reads nothing.
         let raw = unsafe {
             K::setter(&self.functions)(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
         };

@@ -49,7 +49,7 @@ typedef struct {
 } Tiny;
 
 #ifdef FATAL_AT_FAIL
-/* FMI 2.0 section 2.1.5: after fmi2Fatal the master may call nothing; a call is logged. */
+/* FMI 2.0 section 2.1.3 (fmi2Fatal): after fmi2Fatal the master may call nothing; a call is logged. */
 #define CALLED_AFTER_FATAL(c, function)                                                          \
     do {                                                                                         \
         Tiny *t_ = (c);                                                                          \
