@@ -141,9 +141,9 @@ fn an_error_status_carries_the_fmus_last_log_messages() {
 
 /// FMI 2.0 section 2.1.3 (fmi2Fatal): after fmi2Fatal no function of the FMU may be called.
 /// The calls of the stepping path (the typed get and set functions, fmi2DoStep) are not
-/// tested for it on the way in; they reach stubs instead, and each answers the refusal. The FMU built with
-/// FATAL_AT_FAIL logs every call it gets after its fmi2Fatal and answers fmi2OK, so a call
-/// that reached it would show in both.
+/// tested for it on the way in; they reach stubs instead, and each answers the refusal. The
+/// FMU built with FATAL_AT_FAIL logs every call it gets after its fmi2Fatal and answers
+/// fmi2OK, so a call that reached it would show in both.
 #[test]
 fn after_fmi2_fatal_the_fmu_is_not_called_again() {
     let dir = tempfile::tempdir().unwrap();
