@@ -419,6 +419,12 @@ pub(crate) struct Recorder<'o> {
     /// The slaves with a direct-feedthrough output among the probes, whose inputs are set
     /// before a row is read (`connections.rs`, module doc).
     feedthrough: Vec<usize>,
+    /// The Real columns (column, probe), read straight from their batch's Reals; `others`:
+    /// the columns of the other types, in column order (the Strings' order). Split once
+    /// here, so that a row tests no Real column's type (20 instructions per Real column
+    /// against 25, callgrind).
+    reals: Vec<(usize, Probe)>,
+    others: Vec<usize>,
     pub(crate) rows: u64,
     /// Set (by a signal handler) to end the run after the current step; [`NEVER`] when
     /// nothing can set it, so the test per step is a load and a branch.
@@ -447,12 +453,21 @@ impl<'o> Recorder<'o> {
             .collect();
         feedthrough.sort_unstable();
         feedthrough.dedup();
+        let reals = (0..probes.len())
+            .filter(|&k| probes[k].ty == VariableType::Real)
+            .map(|k| (k, probes[k]))
+            .collect();
+        let others = (0..probes.len())
+            .filter(|&k| probes[k].ty != VariableType::Real)
+            .collect();
         Recorder {
             observer,
             probes,
             row,
             strings,
             feedthrough,
+            reals,
+            others,
             rows: 0,
             stop: &NEVER,
             interrupted_at: None,
@@ -529,25 +544,30 @@ impl<'o> Recorder<'o> {
                 coupling.get_observed(s, t)?;
             }
         }
-        let mut strings = self.strings.iter_mut();
-        for (value, p) in self.row.iter_mut().zip(self.probes) {
+        for (column, p) in &self.reals {
             let simulator = &coupling.simulators[p.slave];
             let batch = if p.coupled {
                 &simulator.outputs
             } else {
                 &simulator.observed
             };
-            // One test of the type for each column (the String's text beside its NaN).
-            *value = match p.ty {
-                VariableType::Real => batch.real[p.index],
-                VariableType::String => {
-                    if let Some(text) = strings.next() {
-                        text.clone_from(&batch.string[p.index]);
-                    }
-                    f64::NAN
-                }
-                ty => batch.get(ty, p.index),
+            self.row[*column] = batch.real[p.index];
+        }
+        let mut strings = self.strings.iter_mut();
+        for &column in &self.others {
+            let p = &self.probes[column];
+            let simulator = &coupling.simulators[p.slave];
+            let batch = if p.coupled {
+                &simulator.outputs
+            } else {
+                &simulator.observed
             };
+            self.row[column] = batch.get(p.ty, p.index);
+            if p.ty == VariableType::String {
+                if let Some(text) = strings.next() {
+                    text.clone_from(&batch.string[p.index]);
+                }
+            }
         }
         self.observer
             .record_row(t, self.row, &self.strings)
