@@ -1,7 +1,6 @@
 //! Observers: told the values of the observed variables at each output point, as libcosim's
 //! observers are told at `step_complete`.
 
-use std::fmt::Write as _;
 use std::io::{self, Write};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -52,7 +51,9 @@ pub trait Observer {
 /// interval.
 pub struct CsvObserver<W: Write> {
     out: io::BufWriter<W>,
-    line: String,
+    /// The row being written: bytes, so that a digit or a comma is one push (UTF-8: ASCII
+    /// and the String columns' text).
+    line: Vec<u8>,
     last_flush: Instant,
     last_row: Instant,
     types: Vec<VariableType>,
@@ -75,6 +76,8 @@ struct DecimalGrid {
     start: i128,
     step: i128,
     decimals: u32,
+    /// 10^`decimals`.
+    scale: u128,
 }
 
 /// The shortest decimal of `x` as digits and a power of ten: `x = digits * 10^exponent`.
@@ -105,6 +108,7 @@ impl DecimalGrid {
             start: scale(start, start_exp)?,
             step: scale(step, step_exp)?,
             decimals,
+            scale: 10u128.pow(decimals),
         })
     }
 
@@ -112,12 +116,14 @@ impl DecimalGrid {
     /// step: the f64 arithmetic of the master is a few ulps off the decimal grid), e.g. `0.7`
     /// for 7 * 0.1 = 0.7000000000000001; the text reads back as the f64 nearest to the grid
     /// point. False if `t` is not on the grid.
-    fn write(&self, line: &mut String, t: f64) -> bool {
+    fn write(&self, line: &mut Vec<u8>, t: f64) -> bool {
         let n = ((t - self.grid.start) / self.grid.step).round();
         if n.is_nan() || n.abs() >= 9e15 {
             return false;
         }
-        let Some(units) = (n as i128)
+        // |n| < 9e15 < 2^63: through i64, without the f64 -> i128 conversion of the
+        // compiler's runtime.
+        let Some(units) = i128::from(n as i64)
             .checked_mul(self.step)
             .and_then(|u| u.checked_add(self.start))
         else {
@@ -127,16 +133,28 @@ impl DecimalGrid {
         if (on_grid - t).abs() > 1e-6 * self.grid.step {
             return false;
         }
-        let scale = 10i128.pow(self.decimals);
-        let magnitude = units.unsigned_abs();
-        let (whole, mut fraction) = (magnitude / scale as u128, magnitude % scale as u128);
         if units < 0 {
-            line.push('-');
+            line.push(b'-');
         }
-        crate::number::push_digits(line, whole, 1);
-        line.push('.');
+        let magnitude = units.unsigned_abs();
         // At least one decimal ("1.0", as `{:?}` prints a whole f64), no trailing zeros.
         let mut digits = self.decimals.max(1);
+        // In u64 where the time's units and 10^decimals fit, as nearly always (a u128
+        // division is a call into the compiler's runtime).
+        if let (Ok(magnitude), Ok(scale)) = (u64::try_from(magnitude), u64::try_from(self.scale)) {
+            let (whole, mut fraction) = (magnitude / scale, magnitude % scale);
+            crate::number::push_digits(line, u128::from(whole), 1);
+            line.push(b'.');
+            while digits > 1 && fraction % 10 == 0 {
+                fraction /= 10;
+                digits -= 1;
+            }
+            crate::number::push_digits(line, u128::from(fraction), digits as usize);
+            return true;
+        }
+        let (whole, mut fraction) = (magnitude / self.scale, magnitude % self.scale);
+        crate::number::push_digits(line, whole, 1);
+        line.push(b'.');
         while digits > 1 && fraction % 10 == 0 {
             fraction /= 10;
             digits -= 1;
@@ -156,7 +174,7 @@ impl<W: Write> CsvObserver<W> {
         let now = Instant::now();
         CsvObserver {
             out: io::BufWriter::with_capacity(1 << 16, out),
-            line: String::with_capacity(256),
+            line: Vec::with_capacity(256),
             last_flush: now,
             last_row: now,
             types: Vec::new(),
@@ -176,25 +194,28 @@ impl<W: Write> CsvObserver<W> {
 
 /// Quotes a CSV header field when it needs it (RFC 4180).
 fn csv_field(name: &str) -> String {
-    let mut field = String::with_capacity(name.len());
+    let mut field = Vec::with_capacity(name.len());
     push_csv_field(&mut field, name);
-    field
+    // `name` is UTF-8 and only ASCII quotes were added around and inside it.
+    String::from_utf8_lossy(&field).into_owned()
 }
 
 /// Appends `text` as one CSV field, in double quotes (inner ones doubled) when it holds a
-/// comma, a double quote or a line break (RFC 4180 section 2), else as it is.
-fn push_csv_field(line: &mut String, text: &str) {
+/// comma, a double quote or a line break (RFC 4180 section 2), else as it is. By bytes: no
+/// byte of a multi-byte UTF-8 character is ASCII, so the quotes land where they would by
+/// characters.
+fn push_csv_field(line: &mut Vec<u8>, text: &str) {
     if text.contains([',', '"', '\n', '\r']) {
-        line.push('"');
-        for c in text.chars() {
-            if c == '"' {
-                line.push('"');
+        line.push(b'"');
+        for &b in text.as_bytes() {
+            if b == b'"' {
+                line.push(b'"');
             }
-            line.push(c);
+            line.push(b);
         }
-        line.push('"');
+        line.push(b'"');
     } else {
-        line.push_str(text);
+        line.extend_from_slice(text.as_bytes());
     }
 }
 
@@ -240,19 +261,21 @@ impl<W: Write> Observer for CsvObserver<W> {
             .as_ref()
             .is_some_and(|grid| grid.write(&mut self.line, time));
         if !on_grid {
+            // Writing into a Vec cannot fail.
             let _ = write!(self.line, "{time:?}");
         }
         for (i, v) in values.iter().enumerate() {
             match self.types.get(i) {
                 Some(VariableType::Integer | VariableType::Enumeration) => {
-                    self.line.push(',');
+                    self.line.push(b',');
                     crate::number::push_integer(&mut self.line, *v as i64);
                 }
                 Some(VariableType::Boolean) => {
-                    self.line.push_str(if *v != 0.0 { ",1" } else { ",0" });
+                    self.line
+                        .extend_from_slice(if *v != 0.0 { b",1" } else { b",0" });
                 }
                 Some(VariableType::String) => {
-                    self.line.push(',');
+                    self.line.push(b',');
                     push_csv_field(&mut self.line, strings.next().map_or("", |s| s.as_str()));
                 }
                 _ => {
@@ -260,8 +283,8 @@ impl<W: Write> Observer for CsvObserver<W> {
                 }
             }
         }
-        self.line.push('\n');
-        self.out.write_all(self.line.as_bytes())?;
+        self.line.push(b'\n');
+        self.out.write_all(&self.line)?;
         let now = Instant::now();
         if now - self.last_flush >= FLUSH_EVERY || now - self.last_row >= SLOW_ROW {
             self.out.flush()?;
@@ -396,6 +419,12 @@ pub(crate) struct Recorder<'o> {
     /// The slaves with a direct-feedthrough output among the probes, whose inputs are set
     /// before a row is read (`connections.rs`, module doc).
     feedthrough: Vec<usize>,
+    /// The Real columns (column, probe), read straight from their batch's Reals; `others`:
+    /// the columns of the other types, in column order (the Strings' order). Split once
+    /// here, so that a row tests no Real column's type (20 instructions per Real column
+    /// against 25, callgrind).
+    reals: Vec<(usize, Probe)>,
+    others: Vec<usize>,
     pub(crate) rows: u64,
     /// Set (by a signal handler) to end the run after the current step; [`NEVER`] when
     /// nothing can set it, so the test per step is a load and a branch.
@@ -424,12 +453,21 @@ impl<'o> Recorder<'o> {
             .collect();
         feedthrough.sort_unstable();
         feedthrough.dedup();
+        let reals = (0..probes.len())
+            .filter(|&k| probes[k].ty == VariableType::Real)
+            .map(|k| (k, probes[k]))
+            .collect();
+        let others = (0..probes.len())
+            .filter(|&k| probes[k].ty != VariableType::Real)
+            .collect();
         Recorder {
             observer,
             probes,
             row,
             strings,
             feedthrough,
+            reals,
+            others,
             rows: 0,
             stop: &NEVER,
             interrupted_at: None,
@@ -506,15 +544,25 @@ impl<'o> Recorder<'o> {
                 coupling.get_observed(s, t)?;
             }
         }
-        let mut strings = self.strings.iter_mut();
-        for (value, p) in self.row.iter_mut().zip(self.probes) {
+        for (column, p) in &self.reals {
             let simulator = &coupling.simulators[p.slave];
             let batch = if p.coupled {
                 &simulator.outputs
             } else {
                 &simulator.observed
             };
-            *value = batch.get(p.ty, p.index);
+            self.row[*column] = batch.real[p.index];
+        }
+        let mut strings = self.strings.iter_mut();
+        for &column in &self.others {
+            let p = &self.probes[column];
+            let simulator = &coupling.simulators[p.slave];
+            let batch = if p.coupled {
+                &simulator.outputs
+            } else {
+                &simulator.observed
+            };
+            self.row[column] = batch.get(p.ty, p.index);
             if p.ty == VariableType::String {
                 if let Some(text) = strings.next() {
                     text.clone_from(&batch.string[p.index]);
