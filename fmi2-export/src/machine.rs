@@ -369,54 +369,113 @@ impl Function {
 mod tests {
     use super::*;
 
+    /// `every!(Enum: A, B, ...)`: the array `[Enum::A, Enum::B, ...]`, with a `match` on the
+    /// same list and no wildcard arm beside it, so that a variant added to the enum and not to
+    /// the list fails to compile here (non-exhaustive patterns) instead of being silently left
+    /// out of the tests that go through the list; a variant listed twice is an unreachable
+    /// pattern (clippy -D warnings) and fails [`distinct`] too.
+    macro_rules! every {
+        ($enum:ident: $($variant:ident),+ $(,)?) => {{
+            #[allow(dead_code)]
+            fn exhaustive(x: $enum) {
+                match x {
+                    $($enum::$variant)|+ => {}
+                }
+            }
+            [$($enum::$variant),+]
+        }};
+    }
+
+    /// No value twice in `all`.
+    fn distinct<T: PartialEq + std::fmt::Debug>(all: &[T]) {
+        for (i, a) in all.iter().enumerate() {
+            assert!(!all[..i].contains(a), "{a:?} listed twice");
+        }
+    }
+
+    /// [`MachineState::ALL`], which the messages naming the allowed states and the tests go
+    /// through, holds every state once (the list beside it is checked by an exhaustive match).
+    #[test]
+    fn machine_state_all_holds_every_state() {
+        let every = every!(
+            MachineState:
+            Instantiated,
+            InitializationMode,
+            EventMode,
+            ContinuousTimeMode,
+            StepComplete,
+            StepInProgress,
+            StepFailed,
+            StepCanceled,
+            Terminated,
+            Error,
+            Fatal,
+        );
+        distinct(&MachineState::ALL);
+        assert_eq!(MachineState::ALL.len(), every.len());
+        for s in every {
+            assert!(MachineState::ALL.contains(&s), "{s:?} missing from ALL");
+        }
+        // The bits are distinct too, so that a mask names each state alone.
+        let mut mask = 0;
+        for s in every {
+            assert_eq!(mask & s.bit(), 0, "{s:?} shares a bit");
+            mask |= s.bit();
+        }
+    }
+
     /// Every state of a function whose states imply its interface is a state of that
-    /// interface only ([`MachineState::model_exchange_only`]); fmi2DoStep is one of them.
+    /// interface only ([`MachineState::model_exchange_only`]); fmi2DoStep is one of them. The
+    /// functions are every `Function` ([`every!`]: one added later does not compile until it is
+    /// listed here).
     #[test]
     fn states_that_imply_the_interface_belong_to_it() {
         use Function as F;
-        let all = [
-            F::SetDebugLogging,
-            F::FreeInstance,
-            F::SetupExperiment,
-            F::EnterInitializationMode,
-            F::ExitInitializationMode,
-            F::Terminate,
-            F::Reset,
-            F::GetReal,
-            F::GetInteger,
-            F::GetBoolean,
-            F::GetString,
-            F::SetReal,
-            F::SetInteger,
-            F::SetBoolean,
-            F::SetString,
-            F::GetFMUstate,
-            F::SetFMUstate,
-            F::FreeFMUstate,
-            F::SerializedFMUstateSize,
-            F::SerializeFMUstate,
-            F::DeSerializeFMUstate,
-            F::GetDirectionalDerivative,
-            F::SetRealInputDerivatives,
-            F::GetRealOutputDerivatives,
-            F::DoStep,
-            F::CancelStep,
-            F::GetStatus,
-            F::GetRealStatus,
-            F::GetIntegerStatus,
-            F::GetBooleanStatus,
-            F::GetStringStatus,
-            F::SetTime,
-            F::EnterEventMode,
-            F::NewDiscreteStates,
-            F::EnterContinuousTimeMode,
-            F::SetContinuousStates,
-            F::CompletedIntegratorStep,
-            F::GetDerivatives,
-            F::GetEventIndicators,
-            F::GetContinuousStates,
-            F::GetNominalsOfContinuousStates,
-        ];
+        let all = every!(
+            Function:
+            SetDebugLogging,
+            FreeInstance,
+            SetupExperiment,
+            EnterInitializationMode,
+            ExitInitializationMode,
+            Terminate,
+            Reset,
+            GetReal,
+            GetInteger,
+            GetBoolean,
+            GetString,
+            SetReal,
+            SetInteger,
+            SetBoolean,
+            SetString,
+            GetFMUstate,
+            SetFMUstate,
+            FreeFMUstate,
+            SerializedFMUstateSize,
+            SerializeFMUstate,
+            DeSerializeFMUstate,
+            GetDirectionalDerivative,
+            SetRealInputDerivatives,
+            GetRealOutputDerivatives,
+            DoStep,
+            CancelStep,
+            GetStatus,
+            GetRealStatus,
+            GetIntegerStatus,
+            GetBooleanStatus,
+            GetStringStatus,
+            SetTime,
+            EnterEventMode,
+            NewDiscreteStates,
+            EnterContinuousTimeMode,
+            SetContinuousStates,
+            CompletedIntegratorStep,
+            GetDerivatives,
+            GetEventIndicators,
+            GetContinuousStates,
+            GetNominalsOfContinuousStates,
+        );
+        distinct(&all);
         let mut implied = Vec::new();
         for f in all {
             if !f.states_imply_interface() {
