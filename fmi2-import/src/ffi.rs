@@ -19,6 +19,7 @@ use std::os::raw::{c_char, c_int, c_void};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 use std::ptr;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
 use fmi2::*;
@@ -152,6 +153,10 @@ scalar!(Text, "String", fmi2String, get_string, set_string);
 /// A loaded FMU binary. The library stays loaded as long as any instance of it lives.
 pub(crate) struct Binary {
     functions: Functions,
+    /// Set when any instance of this binary returned fmi2Fatal: FMI 2.0 section 2.1.3 allows
+    /// no further call of any function of the FMU, so every instance sharing the binary
+    /// tests it on its cold paths (the calls outside the stepping path, and `Drop`).
+    fatal: AtomicBool,
     // Declared last so the function pointers above never outlive it.
     library: Library,
 }
@@ -295,7 +300,11 @@ impl Binary {
                 })
             }
         };
-        Ok(Binary { functions, library })
+        Ok(Binary {
+            functions,
+            fatal: AtomicBool::new(false),
+            library,
+        })
     }
 
     /// Resolves the Model Exchange functions; the names of those the binary lacks.
@@ -537,7 +546,8 @@ pub struct Instance {
     states: Vec<fmi2FMUstate>,
     /// The Model Exchange functions, for an instance of type fmi2ModelExchange.
     me: Option<MeFunctions>,
-    /// After fmi2Fatal no function may be called any more, not even fmi2FreeInstance.
+    /// After fmi2Fatal no function may be called any more, not even fmi2FreeInstance. This
+    /// instance's own fmi2Fatal; another instance's is `binary.fatal` ([`Self::is_fatal`]).
     fatal: bool,
 }
 
@@ -565,6 +575,11 @@ impl Instance {
                 last_log: Vec::new(),
             })
         };
+        if binary.fatal.load(Ordering::Relaxed) {
+            return Err(refused(
+                "not called: an instance of the FMU returned fmi2Fatal before (FMI 2.0 section 2.1.3: no function of the FMU may be called again)".into(),
+            ));
+        }
         let c_string = |s: &str, what: &str| {
             CString::new(s).map_err(|_| refused(format!("the {what} contains a NUL byte")))
         };
@@ -664,12 +679,33 @@ impl Instance {
         })
     }
 
+    /// Whether this instance or another of the same binary returned fmi2Fatal (FMI 2.0
+    /// section 2.1.3 forbids any further call of the FMU's functions). Tested on the cold
+    /// paths only: the stepping path of this instance reaches stubs after its own fmi2Fatal
+    /// ([`Self::refuse_after_fatal`]), another instance's is seen at the next call off it.
     #[inline]
-    fn usable(&self, function: &'static str) -> Result<(), FmuError> {
-        if self.fatal {
-            return Err(self.after_fatal(function));
+    fn is_fatal(&self) -> bool {
+        self.fatal || self.binary.fatal.load(Ordering::Relaxed)
+    }
+
+    #[inline]
+    fn usable(&mut self, function: &'static str) -> Result<(), FmuError> {
+        if self.is_fatal() {
+            return Err(self.refuse_now(function));
         }
         Ok(())
+    }
+
+    /// The refusal of a call after fmi2Fatal of this instance or of another one of the same
+    /// binary; in the latter case the stepping path's stubs are put in too, so that this
+    /// instance's get, set and fmi2DoStep stop reaching the FMU as well.
+    #[cold]
+    #[inline(never)]
+    fn refuse_now(&mut self, function: &'static str) -> FmuError {
+        if !self.fatal {
+            self.refuse_after_fatal();
+        }
+        self.after_fatal(function)
     }
 
     /// The refusal of a call after fmi2Fatal. Cold, like every message of this type: the
@@ -732,6 +768,7 @@ impl Instance {
     /// the common path has no test of its own.
     fn refuse_after_fatal(&mut self) {
         self.fatal = true;
+        self.binary.fatal.store(true, Ordering::Relaxed);
         self.functions.get_real = refused_get;
         self.functions.get_integer = refused_get;
         self.functions.get_boolean = refused_get;
@@ -977,11 +1014,12 @@ impl Instance {
     }
 
     /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)` after a discarded step, if the FMU has it.
+    /// The status is mapped as every call's ([`Self::check`]): fmi2Warning is logged and the
+    /// answer used, fmi2Fatal refuses every later call (the adaptive algorithm would restore a
+    /// state next), any other status is no answer.
     pub fn last_successful_time(&mut self) -> Option<f64> {
         let function = self.functions.get_real_status?;
-        if self.fatal {
-            return None;
-        }
+        self.usable("fmi2GetRealStatus").ok()?;
         let mut time = f64::NAN;
         // SAFETY: a live component and a valid out pointer.
         let raw = unsafe {
@@ -991,22 +1029,23 @@ impl Instance {
                 &mut time,
             )
         };
-        (raw == fmi2Status::fmi2OK && time.is_finite()).then_some(time)
+        self.check("fmi2GetRealStatus", raw, false).ok()?;
+        time.is_finite().then_some(time)
     }
 
     /// `fmi2GetBooleanStatus(fmi2Terminated)` after a discarded step: whether the FMU wants
     /// the simulation to end (FMI 2.0 section 4.2.3: the slave "wants to terminate the
     /// simulation", e.g. its model reached an end condition). `None` when the FMU does not
-    /// export the function or does not answer with fmi2OK (it need not support the query).
+    /// export the function or does not answer with fmi2OK or fmi2Warning (it need not support
+    /// the query); the status is mapped as in [`Self::last_successful_time`].
     pub fn terminated(&mut self) -> Option<bool> {
         let function = self.functions.get_boolean_status?;
-        if self.fatal {
-            return None;
-        }
+        self.usable("fmi2GetBooleanStatus").ok()?;
         let mut value: fmi2Boolean = 0;
         // SAFETY: a live component and a valid out pointer.
         let raw = unsafe { function(self.component, fmi2StatusKind::fmi2Terminated, &mut value) };
-        (raw == fmi2Status::fmi2OK).then_some(value != 0)
+        self.check("fmi2GetBooleanStatus", raw, false).ok()?;
+        Some(value != 0)
     }
 
     /// Whether the binary exports fmi2GetFMUstate, fmi2SetFMUstate and fmi2FreeFMUstate (the
@@ -1115,7 +1154,7 @@ impl Instance {
 /// fmi2GetEventIndicators asks the integrator for a smaller step; this master reports it as
 /// the FMU's failure, naming it).
 impl Instance {
-    fn me(&self, function: &'static str) -> Result<MeFunctions, FmuError> {
+    fn me(&mut self, function: &'static str) -> Result<MeFunctions, FmuError> {
         self.usable(function)?;
         self.me.ok_or_else(|| {
             self.error(
@@ -1252,8 +1291,9 @@ fn snapshot(environment: &LogEnvironment) -> Vec<String> {
 
 impl Drop for Instance {
     fn drop(&mut self) {
-        if self.fatal {
-            // The standard allows no call after fmi2Fatal: leak rather than crash.
+        if self.is_fatal() {
+            // The standard allows no call after fmi2Fatal of any instance of the FMU (FMI 2.0
+            // section 2.1.3), fmi2FreeInstance included: leak rather than crash.
             return;
         }
         if let Some(free_state) = self.functions.free_fmu_state {

@@ -202,6 +202,8 @@ fn after_fmi2_fatal_the_fmu_is_not_called_again() {
     refused(tiny.set_real(&[0, 1], &[1.0]).unwrap_err(), "fmi2SetReal");
     // The other functions test the flag themselves.
     refused(tiny.terminate().unwrap_err(), "fmi2Terminate");
+    refused(tiny.get_fmu_state().unwrap_err(), "fmi2GetFMUstate");
+    // And dropping it frees nothing (tests/fatal.rs sees fmi2FreeInstance).
     let log = tiny.last_log();
     assert!(
         !log.iter()

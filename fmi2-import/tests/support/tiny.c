@@ -14,11 +14,17 @@
  * (a crashing FMU, for the master's tests that rows reach the disk); -DSTEP_SLEEP_US=N: each
  * step sleeps N microseconds (a slow FMU); -DGET_REAL_FAILS_FROM=T: fmi2GetReal returns
  * fmi2Error once the FMU's time is T or later; -DFATAL_AT_FAIL: at t >= fail_at fmi2DoStep
- * returns fmi2Fatal, and every typed get or set and fmi2DoStep called after that logs that it
- * was called and returns fmi2OK (so a master that calls it is seen, and not refused by the FMU).
+ * returns fmi2Fatal, and every function called after that (but fmi2FreeInstance) logs that it
+ * was called and returns fmi2OK (so a master that calls it is seen, and not refused by the FMU);
+ * -DSTATUS_ANSWER=S: fmi2GetRealStatus(fmi2LastSuccessfulTime) and
+ * fmi2GetBooleanStatus(fmi2Terminated) answer (the time, true) with status S (fmi2Fatal makes
+ * the instance fatal as above); -DFREE_LOG=\"path\": fmi2FreeInstance appends
+ * "fmi2FreeInstance <instance name>" to the file `path` (what the master frees after the
+ * instance's log is gone).
  */
 #define _POSIX_C_SOURCE 199309L
 #include <stdarg.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -48,8 +54,8 @@ typedef struct {
     int fatal;
 } Tiny;
 
-#ifdef FATAL_AT_FAIL
-/* FMI 2.0 section 2.1.3 (fmi2Fatal): after fmi2Fatal the master may call nothing; a call is logged. */
+/* FMI 2.0 section 2.1.3 (fmi2Fatal): after fmi2Fatal the master may call nothing; a call is
+ * logged (`fatal` is set only with FATAL_AT_FAIL or STATUS_ANSWER=fmi2Fatal). */
 #define CALLED_AFTER_FATAL(c, function)                                                          \
     do {                                                                                         \
         Tiny *t_ = (c);                                                                          \
@@ -59,9 +65,6 @@ typedef struct {
             return fmi2OK;                                                                       \
         }                                                                                        \
     } while (0)
-#else
-#define CALLED_AFTER_FATAL(c, function) ((void)0)
-#endif
 
 static void update_outputs(Data *d) { d->r[VR_Y] = d->r[VR_K] * d->r[VR_U]; }
 
@@ -91,9 +94,20 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String 
     return t;
 }
 
-EXPORT void fmi2FreeInstance(fmi2Component c) { free(c); }
+EXPORT void fmi2FreeInstance(fmi2Component c)
+{
+#ifdef FREE_LOG
+    FILE *log = fopen(FREE_LOG, "a");
+    if (log) {
+        fprintf(log, "fmi2FreeInstance %s\n", ((Tiny *)c)->name);
+        fclose(log);
+    }
+#endif
+    free(c);
+}
 EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean td, fmi2Real tol, fmi2Real start, fmi2Boolean sd, fmi2Real stop)
 {
+    CALLED_AFTER_FATAL(c, "fmi2SetupExperiment");
     ((Tiny *)c)->data.time = start;
     return fmi2OK;
 }
@@ -106,7 +120,11 @@ EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c)
     update_outputs(&t->data);
     return fmi2OK;
 }
-EXPORT fmi2Status fmi2Terminate(fmi2Component c) { return fmi2OK; }
+EXPORT fmi2Status fmi2Terminate(fmi2Component c)
+{
+    CALLED_AFTER_FATAL(c, "fmi2Terminate");
+    return fmi2OK;
+}
 EXPORT fmi2Status fmi2Reset(fmi2Component c) { return fmi2OK; }
 
 #ifndef OMIT_GET_REAL
@@ -225,29 +243,56 @@ EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t0, fmi2Real h, fmi2Boole
 #endif
 EXPORT fmi2Status fmi2CancelStep(fmi2Component c) { return fmi2Error; }
 EXPORT fmi2Status fmi2GetStatus(fmi2Component c, fmi2StatusKind s, fmi2Status *v) { return fmi2Error; }
+#ifdef STATUS_ANSWER
+/* The answer of the status functions, logged; fmi2Fatal makes the instance fatal. */
+static fmi2Status status_answer(Tiny *t, const char *function)
+{
+    if (STATUS_ANSWER == fmi2Fatal) t->fatal = 1;
+    t->cb.logger(t->cb.componentEnvironment, t->name, STATUS_ANSWER, "status", "%s answers with status %d", function, (int)STATUS_ANSWER);
+    return STATUS_ANSWER;
+}
+#endif
 EXPORT fmi2Status fmi2GetRealStatus(fmi2Component c, fmi2StatusKind s, fmi2Real *v)
 {
+    CALLED_AFTER_FATAL(c, "fmi2GetRealStatus");
     if (s != fmi2LastSuccessfulTime) return fmi2Error;
     *v = ((Tiny *)c)->data.time;
+#ifdef STATUS_ANSWER
+    return status_answer(c, "fmi2GetRealStatus");
+#else
     return fmi2OK;
+#endif
 }
 EXPORT fmi2Status fmi2GetIntegerStatus(fmi2Component c, fmi2StatusKind s, fmi2Integer *v) { return fmi2Error; }
-EXPORT fmi2Status fmi2GetBooleanStatus(fmi2Component c, fmi2StatusKind s, fmi2Boolean *v) { return fmi2Error; }
+EXPORT fmi2Status fmi2GetBooleanStatus(fmi2Component c, fmi2StatusKind s, fmi2Boolean *v)
+{
+    CALLED_AFTER_FATAL(c, "fmi2GetBooleanStatus");
+#ifdef STATUS_ANSWER
+    if (s != fmi2Terminated) return fmi2Error;
+    *v = fmi2True;
+    return status_answer(c, "fmi2GetBooleanStatus");
+#else
+    return fmi2Error;
+#endif
+}
 EXPORT fmi2Status fmi2GetStringStatus(fmi2Component c, fmi2StatusKind s, fmi2String *v) { return fmi2Error; }
 
 EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state)
 {
+    CALLED_AFTER_FATAL(c, "fmi2GetFMUstate");
     if (*state == NULL) *state = malloc(sizeof(Data));
     memcpy(*state, &((Tiny *)c)->data, sizeof(Data));
     return fmi2OK;
 }
 EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state)
 {
+    CALLED_AFTER_FATAL(c, "fmi2SetFMUstate");
     memcpy(&((Tiny *)c)->data, state, sizeof(Data));
     return fmi2OK;
 }
 EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state)
 {
+    CALLED_AFTER_FATAL(c, "fmi2FreeFMUstate");
     free(*state);
     *state = NULL;
     return fmi2OK;
