@@ -226,9 +226,12 @@ impl<'a, S: Slave> Coupling<'a, S> {
 
     /// One Jacobi step from t: every input is copied from the outputs at t first, then each
     /// slave, in declaration order, has its inputs set, steps and has its outputs read.
-    /// Returns the first slave that discarded the step, if one did; its outputs are not read
-    /// (a slave in FMI's stepFailed state answers no fmi2Get), and those of the others are
-    /// not used (a fixed-step run ends; the adaptive algorithm restores them).
+    /// Returns the first slave that discarded the step, if one did. From that slave on no
+    /// outputs are read: FMI 2.0 section 4.2.4 allows fmi2Get* in stepFailed, but after a
+    /// discard the outputs of t + h are not used (a fixed-step run ends, its rows at t; the
+    /// adaptive algorithm restores the outputs it saved), and a failed read would turn the
+    /// end that an fmi2Terminated discard asks for into an error. The slaves before it were
+    /// read already.
     // Inlined into the loops that call it: a call per step cost 0.7% of the instructions
     // (callgrind).
     #[inline(always)]
@@ -242,7 +245,7 @@ impl<'a, S: Slave> Coupling<'a, S> {
         // step and get can follow each other in one pass (no FMU sees another's outputs
         // of t + h; one loop over the slaves, where there were three).
         self.feed_all(t);
-        let mut discarded = None;
+        let mut discarded: Option<usize> = None;
         for (
             s,
             Simulator {
@@ -268,9 +271,11 @@ impl<'a, S: Slave> Coupling<'a, S> {
             }
             // The outputs are those at the end of the step: a failure to read them is at
             // t + h.
-            get_outputs
-                .get(slave, outputs)
-                .map_err(|e| failure(slave, t + h, e))?;
+            if discarded.is_none() {
+                get_outputs
+                    .get(slave, outputs)
+                    .map_err(|e| failure(slave, t + h, e))?;
+            }
         }
         Ok(discarded)
     }
@@ -528,8 +533,8 @@ mod tests {
     }
 
     /// A Jacobi step sets, steps and reads each slave in one pass, all from the outputs at t:
-    /// each slave's new output is its own step from the other's old output, and a slave that
-    /// discards is not read while the others still step and are read.
+    /// each slave's new output is its own step from the other's old output. A slave that
+    /// discards is not read, nor are those after it (they still step); those before it were.
     #[test]
     fn a_jacobi_step_reads_each_slave_after_its_own_step() {
         let a = MockSlave::new("a", 1.0, 1.0, 0.0);
@@ -544,11 +549,47 @@ mod tests {
         assert_eq!(coupling.simulators[0].outputs.real, [2.0]);
         assert_eq!(coupling.simulators[1].outputs.real, [1.5]);
         assert_eq!(coupling.simulators[1].inputs.real, [1.0]);
-        // a discards the next step (longer than it takes): its output stays, b's moves on.
-        coupling.simulators[0].slave.longest_step = 0.25;
+        // a discards the next step after reaching its end at 0.75, where x_a = 2 + 1.5 * 0.25
+        // = 2.375: a read would show. Neither a nor b (stepped to x_b = 1.5 - 2 * 0.5) is read.
+        coupling.simulators[0].slave.ends_at = Some(0.75);
         assert_eq!(coupling.jacobi_step(0.5, 0.5, true).unwrap(), Some(0));
         assert_eq!(coupling.simulators[0].outputs.real, [2.0]);
-        assert_eq!(coupling.simulators[1].outputs.real, [1.5 - 2.0 * 0.5]);
+        assert_eq!(coupling.simulators[1].outputs.real, [1.5]);
+        assert_eq!(coupling.simulators[1].slave.time(), 1.0, "b stepped");
+
+        // b discards in the same way (x_b would be 2 - 1 * 0.25 = 1.75): a, before it, is
+        // read (x_a = 1 + 2 * 0.5), b is not.
+        let a = MockSlave::new("a", 1.0, 1.0, 0.0);
+        let mut b = MockSlave::new("b", -1.0, 2.0, 0.0);
+        b.ends_at = Some(0.25);
+        let (mut coupling, _) = crate::testing::two_plants(a, b);
+        coupling.simulators[0].outputs.real[0] = 1.0;
+        coupling.simulators[1].outputs.real[0] = 2.0;
+        assert_eq!(coupling.jacobi_step(0.0, 0.5, true).unwrap(), Some(1));
+        assert_eq!(coupling.simulators[0].outputs.real, [2.0]);
+        assert_eq!(coupling.simulators[1].outputs.real, [2.0]);
+    }
+
+    /// A slave after the one that discarded is not read: its fmi2GetReal, which fails from
+    /// the end of the step on, is not called, so the discard's own outcome (here the end the
+    /// slave asks for, fmi2Terminated) is what the step returns, as when no slave was read
+    /// after a discard.
+    #[test]
+    fn a_failing_read_after_a_discard_is_not_made() {
+        let mut a = MockSlave::new("a", 1.0, 1.0, 0.0);
+        a.ends_at = Some(0.25);
+        let mut b = MockSlave::new("b", -1.0, 2.0, 0.0);
+        b.reads_fail_from = Some(0.5);
+        let (mut coupling, _) = crate::testing::two_plants(a, b);
+        assert_eq!(coupling.jacobi_step(0.0, 0.5, true).unwrap(), Some(0));
+        assert!(coupling.simulators[0].slave.after_discard().terminated);
+        // And the mock's read does fail there: what the step did not call.
+        let mut y = [0.0];
+        let e = coupling.simulators[1]
+            .slave
+            .get_reals(&[0], &mut y)
+            .unwrap_err();
+        assert!(e.to_string().contains("fails from"), "{e}");
     }
 
     /// The calls of a batch: none when empty, one fmi2GetReal/fmi2SetReal for Reals alone,

@@ -43,6 +43,9 @@ pub(crate) struct MockSlave {
     /// terminated (fmi2Terminated, fmi2LastSuccessfulTime), as the Reference FMUs' Stair.
     pub(crate) ends_at: Option<f64>,
     step_failed: bool,
+    /// fmi2GetReal fails once the mock's time is this or later (as tiny.c's
+    /// GET_REAL_FAILS_FROM).
+    pub(crate) reads_fail_from: Option<f64>,
     pub(crate) saves: u64,
     pub(crate) restores: u64,
     log: Vec<String>,
@@ -61,6 +64,7 @@ impl MockSlave {
             longest_step: f64::INFINITY,
             ends_at: None,
             step_failed: false,
+            reads_fail_from: None,
             saves: 0,
             restores: 0,
             log: Vec::new(),
@@ -114,6 +118,10 @@ impl Slave for MockSlave {
     }
 
     fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmuError> {
+        if let Some(from) = self.reads_fail_from.filter(|&from| self.now.time >= from) {
+            let detail = format!("fmi2GetReal fails from t = {from} on");
+            return Err(self.refuse("fmi2GetReal", detail));
+        }
         for (&vr, value) in vrs.iter().zip(values) {
             *value = match vr {
                 Y => self.now.x,
