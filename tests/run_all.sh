@@ -44,8 +44,9 @@ echo "== cargo test (release: the numerical tests simulate hundreds of seconds)"
 export THERMOREG_PYTHON="${THERMOREG_PYTHON:-$(pwd)/.venv/bin/python}"
 cargo test --workspace --release
 
-echo "== the exact engine's unit tests with debug assertions (its invariants are debug_assert!s)"
+echo "== the exact engine's and the master's unit tests with debug assertions (their invariants are debug_assert!s)"
 cargo test -q -p thermoreg --lib exact::
+cargo test -q -p cosim --lib  # the master's (t_n, the exchange's indices): 6 s of tests
 
 echo "== the thermoreg binary (target/release/thermoreg, package thermoreg-cli)"
 cargo build --release -q -p thermoreg-cli

@@ -65,6 +65,40 @@ impl Grid {
     }
 }
 
+/// The communication points of a fixed-step run in order: t_n = t0 + n*h with n counted in
+/// floating point. The count is exact below 2^53 (`options::check` allows at most 1e11
+/// steps), so each t_n is [`Grid::time`]`(n)` to the bit, without an integer conversion per
+/// step (tested for n up to 1e6 and near 1e11).
+#[derive(Debug, Clone, Copy)]
+struct Points {
+    t0: f64,
+    h: f64,
+    /// n as f64: the steps before the current point.
+    steps_before: f64,
+}
+
+impl Points {
+    fn new(grid: &Grid) -> Points {
+        Points {
+            t0: grid.t0,
+            h: grid.h,
+            steps_before: 0.0,
+        }
+    }
+
+    /// t_n.
+    #[inline(always)]
+    fn current(&self) -> f64 {
+        self.t0 + self.steps_before * self.h
+    }
+
+    /// From t_n to t_{n+1}.
+    #[inline(always)]
+    fn advance(&mut self) {
+        self.steps_before += 1.0;
+    }
+}
+
 /// What the stepping did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Steps {
@@ -105,13 +139,11 @@ pub(crate) fn fixed_step<S: Slave>(
     // Steps left to the next row: a count down instead of `(n + 1) % every`, a 64-bit
     // division per step (`options::check` makes `every` at least 1).
     let mut to_row = grid.every;
-    // n as f64, counted in floating point: exact below 2^53 (`options::check` allows at most
-    // 1e11 steps), so t_n is `Grid::time(n)` to the bit without the integer conversion.
-    let mut steps_before = 0.0;
+    let mut points = Points::new(&grid);
     for n in 0..grid.steps {
-        let t = grid.t0 + steps_before * grid.h;
+        let t = points.current();
         debug_assert_eq!(t.to_bits(), grid.time(n).to_bits());
-        steps_before += 1.0;
+        points.advance();
         let discarded = if gauss_seidel {
             coupling.gauss_seidel_step(t, grid.h)?
         } else {
@@ -132,13 +164,13 @@ pub(crate) fn fixed_step<S: Slave>(
         }
         to_row -= 1;
         if to_row == 0 || n + 1 == grid.steps {
-            recorder.record(coupling, grid.t0 + steps_before * grid.h)?;
+            recorder.record(coupling, points.current())?;
             to_row = grid.every;
         }
         if n % PROGRESS_EVERY == 0 {
             recorder.progress(t);
         }
-        if recorder.interrupted(grid.t0 + steps_before * grid.h) {
+        if recorder.interrupted(points.current()) {
             return Ok(Steps {
                 accepted: n + 1,
                 rejected: 0,
@@ -225,5 +257,57 @@ fn cannot_shorten<S: Slave>(
             algorithm.name()
         ),
         rows: 0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The float counter's t_n against `Grid::time(n)` (t0 + n*h from the integer n), bit
+    /// for bit: from n = 0 to 1e6 and the last 1e5 points up to the 1e11 steps that
+    /// `options::check` allows, over start times of either sign and steps that are powers
+    /// of two and not.
+    #[test]
+    fn the_float_counter_is_grid_time_to_the_bit() {
+        let grids = [
+            (0.0, 1e-3),
+            (-3.7, 0.1),
+            (1e3, 1.0 / 3.0),
+            (-1e5, 0.3),
+            (0.0, 0.5f64.powi(10)),
+            (12.5, 7.0),
+        ];
+        for (t0, h) in grids {
+            let grid = Grid {
+                t0,
+                h,
+                steps: 100_000_000_000,
+                every: 1,
+                output_interval: false,
+            };
+            let mut points = Points::new(&grid);
+            for n in 0..1_000_000u64 {
+                assert_eq!(
+                    points.current().to_bits(),
+                    grid.time(n).to_bits(),
+                    "{t0} + {n} * {h}"
+                );
+                points.advance();
+            }
+            let first = grid.steps - 100_000;
+            let mut points = Points {
+                steps_before: first as f64,
+                ..Points::new(&grid)
+            };
+            for n in first..=grid.steps {
+                assert_eq!(
+                    points.current().to_bits(),
+                    grid.time(n).to_bits(),
+                    "{t0} + {n} * {h}"
+                );
+                points.advance();
+            }
+        }
     }
 }
