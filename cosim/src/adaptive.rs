@@ -78,7 +78,7 @@ enum Outcome {
 
 /// A discard by slave `s`: the end of the run if it says it terminated, else a rejection.
 fn discarded<S: Slave>(coupling: &mut Coupling<'_, S>, s: usize) -> Outcome {
-    let status = coupling.simulators[s].slave.after_discard();
+    let status = coupling.slave_mut(s).after_discard();
     if status.terminated {
         Outcome::Ended(s, status)
     } else {
@@ -131,17 +131,17 @@ impl Rollback {
     fn new<S: Slave>(coupling: &Coupling<'_, S>) -> Rollback {
         Rollback {
             saved: coupling
-                .simulators
+                .simulators()
                 .iter()
-                .map(|s| s.outputs.clone())
+                .map(|s| s.outputs().clone())
                 .collect(),
             coarse: vec![0.0; coupling.coupled.len()],
         }
     }
 
     fn save<S: Slave>(&mut self, coupling: &mut Coupling<'_, S>, t: f64) -> Result<(), RunError> {
-        for (saved, simulator) in self.saved.iter_mut().zip(&coupling.simulators) {
-            saved.copy_values_from(&simulator.outputs);
+        for (saved, simulator) in self.saved.iter_mut().zip(coupling.simulators()) {
+            saved.copy_values_from(simulator.outputs());
         }
         coupling.save_states(t)
     }
@@ -166,7 +166,7 @@ impl Rollback {
             return Ok(discarded(coupling, s));
         }
         for (y, &(s, i)) in self.coarse.iter_mut().zip(&coupling.coupled) {
-            *y = coupling.simulators[s].outputs.real[i];
+            *y = coupling.simulators()[s].outputs().real[i];
         }
         self.restore(coupling, t)?;
         if let Some(s) = coupling.jacobi_step(t, quanta.length(half), false)? {
@@ -180,7 +180,7 @@ impl Rollback {
         let fine = coupling
             .coupled
             .iter()
-            .map(|&(s, i)| coupling.simulators[s].outputs.real[i]);
+            .map(|&(s, i)| coupling.simulators()[s].outputs().real[i]);
         Ok(Outcome::Attempt(Attempt::Estimated(step_size::error_norm(
             self.coarse.iter().copied().zip(fine),
             tolerance,

@@ -150,7 +150,7 @@ pub(crate) fn fixed_step<S: Slave>(
             coupling.jacobi_step(t, grid.h, true)?
         };
         if let Some(s) = discarded {
-            let status = coupling.simulators[s].slave.after_discard();
+            let status = coupling.slave_mut(s).after_discard();
             if !status.terminated {
                 return Err(cannot_shorten(coupling, s, t, grid.h, gauss_seidel, status));
             }
@@ -196,7 +196,7 @@ pub(crate) fn end_here<S: Slave>(
     status: DiscardStatus,
 ) -> Result<(), RunError> {
     let mut time = t;
-    if let (1, Some(last)) = (coupling.simulators.len(), status.last_successful_time) {
+    if let (1, Some(last)) = (coupling.simulators().len(), status.last_successful_time) {
         if last > t {
             // FMI 2.0 allows fmi2Get* after a discard; fmpy records these values as the
             // last row, so a lone FMU's run ends the same way.
@@ -205,7 +205,7 @@ pub(crate) fn end_here<S: Slave>(
             time = last;
         }
     }
-    let component = coupling.simulators[s].slave.name().to_string();
+    let component = coupling.slave(s).name().to_string();
     log::info!(
         "component '{component}' ended the simulation (fmi2Terminated) at t = {} s",
         number(time)
@@ -228,7 +228,7 @@ fn cannot_shorten<S: Slave>(
     gauss_seidel: bool,
     status: DiscardStatus,
 ) -> RunError {
-    let slave = &coupling.simulators[s].slave;
+    let slave = coupling.slave(s);
     let algorithm = if gauss_seidel {
         Algorithm::GaussSeidel
     } else {

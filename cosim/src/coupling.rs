@@ -7,28 +7,78 @@ use fmi2_import::{FmuError, StepOutcome, VariableType};
 use crate::connections::{ExternalRoute, Layout, Route};
 use crate::error::RunError;
 use crate::input::InputTable;
-use crate::slave::{Batch, Calls, Slave};
+use crate::slave::{Batch, Calls, Slave, ValuesMut};
 
 /// A slave with its exchange buffers, side by side in memory: the stepping loop reaches all
 /// four with one index (keeping them in separate vectors cost 1.4% more instructions per
 /// Gauss–Seidel step, callgrind).
 ///
-/// The batches' layouts, and so their lengths, are fixed when the coupling is built: values
-/// are written by index or by `copy_from_slice`, nothing resizes a batch. `Coupling::feed_all`
-/// relies on it for its unchecked indexing.
+/// The batches' layouts, and so their lengths, are fixed when the coupling is built.
+/// `Coupling::feed_all` relies on it for its unchecked indexing, and this module alone makes
+/// sure of it: the batches are private fields, lent out of this module only as `&Batch` (the
+/// accessors below) or as slices ([`lend`]), and written here by index or `copy_from_slice`.
 pub(crate) struct Simulator<S> {
     pub(crate) slave: S,
     /// Read after every step: the outputs that feed connections or are observed.
-    pub(crate) outputs: Batch,
+    outputs: Batch,
     /// Written before every step: the connected inputs.
-    pub(crate) inputs: Batch,
+    inputs: Batch,
     /// Read only when a row is recorded: observed variables that feed no connection.
-    pub(crate) observed: Batch,
+    observed: Batch,
     /// The calls that move `inputs`, `outputs` and `observed` ([`Batch::calls`]; the
     /// batches' layout is fixed when the coupling is built, only their values change).
     set_inputs: Calls,
     get_outputs: Calls,
     get_observed: Calls,
+}
+
+impl<S> Simulator<S> {
+    pub(crate) fn outputs(&self) -> &Batch {
+        &self.outputs
+    }
+
+    pub(crate) fn inputs(&self) -> &Batch {
+        &self.inputs
+    }
+
+    pub(crate) fn observed(&self) -> &Batch {
+        &self.observed
+    }
+}
+
+/// A batch's values lent as slices, built here rather than by `Batch::values_mut` so that
+/// the argument of `Coupling::feed_all`'s unchecked indexing needs no other module: a slice's
+/// length cannot be changed through it.
+#[inline(always)]
+fn lend(batch: &mut Batch) -> ValuesMut<'_> {
+    ValuesMut {
+        real_vrs: &batch.real_vrs,
+        real: &mut batch.real,
+        integer_vrs: &batch.integer_vrs,
+        integer: &mut batch.integer,
+        boolean_vrs: &batch.boolean_vrs,
+        boolean: &mut batch.boolean,
+        string_vrs: &batch.string_vrs,
+        string: &mut batch.string,
+    }
+}
+
+/// `slave.get_values` of a batch by the calls it needs (`calls` is `batch.calls()`), as
+/// [`Calls::set`]: a batch of Reals, what the stepping loop reads, by one `fmi2GetReal`
+/// into its slice, the others out of line, lent as slices ([`lend`]).
+#[inline(always)]
+fn get_batch<S: Slave>(calls: Calls, slave: &mut S, batch: &mut Batch) -> Result<(), FmuError> {
+    match calls {
+        Calls::Reals => slave.get_reals(&batch.real_vrs, &mut batch.real),
+        Calls::None => Ok(()),
+        Calls::All => get_all(slave, batch),
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn get_all<S: Slave>(slave: &mut S, batch: &mut Batch) -> Result<(), FmuError> {
+    slave.get_values(lend(batch))
 }
 
 /// A connection from a Real output to a Real input without a linear transformation, what
@@ -54,8 +104,10 @@ impl RealCopy {
 }
 
 pub(crate) struct Coupling<'a, S: Slave> {
-    // Slaves first: dropped (freed) before anything they might point into.
-    pub(crate) simulators: Vec<Simulator<S>>,
+    // Slaves first: dropped (freed) before anything they might point into. Private, and
+    // neither resized nor reordered after `new`, nor lent out mutably (the accessors lend
+    // the slaves, `&[Simulator]`, or slices of the batches): `feed_all` relies on it.
+    simulators: Vec<Simulator<S>>,
     /// routes[s]: the values copied into slave s's inputs.
     routes: Vec<Vec<Route>>,
     /// The same routes for the exchange of all slaves at once: the plain Real ones, and
@@ -133,6 +185,38 @@ impl<'a, S: Slave> Coupling<'a, S> {
         }
     }
 
+    /// The slaves with their batches, to read.
+    pub(crate) fn simulators(&self) -> &[Simulator<S>] {
+        &self.simulators
+    }
+
+    pub(crate) fn slave(&self, s: usize) -> &S {
+        &self.simulators[s].slave
+    }
+
+    pub(crate) fn slave_mut(&mut self, s: usize) -> &mut S {
+        &mut self.simulators[s].slave
+    }
+
+    /// The slaves in declaration order.
+    pub(crate) fn slaves_mut(&mut self) -> impl Iterator<Item = &mut S> {
+        self.simulators
+            .iter_mut()
+            .map(|simulator| &mut simulator.slave)
+    }
+
+    /// The slaves, the coupling gone.
+    #[cfg(test)]
+    pub(crate) fn into_slaves(self) -> Vec<S> {
+        self.simulators.into_iter().map(|s| s.slave).collect()
+    }
+
+    /// The Real outputs of slave `s`, to write: a slice, of the length the batch keeps.
+    pub(crate) fn real_outputs_mut(&mut self, s: usize) -> (&mut S, &mut [f64]) {
+        let simulator = &mut self.simulators[s];
+        (&mut simulator.slave, &mut simulator.outputs.real)
+    }
+
     /// An FMI call of slave `s` at `t` failed.
     pub(crate) fn fmu_error(&self, t: f64, s: usize, error: FmuError) -> RunError {
         failure(&self.simulators[s].slave, t, error)
@@ -159,10 +243,11 @@ impl<'a, S: Slave> Coupling<'a, S> {
             debug_assert!(c.in_range(&self.simulators), "{c:?} outside the batches");
             // SAFETY: every index of `c` is in range: `Coupling::new` checks each copy
             // against the batches when it builds them (`RealCopy::in_range`, asserted), and
-            // the batches' lengths are fixed from then on (`Simulator`: nothing in this
-            // crate resizes a simulator's batch; values are written by index or by
-            // `copy_from_slice` only). With the four bounds checks a connection cost 26
-            // instructions, without them 10 (callgrind, the thermoregulator's Jacobi step).
+            // neither the number of simulators nor a batch's length changes from then on, by
+            // this module alone: `simulators` and the batches are private, never resized or
+            // swapped here, and lent out only as shared references or slices (`Simulator`,
+            // `lend`). With the four bounds checks a connection cost 26 instructions,
+            // without them 10 (callgrind, the thermoregulator's Jacobi step).
             unsafe {
                 let value = *self
                     .simulators
@@ -212,16 +297,22 @@ impl<'a, S: Slave> Coupling<'a, S> {
 
     pub(crate) fn get_outputs(&mut self, s: usize, t: f64) -> Result<(), RunError> {
         let simulator = &mut self.simulators[s];
-        (simulator.get_outputs)
-            .get(&mut simulator.slave, &mut simulator.outputs)
-            .map_err(|e| self.fmu_error(t, s, e))
+        get_batch(
+            simulator.get_outputs,
+            &mut simulator.slave,
+            &mut simulator.outputs,
+        )
+        .map_err(|e| self.fmu_error(t, s, e))
     }
 
     pub(crate) fn get_observed(&mut self, s: usize, t: f64) -> Result<(), RunError> {
         let simulator = &mut self.simulators[s];
-        (simulator.get_observed)
-            .get(&mut simulator.slave, &mut simulator.observed)
-            .map_err(|e| self.fmu_error(t, s, e))
+        get_batch(
+            simulator.get_observed,
+            &mut simulator.slave,
+            &mut simulator.observed,
+        )
+        .map_err(|e| self.fmu_error(t, s, e))
     }
 
     /// One Jacobi step from t: every input is copied from the outputs at t first, then each
@@ -245,8 +336,8 @@ impl<'a, S: Slave> Coupling<'a, S> {
         // step and get can follow each other in one pass (no FMU sees another's outputs
         // of t + h; one loop over the slaves, where there were three).
         self.feed_all(t);
-        let mut discarded: Option<usize> = None;
-        for (
+        let mut rest = self.simulators.iter_mut().enumerate();
+        while let Some((
             s,
             Simulator {
                 slave,
@@ -256,28 +347,30 @@ impl<'a, S: Slave> Coupling<'a, S> {
                 get_outputs,
                 ..
             },
-        ) in self.simulators.iter_mut().enumerate()
+        )) = rest.next()
         {
             set_inputs
                 .set(slave, inputs)
                 .map_err(|e| failure(slave, t, e))?;
             match slave.do_step(t, h, no_set_state_prior) {
                 Ok(StepOutcome::Completed) => {}
+                // The rest out of line, so that the loop tests no flag of its own.
                 Ok(StepOutcome::Discarded) => {
-                    discarded = discarded.or(Some(s));
-                    continue;
+                    return step_unread(
+                        rest.map(|(_, simulator)| simulator),
+                        s,
+                        t,
+                        h,
+                        no_set_state_prior,
+                    )
                 }
                 Err(e) => return Err(failure(slave, t, e)),
             }
             // The outputs are those at the end of the step: a failure to read them is at
             // t + h.
-            if discarded.is_none() {
-                get_outputs
-                    .get(slave, outputs)
-                    .map_err(|e| failure(slave, t + h, e))?;
-            }
+            get_batch(*get_outputs, slave, outputs).map_err(|e| failure(slave, t + h, e))?;
         }
-        Ok(discarded)
+        Ok(None)
     }
 
     /// One Gauss–Seidel step from t in `order`: each slave takes the outputs of those before
@@ -305,9 +398,7 @@ impl<'a, S: Slave> Coupling<'a, S> {
                 Ok(StepOutcome::Discarded) => return Ok(Some(s)),
                 Err(e) => return Err(failure(slave, t, e)),
             }
-            get_outputs
-                .get(slave, outputs)
-                .map_err(|e| failure(slave, t + h, e))?;
+            get_batch(*get_outputs, slave, outputs).map_err(|e| failure(slave, t + h, e))?;
         }
         Ok(None)
     }
@@ -347,10 +438,38 @@ impl<'a, S: Slave> Coupling<'a, S> {
                 .slave
                 .restore_state()
                 .map_err(|e| self.fmu_error(t, s, e))?;
-            self.simulators[s].outputs.copy_values_from(saved);
+            lend(&mut self.simulators[s].outputs).copy_from(saved);
         }
         Ok(())
     }
+}
+
+/// The rest of a Jacobi step after slave `discarded` discarded it ([`Coupling::jacobi_step`]):
+/// the slaves after it have their inputs set and step, and are not read.
+#[cold]
+#[inline(never)]
+fn step_unread<'a, S: Slave + 'a>(
+    rest: impl Iterator<Item = &'a mut Simulator<S>>,
+    discarded: usize,
+    t: f64,
+    h: f64,
+    no_set_state_prior: bool,
+) -> Result<Option<usize>, RunError> {
+    for Simulator {
+        slave,
+        inputs,
+        set_inputs,
+        ..
+    } in rest
+    {
+        set_inputs
+            .set(slave, inputs)
+            .map_err(|e| failure(slave, t, e))?;
+        slave
+            .do_step(t, h, no_set_state_prior)
+            .map_err(|e| failure(slave, t, e))?;
+    }
+    Ok(Some(discarded))
 }
 
 /// An FMI call of `slave` at `t` failed. The rows are counted by the execution, which fills
@@ -384,7 +503,7 @@ fn copy_route<S>(simulators: &mut [Simulator<S>], s: usize, r: &Route) {
         simulators[r.from_slave].outputs.string[r.from_index] = text;
     } else {
         let value = simulators[r.from_slave].outputs.get(r.ty, r.from_index);
-        simulators[s].inputs.set(r.ty, r.to_index, value);
+        lend(&mut simulators[s].inputs).set(r.ty, r.to_index, value);
     }
 }
 
@@ -395,7 +514,7 @@ fn copy_external<S>(simulator: &mut Simulator<S>, table: &InputTable, r: &Extern
     if let Some(tr) = r.transformation {
         value = tr.factor * value + tr.offset;
     }
-    simulator.inputs.set(r.ty, r.to_index, value);
+    lend(&mut simulator.inputs).set(r.ty, r.to_index, value);
 }
 
 #[cfg(test)]

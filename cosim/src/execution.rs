@@ -25,7 +25,7 @@ use fmi2_import::{FmuError, Value};
 use crate::adaptive;
 use crate::algorithm::{self, Grid, Steps};
 use crate::connections::{gauss_seidel_order, Layout, Probe};
-use crate::coupling::{Coupling, Simulator};
+use crate::coupling::Coupling;
 use crate::error::RunError;
 use crate::input::InputTable;
 use crate::observer::{Observer, Recorder, TimeGrid};
@@ -152,10 +152,10 @@ impl<'a> Execution<'a> {
     fn initialize(&mut self) -> Result<(), RunError> {
         let options = &self.options;
         let fail = |component: &str, error: FmuError| setup_failure(options, component, error);
-        enter_initialization(&mut self.coupling.simulators, self.system, options)?;
+        enter_initialization(&mut self.coupling, self.system, options)?;
         // Exchange initial values.
         self.coupling.sweep(options.start)?;
-        for Simulator { slave: s, .. } in self.coupling.simulators.iter_mut() {
+        for s in self.coupling.slaves_mut() {
             s.instance
                 .exit_initialization_mode()
                 .map_err(|e| fail(&s.name, e))?;
@@ -173,7 +173,7 @@ impl<'a> Execution<'a> {
     pub fn order(&self) -> Vec<String> {
         self.order
             .iter()
-            .map(|&i| self.coupling.simulators[i].slave.name.clone())
+            .map(|&i| self.coupling.slave(i).name.clone())
             .collect()
     }
 
@@ -216,9 +216,9 @@ impl<'a> Execution<'a> {
         let t = interrupted_at
             .or(ended.as_ref().map(|e| e.time))
             .unwrap_or(self.options.stop);
-        for s in 0..self.coupling.simulators.len() {
-            self.coupling.simulators[s]
-                .slave
+        for s in 0..self.coupling.simulators().len() {
+            self.coupling
+                .slave_mut(s)
                 .instance
                 .terminate()
                 .map_err(|e| self.coupling.fmu_error(t, s, e).after_rows(rows))?;
@@ -294,18 +294,18 @@ fn start_and_step<S: Slave>(
 /// fmi2SetupExperiment on every instance, the system's settings, fmi2EnterInitializationMode
 /// on every instance (FMI 2.0 sections 3.2.4 and 4.2.4, the same for both interfaces).
 pub(crate) fn enter_initialization(
-    slaves: &mut [Simulator<FmuSlave>],
+    coupling: &mut Coupling<'_, FmuSlave>,
     system: &SystemStructure,
     options: &Options,
 ) -> Result<(), RunError> {
     let fail = |component: &str, error: FmuError| setup_failure(options, component, error);
-    for Simulator { slave: s, .. } in slaves.iter_mut() {
+    for s in coupling.slaves_mut() {
         s.instance
             .setup_experiment(None, options.start, Some(options.stop))
             .map_err(|e| fail(&s.name, e))?;
     }
     for setting in &system.settings {
-        let s = &mut slaves[setting.component].slave;
+        let s = coupling.slave_mut(setting.component);
         let vr = [setting.vr];
         let result = match &setting.value {
             Value::Real(v) => s.instance.set_real(&vr, &[*v]),
@@ -321,7 +321,7 @@ pub(crate) fn enter_initialization(
             fail(&s.name, e)
         })?;
     }
-    for Simulator { slave: s, .. } in slaves.iter_mut() {
+    for s in coupling.slaves_mut() {
         s.instance
             .enter_initialization_mode()
             .map_err(|e| fail(&s.name, e))?;

@@ -539,28 +539,28 @@ impl<'o> Recorder<'o> {
         coupling: &mut Coupling<'_, S>,
         t: f64,
     ) -> Result<(), RunError> {
-        for s in 0..coupling.simulators.len() {
-            if !coupling.simulators[s].observed.is_empty() {
+        for s in 0..coupling.simulators().len() {
+            if !coupling.simulators()[s].observed().is_empty() {
                 coupling.get_observed(s, t)?;
             }
         }
         for (column, p) in &self.reals {
-            let simulator = &coupling.simulators[p.slave];
+            let simulator = &coupling.simulators()[p.slave];
             let batch = if p.coupled {
-                &simulator.outputs
+                simulator.outputs()
             } else {
-                &simulator.observed
+                simulator.observed()
             };
             self.row[*column] = batch.real[p.index];
         }
         let mut strings = self.strings.iter_mut();
         for &column in &self.others {
             let p = &self.probes[column];
-            let simulator = &coupling.simulators[p.slave];
+            let simulator = &coupling.simulators()[p.slave];
             let batch = if p.coupled {
-                &simulator.outputs
+                simulator.outputs()
             } else {
-                &simulator.observed
+                simulator.observed()
             };
             self.row[column] = batch.get(p.ty, p.index);
             if p.ty == VariableType::String {

@@ -86,6 +86,49 @@ impl Batch {
         }
     }
 
+    /// Writes value `i` of type `ty` from f64, as [`ValuesMut::set`].
+    pub fn set(&mut self, ty: VariableType, i: usize, value: f64) {
+        self.values_mut().set(ty, i, value)
+    }
+
+    /// Copies the values (not the value references) of a batch of the same layout, as
+    /// [`ValuesMut::copy_from`].
+    pub fn copy_values_from(&mut self, other: &Batch) {
+        self.values_mut().copy_from(other)
+    }
+
+    /// The values to write, beside the value references: slices, which no call can resize.
+    pub fn values_mut(&mut self) -> ValuesMut<'_> {
+        ValuesMut {
+            real_vrs: &self.real_vrs,
+            real: &mut self.real,
+            integer_vrs: &self.integer_vrs,
+            integer: &mut self.integer,
+            boolean_vrs: &self.boolean_vrs,
+            boolean: &mut self.boolean,
+            string_vrs: &self.string_vrs,
+            string: &mut self.string,
+        }
+    }
+}
+
+/// The values of a [`Batch`] as slices, beside its value references: what an FMI get call
+/// writes into. A slice can have its values changed, not its length, so a holder of a
+/// `ValuesMut` cannot resize the batch (what `Coupling`'s exchange relies on for its
+/// unchecked indexing: the simulators' batches are lent out only this way).
+#[derive(Debug)]
+pub struct ValuesMut<'a> {
+    pub real_vrs: &'a [u32],
+    pub real: &'a mut [f64],
+    pub integer_vrs: &'a [u32],
+    pub integer: &'a mut [i32],
+    pub boolean_vrs: &'a [u32],
+    pub boolean: &'a mut [i32],
+    pub string_vrs: &'a [u32],
+    pub string: &'a mut [String],
+}
+
+impl ValuesMut<'_> {
     /// Writes value `i` of type `ty` from f64 (rounded for Integers, non-zero is true;
     /// nothing for a String, which no f64 stands for).
     pub fn set(&mut self, ty: VariableType, i: usize, value: f64) {
@@ -102,7 +145,7 @@ impl Batch {
     /// Copies the values (not the value references) of a batch of the same layout: the
     /// outputs saved before an adaptive attempt, restored on rollback without allocating
     /// (a String only when it is longer than the one it replaces).
-    pub fn copy_values_from(&mut self, other: &Batch) {
+    pub fn copy_from(&mut self, other: &Batch) {
         self.real.copy_from_slice(&other.real);
         self.integer.copy_from_slice(&other.integer);
         self.boolean.copy_from_slice(&other.boolean);
@@ -139,28 +182,14 @@ impl Calls {
         }
     }
 
-    /// `slave.get_values(batch)`, by the calls this batch needs (`self` is `batch.calls()`),
-    /// as [`Self::set`].
-    #[inline(always)]
-    pub fn get<S: Slave>(self, slave: &mut S, batch: &mut Batch) -> Result<(), FmuError> {
-        match self {
-            Calls::Reals => slave.get_reals(&batch.real_vrs, &mut batch.real),
-            Calls::None => Ok(()),
-            Calls::All => get_all(slave, batch),
-        }
-    }
+    // The get of a batch is `coupling.rs`'s (`get_batch`): it lends the batch's values as
+    // slices only, what its unchecked indexing relies on.
 }
 
 #[cold]
 #[inline(never)]
 fn set_all<S: Slave>(slave: &mut S, batch: &Batch) -> Result<(), FmuError> {
     slave.set_values(batch)
-}
-
-#[cold]
-#[inline(never)]
-fn get_all<S: Slave>(slave: &mut S, batch: &mut Batch) -> Result<(), FmuError> {
-    slave.get_values(batch)
 }
 
 fn index_in<T: Default>(vrs: &mut Vec<u32>, values: &mut Vec<T>, vr: u32) -> usize {
@@ -181,8 +210,8 @@ pub trait Slave {
     /// `fmi2SetString`).
     fn set_values(&mut self, batch: &Batch) -> Result<(), FmuError>;
     /// Gets the batch's values (`fmi2GetReal`, `fmi2GetInteger`, `fmi2GetBoolean`,
-    /// `fmi2GetString`).
-    fn get_values(&mut self, batch: &mut Batch) -> Result<(), FmuError>;
+    /// `fmi2GetString`), into slices ([`ValuesMut`]: the batch keeps its length).
+    fn get_values(&mut self, values: ValuesMut<'_>) -> Result<(), FmuError>;
     /// `fmi2SetReal` alone: what [`Self::set_values`] does for a batch of Reals only.
     fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmuError>;
     /// `fmi2GetReal` alone: what [`Self::get_values`] does for a batch of Reals only.
@@ -270,20 +299,20 @@ impl Slave for FmuSlave {
         Ok(())
     }
 
-    fn get_values(&mut self, batch: &mut Batch) -> Result<(), FmuError> {
+    fn get_values(&mut self, batch: ValuesMut<'_>) -> Result<(), FmuError> {
         if !batch.real_vrs.is_empty() {
-            self.instance.get_real(&batch.real_vrs, &mut batch.real)?;
+            self.instance.get_real(batch.real_vrs, batch.real)?;
         }
         if !batch.integer_vrs.is_empty() {
             self.instance
-                .get_integer(&batch.integer_vrs, &mut batch.integer)?;
+                .get_integer(batch.integer_vrs, batch.integer)?;
         }
         if !batch.boolean_vrs.is_empty() {
             self.instance
-                .get_boolean(&batch.boolean_vrs, &mut batch.boolean)?;
+                .get_boolean(batch.boolean_vrs, batch.boolean)?;
         }
         if !batch.string_vrs.is_empty() {
-            let values = self.instance.get_string(&batch.string_vrs)?;
+            let values = self.instance.get_string(batch.string_vrs)?;
             for (slot, value) in batch.string.iter_mut().zip(values) {
                 *slot = value;
             }

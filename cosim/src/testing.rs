@@ -13,7 +13,7 @@ use fmi2_import::{FmuError, FmuFailure, StepOutcome, VariableType};
 
 use crate::connections::{Layout, Probe, Route};
 use crate::coupling::Coupling;
-use crate::slave::{Batch, DiscardStatus, Slave};
+use crate::slave::{Batch, DiscardStatus, Slave, ValuesMut};
 
 pub(crate) const Y: u32 = 0;
 pub(crate) const U: u32 = 1;
@@ -132,9 +132,9 @@ impl Slave for MockSlave {
         Ok(())
     }
 
-    fn get_values(&mut self, batch: &mut Batch) -> Result<(), FmuError> {
-        self.get_reals(&batch.real_vrs, &mut batch.real)?;
-        for (&vr, value) in batch.string_vrs.iter().zip(&mut batch.string) {
+    fn get_values(&mut self, batch: ValuesMut<'_>) -> Result<(), FmuError> {
+        self.get_reals(batch.real_vrs, batch.real)?;
+        for (&vr, value) in batch.string_vrs.iter().zip(batch.string) {
             *value = match vr {
                 TEXT_IN | ECHO => self.text.clone(),
                 LABEL => format!("{}, step {}", self.name, self.steps),
@@ -296,7 +296,7 @@ mod tests {
         Run {
             result,
             rows,
-            slaves: coupling.simulators.into_iter().map(|s| s.slave).collect(),
+            slaves: coupling.into_slaves(),
         }
     }
 

@@ -102,7 +102,7 @@ use thermoreg_hybrid::{attempt, control, dopri5, root, Accepted, AttemptError};
 
 use crate::algorithm::{end_here, Grid, PROGRESS_EVERY};
 use crate::connections::{gauss_seidel_order, Layout, Probe};
-use crate::coupling::{Coupling, Simulator};
+use crate::coupling::Coupling;
 use crate::error::RunError;
 use crate::execution::Summary;
 use crate::input::InputTable;
@@ -193,8 +193,8 @@ impl<'c, 'a> Ode<'c, 'a> {
                     .max()
                     .unwrap_or(0)
             ],
-            changed: vec![false; coupling.simulators.len()],
-            asking: Vec::with_capacity(coupling.simulators.len()),
+            changed: vec![false; coupling.simulators().len()],
+            asking: Vec::with_capacity(coupling.simulators().len()),
             before: Vec::new(),
             after: Vec::new(),
             coupling,
@@ -228,7 +228,7 @@ impl Ode<'_, '_> {
                 continue;
             }
             let range = self.plan.states[s].clone();
-            let instance = &mut self.coupling.simulators[s].slave.instance;
+            let instance = &mut self.coupling.slave_mut(s).instance;
             let unscaled = &self.unscaled;
             let result = instance.set_time(t).and_then(|()| {
                 if range.is_empty() {
@@ -296,11 +296,11 @@ impl Ode<'_, '_> {
         if c.vrs.is_empty() {
             return Ok(());
         }
-        let simulator = &mut self.coupling.simulators[s];
+        let (slave, outputs) = self.coupling.real_outputs_mut(s);
         let values = &mut self.outputs[..c.vrs.len()];
-        let result = simulator.slave.instance.get_real(&c.vrs, values);
+        let result = slave.instance.get_real(&c.vrs, values);
         for (&i, &v) in c.index.iter().zip(values.iter()) {
-            simulator.outputs.real[i] = v;
+            outputs[i] = v;
         }
         result.map_err(|e| self.fmu(t, s, e))
     }
@@ -317,11 +317,15 @@ impl Ode<'_, '_> {
         if c.vrs.is_empty() {
             return Ok(());
         }
-        let simulator = &mut self.coupling.simulators[s];
+        let inputs = self.coupling.simulators()[s].inputs();
         self.continuous.clear();
         self.continuous
-            .extend(c.index.iter().map(|&i| simulator.inputs.real[i]));
-        let result = simulator.slave.instance.set_real(&c.vrs, &self.continuous);
+            .extend(c.index.iter().map(|&i| inputs.real[i]));
+        let result = self
+            .coupling
+            .slave_mut(s)
+            .instance
+            .set_real(&c.vrs, &self.continuous);
         result.map_err(|e| self.fmu(t, s, e))
     }
 
@@ -332,7 +336,7 @@ impl Ode<'_, '_> {
             let Some(c) = self.plan.continuous_inputs[s].as_ref() else {
                 return false;
             };
-            let now = &self.coupling.simulators[s].inputs;
+            let now = &self.coupling.simulators()[s].inputs();
             let held_real = |i: &usize| !c.index.contains(i);
             now.integer != b.integer
                 || now.boolean != b.boolean
@@ -356,7 +360,7 @@ impl Ode<'_, '_> {
             if range.is_empty() {
                 continue;
             }
-            let instance = &mut self.coupling.simulators[s].slave.instance;
+            let instance = &mut self.coupling.slave_mut(s).instance;
             instance
                 .get_derivatives(&mut dx[range])
                 .map_err(|e| self.fmu(t, s, e))?;
@@ -381,7 +385,7 @@ impl Ode<'_, '_> {
             if range.is_empty() {
                 continue;
             }
-            let instance = &mut self.coupling.simulators[s].slave.instance;
+            let instance = &mut self.coupling.slave_mut(s).instance;
             instance
                 .get_event_indicators(&mut z[range])
                 .map_err(|e| self.fmu(t, s, e))?;
@@ -402,7 +406,7 @@ impl Ode<'_, '_> {
             self.set_point_for(t, x, Some(s))?;
         }
         let range = self.plan.indicators[s].clone();
-        let instance = &mut self.coupling.simulators[s].slave.instance;
+        let instance = &mut self.coupling.slave_mut(s).instance;
         instance
             .get_event_indicators(&mut z[range])
             .map_err(|e| self.fmu(t, s, e))
@@ -469,7 +473,7 @@ impl Ode<'_, '_> {
             time: t,
             message: format!(
                 "component '{}': fmi2GetEventIndicators gives indicator {} (of its {}) NaN, so its state events cannot be located",
-                self.coupling.simulators[s].slave.name,
+                self.coupling.slave(s).name,
                 k - self.plan.indicators[s].start + 1,
                 self.plan.indicators[s].len()
             ),
@@ -483,8 +487,8 @@ impl Ode<'_, '_> {
         if range.is_empty() {
             return Ok(());
         }
-        self.coupling.simulators[s]
-            .slave
+        self.coupling
+            .slave_mut(s)
             .instance
             .get_continuous_states(&mut x[range.clone()])
             .map_err(|e| self.fmu(t, s, e))?;
@@ -502,13 +506,13 @@ impl Ode<'_, '_> {
             return Ok(());
         }
         let nominal = &mut self.nominal[range.clone()];
-        self.coupling.simulators[s]
-            .slave
+        self.coupling
+            .slave_mut(s)
             .instance
             .get_nominals_of_continuous_states(nominal)
             .map_err(|e| self.coupling.fmu_error(t, s, e))?;
         if let Some(i) = nominal.iter().position(|n| !(*n > 0.0 && n.is_finite())) {
-            let md = self.coupling.simulators[s].slave.name.clone();
+            let md = self.coupling.slave(s).name.clone();
             let state = self.plan.state_names[s]
                 .get(i)
                 .cloned()
@@ -531,7 +535,7 @@ impl Ode<'_, '_> {
     fn input_values(&self, out: &mut Vec<InputValues>) {
         out.resize_with(self.plan.order.len(), InputValues::default);
         for (o, &s) in out.iter_mut().zip(&self.plan.order) {
-            let b = &self.coupling.simulators[s].inputs;
+            let b = &self.coupling.simulators()[s].inputs();
             o.real.clear();
             o.real.extend(b.real.iter().map(|v| v.to_bits()));
             o.integer.clone_from(&b.integer);
@@ -548,7 +552,7 @@ impl Ode<'_, '_> {
     ) -> Result<(), RunError> {
         for k in 0..self.plan.order.len() {
             let s = self.plan.order[k];
-            f(&mut self.coupling.simulators[s].slave.instance).map_err(|e| self.fmu(t, s, e))?;
+            f(&mut self.coupling.slave_mut(s).instance).map_err(|e| self.fmu(t, s, e))?;
         }
         Ok(())
     }
@@ -611,8 +615,9 @@ impl Ode<'_, '_> {
             next_event = None;
             for k in 0..self.plan.order.len() {
                 let s = self.plan.order[k];
-                let info = self.coupling.simulators[s]
-                    .slave
+                let info = self
+                    .coupling
+                    .slave_mut(s)
                     .instance
                     .new_discrete_states()
                     .map_err(|e| self.fmu(t, s, e))?;
@@ -628,7 +633,7 @@ impl Ode<'_, '_> {
                 if info.terminate_simulation {
                     log::info!(
                         "component '{}' ended the simulation (terminateSimulation) at t = {} s",
-                        self.coupling.simulators[s].slave.name,
+                        self.coupling.slave(s).name,
                         number(t)
                     );
                     return Ok((None, Some(s)));
@@ -655,7 +660,7 @@ impl Ode<'_, '_> {
             if rounds >= max_iterations {
                 let names: Vec<String> = asking
                     .iter()
-                    .map(|&s| format!("'{}'", self.coupling.simulators[s].slave.name))
+                    .map(|&s| format!("'{}'", self.coupling.slave(s).name))
                     .collect();
                 return Err(RunError::Step {
                     time: t,
@@ -829,10 +834,10 @@ impl<'a> Execution<'a> {
         }
         let coupling = Coupling::new(units, &mut layout, inputs, sweep_order);
         let mut plan = plan;
-        let batches: Vec<&Batch> = coupling.simulators.iter().map(|u| &u.inputs).collect();
+        let batches: Vec<&Batch> = coupling.simulators().iter().map(|u| u.inputs()).collect();
         let held: Vec<Vec<usize>> = (0..n).map(|s| coupling.held_columns(s)).collect();
         plan.split_inputs(system, &batches, &held, coupling.input_table());
-        let outputs: Vec<&Batch> = coupling.simulators.iter().map(|u| &u.outputs).collect();
+        let outputs: Vec<&Batch> = coupling.simulators().iter().map(|u| u.outputs()).collect();
         plan.split_outputs(system, &outputs);
         let mut execution = Execution {
             coupling,
@@ -857,10 +862,10 @@ impl<'a> Execution<'a> {
         let fail = |component: &str, error: FmuError| {
             crate::execution::setup_failure(options, component, error)
         };
-        crate::execution::enter_initialization(&mut self.coupling.simulators, system, options)?;
+        crate::execution::enter_initialization(&mut self.coupling, system, options)?;
         let t0 = options.start;
         self.coupling.sweep(t0)?;
-        for Simulator { slave: s, .. } in self.coupling.simulators.iter_mut() {
+        for s in self.coupling.slaves_mut() {
             s.instance
                 .exit_initialization_mode()
                 .map_err(|e| fail(&s.name, e))?;
@@ -903,7 +908,7 @@ impl<'a> Execution<'a> {
         self.plan
             .order
             .iter()
-            .map(|&s| self.coupling.simulators[s].slave.name.clone())
+            .map(|&s| self.coupling.slave(s).name.clone())
             .collect()
     }
 
@@ -966,9 +971,9 @@ impl<'a> Execution<'a> {
         let t = interrupted_at
             .or(ended.as_ref().map(|e| e.time))
             .unwrap_or(self.options.stop);
-        for s in 0..self.coupling.simulators.len() {
-            self.coupling.simulators[s]
-                .slave
+        for s in 0..self.coupling.simulators().len() {
+            self.coupling
+                .slave_mut(s)
                 .instance
                 .terminate()
                 .map_err(|e| self.coupling.fmu_error(t, s, e).after_rows(rows))?;
@@ -1042,13 +1047,13 @@ fn run(
     solver.next_row = 1;
     if let Some(s) = ended_at_start {
         recorder.ended = Some(crate::execution::Ended {
-            component: coupling.simulators[s].slave.name.clone(),
+            component: coupling.slave(s).name.clone(),
             time: grid.t0,
             how: crate::execution::EndedBy::TerminateSimulation,
         });
         return Ok(());
     }
-    let cs: Vec<usize> = (0..coupling.simulators.len())
+    let cs: Vec<usize> = (0..coupling.simulators().len())
         .filter(|&s| !plan.me[s])
         .collect();
     let mut ode = Ode::new(coupling, plan, nominal.to_vec(), options.nominals);
@@ -1075,10 +1080,10 @@ fn run(
                 ode.coupling.set_inputs(s, t)?;
             }
             for &s in &cs {
-                match ode.coupling.simulators[s].slave.do_step(t, grid.h, true) {
+                match ode.coupling.slave_mut(s).do_step(t, grid.h, true) {
                     Ok(StepOutcome::Completed) => {}
                     Ok(StepOutcome::Discarded) => {
-                        let status = ode.coupling.simulators[s].slave.after_discard();
+                        let status = ode.coupling.slave_mut(s).after_discard();
                         if status.terminated {
                             end_here(ode.coupling, recorder, s, t, status)?;
                             return Ok(());
@@ -1087,7 +1092,7 @@ fn run(
                             time: t,
                             message: format!(
                                 "component '{}' discarded the step of {} s (fmi2Discard); a Model Exchange run steps its Co-Simulation components with a fixed step and cannot shorten it: use a smaller --step",
-                                ode.coupling.simulators[s].slave.name,
+                                ode.coupling.slave(s).name,
                                 number(grid.h)
                             ),
                             rows: 0,
@@ -1129,7 +1134,7 @@ fn run(
             }
             recorder.record_mixed(ode.coupling, t, &ode.plan.me)?;
             recorder.ended = Some(crate::execution::Ended {
-                component: ode.coupling.simulators[s].slave.name.clone(),
+                component: ode.coupling.slave(s).name.clone(),
                 time: t,
                 how: crate::execution::EndedBy::TerminateSimulation,
             });
@@ -1422,8 +1427,9 @@ impl Solver {
                 if !ode.plan.completed_step_needed[s] {
                     continue;
                 }
-                let done = ode.coupling.simulators[s]
-                    .slave
+                let done = ode
+                    .coupling
+                    .slave_mut(s)
                     .instance
                     .completed_integrator_step(true)
                     .map_err(|e| ode.fmu(t_seg, s, e))?;
