@@ -603,3 +603,53 @@ fn non_finite_input_values_are_refused_with_file_and_line() {
         );
     }
 }
+
+/// Jacobi after a discard that ends the run (fmi2Terminated): the slaves after the one that
+/// discarded step but are not read, as no slave was read after a discard before the
+/// exchange, stepping and reading became one pass. Here the reader's fmi2GetReal fails from
+/// the end of the first step on (GET_REAL_FAILS_FROM), and the ender discards that step
+/// (longer than its max_step) and says it terminated (STATUS_ANSWER=fmi2OK): the run ends
+/// cleanly at t = 0 instead of failing on the read.
+#[test]
+fn jacobi_reads_no_slave_after_a_discard_that_ends_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    support::tiny_fmu(
+        dir.path(),
+        "Ender",
+        "Ender",
+        &["STATUS_ANSWER=fmi2OK"],
+        true,
+    );
+    support::tiny_fmu(
+        dir.path(),
+        "Reader",
+        "Reader",
+        &["GET_REAL_FAILS_FROM=0.05"],
+        true,
+    );
+    let tiny = |name: &str, source: &str, parameters: &str| {
+        component(name, parameters).replace("Tiny.fmu", source)
+    };
+    let body = format!(
+        "    <ssd:Elements>\n{}{}    </ssd:Elements>\n    <ssd:Connections>\n{}{}    </ssd:Connections>\n",
+        tiny("ender", "Ender.fmu", &real("max_step", 0.05)),
+        tiny("reader", "Reader.fmu", ""),
+        connection("ender.x", "reader.u"),
+        connection("reader.x", "ender.u"),
+    );
+    let ssd = dir.path().join("ends.ssd");
+    std::fs::write(
+        &ssd,
+        format!("{HEAD}{body}  </ssd:System>\n</ssd:SystemStructureDescription>\n"),
+    )
+    .unwrap();
+    let d = SystemDescription::open(&ssd).unwrap();
+    let system = SystemStructure::load(&d, None, &[]).unwrap();
+    let mut options = options(1.0, 0.1, Algorithm::Jacobi);
+    options.variables = vec!["ender.x".into(), "reader.x".into()];
+    let (memory, summary) = run(&system, options);
+    let ended = summary.ended.expect("the ender ends the simulation");
+    assert_eq!((ended.component.as_str(), ended.time), ("ender", 0.0));
+    assert_eq!(ended.how, cosim::EndedBy::DiscardTerminated);
+    assert_eq!(memory.rows.len(), 1, "the row at t = 0 only");
+}
