@@ -322,7 +322,7 @@ impl Slave for FmuSlave {
 
     // The three calls of the stepping loop are inline down to the FMU's function
     // (`fmi2_import::Instance`'s are too): a call through each layer cost about 40
-    // instructions per FMI call (docs/speed.md, "master side").
+    // instructions per FMI call (docs/speed-history.md, "master side").
     #[inline]
     fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmuError> {
         self.instance.set_real(vrs, values)

@@ -709,7 +709,7 @@ impl Instance {
     }
 
     /// The refusal of a call after fmi2Fatal. Cold, like every message of this type: the
-    /// calls of the stepping path are their tests alone (docs/speed.md, "master side").
+    /// calls of the stepping path are their tests alone (docs/speed-history.md, "master side").
     #[cold]
     #[inline(never)]
     fn after_fatal(&self, function: &'static str) -> FmuError {
