@@ -76,14 +76,22 @@ enum Outcome {
     Ended(usize, DiscardStatus),
 }
 
-/// A discard by slave `s`: the end of the run if it says it terminated, else a rejection.
-fn discarded<S: Slave>(coupling: &mut Coupling<'_, S>, s: usize) -> Outcome {
-    let status = coupling.slave_mut(s).after_discard();
-    if status.terminated {
+/// A discard by slave `s` at `t`: the end of the run if it says it terminated, else a
+/// rejection; an error if asking it failed for good (fmi2Fatal).
+fn discarded<S: Slave>(
+    coupling: &mut Coupling<'_, S>,
+    s: usize,
+    t: f64,
+) -> Result<Outcome, RunError> {
+    let status = coupling
+        .slave_mut(s)
+        .after_discard()
+        .map_err(|e| coupling.fmu_error(t, s, e))?;
+    Ok(if status.terminated {
         Outcome::Ended(s, status)
     } else {
         Outcome::Attempt(Attempt::Discarded)
-    }
+    })
 }
 
 /// The adaptive grid: time t0 + n*q, q = h_max / 2^LEVELS.
@@ -163,19 +171,19 @@ impl Rollback {
         let t = quanta.time(n);
         let half = count / 2;
         if let Some(s) = coupling.jacobi_step(t, quanta.length(count), false)? {
-            return Ok(discarded(coupling, s));
+            return discarded(coupling, s, t);
         }
         for (y, &(s, i)) in self.coarse.iter_mut().zip(&coupling.coupled) {
             *y = coupling.simulators()[s].outputs().real[i];
         }
         self.restore(coupling, t)?;
         if let Some(s) = coupling.jacobi_step(t, quanta.length(half), false)? {
-            return Ok(discarded(coupling, s));
+            return discarded(coupling, s, t);
         }
         if let Some(s) =
             coupling.jacobi_step(quanta.time(n + half), quanta.length(count - half), false)?
         {
-            return Ok(discarded(coupling, s));
+            return discarded(coupling, s, quanta.time(n + half));
         }
         let fine = coupling
             .coupled

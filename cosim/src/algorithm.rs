@@ -150,7 +150,10 @@ pub(crate) fn fixed_step<S: Slave>(
             coupling.jacobi_step(t, grid.h, true)?
         };
         if let Some(s) = discarded {
-            let status = coupling.slave_mut(s).after_discard();
+            let status = coupling
+                .slave_mut(s)
+                .after_discard()
+                .map_err(|e| coupling.fmu_error(t, s, e))?;
             if !status.terminated {
                 return Err(cannot_shorten(coupling, s, t, grid.h, gauss_seidel, status));
             }

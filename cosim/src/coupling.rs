@@ -7,7 +7,7 @@ use fmi2_import::{FmuError, StepOutcome, VariableType};
 use crate::connections::{ExternalRoute, Layout, Route};
 use crate::error::RunError;
 use crate::input::InputTable;
-use crate::slave::{Batch, Calls, Slave, ValuesMut};
+use crate::slave::{Batch, Calls, Slave};
 
 /// A slave with its exchange buffers, side by side in memory: the stepping loop reaches all
 /// four with one index (keeping them in separate vectors cost 1.4% more instructions per
@@ -16,7 +16,8 @@ use crate::slave::{Batch, Calls, Slave, ValuesMut};
 /// The batches' layouts, and so their lengths, are fixed when the coupling is built.
 /// `Coupling::feed_all` relies on it for its unchecked indexing, and this module alone makes
 /// sure of it: the batches are private fields, lent out of this module only as `&Batch` (the
-/// accessors below) or as slices ([`lend`]), and written here by index or `copy_from_slice`.
+/// accessors below) or as slices ([`Batch::values_mut`]), and written here by index or
+/// `copy_from_slice`.
 pub(crate) struct Simulator<S> {
     pub(crate) slave: S,
     /// Read after every step: the outputs that feed connections or are observed.
@@ -46,26 +47,9 @@ impl<S> Simulator<S> {
     }
 }
 
-/// A batch's values lent as slices, built here rather than by `Batch::values_mut` so that
-/// the argument of `Coupling::feed_all`'s unchecked indexing needs no other module: a slice's
-/// length cannot be changed through it.
-#[inline(always)]
-fn lend(batch: &mut Batch) -> ValuesMut<'_> {
-    ValuesMut {
-        real_vrs: &batch.real_vrs,
-        real: &mut batch.real,
-        integer_vrs: &batch.integer_vrs,
-        integer: &mut batch.integer,
-        boolean_vrs: &batch.boolean_vrs,
-        boolean: &mut batch.boolean,
-        string_vrs: &batch.string_vrs,
-        string: &mut batch.string,
-    }
-}
-
 /// `slave.get_values` of a batch by the calls it needs (`calls` is `batch.calls()`), as
 /// [`Calls::set`]: a batch of Reals, what the stepping loop reads, by one `fmi2GetReal`
-/// into its slice, the others out of line, lent as slices ([`lend`]).
+/// into its slice, the others out of line, lent as slices ([`Batch::values_mut`]).
 #[inline(always)]
 fn get_batch<S: Slave>(calls: Calls, slave: &mut S, batch: &mut Batch) -> Result<(), FmuError> {
     match calls {
@@ -78,7 +62,7 @@ fn get_batch<S: Slave>(calls: Calls, slave: &mut S, batch: &mut Batch) -> Result
 #[cold]
 #[inline(never)]
 fn get_all<S: Slave>(slave: &mut S, batch: &mut Batch) -> Result<(), FmuError> {
-    slave.get_values(lend(batch))
+    slave.get_values(batch.values_mut())
 }
 
 /// A connection from a Real output to a Real input without a linear transformation, what
@@ -246,7 +230,7 @@ impl<'a, S: Slave> Coupling<'a, S> {
             // neither the number of simulators nor a batch's length changes from then on, by
             // this module alone: `simulators` and the batches are private, never resized or
             // swapped here, and lent out only as shared references or slices (`Simulator`,
-            // `lend`). With the four bounds checks a connection cost 26 instructions,
+            // `Batch::values_mut`). With the four bounds checks a connection cost 26 instructions,
             // without them 10 (callgrind, the thermoregulator's Jacobi step).
             unsafe {
                 let value = *self
@@ -438,7 +422,7 @@ impl<'a, S: Slave> Coupling<'a, S> {
                 .slave
                 .restore_state()
                 .map_err(|e| self.fmu_error(t, s, e))?;
-            lend(&mut self.simulators[s].outputs).copy_from(saved);
+            self.simulators[s].outputs.values_mut().copy_from(saved);
         }
         Ok(())
     }
@@ -503,7 +487,10 @@ fn copy_route<S>(simulators: &mut [Simulator<S>], s: usize, r: &Route) {
         simulators[r.from_slave].outputs.string[r.from_index] = text;
     } else {
         let value = simulators[r.from_slave].outputs.get(r.ty, r.from_index);
-        lend(&mut simulators[s].inputs).set(r.ty, r.to_index, value);
+        simulators[s]
+            .inputs
+            .values_mut()
+            .set(r.ty, r.to_index, value);
     }
 }
 
@@ -514,7 +501,7 @@ fn copy_external<S>(simulator: &mut Simulator<S>, table: &InputTable, r: &Extern
     if let Some(tr) = r.transformation {
         value = tr.factor * value + tr.offset;
     }
-    lend(&mut simulator.inputs).set(r.ty, r.to_index, value);
+    simulator.inputs.values_mut().set(r.ty, r.to_index, value);
 }
 
 #[cfg(test)]
@@ -701,7 +688,13 @@ mod tests {
         b.reads_fail_from = Some(0.5);
         let (mut coupling, _) = crate::testing::two_plants(a, b);
         assert_eq!(coupling.jacobi_step(0.0, 0.5, true).unwrap(), Some(0));
-        assert!(coupling.simulators[0].slave.after_discard().terminated);
+        assert!(
+            coupling.simulators[0]
+                .slave
+                .after_discard()
+                .unwrap()
+                .terminated
+        );
         // And the mock's read does fail there: what the step did not call.
         let mut y = [0.0];
         let e = coupling.simulators[1]

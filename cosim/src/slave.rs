@@ -231,9 +231,11 @@ pub trait Slave {
     fn last_log(&self) -> Option<String>;
     /// What the slave says after it discarded a step: FMI 2.0 section 4.2.3 lets a master ask
     /// `fmi2GetBooleanStatus(fmi2Terminated)` (the slave wants the simulation to end) and
-    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`. A slave that cannot say: neither.
-    fn after_discard(&mut self) -> DiscardStatus {
-        DiscardStatus::default()
+    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`. A slave that cannot say: neither. An
+    /// error only if the slave failed for good while asked (fmi2Fatal): then the discard is
+    /// not the story to tell.
+    fn after_discard(&mut self) -> Result<DiscardStatus, FmuError> {
+        Ok(DiscardStatus::default())
     }
     /// Whether the slave's state can be saved and restored, so that the adaptive algorithm
     /// could retry a discarded step with a shorter one.
@@ -364,11 +366,11 @@ impl Slave for FmuSlave {
         self.instance.last_log().pop()
     }
 
-    fn after_discard(&mut self) -> DiscardStatus {
-        DiscardStatus {
-            terminated: self.instance.terminated() == Some(true),
-            last_successful_time: self.instance.last_successful_time(),
-        }
+    fn after_discard(&mut self) -> Result<DiscardStatus, FmuError> {
+        Ok(DiscardStatus {
+            terminated: self.instance.terminated()? == Some(true),
+            last_successful_time: self.instance.last_successful_time()?,
+        })
     }
 
     fn can_roll_back(&self) -> bool {

@@ -194,11 +194,11 @@ impl Slave for MockSlave {
         self.log.last().cloned()
     }
 
-    fn after_discard(&mut self) -> DiscardStatus {
-        DiscardStatus {
+    fn after_discard(&mut self) -> Result<DiscardStatus, FmuError> {
+        Ok(DiscardStatus {
             terminated: self.ends_at.is_some(),
             last_successful_time: Some(self.now.time),
-        }
+        })
     }
 }
 

@@ -653,3 +653,47 @@ fn jacobi_reads_no_slave_after_a_discard_that_ends_the_run() {
     assert_eq!(ended.how, cosim::EndedBy::DiscardTerminated);
     assert_eq!(memory.rows.len(), 1, "the row at t = 0 only");
 }
+
+/// A discard whose status query answers fmi2Fatal is reported as that FMU's failure, not as
+/// a discard to be cured by a smaller step: the FMU is dead (FMI 2.0 section 2.1.3), and the
+/// adaptive algorithm could not restore it either.
+#[test]
+fn a_fatal_status_query_after_a_discard_is_the_error() {
+    let dir = tempfile::tempdir().unwrap();
+    support::tiny_fmu(
+        dir.path(),
+        "Dying",
+        "Dying",
+        &["STATUS_ANSWER=fmi2Fatal"],
+        true,
+    );
+    let body = format!(
+        "    <ssd:Elements>\n{}    </ssd:Elements>\n",
+        component("dying", &real("max_step", 0.05)).replace("Tiny.fmu", "Dying.fmu"),
+    );
+    let ssd = dir.path().join("dying.ssd");
+    std::fs::write(
+        &ssd,
+        format!("{HEAD}{body}  </ssd:System>\n</ssd:SystemStructureDescription>\n"),
+    )
+    .unwrap();
+    let d = SystemDescription::open(&ssd).unwrap();
+    for algorithm in [Algorithm::Jacobi, Algorithm::GaussSeidel] {
+        // Loaded for each run: after fmi2Fatal no instance of the loaded FMU may be made.
+        let system = SystemStructure::load(&d, None, &[]).unwrap();
+        let mut memory = MemoryObserver::default();
+        let mut options = options(1.0, 0.1, algorithm);
+        options.variables = vec!["dying.x".into()];
+        let error = simulate(&system, None, options, &mut memory)
+            .expect_err("a dead FMU ends the run with an error");
+        match &error {
+            RunError::Fmu {
+                component, error, ..
+            } => {
+                assert_eq!(component, "dying");
+                assert_eq!(format!("{:?}", error.status), "Some(fmi2Fatal)", "{error}");
+            }
+            other => panic!("{algorithm:?}: {other}"),
+        }
+    }
+}

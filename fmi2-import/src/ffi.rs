@@ -1015,11 +1015,14 @@ impl Instance {
 
     /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)` after a discarded step, if the FMU has it.
     /// The status is mapped as every call's ([`Self::check`]): fmi2Warning is logged and the
-    /// answer used, fmi2Fatal refuses every later call (the adaptive algorithm would restore a
-    /// state next), any other status is no answer.
-    pub fn last_successful_time(&mut self) -> Option<f64> {
-        let function = self.functions.get_real_status?;
-        self.usable("fmi2GetRealStatus").ok()?;
+    /// answer used; fmi2Fatal (now or before) is the error, and every later call is refused
+    /// (the adaptive algorithm would restore a state next); any other status is no answer
+    /// (`Ok(None)`: the FMU need not support the query).
+    pub fn last_successful_time(&mut self) -> Result<Option<f64>, FmuError> {
+        let Some(function) = self.functions.get_real_status else {
+            return Ok(None);
+        };
+        self.usable("fmi2GetRealStatus")?;
         let mut time = f64::NAN;
         // SAFETY: a live component and a valid out pointer.
         let raw = unsafe {
@@ -1029,23 +1032,32 @@ impl Instance {
                 &mut time,
             )
         };
-        self.check("fmi2GetRealStatus", raw, false).ok()?;
-        time.is_finite().then_some(time)
+        match self.check("fmi2GetRealStatus", raw, false) {
+            Ok(_) => Ok(time.is_finite().then_some(time)),
+            Err(e) if self.is_fatal() => Err(e),
+            Err(_) => Ok(None),
+        }
     }
 
     /// `fmi2GetBooleanStatus(fmi2Terminated)` after a discarded step: whether the FMU wants
     /// the simulation to end (FMI 2.0 section 4.2.3: the slave "wants to terminate the
     /// simulation", e.g. its model reached an end condition). `None` when the FMU does not
     /// export the function or does not answer with fmi2OK or fmi2Warning (it need not support
-    /// the query); the status is mapped as in [`Self::last_successful_time`].
-    pub fn terminated(&mut self) -> Option<bool> {
-        let function = self.functions.get_boolean_status?;
-        self.usable("fmi2GetBooleanStatus").ok()?;
+    /// the query); the status is mapped as in [`Self::last_successful_time`] (fmi2Fatal is the
+    /// error).
+    pub fn terminated(&mut self) -> Result<Option<bool>, FmuError> {
+        let Some(function) = self.functions.get_boolean_status else {
+            return Ok(None);
+        };
+        self.usable("fmi2GetBooleanStatus")?;
         let mut value: fmi2Boolean = 0;
         // SAFETY: a live component and a valid out pointer.
         let raw = unsafe { function(self.component, fmi2StatusKind::fmi2Terminated, &mut value) };
-        self.check("fmi2GetBooleanStatus", raw, false).ok()?;
-        Some(value != 0)
+        match self.check("fmi2GetBooleanStatus", raw, false) {
+            Ok(_) => Ok(Some(value != 0)),
+            Err(e) if self.is_fatal() => Err(e),
+            Err(_) => Ok(None),
+        }
     }
 
     /// Whether the binary exports fmi2GetFMUstate, fmi2SetFMUstate and fmi2FreeFMUstate (the

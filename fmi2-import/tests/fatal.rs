@@ -132,8 +132,11 @@ fn after_fmi2_fatal_of_one_instance_no_other_instance_is_called() {
     let mut x = [0.0];
     assert_refused(sibling.get_real(&[0], &mut x).unwrap_err(), "fmi2GetReal");
     assert_refused(sibling.do_step(0.0, 0.5, true).unwrap_err(), "fmi2DoStep");
-    assert_eq!(sibling.last_successful_time(), None);
-    assert_eq!(sibling.terminated(), None);
+    assert_refused(
+        sibling.last_successful_time().unwrap_err(),
+        "fmi2GetRealStatus",
+    );
+    assert_refused(sibling.terminated().unwrap_err(), "fmi2GetBooleanStatus");
     let Err(e) = fmu.instantiate("late", false) else {
         panic!("instantiated after fmi2Fatal");
     };
@@ -145,8 +148,9 @@ fn after_fmi2_fatal_of_one_instance_no_other_instance_is_called() {
 }
 
 /// fmi2GetBooleanStatus and fmi2GetRealStatus map their status as every call does: fmi2Fatal
-/// refuses every later call (here the fmi2SetFMUstate the adaptive algorithm makes after a
-/// discard) and frees nothing.
+/// is the query's error (so that a master reports it, not the discard), refuses every later
+/// call (here the fmi2SetFMUstate the adaptive algorithm makes after a discard) and frees
+/// nothing.
 #[test]
 fn a_fatal_status_query_refuses_every_later_call() {
     let dir = tempfile::tempdir().unwrap();
@@ -158,14 +162,18 @@ fn a_fatal_status_query_refuses_every_later_call() {
         let mut tiny = initialized(&fmu, query);
         let state = tiny.get_fmu_state().unwrap();
         tiny.do_step(0.0, 0.25, true).unwrap();
-        if query == "fmi2GetBooleanStatus" {
-            assert_eq!(tiny.terminated(), None);
+        let fatal = if query == "fmi2GetBooleanStatus" {
+            tiny.terminated().unwrap_err()
         } else {
-            assert_eq!(tiny.last_successful_time(), None);
-        }
+            tiny.last_successful_time().unwrap_err()
+        };
+        assert_eq!(fatal.status, Some(fmi2::fmi2Status::fmi2Fatal), "{fatal}");
         assert_refused(tiny.set_fmu_state(state).unwrap_err(), "fmi2SetFMUstate");
-        assert_eq!(tiny.last_successful_time(), None);
-        assert_eq!(tiny.terminated(), None);
+        assert_refused(
+            tiny.last_successful_time().unwrap_err(),
+            "fmi2GetRealStatus",
+        );
+        assert_refused(tiny.terminated().unwrap_err(), "fmi2GetBooleanStatus");
         assert_not_called_after_fatal(&tiny);
         let log = tiny.last_log();
         assert!(
@@ -187,8 +195,8 @@ fn a_warning_of_a_status_query_is_logged_and_its_answer_used() {
     let fmu = Fmu::open(&path).unwrap();
     let mut tiny = initialized(&fmu, "warned");
     tiny.do_step(0.0, 0.25, true).unwrap();
-    assert_eq!(tiny.terminated(), Some(true));
-    assert_eq!(tiny.last_successful_time(), Some(0.25));
+    assert_eq!(tiny.terminated().unwrap(), Some(true));
+    assert_eq!(tiny.last_successful_time().unwrap(), Some(0.25));
     let records = RECORDS.lock().unwrap();
     for function in ["fmi2GetBooleanStatus", "fmi2GetRealStatus"] {
         let warning = format!("WARN [warned] {function} returned fmi2Warning");

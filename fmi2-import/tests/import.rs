@@ -110,7 +110,7 @@ fn an_error_status_carries_the_fmus_last_log_messages() {
         tiny.do_step(0.0, 0.4, true).unwrap(),
         StepOutcome::Discarded
     );
-    assert_eq!(tiny.last_successful_time(), Some(0.0));
+    assert_eq!(tiny.last_successful_time().unwrap(), Some(0.0));
     assert_eq!(
         tiny.do_step(0.0, 0.25, true).unwrap(),
         StepOutcome::Completed

@@ -1083,7 +1083,11 @@ fn run(
                 match ode.coupling.slave_mut(s).do_step(t, grid.h, true) {
                     Ok(StepOutcome::Completed) => {}
                     Ok(StepOutcome::Discarded) => {
-                        let status = ode.coupling.slave_mut(s).after_discard();
+                        let status = ode
+                            .coupling
+                            .slave_mut(s)
+                            .after_discard()
+                            .map_err(|e| ode.coupling.fmu_error(t, s, e))?;
                         if status.terminated {
                             end_here(ode.coupling, recorder, s, t, status)?;
                             return Ok(());
