@@ -129,10 +129,14 @@ fn child_scenario() {
     }
     let dir = tempfile::tempdir().expect("a temporary directory");
     write_fmu(dir.path());
-    let fmu = Fmu::from_directory(dir.path()).expect("load the FMU");
+    // Each instance through an `Fmu` of its own: after fmi2Fatal the importer calls no
+    // instance of that `Fmu` again (FMI 2.0 section 2.1.3), while this test checks what the
+    // FMU itself keeps for its other instances. The one library is loaded once per process,
+    // so the instances share its code and globals all the same.
+    let fmu = || Fmu::from_directory(dir.path()).expect("load the FMU");
 
     // An instance that never panics, stepped before, between and after the others' panics.
-    let mut calm = stepping(&fmu, "calm");
+    let mut calm = stepping(&fmu(), "calm");
     let (mut x, u) = (1.0, 2.0);
     calm.set_real(&[vr::U], &[u]).expect("set u");
     let mut t = 0.0;
@@ -147,7 +151,7 @@ fn child_scenario() {
     calm_step(&mut calm);
 
     // fmi2DoStep, a `String` payload.
-    let mut s = stepping(&fmu, "step");
+    let mut s = stepping(&fmu(), "step");
     s.set_real(&[vr::PANIC_IN], &[PANIC_IN_STEP])
         .expect("set panic_in");
     let e = s.do_step(0.0, 0.5, true).expect_err("the step panics");
@@ -164,7 +168,7 @@ fn child_scenario() {
     std::thread::scope(|scope| {
         scope
             .spawn(|| {
-                let mut s = stepping(&fmu, "getter");
+                let mut s = stepping(&fmu(), "getter");
                 assert_eq!(get(&mut s, vr::Y), 1.0);
                 s.set_real(&[vr::PANIC_IN], &[PANIC_IN_GETTER])
                     .expect("set panic_in");
@@ -179,7 +183,7 @@ fn child_scenario() {
     calm_step(&mut calm);
 
     // fmi2SetReal of an input with a setter, a `String` payload.
-    let mut s = stepping(&fmu, "setter");
+    let mut s = stepping(&fmu(), "setter");
     let e = s
         .set_real(&[vr::U], &[U_PANICS_AT])
         .expect_err("the setter panics");
@@ -192,7 +196,7 @@ fn child_scenario() {
     calm_step(&mut calm);
 
     // fmi2GetDerivatives of a Model Exchange instance, a `&str` payload.
-    let mut me = fmu
+    let mut me = fmu()
         .instantiate_model_exchange("derivatives", false)
         .expect("instantiate Model Exchange");
     me.setup_experiment(None, 0.0, None).expect("setup");
@@ -215,7 +219,7 @@ fn child_scenario() {
 
     // The process goes on: the calm instance, and a new one instantiated after the panics.
     calm_step(&mut calm);
-    let mut late = stepping(&fmu, "late");
+    let mut late = stepping(&fmu(), "late");
     late.do_step(0.0, 0.5, true).expect("a new instance steps");
     assert_eq!(get(&mut late, vr::X), exact_step(1.0, 0.0, 0.5));
     println!("{CHILD_DONE}");
